@@ -1,0 +1,1 @@
+//! Tunnel-size sweep (in progress).

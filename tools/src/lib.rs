@@ -1,0 +1,1 @@
+//! `stinger-tools`: the library behind `stingerctl`.
