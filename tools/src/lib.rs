@@ -1,1 +1,10 @@
 //! `stinger-tools`: the library behind `stingerctl`.
+//!
+//! Module map:
+//! - [`workspace_cmd`]: `stingerctl workspace` (summary, JSON, SVG, paper figure, sweep).
+//! - [`svg`]: the small SVG writer the figures share.
+//! - [`sim_mission`]: `stingerctl sim-mission` (headless mission on the simulator).
+
+pub mod sim_mission;
+pub mod svg;
+pub mod workspace_cmd;

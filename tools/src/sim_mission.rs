@@ -1,0 +1,1 @@
+//! `stingerctl sim-mission` (in progress: the controller issue builds it).
