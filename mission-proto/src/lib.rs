@@ -7,6 +7,7 @@
 //! - [`workspace`]: the set of body positions reachable for three anchor points (paper Fig. 2).
 //! - [`sweep`]: workspace area against tunnel size for a fixed deployment layout.
 //! - [`frame`]: the backend interface types: [`SensorFrame`] in, [`Setpoints`] out.
+//! - [`mission`]: phases, commands, events, fault reasons and rejections (controller and wire).
 //!
 //! # Frame and angle convention (the contract for every crate)
 //!
@@ -27,6 +28,7 @@
 pub mod frame;
 pub mod kinematics;
 pub mod leg;
+pub mod mission;
 pub mod spec;
 pub mod sweep;
 pub mod workspace;
