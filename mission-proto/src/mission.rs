@@ -301,6 +301,11 @@ pub enum FaultReason {
         /// The phase it was in.
         phase: Phase,
     },
+    /// The drill reached the end of its stroke without the bit touching rock.
+    DrillNoContact {
+        /// The phase it was in.
+        phase: Phase,
+    },
     /// A braced leg lost its contact (force fell below the contact threshold).
     ContactLost {
         /// The leg.
@@ -367,6 +372,7 @@ impl FaultReason {
     pub const fn name(&self) -> &'static str {
         match self {
             FaultReason::NoContact { .. } => "no_contact",
+            FaultReason::DrillNoContact { .. } => "drill_no_contact",
             FaultReason::ContactLost { .. } => "contact_lost",
             FaultReason::LegSlipping { .. } => "leg_slipping",
             FaultReason::SensorBad { .. } => "sensor_bad",
@@ -387,6 +393,10 @@ impl std::fmt::Display for FaultReason {
                     "{leg} leg reached full extension without contact during {phase}"
                 )
             }
+            FaultReason::DrillNoContact { phase } => write!(
+                f,
+                "drill reached the end of its stroke without bit contact during {phase}"
+            ),
             FaultReason::ContactLost {
                 leg,
                 phase,
