@@ -1,0 +1,301 @@
+//! Payload encodings and their negotiation (wire contract v1).
+//!
+//! - Everything the agent sends is MessagePack with named fields, tagged `application/msgpack`,
+//!   unless the asker wants JSON (tagged `application/json`).
+//! - A payload tagged `application/json`, or untagged and starting with `{`, is read as JSON;
+//!   any other payload is read as MessagePack. An empty payload is an empty map.
+//! - A query with the selector parameter `format=json` (or `format=msgpack`), or a JSON payload,
+//!   chooses the format of the answer.
+//!
+//! Pure: encodings travel as their strings, so this module needs no Zenoh.
+
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+use crate::mission::{BraceArgs, CancelArgs, Command, DrillArgs, OpenArgs, Verb};
+use crate::wire::{NoArgs, RejectCode, Rejected};
+
+/// The encoding string of MessagePack payloads.
+pub const MSGPACK_ENCODING: &str = "application/msgpack";
+/// The encoding string of JSON payloads.
+pub const JSON_ENCODING: &str = "application/json";
+/// The selector parameter that chooses the answer's format.
+pub const FORMAT_PARAM: &str = "format";
+
+/// A payload format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Format {
+    /// MessagePack with named fields.
+    MsgPack,
+    /// JSON.
+    Json,
+}
+
+impl Format {
+    /// The encoding string to tag a payload of this format with.
+    pub const fn encoding(self) -> &'static str {
+        match self {
+            Format::MsgPack => MSGPACK_ENCODING,
+            Format::Json => JSON_ENCODING,
+        }
+    }
+}
+
+/// Why a payload could not be encoded or decoded.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum CodecError {
+    /// The payload names a field the message does not have.
+    #[error("unknown field in payload: {0}")]
+    UnknownField(String),
+    /// The payload is not valid for the message (syntax, type, missing field).
+    #[error("malformed {format} payload: {detail}")]
+    Malformed {
+        /// `json` or `msgpack`.
+        format: &'static str,
+        /// What the decoder said.
+        detail: String,
+    },
+    /// The `format` parameter has a value other than `json` or `msgpack`.
+    #[error("format = {0:?} is not a format; allowed json, msgpack")]
+    BadFormatParam(String),
+    /// A value could not be written.
+    #[error("cannot encode: {0}")]
+    Encode(String),
+}
+
+impl From<CodecError> for Rejected {
+    fn from(e: CodecError) -> Self {
+        let code = match e {
+            CodecError::UnknownField(_) => RejectCode::UnknownField,
+            _ => RejectCode::MalformedPayload,
+        };
+        Rejected {
+            code,
+            reason: e.to_string(),
+        }
+    }
+}
+
+/// The format a payload is written in, from its encoding string and its first byte.
+pub fn payload_format(encoding: &str, bytes: &[u8]) -> Format {
+    if encoding.starts_with(JSON_ENCODING) || encoding.starts_with("text/json") {
+        return Format::Json;
+    }
+    if encoding.starts_with(MSGPACK_ENCODING) || encoding.starts_with("application/x-msgpack") {
+        return Format::MsgPack;
+    }
+    // Untagged (zenoh/bytes, text/plain, ...): a person typed JSON, a program sent msgpack.
+    match bytes.iter().find(|b| !b.is_ascii_whitespace()) {
+        Some(b'{') => Format::Json,
+        _ => Format::MsgPack,
+    }
+}
+
+/// The format of an answer: the `format` parameter if given, else JSON for a JSON request,
+/// else MessagePack.
+pub fn reply_format(
+    format_param: Option<&str>,
+    request: Option<Format>,
+) -> Result<Format, CodecError> {
+    match format_param {
+        Some("json") => Ok(Format::Json),
+        Some("msgpack") => Ok(Format::MsgPack),
+        Some(other) => Err(CodecError::BadFormatParam(other.to_string())),
+        None => Ok(request.unwrap_or(Format::MsgPack)),
+    }
+}
+
+/// Writes a value in a format.
+pub fn encode<T: Serialize>(value: &T, format: Format) -> Result<Vec<u8>, CodecError> {
+    match format {
+        Format::MsgPack => {
+            rmp_serde::to_vec_named(value).map_err(|e| CodecError::Encode(e.to_string()))
+        }
+        Format::Json => serde_json::to_vec(value).map_err(|e| CodecError::Encode(e.to_string())),
+    }
+}
+
+fn classify(format: &'static str, detail: String) -> CodecError {
+    if detail.contains("unknown field") {
+        CodecError::UnknownField(detail)
+    } else {
+        CodecError::Malformed { format, detail }
+    }
+}
+
+/// Reads a value in a known format; an empty payload reads as an empty map.
+pub fn decode_as<T: DeserializeOwned>(bytes: &[u8], format: Format) -> Result<T, CodecError> {
+    let bytes: &[u8] = if bytes.iter().all(u8::is_ascii_whitespace) {
+        match format {
+            Format::Json => b"{}",
+            Format::MsgPack => &[0x80],
+        }
+    } else {
+        bytes
+    };
+    match format {
+        Format::Json => serde_json::from_slice(bytes).map_err(|e| classify("json", e.to_string())),
+        Format::MsgPack => {
+            let mut rest: &[u8] = bytes;
+            let mut de = rmp_serde::Deserializer::new(&mut rest);
+            let value = T::deserialize(&mut de).map_err(|e| classify("msgpack", e.to_string()))?;
+            drop(de);
+            let rest = rest.len();
+            if rest != 0 {
+                return Err(CodecError::Malformed {
+                    format: "msgpack",
+                    detail: format!("{rest} bytes after the message"),
+                });
+            }
+            Ok(value)
+        }
+    }
+}
+
+/// Reads a value, choosing the format from the encoding string and the payload.
+pub fn decode<T: DeserializeOwned>(
+    bytes: &[u8],
+    encoding: &str,
+) -> Result<(T, Format), CodecError> {
+    let format = payload_format(encoding, bytes);
+    decode_as(bytes, format).map(|v| (v, format))
+}
+
+/// Reads the payload of a command of `verb`: the verb's arguments as a map (an empty map or
+/// an empty payload for a verb without arguments). Ranges are the controller's to check.
+pub fn decode_command(
+    verb: Verb,
+    bytes: &[u8],
+    encoding: &str,
+) -> Result<(Command, Format), Rejected> {
+    let format = payload_format(encoding, bytes);
+    let command = match verb {
+        Verb::Open => Command::Open(decode_as::<OpenArgs>(bytes, format)?),
+        Verb::Brace => Command::Brace(decode_as::<BraceArgs>(bytes, format)?),
+        Verb::Drill => Command::Drill(decode_as::<DrillArgs>(bytes, format)?),
+        Verb::Cancel => Command::Cancel(decode_as::<CancelArgs>(bytes, format)?),
+        Verb::Release | Verb::Abort | Verb::Estop | Verb::Reset => {
+            decode_as::<NoArgs>(bytes, format)?;
+            match verb {
+                Verb::Release => Command::Release,
+                Verb::Abort => Command::Abort,
+                Verb::Estop => Command::Estop,
+                _ => Command::Reset,
+            }
+        }
+    };
+    Ok((command, format))
+}
+
+/// The payload of a command, as a client sends it on `cmd/{verb}`.
+pub fn encode_command(command: &Command, format: Format) -> Result<Vec<u8>, CodecError> {
+    match command {
+        Command::Open(a) => encode(a, format),
+        Command::Brace(a) => encode(a, format),
+        Command::Drill(a) => encode(a, format),
+        Command::Cancel(a) => encode(a, format),
+        Command::Release | Command::Abort | Command::Estop | Command::Reset => {
+            encode(&NoArgs {}, format)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mission::GoalId;
+    use crate::wire::CommandReply;
+
+    #[test]
+    fn negotiation_follows_the_contract() {
+        assert_eq!(payload_format("application/json", b"[1]"), Format::Json);
+        assert_eq!(payload_format("zenoh/bytes", b"  {\"a\":1}"), Format::Json);
+        assert_eq!(payload_format("", b"{}"), Format::Json);
+        assert_eq!(payload_format("zenoh/bytes", &[0x80]), Format::MsgPack);
+        assert_eq!(payload_format("application/msgpack", b"{"), Format::MsgPack);
+        assert_eq!(reply_format(Some("json"), None), Ok(Format::Json));
+        assert_eq!(reply_format(None, Some(Format::Json)), Ok(Format::Json));
+        assert_eq!(reply_format(None, None), Ok(Format::MsgPack));
+        assert!(matches!(
+            reply_format(Some("xml"), None),
+            Err(CodecError::BadFormatParam(_))
+        ));
+    }
+
+    #[test]
+    fn msgpack_has_named_fields_and_round_trips() {
+        let reply = CommandReply::Accepted {
+            goal_id: GoalId(7),
+            verb: Verb::Drill,
+        };
+        let bytes = encode(&reply, Format::MsgPack).unwrap();
+        // A fixmap of 3 entries whose first key is the string "result".
+        assert_eq!(bytes[0], 0x83);
+        assert_eq!(&bytes[2..8], b"result");
+        let back: CommandReply = decode_as(&bytes, Format::MsgPack).unwrap();
+        assert_eq!(back, reply);
+        let json = encode(&reply, Format::Json).unwrap();
+        assert_eq!(
+            String::from_utf8(json).unwrap(),
+            r#"{"result":"accepted","goal_id":7,"verb":"drill"}"#
+        );
+    }
+
+    #[test]
+    fn commands_decode_from_json_msgpack_and_empty() {
+        let (r, f) = decode_command(
+            Verb::Drill,
+            br#"{"depth_m": 0.05, "thrust_n": 200}"#,
+            "zenoh/bytes",
+        )
+        .unwrap();
+        let want = Command::Drill(DrillArgs {
+            depth_m: 0.05,
+            thrust_n: 200.0,
+            align_rad: None,
+        });
+        assert_eq!((r, f), (want, Format::Json));
+        let bytes = encode_command(&r, Format::MsgPack).unwrap();
+        let (r2, f2) = decode_command(Verb::Drill, &bytes, MSGPACK_ENCODING).unwrap();
+        assert_eq!((r2, f2), (r, Format::MsgPack));
+        assert_eq!(
+            decode_command(Verb::Release, b"", "").unwrap().0,
+            Command::Release
+        );
+        assert_eq!(
+            decode_command(Verb::Brace, b"", "").unwrap().0,
+            Command::Brace(BraceArgs::default())
+        );
+        let (c, _) = decode_command(Verb::Cancel, br#"{"goal_id": 3}"#, JSON_ENCODING).unwrap();
+        assert_eq!(c, Command::Cancel(CancelArgs { goal_id: GoalId(3) }));
+    }
+
+    #[test]
+    fn typos_garbage_and_missing_fields_are_refused_by_name() {
+        let e = decode_command(
+            Verb::Drill,
+            br#"{"depht_m": 0.05, "thrust_n": 1}"#,
+            JSON_ENCODING,
+        )
+        .unwrap_err();
+        assert_eq!(e.code, RejectCode::UnknownField);
+        assert!(e.reason.contains("depht_m"), "{}", e.reason);
+        let mp = rmp_serde::to_vec_named(&serde_json::json!({"force": 1})).unwrap();
+        let e = decode_command(Verb::Abort, &mp, MSGPACK_ENCODING).unwrap_err();
+        assert_eq!(e.code, RejectCode::UnknownField);
+        assert!(e.reason.contains("force"), "{}", e.reason);
+        let e = decode_command(Verb::Drill, b"{not json", JSON_ENCODING).unwrap_err();
+        assert_eq!(e.code, RejectCode::MalformedPayload);
+        let e = decode_command(Verb::Cancel, b"{}", JSON_ENCODING).unwrap_err();
+        assert!(e.reason.contains("goal_id"), "{}", e.reason);
+        let e = decode_command(Verb::Drill, &[0xc1, 0x00], "").unwrap_err();
+        assert_eq!(e.code, RejectCode::MalformedPayload);
+        let e = decode_command(
+            Verb::Drill,
+            br#"{"depth_m": "deep", "thrust_n": 1}"#,
+            JSON_ENCODING,
+        )
+        .unwrap_err();
+        assert_eq!(e.code, RejectCode::MalformedPayload);
+    }
+}

@@ -1,0 +1,446 @@
+//! The messages of wire contract v1: command requests and replies, the status report, events and
+//! the config and workspace answers. Every payload is a struct with named fields (so Python's
+//! `msgpack` sees dicts); requests refuse unknown fields, because a typo must never fall back
+//! silently to a default on a drilling robot.
+//!
+//! Phases travel as the controller's phase names (`snake_case` strings), so a client needs no
+//! knowledge of the controller's internals and a new phase does not break old clients.
+
+use serde::{Deserialize, Serialize};
+
+use crate::mission::{
+    EventKind, FaultReason, GoalId, GoalOutcome, Phase, Rejection, RejectionCode, Verb,
+};
+use crate::{Consumables, RobotSpec, SensorFrame};
+
+/// Version of the wire contract, carried in status and config.
+pub const WIRE_VERSION: u32 = 1;
+
+/// Parses a verb from its name, naming the allowed ones when it is not a verb.
+pub fn parse_verb(name: &str) -> Result<Verb, String> {
+    Verb::ALL
+        .into_iter()
+        .find(|v| v.name() == name)
+        .ok_or_else(|| {
+            let names: Vec<_> = Verb::ALL.iter().map(|v| v.name()).collect();
+            format!("unknown verb {name:?}; allowed {}", names.join(", "))
+        })
+}
+
+/// The payload of a verb that takes no arguments: an empty map (or an empty payload).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NoArgs {}
+
+/// Why a command or query was refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RejectCode {
+    /// The payload could not be decoded (syntax, wrong type, missing field).
+    MalformedPayload,
+    /// The payload names a field the command does not have.
+    UnknownField,
+    /// The key's last chunk is not a verb.
+    UnknownVerb,
+    /// A command was addressed with a wildcard key.
+    WildcardKey,
+    /// A field's value is outside its allowed range.
+    OutOfRange,
+    /// The command is not valid in the robot's current phase.
+    WrongPhase,
+    /// `reset` was sent while the fault's cause is still present.
+    FaultPersists,
+    /// No active goal has the given id.
+    UnknownGoal,
+    /// The agent is shutting down or its control loop does not answer.
+    Unavailable,
+}
+
+impl RejectCode {
+    /// The `snake_case` name used on the wire.
+    pub const fn name(self) -> &'static str {
+        match self {
+            RejectCode::MalformedPayload => "malformed_payload",
+            RejectCode::UnknownField => "unknown_field",
+            RejectCode::UnknownVerb => "unknown_verb",
+            RejectCode::WildcardKey => "wildcard_key",
+            RejectCode::OutOfRange => "out_of_range",
+            RejectCode::WrongPhase => "wrong_phase",
+            RejectCode::FaultPersists => "fault_persists",
+            RejectCode::UnknownGoal => "unknown_goal",
+            RejectCode::Unavailable => "unavailable",
+        }
+    }
+}
+
+/// A refusal: a code for programs and a reason for people.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, thiserror::Error)]
+#[error("{}: {reason}", code.name())]
+pub struct Rejected {
+    /// What kind of refusal.
+    pub code: RejectCode,
+    /// What exactly was wrong, naming the field or phase.
+    pub reason: String,
+}
+
+/// The reply to a command: accepted with a goal id (sent as an ok reply), or rejected (sent as
+/// an error reply).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(tag = "result", rename_all = "snake_case")]
+pub enum CommandReply {
+    /// The goal was accepted; follow it on `events` and `status`.
+    Accepted {
+        /// The new goal's id.
+        goal_id: GoalId,
+        /// The verb accepted.
+        verb: Verb,
+    },
+    /// The command was refused and nothing changed.
+    Rejected {
+        /// What kind of refusal.
+        code: RejectCode,
+        /// What exactly was wrong.
+        reason: String,
+    },
+}
+
+impl From<Rejection> for Rejected {
+    fn from(r: Rejection) -> Self {
+        let code = match r.code {
+            RejectionCode::WrongPhase => RejectCode::WrongPhase,
+            RejectionCode::InvalidArgument => RejectCode::OutOfRange,
+            RejectionCode::FaultPersists => RejectCode::FaultPersists,
+            RejectionCode::UnknownGoal => RejectCode::UnknownGoal,
+        };
+        Rejected {
+            code,
+            reason: r.to_string(),
+        }
+    }
+}
+
+impl From<Rejected> for CommandReply {
+    fn from(r: Rejected) -> Self {
+        CommandReply::Rejected {
+            code: r.code,
+            reason: r.reason,
+        }
+    }
+}
+
+/// Where a goal stands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GoalState {
+    /// Being carried out.
+    Active,
+    /// Reached its end.
+    Succeeded,
+    /// Ended early for safety, the robot in a safe state (drill halted at the limit).
+    Halted,
+    /// Ended by cancel, abort or estop.
+    Cancelled,
+    /// Ended by a fault.
+    Failed,
+}
+
+impl GoalState {
+    /// The state a goal ends in for a controller outcome.
+    pub fn of_outcome(outcome: &GoalOutcome) -> Self {
+        match outcome {
+            GoalOutcome::Succeeded => GoalState::Succeeded,
+            GoalOutcome::Halted { .. } => GoalState::Halted,
+            GoalOutcome::Failed { .. } => GoalState::Failed,
+            GoalOutcome::Cancelled => GoalState::Cancelled,
+        }
+    }
+
+    /// The `snake_case` name used on the wire.
+    pub const fn name(self) -> &'static str {
+        match self {
+            GoalState::Active => "active",
+            GoalState::Succeeded => "succeeded",
+            GoalState::Halted => "halted",
+            GoalState::Cancelled => "cancelled",
+            GoalState::Failed => "failed",
+        }
+    }
+
+    /// True once the goal will not change any more.
+    pub fn is_final(self) -> bool {
+        self != GoalState::Active
+    }
+}
+
+/// A goal and where it stands.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GoalStatus {
+    /// The goal's id.
+    pub goal_id: GoalId,
+    /// The verb that started it.
+    pub verb: Verb,
+    /// Where it stands.
+    pub state: GoalState,
+    /// How it ended, once it has.
+    pub outcome: Option<GoalOutcome>,
+    /// Why it ended, for people; empty while active.
+    pub message: String,
+}
+
+/// Joint positions.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Joints {
+    /// Each leg's length, indexed central, left, right.
+    pub leg_length_m: [f64; 3],
+    /// Side joint angles, indexed left, right.
+    pub side_angle_rad: [f64; 2],
+    /// Drill alignment joint angle.
+    pub drill_align_rad: f64,
+    /// Drill extension.
+    pub drill_extension_m: f64,
+}
+
+/// Forces measured at the tips and the bit.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Forces {
+    /// Axial force at each leg tip, compression positive, indexed central, left, right.
+    pub leg_force_n: [f64; 3],
+    /// Axial force on the bit.
+    pub bit_force_n: f64,
+}
+
+/// Health of the agent's link to its backend and of its control loop.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct LinkHealth {
+    /// Backend kind (`sim`, `serial`).
+    pub backend: String,
+    /// Whether the backend answers.
+    pub connected: bool,
+    /// Control steps run since start.
+    pub steps: u64,
+    /// Wall-clock ticks that started late by more than one period.
+    pub overruns: u64,
+    /// Wall-clock period of the last control tick.
+    pub last_period_s: f64,
+}
+
+/// The robot's state as `status` publishes it and answers it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StatusReport {
+    /// Wire contract version.
+    pub wire_version: u32,
+    /// The robot's id.
+    pub robot_id: String,
+    /// Publication counter.
+    pub seq: u64,
+    /// Backend time.
+    pub time_s: f64,
+    /// The controller's phase.
+    pub phase: Phase,
+    /// Backend time the phase was entered.
+    pub phase_since_s: f64,
+    /// The current goal, or the last one once it ended.
+    pub goal: Option<GoalStatus>,
+    /// Joint positions.
+    pub joints: Joints,
+    /// Leg and bit forces.
+    pub forces: Forces,
+    /// Depth drilled in this hole.
+    pub drill_depth_m: f64,
+    /// Whether the bit spins.
+    pub drill_spinning: bool,
+    /// Active faults (empty when healthy).
+    pub faults: Vec<FaultReason>,
+    /// The same faults, for people.
+    pub fault_text: Vec<String>,
+    /// Backend link and control loop health.
+    pub link: LinkHealth,
+    /// Battery, fluid and bit wear.
+    pub consumables: Consumables,
+}
+
+impl StatusReport {
+    /// Joints and forces of a sensor frame.
+    pub fn measurements(frame: &SensorFrame) -> (Joints, Forces) {
+        (
+            Joints {
+                leg_length_m: frame.leg_length_m,
+                side_angle_rad: frame.side_angle_rad,
+                drill_align_rad: frame.drill.align_angle_rad,
+                drill_extension_m: frame.drill.extension_m,
+            },
+            Forces {
+                leg_force_n: frame.leg_force_n,
+                bit_force_n: frame.drill.bit_force_n,
+            },
+        )
+    }
+}
+
+/// An event of the agent itself (not of the controller).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum AgentEvent {
+    /// The agent came up: the first event.
+    Started {
+        /// The robot's id.
+        robot_id: String,
+    },
+    /// The agent is shutting down: the last event.
+    Stopping {
+        /// Why (signal, request).
+        reason: String,
+    },
+}
+
+/// What an event on `events` reports: a controller event or an agent event; both carry their
+/// `kind` tag, so a reader only looks at `event.kind`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum EventBody {
+    /// From the controller (phase changes, contacts, goals, faults).
+    Controller(EventKind),
+    /// From the agent (start, stop).
+    Agent(AgentEvent),
+}
+
+/// One event on `events`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EventMessage {
+    /// Event counter of this agent, from 0 without gaps, so a subscriber sees what it missed.
+    pub seq: u64,
+    /// Backend time.
+    pub time_s: f64,
+    /// The phase after the event.
+    pub phase: Phase,
+    /// Leg forces when the event happened, indexed central, left, right.
+    pub leg_force_n: [f64; 3],
+    /// What happened.
+    pub event: EventBody,
+    /// The same, for people.
+    pub text: String,
+}
+
+impl EventMessage {
+    /// The goal this event ends, with its outcome, if it ends one.
+    pub fn finished_goal(&self) -> Option<(GoalId, GoalOutcome)> {
+        match self.event {
+            EventBody::Controller(EventKind::GoalFinished { goal_id, outcome }) => {
+                Some((goal_id, outcome))
+            }
+            _ => None,
+        }
+    }
+}
+
+/// One telemetry sample: a sensor frame with the robot's id and the phase.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TelemetrySample {
+    /// Control step counter.
+    pub step: u64,
+    /// The controller's phase.
+    pub phase: Phase,
+    /// The sensor frame.
+    pub frame: SensorFrame,
+}
+
+/// The answer of `config`: who the agent is and which limits are active.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ConfigReport {
+    /// Wire contract version.
+    pub wire_version: u32,
+    /// The robot's id.
+    pub robot_id: String,
+    /// The namespace.
+    pub namespace: String,
+    /// Backend kind.
+    pub backend: String,
+    /// Control rate in backend time.
+    pub loop_hz: f64,
+    /// How many times faster than real time the simulator runs.
+    pub time_scale: f64,
+    /// Status publication rate, wall clock.
+    pub status_hz: f64,
+    /// Telemetry publishes one control step in this many.
+    pub telemetry_decimation: u32,
+    /// The robot description and limits.
+    pub spec: RobotSpec,
+    /// The controller's thresholds by name (`contact_threshold_n`, ...).
+    pub controller: Vec<(String, f64)>,
+}
+
+/// The request of `workspace`: anchors to analyse, or none for the current ones.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct WorkspaceRequest {
+    /// Anchor points of the central, left and right legs in the world frame.
+    pub anchors_m: Option<[[f64; 2]; 3]>,
+    /// Grid step of the sampled body positions.
+    pub step_m: Option<f64>,
+}
+
+/// The answer of `workspace`: body positions reachable for the anchors, sampled on a grid.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct WorkspaceReport {
+    /// The anchors analysed.
+    pub anchors_m: [[f64; 2]; 3],
+    /// Grid step.
+    pub step_m: f64,
+    /// Reachable body points `[x, y]`.
+    pub reachable_m: Vec<[f64; 2]>,
+    /// Area covered by the reachable points.
+    pub area_m2: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::codec::{decode_as, encode, Format};
+
+    #[test]
+    fn verbs_parse_and_unknown_ones_name_the_allowed() {
+        for v in Verb::ALL {
+            assert_eq!(parse_verb(v.name()), Ok(v));
+        }
+        let err = parse_verb("dance").unwrap_err();
+        assert!(err.contains("dance") && err.contains("brace"), "{err}");
+    }
+
+    #[test]
+    fn controller_and_agent_events_share_one_stream() {
+        for event in [
+            EventBody::Controller(EventKind::PhaseChanged {
+                from: Phase::Open,
+                to: Phase::InitialBracing,
+            }),
+            EventBody::Agent(AgentEvent::Started {
+                robot_id: "s1".into(),
+            }),
+        ] {
+            let m = EventMessage {
+                seq: 1,
+                time_s: 2.0,
+                phase: Phase::InitialBracing,
+                leg_force_n: [0.0; 3],
+                event,
+                text: String::new(),
+            };
+            for f in [Format::MsgPack, Format::Json] {
+                let back: EventMessage = decode_as(&encode(&m, f).unwrap(), f).unwrap();
+                assert_eq!(back, m);
+            }
+        }
+    }
+
+    #[test]
+    fn controller_rejections_keep_their_class_and_phase() {
+        let r: Rejected = Rejection {
+            code: RejectionCode::WrongPhase,
+            phase: Phase::Stowed,
+            reason: "drill needs braced".into(),
+        }
+        .into();
+        assert_eq!(r.code, RejectCode::WrongPhase);
+        assert!(r.reason.contains("stowed"), "{}", r.reason);
+    }
+}
