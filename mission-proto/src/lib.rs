@@ -7,6 +7,9 @@
 //! - [`workspace`]: the set of body positions reachable for three anchor points (paper Fig. 2).
 //! - [`sweep`]: workspace area against tunnel size for a fixed deployment layout.
 //! - [`frame`]: the backend interface types: [`SensorFrame`] in, [`Setpoints`] out.
+//! - [`keys`]: Zenoh key expressions of a robot, id and namespace validation.
+//! - [`wire`]: wire contract v1 messages (commands, replies, status, events).
+//! - [`codec`]: MessagePack/JSON encoding and its negotiation.
 //! - [`mission`]: phases, commands, events, fault reasons and rejections (controller and wire).
 //!
 //! # Frame and angle convention (the contract for every crate)
@@ -25,12 +28,15 @@
 //! - Arrays over legs are indexed by [`Leg`] (`central, left, right`); arrays over side joints by
 //!   [`Side`] (`left, right`).
 
+pub mod codec;
 pub mod frame;
+pub mod keys;
 pub mod kinematics;
 pub mod leg;
 pub mod mission;
 pub mod spec;
 pub mod sweep;
+pub mod wire;
 pub mod workspace;
 
 pub use frame::{Consumables, DrillReading, SensorFrame, Setpoints};
