@@ -123,11 +123,25 @@ pub enum LimitViolation {
 impl std::fmt::Display for LimitViolation {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            LimitViolation::TooShort { leg, length_m, min_m } => {
-                write!(f, "{leg} leg needs {length_m:.4} m, below its minimum {min_m} m")
+            LimitViolation::TooShort {
+                leg,
+                length_m,
+                min_m,
+            } => {
+                write!(
+                    f,
+                    "{leg} leg needs {length_m:.4} m, below its minimum {min_m} m"
+                )
             }
-            LimitViolation::TooLong { leg, length_m, max_m } => {
-                write!(f, "{leg} leg needs {length_m:.4} m, above its maximum {max_m} m")
+            LimitViolation::TooLong {
+                leg,
+                length_m,
+                max_m,
+            } => {
+                write!(
+                    f,
+                    "{leg} leg needs {length_m:.4} m, above its maximum {max_m} m"
+                )
             }
             LimitViolation::AngleOutOfRange {
                 side,
@@ -254,29 +268,49 @@ mod tests {
         let pose = BodyPose::default();
         let f = forward(&s, &pose, [-FRAC_PI_2, 0.0], [1.0, 1.0, 1.0]);
         assert!((f.tips[0] - Vec2::new(0.0, -1.0)).norm() < 1e-12);
-        assert!((f.tips[1] - Vec2::new(0.0, -1.0)).norm() < 1e-12, "left stowed");
-        assert!((f.tips[2] - Vec2::new(1.0, 0.0)).norm() < 1e-12, "right horizontal");
+        assert!(
+            (f.tips[1] - Vec2::new(0.0, -1.0)).norm() < 1e-12,
+            "left stowed"
+        );
+        assert!(
+            (f.tips[2] - Vec2::new(1.0, 0.0)).norm() < 1e-12,
+            "right horizontal"
+        );
         let f = forward(&s, &pose, [FRAC_PI_2, 0.0], [1.0, 1.0, 1.0]);
         assert!((f.tips[1] - Vec2::new(0.0, 1.0)).norm() < 1e-12, "left up");
         let f = forward(&s, &pose, [0.0, 0.0], [1.0, 1.0, 1.0]);
-        assert!((f.tips[1] - Vec2::new(-1.0, 0.0)).norm() < 1e-12, "left on the left");
+        assert!(
+            (f.tips[1] - Vec2::new(-1.0, 0.0)).norm() < 1e-12,
+            "left on the left"
+        );
     }
 
     #[test]
     fn inverse_names_the_failing_limits() {
         let s = RobotSpec::default();
-        let anchors = [Vec2::new(0.0, 0.0), Vec2::new(-2.0, 0.8), Vec2::new(0.3, 0.8)];
+        let anchors = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(-2.0, 0.8),
+            Vec2::new(0.3, 0.8),
+        ];
         let inv = inverse(&s, Vec2::new(0.0, 0.8), anchors);
         assert!(inv
             .violations
             .iter()
             .any(|v| matches!(v, LimitViolation::TooLong { leg: Leg::Left, .. })));
-        assert!(inv
-            .violations
-            .iter()
-            .any(|v| matches!(v, LimitViolation::TooShort { leg: Leg::Right, .. })));
+        assert!(inv.violations.iter().any(|v| matches!(
+            v,
+            LimitViolation::TooShort {
+                leg: Leg::Right,
+                ..
+            }
+        )));
         // The right anchor on the left of the up axis breaks the right joint's range.
-        let anchors = [Vec2::new(0.0, 0.0), Vec2::new(-0.8, 0.8), Vec2::new(-0.1, 1.7)];
+        let anchors = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(-0.8, 0.8),
+            Vec2::new(-0.1, 1.7),
+        ];
         let inv = inverse(&s, Vec2::new(0.0, 0.8), anchors);
         assert!(inv.violations.iter().any(|v| matches!(
             v,

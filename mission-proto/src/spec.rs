@@ -237,7 +237,12 @@ impl RobotSpec {
         check_above("legs.max_speed_mps", l.max_speed_mps, 0.0, 2.0)?;
         check_above("legs.stiffness_n_per_m", l.stiffness_n_per_m, 0.0, 1.0e9)?;
         let j = &self.side_joints;
-        check("side_joints.min_angle_rad", j.min_angle_rad, -std::f64::consts::PI, 0.0)?;
+        check(
+            "side_joints.min_angle_rad",
+            j.min_angle_rad,
+            -std::f64::consts::PI,
+            0.0,
+        )?;
         check(
             "side_joints.max_angle_rad",
             j.max_angle_rad,
@@ -286,7 +291,10 @@ impl RobotSpec {
 
     /// The allowed angle range of a side joint (both sides share the spec's limits).
     pub fn side_angle_range(&self, _side: Side) -> (f64, f64) {
-        (self.side_joints.min_angle_rad, self.side_joints.max_angle_rad)
+        (
+            self.side_joints.min_angle_rad,
+            self.side_joints.max_angle_rad,
+        )
     }
 
     /// The allowed leg length range.
@@ -333,6 +341,9 @@ mod tests {
         let err = RobotSpec::from_toml_str("[legs]\nmax_length_m = \"long\"\n").unwrap_err();
         assert!(matches!(err, SpecError::Parse(_)));
         let err = RobotSpec::from_toml_str("[side_joints]\nmax_angle_rad = nan\n").unwrap_err();
-        assert!(err.to_string().contains("side_joints.max_angle_rad"), "{err}");
+        assert!(
+            err.to_string().contains("side_joints.max_angle_rad"),
+            "{err}"
+        );
     }
 }
