@@ -86,7 +86,10 @@ mod tests {
         assert_eq!(row(2.25), WorkspaceKind::Point, "legs fully extended");
         assert_eq!(row(2.6), WorkspaceKind::Empty, "beyond the legs' reach");
         let rows = sweep(&spec, &SweepLayout::default()).unwrap();
-        let areas: Vec<_> = rows.iter().filter(|r| r.kind == WorkspaceKind::Area).collect();
+        let areas: Vec<_> = rows
+            .iter()
+            .filter(|r| r.kind == WorkspaceKind::Area)
+            .collect();
         assert!(areas.len() >= 5, "{rows:?}");
     }
 }

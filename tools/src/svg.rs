@@ -52,7 +52,12 @@ pub fn draw_workspace(path: &Path, spec: &RobotSpec, ws: &Workspace, caption: &s
     // Equal scale on both axes, so rings stay round.
     let span = (x1 - x0).max(y1 - y0);
     let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
-    let (x0, x1, y0, y1) = (cx - span / 2.0, cx + span / 2.0, cy - span / 2.0, cy + span / 2.0);
+    let (x0, x1, y0, y1) = (
+        cx - span / 2.0,
+        cx + span / 2.0,
+        cy - span / 2.0,
+        cy + span / 2.0,
+    );
 
     ensure_parent(path)?;
     let root = SVGBackend::new(path, (640, 700)).into_drawing_area();
@@ -93,7 +98,11 @@ pub fn draw_workspace(path: &Path, spec: &RobotSpec, ws: &Workspace, caption: &s
             )))?;
         }
     }
-    let edge = if ws.kind == WorkspaceKind::Curve { 5 } else { 2 };
+    let edge = if ws.kind == WorkspaceKind::Curve {
+        5
+    } else {
+        2
+    };
     match ws.kind {
         WorkspaceKind::Area | WorkspaceKind::Curve => {
             for outline in &ws.outlines {
@@ -103,7 +112,10 @@ pub fn draw_workspace(path: &Path, spec: &RobotSpec, ws: &Workspace, caption: &s
                 if let Some(first) = closed.first().copied() {
                     closed.push(first);
                 }
-                chart.draw_series(std::iter::once(PathElement::new(closed, BLACK.stroke_width(edge))))?;
+                chart.draw_series(std::iter::once(PathElement::new(
+                    closed,
+                    BLACK.stroke_width(edge),
+                )))?;
             }
         }
         WorkspaceKind::Point => {
@@ -121,7 +133,8 @@ pub fn draw_workspace(path: &Path, spec: &RobotSpec, ws: &Workspace, caption: &s
             leg_colour(leg).stroke_width(2),
         )))?;
     }
-    root.present().with_context(|| format!("writing {}", path.display()))?;
+    root.present()
+        .with_context(|| format!("writing {}", path.display()))?;
     Ok(())
 }
 
@@ -171,6 +184,7 @@ pub fn draw_sweep(path: &Path, rows: &[SweepRow]) -> Result<()> {
         .border_style(BLACK)
         .background_style(WHITE.mix(0.8))
         .draw()?;
-    root.present().with_context(|| format!("writing {}", path.display()))?;
+    root.present()
+        .with_context(|| format!("writing {}", path.display()))?;
     Ok(())
 }

@@ -50,7 +50,9 @@ pub struct Args {
 pub fn parse_point(s: &str) -> Result<Vec2, String> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     let [x, y] = parts.as_slice() else {
-        return Err(format!("expected a point \"X,Y\" in metres (e.g. -0.76,1.31), got {s:?}"));
+        return Err(format!(
+            "expected a point \"X,Y\" in metres (e.g. -0.76,1.31), got {s:?}"
+        ));
     };
     let num = |t: &str, axis: &str| -> Result<f64, String> {
         let v: f64 = t
@@ -59,7 +61,9 @@ pub fn parse_point(s: &str) -> Result<Vec2, String> {
         if v.is_finite() {
             Ok(v)
         } else {
-            Err(format!("{axis} = {t} must be a finite number (point {s:?})"))
+            Err(format!(
+                "{axis} = {t} must be a finite number (point {s:?})"
+            ))
         }
     };
     Ok(Vec2::new(num(x, "x")?, num(y, "y")?))
@@ -90,7 +94,9 @@ pub fn summary(ws: &Workspace) -> String {
         }
         WorkspaceKind::Point => s += " (only one body position satisfies every limit)",
         WorkspaceKind::Curve => s += " (the body can only slide along a line or arc)",
-        WorkspaceKind::Empty => s += " (no body position satisfies every limit: the robot cannot brace here)",
+        WorkspaceKind::Empty => {
+            s += " (no body position satisfies every limit: the robot cannot brace here)"
+        }
     }
     if let Some([x, y]) = ws.centroid {
         s += &format!("\nbody position (centroid): ({x:.3}, {y:.3}) m");
@@ -103,7 +109,10 @@ pub fn summary(ws: &Workspace) -> String {
 pub fn run(args: Args) -> Result<ExitCode> {
     let spec = load_spec(&args.spec)?;
     if !(args.tol_mm > 0.0 && args.tol_mm <= 100.0) {
-        bail!("--tol-mm {} is out of range; allowed (0, 100] mm", args.tol_mm);
+        bail!(
+            "--tol-mm {} is out of range; allowed (0, 100] mm",
+            args.tol_mm
+        );
     }
     let tol = args.tol_mm * 1e-3;
 
@@ -136,7 +145,12 @@ pub fn run(args: Args) -> Result<ExitCode> {
             );
             println!("{:>12}  {:<6}  {:>10}", "diameter_m", "kind", "area_m2");
             for r in &rows {
-                println!("{:>12.3}  {:<6}  {:>10.4}", r.diameter_m, r.kind.name(), r.area_m2);
+                println!(
+                    "{:>12.3}  {:<6}  {:>10.4}",
+                    r.diameter_m,
+                    r.kind.name(),
+                    r.area_m2
+                );
             }
         }
         if let Some(path) = &args.svg {

@@ -16,7 +16,14 @@ fn text(o: &Output) -> (String, String) {
     )
 }
 
-const ANCHORS: [&str; 6] = ["--central", "0,0", "--left", "-0.758,1.3125", "--right", "0.758,1.3125"];
+const ANCHORS: [&str; 6] = [
+    "--central",
+    "0,0",
+    "--left",
+    "-0.758,1.3125",
+    "--right",
+    "0.758,1.3125",
+];
 
 #[test]
 fn summary_and_json_describe_the_same_area() {
@@ -43,10 +50,24 @@ fn svg_and_paper_figure_files_are_written() {
     assert!(body.starts_with("<svg") && body.contains("x (m)"));
     let o = stingerctl(&["workspace", "--paper-figure", dir.to_str().unwrap()]);
     assert!(o.status.success(), "{:?}", text(&o));
-    for (panel, kind) in [('a', "point"), ('b', "point"), ('c', "area"), ('d', "area"), ('e', "area"), ('f', "curve")] {
+    for (panel, kind) in [
+        ('a', "point"),
+        ('b', "point"),
+        ('c', "area"),
+        ('d', "area"),
+        ('e', "area"),
+        ('f', "curve"),
+    ] {
         let body = std::fs::read_to_string(dir.join(format!("fig2{panel}.svg"))).unwrap();
-        assert!(body.contains(&format!("({panel})")), "panel {panel} has its caption");
-        assert!(text(&o).0.contains(&format!("fig2{panel}.svg  {kind}")), "{}", text(&o).0);
+        assert!(
+            body.contains(&format!("({panel})")),
+            "panel {panel} has its caption"
+        );
+        assert!(
+            text(&o).0.contains(&format!("fig2{panel}.svg  {kind}")),
+            "{}",
+            text(&o).0
+        );
     }
     std::fs::remove_dir_all(&dir).ok();
 }
@@ -66,12 +87,51 @@ fn sweep_goes_from_empty_through_area_to_a_point() {
 #[test]
 fn bad_input_gets_a_clear_error_and_non_zero_exit() {
     let cases: &[(&[&str], &str)] = &[
-        (&["workspace", "--central", "0", "--left", "-1,1", "--right", "1,1"], "X,Y"),
-        (&["workspace", "--central", "0,0", "--left", "NaN,1", "--right", "1,1"], "finite"),
-        (&["workspace", "--central", "0,0", "--left", "0,0", "--right", "1,1"], "coincides with the central anchor"),
-        (&["workspace", "--central", "0,0", "--left", "-1,1"], "give all three anchors"),
+        (
+            &[
+                "workspace",
+                "--central",
+                "0",
+                "--left",
+                "-1,1",
+                "--right",
+                "1,1",
+            ],
+            "X,Y",
+        ),
+        (
+            &[
+                "workspace",
+                "--central",
+                "0,0",
+                "--left",
+                "NaN,1",
+                "--right",
+                "1,1",
+            ],
+            "finite",
+        ),
+        (
+            &[
+                "workspace",
+                "--central",
+                "0,0",
+                "--left",
+                "0,0",
+                "--right",
+                "1,1",
+            ],
+            "coincides with the central anchor",
+        ),
+        (
+            &["workspace", "--central", "0,0", "--left", "-1,1"],
+            "give all three anchors",
+        ),
         (&["workspace", "--tol-mm", "0", "--sweep"], "--tol-mm"),
-        (&["workspace", "--spec", "/nonexistent/spec.toml", "--sweep"], "reading robot spec"),
+        (
+            &["workspace", "--spec", "/nonexistent/spec.toml", "--sweep"],
+            "reading robot spec",
+        ),
     ];
     for (args, needle) in cases {
         let o = stingerctl(args);
@@ -89,13 +149,24 @@ fn an_invalid_spec_file_names_the_field() {
     let o = stingerctl(&["workspace", "--sweep", "--spec", path.to_str().unwrap()]);
     let (_, err) = text(&o);
     assert!(!o.status.success());
-    assert!(err.contains("legs.min_length_m") && err.contains("-1"), "{err}");
+    assert!(
+        err.contains("legs.min_length_m") && err.contains("-1"),
+        "{err}"
+    );
     std::fs::remove_file(&path).ok();
 }
 
 #[test]
 fn two_side_anchors_may_coincide() {
-    let o = stingerctl(&["workspace", "--central", "0,0", "--left", "0,1.75", "--right", "0,1.75"]);
+    let o = stingerctl(&[
+        "workspace",
+        "--central",
+        "0,0",
+        "--left",
+        "0,1.75",
+        "--right",
+        "0,1.75",
+    ]);
     let (out, err) = text(&o);
     assert!(o.status.success(), "{err}");
     assert!(out.contains("workspace: curve"), "{out}");
