@@ -268,6 +268,10 @@ pub enum SensorProblem {
     OutOfRange,
     /// Exactly the same value for longer than the freeze time while the actuator moves.
     Frozen,
+    /// Exactly zero frame after frame where noise is expected: the sensor's line is dead.
+    Dead,
+    /// Jumped while its joint was not driven (a self-locking joint cannot move by itself).
+    Jump,
 }
 
 impl std::fmt::Display for SensorProblem {
@@ -276,6 +280,8 @@ impl std::fmt::Display for SensorProblem {
             SensorProblem::NotFinite => "not a finite number",
             SensorProblem::OutOfRange => "out of range",
             SensorProblem::Frozen => "frozen",
+            SensorProblem::Dead => "dead (reads exactly zero)",
+            SensorProblem::Jump => "jumped while its joint was held",
         })
     }
 }
@@ -356,6 +362,22 @@ pub enum FaultReason {
         /// The phase the controller was in.
         phase: Phase,
     },
+    /// A leg's actuator does not move although it is driven (its length does not change).
+    ActuatorStalled {
+        /// The leg.
+        leg: Leg,
+        /// The phase the controller was in.
+        phase: Phase,
+    },
+    /// The supply voltage fell below the configured minimum.
+    SupplyLow {
+        /// The voltage read.
+        voltage_v: f64,
+        /// The configured minimum.
+        min_v: f64,
+        /// The phase the controller was in.
+        phase: Phase,
+    },
     /// A leg force passed the safety limit outside drilling (where it only halts the drill).
     Overload {
         /// The leg.
@@ -380,6 +402,8 @@ impl FaultReason {
             FaultReason::Timeout { .. } => "timeout",
             FaultReason::LinkLost { .. } => "link_lost",
             FaultReason::Overload { .. } => "overload",
+            FaultReason::ActuatorStalled { .. } => "actuator_stalled",
+            FaultReason::SupplyLow { .. } => "supply_low",
         }
     }
 }
@@ -435,6 +459,18 @@ impl std::fmt::Display for FaultReason {
                 write!(f, "phase {phase} ran past its time-out of {limit_s:.1} s")
             }
             FaultReason::LinkLost { phase } => write!(f, "backend link lost during {phase}"),
+            FaultReason::ActuatorStalled { leg, phase } => write!(
+                f,
+                "{leg} leg actuator stalled (driven but not moving) during {phase}"
+            ),
+            FaultReason::SupplyLow {
+                voltage_v,
+                min_v,
+                phase,
+            } => write!(
+                f,
+                "supply voltage {voltage_v:.1} V below the minimum {min_v:.1} V during {phase}"
+            ),
             FaultReason::Overload {
                 leg,
                 phase,

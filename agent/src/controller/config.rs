@@ -1,0 +1,396 @@
+//! [`ControllerConfig`]: thresholds, speeds and time-outs of the bracing and drilling policy, with
+//! validation against the robot's limits. `Default` is the paper scenario's configuration.
+
+use serde::{Deserialize, Serialize};
+use stinger_proto::RobotSpec;
+
+/// Why a configuration (or a command argument) was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    /// A field is outside its allowed range.
+    #[error("{field} = {value} is out of range: allowed {allowed}")]
+    OutOfRange {
+        /// Dotted name of the field.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// The allowed range, in words.
+        allowed: String,
+    },
+    /// The TOML text could not be read.
+    #[error("controller configuration: {0}")]
+    Parse(String),
+}
+
+/// Per-phase time-outs: a phase running longer goes to `Fault` (`Timeout`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Timeouts {
+    /// Opening the side legs.
+    pub opening_s: f64,
+    /// Initial bracing (all legs to contact).
+    pub initial_bracing_s: f64,
+    /// Hard bracing.
+    pub hard_bracing_s: f64,
+    /// Aligning the drill.
+    pub drill_aligning_s: f64,
+    /// Extending the drill to the rock.
+    pub drill_approaching_s: f64,
+    /// Drilling itself.
+    pub drilling_s: f64,
+    /// Retracting the drill.
+    pub drill_retracting_s: f64,
+    /// Releasing (retract legs, fold side legs).
+    pub releasing_s: f64,
+    /// Aborting (retract the drill, stop).
+    pub aborting_s: f64,
+}
+
+impl Default for Timeouts {
+    fn default() -> Self {
+        Self {
+            opening_s: 15.0,
+            initial_bracing_s: 90.0,
+            hard_bracing_s: 60.0,
+            drill_aligning_s: 15.0,
+            drill_approaching_s: 60.0,
+            drilling_s: 600.0,
+            drill_retracting_s: 60.0,
+            releasing_s: 90.0,
+            aborting_s: 60.0,
+        }
+    }
+}
+
+/// The bracing and drilling policy's parameters. SI units.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ControllerConfig {
+    /// Default side joint targets for opening, indexed by `Side`.
+    pub open_angle_rad: [f64; 2],
+    /// Side joint angle the legs fold to on release (kept off the limit switch).
+    pub stow_angle_rad: f64,
+    /// Targets must stay this far inside the joint limits, so no joint is driven into a switch.
+    pub limit_margin_rad: f64,
+    /// A joint counts as at its target within this error.
+    pub angle_tolerance_rad: f64,
+    /// Filtered leg force that counts as contact (initial bracing stops each leg here).
+    pub contact_threshold_n: f64,
+    /// Filtered leg force each leg must hold in hard bracing.
+    pub hard_threshold_n: f64,
+    /// Leg force at which drilling halts (and, outside drilling, a fault).
+    pub safety_limit_n: f64,
+    /// Time a leg's force must stay above the hard threshold before it is hard-braced.
+    pub hard_sustain_s: f64,
+    /// Leg extension speed in initial bracing.
+    pub contact_speed_mps: f64,
+    /// Leg extension speed in hard bracing.
+    pub hard_speed_mps: f64,
+    /// Speed a side leg re-extends at while drilling when its force sags below the hard threshold.
+    pub rebrace_speed_mps: f64,
+    /// Leg retraction speed on release.
+    pub release_speed_mps: f64,
+    /// Time constant of the first-order filter on every force.
+    pub force_filter_tau_s: f64,
+    /// Below this filtered force a braced leg has lost contact.
+    pub contact_lost_n: f64,
+    /// A braced leg whose filtered force falls faster than this is slipping.
+    pub slip_force_rate_n_per_s: f64,
+    /// A stopped, braced leg whose length changes by more than this is slipping (creep).
+    pub slip_creep_m: f64,
+    /// Bit force that counts as the bit touching rock.
+    pub bit_contact_n: f64,
+    /// Drill extension speed while approaching the rock.
+    pub drill_approach_speed_mps: f64,
+    /// Drill retraction speed.
+    pub drill_retract_speed_mps: f64,
+    /// Gain from bit force error to drill feed speed while drilling.
+    pub drill_feed_gain_mps_per_n: f64,
+    /// Drill extension that counts as home (retracted).
+    pub drill_home_m: f64,
+    /// A sensor value repeated bit-identically this long while its actuator moves is frozen.
+    pub sensor_freeze_s: f64,
+    /// The force sensors are noisy (true for the simulator and real load cells), so a reading
+    /// repeated bit-identically for `force_freeze_frames` frames is a dead or frozen sensor.
+    pub force_noise_expected: bool,
+    /// Repeats of a force reading that mean frozen, when noise is expected.
+    pub force_freeze_frames: u32,
+    /// An undriven side joint whose encoder moves this far jumped (the worm gear holds it).
+    pub encoder_jump_rad: f64,
+    /// Below this supply voltage the robot faults; 0 disables the check.
+    pub min_supply_voltage_v: f64,
+    /// Frames older than this (backend time not advancing) mean the link is lost.
+    pub link_timeout_s: f64,
+    /// Per-phase time-outs.
+    pub timeouts: Timeouts,
+}
+
+impl Default for ControllerConfig {
+    fn default() -> Self {
+        let open = 75f64.to_radians();
+        Self {
+            open_angle_rad: [open, open],
+            stow_angle_rad: -85f64.to_radians(),
+            limit_margin_rad: 0.05,
+            angle_tolerance_rad: 0.02,
+            contact_threshold_n: 10.0,
+            hard_threshold_n: 140.0,
+            safety_limit_n: 1000.0,
+            hard_sustain_s: 0.5,
+            contact_speed_mps: 0.01,
+            hard_speed_mps: 0.002,
+            rebrace_speed_mps: 0.0005,
+            release_speed_mps: 0.03,
+            force_filter_tau_s: 0.003,
+            contact_lost_n: 4.0,
+            slip_force_rate_n_per_s: 3000.0,
+            slip_creep_m: 0.01,
+            bit_contact_n: 10.0,
+            drill_approach_speed_mps: 0.01,
+            drill_retract_speed_mps: 0.02,
+            drill_feed_gain_mps_per_n: 2.0e-5,
+            drill_home_m: 0.002,
+            sensor_freeze_s: 0.5,
+            force_noise_expected: true,
+            force_freeze_frames: 20,
+            encoder_jump_rad: 0.1,
+            min_supply_voltage_v: 18.0,
+            link_timeout_s: 0.1,
+            timeouts: Timeouts::default(),
+        }
+    }
+}
+
+fn check(field: &'static str, value: f64, lo: f64, hi: f64) -> Result<(), ConfigError> {
+    // NaN fails both comparisons, so it is refused too.
+    if value >= lo && value <= hi {
+        Ok(())
+    } else {
+        Err(ConfigError::OutOfRange {
+            field,
+            value,
+            allowed: format!("{lo} ..= {hi}"),
+        })
+    }
+}
+
+fn positive(field: &'static str, value: f64) -> Result<(), ConfigError> {
+    if value > 0.0 && value.is_finite() {
+        Ok(())
+    } else {
+        Err(ConfigError::OutOfRange {
+            field,
+            value,
+            allowed: "a finite number > 0".into(),
+        })
+    }
+}
+
+impl ControllerConfig {
+    /// Read a configuration from TOML (missing fields take the defaults), then validate it.
+    pub fn from_toml_str(text: &str, spec: &RobotSpec) -> Result<Self, ConfigError> {
+        let config: Self = toml::from_str(text).map_err(|e| ConfigError::Parse(e.to_string()))?;
+        config.validate(spec)?;
+        Ok(config)
+    }
+
+    /// The allowed range of a side joint target: the joint limits less the margin.
+    pub fn side_target_range_rad(&self, spec: &RobotSpec) -> (f64, f64) {
+        (
+            spec.side_joints.min_angle_rad + self.limit_margin_rad,
+            spec.side_joints.max_angle_rad - self.limit_margin_rad,
+        )
+    }
+
+    /// Check a side joint target (from the configuration or a command).
+    pub fn check_side_target(
+        &self,
+        field: &'static str,
+        value: f64,
+        spec: &RobotSpec,
+    ) -> Result<(), ConfigError> {
+        let (lo, hi) = self.side_target_range_rad(spec);
+        check(field, value, lo, hi)
+    }
+
+    /// Check every field against the others and against the robot's limits.
+    pub fn validate(&self, spec: &RobotSpec) -> Result<(), ConfigError> {
+        check(
+            "limit_margin_rad",
+            self.limit_margin_rad,
+            0.0,
+            (spec.side_joints.max_angle_rad - spec.side_joints.min_angle_rad) / 4.0,
+        )?;
+        self.check_side_target("open_angle_rad[0]", self.open_angle_rad[0], spec)?;
+        self.check_side_target("open_angle_rad[1]", self.open_angle_rad[1], spec)?;
+        self.check_side_target("stow_angle_rad", self.stow_angle_rad, spec)?;
+        positive("angle_tolerance_rad", self.angle_tolerance_rad)?;
+        positive("contact_threshold_n", self.contact_threshold_n)?;
+        if !(self.hard_threshold_n > self.contact_threshold_n && self.hard_threshold_n.is_finite())
+        {
+            return Err(ConfigError::OutOfRange {
+                field: "hard_threshold_n",
+                value: self.hard_threshold_n,
+                allowed: format!("> contact_threshold_n ({})", self.contact_threshold_n),
+            });
+        }
+        if !(self.safety_limit_n > self.hard_threshold_n
+            && self.safety_limit_n <= spec.legs.max_force_n)
+        {
+            return Err(ConfigError::OutOfRange {
+                field: "safety_limit_n",
+                value: self.safety_limit_n,
+                allowed: format!(
+                    "> hard_threshold_n ({}) and <= the actuator rating legs.max_force_n ({})",
+                    self.hard_threshold_n, spec.legs.max_force_n
+                ),
+            });
+        }
+        check(
+            "contact_lost_n",
+            self.contact_lost_n,
+            0.0,
+            self.contact_threshold_n,
+        )?;
+        positive("hard_sustain_s", self.hard_sustain_s)?;
+        let vmax = spec.legs.max_speed_mps;
+        for (field, v) in [
+            ("contact_speed_mps", self.contact_speed_mps),
+            ("hard_speed_mps", self.hard_speed_mps),
+            ("rebrace_speed_mps", self.rebrace_speed_mps),
+            ("release_speed_mps", self.release_speed_mps),
+        ] {
+            positive(field, v)?;
+            check(field, v, 0.0, vmax)?;
+        }
+        let dmax = spec.drill.max_speed_mps;
+        for (field, v) in [
+            ("drill_approach_speed_mps", self.drill_approach_speed_mps),
+            ("drill_retract_speed_mps", self.drill_retract_speed_mps),
+        ] {
+            positive(field, v)?;
+            check(field, v, 0.0, dmax)?;
+        }
+        positive("drill_feed_gain_mps_per_n", self.drill_feed_gain_mps_per_n)?;
+        check(
+            "bit_contact_n",
+            self.bit_contact_n,
+            0.0,
+            spec.drill.max_thrust_n,
+        )?;
+        positive("bit_contact_n", self.bit_contact_n)?;
+        check("drill_home_m", self.drill_home_m, 0.0, spec.drill.stroke_m)?;
+        positive("force_filter_tau_s", self.force_filter_tau_s)?;
+        positive("slip_force_rate_n_per_s", self.slip_force_rate_n_per_s)?;
+        positive("slip_creep_m", self.slip_creep_m)?;
+        positive("sensor_freeze_s", self.sensor_freeze_s)?;
+        positive("link_timeout_s", self.link_timeout_s)?;
+        positive("encoder_jump_rad", self.encoder_jump_rad)?;
+        check(
+            "min_supply_voltage_v",
+            self.min_supply_voltage_v,
+            0.0,
+            1000.0,
+        )?;
+        if self.force_freeze_frames < 3 {
+            return Err(ConfigError::OutOfRange {
+                field: "force_freeze_frames",
+                value: self.force_freeze_frames as f64,
+                allowed: ">= 3".into(),
+            });
+        }
+        let t = &self.timeouts;
+        for (field, v) in [
+            ("timeouts.opening_s", t.opening_s),
+            ("timeouts.initial_bracing_s", t.initial_bracing_s),
+            ("timeouts.hard_bracing_s", t.hard_bracing_s),
+            ("timeouts.drill_aligning_s", t.drill_aligning_s),
+            ("timeouts.drill_approaching_s", t.drill_approaching_s),
+            ("timeouts.drilling_s", t.drilling_s),
+            ("timeouts.drill_retracting_s", t.drill_retracting_s),
+            ("timeouts.releasing_s", t.releasing_s),
+            ("timeouts.aborting_s", t.aborting_s),
+        ] {
+            positive(field, v)?;
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_defaults_are_valid() {
+        ControllerConfig::default()
+            .validate(&RobotSpec::default())
+            .unwrap();
+    }
+
+    #[test]
+    fn threshold_order_is_enforced_with_field_and_range() {
+        let spec = RobotSpec::default();
+        let mut c = ControllerConfig {
+            hard_threshold_n: 5.0,
+            ..Default::default()
+        };
+        let e = c.validate(&spec).unwrap_err().to_string();
+        assert!(e.contains("hard_threshold_n") && e.contains("10"), "{e}");
+        c.hard_threshold_n = 140.0;
+        c.safety_limit_n = 1200.0;
+        let e = c.validate(&spec).unwrap_err().to_string();
+        assert!(e.contains("safety_limit_n") && e.contains("1000"), "{e}");
+        c.safety_limit_n = 100.0;
+        assert!(c.validate(&spec).is_err());
+    }
+
+    #[test]
+    fn speeds_durations_and_angles_are_checked() {
+        let spec = RobotSpec::default();
+        let bad = [
+            ControllerConfig {
+                contact_speed_mps: 0.0,
+                ..Default::default()
+            },
+            ControllerConfig {
+                hard_speed_mps: 1.0,
+                ..Default::default()
+            },
+            ControllerConfig {
+                hard_sustain_s: -1.0,
+                ..Default::default()
+            },
+            ControllerConfig {
+                open_angle_rad: [f64::NAN, 0.0],
+                ..Default::default()
+            },
+            ControllerConfig {
+                open_angle_rad: [0.0, std::f64::consts::FRAC_PI_2],
+                ..Default::default()
+            },
+            ControllerConfig {
+                timeouts: Timeouts {
+                    drilling_s: 0.0,
+                    ..Default::default()
+                },
+                ..Default::default()
+            },
+        ];
+        for c in bad {
+            assert!(c.validate(&spec).is_err(), "{c:?}");
+        }
+    }
+
+    #[test]
+    fn toml_reads_partial_configs_and_refuses_unknown_fields() {
+        let spec = RobotSpec::default();
+        let c = ControllerConfig::from_toml_str("hard_threshold_n = 150.0\n", &spec).unwrap();
+        assert_eq!(c.hard_threshold_n, 150.0);
+        assert!(ControllerConfig::from_toml_str("hard_treshold_n = 1.0\n", &spec).is_err());
+        let e = ControllerConfig::from_toml_str("contact_threshold_n = 500.0\n", &spec)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("hard_threshold_n"), "{e}");
+    }
+}

@@ -1,0 +1,344 @@
+//! The bracing and drilling controller: a pure, deterministic state machine (paper section
+//! "Control Strategy"). It takes the time, a sensor frame and commands, and returns setpoints and
+//! events; it never reads a clock, a socket or a file.
+//!
+//! - [`config`]: thresholds, speeds, time-outs, and their validation.
+//! - `commands`: which command is valid in which phase, and what it starts.
+//! - `phases`: what each phase commands and when it ends.
+//! - [`faults`]: broken-sensor detection.
+//! - [`events`]: the numbered event outbox.
+
+pub mod config;
+pub mod events;
+pub mod faults;
+
+mod commands;
+mod phases;
+#[cfg(test)]
+mod tests;
+
+pub use config::{ConfigError, ControllerConfig, Timeouts};
+pub use events::EventLog;
+pub use faults::{MonitorSettings, SensorMonitor, SensorRanges};
+
+use stinger_proto::mission::{
+    Command, DrillArgs, Event, EventKind, FaultReason, GoalId, GoalOutcome, Phase, SafetyHalt, Verb,
+};
+use stinger_proto::{RobotSpec, SensorFrame, Setpoints};
+
+/// What the backend delivered this step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Input<'a> {
+    /// A fresh sensor frame.
+    Frame(&'a SensorFrame),
+    /// The backend reports its link down (or returned no frame).
+    LinkLost,
+}
+
+/// A goal the controller is working on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ActiveGoal {
+    /// Its id.
+    pub id: GoalId,
+    /// The command that started it.
+    pub verb: Verb,
+    /// The drill's arguments, for a drill goal.
+    pub drill: Option<DrillArgs>,
+}
+
+/// What the controller tracks for each leg.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LegState {
+    /// Low-pass filtered force.
+    pub force_n: f64,
+    /// Filtered rate of the filtered force.
+    pub force_rate_n_per_s: f64,
+    /// Touched rock in initial bracing (and stopped).
+    pub contact: bool,
+    /// Held the hard threshold for the sustain time in hard bracing (and stopped).
+    pub hard_braced: bool,
+    /// When the force last rose above the hard threshold in hard bracing.
+    pub above_hard_since_s: Option<f64>,
+    /// Length when the leg last stopped, for creep detection.
+    pub held_length_m: Option<f64>,
+    /// Re-extending while drilling because the force sagged below the hard threshold.
+    pub rebracing: bool,
+}
+
+/// A read-only view of the controller, for status reports.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Status {
+    /// Current phase.
+    pub phase: Phase,
+    /// When the phase started.
+    pub phase_start_s: f64,
+    /// The goal being worked on.
+    pub goal: Option<ActiveGoal>,
+    /// The fault that holds the controller in `Fault`.
+    pub fault: Option<FaultReason>,
+    /// Filtered leg forces, indexed by `Leg`.
+    pub leg_force_n: [f64; 3],
+    /// Filtered bit force.
+    pub bit_force_n: f64,
+    /// Legs in contact, indexed by `Leg`.
+    pub leg_contact: [bool; 3],
+    /// Legs hard-braced, indexed by `Leg`.
+    pub leg_hard_braced: [bool; 3],
+}
+
+/// The bracing and drilling state machine.
+#[derive(Debug, Clone)]
+pub struct Controller {
+    config: ControllerConfig,
+    spec: RobotSpec,
+    phase: Phase,
+    phase_start_s: f64,
+    time_s: f64,
+    goal: Option<ActiveGoal>,
+    next_goal: u64,
+    side_targets_rad: [f64; 2],
+    legs: [LegState; 3],
+    bit_force_n: f64,
+    filters_primed: bool,
+    fault: Option<FaultReason>,
+    halt: Option<SafetyHalt>,
+    monitor: SensorMonitor,
+    events: EventLog,
+    last_frame: Option<SensorFrame>,
+    last_fresh_s: f64,
+    last_setpoints: Setpoints,
+}
+
+impl Controller {
+    /// A controller in `Stowed`, after validating `config` against `spec`.
+    pub fn new(config: ControllerConfig, spec: RobotSpec) -> Result<Self, ConfigError> {
+        config.validate(&spec)?;
+        let monitor = SensorMonitor::new(MonitorSettings {
+            ranges: SensorRanges::from_spec(&spec),
+            freeze_s: config.sensor_freeze_s,
+            force_noise_expected: config.force_noise_expected,
+            force_freeze_frames: config.force_freeze_frames,
+            encoder_jump_rad: config.encoder_jump_rad,
+            min_supply_voltage_v: config.min_supply_voltage_v,
+        });
+        Ok(Self {
+            side_targets_rad: config.open_angle_rad,
+            config,
+            spec,
+            phase: Phase::Stowed,
+            phase_start_s: 0.0,
+            time_s: 0.0,
+            goal: None,
+            next_goal: 1,
+            legs: [LegState::default(); 3],
+            bit_force_n: 0.0,
+            filters_primed: false,
+            fault: None,
+            halt: None,
+            monitor,
+            events: EventLog::default(),
+            last_frame: None,
+            last_fresh_s: 0.0,
+            last_setpoints: Setpoints::STOP,
+        })
+    }
+
+    /// The configuration in force.
+    pub fn config(&self) -> &ControllerConfig {
+        &self.config
+    }
+
+    /// The robot description in force.
+    pub fn spec(&self) -> &RobotSpec {
+        &self.spec
+    }
+
+    /// Current phase.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// The fault holding the controller in `Fault`, if any.
+    pub fn fault(&self) -> Option<FaultReason> {
+        self.fault
+    }
+
+    /// A snapshot for status reports.
+    pub fn status(&self) -> Status {
+        Status {
+            phase: self.phase,
+            phase_start_s: self.phase_start_s,
+            goal: self.goal,
+            fault: self.fault,
+            leg_force_n: self.legs.map(|l| l.force_n),
+            bit_force_n: self.bit_force_n,
+            leg_contact: self.legs.map(|l| l.contact),
+            leg_hard_braced: self.legs.map(|l| l.hard_braced),
+        }
+    }
+
+    /// The setpoints returned by the last step.
+    pub fn last_setpoints(&self) -> &Setpoints {
+        &self.last_setpoints
+    }
+
+    /// Events produced since the last drain, oldest first.
+    pub fn pending_events(&self) -> &[Event] {
+        self.events.pending()
+    }
+
+    /// Take the events produced since the last drain, oldest first.
+    pub fn drain_events(&mut self) -> std::vec::Drain<'_, Event> {
+        self.events.drain()
+    }
+
+    /// Apply a command at `time_s`. Accepted: the goal id for commands that run over time
+    /// (open, brace, drill, release), `None` for the others. Refused: nothing changed.
+    pub fn command(&mut self, time_s: f64, command: Command) -> Result<Option<GoalId>, Rejection> {
+        commands::apply(self, time_s, command)
+    }
+
+    /// One control step at `time_s`: check the input, advance the phase, return the setpoints
+    /// for the backend. `time_s` must not go backwards (a backwards time is ignored: the step
+    /// repeats the last setpoints' safe version, `STOP`).
+    pub fn step(&mut self, time_s: f64, input: Input<'_>) -> Setpoints {
+        if !(time_s.is_finite() && time_s >= self.time_s) {
+            self.last_setpoints = Setpoints::STOP;
+            return Setpoints::STOP;
+        }
+        let dt_s = time_s - self.time_s;
+        self.time_s = time_s;
+        let setpoints = match input {
+            Input::LinkLost => {
+                self.go_fault(FaultReason::LinkLost { phase: self.phase });
+                Setpoints::STOP
+            }
+            Input::Frame(frame) => self.step_frame(dt_s, frame),
+        };
+        // The safe phases never move a motor, whatever the phase logic said.
+        let setpoints = if matches!(self.phase, Phase::Fault | Phase::EStop) {
+            Setpoints::STOP
+        } else {
+            setpoints
+        };
+        self.last_setpoints = setpoints;
+        setpoints
+    }
+
+    fn step_frame(&mut self, dt_s: f64, frame: &SensorFrame) -> Setpoints {
+        let fresh = self
+            .last_frame
+            .is_none_or(|last| frame.time_s > last.time_s);
+        if fresh {
+            self.last_fresh_s = self.time_s;
+        } else if self.time_s - self.last_fresh_s > self.config.link_timeout_s {
+            self.go_fault(FaultReason::LinkLost { phase: self.phase });
+        }
+        let in_contact = self.legs.map(|l| l.contact);
+        let sensor_fault = self
+            .monitor
+            .check(frame, &self.last_setpoints, in_contact, self.phase);
+        self.last_frame = Some(*frame);
+        if let Some(reason) = sensor_fault {
+            self.go_fault(reason);
+            return Setpoints::STOP;
+        }
+        self.filter(dt_s, frame);
+        if matches!(self.phase, Phase::Fault | Phase::EStop) {
+            return Setpoints::STOP;
+        }
+        phases::step(self, frame)
+    }
+
+    fn filter(&mut self, dt_s: f64, frame: &SensorFrame) {
+        if !self.filters_primed {
+            for (leg, f) in self.legs.iter_mut().zip(frame.leg_force_n) {
+                leg.force_n = f;
+                leg.force_rate_n_per_s = 0.0;
+            }
+            self.bit_force_n = frame.drill.bit_force_n;
+            self.filters_primed = true;
+            return;
+        }
+        if dt_s <= 0.0 {
+            return;
+        }
+        let a = dt_s / (self.config.force_filter_tau_s + dt_s);
+        // The rate is filtered more slowly, so sensor noise does not look like a slip.
+        let a_rate = dt_s / (5.0 * self.config.force_filter_tau_s + dt_s);
+        for (leg, f) in self.legs.iter_mut().zip(frame.leg_force_n) {
+            let previous = leg.force_n;
+            leg.force_n += a * (f - leg.force_n);
+            let rate = (leg.force_n - previous) / dt_s;
+            leg.force_rate_n_per_s += a_rate * (rate - leg.force_rate_n_per_s);
+        }
+        self.bit_force_n += a * (frame.drill.bit_force_n - self.bit_force_n);
+    }
+
+    fn emit(&mut self, kind: EventKind) {
+        self.events.push(self.time_s, kind);
+    }
+
+    fn set_phase(&mut self, to: Phase) {
+        if to == self.phase {
+            return;
+        }
+        let from = self.phase;
+        self.phase = to;
+        self.phase_start_s = self.time_s;
+        self.emit(EventKind::PhaseChanged { from, to });
+    }
+
+    fn finish_goal(&mut self, outcome: GoalOutcome) {
+        if let Some(goal) = self.goal.take() {
+            self.emit(EventKind::GoalFinished {
+                goal_id: goal.id,
+                outcome,
+            });
+        }
+    }
+
+    /// Enter `Fault` with `reason` (the first fault wins; a later one is not reported).
+    fn go_fault(&mut self, reason: FaultReason) {
+        if self.phase == Phase::Fault {
+            return;
+        }
+        self.fault = Some(reason);
+        self.emit(EventKind::Fault { reason });
+        self.finish_goal(GoalOutcome::Failed { fault: reason });
+        self.set_phase(Phase::Fault);
+    }
+
+    /// Where the robot settles when a goal stops early or a stop is cleared.
+    fn rest_phase(&self) -> Phase {
+        if self.legs.iter().all(|l| l.hard_braced) {
+            return Phase::Braced;
+        }
+        let stowed = self.last_frame.is_some_and(|f| {
+            let legs_in = f
+                .leg_length_m
+                .iter()
+                .all(|l| *l <= self.spec.legs.min_length_m + 0.01);
+            let folded = f
+                .side_angle_rad
+                .iter()
+                .all(|a| *a <= self.config.stow_angle_rad + 0.1);
+            legs_in && folded
+        });
+        if stowed {
+            Phase::Stowed
+        } else {
+            Phase::Open
+        }
+    }
+
+    fn new_goal(&mut self, verb: Verb, drill: Option<DrillArgs>) -> GoalId {
+        let id = GoalId(self.next_goal);
+        self.next_goal += 1;
+        self.goal = Some(ActiveGoal { id, verb, drill });
+        self.emit(EventKind::GoalAccepted { goal_id: id, verb });
+        id
+    }
+}
+
+pub use stinger_proto::mission::Rejection;

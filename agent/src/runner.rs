@@ -1,0 +1,1 @@
+//! The headless lockstep mission runner (in progress).

@@ -1,0 +1,1 @@
+//! The simulator behind the `Backend` trait (in progress: waits for the simulator).
