@@ -6,6 +6,7 @@
 //! - [`kinematics`]: forward and inverse kinematics in the tunnel cross-section (the frame contract).
 //! - [`workspace`]: the set of body positions reachable for three anchor points (paper Fig. 2).
 //! - [`sweep`]: workspace area against tunnel size for a fixed deployment layout.
+//! - [`serial`]: the agent-firmware serial protocol v1 (framing, messages, scaling).
 //! - [`frame`]: the backend interface types: [`SensorFrame`] in, [`Setpoints`] out.
 //! - [`keys`]: Zenoh key expressions of a robot, id and namespace validation.
 //! - [`wire`]: wire contract v1 messages (commands, replies, status, events).
@@ -34,6 +35,7 @@ pub mod keys;
 pub mod kinematics;
 pub mod leg;
 pub mod mission;
+pub mod serial;
 pub mod spec;
 pub mod sweep;
 pub mod wire;
