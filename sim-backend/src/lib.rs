@@ -1,2 +1,43 @@
-//! `stinger-sim`: the internal dynamics simulator. Nothing here yet: issue "The internal dynamics
-//! simulator" builds it.
+//! `stinger-sim`: the internal dynamics simulator of the Stinger robot in a mine tunnel's
+//! cross-section. Deterministic for a seed; no network, no threads, no clock: time advances only
+//! through [`Simulator::step`].
+//!
+//! Module map:
+//! - [`sim`]: [`Simulator`], the stepping core (body dynamics, holder, drill, energy).
+//! - [`contact`]: penalty contact with Coulomb stick-slip friction for a leg tip.
+//! - [`actuator`]: prismatic legs and drill feed, worm-geared self-locking rotary joints.
+//! - [`sensors`]: ground truth to sensor frame (noise, bias, quantisation, sensor faults).
+//! - [`truth`]: [`GroundTruth`], the true state for tests and plots.
+//! - [`tunnel`]: [`Tunnel`], the wall polygon and its geometric queries (parry2d).
+//! - [`shapes`]: built-in tunnel shapes and the cross-section JSON format (Koutzi data shipped).
+//! - [`scenario`]: [`Scenario`] and its TOML format.
+//! - [`builtin`]: the built-in scenarios (`paper`, shapes, Koutzi sections) and
+//!   [`random_scenario`].
+//! - [`fault`]: [`FaultKind`], [`ScheduledFault`].
+//! - [`load`]: the only file I/O: [`load_scenario`].
+//! - [`error`]: [`ScenarioError`], [`SimError`].
+
+mod actuator;
+pub mod builtin;
+mod contact;
+pub mod error;
+pub mod fault;
+pub mod load;
+pub mod scenario;
+mod sensors;
+pub mod shapes;
+pub mod sim;
+pub mod truth;
+pub mod tunnel;
+
+pub use builtin::random_scenario;
+pub use contact::ContactResult;
+pub use error::{ScenarioError, SimError};
+pub use fault::{FaultEvent, FaultKind, ForceSensor, ScheduledFault};
+pub use load::load_scenario;
+pub use scenario::{
+    HolderSpec, InitialJoints, PowerSpec, RockSpec, Scenario, SensorSpec, TunnelSource,
+};
+pub use sim::Simulator;
+pub use truth::{ContactTruth, GroundTruth};
+pub use tunnel::{Tunnel, WallProbe};

@@ -1,0 +1,130 @@
+//! The sensor model: turns the ground truth into a [`SensorFrame`] with seeded noise, bias,
+//! quantisation and the active sensor faults. Every random draw comes from one ChaCha stream, in a
+//! fixed order, so a seed fixes every frame bit for bit.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+use stinger_proto::{Consumables, DrillReading, SensorFrame};
+
+use crate::scenario::SensorSpec;
+use crate::truth::GroundTruth;
+
+/// How a force sensor misbehaves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub(crate) enum ForceFault {
+    /// Healthy.
+    #[default]
+    None,
+    /// Reads 0.
+    Dropout,
+    /// Repeats its last reading.
+    Frozen,
+    /// Reads NaN.
+    Nan,
+}
+
+/// Sensor state: the noise stream, the faults, the last readings.
+#[derive(Debug, Clone)]
+pub(crate) struct SensorModel {
+    spec: SensorSpec,
+    rng: ChaCha8Rng,
+    /// Per force sensor (central, left, right, bit).
+    pub force_fault: [ForceFault; 4],
+    last_force: [f64; 4],
+    /// Encoder glitch per side: (offset, until time).
+    pub glitch: [Option<(f64, f64)>; 2],
+}
+
+impl SensorModel {
+    pub(crate) fn new(spec: &SensorSpec, seed: u64) -> Self {
+        Self {
+            spec: spec.clone(),
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            force_fault: [ForceFault::None; 4],
+            last_force: [0.0; 4],
+            glitch: [None; 2],
+        }
+    }
+
+    fn quantise(x: f64, step: f64) -> f64 {
+        if step > 0.0 {
+            (x / step).round() * step
+        } else {
+            x
+        }
+    }
+
+    fn force(&mut self, i: usize, true_n: f64) -> f64 {
+        let noise: f64 = self.rng.sample(StandardNormal);
+        let raw = true_n + self.spec.force_bias_n[i] + self.spec.force_noise_n * noise;
+        let out = match self.force_fault[i] {
+            ForceFault::None => raw,
+            ForceFault::Dropout => 0.0,
+            ForceFault::Frozen => self.last_force[i],
+            ForceFault::Nan => f64::NAN,
+        };
+        self.last_force[i] = out;
+        out
+    }
+
+    /// The frame the robot's sensors report for this truth.
+    pub(crate) fn read(&mut self, t: &GroundTruth, limits: (f64, f64)) -> SensorFrame {
+        let mut leg_force_n = [0.0; 3];
+        for (i, f) in leg_force_n.iter_mut().enumerate() {
+            *f = self.force(i, t.leg_axial_force_n[i]);
+        }
+        let bit_force_n = self.force(3, t.bit_force_n);
+        let mut side_angle_rad = [0.0; 2];
+        for (i, a) in side_angle_rad.iter_mut().enumerate() {
+            let n = self.spec.encoder_noise_rad;
+            let noise = if n > 0.0 {
+                self.rng.gen_range(-n..=n)
+            } else {
+                0.0
+            };
+            let mut r = Self::quantise(
+                t.side_angle_rad[i] + noise,
+                self.spec.encoder_resolution_rad,
+            );
+            if let Some((off, until)) = self.glitch[i] {
+                if t.time_s < until {
+                    r += off;
+                } else {
+                    self.glitch[i] = None;
+                }
+            }
+            *a = r;
+        }
+        let res = self.spec.length_resolution_m;
+        let mut leg_length_m = [0.0; 3];
+        for (i, l) in leg_length_m.iter_mut().enumerate() {
+            *l = Self::quantise(t.actuator_length_m[i], res);
+        }
+        let (lo, hi) = limits;
+        let volts = t.supply_voltage_v;
+        let vn: f64 = self.rng.sample(StandardNormal);
+        SensorFrame {
+            time_s: t.time_s,
+            leg_force_n,
+            leg_length_m,
+            side_angle_rad,
+            side_limit_min: t.side_angle_rad.map(|a| a <= lo + 1.0e-3),
+            side_limit_max: t.side_angle_rad.map(|a| a >= hi - 1.0e-3),
+            drill: DrillReading {
+                align_angle_rad: t.drill_align_rad,
+                extension_m: Self::quantise(t.drill_extension_m, res),
+                bit_force_n,
+                spinning: t.drill_spinning,
+                depth_m: t.drill_depth_m,
+            },
+            supply_voltage_v: (volts + self.spec.voltage_noise_v * vn).max(0.0),
+            energy_used_j: t.energy_used_j,
+            consumables: Consumables {
+                battery_energy_j: t.battery_energy_j,
+                drilling_fluid_l: t.drilling_fluid_l,
+                bit_wear: t.bit_wear,
+            },
+        }
+    }
+}

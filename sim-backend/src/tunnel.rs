@@ -1,0 +1,208 @@
+//! [`Tunnel`]: the wall of the cross-section as a closed counter-clockwise polygon, with the
+//! geometric queries the contacts need (closest wall point, inside test, ray cast), done by parry.
+//!
+//! Air is inside the polygon, rock outside: a point outside is in the rock, and its depth is its
+//! distance to the wall.
+
+use parry2d_f64::math::{Point, Vector};
+use parry2d_f64::query::{Ray, RayCast};
+use parry2d_f64::shape::Polyline;
+use stinger_proto::Vec2;
+
+use crate::error::ScenarioError;
+
+/// Where a point stands against the wall.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WallProbe {
+    /// Distance to the wall, positive in the air (inside the tunnel), negative in the rock.
+    pub clearance_m: f64,
+    /// Unit normal of the wall at the closest point, pointing into the tunnel (out of the rock).
+    pub normal: Vec2,
+    /// The closest point of the wall.
+    pub surface_m: Vec2,
+}
+
+/// A tunnel cross-section: a closed, counter-clockwise polygon in metres (x across, y up).
+#[derive(Debug, Clone)]
+pub struct Tunnel {
+    name: String,
+    points_m: Vec<[f64; 2]>,
+    polyline: Polyline,
+}
+
+impl PartialEq for Tunnel {
+    fn eq(&self, other: &Self) -> bool {
+        self.name == other.name && self.points_m == other.points_m
+    }
+}
+
+impl Tunnel {
+    /// Builds a tunnel from a closed CCW polygon (the closing point may be repeated or not).
+    ///
+    /// Refuses fewer than three points, non-finite coordinates, repeated consecutive points and
+    /// clockwise or degenerate polygons, naming the point.
+    pub fn from_points(name: &str, points_m: &[[f64; 2]]) -> Result<Tunnel, ScenarioError> {
+        let mut pts: Vec<[f64; 2]> = points_m.to_vec();
+        if pts.len() > 3 && pts.first() == pts.last() {
+            pts.pop();
+        }
+        if pts.len() < 3 {
+            return Err(ScenarioError::BadTunnel {
+                field: "points_m".into(),
+                reason: format!("{} points; a polygon needs at least 3", pts.len()),
+            });
+        }
+        for (i, p) in pts.iter().enumerate() {
+            if !(p[0].is_finite() && p[1].is_finite()) || p[0].abs() > 1.0e3 || p[1].abs() > 1.0e3 {
+                return Err(ScenarioError::BadTunnel {
+                    field: format!("points_m[{i}]"),
+                    reason: format!("{p:?} is not a finite coordinate within 1000 m"),
+                });
+            }
+            let q = pts[(i + 1) % pts.len()];
+            if (p[0] - q[0]).hypot(p[1] - q[1]) < 1.0e-9 {
+                return Err(ScenarioError::BadTunnel {
+                    field: format!("points_m[{i}]"),
+                    reason: format!("{p:?} repeats the next point"),
+                });
+            }
+        }
+        let area = signed_area(&pts);
+        if area <= 1.0e-6 {
+            return Err(ScenarioError::BadTunnel {
+                field: "points_m".into(),
+                reason: format!(
+                    "signed area {area:.6} m^2; the polygon must be counter-clockwise and not flat"
+                ),
+            });
+        }
+        let n = pts.len() as u32;
+        let vertices: Vec<Point<f64>> = pts.iter().map(|p| Point::new(p[0], p[1])).collect();
+        let indices: Vec<[u32; 2]> = (0..n).map(|i| [i, (i + 1) % n]).collect();
+        Ok(Tunnel {
+            name: name.to_string(),
+            points_m: pts,
+            polyline: Polyline::new(vertices, Some(indices)),
+        })
+    }
+
+    /// The tunnel's name (shape or section name).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The wall polygon, counter-clockwise, without a repeated closing point.
+    pub fn points_m(&self) -> &[[f64; 2]] {
+        &self.points_m
+    }
+
+    /// Width and height of the polygon's bounding box.
+    pub fn extent_m(&self) -> (f64, f64) {
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for p in &self.points_m {
+            x0 = x0.min(p[0]);
+            x1 = x1.max(p[0]);
+            y0 = y0.min(p[1]);
+            y1 = y1.max(p[1]);
+        }
+        (x1 - x0, y1 - y0)
+    }
+
+    /// True when the point is in the air, inside the tunnel.
+    pub fn contains(&self, p: Vec2) -> bool {
+        self.probe(p).clearance_m > 0.0
+    }
+
+    /// Closest wall point, signed clearance and wall normal for a point.
+    pub fn probe(&self, p: Vec2) -> WallProbe {
+        let (proj, (seg, _)) = self
+            .polyline
+            .project_local_point_assuming_solid_interior_ccw(Point::new(p.x, p.y));
+        let surface = Vec2::new(proj.point.x, proj.point.y);
+        let s = self.polyline.segment(seg);
+        let d = s.b - s.a;
+        let seg_normal = Vec2::new(-d.y, d.x) / d.norm().max(1.0e-12);
+        let gap = surface - p;
+        let dist = gap.norm();
+        let normal = if dist > 1.0e-9 {
+            // In the rock the normal points from the point to the wall; in the air, away from it.
+            if proj.is_inside {
+                -gap / dist
+            } else {
+                gap / dist
+            }
+        } else {
+            seg_normal
+        };
+        WallProbe {
+            clearance_m: if proj.is_inside { dist } else { -dist },
+            normal,
+            surface_m: surface,
+        }
+    }
+
+    /// Distance from `origin` (in the air) along the unit `dir` to the wall, if within `max_m`.
+    pub fn ray_to_wall(&self, origin: Vec2, dir: Vec2, max_m: f64) -> Option<f64> {
+        let ray = Ray::new(Point::new(origin.x, origin.y), Vector::new(dir.x, dir.y));
+        self.polyline.cast_local_ray(&ray, max_m, false)
+    }
+}
+
+fn signed_area(pts: &[[f64; 2]]) -> f64 {
+    let n = pts.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (pts[i], pts[(i + 1) % n]);
+            a[0] * b[1] - b[0] * a[1]
+        })
+        .sum::<f64>()
+        / 2.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square() -> Tunnel {
+        Tunnel::from_points("sq", &[[-1.0, 0.0], [1.0, 0.0], [1.0, 2.0], [-1.0, 2.0]]).unwrap()
+    }
+
+    #[test]
+    fn probe_gives_signed_clearance_and_inward_normal() {
+        let t = square();
+        let p = t.probe(Vec2::new(0.0, 0.5));
+        assert!((p.clearance_m - 0.5).abs() < 1e-12);
+        assert!((p.normal - Vec2::new(0.0, 1.0)).norm() < 1e-12);
+        let p = t.probe(Vec2::new(0.0, -0.01));
+        assert!((p.clearance_m + 0.01).abs() < 1e-12);
+        assert!(
+            (p.normal - Vec2::new(0.0, 1.0)).norm() < 1e-12,
+            "{:?}",
+            p.normal
+        );
+        let p = t.probe(Vec2::new(1.02, 1.0));
+        assert!((p.normal - Vec2::new(-1.0, 0.0)).norm() < 1e-12);
+        assert!(!t.contains(Vec2::new(1.02, 1.0)) && t.contains(Vec2::new(0.9, 1.0)));
+    }
+
+    #[test]
+    fn ray_hits_the_ceiling() {
+        let t = square();
+        let d = t.ray_to_wall(Vec2::new(0.0, 0.5), Vec2::new(0.0, 1.0), 10.0);
+        assert!((d.unwrap() - 1.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn bad_polygons_are_refused_with_the_reason() {
+        let cw = [[-1.0, 0.0], [-1.0, 2.0], [1.0, 2.0], [1.0, 0.0]];
+        let e = Tunnel::from_points("cw", &cw).unwrap_err();
+        assert!(e.to_string().contains("counter-clockwise"), "{e}");
+        let e = Tunnel::from_points("two", &[[0.0, 0.0], [1.0, 0.0]]).unwrap_err();
+        assert!(e.to_string().contains("at least 3"), "{e}");
+        let e = Tunnel::from_points("nan", &[[0.0, 0.0], [1.0, 0.0], [f64::NAN, 1.0]]).unwrap_err();
+        assert!(e.to_string().contains("points_m[2]"), "{e}");
+        let e = Tunnel::from_points("dup", &[[0.0, 0.0], [1.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+            .unwrap_err();
+        assert!(e.to_string().contains("points_m[1]"), "{e}");
+    }
+}
