@@ -165,8 +165,10 @@ pub struct DrillSpec {
 impl Default for DrillSpec {
     fn default() -> Self {
         Self {
-            base_reach_m: 0.35,
-            stroke_m: 0.30,
+            // Long enough for the bit to reach the roof of a ~2.2 m drift from a body braced
+            // about 1 m above the floor (the simulator's built-in and Koutzi scenarios).
+            base_reach_m: 0.45,
+            stroke_m: 0.75,
             max_speed_mps: 0.02,
             max_thrust_n: 1500.0,
             max_align_rad: FRAC_PI_2 / 3.0,
