@@ -5,10 +5,16 @@
 //! - [`backend`]: the [`backend::Backend`] trait every robot link implements.
 //! - [`sim_backend`]: the simulator behind the `Backend` trait.
 //! - [`runner`]: the headless lockstep mission runner (no Tokio, no Zenoh, no clock).
+//! - [`config`]: [`config::AgentConfig`], the agent's flags and TOML file.
+//! - [`service`]: the Zenoh shell: control loop thread, publishers, queryables.
+//! - [`cli`]: the `stinger-agent` command line (flags, backend choice, signals).
 
 pub mod backend;
+pub mod cli;
+pub mod config;
 pub mod controller;
 pub mod runner;
+pub mod service;
 pub mod sim_backend;
 
 pub use backend::{Backend, BackendError, LinkHealth};

@@ -225,7 +225,7 @@ mod tests {
     #[test]
     fn msgpack_has_named_fields_and_round_trips() {
         let reply = CommandReply::Accepted {
-            goal_id: GoalId(7),
+            goal_id: Some(GoalId(7)),
             verb: Verb::Drill,
         };
         let bytes = encode(&reply, Format::MsgPack).unwrap();

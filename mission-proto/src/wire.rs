@@ -88,10 +88,11 @@ pub struct Rejected {
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(tag = "result", rename_all = "snake_case")]
 pub enum CommandReply {
-    /// The goal was accepted; follow it on `events` and `status`.
+    /// The command was accepted; a goal's progress follows on `events` and `status`.
     Accepted {
-        /// The new goal's id.
-        goal_id: GoalId,
+        /// The new goal's id, for commands that run over time (open, brace, drill, release);
+        /// `None` for those that act at once (abort, estop, reset, cancel).
+        goal_id: Option<GoalId>,
         /// The verb accepted.
         verb: Verb,
     },
@@ -220,8 +221,12 @@ pub struct LinkHealth {
     pub steps: u64,
     /// Wall-clock ticks that started late by more than one period.
     pub overruns: u64,
-    /// Wall-clock period of the last control tick.
-    pub last_period_s: f64,
+    /// Wall-clock period of the control ticks over the last second: median.
+    pub period_p50_s: f64,
+    /// 99th percentile of the same.
+    pub period_p99_s: f64,
+    /// Longest of the same.
+    pub period_max_s: f64,
 }
 
 /// The robot's state as `status` publishes it and answers it.
@@ -365,31 +370,19 @@ pub struct ConfigReport {
     pub telemetry_decimation: u32,
     /// The robot description and limits.
     pub spec: RobotSpec,
-    /// The controller's thresholds by name (`contact_threshold_n`, ...).
-    pub controller: Vec<(String, f64)>,
+    /// The controller's thresholds, speeds and time-outs, as the controller names them.
+    pub controller: serde_json::Value,
 }
 
-/// The request of `workspace`: anchors to analyse, or none for the current ones.
+/// The request of `workspace`: anchors to analyse, or none for the current ones. The answer is
+/// a [`crate::Workspace`].
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct WorkspaceRequest {
     /// Anchor points of the central, left and right legs in the world frame.
     pub anchors_m: Option<[[f64; 2]; 3]>,
-    /// Grid step of the sampled body positions.
-    pub step_m: Option<f64>,
-}
-
-/// The answer of `workspace`: body positions reachable for the anchors, sampled on a grid.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct WorkspaceReport {
-    /// The anchors analysed.
-    pub anchors_m: [[f64; 2]; 3],
-    /// Grid step.
-    pub step_m: f64,
-    /// Reachable body points `[x, y]`.
-    pub reachable_m: Vec<[f64; 2]>,
-    /// Area covered by the reachable points.
-    pub area_m2: f64,
+    /// Tolerance of the point/curve/area classification (default 1 mm).
+    pub tol_m: Option<f64>,
 }
 
 #[cfg(test)]

@@ -1,1 +1,116 @@
-//! `stinger-tests`: end-to-end tests live in `tests/tests/`. This library holds nothing yet.
+//! `stinger-tests`: helpers of the end-to-end tests in `tests/tests/`.
+//!
+//! Module map (all in this file, it is small):
+//! - [`free_port`], [`loopback`]: a private loopback network per test (no multicast).
+//! - [`agent_config`], [`start_agent`]: an agent on the simulator, in-process.
+//! - [`SpawnedAgent`]: the agent program as a child process, killed on drop.
+//! - [`fleet`]: a client session connected to an agent.
+
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+use stinger_agent::config::AgentConfig;
+use stinger_agent::service::Agent;
+use stinger_client::{Fleet, Mode, ZenohOptions};
+
+/// Time scale of the e2e missions: a two-minute mission in a few seconds.
+pub const TIME_SCALE: f64 = 40.0;
+
+/// A TCP port free on 127.0.0.1 right now.
+pub fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .unwrap_or(0)
+}
+
+/// The loopback endpoint of `port`.
+pub fn loopback(port: u16) -> String {
+    format!("tcp/127.0.0.1:{port}")
+}
+
+/// An agent `id` on the simulator listening on `port`, scouting off, at [`TIME_SCALE`].
+pub fn agent_config(id: &str, listen: u16, connect: &[u16]) -> AgentConfig {
+    AgentConfig {
+        id: id.into(),
+        listen: vec![loopback(listen)],
+        connect: connect.iter().map(|p| loopback(*p)).collect(),
+        no_scouting: true,
+        time_scale: TIME_SCALE,
+        ..AgentConfig::default()
+    }
+}
+
+/// Starts an agent in-process.
+pub async fn start_agent(config: &AgentConfig) -> anyhow::Result<Agent> {
+    stinger_agent::cli::serve(config).await
+}
+
+/// A client peer on a private loopback network, connected to `ports`.
+pub async fn fleet(ports: &[u16]) -> anyhow::Result<Fleet> {
+    let options = ZenohOptions::loopback(
+        Mode::Peer,
+        vec![],
+        ports.iter().map(|p| loopback(*p)).collect(),
+    );
+    Ok(Fleet::connect(&options, "fleet").await?)
+}
+
+/// The agent program as a child process; killed (and reaped) on drop.
+pub struct SpawnedAgent {
+    /// The child.
+    pub child: Child,
+}
+
+impl SpawnedAgent {
+    /// Spawns `program` with `args`, output to this process's stderr.
+    pub fn spawn(program: &str, args: &[String]) -> anyhow::Result<Self> {
+        let child = Command::new(program)
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::inherit())
+            .stderr(Stdio::inherit())
+            .spawn()?;
+        Ok(Self { child })
+    }
+
+    /// Sends SIGTERM (a clean stop) and waits up to `timeout` for the exit status.
+    pub fn terminate(
+        &mut self,
+        timeout: Duration,
+    ) -> anyhow::Result<Option<std::process::ExitStatus>> {
+        let pid = self.child.id().to_string();
+        Command::new("kill").args(["-TERM", &pid]).status()?;
+        let deadline = std::time::Instant::now() + timeout;
+        while std::time::Instant::now() < deadline {
+            if let Some(status) = self.child.try_wait()? {
+                return Ok(Some(status));
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        Ok(None)
+    }
+}
+
+impl Drop for SpawnedAgent {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// The command line of an agent on the simulator listening on `port`.
+pub fn agent_args(id: &str, port: u16) -> Vec<String> {
+    [
+        "--id",
+        id,
+        "--listen",
+        &loopback(port),
+        "--no-scouting",
+        "--time-scale",
+        &TIME_SCALE.to_string(),
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect()
+}

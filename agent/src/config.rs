@@ -1,0 +1,236 @@
+//! [`AgentConfig`]: everything the agent is started with. Every flag of `stinger-agent` has a key
+//! of the same name (dashes as underscores) in the TOML file given with `--config`; flags win
+//! over the file, the file over the defaults. Unknown keys are refused.
+
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+use stinger_proto::keys::{self, KeyError};
+
+/// Why a configuration was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AgentConfigError {
+    /// The TOML file could not be read or parsed (syntax, wrong type, unknown key).
+    #[error("agent config {path}: {detail}")]
+    File {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        detail: String,
+    },
+    /// The id or the namespace is not a valid key chunk.
+    #[error(transparent)]
+    Key(#[from] KeyError),
+    /// A number is outside its allowed range.
+    #[error("agent config: {field} = {value} is out of range; allowed {allowed}")]
+    OutOfRange {
+        /// The key.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// The allowed range.
+        allowed: &'static str,
+    },
+    /// A value is not one of the allowed words.
+    #[error("agent config: {field} = {value:?} is not allowed; allowed {allowed}")]
+    BadValue {
+        /// The key.
+        field: &'static str,
+        /// The value given.
+        value: String,
+        /// The allowed values.
+        allowed: &'static str,
+    },
+}
+
+/// The fastest wall-clock tick of the control loop; faster control rates batch steps per tick.
+pub const MAX_TICK_HZ: f64 = 250.0;
+
+/// Which robot the agent drives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BackendKind {
+    /// The internal dynamics simulator.
+    #[default]
+    Sim,
+    /// The Arduino over USB serial (a later issue).
+    Serial,
+}
+
+impl BackendKind {
+    /// The name used in flags, files and status.
+    pub const fn name(self) -> &'static str {
+        match self {
+            BackendKind::Sim => "sim",
+            BackendKind::Serial => "serial",
+        }
+    }
+}
+
+/// The agent's configuration.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AgentConfig {
+    /// The robot's id (a key chunk).
+    pub id: String,
+    /// The fleet namespace.
+    pub namespace: String,
+    /// Simulator or serial.
+    pub backend: BackendKind,
+    /// The simulator's scenario: a built-in name or a file; `None` is the paper scenario.
+    pub scenario: Option<String>,
+    /// Seed of the simulator's noise.
+    pub seed: u64,
+    /// Zenoh mode: `peer`, `client` or `router`.
+    pub mode: String,
+    /// Endpoints to listen on.
+    pub listen: Vec<String>,
+    /// Endpoints to connect to.
+    pub connect: Vec<String>,
+    /// A Zenoh json5 configuration file (TLS, access control).
+    pub zenoh_config: Option<PathBuf>,
+    /// Turn off multicast scouting and gossip (explicit endpoints only).
+    pub no_scouting: bool,
+    /// Control rate, in backend time (the simulator steps once per control step). The wall-clock
+    /// tick runs at this rate up to 250 Hz; faster loops, and time scales above 1, run several
+    /// control steps per tick.
+    pub loop_hz: f64,
+    /// The simulator runs this many times faster than real time.
+    pub time_scale: f64,
+    /// Status publication rate, wall clock.
+    pub status_hz: f64,
+    /// Events kept for late joiners.
+    pub event_history: usize,
+    /// Robot description (TOML), `None` for the paper's robot.
+    pub robot_spec: Option<PathBuf>,
+    /// Controller thresholds (TOML), `None` for the defaults.
+    pub controller_config: Option<PathBuf>,
+}
+
+impl Default for AgentConfig {
+    fn default() -> Self {
+        Self {
+            id: "s1".into(),
+            namespace: keys::DEFAULT_NAMESPACE.into(),
+            backend: BackendKind::Sim,
+            scenario: None,
+            seed: 1,
+            mode: "peer".into(),
+            listen: Vec::new(),
+            connect: Vec::new(),
+            zenoh_config: None,
+            no_scouting: false,
+            loop_hz: 1000.0,
+            time_scale: 1.0,
+            status_hz: 10.0,
+            event_history: 256,
+            robot_spec: None,
+            controller_config: None,
+        }
+    }
+}
+
+fn range(
+    field: &'static str,
+    value: f64,
+    lo: f64,
+    hi: f64,
+    allowed: &'static str,
+) -> Result<(), AgentConfigError> {
+    if value.is_finite() && value >= lo && value <= hi {
+        Ok(())
+    } else {
+        Err(AgentConfigError::OutOfRange {
+            field,
+            value,
+            allowed,
+        })
+    }
+}
+
+impl AgentConfig {
+    /// Reads a configuration from TOML text (missing keys take the defaults) and validates it.
+    pub fn from_toml_str(text: &str, path: &str) -> Result<Self, AgentConfigError> {
+        let config: AgentConfig = toml::from_str(text).map_err(|e| AgentConfigError::File {
+            path: path.to_string(),
+            detail: e.to_string(),
+        })?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// Reads and validates a TOML file.
+    pub fn from_file(path: &std::path::Path) -> Result<Self, AgentConfigError> {
+        let shown = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| AgentConfigError::File {
+            path: shown.clone(),
+            detail: e.to_string(),
+        })?;
+        Self::from_toml_str(&text, &shown)
+    }
+
+    /// Checks every value.
+    pub fn validate(&self) -> Result<(), AgentConfigError> {
+        keys::validate_id(&self.id)?;
+        keys::validate_namespace(&self.namespace)?;
+        if !matches!(self.mode.as_str(), "peer" | "client" | "router") {
+            return Err(AgentConfigError::BadValue {
+                field: "mode",
+                value: self.mode.clone(),
+                allowed: "peer, client, router",
+            });
+        }
+        // The simulator's contact model takes steps of at most 10 ms.
+        range("loop_hz", self.loop_hz, 100.0, 10_000.0, "[100, 10000]")?;
+        range("time_scale", self.time_scale, 0.01, 1000.0, "[0.01, 1000]")?;
+        range("status_hz", self.status_hz, 0.1, 100.0, "[0.1, 100]")?;
+        range(
+            "event_history",
+            self.event_history as f64,
+            1.0,
+            100_000.0,
+            "[1, 100000]",
+        )?;
+        Ok(())
+    }
+
+    /// Wall-clock ticks per second of the control loop.
+    pub fn tick_hz(&self) -> f64 {
+        self.loop_hz.min(MAX_TICK_HZ)
+    }
+
+    /// Control steps per wall-clock tick (fractional steps carry over to the next tick).
+    pub fn steps_per_tick(&self) -> f64 {
+        self.loop_hz * self.time_scale / self.tick_hz()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn file_keys_match_flags_and_typos_are_refused() {
+        let c = AgentConfig::from_toml_str(
+            "id = \"s7\"\nnamespace = \"mine/a\"\ntime_scale = 20.0\nconnect = [\"tcp/127.0.0.1:7447\"]\n",
+            "t.toml",
+        )
+        .unwrap();
+        assert_eq!(c.id, "s7");
+        assert_eq!(c.time_scale, 20.0);
+        assert_eq!(c.loop_hz, AgentConfig::default().loop_hz);
+        let e = AgentConfig::from_toml_str("time_scael = 2.0\n", "t.toml").unwrap_err();
+        assert!(e.to_string().contains("time_scael"), "{e}");
+    }
+
+    #[test]
+    fn out_of_range_values_name_field_value_and_range() {
+        let e = AgentConfig::from_toml_str("loop_hz = 0.0\n", "t.toml").unwrap_err();
+        assert!(e.to_string().contains("loop_hz = 0"), "{e}");
+        assert!(e.to_string().contains("[100, 10000]"), "{e}");
+        let e = AgentConfig::from_toml_str("id = \"a/b\"\n", "t.toml").unwrap_err();
+        assert!(e.to_string().contains("a/b"), "{e}");
+        let e = AgentConfig::from_toml_str("mode = \"mesh\"\n", "t.toml").unwrap_err();
+        assert!(e.to_string().contains("mesh"), "{e}");
+    }
+}

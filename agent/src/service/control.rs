@@ -1,0 +1,316 @@
+//! The control loop on its own thread, at a fixed wall-clock rate. Each tick takes the queued
+//! commands (never waiting for one), runs `time_scale` control steps of backend, controller and
+//! backend again, then hands the latest status, events and telemetry to the publishers through
+//! channels that never block it: status is a latest-value cell, telemetry a bounded queue that
+//! drops when full, events an unbounded queue (they are few and must not be lost).
+
+use std::collections::VecDeque;
+use std::sync::mpsc as std_mpsc;
+use std::time::{Duration, Instant};
+
+use stinger_proto::mission::{Command, GoalId, Phase, Rejection};
+use stinger_proto::wire::{
+    AgentEvent, EventBody, EventMessage, LinkHealth, StatusReport, TelemetrySample,
+};
+use stinger_proto::{SensorFrame, Setpoints};
+use tokio::sync::{mpsc, oneshot, watch};
+
+use super::report::{self, GoalTracker};
+use crate::backend::{Backend, LinkHealth as BackendLink};
+use crate::controller::{Controller, Input};
+
+/// How many tick periods the jitter statistics look back over.
+const PERIOD_WINDOW: usize = 1000;
+/// Longest wall-clock time the shutdown waits for an abort to settle.
+const SHUTDOWN_SETTLE: Duration = Duration::from_secs(3);
+
+/// What the service asks of the control loop.
+pub enum Request {
+    /// Apply a command; the answer comes back on `reply` within one tick.
+    Command {
+        /// The decoded command.
+        command: Command,
+        /// Where the controller's answer goes.
+        reply: oneshot::Sender<Result<Option<GoalId>, Rejection>>,
+    },
+    /// Stop drilling, hold the brace, publish the last status and events, and end.
+    Shutdown {
+        /// Why (for the last event).
+        reason: String,
+    },
+}
+
+/// Where the loop's results go.
+pub struct Outputs {
+    /// The latest status.
+    pub status: watch::Sender<StatusReport>,
+    /// Events, in order.
+    pub events: mpsc::UnboundedSender<EventMessage>,
+    /// Telemetry samples; full means dropped.
+    pub telemetry: mpsc::Sender<TelemetrySample>,
+}
+
+/// The loop's fixed parameters.
+#[derive(Debug, Clone)]
+pub struct LoopParams {
+    /// The robot's id, for status.
+    pub robot_id: String,
+    /// Backend kind, for status.
+    pub backend_name: String,
+    /// Wall-clock tick rate.
+    pub tick_hz: f64,
+    /// Control steps per tick (may be fractional: carried over).
+    pub steps_per_tick: f64,
+}
+
+/// The control loop's state, owned by its thread.
+pub struct ControlLoop {
+    controller: Controller,
+    backend: Box<dyn Backend + Send>,
+    params: LoopParams,
+    requests: std_mpsc::Receiver<Request>,
+    out: Outputs,
+    frame: SensorFrame,
+    goals: GoalTracker,
+    event_seq: u64,
+    status_seq: u64,
+    step: u64,
+    overruns: u64,
+    connected: bool,
+    periods_s: VecDeque<f64>,
+    period_stats: (f64, f64, f64),
+}
+
+impl ControlLoop {
+    /// A loop over `controller` and `backend`, fed by `requests`, publishing into `out`.
+    pub fn new(
+        controller: Controller,
+        backend: Box<dyn Backend + Send>,
+        params: LoopParams,
+        requests: std_mpsc::Receiver<Request>,
+        out: Outputs,
+    ) -> Self {
+        Self {
+            controller,
+            backend,
+            params,
+            requests,
+            out,
+            frame: SensorFrame::default(),
+            goals: GoalTracker::default(),
+            event_seq: 0,
+            status_seq: 0,
+            step: 0,
+            overruns: 0,
+            connected: false,
+            periods_s: VecDeque::with_capacity(PERIOD_WINDOW),
+            period_stats: (0.0, 0.0, 0.0),
+        }
+    }
+
+    /// Starts the loop on its own thread.
+    pub fn spawn(mut self) -> std::io::Result<std::thread::JoinHandle<()>> {
+        std::thread::Builder::new()
+            .name("stinger-control".into())
+            .spawn(move || self.run())
+    }
+
+    fn emit(&mut self, time_s: f64, event: EventBody, text: String) {
+        let message = EventMessage {
+            seq: self.event_seq,
+            time_s,
+            phase: self.controller.phase(),
+            leg_force_n: self.frame.leg_force_n,
+            event,
+            text,
+        };
+        self.event_seq += 1;
+        let _ = self.out.events.send(message);
+    }
+
+    /// One control step: read the backend, step the controller, write the setpoints.
+    fn step_once(&mut self) {
+        let input_time = match self.backend.read() {
+            Ok(frame) => {
+                self.frame = frame;
+                self.connected = self.backend.link_health() == BackendLink::Up;
+                None
+            }
+            Err(e) => {
+                if self.connected {
+                    tracing::warn!("backend read failed: {e}");
+                }
+                self.connected = false;
+                Some(self.frame.time_s)
+            }
+        };
+        let setpoints = match input_time {
+            None => self
+                .controller
+                .step(self.frame.time_s, Input::Frame(&self.frame)),
+            Some(t) => self.controller.step(t, Input::LinkLost),
+        };
+        if let Err(e) = self.backend.write(&setpoints) {
+            tracing::warn!("backend write failed: {e}");
+        }
+        self.step += 1;
+        self.forward_events();
+    }
+
+    /// Numbers the controller's new events and hands them to the events publisher.
+    fn forward_events(&mut self) {
+        let events: Vec<_> = self.controller.drain_events().collect();
+        for event in events {
+            self.goals.observe(&event.kind);
+            let message =
+                report::event_message(self.event_seq, &event, self.controller.phase(), &self.frame);
+            self.event_seq += 1;
+            let _ = self.out.events.send(message);
+        }
+    }
+
+    fn apply(&mut self, command: Command) -> Result<Option<GoalId>, Rejection> {
+        let result = self.controller.command(self.frame.time_s, command);
+        // Acceptance events (goal accepted, phase changes) go out at once, in order.
+        self.forward_events();
+        result
+    }
+
+    fn publish(&mut self) {
+        let (p50, p99, max) = self.period_stats;
+        let link = LinkHealth {
+            backend: self.params.backend_name.clone(),
+            connected: self.connected,
+            steps: self.step,
+            overruns: self.overruns,
+            period_p50_s: p50,
+            period_p99_s: p99,
+            period_max_s: max,
+        };
+        let status = report::status_report(
+            &self.params.robot_id,
+            self.status_seq,
+            &self.controller.status(),
+            &self.frame,
+            self.goals.goal.clone(),
+            link,
+        );
+        self.status_seq += 1;
+        self.out.status.send_replace(status);
+        let sample = TelemetrySample {
+            step: self.step,
+            phase: self.controller.phase(),
+            frame: self.frame,
+        };
+        // Full queue: the publisher is behind (congestion); drop rather than wait.
+        let _ = self.out.telemetry.try_send(sample);
+    }
+
+    fn record_period(&mut self, period_s: f64) {
+        if self.periods_s.len() == PERIOD_WINDOW {
+            self.periods_s.pop_front();
+        }
+        self.periods_s.push_back(period_s);
+        if self.step.is_multiple_of(100) || self.periods_s.len() < 100 {
+            let mut sorted: Vec<f64> = self.periods_s.iter().copied().collect();
+            sorted.sort_by(f64::total_cmp);
+            let at = |q: f64| sorted[((sorted.len() - 1) as f64 * q).round() as usize];
+            self.period_stats = (at(0.5), at(0.99), at(1.0));
+        }
+    }
+
+    fn run(&mut self) {
+        if let Err(e) = self.backend.connect() {
+            tracing::error!("backend connect failed: {e}");
+        }
+        let robot_id = self.params.robot_id.clone();
+        self.emit(
+            0.0,
+            EventBody::Agent(AgentEvent::Started {
+                robot_id: robot_id.clone(),
+            }),
+            format!("agent {robot_id} started"),
+        );
+        let period = Duration::from_secs_f64(1.0 / self.params.tick_hz);
+        let mut carry = 0.0;
+        let mut next = Instant::now();
+        let mut last_tick = Instant::now();
+        let reason = loop {
+            let mut stop = None;
+            loop {
+                match self.requests.try_recv() {
+                    Ok(Request::Command { command, reply }) => {
+                        let _ = reply.send(self.apply(command));
+                    }
+                    Ok(Request::Shutdown { reason }) => {
+                        stop = Some(reason);
+                        break;
+                    }
+                    Err(std_mpsc::TryRecvError::Empty) => break,
+                    Err(std_mpsc::TryRecvError::Disconnected) => {
+                        stop = Some("service gone".to_string());
+                        break;
+                    }
+                }
+            }
+            if let Some(reason) = stop {
+                break reason;
+            }
+            carry += self.params.steps_per_tick;
+            let steps = carry.floor();
+            carry -= steps;
+            for _ in 0..steps as u64 {
+                self.step_once();
+            }
+            self.publish();
+            let now = Instant::now();
+            self.record_period((now - last_tick).as_secs_f64());
+            last_tick = now;
+            next += period;
+            if now > next + period {
+                // More than a whole period late: count it and start afresh instead of bursting.
+                self.overruns += 1;
+                next = now;
+            } else if next > now {
+                std::thread::sleep(next - now);
+            }
+        };
+        self.shut_down(reason, period);
+    }
+
+    /// Stop drilling and hold the brace: abort what moves, let the abort settle (at the normal
+    /// pace, for a bounded time), then stop every motor and say so.
+    fn shut_down(&mut self, reason: String, period: Duration) {
+        let phase = self.controller.phase();
+        let moving = !matches!(
+            phase,
+            Phase::Stowed | Phase::Open | Phase::Braced | Phase::EStop | Phase::Fault
+        );
+        if moving {
+            if let Err(r) = self.apply(Command::Abort) {
+                tracing::warn!("shutdown abort refused: {r}");
+            }
+            let until = Instant::now() + SHUTDOWN_SETTLE;
+            let steps = self.params.steps_per_tick.ceil().max(1.0) as u64;
+            while self.controller.phase() == Phase::Aborting && Instant::now() < until {
+                for _ in 0..steps {
+                    self.step_once();
+                }
+                self.publish();
+                std::thread::sleep(period);
+            }
+        }
+        if let Err(e) = self.backend.write(&Setpoints::STOP) {
+            tracing::warn!("final stop not delivered: {e}");
+        }
+        let time_s = self.frame.time_s;
+        self.emit(
+            time_s,
+            EventBody::Agent(AgentEvent::Stopping {
+                reason: reason.clone(),
+            }),
+            format!("agent stopping: {reason}"),
+        );
+        self.publish();
+    }
+}

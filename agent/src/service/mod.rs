@@ -1,0 +1,226 @@
+//! The Zenoh shell around the control loop: thin, and never in the loop's way.
+//!
+//! - [`control`]: the control loop on its own thread at a fixed rate.
+//! - [`publish`]: status, telemetry and events publishers.
+//! - [`queries`]: status, config, workspace, events and command queryables.
+//! - [`report`]: controller view to wire messages (pure).
+//!
+//! [`Agent::start`] declares everything, the liveliness token last (so a client that sees the
+//! token finds the queryables), and [`Agent::shutdown`] undoes it in reverse: stop drilling and
+//! hold the brace, publish the last status and events, undeclare, close the session.
+
+pub mod control;
+pub mod publish;
+pub mod queries;
+pub mod report;
+
+use std::collections::VecDeque;
+use std::sync::{mpsc as std_mpsc, Arc, Mutex};
+
+use stinger_proto::keys::RobotKeys;
+use stinger_proto::wire::{ConfigReport, LinkHealth, StatusReport, WIRE_VERSION};
+use stinger_proto::SensorFrame;
+use tokio::sync::{mpsc, watch};
+use tokio::task::JoinHandle;
+
+use crate::backend::Backend;
+use crate::config::AgentConfig;
+use crate::controller::Controller;
+use control::{ControlLoop, LoopParams, Outputs, Request};
+
+/// Telemetry samples queued for the publisher before new ones are dropped.
+const TELEMETRY_QUEUE: usize = 64;
+
+/// Why the service could not start or stop cleanly.
+#[derive(Debug, thiserror::Error)]
+pub enum ServiceError {
+    /// Zenoh refused the configuration, a declaration or the session.
+    #[error("zenoh: {0}")]
+    Zenoh(String),
+    /// The configuration is invalid.
+    #[error(transparent)]
+    Config(#[from] crate::config::AgentConfigError),
+    /// The control thread could not be started or ended badly.
+    #[error("control loop: {0}")]
+    Loop(String),
+}
+
+impl ServiceError {
+    pub(crate) fn zenoh(e: impl std::fmt::Display) -> Self {
+        ServiceError::Zenoh(e.to_string())
+    }
+}
+
+/// A running agent.
+pub struct Agent {
+    keys: RobotKeys,
+    session: zenoh::Session,
+    requests: std_mpsc::Sender<Request>,
+    control: Option<std::thread::JoinHandle<()>>,
+    publishers: Vec<JoinHandle<()>>,
+    queryables: Vec<JoinHandle<()>>,
+    token: Option<zenoh::liveliness::LivelinessToken>,
+    status: watch::Receiver<StatusReport>,
+}
+
+impl Agent {
+    /// Starts an agent for `config` over `controller` and `backend` on `session`.
+    pub async fn start(
+        config: &AgentConfig,
+        session: zenoh::Session,
+        controller: Controller,
+        backend: Box<dyn Backend + Send>,
+    ) -> Result<Agent, ServiceError> {
+        config.validate()?;
+        let keys = RobotKeys::new(&config.namespace, &config.id)
+            .map_err(crate::config::AgentConfigError::from)?;
+        let spec = controller.spec().clone();
+        let config_report = ConfigReport {
+            wire_version: WIRE_VERSION,
+            robot_id: config.id.clone(),
+            namespace: config.namespace.clone(),
+            backend: config.backend.name().into(),
+            loop_hz: config.loop_hz,
+            time_scale: config.time_scale,
+            status_hz: config.status_hz,
+            telemetry_decimation: config.steps_per_tick().ceil().max(1.0) as u32,
+            spec: spec.clone(),
+            controller: serde_json::to_value(controller.config()).unwrap_or_default(),
+        };
+        let first = report::status_report(
+            &config.id,
+            0,
+            &controller.status(),
+            &SensorFrame::default(),
+            None,
+            LinkHealth {
+                backend: config.backend.name().into(),
+                ..LinkHealth::default()
+            },
+        );
+        let (status_tx, status_rx) = watch::channel(first);
+        let (events_tx, events_rx) = mpsc::unbounded_channel();
+        let (telemetry_tx, telemetry_rx) = mpsc::channel(TELEMETRY_QUEUE);
+        let (requests_tx, requests_rx) = std_mpsc::channel();
+        let history = Arc::new(Mutex::new(VecDeque::with_capacity(config.event_history)));
+
+        let publishers = vec![
+            publish::events_task(
+                session.clone(),
+                keys.clone(),
+                config.event_history,
+                history.clone(),
+                events_rx,
+            )
+            .await?,
+            publish::status_task(
+                session.clone(),
+                keys.clone(),
+                config.status_hz,
+                status_rx.clone(),
+            )
+            .await?,
+            publish::telemetry_task(session.clone(), keys.clone(), telemetry_rx).await?,
+        ];
+        let shared = queries::Shared {
+            keys: keys.clone(),
+            status: status_rx.clone(),
+            history,
+            config: config_report,
+            spec,
+            requests: requests_tx.clone(),
+        };
+        let queryables = queries::start(&session, shared).await?;
+
+        let params = LoopParams {
+            robot_id: config.id.clone(),
+            backend_name: config.backend.name().into(),
+            tick_hz: config.tick_hz(),
+            steps_per_tick: config.steps_per_tick(),
+        };
+        let outputs = Outputs {
+            status: status_tx,
+            events: events_tx,
+            telemetry: telemetry_tx,
+        };
+        let control = ControlLoop::new(controller, backend, params, requests_rx, outputs)
+            .spawn()
+            .map_err(|e| ServiceError::Loop(e.to_string()))?;
+        let token = session
+            .liveliness()
+            .declare_token(keys.liveliness())
+            .await
+            .map_err(ServiceError::zenoh)?;
+        tracing::info!("agent {} up on {}", keys.id(), keys.liveliness());
+        Ok(Agent {
+            keys,
+            session,
+            requests: requests_tx,
+            control: Some(control),
+            publishers,
+            queryables,
+            token: Some(token),
+            status: status_rx,
+        })
+    }
+
+    /// The robot's keys.
+    pub fn keys(&self) -> &RobotKeys {
+        &self.keys
+    }
+
+    /// The agent's session.
+    pub fn session(&self) -> &zenoh::Session {
+        &self.session
+    }
+
+    /// The latest status (what `status` answers).
+    pub fn status(&self) -> StatusReport {
+        self.status.borrow().clone()
+    }
+
+    /// True while the control loop runs.
+    pub fn is_running(&self) -> bool {
+        self.control.as_ref().is_some_and(|h| !h.is_finished())
+    }
+
+    /// Stops drilling, holds the brace, publishes the last status and events, undeclares
+    /// everything and closes the session.
+    pub async fn shutdown(mut self, reason: &str) -> Result<StatusReport, ServiceError> {
+        let _ = self.requests.send(Request::Shutdown {
+            reason: reason.to_string(),
+        });
+        if let Some(control) = self.control.take() {
+            tokio::task::spawn_blocking(move || control.join())
+                .await
+                .map_err(|e| ServiceError::Loop(e.to_string()))?
+                .map_err(|_| ServiceError::Loop("control thread panicked".into()))?;
+        }
+        // The loop is gone, so its channels are closed: each publisher sends what is left
+        // (the last status, the last events) and ends.
+        for task in self.publishers.drain(..) {
+            let _ = task.await;
+        }
+        let last = self.status.borrow().clone();
+        if let Some(token) = self.token.take() {
+            let _ = token.undeclare().await;
+        }
+        for task in self.queryables.drain(..) {
+            task.abort();
+        }
+        self.session.close().await.map_err(ServiceError::zenoh)?;
+        Ok(last)
+    }
+}
+
+impl Drop for Agent {
+    fn drop(&mut self) {
+        // Dropped without `shutdown` (a test ending early): still stop the loop thread.
+        let _ = self.requests.send(Request::Shutdown {
+            reason: "agent dropped".into(),
+        });
+        for task in &self.queryables {
+            task.abort();
+        }
+    }
+}

@@ -1,0 +1,127 @@
+//! The publishers: status at a fixed wall-clock rate (latest value, dropped under congestion),
+//! telemetry as the loop produces it (dropped under congestion), events reliably through
+//! zenoh-ext's advanced publisher, whose cache serves late joiners that use an advanced
+//! subscriber; the agent's own history serves plain ones (see `queries`).
+
+use std::collections::VecDeque;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use stinger_proto::codec::{self, Format};
+use stinger_proto::keys::RobotKeys;
+use stinger_proto::wire::{EventMessage, StatusReport, TelemetrySample};
+use tokio::sync::{mpsc, watch};
+use tokio::task::JoinHandle;
+use zenoh::bytes::Encoding;
+use zenoh::qos::{CongestionControl, Priority};
+use zenoh_ext::{AdvancedPublisherBuilderExt, CacheConfig, MissDetectionConfig};
+
+use super::ServiceError;
+
+/// Recent events, shared by the events publisher (writer) and the `events` queryable (reader).
+pub type History = Arc<Mutex<VecDeque<EventMessage>>>;
+
+fn msgpack() -> Encoding {
+    Encoding::from(Format::MsgPack.encoding())
+}
+
+/// Publishes the latest status every `1 / status_hz` seconds; ends when the loop is gone.
+pub async fn status_task(
+    session: zenoh::Session,
+    keys: RobotKeys,
+    status_hz: f64,
+    mut status: watch::Receiver<StatusReport>,
+) -> Result<JoinHandle<()>, ServiceError> {
+    let publisher = session
+        .declare_publisher(keys.status())
+        .encoding(msgpack())
+        .congestion_control(CongestionControl::Drop)
+        .await
+        .map_err(ServiceError::zenoh)?;
+    Ok(tokio::spawn(async move {
+        let mut tick = tokio::time::interval(Duration::from_secs_f64(1.0 / status_hz));
+        tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+        loop {
+            tick.tick().await;
+            let bytes = {
+                let report = status.borrow_and_update();
+                codec::encode(&*report, Format::MsgPack)
+            };
+            match bytes {
+                Ok(bytes) => {
+                    if let Err(e) = publisher.put(bytes).await {
+                        tracing::warn!("status put failed: {e}");
+                    }
+                }
+                Err(e) => tracing::error!("status not encodable: {e}"),
+            }
+            if status.has_changed().is_err() {
+                break;
+            }
+        }
+        let _ = publisher.undeclare().await;
+    }))
+}
+
+/// Publishes telemetry samples as they come; ends when the loop is gone.
+pub async fn telemetry_task(
+    session: zenoh::Session,
+    keys: RobotKeys,
+    mut samples: mpsc::Receiver<TelemetrySample>,
+) -> Result<JoinHandle<()>, ServiceError> {
+    let publisher = session
+        .declare_publisher(keys.telemetry())
+        .encoding(msgpack())
+        .congestion_control(CongestionControl::Drop)
+        .priority(Priority::DataLow)
+        .await
+        .map_err(ServiceError::zenoh)?;
+    Ok(tokio::spawn(async move {
+        while let Some(sample) = samples.recv().await {
+            if let Ok(bytes) = codec::encode(&sample, Format::MsgPack) {
+                let _ = publisher.put(bytes).await;
+            }
+        }
+        let _ = publisher.undeclare().await;
+    }))
+}
+
+/// Publishes events reliably and keeps the last `depth` in `history`; ends after the loop's
+/// last event.
+pub async fn events_task(
+    session: zenoh::Session,
+    keys: RobotKeys,
+    depth: usize,
+    history: History,
+    mut events: mpsc::UnboundedReceiver<EventMessage>,
+) -> Result<JoinHandle<()>, ServiceError> {
+    let publisher = session
+        .declare_publisher(keys.events())
+        .encoding(msgpack())
+        .congestion_control(CongestionControl::Block)
+        .cache(CacheConfig::default().max_samples(depth))
+        .sample_miss_detection(MissDetectionConfig::default())
+        .publisher_detection()
+        .await
+        .map_err(ServiceError::zenoh)?;
+    Ok(tokio::spawn(async move {
+        while let Some(event) = events.recv().await {
+            let bytes = codec::encode(&event, Format::MsgPack);
+            if let Ok(mut h) = history.lock() {
+                if h.len() == depth {
+                    h.pop_front();
+                }
+                h.push_back(event);
+            }
+            match bytes {
+                Ok(bytes) => {
+                    if let Err(e) = publisher.put(bytes).await {
+                        tracing::warn!("event put failed: {e}");
+                    }
+                }
+                Err(e) => tracing::error!("event not encodable: {e}"),
+            }
+        }
+        let _ = publisher.undeclare().await;
+    }))
+}

@@ -1,0 +1,254 @@
+//! The queryables: `status` (latest), `config`, `workspace`, `events` (recent history) and
+//! `cmd/**`. Each runs as its own task; a command is checked here (key, verb, payload) and only
+//! a well-formed one goes to the control loop, which answers within one tick. Replies follow the
+//! negotiation of `stinger_proto::codec`; refusals are error replies carrying a `Rejected`.
+
+use std::sync::mpsc as std_mpsc;
+use std::time::Duration;
+
+use serde::Serialize;
+use stinger_proto::codec::{self, Format};
+use stinger_proto::keys::RobotKeys;
+use stinger_proto::wire::{
+    CommandReply, ConfigReport, RejectCode, Rejected, StatusReport, WorkspaceRequest,
+};
+use stinger_proto::Leg;
+use stinger_proto::{workspace, RobotSpec, Vec2};
+use tokio::sync::{oneshot, watch};
+use tokio::task::JoinHandle;
+use zenoh::bytes::Encoding;
+use zenoh::handlers::FifoChannelHandler;
+use zenoh::query::{Query, Queryable};
+
+use super::control::Request;
+use super::publish::History;
+use super::ServiceError;
+
+/// How long a command waits for the control loop before it is refused as unavailable.
+const LOOP_ANSWER_TIMEOUT: Duration = Duration::from_secs(2);
+/// Default tolerance of the workspace classification.
+const WORKSPACE_TOL_M: f64 = 1e-3;
+
+/// What the queryables read.
+#[derive(Clone)]
+pub struct Shared {
+    /// The robot's keys.
+    pub keys: RobotKeys,
+    /// Latest status.
+    pub status: watch::Receiver<StatusReport>,
+    /// Recent events.
+    pub history: History,
+    /// The agent's configuration as `config` answers it.
+    pub config: ConfigReport,
+    /// The robot description (for workspaces).
+    pub spec: RobotSpec,
+    /// Commands to the control loop.
+    pub requests: std_mpsc::Sender<Request>,
+}
+
+/// The answer format a query asks for, given its (optional) payload.
+fn asked_format(query: &Query) -> Result<Format, Rejected> {
+    let payload_format = query
+        .payload()
+        .map(|p| codec::payload_format(&encoding_of(query), &p.to_bytes()));
+    let param = query.parameters().get(codec::FORMAT_PARAM);
+    codec::reply_format(param, payload_format).map_err(Rejected::from)
+}
+
+fn encoding_of(query: &Query) -> String {
+    query.encoding().map(|e| e.to_string()).unwrap_or_default()
+}
+
+fn payload_of(query: &Query) -> Vec<u8> {
+    query
+        .payload()
+        .map(|p| p.to_bytes().into_owned())
+        .unwrap_or_default()
+}
+
+/// Replies `value` on `key` (the queryable's own key: a wildcard query gets the concrete one).
+async fn reply_ok<T: Serialize>(query: &Query, key: &str, value: &T, format: Format) {
+    match codec::encode(value, format) {
+        Ok(bytes) => {
+            if let Err(e) = query
+                .reply(key, bytes)
+                .encoding(Encoding::from(format.encoding()))
+                .await
+            {
+                tracing::debug!("reply on {key} failed: {e}");
+            }
+        }
+        Err(e) => tracing::error!("reply on {key} not encodable: {e}"),
+    }
+}
+
+/// Sends an error reply carrying `body` (a `Rejected` or a `CommandReply::Rejected`).
+async fn reply_err<T: Serialize>(query: &Query, body: &T, format: Format) {
+    if let Ok(bytes) = codec::encode(body, format) {
+        if let Err(e) = query
+            .reply_err(bytes)
+            .encoding(Encoding::from(format.encoding()))
+            .await
+        {
+            tracing::debug!("error reply failed: {e}");
+        }
+    }
+}
+
+async fn declare(
+    session: &zenoh::Session,
+    key: String,
+) -> Result<Queryable<FifoChannelHandler<Query>>, ServiceError> {
+    session
+        .declare_queryable(key)
+        .await
+        .map_err(ServiceError::zenoh)
+}
+
+/// Declares every queryable and starts its task.
+pub async fn start(
+    session: &zenoh::Session,
+    shared: Shared,
+) -> Result<Vec<JoinHandle<()>>, ServiceError> {
+    let keys = shared.keys.clone();
+    let mut tasks = Vec::new();
+
+    let q = declare(session, keys.status()).await?;
+    let s = shared.clone();
+    tasks.push(tokio::spawn(async move {
+        while let Ok(query) = q.recv_async().await {
+            let report = s.status.borrow().clone();
+            match asked_format(&query) {
+                Ok(f) => reply_ok(&query, &s.keys.status(), &report, f).await,
+                Err(r) => reply_err(&query, &r, Format::MsgPack).await,
+            }
+        }
+    }));
+
+    let q = declare(session, keys.config()).await?;
+    let s = shared.clone();
+    tasks.push(tokio::spawn(async move {
+        while let Ok(query) = q.recv_async().await {
+            match asked_format(&query) {
+                Ok(f) => reply_ok(&query, &s.keys.config(), &s.config, f).await,
+                Err(r) => reply_err(&query, &r, Format::MsgPack).await,
+            }
+        }
+    }));
+
+    let q = declare(session, keys.events()).await?;
+    let s = shared.clone();
+    tasks.push(tokio::spawn(async move {
+        while let Ok(query) = q.recv_async().await {
+            let events: Vec<_> = match s.history.lock() {
+                Ok(h) => h.iter().cloned().collect(),
+                Err(_) => Vec::new(),
+            };
+            match asked_format(&query) {
+                Ok(f) => reply_ok(&query, &s.keys.events(), &events, f).await,
+                Err(r) => reply_err(&query, &r, Format::MsgPack).await,
+            }
+        }
+    }));
+
+    let q = declare(session, keys.workspace()).await?;
+    let s = shared.clone();
+    tasks.push(tokio::spawn(async move {
+        while let Ok(query) = q.recv_async().await {
+            let format = asked_format(&query);
+            let f = *format.as_ref().unwrap_or(&Format::MsgPack);
+            match format.and_then(|_| workspace_answer(&s, &query)) {
+                Ok(ws) => reply_ok(&query, &s.keys.workspace(), &ws, f).await,
+                Err(r) => reply_err(&query, &r, f).await,
+            }
+        }
+    }));
+
+    let q = declare(session, keys.cmd_all()).await?;
+    let s = shared;
+    tasks.push(tokio::spawn(async move {
+        while let Ok(query) = q.recv_async().await {
+            // Each command waits for the loop's answer on its own, so one does not hold up the
+            // next.
+            let s = s.clone();
+            tokio::spawn(async move { command(&s, query).await });
+        }
+    }));
+    Ok(tasks)
+}
+
+/// The workspace for the query's anchors, or for the current ones when the legs are braced.
+fn workspace_answer(s: &Shared, query: &Query) -> Result<workspace::Workspace, Rejected> {
+    let (request, _): (WorkspaceRequest, _) =
+        codec::decode(&payload_of(query), &encoding_of(query)).map_err(Rejected::from)?;
+    let tol_m = request.tol_m.unwrap_or(WORKSPACE_TOL_M);
+    let anchors = match request.anchors_m {
+        Some(a) => a.map(|[x, y]| Vec2::new(x, y)),
+        None => {
+            let status = s.status.borrow();
+            if !status.phase.is_braced_family() {
+                return Err(Rejected {
+                    code: RejectCode::WrongPhase,
+                    reason: format!(
+                        "no current anchors in phase {}: give anchors_m, or brace first",
+                        status.phase
+                    ),
+                });
+            }
+            // No attitude sensor: the body is taken level (yaw 0) above the central anchor.
+            let j = &status.joints;
+            let body = Vec2::new(0.0, j.leg_length_m[Leg::Central.index()]);
+            workspace::anchors_for(body, j.leg_length_m, j.side_angle_rad)
+        }
+    };
+    workspace::analyse(&s.spec, anchors, tol_m).map_err(|e| Rejected {
+        code: RejectCode::OutOfRange,
+        reason: e.to_string(),
+    })
+}
+
+/// Checks a command query and hands it to the loop.
+async fn command(s: &Shared, query: Query) {
+    let format = match asked_format(&query) {
+        Ok(f) => f,
+        Err(r) => return reply_err(&query, &CommandReply::from(r), Format::MsgPack).await,
+    };
+    match checked_command(s, &query).await {
+        Ok(reply) => {
+            let key = query.key_expr().to_string();
+            reply_ok(&query, &key, &reply, format).await
+        }
+        Err(r) => reply_err(&query, &CommandReply::from(r), format).await,
+    }
+}
+
+async fn checked_command(s: &Shared, query: &Query) -> Result<CommandReply, Rejected> {
+    let key = query.key_expr();
+    if key.is_wild() {
+        return Err(Rejected {
+            code: RejectCode::WildcardKey,
+            reason: format!("commands need an exact key, not the wildcard {key}"),
+        });
+    }
+    let verb = s.keys.verb_of(key.as_str()).map_err(|leaf| Rejected {
+        code: RejectCode::UnknownVerb,
+        reason: stinger_proto::wire::parse_verb(&leaf)
+            .err()
+            .unwrap_or_else(|| format!("unknown verb {leaf:?}")),
+    })?;
+    let (command, _) = codec::decode_command(verb, &payload_of(query), &encoding_of(query))?;
+    let (tx, rx) = oneshot::channel();
+    let unavailable = |why: &str| Rejected {
+        code: RejectCode::Unavailable,
+        reason: format!("control loop {why}"),
+    };
+    s.requests
+        .send(Request::Command { command, reply: tx })
+        .map_err(|_| unavailable("has stopped"))?;
+    match tokio::time::timeout(LOOP_ANSWER_TIMEOUT, rx).await {
+        Ok(Ok(Ok(goal_id))) => Ok(CommandReply::Accepted { goal_id, verb }),
+        Ok(Ok(Err(rejection))) => Err(rejection.into()),
+        Ok(Err(_)) => Err(unavailable("has stopped")),
+        Err(_) => Err(unavailable("did not answer in time")),
+    }
+}

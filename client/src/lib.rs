@@ -1,0 +1,33 @@
+//! `stinger-client`: a typed async client of Stinger mission agents over Zenoh. It needs
+//! neither the agent nor the simulator: only the wire contract of `stinger-proto`.
+//!
+//! Module map:
+//! - [`options`]: how to join the network ([`ZenohOptions`]: mode, endpoints, config file).
+//! - [`fleet`]: [`Fleet`], a session on a namespace: discover robots, get a [`Robot`].
+//! - [`robot`]: the [`Robot`] handle: status, config, workspace, each command, waiting for a goal.
+//! - [`stream`]: typed subscriptions to events, status and telemetry.
+//! - [`error`]: [`ClientError`].
+//!
+//! ```no_run
+//! # async fn mission() -> Result<(), stinger_client::ClientError> {
+//! use std::time::Duration;
+//! let fleet = stinger_client::Fleet::connect(&Default::default(), "fleet").await?;
+//! let robot = fleet.wait_for_robot("s1", Duration::from_secs(5)).await?;
+//! let goal = robot.brace(Default::default()).await?;
+//! let result = robot.wait_goal(goal, Duration::from_secs(120)).await?;
+//! println!("brace ended {:?} in phase {}", result.state, robot.status().await?.phase);
+//! # Ok(()) }
+//! ```
+
+pub mod error;
+pub mod fleet;
+pub mod options;
+pub mod robot;
+pub mod stream;
+
+pub use error::ClientError;
+pub use fleet::Fleet;
+pub use options::{Mode, ZenohOptions};
+pub use robot::Robot;
+pub use stinger_proto as proto;
+pub use stream::{EventStream, StatusStream, TelemetryStream};

@@ -1,0 +1,300 @@
+//! [`Robot`]: one robot's status, configuration, workspace and commands.
+//!
+//! Commands behave like ROS 2 actions: the reply only says accepted (with a goal id) or
+//! rejected; [`Robot::wait_goal`] follows the goal to its end on `events` and `status`.
+
+use std::time::{Duration, Instant};
+
+use serde::de::DeserializeOwned;
+use stinger_proto::codec::{self, Format};
+use stinger_proto::keys::RobotKeys;
+use stinger_proto::mission::{
+    BraceArgs, CancelArgs, Command, DrillArgs, EventKind, GoalId, OpenArgs, Verb,
+};
+use stinger_proto::wire::{
+    CommandReply, ConfigReport, EventBody, EventMessage, GoalState, GoalStatus, Rejected,
+    StatusReport, WorkspaceRequest,
+};
+use stinger_proto::Workspace;
+use zenoh::bytes::Encoding;
+
+use crate::stream::{Backlog, EventStream, Typed};
+use crate::{ClientError, StatusStream, TelemetryStream};
+
+/// How often [`Robot::wait_goal`] also asks `status`, in case an event was lost.
+const GOAL_POLL: Duration = Duration::from_millis(300);
+
+/// A reply's payload and encoding, or an error reply's.
+struct Answer {
+    ok: bool,
+    bytes: Vec<u8>,
+    encoding: String,
+}
+
+/// A handle on one robot of the fleet.
+#[derive(Clone)]
+pub struct Robot {
+    session: zenoh::Session,
+    keys: RobotKeys,
+    timeout: Duration,
+}
+
+impl Robot {
+    pub(crate) fn new(session: zenoh::Session, keys: RobotKeys) -> Self {
+        Self {
+            session,
+            keys,
+            timeout: Duration::from_secs(5),
+        }
+    }
+
+    /// The same robot with another query time-out (5 s by default).
+    pub fn with_timeout(mut self, timeout: Duration) -> Self {
+        self.timeout = timeout;
+        self
+    }
+
+    /// The robot's keys.
+    pub fn keys(&self) -> &RobotKeys {
+        &self.keys
+    }
+
+    /// The robot's id.
+    pub fn id(&self) -> &str {
+        self.keys.id()
+    }
+
+    async fn ask(&self, key: String, payload: Option<Vec<u8>>) -> Result<Answer, ClientError> {
+        let mut get = self.session.get(key.clone()).timeout(self.timeout);
+        if let Some(bytes) = payload {
+            get = get
+                .payload(bytes)
+                .encoding(Encoding::from(Format::MsgPack.encoding()));
+        }
+        let replies = get.await.map_err(ClientError::zenoh)?;
+        match replies.recv_async().await {
+            Ok(reply) => Ok(match reply.result() {
+                Ok(sample) => Answer {
+                    ok: true,
+                    bytes: sample.payload().to_bytes().into_owned(),
+                    encoding: sample.encoding().to_string(),
+                },
+                Err(err) => Answer {
+                    ok: false,
+                    bytes: err.payload().to_bytes().into_owned(),
+                    encoding: err.encoding().to_string(),
+                },
+            }),
+            Err(_) => Err(ClientError::NoReply { key }),
+        }
+    }
+
+    async fn read<T: DeserializeOwned>(
+        &self,
+        key: String,
+        payload: Option<Vec<u8>>,
+    ) -> Result<T, ClientError> {
+        let answer = self.ask(key, payload).await?;
+        if answer.ok {
+            Ok(codec::decode(&answer.bytes, &answer.encoding)?.0)
+        } else {
+            let (rejected, _): (Rejected, _) = codec::decode(&answer.bytes, &answer.encoding)?;
+            Err(ClientError::Rejected(rejected))
+        }
+    }
+
+    /// The latest status.
+    pub async fn status(&self) -> Result<StatusReport, ClientError> {
+        self.read(self.keys.status(), None).await
+    }
+
+    /// The active configuration and limits.
+    pub async fn config(&self) -> Result<ConfigReport, ClientError> {
+        self.read(self.keys.config(), None).await
+    }
+
+    /// The reachable workspace for the given anchors, or the current ones.
+    pub async fn workspace(&self, request: &WorkspaceRequest) -> Result<Workspace, ClientError> {
+        let payload = codec::encode(request, Format::MsgPack)?;
+        self.read(self.keys.workspace(), Some(payload)).await
+    }
+
+    /// Sends a command; `Ok` when accepted (with the goal id of a command that runs over time),
+    /// `Rejected` otherwise.
+    pub async fn command(&self, command: Command) -> Result<Option<GoalId>, ClientError> {
+        let payload = codec::encode_command(&command, Format::MsgPack)?;
+        let answer = self
+            .ask(self.keys.cmd(command.verb()), Some(payload))
+            .await?;
+        let (reply, _): (CommandReply, _) = codec::decode(&answer.bytes, &answer.encoding)?;
+        match reply {
+            CommandReply::Accepted { goal_id, .. } => Ok(goal_id),
+            CommandReply::Rejected { code, reason } => {
+                Err(ClientError::Rejected(Rejected { code, reason }))
+            }
+        }
+    }
+
+    async fn goal(&self, command: Command) -> Result<GoalId, ClientError> {
+        let verb = command.verb();
+        self.command(command)
+            .await?
+            .ok_or_else(|| ClientError::Protocol(format!("{verb} was accepted without a goal id")))
+    }
+
+    /// `open`: rotate the side legs out.
+    pub async fn open(&self, args: OpenArgs) -> Result<GoalId, ClientError> {
+        self.goal(Command::Open(args)).await
+    }
+
+    /// `brace`: extend to contact, then push to the hard-bracing force.
+    pub async fn brace(&self, args: BraceArgs) -> Result<GoalId, ClientError> {
+        self.goal(Command::Brace(args)).await
+    }
+
+    /// `drill`: drill a hole from `braced`.
+    pub async fn drill(&self, args: DrillArgs) -> Result<GoalId, ClientError> {
+        self.goal(Command::Drill(args)).await
+    }
+
+    /// `release`: retract and fold, back to `stowed`.
+    pub async fn release(&self) -> Result<GoalId, ClientError> {
+        self.goal(Command::Release).await
+    }
+
+    /// `abort`: stop the running goal and settle safely.
+    pub async fn abort(&self) -> Result<(), ClientError> {
+        self.command(Command::Abort).await.map(drop)
+    }
+
+    /// `estop`: every motor off at once.
+    pub async fn estop(&self) -> Result<(), ClientError> {
+        self.command(Command::Estop).await.map(drop)
+    }
+
+    /// `reset`: leave `e_stop` or `fault` once the cause is gone.
+    pub async fn reset(&self) -> Result<(), ClientError> {
+        self.command(Command::Reset).await.map(drop)
+    }
+
+    /// `cancel`: cancel a running goal by id.
+    pub async fn cancel(&self, goal_id: GoalId) -> Result<(), ClientError> {
+        self.command(Command::Cancel(CancelArgs { goal_id }))
+            .await
+            .map(drop)
+    }
+
+    /// The recent events the agent keeps for late joiners, oldest first.
+    pub async fn recent_events(&self) -> Result<Vec<EventMessage>, ClientError> {
+        let mut events: Vec<EventMessage> = self.read(self.keys.events(), None).await?;
+        events.sort_by_key(|e| e.seq);
+        Ok(events)
+    }
+
+    /// Events: the recent history first, then live ones.
+    pub async fn events(&self) -> Result<EventStream, ClientError> {
+        let live = Typed::declare(&self.session, self.keys.events(), Backlog::KeepAll).await?;
+        let history = self.recent_events().await.unwrap_or_default();
+        Ok(EventStream::new(history, live))
+    }
+
+    /// Status publications; a slow reader drops old ones.
+    pub async fn statuses(&self) -> Result<StatusStream, ClientError> {
+        Typed::declare(&self.session, self.keys.status(), Backlog::DropBeyond(8)).await
+    }
+
+    /// Telemetry; a slow reader drops samples beyond `depth`.
+    pub async fn telemetry(&self, depth: usize) -> Result<TelemetryStream, ClientError> {
+        Typed::declare(
+            &self.session,
+            self.keys.telemetry(),
+            Backlog::DropBeyond(depth),
+        )
+        .await
+    }
+
+    /// Follows goal `goal_id` until it ends (any final state), or fails after `timeout`.
+    pub async fn wait_goal(
+        &self,
+        goal_id: GoalId,
+        timeout: Duration,
+    ) -> Result<GoalStatus, ClientError> {
+        let deadline = Instant::now() + timeout;
+        let mut events = self.events().await?;
+        let mut poll = tokio::time::interval(GOAL_POLL);
+        let mut verb = None;
+        loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                return Err(ClientError::Timeout {
+                    what: format!("{goal_id} to end"),
+                    after: timeout,
+                });
+            }
+            tokio::select! {
+                event = events.next() => {
+                    let event = event?;
+                    if let EventBody::Controller(EventKind::GoalAccepted { goal_id: id, verb: v }) = event.event {
+                        if id == goal_id {
+                            verb = Some(v);
+                        }
+                    }
+                    if let Some((id, outcome)) = event.finished_goal() {
+                        if id == goal_id {
+                            let verb = match verb {
+                                Some(v) => v,
+                                None => self.goal_verb(goal_id).await.unwrap_or(Verb::Abort),
+                            };
+                            return Ok(GoalStatus {
+                                goal_id,
+                                verb,
+                                state: GoalState::of_outcome(&outcome),
+                                outcome: Some(outcome),
+                                message: event.text,
+                            });
+                        }
+                    }
+                }
+                _ = poll.tick() => {
+                    if let Ok(status) = self.status().await {
+                        if let Some(goal) = status.goal {
+                            if goal.goal_id == goal_id && goal.state.is_final() {
+                                return Ok(goal);
+                            }
+                        }
+                    }
+                }
+                _ = tokio::time::sleep(left) => {}
+            }
+        }
+    }
+
+    async fn goal_verb(&self, goal_id: GoalId) -> Option<Verb> {
+        let status = self.status().await.ok()?;
+        status.goal.filter(|g| g.goal_id == goal_id).map(|g| g.verb)
+    }
+
+    /// Waits until the robot reports a phase for which `done` is true; returns that status.
+    pub async fn wait_status(
+        &self,
+        what: &str,
+        timeout: Duration,
+        mut done: impl FnMut(&StatusReport) -> bool,
+    ) -> Result<StatusReport, ClientError> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            if let Ok(status) = self.status().await {
+                if done(&status) {
+                    return Ok(status);
+                }
+            }
+            if Instant::now() >= deadline {
+                return Err(ClientError::Timeout {
+                    what: what.to_string(),
+                    after: timeout,
+                });
+            }
+            tokio::time::sleep(GOAL_POLL).await;
+        }
+    }
+}

@@ -1,0 +1,53 @@
+//! A full mission over Zenoh against an agent running in this process.
+
+use std::time::Duration;
+
+use stinger_proto::mission::{BraceArgs, DrillArgs, OpenArgs, Phase};
+use stinger_proto::wire::GoalState;
+use stinger_tests::{agent_config, fleet, free_port, start_agent};
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn open_brace_drill_release_over_zenoh() {
+    let port = free_port();
+    let agent = start_agent(&agent_config("s1", port, &[])).await.unwrap();
+    let fleet = fleet(&[port]).await.unwrap();
+    let robot = fleet
+        .wait_for_robot("s1", Duration::from_secs(5))
+        .await
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    let g = robot.open(OpenArgs::default()).await.unwrap();
+    let r = robot.wait_goal(g, Duration::from_secs(20)).await.unwrap();
+    eprintln!("open {:?} at {:?}", r.state, t0.elapsed());
+    assert_eq!(r.state, GoalState::Succeeded, "{r:?}");
+    assert_eq!(robot.status().await.unwrap().phase, Phase::Open);
+
+    let g = robot.brace(BraceArgs::default()).await.unwrap();
+    let r = robot.wait_goal(g, Duration::from_secs(30)).await.unwrap();
+    eprintln!("brace {:?} at {:?}", r.state, t0.elapsed());
+    assert_eq!(r.state, GoalState::Succeeded, "{r:?}");
+    let braced = robot.status().await.unwrap();
+    assert_eq!(braced.phase, Phase::Braced);
+    eprintln!("braced forces {:?}", braced.forces);
+
+    let g = robot
+        .drill(DrillArgs {
+            depth_m: 0.05,
+            thrust_n: 300.0,
+            align_rad: None,
+        })
+        .await
+        .unwrap();
+    let r = robot.wait_goal(g, Duration::from_secs(60)).await.unwrap();
+    eprintln!("drill {:?} {:?} at {:?}", r.state, r.message, t0.elapsed());
+    let drilled = robot.status().await.unwrap();
+    eprintln!("drilled forces {:?}", drilled.forces);
+
+    let g = robot.release().await.unwrap();
+    let r = robot.wait_goal(g, Duration::from_secs(30)).await.unwrap();
+    eprintln!("release {:?} at {:?}", r.state, t0.elapsed());
+    assert_eq!(r.state, GoalState::Succeeded, "{r:?}");
+    assert_eq!(robot.status().await.unwrap().phase, Phase::Stowed);
+    let last = agent.shutdown("test over").await.unwrap();
+    assert_eq!(last.phase, Phase::Stowed);
+}
