@@ -1,1 +1,379 @@
-//! The headless lockstep mission runner (in progress).
+//! [`Runner`]: the headless mission runner. It steps a [`Backend`] and the [`Controller`] in
+//! lockstep (read a frame, step the controller at the frame's time, write the setpoints), feeds
+//! a plan of commands one after another, and records phases, events and a force time series.
+//! No Tokio, no Zenoh, no clock: a 120 s mission runs as fast as the CPU allows.
+
+use std::collections::VecDeque;
+
+use serde::Serialize;
+use stinger_proto::mission::{Command, DrillArgs, Event, FaultReason, Phase, Rejection};
+use stinger_proto::{SensorFrame, Setpoints};
+
+use crate::backend::Backend;
+use crate::controller::{Controller, Input};
+
+/// How a run is stepped and recorded.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunOptions {
+    /// Control period used when the backend gives no frame (link lost).
+    pub dt_s: f64,
+    /// Give up (outcome `TimedOut`) after this much mission time.
+    pub max_time_s: f64,
+    /// Record one sample every this many steps (0: no time series).
+    pub sample_every: u32,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            dt_s: 1e-3,
+            max_time_s: 600.0,
+            sample_every: 10,
+        }
+    }
+}
+
+/// The paper's autonomous sequence: brace (opening first), then drill until the target depth or
+/// the safety limit.
+pub fn paper_plan() -> Vec<Command> {
+    vec![
+        Command::Brace(Default::default()),
+        Command::Drill(DrillArgs {
+            depth_m: 0.1,
+            thrust_n: 1200.0,
+            align_rad: None,
+        }),
+    ]
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "snake_case", tag = "outcome")]
+pub enum Outcome {
+    /// Every command of the plan finished and the robot rests (`Braced`, `Open` or `Stowed`).
+    Done {
+        /// The phase it rests in.
+        phase: Phase,
+    },
+    /// The controller went to `Fault`.
+    Fault {
+        /// Why.
+        reason: FaultReason,
+        /// Its human-readable text.
+        text: String,
+    },
+    /// The controller refused a command of the plan.
+    Rejected {
+        /// The refusal.
+        rejection: Rejection,
+    },
+    /// The robot is in `EStop`.
+    EStopped,
+    /// The run reached `max_time_s` first.
+    TimedOut {
+        /// The phase it was in.
+        phase: Phase,
+    },
+}
+
+/// One phase as it happened, with the forces when it ended.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PhaseSpan {
+    /// The phase.
+    pub phase: Phase,
+    /// When it started.
+    pub start_s: f64,
+    /// How long it lasted.
+    pub duration_s: f64,
+    /// Leg forces (sensor readings) at its end, indexed by `Leg`.
+    pub leg_force_n: [f64; 3],
+    /// Bit force at its end.
+    pub bit_force_n: f64,
+}
+
+/// One recorded instant of the run.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Sample {
+    /// Mission time.
+    pub time_s: f64,
+    /// Phase after the step.
+    pub phase: Phase,
+    /// Leg force readings, indexed by `Leg`.
+    pub leg_force_n: [f64; 3],
+    /// Bit force reading.
+    pub bit_force_n: f64,
+    /// Leg lengths, indexed by `Leg`.
+    pub leg_length_m: [f64; 3],
+    /// Side joint angles, indexed by `Side`.
+    pub side_angle_rad: [f64; 2],
+    /// Drill extension.
+    pub drill_extension_m: f64,
+    /// Depth drilled.
+    pub drill_depth_m: f64,
+    /// The bit was commanded to spin.
+    pub drill_spin: bool,
+}
+
+/// Everything a run produced.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MissionReport {
+    /// How it ended.
+    pub outcome: Outcome,
+    /// The phases in order, the last one still open at the end of the run.
+    pub phases: Vec<PhaseSpan>,
+    /// Every controller event.
+    pub events: Vec<Event>,
+    /// The force time series.
+    pub samples: Vec<Sample>,
+    /// Control steps run.
+    pub steps: u64,
+    /// Mission time at the end.
+    pub end_time_s: f64,
+}
+
+/// What one step did, for observers (safety invariants, live display).
+#[derive(Debug, Clone, Copy)]
+pub struct StepView<'a> {
+    /// Mission time of the step.
+    pub time_s: f64,
+    /// The frame read, if the link delivered one.
+    pub frame: Option<&'a SensorFrame>,
+    /// The setpoints written.
+    pub setpoints: &'a Setpoints,
+    /// Phase after the step.
+    pub phase: Phase,
+}
+
+/// Steps a backend and a controller in lockstep through a plan of commands.
+#[derive(Debug)]
+pub struct Runner<B: Backend> {
+    backend: B,
+    controller: Controller,
+    plan: VecDeque<Command>,
+    options: RunOptions,
+    time_s: f64,
+    steps: u64,
+    issued_any: bool,
+    last_frame: Option<SensorFrame>,
+    phases: Vec<PhaseSpan>,
+    events: Vec<Event>,
+    samples: Vec<Sample>,
+    outcome: Option<Outcome>,
+}
+
+impl<B: Backend> Runner<B> {
+    /// A runner over a connected `backend`; the plan's first command is sent on the first step.
+    pub fn new(
+        mut backend: B,
+        controller: Controller,
+        plan: Vec<Command>,
+        options: RunOptions,
+    ) -> Result<Self, crate::backend::BackendError> {
+        backend.connect()?;
+        let phase = controller.phase();
+        Ok(Self {
+            backend,
+            controller,
+            plan: plan.into(),
+            options,
+            time_s: 0.0,
+            steps: 0,
+            issued_any: false,
+            last_frame: None,
+            phases: vec![PhaseSpan {
+                phase,
+                start_s: 0.0,
+                duration_s: 0.0,
+                leg_force_n: [0.0; 3],
+                bit_force_n: 0.0,
+            }],
+            events: Vec::new(),
+            samples: Vec::new(),
+            outcome: None,
+        })
+    }
+
+    /// The backend (to inject faults, read ground truth).
+    pub fn backend(&self) -> &B {
+        &self.backend
+    }
+
+    /// The backend, mutably.
+    pub fn backend_mut(&mut self) -> &mut B {
+        &mut self.backend
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &Controller {
+        &self.controller
+    }
+
+    /// Send a command now, outside the plan (abort, estop, ...).
+    pub fn command(
+        &mut self,
+        command: Command,
+    ) -> Result<Option<stinger_proto::mission::GoalId>, Rejection> {
+        let r = self.controller.command(self.time_s, command);
+        self.collect_events();
+        r
+    }
+
+    /// Mission time.
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+
+    /// The outcome, once the run has ended.
+    pub fn outcome(&self) -> Option<&Outcome> {
+        self.outcome.as_ref()
+    }
+
+    fn at_rest(&self) -> bool {
+        matches!(
+            self.controller.phase(),
+            Phase::Stowed | Phase::Open | Phase::Braced
+        ) && self.controller.status().goal.is_none()
+    }
+
+    /// One control step; returns the outcome once the run has ended (and then does nothing).
+    pub fn step(&mut self) -> Option<&Outcome> {
+        self.step_with(&mut |_| {})
+    }
+
+    /// One control step, showing it to `observe`.
+    pub fn step_with(&mut self, observe: &mut dyn FnMut(&StepView<'_>)) -> Option<&Outcome> {
+        if self.outcome.is_some() {
+            return self.outcome.as_ref();
+        }
+        if self.at_rest() {
+            if let Some(command) = self.plan.pop_front() {
+                self.issued_any = true;
+                if let Err(rejection) = self.controller.command(self.time_s, command) {
+                    self.outcome = Some(Outcome::Rejected { rejection });
+                    return self.outcome.as_ref();
+                }
+                self.collect_events();
+            } else if self.issued_any {
+                self.outcome = Some(Outcome::Done {
+                    phase: self.controller.phase(),
+                });
+                self.close_last_phase();
+                return self.outcome.as_ref();
+            }
+        }
+        let frame = self.backend.read().ok();
+        self.time_s = match &frame {
+            Some(f) if f.time_s > self.time_s => f.time_s,
+            _ => self.time_s + self.options.dt_s,
+        };
+        let input = match &frame {
+            Some(f) => Input::Frame(f),
+            None => Input::LinkLost,
+        };
+        let setpoints = self.controller.step(self.time_s, input);
+        // A failed write is seen by the next read as a lost link.
+        let _ = self.backend.write(&setpoints);
+        if frame.is_some() {
+            self.last_frame = frame;
+        }
+        self.steps += 1;
+        self.collect_events();
+        let phase = self.controller.phase();
+        observe(&StepView {
+            time_s: self.time_s,
+            frame: frame.as_ref(),
+            setpoints: &setpoints,
+            phase,
+        });
+        if self.options.sample_every > 0 && self.steps % u64::from(self.options.sample_every) == 0 {
+            if let Some(f) = &self.last_frame {
+                self.samples.push(Sample {
+                    time_s: self.time_s,
+                    phase,
+                    leg_force_n: f.leg_force_n,
+                    bit_force_n: f.drill.bit_force_n,
+                    leg_length_m: f.leg_length_m,
+                    side_angle_rad: f.side_angle_rad,
+                    drill_extension_m: f.drill.extension_m,
+                    drill_depth_m: f.drill.depth_m,
+                    drill_spin: setpoints.drill_spin,
+                });
+            }
+        }
+        let ended = match phase {
+            Phase::Fault => self.controller.fault().map(|reason| Outcome::Fault {
+                text: reason.to_string(),
+                reason,
+            }),
+            Phase::EStop => Some(Outcome::EStopped),
+            _ if self.time_s >= self.options.max_time_s => Some(Outcome::TimedOut { phase }),
+            _ => None,
+        };
+        if ended.is_some() {
+            self.outcome = ended;
+            self.close_last_phase();
+        }
+        self.outcome.as_ref()
+    }
+
+    /// Run until the plan is done, a fault, an estop or the time limit.
+    pub fn run(self) -> MissionReport {
+        self.run_with(&mut |_| {})
+    }
+
+    /// [`Runner::run`], showing every step to `observe`.
+    pub fn run_with(mut self, observe: &mut dyn FnMut(&StepView<'_>)) -> MissionReport {
+        while self.step_with(observe).is_none() {}
+        self.into_report()
+    }
+
+    /// The report so far (the outcome is `TimedOut` if the run has not ended).
+    pub fn into_report(mut self) -> MissionReport {
+        self.close_last_phase();
+        let phase = self.controller.phase();
+        MissionReport {
+            outcome: self.outcome.take().unwrap_or(Outcome::TimedOut { phase }),
+            phases: self.phases,
+            events: self.events,
+            samples: self.samples,
+            steps: self.steps,
+            end_time_s: self.time_s,
+        }
+    }
+
+    fn forces_now(&self) -> ([f64; 3], f64) {
+        self.last_frame
+            .map(|f| (f.leg_force_n, f.drill.bit_force_n))
+            .unwrap_or(([0.0; 3], 0.0))
+    }
+
+    fn close_last_phase(&mut self) {
+        let (legs, bit) = self.forces_now();
+        if let Some(last) = self.phases.last_mut() {
+            last.duration_s = self.time_s - last.start_s;
+            last.leg_force_n = legs;
+            last.bit_force_n = bit;
+        }
+    }
+
+    fn collect_events(&mut self) {
+        let (legs, bit) = self.forces_now();
+        for event in self.controller.drain_events() {
+            if let stinger_proto::mission::EventKind::PhaseChanged { to, .. } = event.kind {
+                if let Some(last) = self.phases.last_mut() {
+                    last.duration_s = event.time_s - last.start_s;
+                    last.leg_force_n = legs;
+                    last.bit_force_n = bit;
+                }
+                self.phases.push(PhaseSpan {
+                    phase: to,
+                    start_s: event.time_s,
+                    duration_s: 0.0,
+                    leg_force_n: legs,
+                    bit_force_n: bit,
+                });
+            }
+            self.events.push(event);
+        }
+    }
+}

@@ -82,6 +82,9 @@ pub struct ControllerConfig {
     pub safety_limit_n: f64,
     /// Time a leg's force must stay above the hard threshold before it is hard-braced.
     pub hard_sustain_s: f64,
+    /// Once all legs touch, hold still this long so the body settles on its three contacts
+    /// before hard bracing (the forces at the end of initial bracing are then the settled ones).
+    pub settle_s: f64,
     /// Leg extension speed in initial bracing.
     pub contact_speed_mps: f64,
     /// Leg extension speed in hard bracing.
@@ -106,6 +109,11 @@ pub struct ControllerConfig {
     pub drill_retract_speed_mps: f64,
     /// Gain from bit force error to drill feed speed while drilling.
     pub drill_feed_gain_mps_per_n: f64,
+    /// Top feed speed while drilling (about the bit's cutting rate, so thrust builds gently).
+    pub drill_feed_max_mps: f64,
+    /// Rate at which the thrust target ramps up from bit contact to the requested thrust, slow
+    /// enough for the side legs to re-brace as the drill unloads them.
+    pub drill_thrust_rate_n_per_s: f64,
     /// Drill extension that counts as home (retracted).
     pub drill_home_m: f64,
     /// A sensor value repeated bit-identically this long while its actuator moves is frozen.
@@ -137,6 +145,7 @@ impl Default for ControllerConfig {
             hard_threshold_n: 140.0,
             safety_limit_n: 1000.0,
             hard_sustain_s: 0.5,
+            settle_s: 0.5,
             contact_speed_mps: 0.01,
             hard_speed_mps: 0.002,
             rebrace_speed_mps: 0.0005,
@@ -149,6 +158,8 @@ impl Default for ControllerConfig {
             drill_approach_speed_mps: 0.01,
             drill_retract_speed_mps: 0.02,
             drill_feed_gain_mps_per_n: 2.0e-5,
+            drill_feed_max_mps: 0.002,
+            drill_thrust_rate_n_per_s: 40.0,
             drill_home_m: 0.002,
             sensor_freeze_s: 0.5,
             force_noise_expected: true,
@@ -253,6 +264,8 @@ impl ControllerConfig {
             self.contact_threshold_n,
         )?;
         positive("hard_sustain_s", self.hard_sustain_s)?;
+        positive("settle_s", self.settle_s)?;
+        positive("drill_thrust_rate_n_per_s", self.drill_thrust_rate_n_per_s)?;
         let vmax = spec.legs.max_speed_mps;
         for (field, v) in [
             ("contact_speed_mps", self.contact_speed_mps),
@@ -267,6 +280,7 @@ impl ControllerConfig {
         for (field, v) in [
             ("drill_approach_speed_mps", self.drill_approach_speed_mps),
             ("drill_retract_speed_mps", self.drill_retract_speed_mps),
+            ("drill_feed_max_mps", self.drill_feed_max_mps),
         ] {
             positive(field, v)?;
             check(field, v, 0.0, dmax)?;

@@ -102,6 +102,10 @@ pub struct Controller {
     filters_primed: bool,
     fault: Option<FaultReason>,
     halt: Option<SafetyHalt>,
+    /// When the last leg touched in initial bracing (the settle dwell starts).
+    all_contact_s: Option<f64>,
+    /// When the bit touched rock (the thrust ramp starts).
+    bit_contact_s: Option<f64>,
     monitor: SensorMonitor,
     events: EventLog,
     last_frame: Option<SensorFrame>,
@@ -135,6 +139,8 @@ impl Controller {
             filters_primed: false,
             fault: None,
             halt: None,
+            all_contact_s: None,
+            bit_contact_s: None,
             monitor,
             events: EventLog::default(),
             last_frame: None,

@@ -16,6 +16,7 @@ pub(super) fn start_bracing(c: &mut Controller) {
             ..LegState::default()
         };
     }
+    c.all_contact_s = None;
     c.set_phase(Phase::InitialBracing);
 }
 
@@ -182,27 +183,44 @@ fn step_opening(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
 fn step_initial_bracing(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
     let mut sp = Setpoints::STOP;
     let max_len = c.spec.legs.max_length_m;
+    let settling = c.all_contact_s.is_some();
     for leg in Leg::ALL {
         let i = leg.index();
-        if c.legs[i].contact {
-            continue;
-        }
         let force_n = c.legs[i].force_n;
-        if force_n > c.config.contact_threshold_n {
+        let above = force_n > c.config.contact_threshold_n;
+        if !c.legs[i].contact && above {
             c.legs[i].contact = true;
             c.emit(EventKind::LegContact { leg, force_n });
-        } else if frame.leg_length_m[i] >= max_len - 1e-3 {
+        }
+        // Before every leg touches, a leg that touched stays stopped. While the body settles,
+        // a leg whose force relaxed below the threshold creeps on at the hard-bracing speed.
+        let extend = if settling { !above } else { !c.legs[i].contact };
+        if !extend {
+            continue;
+        }
+        if frame.leg_length_m[i] >= max_len - 1e-3 {
             c.go_fault(FaultReason::NoContact {
                 leg,
                 phase: Phase::InitialBracing,
             });
             return Setpoints::STOP;
-        } else {
-            sp.leg_velocity_mps[i] = c.config.contact_speed_mps;
         }
+        sp.leg_velocity_mps[i] = if settling {
+            c.config.hard_speed_mps
+        } else {
+            c.config.contact_speed_mps
+        };
     }
     if c.legs.iter().all(|l| l.contact) {
-        c.set_phase(Phase::HardBracing);
+        if !sp.is_stopped() {
+            // A leg still moves: the settle dwell restarts once all are still.
+            c.all_contact_s = Some(c.time_s);
+        }
+        let since = *c.all_contact_s.get_or_insert(c.time_s);
+        if c.time_s - since >= c.config.settle_s {
+            c.set_phase(Phase::HardBracing);
+            return Setpoints::STOP;
+        }
     }
     sp
 }
@@ -308,6 +326,7 @@ fn step_drilling(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
                 c.emit(EventKind::DrillContact {
                     force_n: c.bit_force_n,
                 });
+                c.bit_contact_s = Some(c.time_s);
                 c.set_phase(Phase::Drilling);
             } else if frame.drill.extension_m >= c.spec.drill.stroke_m - 1e-3 {
                 c.go_fault(FaultReason::DrillNoContact {
@@ -326,9 +345,13 @@ fn step_drilling(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
                 c.set_phase(Phase::DrillRetracting);
                 return sp;
             }
-            // Feed to hold the requested thrust; never pull back while the bit cuts.
-            let v = c.config.drill_feed_gain_mps_per_n * (args.thrust_n - c.bit_force_n);
-            sp.drill_velocity_mps = v.clamp(0.0, c.spec.drill.max_speed_mps);
+            // Feed to hold a thrust target that ramps up to the requested thrust; never pull
+            // back while the bit cuts.
+            let ramp_s = c.time_s - c.bit_contact_s.unwrap_or(c.time_s);
+            let target = (c.config.bit_contact_n + c.config.drill_thrust_rate_n_per_s * ramp_s)
+                .min(args.thrust_n);
+            let v = c.config.drill_feed_gain_mps_per_n * (target - c.bit_force_n);
+            sp.drill_velocity_mps = v.clamp(0.0, c.config.drill_feed_max_mps);
             sp.drill_spin = c.phase.is_braced_family();
         }
     }

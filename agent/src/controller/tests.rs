@@ -71,7 +71,7 @@ impl Toy {
         f.drill.bit_force_n = 2.0e4 * press + 0.1 * ((self.noise_k as f64) * 0.91).cos();
         f.drill.spinning = sp.drill_spin;
         if sp.drill_spin && press > 0.0 {
-            f.drill.depth_m += 1e-3 * DT * (f.drill.bit_force_n / 100.0).min(2.0);
+            f.drill.depth_m += 1e-3 * DT * (f.drill.bit_force_n / 200.0).min(1.0);
         }
         // The central leg takes the bit's reaction, the sides share the bracing preload.
         for i in 0..3 {
