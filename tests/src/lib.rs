@@ -114,3 +114,53 @@ pub fn agent_args(id: &str, port: u16) -> Vec<String> {
     .map(|s| s.to_string())
     .collect()
 }
+
+/// One reply to a raw query: ok or error, its payload decoded to JSON for inspection, and its
+/// encoding.
+#[derive(Debug, Clone)]
+pub struct RawReply {
+    /// An ok reply (false: an error reply).
+    pub ok: bool,
+    /// The payload, decoded by the contract's rules into a JSON value.
+    pub body: serde_json::Value,
+    /// The reply's encoding string.
+    pub encoding: String,
+}
+
+/// A query with an arbitrary selector and payload, as a foreign client would send it; every
+/// reply (no consolidation), decoded.
+pub async fn raw_get(
+    session: &zenoh::Session,
+    selector: &str,
+    payload: Option<(Vec<u8>, Option<&str>)>,
+) -> anyhow::Result<Vec<RawReply>> {
+    let mut get = session
+        .get(selector)
+        .consolidation(zenoh::query::ConsolidationMode::None)
+        .timeout(Duration::from_secs(3));
+    if let Some((bytes, encoding)) = payload {
+        get = get.payload(bytes);
+        if let Some(e) = encoding {
+            get = get.encoding(zenoh::bytes::Encoding::from(e));
+        }
+    }
+    let replies = get.await.map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut out = Vec::new();
+    while let Ok(reply) = replies.recv_async().await {
+        let (ok, bytes, encoding) = match reply.result() {
+            Ok(s) => (
+                true,
+                s.payload().to_bytes().into_owned(),
+                s.encoding().to_string(),
+            ),
+            Err(e) => (
+                false,
+                e.payload().to_bytes().into_owned(),
+                e.encoding().to_string(),
+            ),
+        };
+        let (body, _) = stinger_proto::codec::decode::<serde_json::Value>(&bytes, &encoding)?;
+        out.push(RawReply { ok, body, encoding });
+    }
+    Ok(out)
+}

@@ -1,0 +1,152 @@
+//! The agent program itself, as a child process: a full mission with its phases and forces
+//! checked, a clean stop on SIGTERM, and a killed agent's liveliness token going away.
+
+use std::time::Duration;
+
+use stinger_client::fleet::Presence;
+use stinger_proto::mission::{BraceArgs, DrillArgs, EventKind, OpenArgs, Phase};
+use stinger_proto::wire::{EventBody, GoalState};
+use stinger_proto::Leg;
+use stinger_tests::{agent_args, fleet, free_port, SpawnedAgent};
+
+const AGENT: &str = env!("CARGO_BIN_EXE_stinger-agent-under-test");
+
+/// `value` within `tol` (relative) of `want`.
+fn near(value: f64, want: f64, tol: f64) -> bool {
+    (value - want).abs() <= tol * want
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn full_mission_against_the_agent_program() {
+    let port = free_port();
+    let mut agent = SpawnedAgent::spawn(AGENT, &agent_args("s1", port)).unwrap();
+    let fleet = fleet(&[port]).await.unwrap();
+    let robot = fleet
+        .wait_for_robot("s1", Duration::from_secs(10))
+        .await
+        .unwrap();
+    let mut events = robot.events().await.unwrap();
+
+    let g = robot.open(OpenArgs::default()).await.unwrap();
+    assert_eq!(
+        robot
+            .wait_goal(g, Duration::from_secs(20))
+            .await
+            .unwrap()
+            .state,
+        GoalState::Succeeded
+    );
+    let g = robot.brace(BraceArgs::default()).await.unwrap();
+    assert_eq!(
+        robot
+            .wait_goal(g, Duration::from_secs(30))
+            .await
+            .unwrap()
+            .state,
+        GoalState::Succeeded
+    );
+    let braced = robot.status().await.unwrap();
+    assert_eq!(braced.phase, Phase::Braced);
+    // The paper: about 140 N on each side leg and 280 N on the central leg after hard bracing.
+    let f = braced.forces.leg_force_n;
+    assert!(near(f[Leg::Central.index()], 280.0, 0.2), "{f:?}");
+    assert!(near(f[Leg::Left.index()], 140.0, 0.2), "{f:?}");
+    assert!(near(f[Leg::Right.index()], 140.0, 0.2), "{f:?}");
+
+    let g = robot
+        .drill(DrillArgs {
+            depth_m: 0.05,
+            thrust_n: 1200.0,
+            align_rad: None,
+        })
+        .await
+        .unwrap();
+    let drilled = robot.wait_goal(g, Duration::from_secs(60)).await.unwrap();
+    // Either the hole is done or the drill halted at the safety limit; never a fault.
+    assert!(
+        matches!(drilled.state, GoalState::Succeeded | GoalState::Halted),
+        "{drilled:?}"
+    );
+    let g = robot.release().await.unwrap();
+    assert_eq!(
+        robot
+            .wait_goal(g, Duration::from_secs(30))
+            .await
+            .unwrap()
+            .state,
+        GoalState::Succeeded
+    );
+    assert_eq!(robot.status().await.unwrap().phase, Phase::Stowed);
+
+    // Every phase of the mission went by on `events`, in order.
+    let mut phases = Vec::new();
+    while phases.last() != Some(&Phase::Stowed) {
+        let e = tokio::time::timeout(Duration::from_secs(3), events.next())
+            .await
+            .unwrap()
+            .unwrap();
+        if let EventBody::Controller(EventKind::PhaseChanged { to, .. }) = e.event {
+            phases.push(to);
+        }
+    }
+    let want = [
+        Phase::Opening,
+        Phase::Open,
+        Phase::InitialBracing,
+        Phase::HardBracing,
+        Phase::Braced,
+        Phase::Drilling,
+        Phase::Braced,
+        Phase::Releasing,
+        Phase::Stowed,
+    ];
+    let mut rest = phases.iter();
+    for p in want {
+        assert!(
+            rest.any(|q| *q == p),
+            "{p} missing or out of order in {phases:?}"
+        );
+    }
+
+    let status = agent.terminate(Duration::from_secs(10)).unwrap();
+    assert!(
+        status.is_some_and(|s| s.success()),
+        "clean exit on SIGTERM: {status:?}"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn killed_agent_loses_its_liveliness_token() {
+    let port = free_port();
+    let mut agent = SpawnedAgent::spawn(AGENT, &agent_args("doomed", port)).unwrap();
+    let fleet = fleet(&[port]).await.unwrap();
+    let mut presence = fleet.presence().await.unwrap();
+    assert_eq!(
+        next(&mut presence).await,
+        Presence {
+            id: "doomed".into(),
+            alive: true
+        }
+    );
+    assert_eq!(
+        fleet.list(Duration::from_secs(1)).await.unwrap(),
+        vec!["doomed".to_string()]
+    );
+    agent.child.kill().unwrap();
+    agent.child.wait().unwrap();
+    assert_eq!(
+        next(&mut presence).await,
+        Presence {
+            id: "doomed".into(),
+            alive: false
+        }
+    );
+    assert!(fleet.list(Duration::from_secs(1)).await.unwrap().is_empty());
+}
+
+async fn next(p: &mut stinger_client::fleet::PresenceStream) -> Presence {
+    tokio::time::timeout(Duration::from_secs(10), p.next())
+        .await
+        .expect("a presence change")
+        .unwrap()
+}
