@@ -13,6 +13,9 @@
 //! yielding grip (the paper's 2 N holder, which leaves the body free from the first contact)
 //! is left to the scenario with [`HolderRelease::Scenario`], chosen automatically when the
 //! scenario sets `release_at_s`.
+//!
+//! The deployment robot grips the body again as soon as the controller retracts all three legs
+//! (release): with gravity in the plane a body whose legs let go would otherwise fall.
 
 use stinger_proto::{SensorFrame, Setpoints};
 use stinger_sim::{FaultKind, Scenario, Simulator};
@@ -125,6 +128,10 @@ impl Backend for SimBackend {
 
     fn write(&mut self, setpoints: &Setpoints) -> Result<(), BackendError> {
         self.check_up()?;
+        let releasing = setpoints.leg_velocity_mps.iter().all(|v| *v < 0.0);
+        if releasing && !self.sim.holder_engaged() {
+            self.sim.engage_holder();
+        }
         self.setpoints = *setpoints;
         Ok(())
     }

@@ -369,6 +369,17 @@ pub enum FaultReason {
         /// The phase the controller was in.
         phase: Phase,
     },
+    /// A side leg met the wall (or stopped turning) before reaching its opening angle.
+    SideBlocked {
+        /// The side joint.
+        side: Side,
+        /// Its angle when it was stopped.
+        angle_rad: f64,
+        /// The leg's force then.
+        force_n: f64,
+        /// The phase the controller was in.
+        phase: Phase,
+    },
     /// The supply voltage fell below the configured minimum.
     SupplyLow {
         /// The voltage read.
@@ -404,6 +415,7 @@ impl FaultReason {
             FaultReason::Overload { .. } => "overload",
             FaultReason::ActuatorStalled { .. } => "actuator_stalled",
             FaultReason::SupplyLow { .. } => "supply_low",
+            FaultReason::SideBlocked { .. } => "side_blocked",
         }
     }
 }
@@ -462,6 +474,16 @@ impl std::fmt::Display for FaultReason {
             FaultReason::ActuatorStalled { leg, phase } => write!(
                 f,
                 "{leg} leg actuator stalled (driven but not moving) during {phase}"
+            ),
+            FaultReason::SideBlocked {
+                side,
+                angle_rad,
+                force_n,
+                phase,
+            } => write!(
+                f,
+                "{side} side leg blocked at {:.1} deg (force {force_n:.1} N) during {phase}",
+                angle_rad.to_degrees()
             ),
             FaultReason::SupplyLow {
                 voltage_v,

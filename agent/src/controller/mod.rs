@@ -104,6 +104,8 @@ pub struct Controller {
     halt: Option<SafetyHalt>,
     /// When the last leg touched in initial bracing (the settle dwell starts).
     all_contact_s: Option<f64>,
+    /// Best (smallest) error of each side joint in opening and when it was reached.
+    opening_best_err_rad: [Option<(f64, f64)>; 2],
     /// When the bit touched rock (the thrust ramp starts).
     bit_contact_s: Option<f64>,
     monitor: SensorMonitor,
@@ -141,6 +143,7 @@ impl Controller {
             halt: None,
             all_contact_s: None,
             bit_contact_s: None,
+            opening_best_err_rad: [None; 2],
             monitor,
             events: EventLog::default(),
             last_frame: None,
@@ -289,6 +292,7 @@ impl Controller {
         if to == self.phase {
             return;
         }
+        self.opening_best_err_rad = [None; 2];
         let from = self.phase;
         self.phase = to;
         self.phase_start_s = self.time_s;

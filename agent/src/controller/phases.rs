@@ -76,15 +76,17 @@ fn check_braced_legs(c: &Controller, frame: &SensorFrame) -> Option<FaultReason>
         let s = &c.legs[i];
         let raw = frame.leg_force_n[i];
         // While drilling an overload halts the drill instead (see `step_drilling`).
-        if !drilling && phase != Phase::Releasing && raw > c.config.safety_limit_n {
+        if !drilling && raw > c.config.safety_limit_n {
             return Some(FaultReason::Overload {
                 leg,
                 phase,
                 force_n: raw,
             });
         }
+        // In hard bracing a leg that is still pushing recovers a sag by itself (the deployment
+        // robot letting go shifts the body's weight); only hard-braced legs must hold.
         let watched = match phase {
-            Phase::HardBracing => s.contact,
+            Phase::HardBracing => s.hard_braced,
             Phase::Braced => true,
             _ => drilling,
         };
@@ -162,6 +164,26 @@ fn sides_at(c: &Controller, frame: &SensorFrame, targets: [f64; 2]) -> bool {
 
 fn step_opening(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
     let targets = c.side_targets_rad;
+    // A side leg that meets rock while swinging would be driven into it by the worm gear.
+    for side in Side::ALL {
+        let i = side.index();
+        let force_n = c.legs[side.leg().index()].force_n;
+        let err = (targets[i] - frame.side_angle_rad[i]).abs();
+        let best = c.opening_best_err_rad[i].get_or_insert((err, c.time_s));
+        if err < best.0 - 0.01 {
+            *best = (err, c.time_s);
+        }
+        let stuck = err > c.config.angle_tolerance_rad && c.time_s - best.1 > 1.0;
+        if force_n > c.config.contact_threshold_n || stuck {
+            c.go_fault(FaultReason::SideBlocked {
+                side,
+                angle_rad: frame.side_angle_rad[i],
+                force_n,
+                phase: Phase::Opening,
+            });
+            return Setpoints::STOP;
+        }
+    }
     if sides_at(c, frame, targets) {
         let bracing = c
             .goal
