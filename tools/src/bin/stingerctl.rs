@@ -15,6 +15,30 @@ struct Cli {
 enum Command {
     /// Reachable workspace of the body for three anchor points (paper Fig. 2).
     Workspace(stinger_tools::workspace_cmd::Args),
+    /// The full mission over Zenoh: an agent on the simulator, open, brace, drill, release.
+    Mission(stinger_tools::fleet::mission::MissionArgs),
+    /// A robot's latest status.
+    Status(stinger_tools::fleet::look::StatusArgs),
+    /// A live view of a robot's phase, forces, faults and events.
+    Watch(stinger_tools::fleet::look::WatchArgs),
+    /// The robots present on the network.
+    List(stinger_tools::fleet::look::ListArgs),
+    /// Rotate the side legs out.
+    Open(stinger_tools::fleet::command::OpenCmd),
+    /// Extend to contact, then push to the hard-bracing force.
+    Brace(stinger_tools::fleet::command::BraceCmd),
+    /// Drill a hole from braced.
+    Drill(stinger_tools::fleet::command::DrillCmd),
+    /// Retract and fold, back to stowed.
+    Release(stinger_tools::fleet::command::PlainCmd),
+    /// Stop the running goal and settle safely.
+    Abort(stinger_tools::fleet::command::PlainCmd),
+    /// Emergency stop: every motor off at once.
+    Estop(stinger_tools::fleet::command::PlainCmd),
+    /// Leave an emergency stop or a fault once the cause is gone.
+    Reset(stinger_tools::fleet::command::PlainCmd),
+    /// Cancel a running goal by id.
+    Cancel(stinger_tools::fleet::command::CancelCmd),
 }
 
 fn main() -> std::process::ExitCode {
@@ -25,6 +49,26 @@ fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Workspace(args) => stinger_tools::workspace_cmd::run(args),
+        Command::Mission(args) => stinger_tools::fleet::mission::run(args),
+        Command::Status(args) => stinger_tools::fleet::look::status(args),
+        Command::Watch(args) => stinger_tools::fleet::look::watch(args),
+        Command::List(args) => stinger_tools::fleet::look::list(args),
+        Command::Open(args) => stinger_tools::fleet::command::open(args),
+        Command::Brace(args) => stinger_tools::fleet::command::brace(args),
+        Command::Drill(args) => stinger_tools::fleet::command::drill(args),
+        Command::Release(args) => {
+            stinger_tools::fleet::command::plain(stinger_proto::mission::Verb::Release, args)
+        }
+        Command::Abort(args) => {
+            stinger_tools::fleet::command::plain(stinger_proto::mission::Verb::Abort, args)
+        }
+        Command::Estop(args) => {
+            stinger_tools::fleet::command::plain(stinger_proto::mission::Verb::Estop, args)
+        }
+        Command::Reset(args) => {
+            stinger_tools::fleet::command::plain(stinger_proto::mission::Verb::Reset, args)
+        }
+        Command::Cancel(args) => stinger_tools::fleet::command::cancel(args),
     };
     match result {
         Ok(code) => code,

@@ -1,0 +1,269 @@
+//! `stingerctl mission`: the full mission over the network. Starts an agent on the simulator in
+//! this process (its own Zenoh session, listening on loopback) and drives it from a separate
+//! client session through open, brace, drill and release, printing each phase as it happens;
+//! then prints the forces per phase beside the paper's, and writes the force series.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use serde::Serialize;
+use stinger_client::{Mode, ZenohOptions};
+use stinger_proto::mission::{BraceArgs, EventKind, OpenArgs, Phase};
+use stinger_proto::wire::{EventBody, GoalState, TelemetrySample};
+
+use super::net::{block_on, EXIT_FAILED};
+
+/// `stingerctl mission`.
+#[derive(clap::Args, Debug)]
+pub struct MissionArgs {
+    /// The simulator runs this many times faster than real time.
+    #[arg(long, default_value_t = 20.0)]
+    pub time_scale: f64,
+    /// The simulator's scenario (built-in name or file).
+    #[arg(long, default_value = "paper")]
+    pub scenario: String,
+    /// Hole depth, millimetres.
+    #[arg(long, default_value_t = 50.0)]
+    pub depth_mm: f64,
+    /// Axial thrust on the bit, newtons (the paper's run halts at the central leg's limit).
+    #[arg(long, default_value_t = 1200.0)]
+    pub thrust_n: f64,
+    /// Where to write the force series (CSV: time, phase, leg and bit forces).
+    #[arg(long, default_value = "mission-forces.csv")]
+    pub csv: PathBuf,
+    /// Print the table as JSON instead.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Forces at one moment of the mission, with the paper's figures for it.
+#[derive(Debug, Clone, Serialize)]
+pub struct ForceRow {
+    /// Which moment.
+    pub moment: &'static str,
+    /// Measured leg forces, central, left, right.
+    pub leg_force_n: [f64; 3],
+    /// Measured bit force.
+    pub bit_force_n: f64,
+    /// The paper's leg forces.
+    pub paper_leg_force_n: [f64; 3],
+    /// The paper's bit force, where it gives one.
+    pub paper_bit_force_n: Option<f64>,
+}
+
+/// The paper's simulated forces (section "Simulation").
+pub fn paper_rows() -> [(&'static str, [f64; 3], Option<f64>); 3] {
+    [
+        ("after initial bracing", [20.0, 10.0, 10.0], None),
+        ("after hard bracing", [280.0, 140.0, 140.0], None),
+        ("drilling (peak)", [1000.0, 273.0, 261.0], Some(239.0)),
+    ]
+}
+
+/// Prints the table of forces beside the paper's.
+pub fn print_table(rows: &[ForceRow]) {
+    println!();
+    println!("{:<22} {:>26}   {:>26}", "", "measured (N)", "paper (N)");
+    println!(
+        "{:<22} {:>6} {:>6} {:>6} {:>6}   {:>6} {:>6} {:>6} {:>6}",
+        "moment", "centr", "left", "right", "bit", "centr", "left", "right", "bit"
+    );
+    for r in rows {
+        let [c, l, rt] = r.leg_force_n;
+        let [pc, pl, pr] = r.paper_leg_force_n;
+        let pb = r
+            .paper_bit_force_n
+            .map(|b| format!("{b:>6.0}"))
+            .unwrap_or_else(|| format!("{:>6}", "-"));
+        println!(
+            "{:<22} {c:>6.0} {l:>6.0} {rt:>6.0} {:>6.0}   {pc:>6.0} {pl:>6.0} {pr:>6.0} {pb}",
+            r.moment, r.bit_force_n
+        );
+    }
+}
+
+fn free_port() -> anyhow::Result<u16> {
+    Ok(std::net::TcpListener::bind("127.0.0.1:0")?
+        .local_addr()?
+        .port())
+}
+
+/// Runs `mission`.
+pub fn run(args: MissionArgs) -> anyhow::Result<ExitCode> {
+    block_on(mission(args))
+}
+
+async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
+    let started = Instant::now();
+    let port = free_port()?;
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let config = stinger_agent::config::AgentConfig {
+        id: "s1".into(),
+        listen: vec![endpoint.clone()],
+        no_scouting: true,
+        time_scale: args.time_scale,
+        scenario: Some(args.scenario.clone()),
+        ..Default::default()
+    };
+    let agent = stinger_agent::cli::serve(&config).await?;
+    println!(
+        "agent s1 on the simulator ({} scenario, {}x real time), listening on {endpoint}",
+        args.scenario, args.time_scale
+    );
+    let options = ZenohOptions::loopback(Mode::Peer, vec![], vec![endpoint]);
+    let fleet = stinger_client::Fleet::connect(&options, "fleet").await?;
+    let robot = fleet.wait_for_robot("s1", Duration::from_secs(10)).await?;
+
+    // Phases as they happen, and the forces at the end of each bracing phase.
+    let mut events = robot.events().await?;
+    let printer = tokio::spawn(async move {
+        let mut at_end_of = Vec::new();
+        while let Ok(e) = events.next().await {
+            match e.event {
+                EventBody::Controller(EventKind::PhaseChanged { from, to }) => {
+                    println!("[{:>7.2} s] {:<17} -> {}", e.time_s, from.name(), to.name());
+                    at_end_of.push((from, e.leg_force_n));
+                }
+                EventBody::Controller(
+                    k @ (EventKind::LegContact { .. }
+                    | EventKind::LegHardBraced { .. }
+                    | EventKind::DrillContact { .. }
+                    | EventKind::SafetyHalt { .. }
+                    | EventKind::DrillDepthReached { .. }
+                    | EventKind::Fault { .. }),
+                ) => {
+                    let _ = k;
+                    println!("[{:>7.2} s]   {}", e.time_s, e.text);
+                }
+                EventBody::Agent(stinger_proto::wire::AgentEvent::Stopping { .. }) => break,
+                _ => {}
+            }
+        }
+        at_end_of
+    });
+    let mut telemetry = robot.telemetry(4096).await?;
+    let recorder = tokio::spawn(async move {
+        let mut samples: Vec<TelemetrySample> = Vec::new();
+        while let Ok(s) = telemetry.next().await {
+            samples.push(s);
+        }
+        samples
+    });
+
+    let plan = [
+        (
+            "open",
+            stinger_proto::mission::Command::Open(OpenArgs::default()),
+        ),
+        (
+            "brace",
+            stinger_proto::mission::Command::Brace(BraceArgs::default()),
+        ),
+        (
+            "drill",
+            stinger_proto::mission::Command::Drill(stinger_proto::mission::DrillArgs {
+                depth_m: args.depth_mm / 1000.0,
+                thrust_n: args.thrust_n,
+                align_rad: None,
+            }),
+        ),
+        ("release", stinger_proto::mission::Command::Release),
+    ];
+    let mut ok = true;
+    for (name, command) in plan {
+        let goal = match robot.command(command).await {
+            Ok(Some(g)) => g,
+            Ok(None) => anyhow::bail!("{name} accepted without a goal"),
+            Err(e) => {
+                eprintln!("{name}: {e}");
+                ok = false;
+                break;
+            }
+        };
+        let end = robot.wait_goal(goal, Duration::from_secs(600)).await?;
+        println!("{name}: {} ({})", end.state.name(), end.message);
+        if !matches!(end.state, GoalState::Succeeded | GoalState::Halted) {
+            ok = false;
+            break;
+        }
+    }
+    // Let the last events and samples arrive, then stop the agent (its last event ends the
+    // printer).
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    agent.shutdown("mission over").await?;
+    let at_end_of = tokio::time::timeout(Duration::from_secs(5), printer).await??;
+    drop(robot);
+    drop(fleet);
+    let samples = tokio::time::timeout(Duration::from_secs(5), recorder)
+        .await
+        .unwrap_or(Ok(Vec::new()))
+        .unwrap_or_default();
+
+    let end_of = |phase: Phase| at_end_of.iter().find(|(p, _)| *p == phase).map(|(_, f)| *f);
+    let drilling: Vec<_> = samples
+        .iter()
+        .filter(|s| s.phase == Phase::Drilling)
+        .collect();
+    let peak = drilling
+        .iter()
+        .max_by(|a, b| a.frame.leg_force_n[0].total_cmp(&b.frame.leg_force_n[0]));
+    let [initial, hard, drill] = paper_rows();
+    let mut rows = Vec::new();
+    for ((moment, paper, paper_bit), measured) in [
+        (initial, end_of(Phase::InitialBracing).map(|f| (f, 0.0))),
+        (hard, end_of(Phase::HardBracing).map(|f| (f, 0.0))),
+        (
+            drill,
+            peak.map(|s| (s.frame.leg_force_n, s.frame.drill.bit_force_n)),
+        ),
+    ] {
+        if let Some((leg_force_n, bit_force_n)) = measured {
+            rows.push(ForceRow {
+                moment,
+                leg_force_n,
+                bit_force_n,
+                paper_leg_force_n: paper,
+                paper_bit_force_n: paper_bit,
+            });
+        }
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    } else {
+        print_table(&rows);
+    }
+    write_csv(&args.csv, &samples)?;
+    println!(
+        "\nforce series ({} samples) written to {}; mission took {:.1} s of wall clock",
+        samples.len(),
+        args.csv.display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(if ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(EXIT_FAILED)
+    })
+}
+
+fn write_csv(path: &std::path::Path, samples: &[TelemetrySample]) -> anyhow::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(out, "time_s,phase,central_n,left_n,right_n,bit_n")?;
+    for s in samples {
+        let f = s.frame.leg_force_n;
+        writeln!(
+            out,
+            "{:.4},{},{:.2},{:.2},{:.2},{:.2}",
+            s.frame.time_s,
+            s.phase.name(),
+            f[0],
+            f[1],
+            f[2],
+            s.frame.drill.bit_force_n
+        )?;
+    }
+    out.flush()?;
+    Ok(())
+}
