@@ -14,17 +14,17 @@ fn main() {
     }
     let mut done = [false; 3];
     let mut f = *sim.frame();
-    for k in 0..12000 {
+    for k in 0..30000 {
         for i in 0..3 {
             done[i] |= f.leg_force_n[i] > 10.0;
         }
         let mut sp = Setpoints::STOP;
         for i in 0..3 {
-            sp.leg_velocity_mps[i] = if done[i] { 0.0 } else { 0.05 };
+            sp.leg_velocity_mps[i] = if done[i] { 0.0 } else { 0.01 };
         }
         f = sim.step(&sp, 1e-3);
         let t = sim.truth();
-        if t.leg_axial_force_n[1] > 0.01 && k % 2 == 0 {
+        if t.leg_axial_force_n.iter().any(|x| *x > 0.01) && k % 4 == 0 {
             println!(
                 "{:.3} F {:7.2} {:7.2} {:7.2} y {:.5} vy {:.4} hold {:.2} done {:?}",
                 t.time_s,

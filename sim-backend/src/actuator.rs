@@ -7,10 +7,12 @@ pub(crate) const JOINT_GAIN_PER_S: f64 = 6.0;
 
 /// One step of a velocity-controlled prismatic actuator.
 ///
-/// Returns the new length and whether an extension was refused. The actuator never shortens
-/// unless commanded (no back-driving), and it extends only as far as keeps its push within
-/// `rated_n`, given the push `force_n` it felt last step and the contact stiffness it pushes
-/// against.
+/// Returns the new length and whether an extension was refused. Not commanded, the actuator
+/// holds its length under any load (its screw is not back-drivable). Commanded to extend, it
+/// pushes at most `rated_n`: it extends only as far as keeps its push (`force_n`, last step's,
+/// plus its trend) within the rating, and when the rest of the closed chain loads it past the
+/// rating its overload clutch gives way, at most at its top speed, until the push is back at
+/// the rating.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn prismatic_step(
     length_m: f64,
@@ -26,9 +28,9 @@ pub(crate) fn prismatic_step(
     let mut dl = v * dt_s;
     let mut stalled = false;
     if dl > 0.0 {
-        let room = ((rated_n - force_n) / stiffness_n_per_m).max(0.0);
+        let room = (rated_n - force_n) / stiffness_n_per_m;
         if dl > room {
-            dl = room;
+            dl = room.max(-max_speed_mps * dt_s);
             stalled = true;
         }
     }
@@ -71,8 +73,16 @@ mod tests {
         let r = (0.625, 1.125);
         let (l, s) = prismatic_step(0.8, 0.05, 0.05, r, 996.0, 1000.0, 1.0e5, 1e-3);
         assert!(s && (l - 0.80004).abs() < 1e-12, "only 4 N of room: {l}");
-        let (l, s) = prismatic_step(0.8, 0.05, 0.05, r, 2000.0, 1000.0, 1.0e5, 1e-3);
-        assert!(s && l == 0.8, "overloaded: holds");
+        let (l, s) = prismatic_step(0.8, 0.05, 0.05, r, 1002.0, 1000.0, 1.0e5, 1e-3);
+        assert!(
+            s && (l - 0.79998).abs() < 1e-12,
+            "overloaded while pushing: gives way"
+        );
+        let (l, _) = prismatic_step(0.8, 0.05, 0.05, r, 9000.0, 1000.0, 1.0e5, 1e-3);
+        assert!(
+            (l - 0.79995).abs() < 1e-12,
+            "gives way at most at top speed"
+        );
         let (l, _) = prismatic_step(0.8, 0.0, 0.05, r, 5000.0, 1000.0, 1.0e5, 1e-3);
         assert_eq!(l, 0.8, "not back-driven");
         let (l, s) = prismatic_step(0.8, -1.0, 0.05, r, 2000.0, 1000.0, 1.0e5, 1e-3);

@@ -28,14 +28,27 @@ pub(crate) struct TipContact {
 pub(crate) struct ContactLaw {
     /// Series stiffness of leg and rock.
     pub stiffness_n_per_m: f64,
-    /// Damping along the normal.
-    pub damping_n_s_per_m: f64,
+    /// Hunt-Crossley damping: coefficient per newton of spring force.
+    pub damping_s_per_m: f64,
+    /// Cap of the normal damping coefficient.
+    pub max_damping_n_s_per_m: f64,
     /// Stiffness of the stick spring.
     pub tangential_stiffness_n_per_m: f64,
     /// Damping of the stick spring.
     pub friction_damping_n_s_per_m: f64,
     /// Friction coefficient.
     pub mu: f64,
+}
+
+impl ContactLaw {
+    /// Normal force at `depth_m` in the rock, deepening at `rate_mps`: spring plus
+    /// Hunt-Crossley damping, which vanishes as the tip first touches (no force jump on
+    /// contact) and grows with the load; never pulling.
+    pub(crate) fn normal_force(&self, depth_m: f64, rate_mps: f64) -> f64 {
+        let spring = self.stiffness_n_per_m * depth_m;
+        let c = (self.damping_s_per_m * spring).min(self.max_damping_n_s_per_m);
+        (spring + c * rate_mps).max(0.0)
+    }
 }
 
 /// What one contact produced this step.
@@ -93,12 +106,7 @@ impl TipContact {
         }
         let n = probe.normal;
         let t = Vec2::new(-n.y, n.x);
-        let k = law.stiffness_n_per_m;
-        let c = law.damping_n_s_per_m;
-        // Damping capped at the spring force: no force jump when a moving tip first touches,
-        // and no pull when it leaves (Hunt-Crossley-like behaviour of a linear law).
-        let spring = k * depth;
-        let fn_ = spring + (-c * v.dot(&n)).clamp(-spring, spring);
+        let fn_ = law.normal_force(depth, -v.dot(&n));
         let anchor = *self.anchor.get_or_insert(p);
         let s = (p - anchor).dot(&t);
         let kt = law.tangential_stiffness_n_per_m;
@@ -134,7 +142,8 @@ mod tests {
     fn law(mu: f64) -> ContactLaw {
         ContactLaw {
             stiffness_n_per_m: 1.0e5,
-            damping_n_s_per_m: 0.0,
+            damping_s_per_m: 0.0,
+            max_damping_n_s_per_m: 0.0,
             tangential_stiffness_n_per_m: 1.0e5,
             friction_damping_n_s_per_m: 0.0,
             mu,

@@ -15,8 +15,11 @@ use crate::tunnel::Tunnel;
 pub struct RockSpec {
     /// Contact stiffness of the rock surface (in series with the leg's own stiffness).
     pub stiffness_n_per_m: f64,
-    /// Contact damping along the wall normal.
-    pub damping_n_s_per_m: f64,
+    /// Hunt-Crossley damping along the wall normal: the damping coefficient is this times the
+    /// spring force (so a tip that just touches feels none, a hard-pressed one a lot).
+    pub damping_s_per_m: f64,
+    /// Cap of the normal damping coefficient (keeps the explicit step stable at 1 kHz).
+    pub max_damping_n_s_per_m: f64,
     /// Stiffness of a stuck tip along the wall: the leg's bending compliance (a cantilevered
     /// actuator is far softer sideways than axially) in series with the rock's shear.
     pub tangential_stiffness_n_per_m: f64,
@@ -38,9 +41,10 @@ impl Default for RockSpec {
     fn default() -> Self {
         Self {
             stiffness_n_per_m: 1.0e6,
-            damping_n_s_per_m: 2000.0,
-            tangential_stiffness_n_per_m: 2.0e4,
-            friction_damping_n_s_per_m: 200.0,
+            damping_s_per_m: 10.0,
+            max_damping_n_s_per_m: 4000.0,
+            tangential_stiffness_n_per_m: 1.0e5,
+            friction_damping_n_s_per_m: 600.0,
             friction_mu: 0.6,
             drill_threshold_n: 100.0,
             drill_rate_mps_per_n: 2.0e-6,
@@ -109,10 +113,10 @@ impl Default for HolderSpec {
         Self {
             engaged: true,
             release_at_s: None,
-            stiffness_n_per_m: 2.0e4,
-            damping_n_s_per_m: 1200.0,
-            stiffness_nm_per_rad: 2.0e3,
-            damping_nm_s_per_rad: 80.0,
+            stiffness_n_per_m: 1.0e5,
+            damping_n_s_per_m: 3000.0,
+            stiffness_nm_per_rad: 1.0e4,
+            damping_nm_s_per_rad: 200.0,
             max_force_n: 2000.0,
             max_torque_nm: 500.0,
         }
@@ -438,7 +442,13 @@ impl Scenario {
         }
         let r = &self.rock;
         check_range("rock.stiffness_n_per_m", r.stiffness_n_per_m, 1.0e3, 1.0e8)?;
-        check_range("rock.damping_n_s_per_m", r.damping_n_s_per_m, 0.0, 1.0e4)?;
+        check_range("rock.damping_s_per_m", r.damping_s_per_m, 0.0, 100.0)?;
+        check_range(
+            "rock.max_damping_n_s_per_m",
+            r.max_damping_n_s_per_m,
+            0.0,
+            1.0e4,
+        )?;
         check_range(
             "rock.tangential_stiffness_n_per_m",
             r.tangential_stiffness_n_per_m,

@@ -61,6 +61,8 @@ pub struct Simulator {
     holder_release_at_s: Option<f64>,
     holder_anchor: (Vec2, f64),
     stall_fault: [bool; 3],
+    /// Leg forces one step before the truth's, for the actuators' stall anticipation.
+    prev_axial: [f64; 3],
     voltage_drop: Option<(f64, f64)>,
     sensors: SensorModel,
     pending: Vec<ScheduledFault>,
@@ -94,7 +96,8 @@ impl Simulator {
         let k_rock = rock.stiffness_n_per_m;
         let law = ContactLaw {
             stiffness_n_per_m: k_leg * k_rock / (k_leg + k_rock),
-            damping_n_s_per_m: rock.damping_n_s_per_m,
+            damping_s_per_m: rock.damping_s_per_m,
+            max_damping_n_s_per_m: rock.max_damping_n_s_per_m,
             tangential_stiffness_n_per_m: rock.tangential_stiffness_n_per_m,
             friction_damping_n_s_per_m: rock.friction_damping_n_s_per_m,
             mu: rock.friction_mu,
@@ -131,6 +134,7 @@ impl Simulator {
             holder_release_at_s: scenario.holder.release_at_s,
             holder_anchor: (p.position(), p.yaw_rad),
             stall_fault: [false; 3],
+            prev_axial: [0.0; 3],
             voltage_drop: None,
             sensors: SensorModel::new(&scenario.sensors, scenario.seed),
             pending: scenario.faults.clone(),
@@ -303,19 +307,25 @@ impl Simulator {
             } else {
                 sp.leg_velocity_mps[i]
             };
+            // The actuator's current limit sees the load rising and stops early by the same
+            // amount, so a leg pushed at full speed stalls at (not past) its rating.
+            let f = self.truth.leg_axial_force_n[i];
+            let rising = (f - self.prev_axial[i]).max(0.0);
+            self.prev_axial[i] = f;
             let (l, stalled) = prismatic_step(
                 self.actuator_len[i],
                 cmd,
                 legs.max_speed_mps,
                 range,
-                self.truth.leg_axial_force_n[i],
+                f + rising,
                 legs.max_force_n,
                 self.law.stiffness_n_per_m,
                 dt_s,
             );
             rates.leg_mps[i] = (l - self.actuator_len[i]) / dt_s;
             self.actuator_len[i] = l;
-            self.truth.actuator_stalled[i] = stalled || (self.stall_fault[i] && cmd != 0.0);
+            self.truth.actuator_stalled[i] =
+                stalled || (self.stall_fault[i] && sp.leg_velocity_mps[i] != 0.0);
         }
         let j = &self.spec.side_joints;
         for side in Side::ALL {
@@ -436,8 +446,7 @@ impl Simulator {
             let pen = reach - w - depth;
             if pen > 0.0 {
                 let rate = rates.drill_mps + self.vel.dot(&axis);
-                let fb =
-                    (self.law.stiffness_n_per_m * pen + self.law.damping_n_s_per_m * rate).max(0.0);
+                let fb = self.law.normal_force(pen, rate);
                 r = ContactResult {
                     force_n: -axis * fb,
                     normal_force_n: fb,

@@ -16,7 +16,7 @@ fn split(f: [f64; 3]) -> [f64; 3] {
 fn paper_bracing_gives_twice_the_side_force_on_the_central_leg() {
     let mut sim = Simulator::new(&Scenario::builtin("paper").unwrap()).unwrap();
     open(&mut sim, ANGLE);
-    push_until(&mut sim, 0.01, 10.0, 60.0);
+    push_until(&mut sim, 0.002, 10.0, 200.0);
     run(&mut sim, &Setpoints::STOP, 300);
     let f = sim.truth().leg_axial_force_n;
     eprintln!("initial bracing {f:?}");
