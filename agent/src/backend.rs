@@ -16,6 +16,19 @@ pub enum LinkHealth {
     Lost,
 }
 
+/// Counts of what crossed the link, for `status` (zero for a backend without a wire).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct LinkCounters {
+    /// Valid frames received.
+    pub frames: u64,
+    /// Frames dropped for a bad CRC, framing or layout.
+    pub bad_frames: u64,
+    /// Frames missing by their sequence numbers.
+    pub seq_gaps: u64,
+    /// Times the link was re-established.
+    pub reconnects: u64,
+}
+
 /// Why a backend operation failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum BackendError {
@@ -44,4 +57,9 @@ pub trait Backend {
 
     /// The link's health now.
     fn link_health(&self) -> LinkHealth;
+
+    /// What crossed the link so far.
+    fn link_counters(&self) -> LinkCounters {
+        LinkCounters::default()
+    }
 }

@@ -2,21 +2,34 @@
 //! accepts a corrupted frame.
 
 use proptest::prelude::*;
-use stinger_proto::serial::convert::{setpoints_from_wire, setpoints_to_wire, telemetry_from_frame, telemetry_to_frame};
+use stinger_proto::serial::convert::{
+    setpoints_from_wire, setpoints_to_wire, telemetry_from_frame, telemetry_to_frame,
+};
 use stinger_proto::serial::framing::decode_frame;
-use stinger_proto::serial::{encode_frame, AckResult, Frame, FrameDecoder, FrameError, Message, WireSetpoints, WireTelemetry};
+use stinger_proto::serial::{
+    encode_frame, AckResult, Frame, FrameDecoder, FrameError, Message, WireSetpoints, WireTelemetry,
+};
 use stinger_proto::{RobotSpec, SensorFrame, Setpoints};
 
 fn arb_setpoints() -> impl Strategy<Value = WireSetpoints> {
-    (any::<[i16; 3]>(), any::<[i32; 2]>(), any::<i16>(), any::<i16>(), any::<u8>()).prop_map(
-        |(leg_velocity, side_target_counts, drill_align_mrad, drill_velocity, flags)| WireSetpoints {
-            leg_velocity,
-            side_target_counts,
-            drill_align_mrad,
-            drill_velocity,
-            flags,
-        },
+    (
+        any::<[i16; 3]>(),
+        any::<[i32; 2]>(),
+        any::<i16>(),
+        any::<i16>(),
+        any::<u8>(),
     )
+        .prop_map(
+            |(leg_velocity, side_target_counts, drill_align_mrad, drill_velocity, flags)| {
+                WireSetpoints {
+                    leg_velocity,
+                    side_target_counts,
+                    drill_align_mrad,
+                    drill_velocity,
+                    flags,
+                }
+            },
+        )
 }
 
 fn arb_telemetry() -> impl Strategy<Value = WireTelemetry> {
@@ -27,21 +40,37 @@ fn arb_telemetry() -> impl Strategy<Value = WireTelemetry> {
         any::<[i16; 3]>(),
         any::<(i16, u16, i16, u16, u8, u8, u16)>(),
     )
-        .prop_map(|(time_ms, side_counts, leg_extension, leg_force, (bit_force, drill_extension, drill_align_mrad, supply_mv, status, faults, last_command_seq))| {
-            WireTelemetry {
+        .prop_map(
+            |(
                 time_ms,
                 side_counts,
                 leg_extension,
                 leg_force,
-                bit_force,
-                drill_extension,
-                drill_align_mrad,
-                supply_mv,
-                status,
-                faults,
-                last_command_seq,
-            }
-        })
+                (
+                    bit_force,
+                    drill_extension,
+                    drill_align_mrad,
+                    supply_mv,
+                    status,
+                    faults,
+                    last_command_seq,
+                ),
+            )| {
+                WireTelemetry {
+                    time_ms,
+                    side_counts,
+                    leg_extension,
+                    leg_force,
+                    bit_force,
+                    drill_extension,
+                    drill_align_mrad,
+                    supply_mv,
+                    status,
+                    faults,
+                    last_command_seq,
+                }
+            },
+        )
 }
 
 fn arb_message() -> impl Strategy<Value = Message> {
@@ -50,13 +79,25 @@ fn arb_message() -> impl Strategy<Value = Message> {
         Just(Message::Heartbeat),
         arb_setpoints().prop_map(Message::Setpoints),
         arb_telemetry().prop_map(Message::Telemetry),
-        (any::<u16>(), any::<bool>()).prop_map(|(request_id, enabled)| Message::Enable { request_id, enabled }),
+        (any::<u16>(), any::<bool>()).prop_map(|(request_id, enabled)| Message::Enable {
+            request_id,
+            enabled
+        }),
         any::<u16>().prop_map(|request_id| Message::EStop { request_id }),
         any::<u16>().prop_map(|request_id| Message::ClearEStop { request_id }),
-        any::<(u16, u16, u16)>().prop_map(|(a, b, c)| Message::Hello { firmware_version: a, telemetry_hz: b, watchdog_ms: c }),
+        any::<(u16, u16, u16)>().prop_map(|(a, b, c)| Message::Hello {
+            firmware_version: a,
+            telemetry_hz: b,
+            watchdog_ms: c
+        }),
         (any::<u16>(), 0u8..4).prop_map(|(request_id, r)| Message::Ack {
             request_id,
-            result: [AckResult::Ok, AckResult::EStopLatched, AckResult::Disabled, AckResult::Refused][r as usize],
+            result: [
+                AckResult::Ok,
+                AckResult::EStopLatched,
+                AckResult::Disabled,
+                AckResult::Refused
+            ][r as usize],
         }),
         any::<(u8, u16)>().prop_map(|(code, detail)| Message::Error { code, detail }),
     ]
@@ -164,7 +205,10 @@ fn telemetry_frame_fits_the_wire_budget() {
 
 #[test]
 fn wrong_payload_size_and_version_are_named() {
-    assert!(matches!(decode_frame(&[1, 2, 3]), Err(FrameError::Cobs | FrameError::TooShort(_))));
+    assert!(matches!(
+        decode_frame(&[1, 2, 3]),
+        Err(FrameError::Cobs | FrameError::TooShort(_))
+    ));
     let mut raw = encode_frame(1, &Message::Heartbeat);
     raw.pop();
     assert_eq!(decode_frame(&raw).map(|f| f.seq), Ok(1));

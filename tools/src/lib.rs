@@ -3,10 +3,12 @@
 //! Module map:
 //! - [`workspace_cmd`]: `stingerctl workspace` (summary, JSON, SVG, paper figure, sweep).
 //! - [`svg`]: the small SVG writer the figures share.
+//! - [`firmware_emu`]: the Arduino firmware emulator behind `stinger-firmware-emu`.
 //! - [`fleet`]: the fleet subcommands (`status`, `watch`, `list`, one per command verb,
 //!   `mission`) over Zenoh.
 //! - [`sim_mission`]: `stingerctl sim-mission` (headless mission on the simulator).
 
+pub mod firmware_emu;
 pub mod fleet;
 pub mod sim_mission;
 pub mod svg;

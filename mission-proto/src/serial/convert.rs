@@ -3,7 +3,9 @@
 //! Out-of-range values saturate at the wire type's limits (a speed beyond 327 mm/s is not a
 //! command any of the robot's actuators can follow; the controller never asks for one).
 
-use crate::serial::message::{setpoint_flags as sf, status_bits as sb, WireSetpoints, WireTelemetry};
+use crate::serial::message::{
+    setpoint_flags as sf, status_bits as sb, WireSetpoints, WireTelemetry,
+};
 use crate::{DrillReading, RobotSpec, SensorFrame, Setpoints};
 
 /// Side joint encoder counts per radian of joint output (after the 80:1 gearbox).
@@ -25,7 +27,11 @@ pub fn setpoints_to_wire(s: &Setpoints) -> WireSetpoints {
     for (i, target) in s.side_angle_target_rad.iter().enumerate() {
         if let Some(a) = target {
             side_target_counts[i] = sat_i32(a * COUNTS_PER_RAD);
-            flags |= if i == 0 { sf::DRIVE_LEFT } else { sf::DRIVE_RIGHT };
+            flags |= if i == 0 {
+                sf::DRIVE_LEFT
+            } else {
+                sf::DRIVE_RIGHT
+            };
         }
     }
     let drill_align_mrad = match s.drill_align_target_rad {
@@ -49,14 +55,16 @@ pub fn setpoints_to_wire(s: &Setpoints) -> WireSetpoints {
 
 /// The setpoints the firmware acts on, back in SI (for the emulator).
 pub fn setpoints_from_wire(w: &WireSetpoints) -> Setpoints {
-    let drive = |bit: u8, counts: i32| (w.flags & bit != 0).then(|| f64::from(counts) / COUNTS_PER_RAD);
+    let drive =
+        |bit: u8, counts: i32| (w.flags & bit != 0).then(|| f64::from(counts) / COUNTS_PER_RAD);
     Setpoints {
         leg_velocity_mps: w.leg_velocity.map(|v| f64::from(v) * 1e-5),
         side_angle_target_rad: [
             drive(sf::DRIVE_LEFT, w.side_target_counts[0]),
             drive(sf::DRIVE_RIGHT, w.side_target_counts[1]),
         ],
-        drill_align_target_rad: (w.flags & sf::DRIVE_ALIGN != 0).then(|| f64::from(w.drill_align_mrad) * 1e-3),
+        drill_align_target_rad: (w.flags & sf::DRIVE_ALIGN != 0)
+            .then(|| f64::from(w.drill_align_mrad) * 1e-3),
         drill_velocity_mps: f64::from(w.drill_velocity) * 1e-5,
         drill_spin: w.flags & sf::SPIN != 0,
     }
@@ -64,7 +72,12 @@ pub fn setpoints_from_wire(w: &WireSetpoints) -> Setpoints {
 
 /// A sensor frame as the firmware reports it (for the emulator). Drilled depth, energy and
 /// consumables are not measured by the firmware and are not sent.
-pub fn telemetry_from_frame(f: &SensorFrame, spec: &RobotSpec, status_extra: u8, last_command_seq: u16) -> WireTelemetry {
+pub fn telemetry_from_frame(
+    f: &SensorFrame,
+    spec: &RobotSpec,
+    status_extra: u8,
+    last_command_seq: u16,
+) -> WireTelemetry {
     let lmin = spec.legs.min_length_m;
     let mut status = status_extra & (sb::ESTOP | sb::ENABLED | sb::WATCHDOG);
     for (bit, on) in [
@@ -81,7 +94,9 @@ pub fn telemetry_from_frame(f: &SensorFrame, spec: &RobotSpec, status_extra: u8,
     WireTelemetry {
         time_ms: (f.time_s * 1e3).round().clamp(0.0, f64::from(u32::MAX)) as u32,
         side_counts: f.side_angle_rad.map(|a| sat_i32(a * COUNTS_PER_RAD)),
-        leg_extension: f.leg_length_m.map(|l| ((l - lmin) * 1e5).round().clamp(0.0, 65535.0) as u16),
+        leg_extension: f
+            .leg_length_m
+            .map(|l| ((l - lmin) * 1e5).round().clamp(0.0, 65535.0) as u16),
         leg_force: f.leg_force_n.map(|n| sat_i16(n * 10.0)),
         bit_force: sat_i16(f.drill.bit_force_n * 10.0),
         drill_extension: (f.drill.extension_m * 1e4).round().clamp(0.0, 65535.0) as u16,

@@ -1,0 +1,408 @@
+//! [`SerialBackend`]: the robot's Arduino over USB serial (protocol v1, `docs/serial-protocol.md`).
+//!
+//! A link thread owns the port's reading side: it opens the port, waits for the firmware's
+//! `Hello`, enables the motors, decodes telemetry and keeps the newest frame; on silence or an
+//! I/O error it closes the port and reconnects with back-off. The control loop's `read` takes the
+//! newest frame (waiting at most `link_timeout` for one); `write` sends setpoints, which also
+//! feed the firmware's watchdog. Corrupt frames are dropped and counted, never acted upon.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use serialport::SerialPort;
+use stinger_proto::serial::convert::{setpoints_to_wire, telemetry_to_frame};
+use stinger_proto::serial::{encode_frame, FrameDecoder, Message, DEFAULT_BAUD};
+use stinger_proto::{RobotSpec, SensorFrame, Setpoints};
+
+use crate::backend::{Backend, BackendError, LinkCounters, LinkHealth};
+
+/// Bit force above which the spinning bit is taken to touch rock, for the drilled depth.
+const BIT_CONTACT_N: f64 = 30.0;
+
+/// How to reach the firmware.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SerialConfig {
+    /// Port path, e.g. `/dev/ttyACM0`.
+    pub port: String,
+    /// Baud rate (8N1).
+    pub baud: u32,
+    /// No telemetry for this long: the link is lost.
+    pub link_timeout: Duration,
+    /// How long to wait for `Hello` after opening (the Mega reboots on open).
+    pub hello_timeout: Duration,
+    /// Longest pause between reconnection attempts.
+    pub max_backoff: Duration,
+}
+
+impl SerialConfig {
+    /// The defaults for a port: 115200 baud, link lost after 100 ms, hello within 3 s.
+    pub fn new(port: impl Into<String>) -> Self {
+        Self {
+            port: port.into(),
+            baud: DEFAULT_BAUD,
+            link_timeout: Duration::from_millis(100),
+            hello_timeout: Duration::from_secs(3),
+            max_backoff: Duration::from_secs(2),
+        }
+    }
+}
+
+#[derive(Default)]
+struct LinkState {
+    health: Option<LinkHealth>,
+    newest: Option<SensorFrame>,
+    newest_count: u64,
+    newest_at: Option<Instant>,
+    writer: Option<Box<dyn SerialPort>>,
+    tx_seq: u16,
+    rx_seq: Option<u16>,
+    counters: LinkCounters,
+    error: Option<String>,
+}
+
+struct Shared {
+    state: Mutex<LinkState>,
+    fresh: Condvar,
+    stop: AtomicBool,
+}
+
+impl Shared {
+    fn lock(&self) -> MutexGuard<'_, LinkState> {
+        // A panicked link thread leaves plain data behind; keep using it.
+        self.state.lock().unwrap_or_else(|e| e.into_inner())
+    }
+}
+
+/// The serial hardware backend.
+pub struct SerialBackend {
+    config: SerialConfig,
+    spec: RobotSpec,
+    shared: Arc<Shared>,
+    thread: Option<JoinHandle<()>>,
+    returned_count: u64,
+    drill_contact_extension_m: Option<f64>,
+    time_offset_s: f64,
+    last_time_s: f64,
+}
+
+impl SerialBackend {
+    /// A backend for this port and robot; nothing is opened until `connect`.
+    pub fn new(config: SerialConfig, spec: RobotSpec) -> Self {
+        Self {
+            config,
+            spec,
+            shared: Arc::new(Shared {
+                state: Mutex::new(LinkState::default()),
+                fresh: Condvar::new(),
+                stop: AtomicBool::new(false),
+            }),
+            thread: None,
+            returned_count: 0,
+            drill_contact_extension_m: None,
+            time_offset_s: 0.0,
+            last_time_s: 0.0,
+        }
+    }
+
+    /// Drilled depth is the drill's extension since the spinning bit first pressed on rock.
+    fn add_depth(&mut self, frame: &mut SensorFrame) {
+        let d = &mut frame.drill;
+        if d.extension_m < 1e-3 {
+            self.drill_contact_extension_m = None;
+        } else if d.spinning
+            && d.bit_force_n > BIT_CONTACT_N
+            && self.drill_contact_extension_m.is_none()
+        {
+            self.drill_contact_extension_m = Some(d.extension_m);
+        }
+        d.depth_m = self
+            .drill_contact_extension_m
+            .map_or(0.0, |start| (d.extension_m - start).max(0.0));
+    }
+
+    /// The last link error, for status and logs.
+    pub fn last_error(&self) -> Option<String> {
+        self.shared.lock().error.clone()
+    }
+}
+
+fn send(state: &mut LinkState, message: &Message) -> std::io::Result<()> {
+    let bytes = encode_frame(state.tx_seq, message);
+    state.tx_seq = state.tx_seq.wrapping_add(1);
+    match state.writer.as_mut() {
+        Some(w) => w.write_all(&bytes),
+        None => Err(std::io::Error::new(
+            std::io::ErrorKind::NotConnected,
+            "port closed",
+        )),
+    }
+}
+
+/// One session on an open port: handshake, then telemetry until silence or an error.
+fn session(
+    shared: &Shared,
+    config: &SerialConfig,
+    spec: &RobotSpec,
+    mut port: Box<dyn SerialPort>,
+) -> String {
+    let writer = match port.try_clone() {
+        Ok(w) => w,
+        Err(e) => return format!("cannot clone the port: {e}"),
+    };
+    {
+        let mut st = shared.lock();
+        st.writer = Some(writer);
+        st.rx_seq = None;
+    }
+    let mut decoder = FrameDecoder::new();
+    let mut buf = [0u8; 256];
+    let opened = Instant::now();
+    let mut last_connect: Option<Instant> = None;
+    let mut hello = false;
+    let mut streaming = false;
+    let mut last_rx = Instant::now();
+    loop {
+        if shared.stop.load(Ordering::Relaxed) {
+            return "backend closed".into();
+        }
+        if !hello {
+            if opened.elapsed() > config.hello_timeout {
+                return format!(
+                    "no Hello from the firmware within {:?}",
+                    config.hello_timeout
+                );
+            }
+            // Ask again every 500 ms, in case the boot Hello was missed.
+            if last_connect.is_none_or(|t| t.elapsed() > Duration::from_millis(500)) {
+                let mut st = shared.lock();
+                if let Err(e) = send(&mut st, &Message::Connect) {
+                    return format!("write failed: {e}");
+                }
+                last_connect = Some(Instant::now());
+            }
+        } else if last_rx.elapsed() > config.link_timeout * 5 {
+            return format!("no telemetry for {:?}", last_rx.elapsed());
+        }
+        let n = match port.read(&mut buf) {
+            Ok(n) => n,
+            Err(e) if e.kind() == std::io::ErrorKind::TimedOut => 0,
+            Err(e) => return format!("read failed: {e}"),
+        };
+        if n == 0 {
+            continue;
+        }
+        let mut frames = Vec::new();
+        let mut bad = 0u64;
+        decoder.push(&buf[..n], |r| match r {
+            Ok(f) => frames.push(f),
+            Err(_) => bad += 1,
+        });
+        let mut st = shared.lock();
+        st.counters.bad_frames += bad;
+        for f in frames {
+            last_rx = Instant::now();
+            if let Some(prev) = st.rx_seq {
+                let gap = f.seq.wrapping_sub(prev).wrapping_sub(1);
+                // A gap larger than half the sequence space is a reordering or restart, not loss.
+                if gap < 0x8000 {
+                    st.counters.seq_gaps += u64::from(gap);
+                }
+            }
+            st.rx_seq = Some(f.seq);
+            st.counters.frames += 1;
+            match f.message {
+                Message::Hello { .. } => {
+                    // A boot Hello may wait in the port's buffer before the one that answers
+                    // Connect; only a Hello after telemetry has flowed means a reboot.
+                    if streaming {
+                        // The board rebooted: its motors are off and it forgot the session.
+                        st.health = Some(LinkHealth::Lost);
+                        return "the firmware restarted".into();
+                    }
+                    hello = true;
+                    if let Err(e) = send(
+                        &mut st,
+                        &Message::Enable {
+                            request_id: 1,
+                            enabled: true,
+                        },
+                    ) {
+                        return format!("write failed: {e}");
+                    }
+                }
+                Message::Telemetry(t) if hello => {
+                    streaming = true;
+                    st.newest = Some(telemetry_to_frame(&t, spec));
+                    st.newest_count += 1;
+                    st.newest_at = Some(Instant::now());
+                    if st.health != Some(LinkHealth::Up) {
+                        tracing::info!("serial link up on {}", config.port);
+                    }
+                    st.health = Some(LinkHealth::Up);
+                    shared.fresh.notify_all();
+                }
+                Message::Ack { request_id, result } => {
+                    tracing::debug!("firmware ack {request_id}: {result:?}");
+                }
+                Message::Error { code, detail } => {
+                    tracing::warn!("firmware error {code} ({detail})");
+                }
+                _ => {}
+            }
+        }
+    }
+}
+
+fn link_thread(shared: Arc<Shared>, config: SerialConfig, spec: RobotSpec) {
+    let mut backoff = Duration::from_millis(100);
+    let mut sessions = 0u64;
+    while !shared.stop.load(Ordering::Relaxed) {
+        let opened = serialport::new(&config.port, config.baud)
+            .timeout(Duration::from_millis(10))
+            .open();
+        let reason = match opened {
+            Ok(port) => {
+                if sessions > 0 {
+                    shared.lock().counters.reconnects += 1;
+                }
+                sessions += 1;
+                let reason = session(&shared, &config, &spec, port);
+                backoff = Duration::from_millis(100);
+                reason
+            }
+            Err(e) => format!("cannot open {}: {e}", config.port),
+        };
+        {
+            let mut st = shared.lock();
+            st.writer = None;
+            if st.health == Some(LinkHealth::Up) || st.health == Some(LinkHealth::Lost) {
+                st.health = Some(LinkHealth::Lost);
+            }
+            if st.error.as_deref() != Some(reason.as_str()) {
+                tracing::warn!("serial link: {reason}; reconnecting in {backoff:?}");
+            }
+            st.error = Some(reason);
+            shared.fresh.notify_all();
+        }
+        let until = Instant::now() + backoff;
+        while Instant::now() < until && !shared.stop.load(Ordering::Relaxed) {
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        backoff = (backoff * 2).min(config.max_backoff);
+    }
+}
+
+impl Backend for SerialBackend {
+    fn connect(&mut self) -> Result<(), BackendError> {
+        if self.thread.is_some() {
+            return Ok(());
+        }
+        if !(1_200..=4_000_000).contains(&self.config.baud) {
+            return Err(BackendError::Setup(format!(
+                "baud = {} is out of range; allowed [1200, 4000000]",
+                self.config.baud
+            )));
+        }
+        let (shared, config, spec) = (self.shared.clone(), self.config.clone(), self.spec.clone());
+        let handle = std::thread::Builder::new()
+            .name("stinger-serial".into())
+            .spawn(move || link_thread(shared, config, spec))
+            .map_err(|e| BackendError::Setup(format!("cannot start the serial thread: {e}")))?;
+        self.thread = Some(handle);
+        // Wait for the first telemetry, so the controller starts on a real frame.
+        let deadline = Instant::now() + self.config.hello_timeout + Duration::from_millis(500);
+        let mut st = self.shared.lock();
+        while st.health != Some(LinkHealth::Up) {
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                let why = st.error.clone().unwrap_or_else(|| "no telemetry".into());
+                return Err(BackendError::Setup(format!(
+                    "serial port {}: {why}",
+                    self.config.port
+                )));
+            }
+            st = self
+                .shared
+                .fresh
+                .wait_timeout(st, left)
+                .map(|(g, _)| g)
+                .unwrap_or_else(|e| e.into_inner().0);
+        }
+        Ok(())
+    }
+
+    fn read(&mut self) -> Result<SensorFrame, BackendError> {
+        if self.thread.is_none() {
+            return Err(BackendError::NotConnected);
+        }
+        // Wait for a fresh frame for at most the link time-out, also while the link is down,
+        // so a control loop that retries is paced by the link rather than spinning.
+        let timeout = self.config.link_timeout;
+        let deadline = Instant::now() + timeout;
+        let mut st = self.shared.lock();
+        while st.newest_count == self.returned_count {
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                if st.health == Some(LinkHealth::Up) {
+                    st.health = Some(LinkHealth::Lost);
+                }
+                let why = st
+                    .error
+                    .clone()
+                    .filter(|_| st.health != Some(LinkHealth::Up))
+                    .unwrap_or_else(|| format!("no telemetry for {timeout:?}"));
+                return Err(BackendError::LinkLost(why));
+            }
+            st = self
+                .shared
+                .fresh
+                .wait_timeout(st, left)
+                .map(|(g, _)| g)
+                .unwrap_or_else(|e| e.into_inner().0);
+        }
+        self.returned_count = st.newest_count;
+        let mut frame = st.newest.ok_or(BackendError::NotConnected)?;
+        drop(st);
+        // A rebooted board restarts its clock: keep the controller's time running forwards.
+        if frame.time_s + self.time_offset_s < self.last_time_s {
+            self.time_offset_s = self.last_time_s - frame.time_s;
+        }
+        frame.time_s += self.time_offset_s;
+        self.last_time_s = frame.time_s;
+        self.add_depth(&mut frame);
+        Ok(frame)
+    }
+
+    fn write(&mut self, setpoints: &Setpoints) -> Result<(), BackendError> {
+        let mut st = self.shared.lock();
+        if st.health != Some(LinkHealth::Up) {
+            return Err(BackendError::LinkLost(
+                st.error.clone().unwrap_or_else(|| "link down".into()),
+            ));
+        }
+        send(&mut st, &Message::Setpoints(setpoints_to_wire(setpoints)))
+            .map_err(|e| BackendError::LinkLost(format!("write failed: {e}")))
+    }
+
+    fn link_health(&self) -> LinkHealth {
+        self.shared
+            .lock()
+            .health
+            .unwrap_or(LinkHealth::Disconnected)
+    }
+
+    fn link_counters(&self) -> LinkCounters {
+        self.shared.lock().counters
+    }
+}
+
+impl Drop for SerialBackend {
+    fn drop(&mut self) {
+        self.shared.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
