@@ -177,6 +177,17 @@ impl ControlLoop {
     }
 
     fn publish(&mut self) {
+        self.publish_status();
+        let sample = TelemetrySample {
+            step: self.step,
+            phase: self.controller.phase(),
+            frame: self.frame,
+        };
+        // Full queue: the publisher is behind (congestion); drop rather than wait.
+        let _ = self.out.telemetry.try_send(sample);
+    }
+
+    fn publish_status(&mut self) {
         let (p50, p99, max) = self.period_stats;
         let link = LinkHealth {
             backend: self.params.backend_name.clone(),
@@ -197,13 +208,6 @@ impl ControlLoop {
         );
         self.status_seq += 1;
         self.out.status.send_replace(status);
-        let sample = TelemetrySample {
-            step: self.step,
-            phase: self.controller.phase(),
-            frame: self.frame,
-        };
-        // Full queue: the publisher is behind (congestion); drop rather than wait.
-        let _ = self.out.telemetry.try_send(sample);
     }
 
     fn record_period(&mut self, period_s: f64) {
@@ -236,26 +240,6 @@ impl ControlLoop {
         let mut next = Instant::now();
         let mut last_tick = Instant::now();
         let reason = loop {
-            let mut stop = None;
-            loop {
-                match self.requests.try_recv() {
-                    Ok(Request::Command { command, reply }) => {
-                        let _ = reply.send(self.apply(command));
-                    }
-                    Ok(Request::Shutdown { reason }) => {
-                        stop = Some(reason);
-                        break;
-                    }
-                    Err(std_mpsc::TryRecvError::Empty) => break,
-                    Err(std_mpsc::TryRecvError::Disconnected) => {
-                        stop = Some("service gone".to_string());
-                        break;
-                    }
-                }
-            }
-            if let Some(reason) = stop {
-                break reason;
-            }
             carry += self.params.steps_per_tick;
             let steps = carry.floor();
             carry -= steps;
@@ -271,11 +255,47 @@ impl ControlLoop {
                 // More than a whole period late: count it and start afresh instead of bursting.
                 self.overruns += 1;
                 next = now;
-            } else if next > now {
-                std::thread::sleep(next - now);
+            }
+            // Wait for the next tick on the request queue, so a command is applied (and
+            // answered) as soon as it comes, between ticks, instead of at the next tick.
+            if let Some(reason) = self.serve_requests_until(next) {
+                break reason;
             }
         };
         self.shut_down(reason, period);
+    }
+
+    /// Applies requests as they come until `deadline`; `Some(reason)` when asked to stop.
+    fn serve_requests_until(&mut self, deadline: Instant) -> Option<String> {
+        loop {
+            let wait = deadline.saturating_duration_since(Instant::now());
+            let request = if wait.is_zero() {
+                match self.requests.try_recv() {
+                    Ok(r) => r,
+                    Err(std_mpsc::TryRecvError::Empty) => return None,
+                    Err(std_mpsc::TryRecvError::Disconnected) => {
+                        return Some("service gone".into())
+                    }
+                }
+            } else {
+                match self.requests.recv_timeout(wait) {
+                    Ok(r) => r,
+                    Err(std_mpsc::RecvTimeoutError::Timeout) => return None,
+                    Err(std_mpsc::RecvTimeoutError::Disconnected) => {
+                        return Some("service gone".into())
+                    }
+                }
+            };
+            match request {
+                Request::Command { command, reply } => {
+                    let result = self.apply(command);
+                    // The status answers for the new goal before the command's reply goes out.
+                    self.publish_status();
+                    let _ = reply.send(result);
+                }
+                Request::Shutdown { reason } => return Some(reason),
+            }
+        }
     }
 
     /// Stop drilling and hold the brace: abort what moves, let the abort settle (at the normal

@@ -3,7 +3,7 @@
 //! a well-formed one goes to the control loop, which answers within one tick. Replies follow the
 //! negotiation of `stinger_proto::codec`; refusals are error replies carrying a `Rejected`.
 
-use std::sync::mpsc as std_mpsc;
+use std::sync::{mpsc as std_mpsc, Mutex};
 use std::time::Duration;
 
 use serde::Serialize;
@@ -19,6 +19,7 @@ use tokio::task::JoinHandle;
 use zenoh::bytes::Encoding;
 use zenoh::handlers::FifoChannelHandler;
 use zenoh::query::{Query, Queryable};
+use zenoh::Wait;
 
 use super::control::Request;
 use super::publish::History;
@@ -113,16 +114,55 @@ pub async fn start(
     let keys = shared.keys.clone();
     let mut tasks = Vec::new();
 
-    let q = declare(session, keys.status()).await?;
+    // Status is the hot path: answered straight from Zenoh's callback (no hop to a task), from
+    // a per-format cache so each status is encoded once however often it is asked for. Neither
+    // the watch read nor the cache lock waits on the control loop for longer than a copy.
     let s = shared.clone();
+    let cache: Mutex<Option<(u64, Format, Vec<u8>)>> = Mutex::new(None);
+    let key = s.keys.status();
+    let status_q = session
+        .declare_queryable(keys.status())
+        .callback(move |query| {
+            let format = match asked_format(&query) {
+                Ok(f) => f,
+                Err(r) => {
+                    if let Ok(bytes) = codec::encode(&r, Format::MsgPack) {
+                        let _ = query
+                            .reply_err(bytes)
+                            .encoding(Encoding::from(Format::MsgPack.encoding()))
+                            .wait();
+                    }
+                    return;
+                }
+            };
+            let bytes = {
+                let report = s.status.borrow();
+                let Ok(mut cache) = cache.lock() else { return };
+                match &*cache {
+                    Some((seq, f, bytes)) if *seq == report.seq && *f == format => bytes.clone(),
+                    _ => match codec::encode(&*report, format) {
+                        Ok(bytes) => {
+                            *cache = Some((report.seq, format, bytes.clone()));
+                            bytes
+                        }
+                        Err(e) => {
+                            tracing::error!("status not encodable: {e}");
+                            return;
+                        }
+                    },
+                }
+            };
+            let _ = query
+                .reply(&key, bytes)
+                .encoding(Encoding::from(format.encoding()))
+                .wait();
+        })
+        .await
+        .map_err(ServiceError::zenoh)?;
+    // The task only keeps the queryable declared until the service aborts it.
     tasks.push(tokio::spawn(async move {
-        while let Ok(query) = q.recv_async().await {
-            let report = s.status.borrow().clone();
-            match asked_format(&query) {
-                Ok(f) => reply_ok(&query, &s.keys.status(), &report, f).await,
-                Err(r) => reply_err(&query, &r, Format::MsgPack).await,
-            }
-        }
+        let _keep = status_q;
+        std::future::pending::<()>().await;
     }));
 
     let q = declare(session, keys.config()).await?;

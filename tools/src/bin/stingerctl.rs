@@ -17,6 +17,9 @@ enum Command {
     Workspace(stinger_tools::workspace_cmd::Args),
     /// The full mission over Zenoh: an agent on the simulator, open, brace, drill, release.
     Mission(stinger_tools::fleet::mission::MissionArgs),
+    /// Figures of the Zenoh agent: query round trip against a bare queryable, command
+    /// latency, telemetry, control-loop jitter, CPU and memory.
+    Bench(stinger_tools::fleet::bench::BenchArgs),
     /// A robot's latest status.
     Status(stinger_tools::fleet::look::StatusArgs),
     /// A live view of a robot's phase, forces, faults and events.
@@ -50,6 +53,7 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Command::Workspace(args) => stinger_tools::workspace_cmd::run(args),
         Command::Mission(args) => stinger_tools::fleet::mission::run(args),
+        Command::Bench(args) => stinger_tools::fleet::bench::run(args),
         Command::Status(args) => stinger_tools::fleet::look::status(args),
         Command::Watch(args) => stinger_tools::fleet::look::watch(args),
         Command::List(args) => stinger_tools::fleet::look::list(args),
