@@ -4,7 +4,7 @@
 
 use stinger_proto::Vec2;
 
-use crate::tunnel::{Tunnel, WallProbe};
+use crate::tunnel::{ProbeCache, Tunnel, WallProbe};
 
 /// A leg tip's contact state, carried from step to step.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -21,6 +21,8 @@ pub(crate) struct TipContact {
     pub(crate) mu_scale: f64,
     /// Distance slipped since the start.
     pub(crate) slip_total_m: f64,
+    /// Wall segments near the tip, for fast queries while it rests on the rock.
+    cache: ProbeCache,
 }
 
 /// The rock's parameters as the contact sees them.
@@ -80,6 +82,7 @@ impl TipContact {
             recess_m: 0.0,
             mu_scale: 1.0,
             slip_total_m: 0.0,
+            cache: ProbeCache::default(),
         }
     }
 
@@ -96,7 +99,7 @@ impl TipContact {
             self.anchor = None;
             return ContactResult::default();
         }
-        let probe: WallProbe = tunnel.probe(p);
+        let probe: WallProbe = tunnel.probe_cached(p, &mut self.cache);
         let depth = -probe.clearance_m - self.recess_m;
         self.probe_at = p;
         self.clearance_m = -depth;

@@ -161,22 +161,13 @@ impl Default for PowerSpec {
 }
 
 /// The joints' state when the deployment robot places the body (default: stowed).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct InitialJoints {
     /// Actuator lengths, by `Leg`; `None` = all at the minimum.
     pub leg_length_m: Option<[f64; 3]>,
     /// Side joint angles, by `Side`; `None` = both at the lower limit (folded).
     pub side_angle_rad: Option<[f64; 2]>,
-}
-
-impl Default for InitialJoints {
-    fn default() -> Self {
-        Self {
-            leg_length_m: None,
-            side_angle_rad: None,
-        }
-    }
 }
 
 /// How a scenario file describes its tunnel.

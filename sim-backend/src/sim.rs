@@ -4,7 +4,6 @@
 //!
 //! Pure: no clock, no I/O, no threads; time advances only through [`Simulator::step`].
 
-use stinger_proto::kinematics::leg_direction_body;
 use stinger_proto::{BodyPose, Leg, RobotSpec, SensorFrame, Setpoints, Side, Vec2};
 
 use crate::actuator::{prismatic_step, worm_joint_step};
@@ -52,6 +51,9 @@ pub struct Simulator {
     drill_align: f64,
     drill_ext: f64,
     hole_mouth: Option<Vec2>,
+    /// Clearance of the bit at `bit_probe_at`, to skip wall queries while it is far from rock.
+    bit_clearance_m: f64,
+    bit_probe_at: Vec2,
     depth_m: f64,
     wear: f64,
     fluid_l: f64,
@@ -125,6 +127,8 @@ impl Simulator {
             drill_align: 0.0,
             drill_ext: 0.0,
             hole_mouth: None,
+            bit_clearance_m: 0.0,
+            bit_probe_at: Vec2::zeros(),
             depth_m: 0.0,
             wear: 0.0,
             fluid_l: scenario.power.drilling_fluid_l,
@@ -382,24 +386,33 @@ impl Simulator {
         let pose = self.pose();
         let mut force = self.gravity * self.spec.body.mass_kg;
         let mut moment = 0.0;
+        // One sin/cos of the yaw and of each joint per step: the hot path of the simulator.
+        let (sy, cy) = self.yaw.sin_cos();
+        let rot = |v: Vec2| Vec2::new(cy * v.x - sy * v.y, sy * v.x + cy * v.y);
         let spin = |r: Vec2, w: f64| Vec2::new(-r.y, r.x) * w;
+        let joints = self.side_angle.map(f64::sin_cos);
         for leg in Leg::ALL {
             let i = leg.index();
-            let dir = pose.rotate(leg_direction_body(leg, self.side_angle));
-            let hip = pose.to_world(self.spec.hip_offsets_m.of(leg));
+            // Body-frame direction of the leg and its derivative by the joint angle (see
+            // `stinger_proto::kinematics::leg_direction_body` for the convention).
+            let (dir_b, ddir_b) = match leg.side() {
+                None => (Vec2::new(0.0, -1.0), None),
+                Some(side) => {
+                    let (st, ct) = joints[side.index()];
+                    let o = side.outward_sign();
+                    (Vec2::new(o * ct, st), Some((side, Vec2::new(-o * st, ct))))
+                }
+            };
+            let dir = rot(dir_b);
+            let hip = self.pos + rot(self.spec.hip_offsets_m.of(leg));
             let len = self.actuator_len[i];
             let tip = hip + dir * len;
             let mut v_tip = self.vel + spin(tip - self.pos, self.omega) + dir * rates.leg_mps[i];
-            // How the tip moves when the side joint turns (d dir / d theta, world frame).
-            let ddir = match leg.side() {
-                Some(side) => {
-                    let t = self.side_angle[side.index()];
-                    let d = pose.rotate(Vec2::new(-side.outward_sign() * t.sin(), t.cos()));
-                    v_tip += d * (len * rates.side_rad_s[side.index()]);
-                    Some((side, d))
-                }
-                None => None,
-            };
+            let ddir = ddir_b.map(|(side, d)| {
+                let d = rot(d);
+                v_tip += d * (len * rates.side_rad_s[side.index()]);
+                (side, d)
+            });
             let r: ContactResult = self.tips[i].update(&self.tunnel, &self.law, tip, v_tip);
             let axial = -r.force_n.dot(&dir);
             self.truth.legs[i].set(tip, &r, self.tips[i].slip_total_m);
@@ -435,6 +448,15 @@ impl Simulator {
         let axis = pose.rotate(Vec2::new(-s, c));
         let reach = d.base_reach_m + self.drill_ext;
         let bit = self.pos + axis * reach;
+        // In open air with room to spare (and no hole under way), skip the ray cast.
+        let moved = (bit - self.bit_probe_at).norm();
+        if self.depth_m == 0.0 && self.bit_clearance_m - moved > 0.0 {
+            self.truth.bit.set(bit, &ContactResult::default(), 0.0);
+            self.truth.bit_force_n = 0.0;
+            return (Vec2::zeros(), 0.0);
+        }
+        self.bit_probe_at = bit;
+        self.bit_clearance_m = self.tunnel.probe(bit).clearance_m;
         let wall = self.tunnel.ray_to_wall(self.pos, axis, reach + 0.5);
         let mut r = ContactResult::default();
         if let Some(w) = wall {

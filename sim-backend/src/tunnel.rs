@@ -5,8 +5,8 @@
 //! distance to the wall.
 
 use parry2d_f64::math::{Point, Vector};
-use parry2d_f64::query::{Ray, RayCast};
-use parry2d_f64::shape::Polyline;
+use parry2d_f64::query::{PointQueryWithLocation, Ray, RayCast};
+use parry2d_f64::shape::{Polyline, SegmentPointLocation};
 use stinger_proto::Vec2;
 
 use crate::error::ScenarioError;
@@ -20,6 +20,18 @@ pub struct WallProbe {
     pub normal: Vec2,
     /// The closest point of the wall.
     pub surface_m: Vec2,
+}
+
+/// How far a probed point may wander before its candidate segments are gathered again.
+const CACHE_RADIUS_M: f64 = 0.005;
+
+/// The few wall segments that can be closest to a point near `at` (a leg tip resting on the
+/// rock barely moves, so most steps need only these).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub(crate) struct ProbeCache {
+    at: Vec2,
+    segments: [u32; 4],
+    count: u8,
 }
 
 /// A tunnel cross-section: a closed, counter-clockwise polygon in metres (x across, y up).
@@ -141,6 +153,72 @@ impl Tunnel {
         }
     }
 
+    /// [`Tunnel::probe`] answered from the candidate segments of `cache` when the point is
+    /// still near where they were gathered: any other segment was at least `2 R` farther than
+    /// the wall there, so after moving less than `R` it cannot be the closest. Falls back to the
+    /// full query (and regathers) otherwise, or when the closest point is a vertex.
+    pub(crate) fn probe_cached(&self, p: Vec2, cache: &mut ProbeCache) -> WallProbe {
+        if cache.count > 0 && (p - cache.at).norm() < CACHE_RADIUS_M {
+            let pt = Point::new(p.x, p.y);
+            let mut best: Option<(f64, u32, Point<f64>)> = None;
+            let mut on_vertex = false;
+            for &i in &cache.segments[..cache.count as usize] {
+                let (proj, loc) = self
+                    .polyline
+                    .segment(i)
+                    .project_local_point_and_get_location(&pt, false);
+                let d = (proj.point - pt).norm();
+                if best.is_none_or(|(bd, _, _)| d < bd) {
+                    best = Some((d, i, proj.point));
+                    on_vertex = matches!(loc, SegmentPointLocation::OnVertex(_));
+                }
+            }
+            if let (Some((dist, i, q)), false) = (best, on_vertex) {
+                let s = self.polyline.segment(i);
+                let e = s.b - s.a;
+                let inward = Vec2::new(-e.y, e.x) / e.norm().max(1.0e-12);
+                let surface = Vec2::new(q.x, q.y);
+                let inside = (p - surface).dot(&inward) >= 0.0;
+                let normal = if dist > 1.0e-9 {
+                    let g = (surface - p) / dist;
+                    if inside {
+                        -g
+                    } else {
+                        g
+                    }
+                } else {
+                    inward
+                };
+                return WallProbe {
+                    clearance_m: if inside { dist } else { -dist },
+                    normal,
+                    surface_m: surface,
+                };
+            }
+        }
+        let probe = self.probe(p);
+        self.gather(p, probe.clearance_m.abs(), cache);
+        probe
+    }
+
+    fn gather(&self, p: Vec2, dist: f64, cache: &mut ProbeCache) {
+        let pt = Point::new(p.x, p.y);
+        let reach = dist + 2.0 * CACHE_RADIUS_M;
+        cache.count = 0;
+        cache.at = p;
+        for (i, seg) in self.polyline.segments().enumerate() {
+            let (proj, _) = seg.project_local_point_and_get_location(&pt, false);
+            if (proj.point - pt).norm() <= reach {
+                if cache.count as usize == cache.segments.len() {
+                    cache.count = 0; // too many near the point: no cache
+                    return;
+                }
+                cache.segments[cache.count as usize] = i as u32;
+                cache.count += 1;
+            }
+        }
+    }
+
     /// Distance from `origin` (in the air) along the unit `dir` to the wall, if within `max_m`.
     pub fn ray_to_wall(&self, origin: Vec2, dir: Vec2, max_m: f64) -> Option<f64> {
         let ray = Ray::new(Point::new(origin.x, origin.y), Vector::new(dir.x, dir.y));
@@ -183,6 +261,24 @@ mod tests {
         let p = t.probe(Vec2::new(1.02, 1.0));
         assert!((p.normal - Vec2::new(-1.0, 0.0)).norm() < 1e-12);
         assert!(!t.contains(Vec2::new(1.02, 1.0)) && t.contains(Vec2::new(0.9, 1.0)));
+    }
+
+    #[test]
+    fn cached_probe_agrees_with_the_full_query() {
+        let t = crate::shapes::rough(2.0, 2.0, 0.05, 3).unwrap();
+        let mut cache = ProbeCache::default();
+        let mut p = Vec2::new(0.3, 0.02);
+        for k in 0..2000 {
+            // A point wandering along and through the floor, a few mm per step.
+            p += Vec2::new(0.0007, if k % 50 < 25 { 0.0004 } else { -0.0004 });
+            let a = t.probe_cached(p, &mut cache);
+            let b = t.probe(p);
+            assert!(
+                (a.clearance_m - b.clearance_m).abs() < 1e-12,
+                "{k}: {a:?} {b:?}"
+            );
+            assert!((a.normal - b.normal).norm() < 1e-9, "{k}: {a:?} {b:?}");
+        }
     }
 
     #[test]

@@ -39,12 +39,14 @@ pub fn push_until(sim: &mut Simulator, speed: f64, threshold: f64, max_s: f64) -
     let mut done = [false; 3];
     let mut f = *sim.frame();
     while !done.iter().all(|d| *d) {
-        for i in 0..3 {
-            done[i] |= f.leg_force_n[i] > threshold;
-        }
         let mut sp = Setpoints::STOP;
-        for i in 0..3 {
-            sp.leg_velocity_mps[i] = if done[i] { 0.0 } else { speed };
+        for ((d, force), v) in done
+            .iter_mut()
+            .zip(f.leg_force_n)
+            .zip(&mut sp.leg_velocity_mps)
+        {
+            *d |= force > threshold;
+            *v = if *d { 0.0 } else { speed };
         }
         f = sim.step(&sp, DT);
         assert!(
