@@ -51,3 +51,31 @@ async fn open_brace_drill_release_over_zenoh() {
     let last = agent.shutdown("test over").await.unwrap();
     assert_eq!(last.phase, Phase::Stowed);
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_running_goal_is_cancelled_by_id() {
+    let port = free_port();
+    let agent = start_agent(&agent_config("s1", port, &[])).await.unwrap();
+    let fleet = fleet(&[port]).await.unwrap();
+    let robot = fleet
+        .wait_for_robot("s1", Duration::from_secs(5))
+        .await
+        .unwrap();
+    let g = robot.brace(BraceArgs::default()).await.unwrap();
+    let running = robot.status().await.unwrap();
+    assert_eq!(
+        running.goal.as_ref().map(|g| g.state),
+        Some(GoalState::Active)
+    );
+    robot.cancel(g).await.unwrap();
+    let end = robot.wait_goal(g, Duration::from_secs(10)).await.unwrap();
+    assert_eq!(end.state, GoalState::Cancelled, "{end:?}");
+    // Cancelling it again: it is no longer running.
+    match robot.cancel(g).await {
+        Err(stinger_client::ClientError::Rejected(r)) => {
+            assert_eq!(r.code, stinger_proto::wire::RejectCode::UnknownGoal, "{r}")
+        }
+        other => panic!("second cancel: {other:?}"),
+    }
+    agent.shutdown("test over").await.unwrap();
+}

@@ -150,3 +150,65 @@ async fn next(p: &mut stinger_client::fleet::PresenceStream) -> Presence {
         .expect("a presence change")
         .unwrap()
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn sigterm_while_drilling_stops_the_drill_and_holds_the_brace() {
+    let port = free_port();
+    let mut agent = SpawnedAgent::spawn(AGENT, &agent_args("s2", port)).unwrap();
+    let fleet = fleet(&[port]).await.unwrap();
+    let robot = fleet
+        .wait_for_robot("s2", Duration::from_secs(10))
+        .await
+        .unwrap();
+    let g = robot.brace(BraceArgs::default()).await.unwrap();
+    assert_eq!(
+        robot
+            .wait_goal(g, Duration::from_secs(30))
+            .await
+            .unwrap()
+            .state,
+        GoalState::Succeeded
+    );
+    let mut events = robot.events().await.unwrap();
+    robot
+        .drill(DrillArgs {
+            depth_m: 0.05,
+            thrust_n: 1200.0,
+            align_rad: None,
+        })
+        .await
+        .unwrap();
+    robot
+        .wait_status("drilling", Duration::from_secs(30), |s| {
+            s.phase == Phase::Drilling
+        })
+        .await
+        .unwrap();
+    let status = agent.terminate(Duration::from_secs(10)).unwrap();
+    assert!(
+        status.is_some_and(|s| s.success()),
+        "clean exit on SIGTERM: {status:?}"
+    );
+    // The last event says the agent stopped, and where the robot was left: braced, not
+    // drilling, every leg still pressing on the rock.
+    let last = loop {
+        let e = tokio::time::timeout(Duration::from_secs(3), events.next())
+            .await
+            .unwrap()
+            .unwrap();
+        if matches!(
+            e.event,
+            EventBody::Agent(stinger_proto::wire::AgentEvent::Stopping { .. })
+        ) {
+            break e;
+        }
+    };
+    assert!(
+        last.phase.is_braced_family() && last.phase != Phase::Drilling,
+        "{last:?}"
+    );
+    assert!(
+        last.leg_force_n.iter().all(|f| *f > 100.0),
+        "brace held: {last:?}"
+    );
+}
