@@ -235,14 +235,16 @@ impl<B: Backend> Runner<B> {
         ) && self.controller.status().goal.is_none()
     }
 
-    /// One control step; returns the outcome once the run has ended (and then does nothing).
+    /// One control step; returns the outcome if the run has ended by now. Stepping on after an
+    /// end is allowed (the controller keeps running in its rest or safe phase, so a test can
+    /// reset a fault and go on); the outcome is judged afresh at every step.
     pub fn step(&mut self) -> Option<&Outcome> {
         self.step_with(&mut |_| {})
     }
 
     /// One control step, showing it to `observe`.
     pub fn step_with(&mut self, observe: &mut dyn FnMut(&StepView<'_>)) -> Option<&Outcome> {
-        if self.outcome.is_some() {
+        if matches!(self.outcome, Some(Outcome::Rejected { .. })) {
             return self.outcome.as_ref();
         }
         if self.at_rest() {
@@ -250,15 +252,10 @@ impl<B: Backend> Runner<B> {
                 self.issued_any = true;
                 if let Err(rejection) = self.controller.command(self.time_s, command) {
                     self.outcome = Some(Outcome::Rejected { rejection });
+                    self.close_last_phase();
                     return self.outcome.as_ref();
                 }
                 self.collect_events();
-            } else if self.issued_any {
-                self.outcome = Some(Outcome::Done {
-                    phase: self.controller.phase(),
-                });
-                self.close_last_phase();
-                return self.outcome.as_ref();
             }
         }
         let frame = self.backend.read().ok();
@@ -300,17 +297,19 @@ impl<B: Backend> Runner<B> {
                 });
             }
         }
-        let ended = match phase {
+        self.outcome = match phase {
             Phase::Fault => self.controller.fault().map(|reason| Outcome::Fault {
                 text: reason.to_string(),
                 reason,
             }),
             Phase::EStop => Some(Outcome::EStopped),
+            _ if self.issued_any && self.plan.is_empty() && self.at_rest() => {
+                Some(Outcome::Done { phase })
+            }
             _ if self.time_s >= self.options.max_time_s => Some(Outcome::TimedOut { phase }),
             _ => None,
         };
-        if ended.is_some() {
-            self.outcome = ended;
+        if self.outcome.is_some() {
             self.close_last_phase();
         }
         self.outcome.as_ref()

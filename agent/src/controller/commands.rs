@@ -116,7 +116,7 @@ fn check_drill(c: &Controller, args: &DrillArgs) -> Result<(), Rejection> {
 /// Whether the cause of `reason` is still present in the latest frame.
 fn fault_persists(c: &Controller, reason: &FaultReason) -> Option<String> {
     let frame = c.last_frame.as_ref()?;
-    let stale = c.time_s - c.last_fresh_s > c.config.link_timeout_s;
+    let stale = c.link_down || c.time_s - c.last_fresh_s > c.config.link_timeout_s;
     match reason {
         FaultReason::LinkLost { .. } if stale => Some("the backend link is still down".into()),
         FaultReason::SensorBad { .. } => c
@@ -131,6 +131,10 @@ fn fault_persists(c: &Controller, reason: &FaultReason) -> Option<String> {
             };
             pressed.then(|| format!("the {side} side joint's limit switch is still pressed"))
         }
+        FaultReason::SupplyLow { .. } => c
+            .monitor
+            .check_supply(frame, c.phase)
+            .map(|f| format!("the supply is still low: {f}")),
         FaultReason::Overload { leg, .. } => {
             let f = frame.leg_force_n[leg.index()];
             (f > c.config.safety_limit_n).then(|| {

@@ -163,7 +163,7 @@ impl Default for ControllerConfig {
             drill_home_m: 0.002,
             sensor_freeze_s: 0.5,
             force_noise_expected: true,
-            force_freeze_frames: 20,
+            force_freeze_frames: 5,
             encoder_jump_rad: 0.1,
             min_supply_voltage_v: 18.0,
             link_timeout_s: 0.1,

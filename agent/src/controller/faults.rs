@@ -223,13 +223,11 @@ impl SensorMonitor {
         ];
         for (k, (sensor, value)) in forces.into_iter().enumerate() {
             let repeats = self.force_repeats[k].update(value);
-            if st.force_noise_expected && repeats >= st.force_freeze_frames {
-                let problem = if value == 0.0 {
-                    SensorProblem::Dead
-                } else {
-                    SensorProblem::Frozen
-                };
-                found = found.or(Some(sensor_bad(sensor, problem)));
+            // A noisy sensor reads exactly 0.0 twice running only when its line is dead.
+            if st.force_noise_expected && value == 0.0 && repeats >= 1 {
+                found = found.or(Some(sensor_bad(sensor, SensorProblem::Dead)));
+            } else if st.force_noise_expected && repeats >= st.force_freeze_frames {
+                found = found.or(Some(sensor_bad(sensor, SensorProblem::Frozen)));
             }
         }
         for leg in Leg::ALL {
@@ -341,7 +339,7 @@ mod tests {
             }
         }
         let (k, r) = hit.expect("a dead sensor must be detected");
-        assert_eq!(k, 20);
+        assert_eq!(k, 1);
         assert_eq!(
             r,
             FaultReason::SensorBad {

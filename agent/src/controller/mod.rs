@@ -112,6 +112,8 @@ pub struct Controller {
     events: EventLog,
     last_frame: Option<SensorFrame>,
     last_fresh_s: f64,
+    /// The last input was `LinkLost`.
+    link_down: bool,
     last_setpoints: Setpoints,
 }
 
@@ -148,6 +150,7 @@ impl Controller {
             events: EventLog::default(),
             last_frame: None,
             last_fresh_s: 0.0,
+            link_down: false,
             last_setpoints: Setpoints::STOP,
         })
     }
@@ -219,6 +222,7 @@ impl Controller {
         self.time_s = time_s;
         let setpoints = match input {
             Input::LinkLost => {
+                self.link_down = true;
                 self.go_fault(FaultReason::LinkLost { phase: self.phase });
                 Setpoints::STOP
             }
@@ -235,6 +239,7 @@ impl Controller {
     }
 
     fn step_frame(&mut self, dt_s: f64, frame: &SensorFrame) -> Setpoints {
+        self.link_down = false;
         let fresh = self
             .last_frame
             .is_none_or(|last| frame.time_s > last.time_s);
