@@ -4,6 +4,8 @@
 
 /// Gain of the joints' position loop: the speed asked per radian of error.
 pub(crate) const JOINT_GAIN_PER_S: f64 = 6.0;
+/// Slowest speed the joints' position loop asks for, so a joint reaches its target exactly.
+pub(crate) const MIN_JOINT_SPEED_RAD_S: f64 = 0.02;
 
 /// One step of a velocity-controlled prismatic actuator.
 ///
@@ -56,11 +58,25 @@ pub(crate) fn worm_joint_step(
         return (angle_rad, 0.0, false);
     };
     let target = target.clamp(range_rad.0, range_rad.1);
-    let w = (JOINT_GAIN_PER_S * (target - angle_rad)).clamp(-max_speed_rad_s, max_speed_rad_s);
+    let err = target - angle_rad;
+    // Proportional near the target, with a creep speed so it arrives (and then rests) exactly.
+    let w = (JOINT_GAIN_PER_S * err).clamp(-max_speed_rad_s, max_speed_rad_s);
+    let w = if w.abs() < MIN_JOINT_SPEED_RAD_S {
+        MIN_JOINT_SPEED_RAD_S.copysign(err)
+    } else {
+        w
+    };
+    if err == 0.0 {
+        return (angle_rad, 0.0, false);
+    }
     if w * load_torque_nm < 0.0 && load_torque_nm.abs() > torque_limit_nm {
         return (angle_rad, 0.0, true);
     }
-    let new = (angle_rad + w * dt_s).clamp(range_rad.0, range_rad.1);
+    let new = if (w * dt_s).abs() >= err.abs() {
+        target
+    } else {
+        (angle_rad + w * dt_s).clamp(range_rad.0, range_rad.1)
+    };
     (new, (new - angle_rad) / dt_s, false)
 }
 

@@ -93,18 +93,17 @@ fn pushing_on_and_on_never_exceeds_the_rating_and_the_legs_stall() {
         ..Setpoints::STOP
     };
     let mut peak: f64 = 0.0;
+    let mut stalled = [false; 3];
     for _ in 0..6000 {
         sim.step(&sp, DT);
         invariants(&sim, true);
         peak = peak.max(sim.truth().max_leg_force_n());
+        for (s, now) in stalled.iter_mut().zip(sim.truth().actuator_stalled) {
+            *s |= now;
+        }
     }
-    let t = sim.truth();
     assert!(peak > 950.0, "the legs should reach their rating: {peak}");
-    assert!(
-        t.actuator_stalled.iter().any(|s| *s),
-        "{:?}",
-        t.actuator_stalled
-    );
+    assert!(stalled.iter().any(|s| *s), "{stalled:?}");
 }
 
 #[test]
@@ -150,6 +149,10 @@ fn worm_gear_never_back_drives_and_stalls_against_more_than_its_torque() {
 #[test]
 fn step_of_1_57_rad_takes_about_two_seconds_and_the_encoder_stays_within_0_02_rad() {
     let mut sim = Simulator::new(&Scenario::builtin("paper").unwrap()).unwrap();
+    assert!(
+        sim.frame().side_limit_min[0] && !sim.frame().side_limit_max[0],
+        "folded"
+    );
     let start = sim.truth().side_angle_rad[0];
     let target = start + 1.57;
     let sp = Setpoints {
@@ -165,6 +168,7 @@ fn step_of_1_57_rad_takes_about_two_seconds_and_the_encoder_stays_within_0_02_ra
             reached = Some(sim.time_s());
         }
     }
+    assert!(!sim.frame().side_limit_min[0] && sim.frame().side_limit_min[1]);
     let t = reached.expect("never reached the target");
     assert!((1.6..=2.4).contains(&t), "reached after {t} s");
     assert!((sim.truth().side_angle_rad[0] - target).abs() < 1e-3);
@@ -224,5 +228,55 @@ fn braced_robot_stays_still_for_ten_seconds_at_1_khz() {
     assert!(vmax < 1e-3, "{vmax}");
     assert!(
         (p1.position() - p0.position()).norm() < 1e-4 && (p1.yaw_rad - p0.yaw_rad).abs() < 1e-4
+    );
+}
+
+#[test]
+fn the_upper_limit_switch_reports_when_hit() {
+    let mut sim = Simulator::new(&Scenario::builtin("paper").unwrap()).unwrap();
+    let sp = Setpoints {
+        side_angle_target_rad: [None, Some(3.0)], // past the limit: stops at +90 deg
+        ..Setpoints::STOP
+    };
+    let f = run(&mut sim, &sp, 6000);
+    assert!(f.side_limit_max[1] && !f.side_limit_max[0]);
+    let a = sim.truth().side_angle_rad[1];
+    assert!((a - FRAC_PI_2).abs() < 1e-9, "{a}");
+}
+
+#[test]
+fn the_scenario_can_release_the_holder_at_a_time() {
+    let mut s = Scenario::builtin("rectangle").unwrap();
+    s.holder.release_at_s = Some(0.5);
+    let mut sim = Simulator::new(&s).unwrap();
+    run(&mut sim, &Setpoints::STOP, 400);
+    assert!(sim.holder_engaged());
+    let y = sim.truth().pose.y_m;
+    run(&mut sim, &Setpoints::STOP, 200);
+    assert!(!sim.holder_engaged());
+    // Nothing holds it now: the body falls under gravity.
+    assert!(sim.truth().pose.y_m < y - 0.01 && sim.truth().velocity_mps.y < -0.5);
+}
+
+#[test]
+fn the_drill_aligns_at_its_speed_within_its_range() {
+    let mut sim = Simulator::new(&Scenario::builtin("paper").unwrap()).unwrap();
+    let max = sim.spec().drill.max_align_rad;
+    let sp = Setpoints {
+        drill_align_target_rad: Some(1.0), // beyond the range: stops at its limit
+        ..Setpoints::STOP
+    };
+    let f = run(&mut sim, &sp, 500);
+    assert!(
+        (f.drill.align_angle_rad - 0.25).abs() < 0.01,
+        "{}",
+        f.drill.align_angle_rad
+    );
+    let f = run(&mut sim, &sp, 2000);
+    assert!((f.drill.align_angle_rad - max).abs() < 1e-9);
+    let f = run(&mut sim, &Setpoints::STOP, 100);
+    assert!(
+        (f.drill.align_angle_rad - max).abs() < 1e-9,
+        "holds when not driven"
     );
 }
