@@ -6,7 +6,7 @@
 //! - [`fleet`]: [`Fleet`], a session on a namespace: discover robots, get a [`Robot`].
 //! - [`robot`]: the [`Robot`] handle: status, config, workspace, each command, waiting for a goal.
 //! - [`stream`]: typed subscriptions to events, status and telemetry.
-//! - [`error`]: [`ClientError`].
+//! - [`error`]: [`ClientError`], what every call can fail with.
 //!
 //! ```no_run
 //! # async fn mission() -> Result<(), stinger_client::ClientError> {

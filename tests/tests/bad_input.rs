@@ -14,6 +14,9 @@ async fn state(robot: &Robot) -> (Phase, Option<(u64, GoalState)>) {
     (s.phase, s.goal.map(|g| (g.goal_id.0, g.state)))
 }
 
+/// (payload, encoding, key, expected code, text the reason must contain).
+type Case = (Vec<u8>, Option<&'static str>, String, &'static str, &'static str);
+
 fn only_error(replies: &[RawReply]) -> &RawReply {
     assert_eq!(replies.len(), 1, "{replies:?}");
     assert!(!replies[0].ok, "expected an error reply: {replies:?}");
@@ -41,8 +44,7 @@ async fn bad_input_is_refused_by_name_and_changes_nothing() {
     assert_eq!(before.0, Phase::Stowed);
     let cmd = |verb: &str| format!("fleet/stinger/s1/cmd/{verb}");
 
-    // (payload, encoding, key, expected code, text the reason must contain)
-    let cases: Vec<(Vec<u8>, Option<&str>, String, &str, &str)> = vec![
+    let cases: Vec<Case> = vec![
         (
             b"{not json".to_vec(),
             Some("application/json"),

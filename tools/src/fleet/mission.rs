@@ -8,8 +8,9 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use serde::Serialize;
+use stinger_agent::runner::{MissionReport, Outcome, PhaseSpan, Sample};
 use stinger_client::{Mode, ZenohOptions};
-use stinger_proto::mission::{BraceArgs, EventKind, OpenArgs, Phase};
+use stinger_proto::mission::{BraceArgs, Event, EventKind, OpenArgs, Phase};
 use stinger_proto::wire::{EventBody, GoalState, TelemetrySample};
 
 use super::net::{block_on, EXIT_FAILED};
@@ -32,6 +33,10 @@ pub struct MissionArgs {
     /// Where to write the force series (CSV: time, phase, leg and bit forces).
     #[arg(long, default_value = "mission-forces.csv")]
     pub csv: PathBuf,
+    /// Where to write the force plot (SVG, the layout of the paper's Figure 5, drawn by
+    /// `sim-mission`'s plotter).
+    #[arg(long, default_value = "mission-forces.svg")]
+    pub plot: PathBuf,
     /// Print the table as JSON instead.
     #[arg(long)]
     pub json: bool,
@@ -119,7 +124,15 @@ async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
     let mut events = robot.events().await?;
     let printer = tokio::spawn(async move {
         let mut at_end_of = Vec::new();
+        let mut controller_events = Vec::new();
         while let Ok(e) = events.next().await {
+            if let EventBody::Controller(kind) = e.event {
+                controller_events.push(Event {
+                    time_s: e.time_s,
+                    seq: controller_events.len() as u64,
+                    kind,
+                });
+            }
             match e.event {
                 EventBody::Controller(EventKind::PhaseChanged { from, to }) => {
                     println!("[{:>7.2} s] {:<17} -> {}", e.time_s, from.name(), to.name());
@@ -140,7 +153,7 @@ async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
                 _ => {}
             }
         }
-        at_end_of
+        (at_end_of, controller_events)
     });
     let mut telemetry = robot.telemetry(4096).await?;
     let recorder = tokio::spawn(async move {
@@ -192,7 +205,8 @@ async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
     // printer).
     tokio::time::sleep(Duration::from_millis(200)).await;
     agent.shutdown("mission over").await?;
-    let at_end_of = tokio::time::timeout(Duration::from_secs(5), printer).await??;
+    let (at_end_of, controller_events) =
+        tokio::time::timeout(Duration::from_secs(5), printer).await??;
     drop(robot);
     drop(fleet);
     let samples = tokio::time::timeout(Duration::from_secs(5), recorder)
@@ -234,10 +248,13 @@ async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
         print_table(&rows);
     }
     write_csv(&args.csv, &samples)?;
+    let report = as_report(&samples, controller_events);
+    crate::sim_mission::plot(&args.plot, "full mission over Zenoh", &report)?;
     println!(
-        "\nforce series ({} samples) written to {}; mission took {:.1} s of wall clock",
+        "\nforce series ({} samples) written to {} and plotted in {}; mission took {:.1} s of wall clock",
         samples.len(),
         args.csv.display(),
+        args.plot.display(),
         started.elapsed().as_secs_f64()
     );
     Ok(if ok {
@@ -245,6 +262,53 @@ async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
     } else {
         ExitCode::from(EXIT_FAILED)
     })
+}
+
+/// The telemetry and events received, in the shape of a headless run's report, so the same
+/// plotter draws both.
+fn as_report(samples: &[TelemetrySample], events: Vec<Event>) -> MissionReport {
+    let series: Vec<Sample> = samples
+        .iter()
+        .map(|s| Sample {
+            time_s: s.frame.time_s,
+            phase: s.phase,
+            leg_force_n: s.frame.leg_force_n,
+            bit_force_n: s.frame.drill.bit_force_n,
+            leg_length_m: s.frame.leg_length_m,
+            side_angle_rad: s.frame.side_angle_rad,
+            drill_extension_m: s.frame.drill.extension_m,
+            drill_depth_m: s.frame.drill.depth_m,
+            drill_spin: s.frame.drill.spinning,
+        })
+        .collect();
+    let end_time_s = series.last().map_or(0.0, |s| s.time_s);
+    let mut phases: Vec<PhaseSpan> = Vec::new();
+    for s in &series {
+        match phases.last_mut() {
+            Some(p) if p.phase == s.phase => {
+                p.duration_s = s.time_s - p.start_s;
+                p.leg_force_n = s.leg_force_n;
+                p.bit_force_n = s.bit_force_n;
+            }
+            _ => phases.push(PhaseSpan {
+                phase: s.phase,
+                start_s: s.time_s,
+                duration_s: 0.0,
+                leg_force_n: s.leg_force_n,
+                bit_force_n: s.bit_force_n,
+            }),
+        }
+    }
+    MissionReport {
+        outcome: Outcome::Done {
+            phase: series.last().map_or(Phase::Stowed, |s| s.phase),
+        },
+        phases,
+        events,
+        steps: series.len() as u64,
+        end_time_s,
+        samples: series,
+    }
 }
 
 fn write_csv(path: &std::path::Path, samples: &[TelemetrySample]) -> anyhow::Result<()> {
