@@ -15,6 +15,8 @@ struct Cli {
 enum Command {
     /// Reachable workspace of the body for three anchor points (paper Fig. 2).
     Workspace(stinger_tools::workspace_cmd::Args),
+    /// A whole mission headless on the simulator: phases, forces beside the paper's, Figure 5.
+    SimMission(stinger_tools::sim_mission::Args),
     /// The full mission over Zenoh: an agent on the simulator, open, brace, drill, release.
     Mission(stinger_tools::fleet::mission::MissionArgs),
     /// Figures of the Zenoh agent: query round trip against a bare queryable, command
@@ -52,6 +54,7 @@ fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Workspace(args) => stinger_tools::workspace_cmd::run(args),
+        Command::SimMission(args) => stinger_tools::sim_mission::run(args),
         Command::Mission(args) => stinger_tools::fleet::mission::run(args),
         Command::Bench(args) => stinger_tools::fleet::bench::run(args),
         Command::Status(args) => stinger_tools::fleet::look::status(args),

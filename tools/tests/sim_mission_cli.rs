@@ -1,0 +1,69 @@
+//! `stingerctl sim-mission` end to end: JSON outcome and forces, CSV and SVG outputs, bad input.
+
+use std::process::Command;
+
+fn stingerctl() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_stingerctl"))
+}
+
+#[test]
+fn paper_mission_json_csv_and_plot() {
+    let dir = std::env::temp_dir().join(format!("stinger-sim-mission-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("run.csv");
+    let svg = dir.join("fig5.svg");
+    let out = stingerctl()
+        .args(["sim-mission", "--scenario", "paper", "--json", "--csv"])
+        .arg(&csv)
+        .arg("--plot")
+        .arg(&svg)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["outcome"], "done");
+    let phases = v["phases"].as_array().unwrap();
+    let hard = phases
+        .iter()
+        .find(|p| p["name"] == "hard_bracing")
+        .expect("hard bracing phase");
+    let central = hard["leg_force_n"]["central"].as_f64().unwrap();
+    let left = hard["leg_force_n"]["left"].as_f64().unwrap();
+    assert!((250.0..310.0).contains(&central) && (130.0..155.0).contains(&left), "{hard}");
+    assert!(phases.iter().any(|p| p["name"] == "drilling"));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert!(lines.next().unwrap().starts_with("time_s,phase,central_force_n"));
+    assert!(lines.count() > 1000, "time series too short");
+    let plot = std::fs::read_to_string(&svg).unwrap();
+    assert!(plot.contains("<svg") && plot.contains("force ratio"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn human_output_shows_phases_and_paper_values() {
+    let out = stingerctl()
+        .args(["sim-mission", "--scenario", "paper"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("initial_bracing") && text.contains("[280]"), "{text}");
+}
+
+#[test]
+fn unknown_scenario_and_bad_numbers_are_refused() {
+    let out = stingerctl()
+        .args(["sim-mission", "--scenario", "no-such-tunnel"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no-such-tunnel") && err.contains("paper"), "{err}");
+    let out = stingerctl()
+        .args(["sim-mission", "--depth-mm=-3"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--depth-mm"));
+}
