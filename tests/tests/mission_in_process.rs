@@ -2,8 +2,10 @@
 
 use std::time::Duration;
 
+use stinger_client::ClientError;
 use stinger_proto::mission::{BraceArgs, DrillArgs, OpenArgs, Phase};
-use stinger_proto::wire::GoalState;
+use stinger_proto::wire::{GoalState, RejectCode, WorkspaceRequest};
+use stinger_proto::WorkspaceKind;
 use stinger_tests::{agent_config, fleet, free_port, start_agent};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -15,6 +17,17 @@ async fn open_brace_drill_release_over_zenoh() {
         .wait_for_robot("s1", Duration::from_secs(5))
         .await
         .unwrap();
+    // Stowed: no current anchors, so the workspace needs them given.
+    match robot.workspace(&WorkspaceRequest::default()).await {
+        Err(ClientError::Rejected(r)) => assert_eq!(r.code, RejectCode::WrongPhase, "{r}"),
+        other => panic!("workspace while stowed: {other:?}"),
+    }
+    let given = WorkspaceRequest {
+        anchors_m: Some([[0.0, 0.0], [-0.758, 1.3125], [0.758, 1.3125]]),
+        tol_m: None,
+    };
+    let ws = robot.workspace(&given).await.unwrap();
+    assert_eq!(ws.anchors[1], [-0.758, 1.3125]);
     let t0 = std::time::Instant::now();
     let g = robot.open(OpenArgs::default()).await.unwrap();
     let r = robot.wait_goal(g, Duration::from_secs(20)).await.unwrap();
@@ -29,6 +42,13 @@ async fn open_brace_drill_release_over_zenoh() {
     let braced = robot.status().await.unwrap();
     assert_eq!(braced.phase, Phase::Braced);
     eprintln!("braced forces {:?}", braced.forces);
+
+    // Braced: the workspace of the current anchors holds the body's own position.
+    let ws = robot.workspace(&WorkspaceRequest::default()).await.unwrap();
+    assert_ne!(ws.kind, WorkspaceKind::Empty, "{ws:?}");
+    let config = robot.config().await.unwrap();
+    assert_eq!(config.robot_id, "s1");
+    assert_eq!(config.controller["hard_threshold_n"], 140.0);
 
     let g = robot
         .drill(DrillArgs {

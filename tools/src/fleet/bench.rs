@@ -201,7 +201,10 @@ pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
     }
 }
 
-async fn bench(args: BenchArgs) -> anyhow::Result<ExitCode> {
+async fn bench(mut args: BenchArgs) -> anyhow::Result<ExitCode> {
+    // Percentiles need samples: at least 10 blocks of 1 query, and one command pair.
+    args.queries = args.queries.max(10);
+    args.commands = args.commands.max(1);
     let agent_bin = match &args.agent_bin {
         Some(p) => p.clone(),
         None => std::env::current_exe()?.with_file_name("stinger-agent"),

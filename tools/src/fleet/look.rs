@@ -162,6 +162,10 @@ pub fn watch(args: WatchArgs) -> anyhow::Result<ExitCode> {
 pub fn list(args: ListArgs) -> anyhow::Result<ExitCode> {
     block_on(async move {
         let fleet = args.net.fleet().await?;
+        if args.net.connect.is_empty() && !args.net.no_scouting {
+            // Multicast scouting needs a moment to find the peers before asking them.
+            tokio::time::sleep(std::time::Duration::from_secs(1)).await;
+        }
         let ids = fleet
             .list(args.net.timeout().min(std::time::Duration::from_secs(2)))
             .await?;
