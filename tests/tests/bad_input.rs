@@ -15,7 +15,13 @@ async fn state(robot: &Robot) -> (Phase, Option<(u64, GoalState)>) {
 }
 
 /// (payload, encoding, key, expected code, text the reason must contain).
-type Case = (Vec<u8>, Option<&'static str>, String, &'static str, &'static str);
+type Case = (
+    Vec<u8>,
+    Option<&'static str>,
+    String,
+    &'static str,
+    &'static str,
+);
 
 fn only_error(replies: &[RawReply]) -> &RawReply {
     assert_eq!(replies.len(), 1, "{replies:?}");
