@@ -3,14 +3,16 @@
 //! through [`Simulator::step`].
 //!
 //! Module map:
-//! - [`sim`]: [`Simulator`], the stepping core (body dynamics, holder, drill, energy).
-//! - [`contact`]: penalty contact with Coulomb stick-slip friction for a leg tip.
-//! - [`actuator`]: prismatic legs and drill feed, worm-geared self-locking rotary joints.
-//! - [`sensors`]: ground truth to sensor frame (noise, bias, quantisation, sensor faults).
+//! - [`sim`]: [`Simulator`], the stepping core (body dynamics); `sim::drill` the bit and cutting,
+//!   `sim::power` the holder and the electrical side.
+//! - `contact`: penalty contact with Coulomb stick-slip friction for a leg tip.
+//! - `actuator`: prismatic legs and drill feed, worm-geared self-locking rotary joints.
+//! - `sensors`: ground truth to sensor frame (noise, bias, quantisation, sensor faults).
 //! - [`truth`]: [`GroundTruth`], the true state for tests and plots.
 //! - [`tunnel`]: [`Tunnel`], the wall polygon and its geometric queries (parry2d).
 //! - [`shapes`]: built-in tunnel shapes and the cross-section JSON format (Koutzi data shipped).
 //! - [`scenario`]: [`Scenario`] and its TOML format.
+//! - [`tunnel_source`]: [`TunnelSource`], how a scenario names its tunnel.
 //! - [`builtin`]: the built-in scenarios (`paper`, shapes, Koutzi sections) and
 //!   [`random_scenario`].
 //! - [`fault`]: [`FaultKind`], [`ScheduledFault`].
@@ -29,6 +31,7 @@ pub mod shapes;
 pub mod sim;
 pub mod truth;
 pub mod tunnel;
+pub mod tunnel_source;
 
 pub use builtin::random_scenario;
 pub use contact::ContactResult;

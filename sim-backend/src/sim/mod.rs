@@ -6,6 +6,9 @@
 
 use stinger_proto::{BodyPose, Leg, RobotSpec, SensorFrame, Setpoints, Side, Vec2};
 
+mod drill;
+mod power;
+
 use crate::actuator::{prismatic_step, worm_joint_step};
 use crate::contact::{ContactLaw, ContactResult, TipContact};
 use crate::error::SimError;
@@ -74,7 +77,7 @@ pub struct Simulator {
     frame: SensorFrame,
 }
 
-fn cross(r: Vec2, f: Vec2) -> f64 {
+pub(crate) fn cross(r: Vec2, f: Vec2) -> f64 {
     r.x * f.y - r.y * f.x
 }
 
@@ -438,149 +441,6 @@ impl Simulator {
             self.truth.holder_torque_nm = 0.0;
         }
         (force, moment)
-    }
-
-    /// The bit against the rock along the drill axis (the hole bottom is `depth_m` beyond the
-    /// wall). The reaction acts along the axis through the body point, so it has no moment.
-    fn bit_force(&mut self, pose: &BodyPose, rates: &JointRates) -> (Vec2, f64) {
-        let d = &self.spec.drill;
-        let (s, c) = self.drill_align.sin_cos();
-        let axis = pose.rotate(Vec2::new(-s, c));
-        let reach = d.base_reach_m + self.drill_ext;
-        let bit = self.pos + axis * reach;
-        // In open air with room to spare (and no hole under way), skip the ray cast.
-        let moved = (bit - self.bit_probe_at).norm();
-        if self.depth_m == 0.0 && self.bit_clearance_m - moved > 0.0 {
-            self.truth.bit.set(bit, &ContactResult::default(), 0.0);
-            self.truth.bit_force_n = 0.0;
-            return (Vec2::zeros(), 0.0);
-        }
-        self.bit_probe_at = bit;
-        self.bit_clearance_m = self.tunnel.probe(bit).clearance_m;
-        let wall = self.tunnel.ray_to_wall(self.pos, axis, reach + 0.5);
-        let mut r = ContactResult::default();
-        if let Some(w) = wall {
-            let mouth = self.pos + axis * w;
-            let depth = match self.hole_mouth {
-                Some(m) if (m - mouth).norm() < 0.01 => self.depth_m,
-                _ => 0.0,
-            };
-            let pen = reach - w - depth;
-            if pen > 0.0 {
-                let rate = rates.drill_mps + self.vel.dot(&axis);
-                let fb = self.law.normal_force(pen, rate);
-                r = ContactResult {
-                    force_n: -axis * fb,
-                    normal_force_n: fb,
-                    tangential_force_n: 0.0,
-                    normal: -axis,
-                    penetration_m: pen,
-                    in_contact: fb > 0.0,
-                    slipping: false,
-                };
-            }
-        }
-        self.truth.bit.set(bit, &r, 0.0);
-        self.truth.bit_force_n = r.normal_force_n;
-        (r.force_n, cross(bit - self.pos, r.force_n))
-    }
-
-    /// The grip: a spring-damper to its anchor, capped; past the cap it gives way and
-    /// re-anchors where the spring alone carries the capped load.
-    fn holder_force(&mut self) -> (Vec2, f64) {
-        let h = &self.holder_spec;
-        let (anchor, anchor_yaw) = self.holder_anchor;
-        let mut f = -(self.pos - anchor) * h.stiffness_n_per_m - self.vel * h.damping_n_s_per_m;
-        let fmag = f.norm();
-        if fmag > h.max_force_n {
-            f *= h.max_force_n / fmag;
-            if h.stiffness_n_per_m > 0.0 {
-                self.holder_anchor.0 = self.pos + f / h.stiffness_n_per_m;
-            }
-        }
-        let mut m =
-            -(self.yaw - anchor_yaw) * h.stiffness_nm_per_rad - self.omega * h.damping_nm_s_per_rad;
-        if m.abs() > h.max_torque_nm {
-            m = h.max_torque_nm * m.signum();
-            if h.stiffness_nm_per_rad > 0.0 {
-                self.holder_anchor.1 = self.yaw + m / h.stiffness_nm_per_rad;
-            }
-        }
-        (f, m)
-    }
-
-    /// Cuts rock when the spinning bit presses hard enough; returns the advance this step.
-    fn drill(&mut self, spin: bool, dt_s: f64) -> f64 {
-        if spin && self.fluid_l > 0.0 {
-            self.fluid_l = (self.fluid_l - self.power.fluid_rate_l_per_s * dt_s).max(0.0);
-        }
-        let fb = self.truth.bit_force_n;
-        if !spin || fb <= self.rock.drill_threshold_n || self.wear >= 1.0 {
-            return 0.0;
-        }
-        let rate = (self.rock.drill_rate_mps_per_n * (fb - self.rock.drill_threshold_n))
-            .min(self.rock.drill_max_rate_mps)
-            * (1.0 - 0.7 * self.wear);
-        let advance = rate * dt_s;
-        let d = &self.spec.drill;
-        let (s, c) = self.drill_align.sin_cos();
-        let axis = self.pose().rotate(Vec2::new(-s, c));
-        let wall = self
-            .tunnel
-            .ray_to_wall(self.pos, axis, d.base_reach_m + d.stroke_m + 0.5);
-        if let Some(w) = wall {
-            let mouth = self.pos + axis * w;
-            match self.hole_mouth {
-                Some(m) if (m - mouth).norm() < 0.01 => {}
-                _ => {
-                    self.hole_mouth = Some(mouth);
-                    self.depth_m = 0.0;
-                }
-            }
-        }
-        self.depth_m += advance;
-        self.wear = (self.wear + advance * self.rock.bit_wear_per_m).min(1.0);
-        advance
-    }
-
-    fn account_energy(&mut self, rates: &JointRates, spin: bool, advance: f64, dt_s: f64) {
-        let p = &self.power;
-        let eff = p.drive_efficiency;
-        let mut watts = p.idle_power_w;
-        for i in 0..3 {
-            let v = rates.leg_mps[i];
-            if v != 0.0 {
-                watts += 2.0 + (self.truth.leg_axial_force_n[i] * v).abs() / eff;
-            }
-        }
-        for i in 0..2 {
-            let w = rates.side_rad_s[i];
-            if w != 0.0 {
-                watts += 2.0 + (self.truth.side_load_torque_nm[i] * w).abs() / eff;
-            }
-        }
-        if rates.drill_mps != 0.0 {
-            watts += 2.0 + (self.truth.bit_force_n * rates.drill_mps).abs() / eff;
-        }
-        if spin {
-            watts += p.spin_power_w + self.truth.bit_force_n * advance / dt_s / eff;
-        }
-        self.energy_j += watts * dt_s;
-        let soc = if p.battery_energy_j > 0.0 {
-            (1.0 - self.energy_j / p.battery_energy_j).max(0.0)
-        } else {
-            0.0
-        };
-        let mut volts = p.nominal_voltage_v * (0.85 + 0.15 * soc)
-            - watts / p.nominal_voltage_v * p.internal_resistance_ohm;
-        if let Some((drop, until)) = self.voltage_drop {
-            if self.time_s < until {
-                volts -= drop;
-            } else {
-                self.voltage_drop = None;
-            }
-        }
-        self.truth.supply_voltage_v = volts.max(0.0);
     }
 
     fn finish_truth(&mut self, force: Vec2, moment: f64, _advance: f64, _rates: &JointRates) {

@@ -1,0 +1,88 @@
+//! The drill unit in the stepping core: the bit against the rock along the drill axis, and the
+//! cutting (advance with thrust above a threshold, capped; wear; fluid).
+
+use stinger_proto::{BodyPose, Vec2};
+
+use super::{cross, JointRates, Simulator};
+use crate::contact::ContactResult;
+
+impl Simulator {
+    /// The bit against the rock along the drill axis (the hole bottom is `depth_m` beyond the
+    /// wall). The reaction acts along the axis through the body point, so it has no moment.
+    pub(super) fn bit_force(&mut self, pose: &BodyPose, rates: &JointRates) -> (Vec2, f64) {
+        let d = &self.spec.drill;
+        let (s, c) = self.drill_align.sin_cos();
+        let axis = pose.rotate(Vec2::new(-s, c));
+        let reach = d.base_reach_m + self.drill_ext;
+        let bit = self.pos + axis * reach;
+        // In open air with room to spare (and no hole under way), skip the ray cast.
+        let moved = (bit - self.bit_probe_at).norm();
+        if self.depth_m == 0.0 && self.bit_clearance_m - moved > 0.0 {
+            self.truth.bit.set(bit, &ContactResult::default(), 0.0);
+            self.truth.bit_force_n = 0.0;
+            return (Vec2::zeros(), 0.0);
+        }
+        self.bit_probe_at = bit;
+        self.bit_clearance_m = self.tunnel.probe(bit).clearance_m;
+        let wall = self.tunnel.ray_to_wall(self.pos, axis, reach + 0.5);
+        let mut r = ContactResult::default();
+        if let Some(w) = wall {
+            let mouth = self.pos + axis * w;
+            let depth = match self.hole_mouth {
+                Some(m) if (m - mouth).norm() < 0.01 => self.depth_m,
+                _ => 0.0,
+            };
+            let pen = reach - w - depth;
+            if pen > 0.0 {
+                let rate = rates.drill_mps + self.vel.dot(&axis);
+                let fb = self.law.normal_force(pen, rate);
+                r = ContactResult {
+                    force_n: -axis * fb,
+                    normal_force_n: fb,
+                    tangential_force_n: 0.0,
+                    normal: -axis,
+                    penetration_m: pen,
+                    in_contact: fb > 0.0,
+                    slipping: false,
+                };
+            }
+        }
+        self.truth.bit.set(bit, &r, 0.0);
+        self.truth.bit_force_n = r.normal_force_n;
+        (r.force_n, cross(bit - self.pos, r.force_n))
+    }
+
+    /// Cuts rock when the spinning bit presses hard enough; returns the advance this step.
+    pub(super) fn drill(&mut self, spin: bool, dt_s: f64) -> f64 {
+        if spin && self.fluid_l > 0.0 {
+            self.fluid_l = (self.fluid_l - self.power.fluid_rate_l_per_s * dt_s).max(0.0);
+        }
+        let fb = self.truth.bit_force_n;
+        if !spin || fb <= self.rock.drill_threshold_n || self.wear >= 1.0 {
+            return 0.0;
+        }
+        let rate = (self.rock.drill_rate_mps_per_n * (fb - self.rock.drill_threshold_n))
+            .min(self.rock.drill_max_rate_mps)
+            * (1.0 - 0.7 * self.wear);
+        let advance = rate * dt_s;
+        let d = &self.spec.drill;
+        let (s, c) = self.drill_align.sin_cos();
+        let axis = self.pose().rotate(Vec2::new(-s, c));
+        let wall = self
+            .tunnel
+            .ray_to_wall(self.pos, axis, d.base_reach_m + d.stroke_m + 0.5);
+        if let Some(w) = wall {
+            let mouth = self.pos + axis * w;
+            match self.hole_mouth {
+                Some(m) if (m - mouth).norm() < 0.01 => {}
+                _ => {
+                    self.hole_mouth = Some(mouth);
+                    self.depth_m = 0.0;
+                }
+            }
+        }
+        self.depth_m += advance;
+        self.wear = (self.wear + advance * self.rock.bit_wear_per_m).min(1.0);
+        advance
+    }
+}
