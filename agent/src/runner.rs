@@ -282,7 +282,11 @@ impl<B: Backend> Runner<B> {
             setpoints: &setpoints,
             phase,
         });
-        if self.options.sample_every > 0 && self.steps % u64::from(self.options.sample_every) == 0 {
+        if self.options.sample_every > 0
+            && self
+                .steps
+                .is_multiple_of(u64::from(self.options.sample_every))
+        {
             if let Some(f) = &self.last_frame {
                 self.samples.push(Sample {
                     time_s: self.time_s,

@@ -301,6 +301,9 @@ fn phase_colour(p: Phase) -> RGBColor {
     }
 }
 
+/// Reads one plotted quantity from a sample.
+type SampleValue = Box<dyn Fn(&stinger_agent::runner::Sample) -> f64>;
+
 /// Draw Figure 5: one panel per leg and the bit, then the force ratio; phases as bands.
 pub fn plot(path: &Path, title: &str, r: &MissionReport) -> Result<()> {
     if path.extension().and_then(|e| e.to_str()) != Some("svg") {
@@ -318,11 +321,7 @@ pub fn plot(path: &Path, title: &str, r: &MissionReport) -> Result<()> {
         ("sans-serif", 22),
     )?;
     let panels = body.split_evenly((5, 1));
-    let series: [(
-        &str,
-        RGBColor,
-        Box<dyn Fn(&stinger_agent::runner::Sample) -> f64>,
-    ); 4] = [
+    let series: [(&str, RGBColor, SampleValue); 4] = [
         (
             "central leg force [N]",
             BLUE,
@@ -341,7 +340,7 @@ pub fn plot(path: &Path, title: &str, r: &MissionReport) -> Result<()> {
         ("bit force [N]", RED, Box::new(|s| s.bit_force_n)),
     ];
     for (area, (label, colour, value)) in panels.iter().zip(series.iter()) {
-        let top = r.samples.iter().map(|s| value(s)).fold(10.0f64, f64::max) * 1.1;
+        let top = r.samples.iter().map(value).fold(10.0f64, f64::max) * 1.1;
         let mut chart = ChartBuilder::on(area)
             .margin(6)
             .x_label_area_size(22)

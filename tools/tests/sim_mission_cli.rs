@@ -19,7 +19,11 @@ fn paper_mission_json_csv_and_plot() {
         .arg(&svg)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["outcome"], "done");
     let phases = v["phases"].as_array().unwrap();
@@ -29,11 +33,17 @@ fn paper_mission_json_csv_and_plot() {
         .expect("hard bracing phase");
     let central = hard["leg_force_n"]["central"].as_f64().unwrap();
     let left = hard["leg_force_n"]["left"].as_f64().unwrap();
-    assert!((250.0..310.0).contains(&central) && (130.0..155.0).contains(&left), "{hard}");
+    assert!(
+        (250.0..310.0).contains(&central) && (130.0..155.0).contains(&left),
+        "{hard}"
+    );
     assert!(phases.iter().any(|p| p["name"] == "drilling"));
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
-    assert!(lines.next().unwrap().starts_with("time_s,phase,central_force_n"));
+    assert!(lines
+        .next()
+        .unwrap()
+        .starts_with("time_s,phase,central_force_n"));
     assert!(lines.count() > 1000, "time series too short");
     let plot = std::fs::read_to_string(&svg).unwrap();
     assert!(plot.contains("<svg") && plot.contains("force ratio"));
@@ -48,7 +58,10 @@ fn human_output_shows_phases_and_paper_values() {
         .unwrap();
     assert!(out.status.success());
     let text = String::from_utf8(out.stdout).unwrap();
-    assert!(text.contains("initial_bracing") && text.contains("[280]"), "{text}");
+    assert!(
+        text.contains("initial_bracing") && text.contains("[280]"),
+        "{text}"
+    );
 }
 
 #[test]
@@ -59,7 +72,10 @@ fn unknown_scenario_and_bad_numbers_are_refused() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("no-such-tunnel") && err.contains("paper"), "{err}");
+    assert!(
+        err.contains("no-such-tunnel") && err.contains("paper"),
+        "{err}"
+    );
     let out = stingerctl()
         .args(["sim-mission", "--depth-mm=-3"])
         .output()

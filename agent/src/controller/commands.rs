@@ -101,7 +101,7 @@ fn check_drill(c: &Controller, args: &DrillArgs) -> Result<(), Rejection> {
         ));
     }
     if let Some(a) = args.align_rad {
-        if !(a.abs() <= d.max_align_rad) {
+        if a.is_nan() || a.abs() > d.max_align_rad {
             return Err(invalid(
                 c,
                 "align_rad",
