@@ -85,6 +85,63 @@ pub struct EmulatorStats {
     pub time_s: f64,
 }
 
+/// Frames waiting for the wire. A firmware that produces faster than the baud rate carries
+/// drops its oldest unsent frames whole, never the rest of a frame it has begun to send.
+#[derive(Debug, Default)]
+struct SendQueue {
+    frames: std::collections::VecDeque<Vec<u8>>,
+    queued_bytes: usize,
+    current: Vec<u8>,
+    sent: usize,
+}
+
+impl SendQueue {
+    /// The Mega's serial transmit buffer is 64 bytes: a firmware that finds it full skips that
+    /// telemetry, so what goes out is always recent.
+    const MAX_QUEUED_BYTES: usize = 64;
+
+    fn push(&mut self, bytes: &[u8]) {
+        for frame in bytes.split_inclusive(|b| *b == 0) {
+            self.queued_bytes += frame.len();
+            self.frames.push_back(frame.to_vec());
+        }
+        while self.queued_bytes > Self::MAX_QUEUED_BYTES {
+            match self.frames.pop_front() {
+                Some(f) => self.queued_bytes -= f.len(),
+                None => break,
+            }
+        }
+    }
+
+    /// Up to `budget` bytes to send now, in order.
+    fn take(&mut self, budget: usize) -> Vec<u8> {
+        let mut out = Vec::new();
+        while out.len() < budget {
+            if self.sent == self.current.len() {
+                match self.frames.pop_front() {
+                    Some(f) => {
+                        self.queued_bytes -= f.len();
+                        self.current = f;
+                        self.sent = 0;
+                    }
+                    None => break,
+                }
+            }
+            let n = (budget - out.len()).min(self.current.len() - self.sent);
+            out.extend_from_slice(&self.current[self.sent..self.sent + n]);
+            self.sent += n;
+        }
+        out
+    }
+
+    fn clear(&mut self) {
+        self.frames.clear();
+        self.queued_bytes = 0;
+        self.current.clear();
+        self.sent = 0;
+    }
+}
+
 /// Runs the emulator on a new pseudo-terminal until `Quit` or the control channel closes.
 /// `on_ready` gets the path the agent should open.
 pub fn run<P: Plant>(
@@ -108,6 +165,7 @@ pub fn run<P: Plant>(
     let start = Instant::now();
     let mut paused_until: Option<Instant> = None;
     let mut outbox: Vec<u8> = firmware.boot();
+    let mut queue = SendQueue::default();
     let mut bytes_sent: f64 = 0.0;
     let mut buf = [0u8; 512];
     let mut watchdog_was = false;
@@ -126,6 +184,7 @@ pub fn run<P: Plant>(
             }
             Ok(Control::Reset) => {
                 println!("EVENT board_reset");
+                queue.clear();
                 outbox = firmware.reboot();
             }
             Ok(Control::BitErrorRate(r)) => {
@@ -184,11 +243,10 @@ pub fn run<P: Plant>(
             Err(_) => std::thread::sleep(Duration::from_millis(1)),
         }
 
+        queue.push(&outbox);
+        outbox.clear();
         if paused {
-            outbox.clear();
-            continue;
-        }
-        if outbox.is_empty() {
+            queue.clear();
             continue;
         }
         let budget = match options.pace_baud {
@@ -200,24 +258,14 @@ pub fn run<P: Plant>(
                 }
                 allowed.clamp(0.0, 256.0) as usize
             }
-            None => outbox.len(),
+            None => usize::MAX,
         };
-        let n = budget.min(outbox.len());
-        if n > 0 {
-            let chunk: Vec<u8> = outbox.drain(..n).collect();
+        let chunk = queue.take(budget);
+        if !chunk.is_empty() {
             let wire = to_agent.apply(&chunk);
             if master.write_all(&wire).is_ok() {
-                bytes_sent += n as f64;
+                bytes_sent += chunk.len() as f64;
             }
-        }
-        // A firmware that cannot send as fast as it produces drops its oldest telemetry.
-        if outbox.len() > 4096 {
-            let cut = outbox.len() - 4096;
-            let resync = outbox[cut..]
-                .iter()
-                .position(|b| *b == 0)
-                .map_or(cut, |p| cut + p + 1);
-            outbox.drain(..resync);
         }
     }
     drop(slave);
@@ -227,6 +275,30 @@ pub fn run<P: Plant>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_overfull_queue_drops_whole_unsent_frames() {
+        let mut q = SendQueue::default();
+        let frame = |k: u8| {
+            let mut f = vec![k; 46];
+            f.push(0);
+            f
+        };
+        q.push(&frame(1));
+        let head = q.take(10);
+        assert_eq!(head, vec![1; 10]);
+        for k in 2..200 {
+            q.push(&frame(k));
+        }
+        let rest = q.take(usize::MAX);
+        // The frame begun first is finished, then whole frames follow, each with its delimiter.
+        assert_eq!(rest[..36], [1; 36]);
+        assert_eq!(rest[36], 0);
+        assert!(rest[37..]
+            .chunks(47)
+            .all(|f| f.len() == 47 && f[46] == 0 && f[..46].iter().all(|b| *b == f[0])));
+        assert!(rest.len() <= 37 + SendQueue::MAX_QUEUED_BYTES);
+    }
 
     #[test]
     fn control_lines_parse_and_bad_ones_say_why() {
