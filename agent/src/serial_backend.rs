@@ -73,6 +73,18 @@ impl Shared {
         // A panicked link thread leaves plain data behind; keep using it.
         self.state.lock().unwrap_or_else(|e| e.into_inner())
     }
+
+    /// Waits at most `left` for the link thread's next news (a frame, or the link's end).
+    fn wait_fresh<'a>(
+        &self,
+        st: MutexGuard<'a, LinkState>,
+        left: Duration,
+    ) -> MutexGuard<'a, LinkState> {
+        self.fresh
+            .wait_timeout(st, left)
+            .map(|(g, _)| g)
+            .unwrap_or_else(|e| e.into_inner().0)
+    }
 }
 
 /// The serial hardware backend.
@@ -323,12 +335,7 @@ impl Backend for SerialBackend {
                     self.config.port
                 )));
             }
-            st = self
-                .shared
-                .fresh
-                .wait_timeout(st, left)
-                .map(|(g, _)| g)
-                .unwrap_or_else(|e| e.into_inner().0);
+            st = self.shared.wait_fresh(st, left);
         }
         Ok(())
     }
@@ -355,12 +362,7 @@ impl Backend for SerialBackend {
                     .unwrap_or_else(|| format!("no telemetry for {timeout:?}"));
                 return Err(BackendError::LinkLost(why));
             }
-            st = self
-                .shared
-                .fresh
-                .wait_timeout(st, left)
-                .map(|(g, _)| g)
-                .unwrap_or_else(|e| e.into_inner().0);
+            st = self.shared.wait_fresh(st, left);
         }
         self.returned_count = st.newest_count;
         let mut frame = st.newest.ok_or(BackendError::NotConnected)?;
