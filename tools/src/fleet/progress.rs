@@ -55,7 +55,12 @@ pub fn fraction(verb: Verb, s: &StatusReport, hard_threshold_n: f64, depth_m: f6
 
 /// A text bar of `width` cells for `fraction`.
 pub fn bar(fraction: f64, width: usize) -> String {
-    let filled = ((fraction.clamp(0.0, 1.0) * width as f64).round() as usize).min(width);
+    let fraction = if fraction.is_nan() {
+        0.0
+    } else {
+        fraction.clamp(0.0, 1.0)
+    };
+    let filled = ((fraction * width as f64).round() as usize).min(width);
     format!(
         "[{}{}] {:>3.0}%",
         "#".repeat(filled),
