@@ -2,6 +2,7 @@
 //! interface (connect, read, write, report health). The simulator adapter and, later, the serial
 //! link implement it.
 
+pub use stinger_proto::wire::LinkCounters;
 use stinger_proto::{SensorFrame, Setpoints};
 
 /// The state of a backend's link to the robot.
@@ -14,19 +15,6 @@ pub enum LinkHealth {
     Up,
     /// The link was up and is now lost (the backend may be reconnecting).
     Lost,
-}
-
-/// Counts of what crossed the link, for `status` (zero for a backend without a wire).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub struct LinkCounters {
-    /// Valid frames received.
-    pub frames: u64,
-    /// Frames dropped for a bad CRC, framing or layout.
-    pub bad_frames: u64,
-    /// Frames missing by their sequence numbers.
-    pub seq_gaps: u64,
-    /// Times the link was re-established.
-    pub reconnects: u64,
 }
 
 /// Why a backend operation failed.

@@ -35,6 +35,12 @@ pub struct Args {
     /// Seed of the simulator's noise.
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Serial port of the robot's Arduino, for `--backend serial` (e.g. /dev/ttyACM0).
+    #[arg(long)]
+    pub port: Option<String>,
+    /// Baud rate of the serial port [default: 115200].
+    #[arg(long)]
+    pub baud: Option<u32>,
     /// Zenoh mode: peer, client or router [default: peer].
     #[arg(long)]
     pub mode: Option<String>,
@@ -84,6 +90,7 @@ impl Args {
             id,
             namespace,
             seed,
+            baud,
             mode,
             loop_hz,
             time_scale,
@@ -99,6 +106,9 @@ impl Args {
         }
         if self.scenario.is_some() {
             c.scenario = self.scenario.clone();
+        }
+        if self.port.is_some() {
+            c.port = self.port.clone();
         }
         if self.zenoh_config.is_some() {
             c.zenoh_config = self.zenoh_config.clone();
@@ -132,14 +142,25 @@ pub fn zenoh_options(c: &AgentConfig) -> anyhow::Result<ZenohOptions> {
     })
 }
 
-/// The robot description and the controller of a configuration.
-pub fn controller_for(c: &AgentConfig) -> anyhow::Result<Controller> {
-    let spec = match &c.robot_spec {
+/// The robot description of a configuration.
+pub fn robot_spec_for(c: &AgentConfig) -> anyhow::Result<RobotSpec> {
+    Ok(match &c.robot_spec {
         Some(path) => RobotSpec::from_toml_str(&std::fs::read_to_string(path)?)?,
         None => RobotSpec::default(),
-    };
+    })
+}
+
+/// The robot description and the controller of a configuration.
+pub fn controller_for(c: &AgentConfig) -> anyhow::Result<Controller> {
+    let spec = robot_spec_for(c)?;
     let config = match &c.controller_config {
         Some(path) => ControllerConfig::from_toml_str(&std::fs::read_to_string(path)?, &spec)?,
+        // Serial telemetry carries forces in 0.1 N steps, so an unloaded sensor may repeat a
+        // reading exactly: the bit-identical "frozen" check is for full-resolution noisy sensors.
+        None if c.backend == BackendKind::Serial => ControllerConfig {
+            force_noise_expected: false,
+            ..ControllerConfig::default()
+        },
         None => ControllerConfig::default(),
     };
     Ok(Controller::new(config, spec)?)
@@ -149,7 +170,17 @@ pub fn controller_for(c: &AgentConfig) -> anyhow::Result<Controller> {
 pub fn backend_for(c: &AgentConfig) -> anyhow::Result<Box<dyn Backend + Send>> {
     match c.backend {
         BackendKind::Sim => sim_backend_for(c),
-        BackendKind::Serial => anyhow::bail!("--backend serial arrives with the serial issue"),
+        BackendKind::Serial => {
+            let port = c.port.clone().unwrap_or_default();
+            let config = crate::serial_backend::SerialConfig {
+                baud: c.baud,
+                ..crate::serial_backend::SerialConfig::new(port)
+            };
+            Ok(Box::new(crate::serial_backend::SerialBackend::new(
+                config,
+                robot_spec_for(c)?,
+            )))
+        }
     }
 }
 

@@ -53,7 +53,7 @@ pub enum BackendKind {
     /// The internal dynamics simulator.
     #[default]
     Sim,
-    /// The Arduino over USB serial (a later issue).
+    /// The Arduino over USB serial (protocol v1, `docs/serial-protocol.md`).
     Serial,
 }
 
@@ -79,6 +79,10 @@ pub struct AgentConfig {
     pub backend: BackendKind,
     /// The simulator's scenario: a built-in name or a file; `None` is the paper scenario.
     pub scenario: Option<String>,
+    /// The serial backend's port, e.g. `/dev/ttyACM0`.
+    pub port: Option<String>,
+    /// The serial backend's baud rate (8N1).
+    pub baud: u32,
     /// Seed of the simulator's noise.
     pub seed: u64,
     /// Zenoh mode: `peer`, `client` or `router`.
@@ -114,6 +118,8 @@ impl Default for AgentConfig {
             namespace: keys::DEFAULT_NAMESPACE.into(),
             backend: BackendKind::Sim,
             scenario: None,
+            port: None,
+            baud: stinger_proto::serial::DEFAULT_BAUD,
             seed: 1,
             mode: "peer".into(),
             listen: Vec::new(),
@@ -184,6 +190,30 @@ impl AgentConfig {
         range("loop_hz", self.loop_hz, 100.0, 10_000.0, "[100, 10000]")?;
         range("time_scale", self.time_scale, 0.01, 1000.0, "[0.01, 1000]")?;
         range("status_hz", self.status_hz, 0.1, 100.0, "[0.1, 100]")?;
+        range(
+            "baud",
+            f64::from(self.baud),
+            1200.0,
+            4_000_000.0,
+            "[1200, 4000000]",
+        )?;
+        if self.backend == BackendKind::Serial {
+            if self.port.as_deref().is_none_or(str::is_empty) {
+                return Err(AgentConfigError::BadValue {
+                    field: "port",
+                    value: String::new(),
+                    allowed: "a serial port path for --backend serial, e.g. /dev/ttyACM0",
+                });
+            }
+            // The robot's own clock paces a serial robot; only the simulator can run faster.
+            if self.time_scale != 1.0 {
+                return Err(AgentConfigError::OutOfRange {
+                    field: "time_scale",
+                    value: self.time_scale,
+                    allowed: "1 with --backend serial (the robot's clock paces it)",
+                });
+            }
+        }
         range(
             "event_history",
             self.event_history as f64,

@@ -227,6 +227,22 @@ pub struct LinkHealth {
     pub period_p99_s: f64,
     /// Longest of the same.
     pub period_max_s: f64,
+    /// What crossed the backend's wire (all zero for the simulator).
+    #[serde(default)]
+    pub counters: LinkCounters,
+}
+
+/// Counts of what crossed a backend's link (the serial line), for `status`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct LinkCounters {
+    /// Valid frames received.
+    pub frames: u64,
+    /// Frames dropped for a bad CRC, framing or layout, never acted upon.
+    pub bad_frames: u64,
+    /// Frames missing by their sequence numbers.
+    pub seq_gaps: u64,
+    /// Times the link was re-established.
+    pub reconnects: u64,
 }
 
 /// The robot's state as `status` publishes it and answers it.

@@ -1,10 +1,14 @@
 //! `stinger-tests`: helpers of the end-to-end tests in `tests/tests/`.
 //!
-//! Module map (all in this file, it is small):
+//! Module map (all in this file but the emulator, it is small):
 //! - [`free_port`], [`loopback`]: a private loopback network per test (no multicast).
 //! - [`agent_config`], [`start_agent`]: an agent on the simulator, in-process.
 //! - [`SpawnedAgent`]: the agent program as a child process, killed on drop.
 //! - [`fleet`]: a client session connected to an agent.
+//! - [`emulator`]: the serial firmware emulator as a child process on a pseudo-terminal.
+
+pub mod emulator;
+pub use emulator::Emulator;
 
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;

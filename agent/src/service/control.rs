@@ -197,6 +197,7 @@ impl ControlLoop {
             period_p50_s: p50,
             period_p99_s: p99,
             period_max_s: max,
+            counters: self.backend.link_counters(),
         };
         let status = report::status_report(
             &self.params.robot_id,

@@ -1,9 +1,6 @@
 //! The whole mission over the serial link: the agent's `SerialBackend` on the real `serialport`
-//! code path, against `stinger-firmware-emu` on a pseudo-terminal.
+//! code path, against the firmware emulator on a pseudo-terminal.
 
-use std::io::{BufRead, BufReader, Write};
-use std::process::{Child, ChildStdin, Command as Process, Stdio};
-use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
 
 use stinger_agent::backend::{Backend, LinkHealth};
@@ -12,90 +9,9 @@ use stinger_agent::runner::{paper_plan, Outcome, RunOptions, Runner};
 use stinger_agent::serial_backend::{SerialBackend, SerialConfig};
 use stinger_proto::mission::{Command, FaultReason, Phase};
 use stinger_proto::RobotSpec;
+use stinger_tests::Emulator;
 
-/// A running emulator; killed when dropped.
-struct Emulator {
-    child: Child,
-    stdin: ChildStdin,
-    lines: Receiver<String>,
-    path: String,
-}
-
-impl Emulator {
-    fn spawn(extra: &[&str]) -> Emulator {
-        let mut child = Process::new(env!("CARGO_BIN_EXE_stinger-firmware-emu"))
-            .args([
-                "--scenario",
-                "paper",
-                "--time-scale",
-                "5",
-                "--no-pace",
-                "--telemetry-hz",
-                "500",
-            ])
-            .args(extra)
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .expect("emulator starts");
-        let stdin = child.stdin.take().expect("stdin");
-        let stdout = child.stdout.take().expect("stdout");
-        let (tx, lines) = std::sync::mpsc::channel();
-        std::thread::spawn(move || {
-            for line in BufReader::new(stdout).lines().map_while(Result::ok) {
-                if tx.send(line).is_err() {
-                    break;
-                }
-            }
-        });
-        let first = lines
-            .recv_timeout(Duration::from_secs(20))
-            .expect("PTY line");
-        let path = first
-            .strip_prefix("PTY ")
-            .expect("PTY path first")
-            .to_string();
-        Emulator {
-            child,
-            stdin,
-            lines,
-            path,
-        }
-    }
-
-    fn send(&mut self, line: &str) {
-        writeln!(self.stdin, "{line}").expect("emulator stdin");
-    }
-
-    /// Waits for a line starting with `prefix`, skipping others.
-    fn expect_line(&self, prefix: &str, within: Duration) -> String {
-        let deadline = Instant::now() + within;
-        loop {
-            let left = deadline.saturating_duration_since(Instant::now());
-            match self.lines.recv_timeout(left) {
-                Ok(l) if l.starts_with(prefix) => return l,
-                Ok(_) => {}
-                Err(RecvTimeoutError::Timeout) | Err(RecvTimeoutError::Disconnected) => {
-                    panic!("no line {prefix:?} within {within:?}")
-                }
-            }
-        }
-    }
-
-    fn stats(&mut self) -> serde_json::Value {
-        self.send("stats");
-        let line = self.expect_line("STATS ", Duration::from_secs(5));
-        serde_json::from_str(&line["STATS ".len()..]).expect("stats JSON")
-    }
-}
-
-impl Drop for Emulator {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
+const EMULATOR: &str = env!("CARGO_BIN_EXE_stinger-firmware-emu-under-test");
 
 /// One emulated mission at a time: each runs the physics in real time (scaled), so parallel ones
 /// would compete for the two cores and miss their deadlines.
@@ -129,7 +45,7 @@ fn controller() -> Controller {
 #[test]
 fn full_mission_over_the_pseudo_terminal() {
     let _one = serialised();
-    let emu = Emulator::spawn(&[]);
+    let emu = Emulator::spawn(EMULATOR, &[]);
     let options = RunOptions {
         max_time_s: 400.0,
         ..RunOptions::default()
@@ -171,7 +87,7 @@ fn full_mission_over_the_pseudo_terminal() {
 #[test]
 fn cable_pulled_during_hard_bracing_faults_then_recovers_after_reset() {
     let _one = serialised();
-    let mut emu = Emulator::spawn(&[]);
+    let mut emu = Emulator::spawn(EMULATOR, &[]);
     let mut b = backend(&emu.path);
     b.connect().expect("link up");
     let mut c = controller();
@@ -263,7 +179,7 @@ fn cable_pulled_during_hard_bracing_faults_then_recovers_after_reset() {
 #[test]
 fn bit_errors_are_counted_and_never_acted_upon() {
     let _one = serialised();
-    let mut emu = Emulator::spawn(&["--ber", "1e-4", "--seed", "7"]);
+    let mut emu = Emulator::spawn(EMULATOR, &["--ber", "1e-4", "--seed", "7"]);
     let options = RunOptions {
         max_time_s: 400.0,
         ..RunOptions::default()
