@@ -30,15 +30,8 @@ async fn serial_agent_completes_the_mission_over_zenoh() {
     let g = robot.brace(BraceArgs::default()).await.unwrap();
     let r = robot.wait_goal(g, Duration::from_secs(60)).await.unwrap();
     assert_eq!(r.state, GoalState::Succeeded, "{r:?}");
-    // The goal's result comes on `events` at once; the status cell catches up within a tick.
-    let mut braced = robot.status().await.unwrap();
-    for _ in 0..20 {
-        if braced.phase == Phase::Braced {
-            break;
-        }
-        tokio::time::sleep(Duration::from_millis(50)).await;
-        braced = robot.status().await.unwrap();
-    }
+    // Status already shows what the goal's result event said.
+    let braced = robot.status().await.unwrap();
     assert_eq!(braced.phase, Phase::Braced);
     assert_eq!(braced.link.backend, "serial");
     assert!(braced.link.connected);

@@ -242,6 +242,7 @@ pub fn human(scenario: &Scenario, r: &MissionReport) -> String {
 }
 
 fn write_csv(path: &Path, r: &MissionReport) -> Result<()> {
+    crate::svg::ensure_parent(path)?;
     let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
     writeln!(
         out,
@@ -313,6 +314,7 @@ pub fn plot(path: &Path, title: &str, r: &MissionReport) -> Result<()> {
         );
     }
     let end = r.end_time_s.max(1.0);
+    crate::svg::ensure_parent(path)?;
     let root = SVGBackend::new(path, (1000, 1100)).into_drawing_area();
     root.fill(&WHITE)?;
     let (head, body) = root.split_vertically(40);

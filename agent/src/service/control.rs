@@ -160,8 +160,16 @@ impl ControlLoop {
     /// Numbers the controller's new events and hands them to the events publisher.
     fn forward_events(&mut self) {
         let events: Vec<_> = self.controller.drain_events().collect();
-        for event in events {
+        if events.is_empty() {
+            return;
+        }
+        for event in &events {
             self.goals.observe(&event.kind);
+        }
+        // The status cell first, so a client that reads `status` on seeing an event (a goal's
+        // result, a phase change) finds the state the event describes, not the tick before.
+        self.publish_status();
+        for event in events {
             let message =
                 report::event_message(self.event_seq, &event, self.controller.phase(), &self.frame);
             self.event_seq += 1;
