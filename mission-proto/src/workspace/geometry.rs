@@ -334,4 +334,3 @@ pub(super) fn diameter(pts: &[Vec2]) -> f64 {
     }
     best
 }
-
