@@ -13,6 +13,7 @@ use std::time::{Duration, Instant};
 
 use serialport::SerialPort;
 use stinger_proto::serial::convert::{setpoints_to_wire, telemetry_to_frame};
+use stinger_proto::serial::message::status_bits;
 use stinger_proto::serial::{encode_frame, FrameDecoder, Message, DEFAULT_BAUD};
 use stinger_proto::{RobotSpec, SensorFrame, Setpoints};
 
@@ -20,6 +21,17 @@ use crate::backend::{Backend, BackendError, LinkCounters, LinkHealth};
 
 /// Bit force above which the spinning bit is taken to touch rock, for the drilled depth.
 const BIT_CONTACT_N: f64 = 30.0;
+
+/// How long to wait for the firmware to report its motors enabled before asking again.
+const ENABLE_RETRY: Duration = Duration::from_millis(100);
+
+/// The request that enables the motor drivers (acknowledged; repeated until telemetry shows it).
+fn enable_request() -> Message {
+    Message::Enable {
+        request_id: 1,
+        enabled: true,
+    }
+}
 
 /// How to reach the firmware.
 #[derive(Debug, Clone, PartialEq)]
@@ -174,6 +186,7 @@ fn session(
     let mut last_connect: Option<Instant> = None;
     let mut hello = false;
     let mut streaming = false;
+    let mut last_enable = Instant::now();
     let mut last_rx = Instant::now();
     loop {
         if shared.stop.load(Ordering::Relaxed) {
@@ -234,18 +247,22 @@ fn session(
                         return "the firmware restarted".into();
                     }
                     hello = true;
-                    if let Err(e) = send(
-                        &mut st,
-                        &Message::Enable {
-                            request_id: 1,
-                            enabled: true,
-                        },
-                    ) {
+                    if let Err(e) = send(&mut st, &enable_request()) {
                         return format!("write failed: {e}");
                     }
+                    last_enable = Instant::now();
                 }
                 Message::Telemetry(t) if hello => {
                     streaming = true;
+                    // The Enable request (or its Ack) can be lost on a noisy line: ask again
+                    // while the firmware reports its motors disabled.
+                    let disabled = t.status & status_bits::ENABLED == 0;
+                    if disabled && last_enable.elapsed() > ENABLE_RETRY {
+                        if let Err(e) = send(&mut st, &enable_request()) {
+                            return format!("write failed: {e}");
+                        }
+                        last_enable = Instant::now();
+                    }
                     st.newest = Some(telemetry_to_frame(&t, spec));
                     st.newest_count += 1;
                     st.newest_at = Some(Instant::now());

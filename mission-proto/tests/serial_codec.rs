@@ -157,7 +157,7 @@ proptest! {
     ) {
         let s = Setpoints { leg_velocity_mps: v, side_angle_target_rad: [l, r], drill_align_target_rad: None, drill_velocity_mps: dv, drill_spin: spin };
         let back = setpoints_from_wire(&setpoints_to_wire(&s));
-        for k in 0..3 { prop_assert!((back.leg_velocity_mps[k] - v[k]).abs() <= 5e-6); }
+        for (got, want) in back.leg_velocity_mps.iter().zip(v) { prop_assert!((got - want).abs() <= 5e-6); }
         prop_assert_eq!(back.side_angle_target_rad[0].is_some(), l.is_some());
         prop_assert_eq!(back.side_angle_target_rad[1].is_some(), r.is_some());
         if let (Some(a), Some(b)) = (back.side_angle_target_rad[0], l) { prop_assert!((a - b).abs() <= 5e-4); }

@@ -144,11 +144,8 @@ fn cable_pulled_during_hard_bracing_faults_then_recovers_after_reset() {
                 if b.link_health() == LinkHealth::Up {
                     // The link is back: nothing moved while the robot was in Fault.
                     let first = *held_lengths.get_or_insert(f.leg_length_m);
-                    for k in 0..3 {
-                        assert!(
-                            (f.leg_length_m[k] - first[k]).abs() < 2e-4,
-                            "leg {k} moved in Fault"
-                        );
+                    for (k, (now, held)) in f.leg_length_m.iter().zip(first).enumerate() {
+                        assert!((now - held).abs() < 2e-4, "leg {k} moved in Fault");
                     }
                     if Instant::now() > pulled_at.unwrap() + Duration::from_millis(2500) {
                         c.command(t, Command::Reset)

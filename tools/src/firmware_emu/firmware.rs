@@ -274,6 +274,9 @@ mod tests {
     use super::*;
     use stinger_proto::serial::convert::setpoints_to_wire;
 
+    /// Where the toy's upper limit switch closes: just short of +90 deg.
+    const LIMIT_RAD: f64 = std::f64::consts::FRAC_PI_2 - 1e-4;
+
     /// A plant whose legs just integrate their speed, for checking the rules alone.
     struct Toy {
         spec: RobotSpec,
@@ -290,7 +293,7 @@ mod tests {
                     let a = &mut self.frame.side_angle_rad[side];
                     *a += (t - *a).clamp(-0.8 * dt, 0.8 * dt);
                 }
-                self.frame.side_limit_max[side] = self.frame.side_angle_rad[side] >= 1.5707;
+                self.frame.side_limit_max[side] = self.frame.side_angle_rad[side] >= LIMIT_RAD;
             }
             self.frame
         }
@@ -407,7 +410,7 @@ mod tests {
         }
         let a = fw.plant().frame.side_angle_rad[0];
         assert!(
-            (1.5707..1.5707 + 0.0009).contains(&a),
+            (LIMIT_RAD..LIMIT_RAD + 0.0009).contains(&a),
             "stopped at the switch: {a}"
         );
     }

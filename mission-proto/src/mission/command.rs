@@ -1,0 +1,171 @@
+//! Commands, their arguments and verbs, and why one is refused.
+
+use serde::{Deserialize, Serialize};
+
+use super::{GoalId, Phase};
+
+/// Arguments of `open`: side joint angle targets, or the configured ones when absent.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OpenArgs {
+    /// Target angle of each side joint, indexed by `Side`; `None` uses the configuration.
+    #[serde(default)]
+    pub side_angle_target_rad: Option<[f64; 2]>,
+}
+
+/// Arguments of `brace`: as `open` (used when bracing from `Stowed`, which opens first).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BraceArgs {
+    /// Target angle of each side joint, indexed by `Side`; `None` uses the configuration.
+    #[serde(default)]
+    pub side_angle_target_rad: Option<[f64; 2]>,
+}
+
+/// Arguments of `drill`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DrillArgs {
+    /// Depth to drill into the rock.
+    pub depth_m: f64,
+    /// Axial thrust to hold on the bit while drilling.
+    pub thrust_n: f64,
+    /// Alignment joint angle from the up axis; `None` keeps the drill on the up axis.
+    #[serde(default)]
+    pub align_rad: Option<f64>,
+}
+
+/// Arguments of `cancel`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CancelArgs {
+    /// The goal to cancel.
+    pub goal_id: GoalId,
+}
+
+/// A command to the controller, as a person, a script or another robot sends it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "verb", content = "args")]
+pub enum Command {
+    /// Open the side legs to their target angles.
+    Open(OpenArgs),
+    /// Brace against the rock (opens first from `Stowed`).
+    Brace(BraceArgs),
+    /// Drill a hole from `Braced`, returning to `Braced`.
+    Drill(DrillArgs),
+    /// Retract the legs and fold the side legs, back to `Stowed`.
+    Release,
+    /// Stop the running goal and settle in a safe phase.
+    Abort,
+    /// Emergency stop: every motor stopped at once.
+    Estop,
+    /// Leave `EStop` or `Fault` (only once the fault's cause is gone).
+    Reset,
+    /// Cancel a running goal by id.
+    Cancel(CancelArgs),
+}
+
+impl Command {
+    /// The command's verb.
+    pub const fn verb(&self) -> Verb {
+        match self {
+            Command::Open(_) => Verb::Open,
+            Command::Brace(_) => Verb::Brace,
+            Command::Drill(_) => Verb::Drill,
+            Command::Release => Verb::Release,
+            Command::Abort => Verb::Abort,
+            Command::Estop => Verb::Estop,
+            Command::Reset => Verb::Reset,
+            Command::Cancel(_) => Verb::Cancel,
+        }
+    }
+}
+
+/// Machine-readable class of a refused command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RejectionCode {
+    /// The command is not valid in the current phase.
+    WrongPhase,
+    /// An argument is outside its allowed range.
+    InvalidArgument,
+    /// `reset` was sent while the fault's cause is still present.
+    FaultPersists,
+    /// `cancel` named a goal that is not running.
+    UnknownGoal,
+}
+
+/// Why a command was refused; nothing changed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Rejection {
+    /// Machine-readable class.
+    pub code: RejectionCode,
+    /// The phase the controller was in.
+    pub phase: Phase,
+    /// Human-readable reason, naming the phase, field or value concerned.
+    pub reason: String,
+}
+
+impl std::fmt::Display for Rejection {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "refused in phase {}: {}", self.phase, self.reason)
+    }
+}
+
+impl std::error::Error for Rejection {}
+
+/// The verb of a command, as used in key expressions (`cmd/{verb}`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verb {
+    /// `open`.
+    Open,
+    /// `brace`.
+    Brace,
+    /// `drill`.
+    Drill,
+    /// `release`.
+    Release,
+    /// `abort`.
+    Abort,
+    /// `estop`.
+    Estop,
+    /// `reset`.
+    Reset,
+    /// `cancel`.
+    Cancel,
+}
+
+impl Verb {
+    /// Every verb.
+    pub const ALL: [Verb; 8] = [
+        Verb::Open,
+        Verb::Brace,
+        Verb::Drill,
+        Verb::Release,
+        Verb::Abort,
+        Verb::Estop,
+        Verb::Reset,
+        Verb::Cancel,
+    ];
+
+    /// The snake_case name.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Verb::Open => "open",
+            Verb::Brace => "brace",
+            Verb::Drill => "drill",
+            Verb::Release => "release",
+            Verb::Abort => "abort",
+            Verb::Estop => "estop",
+            Verb::Reset => "reset",
+            Verb::Cancel => "cancel",
+        }
+    }
+}
+
+impl std::fmt::Display for Verb {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}

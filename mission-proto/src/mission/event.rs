@@ -1,0 +1,100 @@
+//! Events: what happened, numbered and timed, and how a goal ended.
+
+use serde::{Deserialize, Serialize};
+
+use super::{FaultReason, GoalId, Phase, SafetyHalt, Verb};
+use crate::leg::Leg;
+
+/// How a goal ended.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "outcome")]
+pub enum GoalOutcome {
+    /// Reached its end state.
+    Succeeded,
+    /// Ended early for a safety reason, robot in a safe state (e.g. drill halted at the limit).
+    Halted {
+        /// Why.
+        halt: SafetyHalt,
+    },
+    /// Ended by a fault.
+    Failed {
+        /// The fault.
+        fault: FaultReason,
+    },
+    /// Ended by cancel, abort or estop.
+    Cancelled,
+}
+
+/// What happened, as the controller reports it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum EventKind {
+    /// The phase changed.
+    PhaseChanged {
+        /// The phase left.
+        from: Phase,
+        /// The phase entered.
+        to: Phase,
+    },
+    /// A leg's filtered force passed the contact threshold: it touched rock and stopped.
+    LegContact {
+        /// The leg.
+        leg: Leg,
+        /// Its filtered force.
+        force_n: f64,
+    },
+    /// A leg held the hard threshold for the sustain time (or was pushed past it by its partners).
+    LegHardBraced {
+        /// The leg.
+        leg: Leg,
+        /// Its filtered force.
+        force_n: f64,
+    },
+    /// The bit touched rock.
+    DrillContact {
+        /// Bit force.
+        force_n: f64,
+    },
+    /// The drill reached the target depth.
+    DrillDepthReached {
+        /// Depth drilled.
+        depth_m: f64,
+    },
+    /// The drill halted for safety.
+    SafetyHalt {
+        /// Why.
+        halt: SafetyHalt,
+    },
+    /// A command was accepted as a goal.
+    GoalAccepted {
+        /// The goal id.
+        goal_id: GoalId,
+        /// The command's verb.
+        verb: Verb,
+    },
+    /// A goal ended (see the outcome).
+    GoalFinished {
+        /// The goal id.
+        goal_id: GoalId,
+        /// How it ended.
+        outcome: GoalOutcome,
+    },
+    /// A fault stopped the robot.
+    Fault {
+        /// The reason.
+        reason: FaultReason,
+    },
+    /// The fault's cause is gone and `reset` cleared it.
+    FaultCleared,
+}
+
+/// One event with its time stamp and sequence number.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Event {
+    /// Controller time of the event (the time passed to `step`).
+    pub time_s: f64,
+    /// Sequence number, increasing by one per event from 0.
+    pub seq: u64,
+    /// What happened.
+    pub kind: EventKind,
+}

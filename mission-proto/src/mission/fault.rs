@@ -1,0 +1,324 @@
+//! Fault reasons (with the sensor, leg or phase concerned) and safety halts.
+
+use serde::{Deserialize, Serialize};
+
+use super::Phase;
+use crate::leg::{Leg, Side};
+
+/// A sensor whose reading can be judged bad.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "sensor", content = "which")]
+pub enum Sensor {
+    /// A leg tip's force sensor.
+    LegForce(Leg),
+    /// A leg's length (extension) sensor.
+    LegLength(Leg),
+    /// A side joint's encoder.
+    SideAngle(Side),
+    /// The drill bit's force sensor.
+    BitForce,
+    /// The drill's extension sensor.
+    DrillExtension,
+    /// The drill's depth reading.
+    DrillDepth,
+    /// The drill's alignment encoder.
+    DrillAlign,
+    /// The frame's own time stamp.
+    FrameTime,
+}
+
+impl std::fmt::Display for Sensor {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Sensor::LegForce(l) => write!(f, "{l} leg force sensor"),
+            Sensor::LegLength(l) => write!(f, "{l} leg length sensor"),
+            Sensor::SideAngle(s) => write!(f, "{s} side joint encoder"),
+            Sensor::BitForce => f.write_str("bit force sensor"),
+            Sensor::DrillExtension => f.write_str("drill extension sensor"),
+            Sensor::DrillDepth => f.write_str("drill depth sensor"),
+            Sensor::DrillAlign => f.write_str("drill alignment encoder"),
+            Sensor::FrameTime => f.write_str("frame time stamp"),
+        }
+    }
+}
+
+/// How a sensor reading was judged bad.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SensorProblem {
+    /// Not a number or infinite.
+    NotFinite,
+    /// Outside the physically possible range.
+    OutOfRange,
+    /// Exactly the same value for longer than the freeze time while the actuator moves.
+    Frozen,
+    /// Exactly zero frame after frame where noise is expected: the sensor's line is dead.
+    Dead,
+    /// Jumped while its joint was not driven (a self-locking joint cannot move by itself).
+    Jump,
+}
+
+impl std::fmt::Display for SensorProblem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            SensorProblem::NotFinite => "not a finite number",
+            SensorProblem::OutOfRange => "out of range",
+            SensorProblem::Frozen => "frozen",
+            SensorProblem::Dead => "dead (reads exactly zero)",
+            SensorProblem::Jump => "jumped while its joint was held",
+        })
+    }
+}
+
+/// Which limit switch of a side joint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LimitEnd {
+    /// The lower end (folded, -90 deg).
+    Min,
+    /// The upper end (+90 deg).
+    Max,
+}
+
+/// Why the controller went to `Fault`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "reason")]
+pub enum FaultReason {
+    /// A leg reached full extension without touching rock.
+    NoContact {
+        /// The leg.
+        leg: Leg,
+        /// The phase it was in.
+        phase: Phase,
+    },
+    /// The drill reached the end of its stroke without the bit touching rock.
+    DrillNoContact {
+        /// The phase it was in.
+        phase: Phase,
+    },
+    /// A braced leg lost its contact (force fell below the contact threshold).
+    ContactLost {
+        /// The leg.
+        leg: Leg,
+        /// The phase it was in.
+        phase: Phase,
+        /// The force when the loss was detected.
+        force_n: f64,
+    },
+    /// A braced leg is slipping: force falling fast, or length creeping while it should hold.
+    LegSlipping {
+        /// The leg.
+        leg: Leg,
+        /// The phase it was in.
+        phase: Phase,
+        /// The force rate (negative: falling) when detected.
+        force_rate_n_per_s: f64,
+        /// The length change since the leg latched.
+        creep_m: f64,
+    },
+    /// A sensor reading is NaN, out of range or frozen.
+    SensorBad {
+        /// The sensor.
+        sensor: Sensor,
+        /// What is wrong with it.
+        problem: SensorProblem,
+        /// The phase the controller was in.
+        phase: Phase,
+    },
+    /// A side joint's limit switch was pressed when it should not be.
+    UnexpectedLimit {
+        /// The side joint.
+        side: Side,
+        /// Which end.
+        end: LimitEnd,
+        /// The phase the controller was in.
+        phase: Phase,
+    },
+    /// A phase ran past its time-out.
+    Timeout {
+        /// The phase.
+        phase: Phase,
+        /// The time-out it exceeded.
+        limit_s: f64,
+    },
+    /// The backend reports its link lost (or stopped delivering frames).
+    LinkLost {
+        /// The phase the controller was in.
+        phase: Phase,
+    },
+    /// A leg's actuator does not move although it is driven (its length does not change).
+    ActuatorStalled {
+        /// The leg.
+        leg: Leg,
+        /// The phase the controller was in.
+        phase: Phase,
+    },
+    /// A side leg met the wall (or stopped turning) before reaching its opening angle.
+    SideBlocked {
+        /// The side joint.
+        side: Side,
+        /// Its angle when it was stopped.
+        angle_rad: f64,
+        /// The leg's force then.
+        force_n: f64,
+        /// The phase the controller was in.
+        phase: Phase,
+    },
+    /// The supply voltage fell below the configured minimum.
+    SupplyLow {
+        /// The voltage read.
+        voltage_v: f64,
+        /// The configured minimum.
+        min_v: f64,
+        /// The phase the controller was in.
+        phase: Phase,
+    },
+    /// A leg force passed the safety limit outside drilling (where it only halts the drill).
+    Overload {
+        /// The leg.
+        leg: Leg,
+        /// The phase the controller was in.
+        phase: Phase,
+        /// The force.
+        force_n: f64,
+    },
+}
+
+impl FaultReason {
+    /// The snake_case name of the reason (the wire tag).
+    pub const fn name(&self) -> &'static str {
+        match self {
+            FaultReason::NoContact { .. } => "no_contact",
+            FaultReason::DrillNoContact { .. } => "drill_no_contact",
+            FaultReason::ContactLost { .. } => "contact_lost",
+            FaultReason::LegSlipping { .. } => "leg_slipping",
+            FaultReason::SensorBad { .. } => "sensor_bad",
+            FaultReason::UnexpectedLimit { .. } => "unexpected_limit",
+            FaultReason::Timeout { .. } => "timeout",
+            FaultReason::LinkLost { .. } => "link_lost",
+            FaultReason::Overload { .. } => "overload",
+            FaultReason::ActuatorStalled { .. } => "actuator_stalled",
+            FaultReason::SupplyLow { .. } => "supply_low",
+            FaultReason::SideBlocked { .. } => "side_blocked",
+        }
+    }
+}
+
+impl std::fmt::Display for FaultReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            FaultReason::NoContact { leg, phase } => {
+                write!(
+                    f,
+                    "{leg} leg reached full extension without contact during {phase}"
+                )
+            }
+            FaultReason::DrillNoContact { phase } => write!(
+                f,
+                "drill reached the end of its stroke without bit contact during {phase}"
+            ),
+            FaultReason::ContactLost {
+                leg,
+                phase,
+                force_n,
+            } => write!(
+                f,
+                "{leg} leg lost contact during {phase} (force {force_n:.1} N)"
+            ),
+            FaultReason::LegSlipping {
+                leg,
+                phase,
+                force_rate_n_per_s,
+                creep_m,
+            } => write!(
+                f,
+                "{leg} leg slipping during {phase} (force rate {force_rate_n_per_s:.0} N/s, \
+                 creep {:.1} mm)",
+                creep_m * 1000.0
+            ),
+            FaultReason::SensorBad {
+                sensor,
+                problem,
+                phase,
+            } => write!(f, "{sensor} {problem} during {phase}"),
+            FaultReason::UnexpectedLimit { side, end, phase } => {
+                let end = match end {
+                    LimitEnd::Min => "lower",
+                    LimitEnd::Max => "upper",
+                };
+                write!(
+                    f,
+                    "unexpected {end} limit switch on the {side} side joint during {phase}"
+                )
+            }
+            FaultReason::Timeout { phase, limit_s } => {
+                write!(f, "phase {phase} ran past its time-out of {limit_s:.1} s")
+            }
+            FaultReason::LinkLost { phase } => write!(f, "backend link lost during {phase}"),
+            FaultReason::ActuatorStalled { leg, phase } => write!(
+                f,
+                "{leg} leg actuator stalled (driven but not moving) during {phase}"
+            ),
+            FaultReason::SideBlocked {
+                side,
+                angle_rad,
+                force_n,
+                phase,
+            } => write!(
+                f,
+                "{side} side leg blocked at {:.1} deg (force {force_n:.1} N) during {phase}",
+                angle_rad.to_degrees()
+            ),
+            FaultReason::SupplyLow {
+                voltage_v,
+                min_v,
+                phase,
+            } => write!(
+                f,
+                "supply voltage {voltage_v:.1} V below the minimum {min_v:.1} V during {phase}"
+            ),
+            FaultReason::Overload {
+                leg,
+                phase,
+                force_n,
+            } => write!(
+                f,
+                "{leg} leg force {force_n:.0} N passed the safety limit during {phase}"
+            ),
+        }
+    }
+}
+
+/// Why a drilling run stopped before its target depth, or why the drill halted.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "cause")]
+pub enum SafetyHalt {
+    /// A leg force passed the safety limit.
+    LegOverload {
+        /// The leg.
+        leg: Leg,
+        /// The force.
+        force_n: f64,
+    },
+    /// The bit force passed the drill's thrust limit.
+    BitOverload {
+        /// The force.
+        force_n: f64,
+    },
+}
+
+impl std::fmt::Display for SafetyHalt {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SafetyHalt::LegOverload { leg, force_n } => {
+                write!(f, "{leg} leg force {force_n:.0} N passed the safety limit")
+            }
+            SafetyHalt::BitOverload { force_n } => {
+                write!(
+                    f,
+                    "bit force {force_n:.0} N passed the drill's thrust limit"
+                )
+            }
+        }
+    }
+}

@@ -1,0 +1,106 @@
+//! The controller's phases and goal ids.
+
+use serde::{Deserialize, Serialize};
+
+/// The controller's phase: where the robot is in its mission.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Phase {
+    /// Idle, side legs folded, legs retracted: the deployment robot may carry it.
+    Stowed,
+    /// Side legs rotating to their target angles under position control.
+    Opening,
+    /// Side legs open, legs not yet braced: waiting for a brace command.
+    Open,
+    /// All legs extending until each touches rock (contact threshold).
+    InitialBracing,
+    /// All legs pushing on slowly until each holds the hard threshold for the sustain time.
+    HardBracing,
+    /// Firmly braced: ready to drill.
+    Braced,
+    /// Drill unit rotating to its alignment angle.
+    DrillAligning,
+    /// Drill extending until the bit touches rock.
+    DrillApproaching,
+    /// Bit rotating and advancing into the rock.
+    Drilling,
+    /// Bit stopped, drill retracting to its home.
+    DrillRetracting,
+    /// Legs retracting and side legs folding so the deployment robot can take the robot away.
+    Releasing,
+    /// A goal was aborted: everything stops, then the robot settles in a safe phase.
+    Aborting,
+    /// Emergency stop: every motor stopped until reset.
+    EStop,
+    /// A fault stopped every motor; `reset` leaves only once the cause is gone.
+    Fault,
+}
+
+impl Phase {
+    /// Every phase, in mission order.
+    pub const ALL: [Phase; 14] = [
+        Phase::Stowed,
+        Phase::Opening,
+        Phase::Open,
+        Phase::InitialBracing,
+        Phase::HardBracing,
+        Phase::Braced,
+        Phase::DrillAligning,
+        Phase::DrillApproaching,
+        Phase::Drilling,
+        Phase::DrillRetracting,
+        Phase::Releasing,
+        Phase::Aborting,
+        Phase::EStop,
+        Phase::Fault,
+    ];
+
+    /// The snake_case name used on the wire and in files.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Phase::Stowed => "stowed",
+            Phase::Opening => "opening",
+            Phase::Open => "open",
+            Phase::InitialBracing => "initial_bracing",
+            Phase::HardBracing => "hard_bracing",
+            Phase::Braced => "braced",
+            Phase::DrillAligning => "drill_aligning",
+            Phase::DrillApproaching => "drill_approaching",
+            Phase::Drilling => "drilling",
+            Phase::DrillRetracting => "drill_retracting",
+            Phase::Releasing => "releasing",
+            Phase::Aborting => "aborting",
+            Phase::EStop => "e_stop",
+            Phase::Fault => "fault",
+        }
+    }
+
+    /// True for the phases where all three legs are braced against rock (drilling allowed).
+    pub const fn is_braced_family(self) -> bool {
+        matches!(
+            self,
+            Phase::Braced
+                | Phase::DrillAligning
+                | Phase::DrillApproaching
+                | Phase::Drilling
+                | Phase::DrillRetracting
+        )
+    }
+}
+
+impl std::fmt::Display for Phase {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Identifier of an accepted goal (a command that runs over time), unique per agent run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct GoalId(pub u64);
+
+impl std::fmt::Display for GoalId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "goal-{}", self.0)
+    }
+}
