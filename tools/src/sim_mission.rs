@@ -126,8 +126,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
     } else {
         human(&scenario, &report)
     };
-    // A closed pipe (`| head`) is not an error worth a panic.
-    let _ = std::io::stdout().lock().write_all(text.as_bytes());
+    crate::workspace_cmd::print_stdout(&text);
     if let Some(path) = &args.csv {
         write_csv(path, &report).with_context(|| format!("writing {}", path.display()))?;
     }

@@ -11,6 +11,12 @@ use stinger_proto::{RobotSpec, Vec2, Workspace, WorkspaceKind};
 
 use crate::svg;
 
+/// Writes `text` to standard output; a closed pipe (`| head`) is not worth a panic.
+pub fn print_stdout(text: &str) {
+    use std::io::Write;
+    let _ = std::io::stdout().lock().write_all(text.as_bytes());
+}
+
 /// Arguments of `stingerctl workspace`.
 #[derive(clap::Args, Debug)]
 #[command(
@@ -107,6 +113,14 @@ pub fn summary(ws: &Workspace) -> String {
 
 /// Runs the subcommand.
 pub fn run(args: Args) -> Result<ExitCode> {
+    let mut out = String::new();
+    let result = run_into(args, &mut out);
+    print_stdout(&out);
+    result
+}
+
+fn run_into(args: Args, out: &mut String) -> Result<ExitCode> {
+    use std::fmt::Write;
     let spec = load_spec(&args.spec)?;
     if !(args.tol_mm > 0.0 && args.tol_mm <= 100.0) {
         bail!(
@@ -122,13 +136,14 @@ pub fn run(args: Args) -> Result<ExitCode> {
             let ws = analyse(&spec, case.anchors, tol)?;
             let path = dir.join(format!("fig2{}.svg", case.panel));
             svg::draw_workspace(&path, &spec, &ws, case.caption)?;
-            println!(
+            writeln!(
+                out,
                 "{}  {:<5} area {:.4} m^2  {}",
                 path.display(),
                 ws.kind.name(),
                 ws.area_m2,
                 case.caption
-            );
+            )?;
         }
         return Ok(ExitCode::SUCCESS);
     }
@@ -137,20 +152,25 @@ pub fn run(args: Args) -> Result<ExitCode> {
         let layout = SweepLayout::default();
         let rows = sweep(&spec, &layout)?;
         if args.json {
-            println!("{}", serde_json::to_string_pretty(&rows)?);
+            writeln!(out, "{}", serde_json::to_string_pretty(&rows)?)?;
         } else {
-            println!(
+            writeln!(out,
                 "tunnel-size sweep: circular section, central anchor at the floor, body at the centre, side legs at {:.0} deg",
                 layout.side_angle_rad.to_degrees()
-            );
-            println!("{:>12}  {:<6}  {:>10}", "diameter_m", "kind", "area_m2");
+            )?;
+            writeln!(
+                out,
+                "{:>12}  {:<6}  {:>10}",
+                "diameter_m", "kind", "area_m2"
+            )?;
             for r in &rows {
-                println!(
+                writeln!(
+                    out,
                     "{:>12.3}  {:<6}  {:>10.4}",
                     r.diameter_m,
                     r.kind.name(),
                     r.area_m2
-                );
+                )?;
             }
         }
         if let Some(path) = &args.svg {
@@ -165,9 +185,9 @@ pub fn run(args: Args) -> Result<ExitCode> {
     };
     let ws = analyse(&spec, [c, l, r], tol)?;
     if args.json {
-        println!("{}", serde_json::to_string(&ws)?);
+        writeln!(out, "{}", serde_json::to_string(&ws)?)?;
     } else {
-        println!("{}", summary(&ws));
+        writeln!(out, "{}", summary(&ws))?;
     }
     if let Some(path) = &args.svg {
         svg::draw_workspace(path, &spec, &ws, &format!("Workspace: {}", ws.kind.name()))?;

@@ -171,3 +171,18 @@ fn two_side_anchors_may_coincide() {
     assert!(o.status.success(), "{err}");
     assert!(out.contains("workspace: curve"), "{out}");
 }
+
+#[test]
+fn a_closed_pipe_is_not_a_panic() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_stingerctl"))
+        .args(["workspace", "--sweep", "--json"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("stingerctl runs");
+    // Close the reading end at once, as `| head -c 0` would.
+    drop(child.stdout.take());
+    let out = child.wait_with_output().expect("exits");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+}
