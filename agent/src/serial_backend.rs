@@ -72,6 +72,8 @@ struct LinkState {
     rx_seq: Option<u16>,
     counters: LinkCounters,
     error: Option<String>,
+    /// Sessions that have ended (cable, silence, a rebooted board).
+    sessions_ended: u64,
 }
 
 struct Shared {
@@ -109,6 +111,7 @@ pub struct SerialBackend {
     drill_contact_extension_m: Option<f64>,
     time_offset_s: f64,
     last_time_s: f64,
+    seen_session_ends: u64,
 }
 
 impl SerialBackend {
@@ -127,6 +130,7 @@ impl SerialBackend {
             drill_contact_extension_m: None,
             time_offset_s: 0.0,
             last_time_s: 0.0,
+            seen_session_ends: 0,
         }
     }
 
@@ -306,6 +310,7 @@ fn link_thread(shared: Arc<Shared>, config: SerialConfig, spec: RobotSpec) {
         {
             let mut st = shared.lock();
             st.writer = None;
+            st.sessions_ended += 1;
             if st.health == Some(LinkHealth::Up) || st.health == Some(LinkHealth::Lost) {
                 st.health = Some(LinkHealth::Lost);
             }
@@ -354,6 +359,7 @@ impl Backend for SerialBackend {
             }
             st = self.shared.wait_fresh(st, left);
         }
+        self.seen_session_ends = st.sessions_ended;
         Ok(())
     }
 
@@ -380,6 +386,17 @@ impl Backend for SerialBackend {
                 return Err(BackendError::LinkLost(why));
             }
             st = self.shared.wait_fresh(st, left);
+        }
+        // A session that ended and came back between two reads (a rebooted board, a short
+        // cut) is still a lost link: the firmware stopped its motors and forgot its state, so
+        // the controller must hear of it and wait for a reset.
+        if st.sessions_ended != self.seen_session_ends {
+            self.seen_session_ends = st.sessions_ended;
+            let why = st
+                .error
+                .clone()
+                .unwrap_or_else(|| "link re-established".into());
+            return Err(BackendError::LinkLost(why));
         }
         self.returned_count = st.newest_count;
         let mut frame = st.newest.ok_or(BackendError::NotConnected)?;

@@ -22,7 +22,7 @@ fn serialised() -> std::sync::MutexGuard<'static, ()> {
 }
 
 /// The test's link time-out: the hardware default (100 ms) with room for a loaded test machine.
-const LINK_TIMEOUT: Duration = Duration::from_millis(250);
+const LINK_TIMEOUT: Duration = Duration::from_millis(500);
 
 fn backend(path: &str) -> SerialBackend {
     let config = SerialConfig {
@@ -219,4 +219,79 @@ fn bit_errors_are_counted_and_never_acted_upon() {
         fw_good + to_fw_bad <= to_fw && fw_bad * 2 >= to_fw_bad,
         "firmware side: {s}"
     );
+}
+
+/// One control step as the agent's loop takes it: read, step the controller, write.
+fn control_step(b: &mut SerialBackend, c: &mut Controller, t: &mut f64) -> bool {
+    let frame = b.read();
+    let sp = match &frame {
+        Ok(f) => {
+            assert!(f.time_s >= *t, "the controller's time never runs backwards");
+            *t = f.time_s;
+            c.step(*t, Input::Frame(f))
+        }
+        Err(_) => c.step(*t, Input::LinkLost),
+    };
+    let _ = b.write(&sp);
+    c.drain_events().for_each(drop);
+    frame.is_ok()
+}
+
+#[test]
+fn a_board_reset_while_braced_is_a_lost_link_and_the_brace_holds() {
+    let _one = serialised();
+    let mut emu = Emulator::spawn(EMULATOR, &[]);
+    let mut b = backend(&emu.path);
+    b.connect().expect("link up");
+    let mut c = controller();
+    let mut t = 0.0;
+    let started = Instant::now();
+    c.command(t, Command::Brace(Default::default()))
+        .expect("brace");
+    while c.phase() != Phase::Braced {
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "stuck in {:?}",
+            c.phase()
+        );
+        control_step(&mut b, &mut c, &mut t);
+    }
+    let braced_forces = c.status().leg_force_n;
+    emu.send("reset");
+    emu.expect_line("EVENT board_reset", Duration::from_secs(2));
+    let reset_at = Instant::now();
+    while c.phase() != Phase::Fault {
+        assert!(
+            reset_at.elapsed() < Duration::from_secs(2),
+            "the reboot went unnoticed"
+        );
+        control_step(&mut b, &mut c, &mut t);
+    }
+    assert!(
+        matches!(c.fault(), Some(FaultReason::LinkLost { .. })),
+        "{:?}",
+        c.fault()
+    );
+    // The agent reconnects by itself; the controller waits for reset, and the legs hold.
+    while !(b.link_health() == LinkHealth::Up && control_step(&mut b, &mut c, &mut t)) {
+        assert!(reset_at.elapsed() < Duration::from_secs(10), "no reconnect");
+    }
+    assert!(b.link_counters().reconnects >= 1, "{:?}", b.link_counters());
+    for _ in 0..50 {
+        control_step(&mut b, &mut c, &mut t);
+    }
+    assert_eq!(c.phase(), Phase::Fault, "nothing resumes before reset");
+    c.command(t, Command::Reset)
+        .expect("reset once the link is back");
+    for _ in 0..50 {
+        control_step(&mut b, &mut c, &mut t);
+    }
+    assert_eq!(
+        c.phase(),
+        Phase::Braced,
+        "the self-locking legs kept the brace"
+    );
+    for (now, before) in c.status().leg_force_n.iter().zip(braced_forces) {
+        assert!((now - before).abs() < 0.2 * before, "{now} vs {before}");
+    }
 }
