@@ -33,15 +33,29 @@ pub struct GoalFlags {
     pub net: NetArgs,
 }
 
-/// `open`: rotate the side legs out.
+/// Side joint targets of `open` and `brace`: both or neither.
 #[derive(clap::Args, Debug)]
-pub struct OpenCmd {
+pub struct SideTargetFlags {
     /// Left side joint target, degrees (default: the controller's).
     #[arg(long, allow_negative_numbers = true, requires = "right_deg")]
     pub left_deg: Option<f64>,
     /// Right side joint target, degrees.
     #[arg(long, allow_negative_numbers = true, requires = "left_deg")]
     pub right_deg: Option<f64>,
+}
+
+impl SideTargetFlags {
+    /// The targets in radians, when both are given.
+    fn radians(&self) -> Option<[f64; 2]> {
+        Some([self.left_deg?.to_radians(), self.right_deg?.to_radians()])
+    }
+}
+
+/// `open`: rotate the side legs out.
+#[derive(clap::Args, Debug)]
+pub struct OpenCmd {
+    #[command(flatten)]
+    pub sides: SideTargetFlags,
     #[command(flatten)]
     pub goal: GoalFlags,
 }
@@ -49,12 +63,8 @@ pub struct OpenCmd {
 /// `brace`: extend to contact, then push to the hard-bracing force (opens first if stowed).
 #[derive(clap::Args, Debug)]
 pub struct BraceCmd {
-    /// Left side joint target, degrees (default: the controller's).
-    #[arg(long, allow_negative_numbers = true, requires = "right_deg")]
-    pub left_deg: Option<f64>,
-    /// Right side joint target, degrees.
-    #[arg(long, allow_negative_numbers = true, requires = "left_deg")]
-    pub right_deg: Option<f64>,
+    #[command(flatten)]
+    pub sides: SideTargetFlags,
     #[command(flatten)]
     pub goal: GoalFlags,
 }
@@ -92,14 +102,10 @@ pub struct CancelCmd {
     pub goal: GoalFlags,
 }
 
-fn sides(left: Option<f64>, right: Option<f64>) -> Option<[f64; 2]> {
-    Some([left?.to_radians(), right?.to_radians()])
-}
-
 /// Runs `open`.
 pub fn open(a: OpenCmd) -> anyhow::Result<ExitCode> {
     let args = OpenArgs {
-        side_angle_target_rad: sides(a.left_deg, a.right_deg),
+        side_angle_target_rad: a.sides.radians(),
     };
     run(Command::Open(args), a.goal, 0.0)
 }
@@ -107,7 +113,7 @@ pub fn open(a: OpenCmd) -> anyhow::Result<ExitCode> {
 /// Runs `brace`.
 pub fn brace(a: BraceCmd) -> anyhow::Result<ExitCode> {
     let args = BraceArgs {
-        side_angle_target_rad: sides(a.left_deg, a.right_deg),
+        side_angle_target_rad: a.sides.radians(),
     };
     run(Command::Brace(args), a.goal, 0.0)
 }
