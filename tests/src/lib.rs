@@ -4,7 +4,7 @@
 //! - [`free_port`], [`loopback`]: a private loopback network per test (no multicast).
 //! - [`agent_config`], [`start_agent`]: an agent on the simulator, in-process.
 //! - [`SpawnedAgent`]: the agent program as a child process, killed on drop.
-//! - [`fleet`]: a client session connected to an agent.
+//! - [`fleet`], [`robot_on`]: a client session connected to an agent, and one robot on it.
 //! - [`emulator`]: the serial firmware emulator as a child process on a pseudo-terminal.
 
 pub mod emulator;
@@ -58,6 +58,16 @@ pub async fn fleet(ports: &[u16]) -> anyhow::Result<Fleet> {
         ports.iter().map(|p| loopback(*p)).collect(),
     );
     Ok(Fleet::connect(&options, "fleet").await?)
+}
+
+/// The robot `id` seen through a client connected to `ports`, once its liveliness token is
+/// there (the robot keeps the client's session open).
+pub async fn robot_on(
+    ports: &[u16],
+    id: &str,
+    within: Duration,
+) -> anyhow::Result<stinger_client::Robot> {
+    Ok(fleet(ports).await?.wait_for_robot(id, within).await?)
 }
 
 /// The agent program as a child process; killed (and reaped) on drop.

@@ -6,15 +6,13 @@ use stinger_client::ClientError;
 use stinger_proto::mission::{BraceArgs, DrillArgs, OpenArgs, Phase};
 use stinger_proto::wire::{GoalState, RejectCode, WorkspaceRequest};
 use stinger_proto::WorkspaceKind;
-use stinger_tests::{agent_config, fleet, free_port, start_agent};
+use stinger_tests::{agent_config, free_port, robot_on, start_agent};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn open_brace_drill_release_over_zenoh() {
     let port = free_port();
     let agent = start_agent(&agent_config("s1", port, &[])).await.unwrap();
-    let fleet = fleet(&[port]).await.unwrap();
-    let robot = fleet
-        .wait_for_robot("s1", Duration::from_secs(5))
+    let robot = robot_on(&[port], "s1", Duration::from_secs(5))
         .await
         .unwrap();
     // Stowed: no current anchors, so the workspace needs them given.
@@ -76,9 +74,7 @@ async fn open_brace_drill_release_over_zenoh() {
 async fn a_running_goal_is_cancelled_by_id() {
     let port = free_port();
     let agent = start_agent(&agent_config("s1", port, &[])).await.unwrap();
-    let fleet = fleet(&[port]).await.unwrap();
-    let robot = fleet
-        .wait_for_robot("s1", Duration::from_secs(5))
+    let robot = robot_on(&[port], "s1", Duration::from_secs(5))
         .await
         .unwrap();
     let g = robot.brace(BraceArgs::default()).await.unwrap();

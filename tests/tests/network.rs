@@ -6,7 +6,7 @@ use std::time::Duration;
 use stinger_client::{Fleet, Mode, ZenohOptions};
 use stinger_proto::mission::{EventKind, OpenArgs, Phase};
 use stinger_proto::wire::{EventBody, EventMessage, GoalState};
-use stinger_tests::{agent_config, fleet, free_port, loopback, raw_get, start_agent};
+use stinger_tests::{agent_config, fleet, free_port, loopback, raw_get, robot_on, start_agent};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn two_agents_never_answer_each_others_commands() {
@@ -71,9 +71,7 @@ async fn late_subscriber_gets_the_recent_events() {
     let port = free_port();
     let agent = start_agent(&agent_config("s1", port, &[])).await.unwrap();
     {
-        let early = fleet(&[port]).await.unwrap();
-        let robot = early
-            .wait_for_robot("s1", Duration::from_secs(5))
+        let robot = robot_on(&[port], "s1", Duration::from_secs(5))
             .await
             .unwrap();
         let g = robot.open(OpenArgs::default()).await.unwrap();

@@ -6,7 +6,7 @@ use std::time::Duration;
 use stinger_agent::config::BackendKind;
 use stinger_proto::mission::{BraceArgs, DrillArgs, Phase};
 use stinger_proto::wire::GoalState;
-use stinger_tests::{agent_config, fleet, free_port, start_agent, Emulator};
+use stinger_tests::{agent_config, free_port, robot_on, start_agent, Emulator};
 
 const EMULATOR: &str = env!("CARGO_BIN_EXE_stinger-firmware-emu-under-test");
 
@@ -21,9 +21,7 @@ async fn serial_agent_completes_the_mission_over_zenoh() {
         ..agent_config("s1", port, &[])
     };
     let agent = start_agent(&config).await.unwrap();
-    let fleet = fleet(&[port]).await.unwrap();
-    let robot = fleet
-        .wait_for_robot("s1", Duration::from_secs(10))
+    let robot = robot_on(&[port], "s1", Duration::from_secs(10))
         .await
         .unwrap();
 

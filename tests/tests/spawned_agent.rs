@@ -7,7 +7,7 @@ use stinger_client::fleet::Presence;
 use stinger_proto::mission::{BraceArgs, DrillArgs, EventKind, OpenArgs, Phase};
 use stinger_proto::wire::{EventBody, GoalState};
 use stinger_proto::Leg;
-use stinger_tests::{agent_args, fleet, free_port, SpawnedAgent};
+use stinger_tests::{agent_args, fleet, free_port, robot_on, SpawnedAgent};
 
 const AGENT: &str = env!("CARGO_BIN_EXE_stinger-agent-under-test");
 
@@ -20,9 +20,7 @@ fn near(value: f64, want: f64, tol: f64) -> bool {
 async fn full_mission_against_the_agent_program() {
     let port = free_port();
     let mut agent = SpawnedAgent::spawn(AGENT, &agent_args("s1", port)).unwrap();
-    let fleet = fleet(&[port]).await.unwrap();
-    let robot = fleet
-        .wait_for_robot("s1", Duration::from_secs(10))
+    let robot = robot_on(&[port], "s1", Duration::from_secs(10))
         .await
         .unwrap();
     let mut events = robot.events().await.unwrap();
@@ -155,9 +153,7 @@ async fn next(p: &mut stinger_client::fleet::PresenceStream) -> Presence {
 async fn sigterm_while_drilling_stops_the_drill_and_holds_the_brace() {
     let port = free_port();
     let mut agent = SpawnedAgent::spawn(AGENT, &agent_args("s2", port)).unwrap();
-    let fleet = fleet(&[port]).await.unwrap();
-    let robot = fleet
-        .wait_for_robot("s2", Duration::from_secs(10))
+    let robot = robot_on(&[port], "s2", Duration::from_secs(10))
         .await
         .unwrap();
     let g = robot.brace(BraceArgs::default()).await.unwrap();
