@@ -8,10 +8,10 @@ use clap::Parser;
 use stinger_client::{Mode, ZenohOptions};
 use stinger_proto::RobotSpec;
 
-use crate::backend::Backend;
 use crate::config::{AgentConfig, BackendKind};
-use crate::controller::{Controller, ControllerConfig};
 use crate::service::Agent;
+use stinger_control::backend::Backend;
+use stinger_control::controller::{Controller, ControllerConfig};
 
 /// The Stinger mission agent: runs the controller over a backend and serves it on Zenoh.
 #[derive(Parser, Debug, Default, Clone)]
@@ -281,6 +281,7 @@ pub fn scenario_for(c: &AgentConfig) -> anyhow::Result<stinger_sim::Scenario> {
 }
 
 fn sim_backend_for(c: &AgentConfig) -> anyhow::Result<Box<dyn Backend + Send>> {
-    let backend = crate::sim_backend::SimBackend::new(&scenario_for(c)?, 1.0 / c.loop_hz)?;
+    let backend =
+        stinger_control::sim_backend::SimBackend::new(&scenario_for(c)?, 1.0 / c.loop_hz)?;
     Ok(Box::new(backend))
 }

@@ -17,7 +17,7 @@ use stinger_proto::serial::message::status_bits;
 use stinger_proto::serial::{encode_frame, FrameDecoder, Message, DEFAULT_BAUD};
 use stinger_proto::{RobotSpec, SensorFrame, Setpoints};
 
-use crate::backend::{Backend, BackendError, LinkCounters, LinkHealth};
+use stinger_control::backend::{Backend, BackendError, LinkCounters, LinkHealth};
 
 /// Bit force above which the spinning bit is taken to touch rock, for the drilled depth.
 const BIT_CONTACT_N: f64 = 30.0;

@@ -3,10 +3,10 @@
 
 use std::time::{Duration, Instant};
 
-use stinger_agent::backend::{Backend, LinkHealth};
-use stinger_agent::controller::{Controller, ControllerConfig, Input};
-use stinger_agent::runner::{paper_plan, Outcome, RunOptions, Runner};
 use stinger_agent::serial_backend::{SerialBackend, SerialConfig};
+use stinger_control::backend::{Backend, LinkHealth};
+use stinger_control::controller::{Controller, ControllerConfig, Input};
+use stinger_control::runner::{paper_plan, Outcome, RunOptions, Runner};
 use stinger_proto::mission::{Command, FaultReason, Phase};
 use stinger_proto::RobotSpec;
 use stinger_tests::Emulator;

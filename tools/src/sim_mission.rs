@@ -10,9 +10,9 @@ use std::process::ExitCode;
 
 use plotters::prelude::*;
 use serde_json::json;
-use stinger_agent::runner::{paper_plan, MissionReport, Outcome, RunOptions, Runner};
-use stinger_agent::sim_backend::SimBackend;
-use stinger_agent::{Controller, ControllerConfig};
+use stinger_control::runner::{paper_plan, MissionReport, Outcome, RunOptions, Runner};
+use stinger_control::sim_backend::SimBackend;
+use stinger_control::{Controller, ControllerConfig};
 use stinger_proto::mission::{Command, DrillArgs, Phase};
 use stinger_sim::{load_scenario, Scenario};
 
@@ -302,7 +302,7 @@ fn phase_colour(p: Phase) -> RGBColor {
 }
 
 /// Reads one plotted quantity from a sample.
-type SampleValue = Box<dyn Fn(&stinger_agent::runner::Sample) -> f64>;
+type SampleValue = Box<dyn Fn(&stinger_control::runner::Sample) -> f64>;
 
 /// Draw Figure 5: one panel per leg and the bit, then the force ratio; phases as bands.
 pub fn plot(path: &Path, title: &str, r: &MissionReport) -> Result<()> {

@@ -16,8 +16,8 @@ use stinger_proto::{SensorFrame, Setpoints};
 use tokio::sync::{mpsc, oneshot, watch};
 
 use super::report::{self, GoalTracker};
-use crate::backend::{Backend, LinkHealth as BackendLink};
-use crate::controller::{Controller, Input};
+use stinger_control::backend::{Backend, LinkHealth as BackendLink};
+use stinger_control::controller::{Controller, Input};
 
 /// How many tick periods the jitter statistics look back over.
 const PERIOD_WINDOW: usize = 1000;

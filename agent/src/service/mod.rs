@@ -23,10 +23,10 @@ use stinger_proto::SensorFrame;
 use tokio::sync::{mpsc, watch};
 use tokio::task::JoinHandle;
 
-use crate::backend::Backend;
 use crate::config::AgentConfig;
-use crate::controller::Controller;
 use control::{ControlLoop, LoopParams, Outputs, Request};
+use stinger_control::backend::Backend;
+use stinger_control::controller::Controller;
 
 /// Telemetry samples queued for the publisher before new ones are dropped.
 const TELEMETRY_QUEUE: usize = 64;

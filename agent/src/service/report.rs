@@ -7,7 +7,7 @@ use stinger_proto::wire::{
 };
 use stinger_proto::SensorFrame;
 
-use crate::controller::Status;
+use stinger_control::controller::Status;
 
 /// A controller event in words.
 pub fn describe(kind: &EventKind) -> String {

@@ -11,8 +11,8 @@ use std::path::Path;
 
 use super::pty::{parse_control, run, Control, PtyOptions};
 use super::{Firmware, FirmwareSettings, Plant};
-use stinger_agent::backend::Backend;
-use stinger_agent::sim_backend::SimBackend;
+use stinger_control::backend::Backend;
+use stinger_control::sim_backend::SimBackend;
 use stinger_proto::{RobotSpec, SensorFrame, Setpoints};
 
 /// Emulates the Stinger's Arduino Mega firmware (serial protocol v1) over the simulator.

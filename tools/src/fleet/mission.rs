@@ -8,8 +8,8 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use serde::Serialize;
-use stinger_agent::runner::{MissionReport, Outcome, PhaseSpan, Sample};
 use stinger_client::{Mode, ZenohOptions};
+use stinger_control::runner::{MissionReport, Outcome, PhaseSpan, Sample};
 use stinger_proto::mission::{BraceArgs, Event, EventKind, OpenArgs, Phase};
 use stinger_proto::wire::{EventBody, GoalState, TelemetrySample};
 

@@ -1,9 +1,9 @@
 //! The paper scenario reproduces the paper's Figure 5 numbers through the real controller and
 //! the simulator (section "Self-Bracing and Drilling Simulation Test").
 
-use stinger_agent::runner::{paper_plan, MissionReport, Outcome, PhaseSpan, RunOptions, Runner};
-use stinger_agent::sim_backend::SimBackend;
-use stinger_agent::{Controller, ControllerConfig};
+use stinger_control::runner::{paper_plan, MissionReport, Outcome, PhaseSpan, RunOptions, Runner};
+use stinger_control::sim_backend::SimBackend;
+use stinger_control::{Controller, ControllerConfig};
 use stinger_proto::mission::{EventKind, GoalOutcome, Phase, SafetyHalt};
 use stinger_proto::Leg;
 use stinger_sim::Scenario;

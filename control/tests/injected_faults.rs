@@ -6,9 +6,9 @@
 //! glitches and supply sags within 10 ms; a stalled actuator within 0.7 s (the 0.5 s freeze
 //! time); a slipping tip within 0.5 s; a lost link at the next step.
 
-use stinger_agent::runner::{paper_plan, RunOptions, Runner};
-use stinger_agent::sim_backend::SimBackend;
-use stinger_agent::{Controller, ControllerConfig};
+use stinger_control::runner::{paper_plan, RunOptions, Runner};
+use stinger_control::sim_backend::SimBackend;
+use stinger_control::{Controller, ControllerConfig};
 use stinger_proto::mission::{
     BraceArgs, Command, FaultReason, Phase, RejectionCode, Sensor, SensorProblem,
 };

@@ -6,9 +6,9 @@
 //!   switch is never pressed);
 //! - every run ends done or in `Fault` with a reason: never stuck, never panicking.
 
-use stinger_agent::runner::{paper_plan, Outcome, RunOptions, Runner};
-use stinger_agent::sim_backend::SimBackend;
-use stinger_agent::{Controller, ControllerConfig};
+use stinger_control::runner::{paper_plan, Outcome, RunOptions, Runner};
+use stinger_control::sim_backend::SimBackend;
+use stinger_control::{Controller, ControllerConfig};
 use stinger_proto::mission::{Command, Phase};
 use stinger_sim::{random_scenario, Scenario};
 

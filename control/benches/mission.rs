@@ -10,10 +10,10 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
-use stinger_agent::controller::Input;
-use stinger_agent::runner::{paper_plan, RunOptions, Runner};
-use stinger_agent::sim_backend::SimBackend;
-use stinger_agent::{Controller, ControllerConfig};
+use stinger_control::controller::Input;
+use stinger_control::runner::{paper_plan, RunOptions, Runner};
+use stinger_control::sim_backend::SimBackend;
+use stinger_control::{Controller, ControllerConfig};
 use stinger_proto::mission::Phase;
 use stinger_proto::{SensorFrame, Setpoints};
 use stinger_sim::{Scenario, Simulator};

@@ -1,0 +1,16 @@
+//! `stinger-control`: the Stinger's control core. Pure: no Zenoh, no Tokio, no serial port, no
+//! clock; every driver (the headless runner, the live agent, the firmware emulator) steps it.
+//!
+//! Module map:
+//! - [`controller`]: the bracing and drilling policy as a pure, deterministic state machine.
+//! - [`backend`]: the [`backend::Backend`] trait every robot link implements.
+//! - [`sim_backend`]: the simulator behind the `Backend` trait.
+//! - [`runner`]: the headless lockstep mission runner.
+
+pub mod backend;
+pub mod controller;
+pub mod runner;
+pub mod sim_backend;
+
+pub use backend::{Backend, BackendError, LinkHealth};
+pub use controller::{Controller, ControllerConfig, Input};
