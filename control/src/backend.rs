@@ -3,7 +3,7 @@
 //! link implement it.
 
 pub use stinger_proto::wire::LinkCounters;
-use stinger_proto::{SensorFrame, Setpoints};
+use stinger_proto::{HolderReport, SensorFrame, Setpoints};
 
 /// The state of a backend's link to the robot.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -49,5 +49,13 @@ pub trait Backend {
     /// What crossed the link so far.
     fn link_counters(&self) -> LinkCounters {
         LinkCounters::default()
+    }
+
+    /// Pass the controller's request to the deployment robot's grip where this backend has one
+    /// (the simulated world's holder), and return what the holder reports now. `None`: no holder
+    /// behind this backend (on a real robot the deployment robot reports over the fleet
+    /// interface instead).
+    fn holder(&mut self, _request: Option<f64>) -> Option<HolderReport> {
+        None
     }
 }

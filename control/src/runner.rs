@@ -170,6 +170,10 @@ impl<B: Backend> Runner<B> {
         options: RunOptions,
     ) -> Result<Self, crate::backend::BackendError> {
         backend.connect()?;
+        let mut controller = controller;
+        if let Some(held) = backend.holder(None) {
+            controller.holder_reported(held);
+        }
         let phase = controller.phase();
         Ok(Self {
             backend,
@@ -270,6 +274,9 @@ impl<B: Backend> Runner<B> {
         let setpoints = self.controller.step(self.time_s, input);
         // A failed write is seen by the next read as a lost link.
         let _ = self.backend.write(&setpoints);
+        if let Some(held) = self.backend.holder(self.controller.holder_request()) {
+            self.controller.holder_reported(held);
+        }
         if frame.is_some() {
             self.last_frame = frame;
         }

@@ -3,42 +3,17 @@
 //! `read` advances the simulator by one step of `dt_s` under the last written setpoints, so a
 //! read-step-write loop runs as fast as the CPU allows with no clock.
 //!
-//! # When the deployment robot lets go
+//! # The deployment robot's grip
 //!
-//! The simulator's holder is the deployment robot's grip. By default ([`HolderRelease::Braced`])
-//! the adapter lets go once every leg reads at least `force_n` (default 70 N, half the paper's
-//! hard threshold): by then all three legs press on rock, so with gravity in the plane the body
-//! settles onto legs that are already pushing, and the controller's hard bracing absorbs the
-//! redistribution. A scenario that schedules its own release (`holder.release_at_s`) or a
-//! yielding grip (the paper's 2 N holder, which leaves the body free from the first contact)
-//! is left to the scenario with [`HolderRelease::Scenario`], chosen automatically when the
-//! scenario sets `release_at_s`.
-//!
-//! The deployment robot grips the body again as soon as the controller retracts all three legs
-//! (release): with gravity in the plane a body whose legs let go would otherwise fall.
+//! The simulated world's holder is an explicit input: the controller asks for a share of the
+//! full grip (its hand-over eases it in steps, its release grips again) and the driver passes
+//! the request through [`Backend::holder`]; nothing here guesses a release from leg forces or
+//! velocities. A scenario may still schedule its own release (`holder.release_at_s`).
 
-use stinger_proto::{SensorFrame, Setpoints};
+use stinger_proto::{HolderReport, SensorFrame, Setpoints};
 use stinger_sim::{FaultKind, Scenario, Simulator};
 
 use crate::backend::{Backend, BackendError, LinkHealth};
-
-/// When the adapter releases the simulator's holder.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum HolderRelease {
-    /// Once every leg's force reading is at least `force_n`.
-    Braced {
-        /// Force each leg must read.
-        force_n: f64,
-    },
-    /// Never by the adapter: the scenario (or the test) decides.
-    Scenario,
-}
-
-impl Default for HolderRelease {
-    fn default() -> Self {
-        HolderRelease::Braced { force_n: 70.0 }
-    }
-}
 
 /// The simulator as a backend.
 #[derive(Debug, Clone)]
@@ -47,7 +22,6 @@ pub struct SimBackend {
     dt_s: f64,
     setpoints: Setpoints,
     health: LinkHealth,
-    holder: HolderRelease,
 }
 
 impl SimBackend {
@@ -60,24 +34,12 @@ impl SimBackend {
             )));
         }
         let sim = Simulator::new(scenario).map_err(|e| BackendError::Setup(e.to_string()))?;
-        let holder = if scenario.holder.release_at_s.is_some() {
-            HolderRelease::Scenario
-        } else {
-            HolderRelease::default()
-        };
         Ok(Self {
             sim,
             dt_s,
             setpoints: Setpoints::STOP,
             health: LinkHealth::Disconnected,
-            holder,
         })
-    }
-
-    /// Choose when the holder lets go.
-    pub fn with_holder_release(mut self, holder: HolderRelease) -> Self {
-        self.holder = holder;
-        self
     }
 
     /// The simulator, for ground truth.
@@ -117,26 +79,28 @@ impl Backend for SimBackend {
 
     fn read(&mut self) -> Result<SensorFrame, BackendError> {
         self.check_up()?;
-        let frame = self.sim.step(&self.setpoints, self.dt_s);
-        if let HolderRelease::Braced { force_n } = self.holder {
-            if self.sim.holder_engaged() && frame.leg_force_n.iter().all(|f| *f >= force_n) {
-                self.sim.release_holder();
-            }
-        }
-        Ok(frame)
+        Ok(self.sim.step(&self.setpoints, self.dt_s))
     }
 
     fn write(&mut self, setpoints: &Setpoints) -> Result<(), BackendError> {
         self.check_up()?;
-        let releasing = setpoints.leg_velocity_mps.iter().all(|v| *v < 0.0);
-        if releasing && !self.sim.holder_engaged() {
-            self.sim.engage_holder();
-        }
         self.setpoints = *setpoints;
         Ok(())
     }
 
     fn link_health(&self) -> LinkHealth {
         self.health
+    }
+
+    fn holder(&mut self, request: Option<f64>) -> Option<HolderReport> {
+        if let Some(fraction) = request {
+            if (fraction - self.sim.holder_load_fraction()).abs() > 1e-9 {
+                self.sim.set_holder_load_fraction(fraction);
+            }
+        }
+        Some(HolderReport {
+            load_fraction: self.sim.holder_load_fraction(),
+            moved_m: self.sim.holder_moved_m(),
+        })
     }
 }

@@ -30,6 +30,26 @@ pub struct Consumables {
     pub bit_wear: f64,
 }
 
+/// An inertial measurement unit on the body: beyond the paper's hardware, an option a robot may
+/// carry so the hand-over and bracing see the body turn, not only the legs' forces.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct ImuReading {
+    /// The body's attitude in the section's plane (its yaw in the kinematics convention).
+    pub attitude_rad: f64,
+    /// Its rate of turn.
+    pub rate_rad_per_s: f64,
+}
+
+/// What the holder (the deployment robot's grip) reports about itself: not a sensor of the
+/// Stinger's, but of the robot that holds it (its gripper's load and its arm's encoders).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct HolderReport {
+    /// The share of its full grip it carries: 1 grips, 0 has let go, in between eased.
+    pub load_fraction: f64,
+    /// How far the body has moved from where the holder last gripped it or began to ease.
+    pub moved_m: f64,
+}
+
 /// One time-stamped reading of every sensor, as a backend reports it.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct SensorFrame {
@@ -53,6 +73,9 @@ pub struct SensorFrame {
     pub energy_used_j: f64,
     /// Battery, fluid and bit wear.
     pub consumables: Consumables,
+    /// The body's IMU, where one is fitted.
+    #[serde(default)]
+    pub imu: Option<ImuReading>,
 }
 
 /// What the controller commands each actuator to do for the next step.

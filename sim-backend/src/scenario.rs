@@ -70,6 +70,10 @@ pub struct SensorSpec {
     pub length_resolution_m: f64,
     /// Standard deviation of the voltage reading's noise.
     pub voltage_noise_v: f64,
+    /// Fit an IMU on the body (beyond the paper's hardware): the frame then carries its attitude.
+    pub imu: bool,
+    /// Half-width of the IMU attitude's uniform noise.
+    pub imu_noise_rad: f64,
 }
 
 impl Default for SensorSpec {
@@ -81,6 +85,8 @@ impl Default for SensorSpec {
             encoder_noise_rad: 0.008,
             length_resolution_m: 1.0e-4,
             voltage_noise_v: 0.02,
+            imu: false,
+            imu_noise_rad: 0.002,
         }
     }
 }
@@ -393,6 +399,7 @@ impl Scenario {
             0.1,
         )?;
         check_range("sensors.voltage_noise_v", s.voltage_noise_v, 0.0, 10.0)?;
+        check_range("sensors.imu_noise_rad", s.imu_noise_rad, 0.0, 0.5)?;
         for (i, g) in self.gravity_mps2.iter().enumerate() {
             check_range(&format!("gravity_mps2[{i}]"), *g, -100.0, 100.0)?;
         }

@@ -5,7 +5,7 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
-use stinger_proto::{Consumables, DrillReading, SensorFrame};
+use stinger_proto::{Consumables, DrillReading, ImuReading, SensorFrame};
 
 use crate::scenario::SensorSpec;
 use crate::truth::GroundTruth;
@@ -104,6 +104,19 @@ impl SensorModel {
         let (lo, hi) = limits;
         let volts = t.supply_voltage_v;
         let vn: f64 = self.rng.sample(StandardNormal);
+        // Drawn last, and only when fitted, so scenarios without an IMU keep their noise stream.
+        let imu = self.spec.imu.then(|| {
+            let n = self.spec.imu_noise_rad;
+            let noise = if n > 0.0 {
+                self.rng.gen_range(-n..=n)
+            } else {
+                0.0
+            };
+            ImuReading {
+                attitude_rad: t.pose.yaw_rad + noise,
+                rate_rad_per_s: t.yaw_rate_rad_s,
+            }
+        });
         SensorFrame {
             time_s: t.time_s,
             leg_force_n,
@@ -125,6 +138,7 @@ impl SensorModel {
                 drilling_fluid_l: t.drilling_fluid_l,
                 bit_wear: t.bit_wear,
             },
+            imu,
         }
     }
 }

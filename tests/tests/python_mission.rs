@@ -91,7 +91,8 @@ async fn python_script_braces_and_drills() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "script failed:\n{stdout}\n{stderr}");
     assert!(stdout.contains("brace: goal 1 succeeded"), "{stdout}");
-    assert!(stdout.contains("hard_bracing -> braced"), "{stdout}");
+    // The brace ends once the holder has handed the load over (docs/bracing.md).
+    assert!(stdout.contains("handing_over -> braced"), "{stdout}");
     let drill = stdout
         .lines()
         .find(|l| l.starts_with("drill: goal 2"))

@@ -292,6 +292,7 @@ fn phase_colour(p: Phase) -> RGBColor {
         Phase::Opening => RGBColor(200, 220, 255),
         Phase::InitialBracing => RGBColor(200, 255, 200),
         Phase::HardBracing => RGBColor(255, 240, 180),
+        Phase::HandingOver => RGBColor(235, 250, 215),
         Phase::Braced => RGBColor(220, 245, 245),
         Phase::DrillAligning | Phase::DrillApproaching => RGBColor(240, 210, 255),
         Phase::Drilling => RGBColor(255, 205, 205),

@@ -153,6 +153,9 @@ impl ControlLoop {
         if let Err(e) = self.backend.write(&setpoints) {
             tracing::warn!("backend write failed: {e}");
         }
+        if let Some(held) = self.backend.holder(self.controller.holder_request()) {
+            self.controller.holder_reported(held);
+        }
         self.step += 1;
         self.forward_events();
     }

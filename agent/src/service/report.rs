@@ -30,6 +30,19 @@ pub fn describe(kind: &EventKind) -> String {
         }
         EventKind::Fault { reason } => format!("fault: {reason}"),
         EventKind::FaultCleared => "fault cleared".into(),
+        EventKind::HolderRequested { load_fraction } => {
+            format!(
+                "holder asked to carry {:.0} % of its grip",
+                load_fraction * 100.0
+            )
+        }
+        EventKind::LoadStepHeld { load_fraction } => {
+            format!(
+                "brace held with the holder at {:.0} %",
+                load_fraction * 100.0
+            )
+        }
+        EventKind::BraceVerified => "holder let go: brace verified".into(),
     }
 }
 

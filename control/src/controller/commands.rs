@@ -19,6 +19,7 @@ pub fn valid_phases(verb: Verb) -> &'static [Phase] {
             Opening,
             InitialBracing,
             HardBracing,
+            HandingOver,
             DrillAligning,
             DrillApproaching,
             Drilling,

@@ -131,6 +131,8 @@ pub struct ControllerConfig {
     pub link_timeout_s: f64,
     /// Per-phase time-outs.
     pub timeouts: Timeouts,
+    /// The hand-over from the deployment robot's grip to the brace.
+    pub handover: super::handover::HandOverConfig,
 }
 
 impl Default for ControllerConfig {
@@ -168,6 +170,7 @@ impl Default for ControllerConfig {
             min_supply_voltage_v: 18.0,
             link_timeout_s: 0.1,
             timeouts: Timeouts::default(),
+            handover: Default::default(),
         }
     }
 }
@@ -313,6 +316,7 @@ impl ControllerConfig {
                 allowed: ">= 3".into(),
             });
         }
+        self.handover.validate()?;
         let t = &self.timeouts;
         for (field, v) in [
             ("timeouts.opening_s", t.opening_s),

@@ -7,10 +7,12 @@
 //! - `phases`: what each phase commands and when it ends.
 //! - [`faults`]: broken-sensor detection.
 //! - [`events`]: the numbered event outbox.
+//! - [`handover`]: the load-transfer check while the deployment robot eases its grip.
 
 pub mod config;
 pub mod events;
 pub mod faults;
+pub mod handover;
 
 mod commands;
 mod phases;
@@ -20,11 +22,12 @@ mod tests;
 pub use config::{ConfigError, ControllerConfig, Timeouts};
 pub use events::EventLog;
 pub use faults::{MonitorSettings, SensorMonitor, SensorRanges};
+pub use handover::{HandOverConfig, HolderLink};
 
 use stinger_proto::mission::{
     Command, DrillArgs, Event, EventKind, FaultReason, GoalId, GoalOutcome, Phase, SafetyHalt, Verb,
 };
-use stinger_proto::{RobotSpec, SensorFrame, Setpoints};
+use stinger_proto::{HolderReport, RobotSpec, SensorFrame, Setpoints};
 
 /// What the backend delivered this step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -115,6 +118,10 @@ pub struct Controller {
     /// The last input was `LinkLost`.
     link_down: bool,
     last_setpoints: Setpoints,
+    /// What the holder (the deployment robot's grip) is asked and reports.
+    holder: HolderLink,
+    /// The hand-over under way, if any.
+    handover: Option<handover::HandOver>,
 }
 
 impl Controller {
@@ -152,6 +159,8 @@ impl Controller {
             last_fresh_s: 0.0,
             link_down: false,
             last_setpoints: Setpoints::STOP,
+            holder: HolderLink::default(),
+            handover: None,
         })
     }
 
@@ -187,6 +196,28 @@ impl Controller {
             leg_contact: self.legs.map(|l| l.contact),
             leg_hard_braced: self.legs.map(|l| l.hard_braced),
         }
+    }
+
+    /// The holder reports the share of its full grip it carries now (1 grips, 0 let go) and how
+    /// far it felt the body move. A driver calls it whenever the holder (the simulator's, or the
+    /// fleet's deployment robot) reports; a robot nobody reports for has no hand-over. A load
+    /// fraction outside 0..=1 is clamped; a report with NaN in it is ignored.
+    pub fn holder_reported(&mut self, report: HolderReport) {
+        if report.load_fraction.is_nan() || report.moved_m.is_nan() {
+            return;
+        }
+        self.holder.reported = Some(report.load_fraction.clamp(0.0, 1.0));
+        self.holder.moved_m = report.moved_m.max(0.0);
+    }
+
+    /// The share of its grip the controller asks of the holder, if it has asked anything.
+    pub fn holder_request(&self) -> Option<f64> {
+        self.holder.requested.map(|(f, _)| f)
+    }
+
+    /// The holder's link as the controller sees it.
+    pub fn holder(&self) -> HolderLink {
+        self.holder
     }
 
     /// The setpoints returned by the last step.
@@ -299,6 +330,9 @@ impl Controller {
         }
         self.opening_best_err_rad = [None; 2];
         let from = self.phase;
+        if from == Phase::HandingOver && !matches!(to, Phase::HardBracing | Phase::Braced) {
+            handover::interrupted(self);
+        }
         self.phase = to;
         self.phase_start_s = self.time_s;
         self.emit(EventKind::PhaseChanged { from, to });

@@ -87,7 +87,7 @@ fn check_braced_legs(c: &Controller, frame: &SensorFrame) -> Option<FaultReason>
         // robot letting go shifts the body's weight); only hard-braced legs must hold.
         let watched = match phase {
             Phase::HardBracing => s.hard_braced,
-            Phase::Braced => true,
+            Phase::Braced | Phase::HandingOver => true,
             _ => drilling,
         };
         if !watched {
@@ -100,8 +100,10 @@ fn check_braced_legs(c: &Controller, frame: &SensorFrame) -> Option<FaultReason>
                 force_n: s.force_n,
             });
         }
-        // Retracting the drill unloads the legs fast by design: not a slip.
-        let falling_fast = phase != Phase::DrillRetracting
+        // Retracting the drill unloads the legs fast by design: not a slip. In a hand-over each
+        // easing step moves load between holder and legs in a moment; the hand-over's own check
+        // tells a settling force from a sliding tip (a fall that goes on).
+        let falling_fast = !matches!(phase, Phase::DrillRetracting | Phase::HandingOver)
             && s.force_rate_n_per_s < -c.config.slip_force_rate_n_per_s;
         let creep_m = s
             .held_length_m
@@ -138,6 +140,7 @@ pub(super) fn step(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
         Phase::Opening => step_opening(c, frame),
         Phase::InitialBracing => step_initial_bracing(c, frame),
         Phase::HardBracing => step_hard_bracing(c, frame),
+        Phase::HandingOver => super::handover::step(c, frame),
         Phase::DrillAligning | Phase::DrillApproaching | Phase::Drilling => step_drilling(c, frame),
         Phase::DrillRetracting | Phase::Aborting => step_retract_drill(c, frame),
         Phase::Releasing => step_releasing(c, frame),
@@ -281,6 +284,10 @@ fn step_hard_bracing(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
         }
     }
     if c.legs.iter().all(|l| l.hard_braced) {
+        if super::handover::due(c) {
+            super::handover::start(c, frame);
+            return Setpoints::STOP;
+        }
         c.finish_goal(GoalOutcome::Succeeded);
         c.set_phase(Phase::Braced);
     }
@@ -402,6 +409,13 @@ fn step_retract_drill(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
 }
 
 fn step_releasing(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
+    // Nothing retracts until the holder grips the body again: it would fall.
+    if !super::handover::held_for_release(c) {
+        if let Some(fault) = super::handover::holder_silent(c) {
+            c.go_fault(fault);
+        }
+        return Setpoints::STOP;
+    }
     // The legs lose their contacts on purpose here.
     for leg in c.legs.iter_mut() {
         leg.contact = false;

@@ -86,6 +86,19 @@ pub enum EventKind {
     },
     /// The fault's cause is gone and `reset` cleared it.
     FaultCleared,
+    /// The controller asks the holder (the deployment robot's grip) to carry this fraction of its
+    /// full grip: 1 grips, 0 lets go, in between eases.
+    HolderRequested {
+        /// The load fraction asked.
+        load_fraction: f64,
+    },
+    /// The brace held through one easing step of the hand-over.
+    LoadStepHeld {
+        /// The holder's load fraction of the step.
+        load_fraction: f64,
+    },
+    /// The holder has let go and the brace held: the load-transfer check passed.
+    BraceVerified,
 }
 
 /// One event with its time stamp and sequence number.

@@ -80,6 +80,101 @@ pub enum LimitEnd {
     Max,
 }
 
+/// What made the load-transfer check refuse the hand-over.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "cause")]
+pub enum HandOverCause {
+    /// A leg's force fell below what the check allows while the holder eased.
+    ForceFell {
+        /// The leg.
+        leg: Leg,
+        /// Its filtered force.
+        force_n: f64,
+        /// The least it was allowed.
+        min_n: f64,
+    },
+    /// A leg's force was falling fast (a tip sliding on the rock).
+    ForceFalling {
+        /// The leg.
+        leg: Leg,
+        /// The force rate (negative).
+        force_rate_n_per_s: f64,
+    },
+    /// A leg had to re-extend further than the legs' and rock's compliance explain: the body is
+    /// moving (sliding) as the holder eases.
+    LegChased {
+        /// The leg.
+        leg: Leg,
+        /// How far it re-extended since the hand-over began.
+        extended_m: f64,
+        /// The most allowed.
+        limit_m: f64,
+    },
+    /// The holder felt the body move as it eased (the brace is sliding).
+    BodyMoved {
+        /// How far the body moved since the hand-over began.
+        moved_m: f64,
+        /// The most allowed.
+        limit_m: f64,
+    },
+    /// The body turned in the section's plane (IMU attitude change).
+    BodyTilted {
+        /// The change since the hand-over began.
+        change_rad: f64,
+        /// The most allowed.
+        limit_rad: f64,
+    },
+}
+
+impl std::fmt::Display for HandOverCause {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            HandOverCause::ForceFell {
+                leg,
+                force_n,
+                min_n,
+            } => write!(
+                f,
+                "{leg} leg force fell to {force_n:.0} N, below the {min_n:.0} N it must keep"
+            ),
+            HandOverCause::ForceFalling {
+                leg,
+                force_rate_n_per_s,
+            } => write!(
+                f,
+                "{leg} leg force falling at {force_rate_n_per_s:.0} N/s (tip sliding)"
+            ),
+            HandOverCause::LegChased {
+                leg,
+                extended_m,
+                limit_m,
+            } => write!(
+                f,
+                "{leg} leg re-extended {:.1} mm to keep its force, more than the {:.1} mm its \
+                 compliance explains: the body is sliding",
+                extended_m * 1000.0,
+                limit_m * 1000.0
+            ),
+            HandOverCause::BodyMoved { moved_m, limit_m } => write!(
+                f,
+                "the holder felt the body move {:.1} mm, more than the {:.1} mm allowed: the \
+                 brace is sliding",
+                moved_m * 1000.0,
+                limit_m * 1000.0
+            ),
+            HandOverCause::BodyTilted {
+                change_rad,
+                limit_rad,
+            } => write!(
+                f,
+                "body turned {:.1} deg, more than the {:.1} deg allowed",
+                change_rad.to_degrees(),
+                limit_rad.to_degrees()
+            ),
+        }
+    }
+}
+
 /// Why the controller went to `Fault`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", tag = "reason")]
@@ -173,6 +268,22 @@ pub enum FaultReason {
         /// The phase the controller was in.
         phase: Phase,
     },
+    /// The load-transfer check refused the hand-over: the holder grips again, the legs hold.
+    HandOverRefused {
+        /// The holder's load fraction at the step that failed (1 = gripping fully).
+        load_fraction: f64,
+        /// What failed.
+        cause: HandOverCause,
+    },
+    /// The holder (the deployment robot's grip) did not report the grip asked of it in time.
+    HolderSilent {
+        /// The load fraction asked (1 = grip fully).
+        asked: f64,
+        /// How long the controller waited.
+        waited_s: f64,
+        /// The phase the controller was in.
+        phase: Phase,
+    },
     /// A leg force passed the safety limit outside drilling (where it only halts the drill).
     Overload {
         /// The leg.
@@ -200,6 +311,8 @@ impl FaultReason {
             FaultReason::ActuatorStalled { .. } => "actuator_stalled",
             FaultReason::SupplyLow { .. } => "supply_low",
             FaultReason::SideBlocked { .. } => "side_blocked",
+            FaultReason::HandOverRefused { .. } => "hand_over_refused",
+            FaultReason::HolderSilent { .. } => "holder_silent",
         }
     }
 }
@@ -284,6 +397,23 @@ impl std::fmt::Display for FaultReason {
             } => write!(
                 f,
                 "{leg} leg force {force_n:.0} N passed the safety limit during {phase}"
+            ),
+            FaultReason::HolderSilent {
+                asked,
+                waited_s,
+                phase,
+            } => write!(
+                f,
+                "the holder did not report a grip of {:.0} % within {waited_s:.1} s during {phase}",
+                asked * 100.0
+            ),
+            FaultReason::HandOverRefused {
+                load_fraction,
+                cause,
+            } => write!(
+                f,
+                "hand-over refused with the holder at {:.0} %: {cause}; the holder grips again",
+                load_fraction * 100.0
             ),
         }
     }

@@ -16,6 +16,9 @@ pub enum Phase {
     InitialBracing,
     /// All legs pushing on slowly until each holds the hard threshold for the sustain time.
     HardBracing,
+    /// Braced while the deployment robot holds the body: it eases its grip in steps and every
+    /// step is checked (forces, slip, attitude) before the next; refused, it grips again.
+    HandingOver,
     /// Firmly braced: ready to drill.
     Braced,
     /// Drill unit rotating to its alignment angle.
@@ -38,12 +41,13 @@ pub enum Phase {
 
 impl Phase {
     /// Every phase, in mission order.
-    pub const ALL: [Phase; 14] = [
+    pub const ALL: [Phase; 15] = [
         Phase::Stowed,
         Phase::Opening,
         Phase::Open,
         Phase::InitialBracing,
         Phase::HardBracing,
+        Phase::HandingOver,
         Phase::Braced,
         Phase::DrillAligning,
         Phase::DrillApproaching,
@@ -63,6 +67,7 @@ impl Phase {
             Phase::Open => "open",
             Phase::InitialBracing => "initial_bracing",
             Phase::HardBracing => "hard_bracing",
+            Phase::HandingOver => "handing_over",
             Phase::Braced => "braced",
             Phase::DrillAligning => "drill_aligning",
             Phase::DrillApproaching => "drill_approaching",

@@ -63,6 +63,13 @@ pub struct Simulator {
     energy_j: f64,
     tips: [TipContact; 3],
     holder_engaged: bool,
+    /// The share of its full grip the holder carries (1 grips, eased below, 0 let go).
+    holder_load_fraction: f64,
+    /// The holder's load (force, torque magnitudes) when it began to ease: an eased grip carries
+    /// at most its fraction of that.
+    holder_ease_base: Option<(f64, f64)>,
+    /// Where the body was when the holder last gripped it or began to ease.
+    holder_origin: Vec2,
     holder_release_at_s: Option<f64>,
     holder_anchor: (Vec2, f64),
     stall_fault: [bool; 3],
@@ -138,6 +145,9 @@ impl Simulator {
             energy_j: 0.0,
             tips: [TipContact::new(); 3],
             holder_engaged: scenario.holder.engaged,
+            holder_load_fraction: if scenario.holder.engaged { 1.0 } else { 0.0 },
+            holder_ease_base: None,
+            holder_origin: p.position(),
             holder_release_at_s: scenario.holder.release_at_s,
             holder_anchor: (p.position(), p.yaw_rad),
             stall_fault: [false; 3],
@@ -195,6 +205,8 @@ impl Simulator {
     pub fn release_holder(&mut self) {
         if self.holder_engaged {
             self.holder_engaged = false;
+            self.holder_load_fraction = 0.0;
+            self.holder_ease_base = None;
             self.truth.holder_engaged = false;
             self.seen[event_index(FaultEvent::HolderReleased)] = true;
         }
@@ -203,6 +215,9 @@ impl Simulator {
     /// The deployment robot grips the body again where it is now.
     pub fn engage_holder(&mut self) {
         self.holder_engaged = true;
+        self.holder_load_fraction = 1.0;
+        self.holder_ease_base = None;
+        self.holder_origin = self.pos;
         self.holder_release_at_s = None;
         self.holder_anchor = (self.pos, self.yaw);
         self.truth.holder_engaged = true;
@@ -211,6 +226,52 @@ impl Simulator {
     /// True while the deployment robot grips the body.
     pub fn holder_engaged(&self) -> bool {
         self.holder_engaged
+    }
+
+    /// The deployment robot eases its grip to `fraction` of the load it carried when it began to
+    /// ease (force and torque): 0 lets go, 1 grips fully again; a grip taken while released
+    /// closes where the body is now. Out-of-range values are clamped (NaN is ignored).
+    pub fn set_holder_load_fraction(&mut self, fraction: f64) {
+        if fraction.is_nan() {
+            return;
+        }
+        let fraction = fraction.clamp(0.0, 1.0);
+        if fraction == 0.0 {
+            self.release_holder();
+            return;
+        }
+        if !self.holder_engaged {
+            self.engage_holder();
+        }
+        if fraction >= 1.0 {
+            self.holder_ease_base = None;
+        } else if self.holder_ease_base.is_none() {
+            self.holder_origin = self.pos;
+            self.holder_ease_base = Some((
+                self.truth.holder_force_n.norm(),
+                self.truth.holder_torque_nm.abs(),
+            ));
+        }
+        self.holder_load_fraction = fraction;
+    }
+
+    /// How far the body has moved from where the holder last gripped it or began to ease (what
+    /// the deployment robot's arm encoders see), 0 when released.
+    pub fn holder_moved_m(&self) -> f64 {
+        if self.holder_engaged {
+            (self.pos - self.holder_origin).norm()
+        } else {
+            0.0
+        }
+    }
+
+    /// The share of its full grip the holder carries now (0 when released).
+    pub fn holder_load_fraction(&self) -> f64 {
+        if self.holder_engaged {
+            self.holder_load_fraction
+        } else {
+            0.0
+        }
     }
 
     /// Injects a fault now (scheduled faults come from the scenario).
