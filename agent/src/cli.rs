@@ -4,8 +4,9 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::Parser;
-use stinger_client::{Mode, ZenohOptions};
+use clap::parser::ValueSource;
+use clap::{CommandFactory, FromArgMatches, Parser};
+use stinger_client::{Mode, ZenohFlags, ZenohOptions};
 use stinger_proto::RobotSpec;
 
 use crate::config::{AgentConfig, BackendKind};
@@ -13,70 +14,89 @@ use crate::service::Agent;
 use stinger_control::backend::Backend;
 use stinger_control::controller::{Controller, ControllerConfig};
 
+/// The defaults every flag shows and falls back to: the configuration's own.
+fn defaults() -> AgentConfig {
+    AgentConfig::default()
+}
+
 /// The Stinger mission agent: runs the controller over a backend and serves it on Zenoh.
-#[derive(Parser, Debug, Default, Clone)]
+///
+/// Parse it with [`Args::from_command_line`], which records which flags were given: only those
+/// override a `--config` file.
+#[derive(Parser, Debug, Clone)]
 #[command(name = "stinger-agent", version, about)]
 pub struct Args {
     /// A TOML file with any of the settings below (same names, dashes as underscores).
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// The robot's id.
-    #[arg(long)]
-    pub id: Option<String>,
-    /// The fleet namespace [default: fleet].
-    #[arg(long)]
-    pub namespace: Option<String>,
-    /// `sim` or `serial` [default: sim].
-    #[arg(long)]
-    pub backend: Option<String>,
-    /// The simulator's scenario, a built-in name or a TOML file [default: paper].
-    #[arg(long)]
-    pub scenario: Option<String>,
+    #[arg(long, default_value_t = defaults().id)]
+    pub id: String,
+    /// The fleet namespace.
+    #[arg(long, default_value_t = defaults().namespace)]
+    pub namespace: String,
+    /// `sim` or `serial`.
+    #[arg(long, default_value_t = defaults().backend.name().to_string())]
+    pub backend: String,
+    /// The simulator's scenario: a TOML file, or a built-in name.
+    #[arg(long, default_value = stinger_sim::DEFAULT_SCENARIO)]
+    pub scenario: String,
     /// Seed of the simulator's noise.
-    #[arg(long)]
-    pub seed: Option<u64>,
+    #[arg(long, default_value_t = defaults().seed)]
+    pub seed: u64,
     /// Serial port of the robot's Arduino, for `--backend serial` (e.g. /dev/ttyACM0).
     #[arg(long)]
     pub port: Option<String>,
-    /// Baud rate of the serial port [default: 115200].
-    #[arg(long)]
-    pub baud: Option<u32>,
-    /// Zenoh mode: peer, client or router [default: peer].
-    #[arg(long)]
-    pub mode: Option<String>,
-    /// Endpoint to listen on (repeatable), e.g. tcp/0.0.0.0:7447.
-    #[arg(long)]
-    pub listen: Vec<String>,
-    /// Endpoint to connect to (repeatable).
-    #[arg(long)]
-    pub connect: Vec<String>,
-    /// A Zenoh json5 configuration file (TLS, access control).
-    #[arg(long)]
-    pub zenoh_config: Option<PathBuf>,
-    /// Turn off multicast scouting and gossip.
-    #[arg(long)]
-    pub no_scouting: bool,
-    /// Control rate in backend time [default: 100].
-    #[arg(long)]
-    pub loop_hz: Option<f64>,
-    /// Run the simulator this many times faster than real time [default: 1].
-    #[arg(long)]
-    pub time_scale: Option<f64>,
-    /// Status publication rate [default: 10].
-    #[arg(long)]
-    pub status_hz: Option<f64>,
-    /// Events kept for late joiners [default: 256].
-    #[arg(long)]
-    pub event_history: Option<usize>,
+    /// Baud rate of the serial port.
+    #[arg(long, default_value_t = defaults().baud)]
+    pub baud: u32,
+    /// How to join the Zenoh network.
+    #[command(flatten)]
+    pub zenoh: ZenohFlags,
+    /// Control rate in backend time.
+    #[arg(long, default_value_t = defaults().loop_hz)]
+    pub loop_hz: f64,
+    /// Run the simulator this many times faster than real time.
+    #[arg(long, default_value_t = defaults().time_scale)]
+    pub time_scale: f64,
+    /// Status publication rate.
+    #[arg(long, default_value_t = defaults().status_hz)]
+    pub status_hz: f64,
+    /// Events kept for late joiners.
+    #[arg(long, default_value_t = defaults().event_history)]
+    pub event_history: usize,
     /// Robot description (TOML).
     #[arg(long)]
     pub robot_spec: Option<PathBuf>,
     /// Controller thresholds (TOML).
     #[arg(long)]
     pub controller_config: Option<PathBuf>,
+    /// The ids of the flags given on the command line.
+    #[arg(skip)]
+    given: Vec<String>,
 }
 
 impl Args {
+    /// Parses a command line (the program's name first), remembering which flags it gave.
+    pub fn from_command_line<I, T>(args: I) -> Result<Self, clap::Error>
+    where
+        I: IntoIterator<Item = T>,
+        T: Into<std::ffi::OsString> + Clone,
+    {
+        let matches = Self::command().try_get_matches_from(args)?;
+        let mut parsed = Self::from_arg_matches(&matches)?;
+        parsed.given = matches
+            .ids()
+            .filter(|id| matches.value_source(id.as_str()) == Some(ValueSource::CommandLine))
+            .map(|id| id.as_str().to_string())
+            .collect();
+        Ok(parsed)
+    }
+
+    fn given(&self, id: &str) -> bool {
+        self.given.iter().any(|g| g == id)
+    }
+
     /// The configuration: the file's (if any) with every given flag on top, validated.
     pub fn resolve(&self) -> anyhow::Result<AgentConfig> {
         let mut c = match &self.config {
@@ -84,34 +104,32 @@ impl Args {
             None => AgentConfig::default(),
         };
         macro_rules! take {
-            ($($field:ident),*) => { $( if let Some(v) = &self.$field { c.$field = v.clone(); } )* };
+            ($($field:ident),*) => {
+                $( if self.given(stringify!($field)) { c.$field = self.$field.clone(); } )*
+            };
         }
         take!(
             id,
             namespace,
             seed,
             baud,
-            mode,
             loop_hz,
             time_scale,
             status_hz,
             event_history
         );
-        if let Some(b) = &self.backend {
-            c.backend = match b.as_str() {
+        if self.given("backend") {
+            c.backend = match self.backend.as_str() {
                 "sim" => BackendKind::Sim,
                 "serial" => BackendKind::Serial,
                 other => anyhow::bail!("--backend {other:?} is not a backend; allowed sim, serial"),
             };
         }
-        if self.scenario.is_some() {
-            c.scenario = self.scenario.clone();
+        if self.given("scenario") {
+            c.scenario = Some(self.scenario.clone());
         }
         if self.port.is_some() {
             c.port = self.port.clone();
-        }
-        if self.zenoh_config.is_some() {
-            c.zenoh_config = self.zenoh_config.clone();
         }
         if self.robot_spec.is_some() {
             c.robot_spec = self.robot_spec.clone();
@@ -119,13 +137,20 @@ impl Args {
         if self.controller_config.is_some() {
             c.controller_config = self.controller_config.clone();
         }
-        if !self.listen.is_empty() {
-            c.listen = self.listen.clone();
+        let z = &self.zenoh;
+        if self.given("mode") {
+            c.mode = z.mode.name().to_string();
         }
-        if !self.connect.is_empty() {
-            c.connect = self.connect.clone();
+        if z.zenoh_config.is_some() {
+            c.zenoh_config = z.zenoh_config.clone();
         }
-        c.no_scouting |= self.no_scouting;
+        if !z.listen.is_empty() {
+            c.listen = z.listen.clone();
+        }
+        if !z.connect.is_empty() {
+            c.connect = z.connect.clone();
+        }
+        c.no_scouting |= z.no_scouting;
         c.validate()?;
         Ok(c)
     }
@@ -244,7 +269,10 @@ pub fn main() -> ExitCode {
         .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
         .with_writer(std::io::stderr)
         .init();
-    let args = Args::parse();
+    let args = match Args::from_command_line(std::env::args_os()) {
+        Ok(a) => a,
+        Err(e) => e.exit(),
+    };
     let runtime = match tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
@@ -264,24 +292,90 @@ pub fn main() -> ExitCode {
     }
 }
 
-/// The simulator's scenario of a configuration: a built-in name, else a TOML file.
+/// The simulator's scenario of a configuration: a file, else a built-in name
+/// (`stinger_sim::resolve_scenario`).
 pub fn scenario_for(c: &AgentConfig) -> anyhow::Result<stinger_sim::Scenario> {
-    let name = c.scenario.as_deref().unwrap_or("paper");
-    let scenario = match stinger_sim::Scenario::builtin(name) {
-        Ok(s) => s,
-        Err(builtin_err) => {
-            let path = std::path::Path::new(name);
-            if !path.exists() {
-                anyhow::bail!("{builtin_err}; or give a scenario file");
-            }
-            stinger_sim::load_scenario(path)?
-        }
-    };
-    Ok(scenario.with_seed(c.seed))
+    let name = c
+        .scenario
+        .as_deref()
+        .unwrap_or(stinger_sim::DEFAULT_SCENARIO);
+    Ok(stinger_sim::resolve_scenario(name)?.with_seed(c.seed))
 }
 
 fn sim_backend_for(c: &AgentConfig) -> anyhow::Result<Box<dyn Backend + Send>> {
     let backend =
         stinger_control::sim_backend::SimBackend::new(&scenario_for(c)?, 1.0 / c.loop_hz)?;
     Ok(Box::new(backend))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(args: &[&str]) -> Args {
+        Args::from_command_line(std::iter::once("stinger-agent").chain(args.iter().copied()))
+            .unwrap()
+    }
+
+    #[test]
+    fn no_flags_resolve_to_the_config_defaults() {
+        assert_eq!(parse(&[]).resolve().unwrap(), AgentConfig::default());
+    }
+
+    #[test]
+    fn help_shows_the_defaults_the_agent_runs_with() {
+        let help = Args::command().render_help().to_string();
+        let d = AgentConfig::default();
+        for (flag, value) in [
+            ("--loop-hz", d.loop_hz.to_string()),
+            ("--time-scale", d.time_scale.to_string()),
+            ("--status-hz", d.status_hz.to_string()),
+            ("--event-history", d.event_history.to_string()),
+            ("--baud", d.baud.to_string()),
+            ("--namespace", d.namespace.clone()),
+            ("--backend", d.backend.name().to_string()),
+            ("--mode", d.mode.clone()),
+            ("--scenario", stinger_sim::DEFAULT_SCENARIO.to_string()),
+        ] {
+            // The flag's own line and its help's continuation lines, up to the next flag.
+            let line: String = help
+                .lines()
+                .skip_while(|l| !l.trim_start().starts_with(flag))
+                .enumerate()
+                .take_while(|(i, l)| *i == 0 || !l.trim_start().starts_with('-'))
+                .map(|(_, l)| l)
+                .collect();
+            assert!(
+                line.contains(&format!("[default: {value}]")),
+                "{flag}: help says {line:?}, the agent runs with {value}"
+            );
+        }
+    }
+
+    #[test]
+    fn only_given_flags_override_the_file() {
+        let dir = std::env::temp_dir().join(format!("stinger-cli-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("agent.toml");
+        std::fs::write(
+            &file,
+            "loop_hz = 500.0\nstatus_hz = 2.0\nmode = \"client\"\n",
+        )
+        .unwrap();
+        let path = file.to_str().unwrap();
+        let c = parse(&["--config", path, "--status-hz", "10"])
+            .resolve()
+            .unwrap();
+        assert_eq!(
+            c.loop_hz, 500.0,
+            "an absent flag must keep the file's value"
+        );
+        assert_eq!(c.mode, "client");
+        assert_eq!(c.status_hz, 10.0, "a given flag wins, even at its default");
+        let c = parse(&["--config", path, "--mode", "peer"])
+            .resolve()
+            .unwrap();
+        assert_eq!(c.mode, "peer");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

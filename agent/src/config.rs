@@ -114,7 +114,7 @@ pub struct AgentConfig {
 impl Default for AgentConfig {
     fn default() -> Self {
         Self {
-            id: "s1".into(),
+            id: keys::DEFAULT_ROBOT_ID.into(),
             namespace: keys::DEFAULT_NAMESPACE.into(),
             backend: BackendKind::Sim,
             scenario: None,

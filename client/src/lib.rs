@@ -3,6 +3,7 @@
 //!
 //! Module map:
 //! - [`options`]: how to join the network ([`ZenohOptions`]: mode, endpoints, config file).
+//! - `flags` (feature `clap`): `ZenohFlags`, the same Zenoh flags for every binary.
 //! - [`fleet`]: [`Fleet`], a session on a namespace: discover robots, get a [`Robot`].
 //! - [`robot`]: the [`Robot`] handle: status, config, workspace, each command, waiting for a goal.
 //! - [`stream`]: typed subscriptions to events, status and telemetry.
@@ -20,12 +21,16 @@
 //! ```
 
 pub mod error;
+#[cfg(feature = "clap")]
+pub mod flags;
 pub mod fleet;
 pub mod options;
 pub mod robot;
 pub mod stream;
 
 pub use error::ClientError;
+#[cfg(feature = "clap")]
+pub use flags::ZenohFlags;
 pub use fleet::Fleet;
 pub use options::{Mode, ZenohOptions};
 pub use robot::Robot;

@@ -6,8 +6,14 @@
 //!   any other payload is read as MessagePack. An empty payload is an empty map.
 //! - A query with the selector parameter `format=json` (or `format=msgpack`), or a JSON payload,
 //!   chooses the format of the answer.
+//! - A request is a map with named fields: arrays and integer-keyed maps are refused
+//!   (`named`), and so is a payload above [`MAX_REQUEST_PAYLOAD_BYTES`], before it is read.
+//! - `estop` is never refused for its payload: it has no arguments to get wrong, and a robot
+//!   that keeps moving because a stop request was badly written is the failure it exists for.
 //!
 //! Pure: encodings travel as their strings, so this module needs no Zenoh.
+
+mod named;
 
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -21,6 +27,9 @@ pub const MSGPACK_ENCODING: &str = "application/msgpack";
 pub const JSON_ENCODING: &str = "application/json";
 /// The selector parameter that chooses the answer's format.
 pub const FORMAT_PARAM: &str = "format";
+/// The largest request payload (command arguments, workspace anchors) that is decoded; the
+/// biggest real one is a few hundred bytes, so this only bounds what junk can cost.
+pub const MAX_REQUEST_PAYLOAD_BYTES: usize = 64 * 1024;
 
 /// A payload format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -55,6 +64,22 @@ pub enum CodecError {
         /// What the decoder said.
         detail: String,
     },
+    /// The payload is not a map with named fields (an array, integer keys, a scalar).
+    #[error("{format} payload is not a map with named fields: {detail}")]
+    NotNamed {
+        /// `json` or `msgpack`.
+        format: &'static str,
+        /// What the shape check said.
+        detail: String,
+    },
+    /// The payload is larger than [`MAX_REQUEST_PAYLOAD_BYTES`]; it was not read.
+    #[error("payload of {size_bytes} bytes is too large; allowed at most {limit_bytes} bytes")]
+    TooLarge {
+        /// The payload's size.
+        size_bytes: usize,
+        /// The limit.
+        limit_bytes: usize,
+    },
     /// The `format` parameter has a value other than `json` or `msgpack`.
     #[error("format = {0:?} is not a format; allowed json, msgpack")]
     BadFormatParam(String),
@@ -67,6 +92,7 @@ impl From<CodecError> for Rejected {
     fn from(e: CodecError) -> Self {
         let code = match e {
             CodecError::UnknownField(_) => RejectCode::UnknownField,
+            CodecError::TooLarge { .. } => RejectCode::PayloadTooLarge,
             _ => RejectCode::MalformedPayload,
         };
         Rejected {
@@ -103,6 +129,32 @@ pub fn reply_format(
         Some(other) => Err(CodecError::BadFormatParam(other.to_string())),
         None => Ok(request.unwrap_or(Format::MsgPack)),
     }
+}
+
+/// The format of the answer to a command: as [`reply_format`], except that an `estop` whose
+/// `format` parameter cannot be read is still answered, in JSON (readable by a person and by
+/// every client), because refusing it would leave the robot moving.
+pub fn command_reply_format(
+    verb: Option<Verb>,
+    format_param: Option<&str>,
+    request: Option<Format>,
+) -> Result<Format, CodecError> {
+    match reply_format(format_param, request) {
+        Err(_) if verb == Some(Verb::Estop) => Ok(Format::Json),
+        other => other,
+    }
+}
+
+/// Refuses a request payload above [`MAX_REQUEST_PAYLOAD_BYTES`], given only its size, so a
+/// caller can check before it copies or reads a byte.
+pub fn check_request_size(size_bytes: usize) -> Result<(), CodecError> {
+    if size_bytes > MAX_REQUEST_PAYLOAD_BYTES {
+        return Err(CodecError::TooLarge {
+            size_bytes,
+            limit_bytes: MAX_REQUEST_PAYLOAD_BYTES,
+        });
+    }
+    Ok(())
 }
 
 /// Writes a value in a format.
@@ -152,6 +204,33 @@ pub fn decode_as<T: DeserializeOwned>(bytes: &[u8], format: Format) -> Result<T,
     }
 }
 
+/// Reads a request in a known format: within the size limit, a map with named fields (an
+/// empty payload is an empty map), then the message itself.
+pub fn decode_request_as<T: DeserializeOwned>(
+    bytes: &[u8],
+    format: Format,
+) -> Result<T, CodecError> {
+    check_request_size(bytes.len())?;
+    // Syntax errors are left for the message's own decode to report; only a wrong shape (the
+    // visitor's expectations name positional input) is told apart.
+    match decode_as::<named::NamedFields>(bytes, format) {
+        Err(CodecError::Malformed { format, detail }) if detail.contains(named::POSITIONAL) => {
+            return Err(CodecError::NotNamed { format, detail })
+        }
+        _ => {}
+    }
+    decode_as(bytes, format)
+}
+
+/// Reads a request, choosing the format from the encoding string and the payload.
+pub fn decode_request<T: DeserializeOwned>(
+    bytes: &[u8],
+    encoding: &str,
+) -> Result<(T, Format), CodecError> {
+    let format = payload_format(encoding, bytes);
+    decode_request_as(bytes, format).map(|v| (v, format))
+}
+
 /// Reads a value, choosing the format from the encoding string and the payload.
 pub fn decode<T: DeserializeOwned>(
     bytes: &[u8],
@@ -161,8 +240,9 @@ pub fn decode<T: DeserializeOwned>(
     decode_as(bytes, format).map(|v| (v, format))
 }
 
-/// Reads the payload of a command of `verb`: the verb's arguments as a map (an empty map or
-/// an empty payload for a verb without arguments). Ranges are the controller's to check.
+/// Reads the payload of a command of `verb`: the verb's arguments as a map with named fields
+/// (an empty map or an empty payload for a verb without arguments), within the size limit.
+/// `estop` takes any payload, unread. Ranges are the controller's to check.
 pub fn decode_command(
     verb: Verb,
     bytes: &[u8],
@@ -170,16 +250,16 @@ pub fn decode_command(
 ) -> Result<(Command, Format), Rejected> {
     let format = payload_format(encoding, bytes);
     let command = match verb {
-        Verb::Open => Command::Open(decode_as::<OpenArgs>(bytes, format)?),
-        Verb::Brace => Command::Brace(decode_as::<BraceArgs>(bytes, format)?),
-        Verb::Drill => Command::Drill(decode_as::<DrillArgs>(bytes, format)?),
-        Verb::Cancel => Command::Cancel(decode_as::<CancelArgs>(bytes, format)?),
-        Verb::Release | Verb::Abort | Verb::Estop | Verb::Reset => {
-            decode_as::<NoArgs>(bytes, format)?;
+        Verb::Estop => Command::Estop,
+        Verb::Open => Command::Open(decode_request_as::<OpenArgs>(bytes, format)?),
+        Verb::Brace => Command::Brace(decode_request_as::<BraceArgs>(bytes, format)?),
+        Verb::Drill => Command::Drill(decode_request_as::<DrillArgs>(bytes, format)?),
+        Verb::Cancel => Command::Cancel(decode_request_as::<CancelArgs>(bytes, format)?),
+        Verb::Release | Verb::Abort | Verb::Reset => {
+            decode_request_as::<NoArgs>(bytes, format)?;
             match verb {
                 Verb::Release => Command::Release,
                 Verb::Abort => Command::Abort,
-                Verb::Estop => Command::Estop,
                 _ => Command::Reset,
             }
         }
@@ -297,5 +377,104 @@ mod tests {
         )
         .unwrap_err();
         assert_eq!(e.code, RejectCode::MalformedPayload);
+    }
+
+    #[test]
+    fn estop_takes_any_payload_and_any_format_param() {
+        let junk: [(&[u8], &str); 7] = [
+            (br#"{"speed": 3}"#, JSON_ENCODING),
+            (b"null", JSON_ENCODING),
+            (&[0xc0], MSGPACK_ENCODING),
+            (b"", ""),
+            (&[0xc1, 0xff, 0x00], ""),
+            (b"[1, 2]", JSON_ENCODING),
+            (b"{not json", "text/plain"),
+        ];
+        for (bytes, encoding) in junk {
+            let (c, _) = decode_command(Verb::Estop, bytes, encoding).unwrap();
+            assert_eq!(c, Command::Estop, "{bytes:?}");
+        }
+        let big = vec![b'x'; 2 * MAX_REQUEST_PAYLOAD_BYTES];
+        assert_eq!(
+            decode_command(Verb::Estop, &big, "").unwrap().0,
+            Command::Estop
+        );
+        assert_eq!(
+            command_reply_format(Some(Verb::Estop), Some("xml"), Some(Format::MsgPack)),
+            Ok(Format::Json)
+        );
+        assert_eq!(
+            command_reply_format(Some(Verb::Estop), Some("msgpack"), Some(Format::Json)),
+            Ok(Format::MsgPack)
+        );
+        // The same junk stays refused on every other verb.
+        for verb in [Verb::Abort, Verb::Reset, Verb::Release] {
+            let e = decode_command(verb, b"null", JSON_ENCODING).unwrap_err();
+            assert_eq!(e.code, RejectCode::MalformedPayload, "{verb:?}");
+            let e = decode_command(verb, br#"{"speed": 3}"#, JSON_ENCODING).unwrap_err();
+            assert_eq!(e.code, RejectCode::UnknownField, "{verb:?}");
+            assert!(
+                command_reply_format(Some(verb), Some("xml"), None).is_err(),
+                "{verb:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn positional_payloads_are_refused_naming_why() {
+        // Each of these would decode as a real drill through serde's positional fields.
+        let json_array = b"[0.05, 1200]".to_vec();
+        let mp_array = rmp_serde::to_vec(&(0.05, 1200.0)).unwrap();
+        let mut int_keys = std::collections::BTreeMap::new();
+        int_keys.insert(0u8, 0.05);
+        int_keys.insert(1u8, 1200.0);
+        let mp_int_keys = rmp_serde::to_vec(&int_keys).unwrap();
+        assert!(decode_as::<DrillArgs>(&mp_int_keys, Format::MsgPack).is_ok());
+        let cases = [
+            (json_array, JSON_ENCODING, "sequence"),
+            (mp_array.clone(), MSGPACK_ENCODING, "sequence"),
+            (mp_int_keys, MSGPACK_ENCODING, "integer"),
+        ];
+        for (bytes, encoding, what) in cases {
+            let e = decode_command(Verb::Drill, &bytes, encoding).unwrap_err();
+            assert_eq!(e.code, RejectCode::MalformedPayload, "{}", e.reason);
+            assert!(e.reason.contains("named fields"), "{}", e.reason);
+            assert!(e.reason.contains(what), "{}", e.reason);
+        }
+        let e = decode_command(Verb::Cancel, &rmp_serde::to_vec(&(3,)).unwrap(), "").unwrap_err();
+        assert!(e.reason.contains("named fields"), "{}", e.reason);
+        let e = decode_command(Verb::Brace, &mp_array, "").unwrap_err();
+        assert_eq!(e.code, RejectCode::MalformedPayload);
+        // Arrays inside a named field are the contract, not positional input.
+        let (c, _) = decode_command(
+            Verb::Open,
+            br#"{"side_angle_target_rad": [1.0, 1.0]}"#,
+            JSON_ENCODING,
+        )
+        .unwrap();
+        assert!(matches!(c, Command::Open(_)));
+        // A syntax error is still reported as one, not as a shape.
+        let e = decode_command(Verb::Drill, b"{not json", JSON_ENCODING).unwrap_err();
+        assert!(!e.reason.contains("named fields"), "{}", e.reason);
+    }
+
+    #[test]
+    fn oversized_requests_are_refused_before_reading() {
+        let at_limit = vec![b' '; MAX_REQUEST_PAYLOAD_BYTES];
+        assert!(decode_command(Verb::Abort, &at_limit, JSON_ENCODING).is_ok());
+        let mut junk = vec![b'{'; MAX_REQUEST_PAYLOAD_BYTES - 1];
+        junk[1] = b'!';
+        let e = decode_command(Verb::Drill, &junk, JSON_ENCODING).unwrap_err();
+        assert_eq!(e.code, RejectCode::MalformedPayload, "{}", e.reason);
+        let big = vec![b'{'; MAX_REQUEST_PAYLOAD_BYTES + 1];
+        let e = decode_command(Verb::Drill, &big, JSON_ENCODING).unwrap_err();
+        assert_eq!(e.code, RejectCode::PayloadTooLarge);
+        assert!(e
+            .reason
+            .contains(&(MAX_REQUEST_PAYLOAD_BYTES + 1).to_string()));
+        assert!(e.reason.contains(&MAX_REQUEST_PAYLOAD_BYTES.to_string()));
+        assert!(check_request_size(MAX_REQUEST_PAYLOAD_BYTES).is_ok());
+        let r = decode_request::<crate::wire::WorkspaceRequest>(&big, "");
+        assert!(matches!(r, Err(CodecError::TooLarge { .. })));
     }
 }

@@ -11,6 +11,8 @@ use crate::wire::parse_verb;
 
 /// The namespace used when none is given.
 pub const DEFAULT_NAMESPACE: &str = "fleet";
+/// The robot id an agent takes and a tool addresses when none is given.
+pub const DEFAULT_ROBOT_ID: &str = "s1";
 
 /// The longest id or namespace chunk accepted.
 pub const MAX_CHUNK_LEN: usize = 64;

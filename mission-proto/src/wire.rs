@@ -40,6 +40,8 @@ pub enum RejectCode {
     MalformedPayload,
     /// The payload names a field the command does not have.
     UnknownField,
+    /// The payload is larger than the agent reads (`codec::MAX_REQUEST_PAYLOAD_BYTES`).
+    PayloadTooLarge,
     /// The key's last chunk is not a verb.
     UnknownVerb,
     /// A command was addressed with a wildcard key.
@@ -62,6 +64,7 @@ impl RejectCode {
         match self {
             RejectCode::MalformedPayload => "malformed_payload",
             RejectCode::UnknownField => "unknown_field",
+            RejectCode::PayloadTooLarge => "payload_too_large",
             RejectCode::UnknownVerb => "unknown_verb",
             RejectCode::WildcardKey => "wildcard_key",
             RejectCode::OutOfRange => "out_of_range",

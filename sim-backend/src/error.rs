@@ -40,6 +40,14 @@ pub enum ScenarioError {
     /// The scenario names a tunnel file, which only [`crate::load::load_scenario`] may read.
     #[error("scenario: tunnel.file = {0:?} needs a file read; use load_scenario(path)")]
     NeedsFile(String),
+    /// A `--scenario` value is neither a file nor a built-in name.
+    #[error("scenario {name:?}: no such file, and not a built-in scenario; built-ins: {known}")]
+    NotFound {
+        /// The name or path given.
+        name: String,
+        /// The built-in names.
+        known: String,
+    },
     /// A file could not be read (only from the `load` module).
     #[error("scenario: cannot read {path}: {reason}")]
     Io {

@@ -16,7 +16,8 @@
 //! - [`builtin`]: the built-in scenarios (`paper`, shapes, Koutzi sections) and
 //!   [`random_scenario`].
 //! - [`fault`]: [`FaultKind`], [`ScheduledFault`].
-//! - [`load`]: the only file I/O: [`load_scenario`].
+//! - [`load`]: the only file I/O: [`load_scenario`], and [`resolve_scenario`] (file, else
+//!   built-in name) for every program's `--scenario`.
 //! - [`error`]: [`ScenarioError`], [`SimError`].
 
 mod actuator;
@@ -37,7 +38,7 @@ pub use builtin::random_scenario;
 pub use contact::ContactResult;
 pub use error::{ScenarioError, SimError};
 pub use fault::{FaultEvent, FaultKind, ForceSensor, ScheduledFault};
-pub use load::load_scenario;
+pub use load::{load_scenario, resolve_scenario, DEFAULT_SCENARIO};
 pub use scenario::{
     HolderSpec, InitialJoints, PowerSpec, RockSpec, Scenario, SensorSpec, TunnelSource,
 };

@@ -14,7 +14,7 @@ use stinger_control::runner::{paper_plan, MissionReport, Outcome, RunOptions, Ru
 use stinger_control::sim_backend::SimBackend;
 use stinger_control::{Controller, ControllerConfig};
 use stinger_proto::mission::{Command, DrillArgs, Phase};
-use stinger_sim::{load_scenario, Scenario};
+use stinger_sim::{resolve_scenario, Scenario, DEFAULT_SCENARIO};
 
 /// Arguments of `stingerctl sim-mission`.
 #[derive(clap::Args, Debug)]
@@ -24,7 +24,7 @@ use stinger_sim::{load_scenario, Scenario};
 pub struct Args {
     /// A built-in scenario name (paper, rectangle, circle, horseshoe, rough, koutzi-...) or a
     /// scenario TOML file.
-    #[arg(long, default_value = "paper", value_name = "NAME_OR_FILE")]
+    #[arg(long, default_value = DEFAULT_SCENARIO, value_name = "NAME_OR_FILE")]
     pub scenario: String,
     /// Override the scenario's random seed (sensor noise).
     #[arg(long)]
@@ -66,17 +66,7 @@ fn paper_forces(phase: Phase) -> Option<([f64; 3], Option<f64>)> {
 }
 
 fn load(args: &Args) -> Result<Scenario> {
-    let path = Path::new(&args.scenario);
-    let scenario = if path.exists() {
-        load_scenario(path).with_context(|| format!("loading scenario file {}", path.display()))?
-    } else {
-        Scenario::builtin(&args.scenario).map_err(|e| {
-            anyhow::anyhow!(
-                "{e}; or give a scenario TOML file (no file {:?})",
-                args.scenario
-            )
-        })?
-    };
+    let scenario = resolve_scenario(&args.scenario)?;
     Ok(match args.seed {
         Some(seed) => scenario.with_seed(seed),
         None => scenario,

@@ -9,6 +9,7 @@ use std::time::Duration;
 use serde::Serialize;
 use stinger_proto::codec::{self, Format};
 use stinger_proto::keys::RobotKeys;
+use stinger_proto::mission::{Command, Verb};
 use stinger_proto::wire::{
     CommandReply, ConfigReport, RejectCode, Rejected, StatusReport, WorkspaceRequest,
 };
@@ -49,11 +50,17 @@ pub struct Shared {
 
 /// The answer format a query asks for, given its (optional) payload.
 fn asked_format(query: &Query) -> Result<Format, Rejected> {
-    let payload_format = query
-        .payload()
-        .map(|p| codec::payload_format(&encoding_of(query), &p.to_bytes()));
     let param = query.parameters().get(codec::FORMAT_PARAM);
-    codec::reply_format(param, payload_format).map_err(Rejected::from)
+    codec::reply_format(param, payload_head_format(query)).map_err(Rejected::from)
+}
+
+/// The format a query's payload is written in, judged from its first slice only, so an
+/// oversized payload is not copied to be sniffed.
+fn payload_head_format(query: &Query) -> Option<Format> {
+    query.payload().map(|p| {
+        let head = p.slices().find(|s| !s.is_empty()).unwrap_or(&[]);
+        codec::payload_format(&encoding_of(query), head)
+    })
 }
 
 fn encoding_of(query: &Query) -> String {
@@ -219,8 +226,9 @@ pub async fn start(
 
 /// The workspace for the query's anchors, or for the current ones when the legs are braced.
 fn workspace_answer(s: &Shared, query: &Query) -> Result<workspace::Workspace, Rejected> {
+    codec::check_request_size(query.payload().map_or(0, |p| p.len())).map_err(Rejected::from)?;
     let (request, _): (WorkspaceRequest, _) =
-        codec::decode(&payload_of(query), &encoding_of(query)).map_err(Rejected::from)?;
+        codec::decode_request(&payload_of(query), &encoding_of(query)).map_err(Rejected::from)?;
     let tol_m = request.tol_m.unwrap_or(WORKSPACE_TOL_M);
     let anchors = match request.anchors_m {
         Some(a) => a.map(|[x, y]| Vec2::new(x, y)),
@@ -249,9 +257,17 @@ fn workspace_answer(s: &Shared, query: &Query) -> Result<workspace::Workspace, R
 
 /// Checks a command query and hands it to the loop.
 async fn command(s: &Shared, query: Query) {
-    let format = match asked_format(&query) {
+    let verb = s.keys.verb_of(query.key_expr().as_str()).ok();
+    let format = match codec::command_reply_format(
+        verb,
+        query.parameters().get(codec::FORMAT_PARAM),
+        payload_head_format(&query),
+    ) {
         Ok(f) => f,
-        Err(r) => return reply_err(&query, &CommandReply::from(r), Format::MsgPack).await,
+        Err(r) => {
+            let r = Rejected::from(r);
+            return reply_err(&query, &CommandReply::from(r), Format::MsgPack).await;
+        }
     };
     match checked_command(s, &query).await {
         Ok(reply) => {
@@ -276,7 +292,15 @@ async fn checked_command(s: &Shared, query: &Query) -> Result<CommandReply, Reje
             .err()
             .unwrap_or_else(|| format!("unknown verb {leaf:?}")),
     })?;
-    let (command, _) = codec::decode_command(verb, &payload_of(query), &encoding_of(query))?;
+    // The size is checked before a byte is copied: an oversized payload costs nothing more.
+    // `estop` is exempt, as it reads no payload at all.
+    let command = if verb == Verb::Estop {
+        Command::Estop
+    } else {
+        let size = query.payload().map_or(0, |p| p.len());
+        codec::check_request_size(size).map_err(Rejected::from)?;
+        codec::decode_command(verb, &payload_of(query), &encoding_of(query))?.0
+    };
     let (tx, rx) = oneshot::channel();
     let unavailable = |why: &str| Rejected {
         code: RejectCode::Unavailable,

@@ -4,10 +4,9 @@
 //! control commands on standard input: `pause SECONDS` (cable pulled), `reset` (board reboot),
 //! `ber RATE`, `drop RATE`, `stats`, `quit`.
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::Parser;
 use std::io::BufRead;
-use std::path::Path;
 
 use super::pty::{parse_control, run, Control, PtyOptions};
 use super::{Firmware, FirmwareSettings, Plant};
@@ -23,8 +22,8 @@ use stinger_proto::{RobotSpec, SensorFrame, Setpoints};
     after_help = "Control commands on standard input:\n  pause SECONDS   pull the cable for SECONDS (nothing crosses; the firmware watchdog stops the motors)\n  reset           reboot the board (motors off, Hello again)\n  ber RATE        flip bits with probability RATE per bit, both directions\n  drop RATE       drop bytes with probability RATE per byte\n  stats           print link statistics as a JSON line starting with STATS\n  quit            stop (also on end of input)\n\nExample:\n  stinger-firmware-emu --scenario paper\n  # prints: PTY /dev/pts/3\n  stinger-agent --backend serial --port /dev/pts/3"
 )]
 pub struct Args {
-    /// Built-in scenario name, or a scenario TOML file.
-    #[arg(long, default_value = "paper")]
+    /// A scenario TOML file, or a built-in scenario name.
+    #[arg(long, default_value = stinger_sim::DEFAULT_SCENARIO)]
     scenario: String,
     /// The simulated robot runs this many times faster than real time.
     #[arg(long, default_value_t = 1.0)]
@@ -63,20 +62,6 @@ impl Plant for SimPlant {
     }
 }
 
-fn load_scenario(name: &str) -> Result<stinger_sim::Scenario> {
-    if Path::new(name).is_file() {
-        stinger_sim::load_scenario(Path::new(name))
-            .with_context(|| format!("loading scenario {name}"))
-    } else {
-        stinger_sim::Scenario::builtin(name).with_context(|| {
-            format!(
-                "no scenario file {name:?}; built-in scenarios: {}",
-                stinger_sim::Scenario::builtin_names().join(", ")
-            )
-        })
-    }
-}
-
 /// Parses the command line and runs the emulator until `quit` or the end of standard input.
 pub fn main() -> Result<()> {
     tracing_subscriber::fmt()
@@ -104,7 +89,7 @@ pub fn main() -> Result<()> {
         "--drop {} is out of range; allowed [0, 0.5]",
         args.drop
     );
-    let scenario = load_scenario(&args.scenario)?;
+    let scenario = stinger_sim::resolve_scenario(&args.scenario)?;
     let mut backend = SimBackend::new(&scenario, 1e-3)?;
     backend.connect()?;
     let spec = scenario.robot.clone();

@@ -18,7 +18,7 @@ use super::progress;
 #[derive(clap::Args, Debug, Clone)]
 pub struct GoalFlags {
     /// The robot's id.
-    #[arg(long, default_value = "s1")]
+    #[arg(long, default_value = stinger_proto::keys::DEFAULT_ROBOT_ID)]
     pub id: String,
     /// Follow the goal to its end; the exit code says how it ended.
     #[arg(long)]

@@ -11,7 +11,7 @@ use super::net::{block_on, NetArgs};
 #[derive(clap::Args, Debug)]
 pub struct StatusArgs {
     /// The robot's id.
-    #[arg(long, default_value = "s1")]
+    #[arg(long, default_value = stinger_proto::keys::DEFAULT_ROBOT_ID)]
     pub id: String,
     /// Print the status as JSON.
     #[arg(long)]
@@ -24,7 +24,7 @@ pub struct StatusArgs {
 #[derive(clap::Args, Debug)]
 pub struct WatchArgs {
     /// The robot's id.
-    #[arg(long, default_value = "s1")]
+    #[arg(long, default_value = stinger_proto::keys::DEFAULT_ROBOT_ID)]
     pub id: String,
     /// One JSON object per line (statuses and events) instead of the live view.
     #[arg(long)]
@@ -162,7 +162,7 @@ pub fn watch(args: WatchArgs) -> anyhow::Result<ExitCode> {
 pub fn list(args: ListArgs) -> anyhow::Result<ExitCode> {
     block_on(async move {
         let fleet = args.net.fleet().await?;
-        if args.net.connect.is_empty() && !args.net.no_scouting {
+        if args.net.zenoh.connect.is_empty() && !args.net.zenoh.no_scouting {
             // Multicast scouting needs a moment to find the peers before asking them.
             tokio::time::sleep(std::time::Duration::from_secs(1)).await;
         }

@@ -22,7 +22,7 @@ pub struct MissionArgs {
     #[arg(long, default_value_t = 20.0)]
     pub time_scale: f64,
     /// The simulator's scenario (built-in name or file).
-    #[arg(long, default_value = "paper")]
+    #[arg(long, default_value = stinger_sim::DEFAULT_SCENARIO)]
     pub scenario: String,
     /// Hole depth, millimetres.
     #[arg(long, default_value_t = 50.0)]

@@ -1,29 +1,19 @@
 //! The network flags of the fleet subcommands, and the exit codes that say how a goal ended.
 
-use std::path::PathBuf;
 use std::process::ExitCode;
 
-use stinger_client::{Fleet, Mode, Robot, ZenohOptions};
+use stinger_client::{Fleet, Robot, ZenohFlags};
 use stinger_proto::wire::GoalState;
 
 /// How to reach the fleet.
 #[derive(clap::Args, Debug, Clone)]
 pub struct NetArgs {
     /// The fleet namespace.
-    #[arg(long, default_value = "fleet", global = true)]
+    #[arg(long, default_value = stinger_proto::keys::DEFAULT_NAMESPACE, global = true)]
     pub namespace: String,
-    /// Zenoh mode of this tool: peer or client.
-    #[arg(long, default_value = "peer", global = true)]
-    pub mode: String,
-    /// Endpoint to connect to (repeatable), e.g. tcp/10.0.0.2:7447.
-    #[arg(long, global = true)]
-    pub connect: Vec<String>,
-    /// A Zenoh json5 configuration file (TLS, access control).
-    #[arg(long, global = true)]
-    pub zenoh_config: Option<PathBuf>,
-    /// Turn off multicast scouting (use the --connect endpoints only).
-    #[arg(long, global = true)]
-    pub no_scouting: bool,
+    /// How to join the Zenoh network (the agent's flags).
+    #[command(flatten)]
+    pub zenoh: ZenohFlags,
     /// Seconds to wait for the robot to answer.
     #[arg(long, default_value_t = 5.0, global = true)]
     pub timeout_s: f64,
@@ -32,14 +22,7 @@ pub struct NetArgs {
 impl NetArgs {
     /// Opens a session on the namespace.
     pub async fn fleet(&self) -> anyhow::Result<Fleet> {
-        let options = ZenohOptions {
-            mode: self.mode.parse::<Mode>().map_err(anyhow::Error::msg)?,
-            listen: vec![],
-            connect: self.connect.clone(),
-            config_file: self.zenoh_config.clone(),
-            no_scouting: self.no_scouting,
-        };
-        Ok(Fleet::connect(&options, &self.namespace).await?)
+        Ok(Fleet::connect(&self.zenoh.options(), &self.namespace).await?)
     }
 
     /// The time-out as a duration (at least 10 ms).
