@@ -6,8 +6,14 @@
 //!   any other payload is read as MessagePack. An empty payload is an empty map.
 //! - A query with the selector parameter `format=json` (or `format=msgpack`), or a JSON payload,
 //!   chooses the format of the answer.
+//! - A request is a map with named fields: arrays and integer-keyed maps are refused
+//!   (`named`), and so is a payload above [`MAX_REQUEST_PAYLOAD_BYTES`], before it is read.
+//! - `estop` is never refused for its payload: it has no arguments to get wrong, and a robot
+//!   that keeps moving because a stop request was badly written is the failure it exists for.
 //!
 //! Pure: encodings travel as their strings, so this module needs no Zenoh.
+
+mod named;
 
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -21,6 +27,9 @@ pub const MSGPACK_ENCODING: &str = "application/msgpack";
 pub const JSON_ENCODING: &str = "application/json";
 /// The selector parameter that chooses the answer's format.
 pub const FORMAT_PARAM: &str = "format";
+/// The largest request payload (command arguments, workspace anchors) that is decoded; the
+/// biggest real one is a few hundred bytes, so this only bounds what junk can cost.
+pub const MAX_REQUEST_PAYLOAD_BYTES: usize = 64 * 1024;
 
 /// A payload format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -55,6 +64,22 @@ pub enum CodecError {
         /// What the decoder said.
         detail: String,
     },
+    /// The payload is not a map with named fields (an array, integer keys, a scalar).
+    #[error("{format} payload is not a map with named fields: {detail}")]
+    NotNamed {
+        /// `json` or `msgpack`.
+        format: &'static str,
+        /// What the shape check said.
+        detail: String,
+    },
+    /// The payload is larger than [`MAX_REQUEST_PAYLOAD_BYTES`]; it was not read.
+    #[error("payload of {size_bytes} bytes is too large; allowed at most {limit_bytes} bytes")]
+    TooLarge {
+        /// The payload's size.
+        size_bytes: usize,
+        /// The limit.
+        limit_bytes: usize,
+    },
     /// The `format` parameter has a value other than `json` or `msgpack`.
     #[error("format = {0:?} is not a format; allowed json, msgpack")]
     BadFormatParam(String),
@@ -67,6 +92,7 @@ impl From<CodecError> for Rejected {
     fn from(e: CodecError) -> Self {
         let code = match e {
             CodecError::UnknownField(_) => RejectCode::UnknownField,
+            CodecError::TooLarge { .. } => RejectCode::PayloadTooLarge,
             _ => RejectCode::MalformedPayload,
         };
         Rejected {
@@ -103,6 +129,32 @@ pub fn reply_format(
         Some(other) => Err(CodecError::BadFormatParam(other.to_string())),
         None => Ok(request.unwrap_or(Format::MsgPack)),
     }
+}
+
+/// The format of the answer to a command: as [`reply_format`], except that an `estop` whose
+/// `format` parameter cannot be read is still answered, in JSON (readable by a person and by
+/// every client), because refusing it would leave the robot moving.
+pub fn command_reply_format(
+    verb: Option<Verb>,
+    format_param: Option<&str>,
+    request: Option<Format>,
+) -> Result<Format, CodecError> {
+    match reply_format(format_param, request) {
+        Err(_) if verb == Some(Verb::Estop) => Ok(Format::Json),
+        other => other,
+    }
+}
+
+/// Refuses a request payload above [`MAX_REQUEST_PAYLOAD_BYTES`], given only its size, so a
+/// caller can check before it copies or reads a byte.
+pub fn check_request_size(size_bytes: usize) -> Result<(), CodecError> {
+    if size_bytes > MAX_REQUEST_PAYLOAD_BYTES {
+        return Err(CodecError::TooLarge {
+            size_bytes,
+            limit_bytes: MAX_REQUEST_PAYLOAD_BYTES,
+        });
+    }
+    Ok(())
 }
 
 /// Writes a value in a format.
@@ -152,6 +204,33 @@ pub fn decode_as<T: DeserializeOwned>(bytes: &[u8], format: Format) -> Result<T,
     }
 }
 
+/// Reads a request in a known format: within the size limit, a map with named fields (an
+/// empty payload is an empty map), then the message itself.
+pub fn decode_request_as<T: DeserializeOwned>(
+    bytes: &[u8],
+    format: Format,
+) -> Result<T, CodecError> {
+    check_request_size(bytes.len())?;
+    // Syntax errors are left for the message's own decode to report; only a wrong shape (the
+    // visitor's expectations name positional input) is told apart.
+    match decode_as::<named::NamedFields>(bytes, format) {
+        Err(CodecError::Malformed { format, detail }) if detail.contains(named::POSITIONAL) => {
+            return Err(CodecError::NotNamed { format, detail })
+        }
+        _ => {}
+    }
+    decode_as(bytes, format)
+}
+
+/// Reads a request, choosing the format from the encoding string and the payload.
+pub fn decode_request<T: DeserializeOwned>(
+    bytes: &[u8],
+    encoding: &str,
+) -> Result<(T, Format), CodecError> {
+    let format = payload_format(encoding, bytes);
+    decode_request_as(bytes, format).map(|v| (v, format))
+}
+
 /// Reads a value, choosing the format from the encoding string and the payload.
 pub fn decode<T: DeserializeOwned>(
     bytes: &[u8],
@@ -161,8 +240,9 @@ pub fn decode<T: DeserializeOwned>(
     decode_as(bytes, format).map(|v| (v, format))
 }
 
-/// Reads the payload of a command of `verb`: the verb's arguments as a map (an empty map or
-/// an empty payload for a verb without arguments). Ranges are the controller's to check.
+/// Reads the payload of a command of `verb`: the verb's arguments as a map with named fields
+/// (an empty map or an empty payload for a verb without arguments), within the size limit.
+/// `estop` takes any payload, unread. Ranges are the controller's to check.
 pub fn decode_command(
     verb: Verb,
     bytes: &[u8],
@@ -170,16 +250,16 @@ pub fn decode_command(
 ) -> Result<(Command, Format), Rejected> {
     let format = payload_format(encoding, bytes);
     let command = match verb {
-        Verb::Open => Command::Open(decode_as::<OpenArgs>(bytes, format)?),
-        Verb::Brace => Command::Brace(decode_as::<BraceArgs>(bytes, format)?),
-        Verb::Drill => Command::Drill(decode_as::<DrillArgs>(bytes, format)?),
-        Verb::Cancel => Command::Cancel(decode_as::<CancelArgs>(bytes, format)?),
-        Verb::Release | Verb::Abort | Verb::Estop | Verb::Reset => {
-            decode_as::<NoArgs>(bytes, format)?;
+        Verb::Estop => Command::Estop,
+        Verb::Open => Command::Open(decode_request_as::<OpenArgs>(bytes, format)?),
+        Verb::Brace => Command::Brace(decode_request_as::<BraceArgs>(bytes, format)?),
+        Verb::Drill => Command::Drill(decode_request_as::<DrillArgs>(bytes, format)?),
+        Verb::Cancel => Command::Cancel(decode_request_as::<CancelArgs>(bytes, format)?),
+        Verb::Release | Verb::Abort | Verb::Reset => {
+            decode_request_as::<NoArgs>(bytes, format)?;
             match verb {
                 Verb::Release => Command::Release,
                 Verb::Abort => Command::Abort,
-                Verb::Estop => Command::Estop,
                 _ => Command::Reset,
             }
         }
@@ -201,101 +281,4 @@ pub fn encode_command(command: &Command, format: Format) -> Result<Vec<u8>, Code
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::mission::GoalId;
-    use crate::wire::CommandReply;
-
-    #[test]
-    fn negotiation_follows_the_contract() {
-        assert_eq!(payload_format("application/json", b"[1]"), Format::Json);
-        assert_eq!(payload_format("zenoh/bytes", b"  {\"a\":1}"), Format::Json);
-        assert_eq!(payload_format("", b"{}"), Format::Json);
-        assert_eq!(payload_format("zenoh/bytes", &[0x80]), Format::MsgPack);
-        assert_eq!(payload_format("application/msgpack", b"{"), Format::MsgPack);
-        assert_eq!(reply_format(Some("json"), None), Ok(Format::Json));
-        assert_eq!(reply_format(None, Some(Format::Json)), Ok(Format::Json));
-        assert_eq!(reply_format(None, None), Ok(Format::MsgPack));
-        assert!(matches!(
-            reply_format(Some("xml"), None),
-            Err(CodecError::BadFormatParam(_))
-        ));
-    }
-
-    #[test]
-    fn msgpack_has_named_fields_and_round_trips() {
-        let reply = CommandReply::Accepted {
-            goal_id: Some(GoalId(7)),
-            verb: Verb::Drill,
-        };
-        let bytes = encode(&reply, Format::MsgPack).unwrap();
-        // A fixmap of 3 entries whose first key is the string "result".
-        assert_eq!(bytes[0], 0x83);
-        assert_eq!(&bytes[2..8], b"result");
-        let back: CommandReply = decode_as(&bytes, Format::MsgPack).unwrap();
-        assert_eq!(back, reply);
-        let json = encode(&reply, Format::Json).unwrap();
-        assert_eq!(
-            String::from_utf8(json).unwrap(),
-            r#"{"result":"accepted","goal_id":7,"verb":"drill"}"#
-        );
-    }
-
-    #[test]
-    fn commands_decode_from_json_msgpack_and_empty() {
-        let (r, f) = decode_command(
-            Verb::Drill,
-            br#"{"depth_m": 0.05, "thrust_n": 200}"#,
-            "zenoh/bytes",
-        )
-        .unwrap();
-        let want = Command::Drill(DrillArgs {
-            depth_m: 0.05,
-            thrust_n: 200.0,
-            align_rad: None,
-        });
-        assert_eq!((r, f), (want, Format::Json));
-        let bytes = encode_command(&r, Format::MsgPack).unwrap();
-        let (r2, f2) = decode_command(Verb::Drill, &bytes, MSGPACK_ENCODING).unwrap();
-        assert_eq!((r2, f2), (r, Format::MsgPack));
-        assert_eq!(
-            decode_command(Verb::Release, b"", "").unwrap().0,
-            Command::Release
-        );
-        assert_eq!(
-            decode_command(Verb::Brace, b"", "").unwrap().0,
-            Command::Brace(BraceArgs::default())
-        );
-        let (c, _) = decode_command(Verb::Cancel, br#"{"goal_id": 3}"#, JSON_ENCODING).unwrap();
-        assert_eq!(c, Command::Cancel(CancelArgs { goal_id: GoalId(3) }));
-    }
-
-    #[test]
-    fn typos_garbage_and_missing_fields_are_refused_by_name() {
-        let e = decode_command(
-            Verb::Drill,
-            br#"{"depht_m": 0.05, "thrust_n": 1}"#,
-            JSON_ENCODING,
-        )
-        .unwrap_err();
-        assert_eq!(e.code, RejectCode::UnknownField);
-        assert!(e.reason.contains("depht_m"), "{}", e.reason);
-        let mp = rmp_serde::to_vec_named(&serde_json::json!({"force": 1})).unwrap();
-        let e = decode_command(Verb::Abort, &mp, MSGPACK_ENCODING).unwrap_err();
-        assert_eq!(e.code, RejectCode::UnknownField);
-        assert!(e.reason.contains("force"), "{}", e.reason);
-        let e = decode_command(Verb::Drill, b"{not json", JSON_ENCODING).unwrap_err();
-        assert_eq!(e.code, RejectCode::MalformedPayload);
-        let e = decode_command(Verb::Cancel, b"{}", JSON_ENCODING).unwrap_err();
-        assert!(e.reason.contains("goal_id"), "{}", e.reason);
-        let e = decode_command(Verb::Drill, &[0xc1, 0x00], "").unwrap_err();
-        assert_eq!(e.code, RejectCode::MalformedPayload);
-        let e = decode_command(
-            Verb::Drill,
-            br#"{"depth_m": "deep", "thrust_n": 1}"#,
-            JSON_ENCODING,
-        )
-        .unwrap_err();
-        assert_eq!(e.code, RejectCode::MalformedPayload);
-    }
-}
+mod tests;
