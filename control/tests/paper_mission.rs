@@ -1,11 +1,20 @@
-//! The paper scenario reproduces the paper's Figure 5 numbers through the real controller and
-//! the simulator (section "Self-Bracing and Drilling Simulation Test").
+//! The paper scenario reproduces the paper's Figure 5 *bracing* numbers through the real
+//! controller and the simulator (section "Self-Bracing and Drilling Simulation Test"): 20/10/10 N
+//! after initial bracing, 280/140/140 N after hard bracing, split 50/25/25.
+//!
+//! It does NOT reproduce the paper's drilling forces (1000/273/261 N, bit 239 N), and does not
+//! claim to: in this planar model the drill is coaxial with the central leg, so the roof's
+//! reaction presses the body onto the central leg and unloads the side legs; the paper's own
+//! figures are not in static balance for a coaxial drill (239 + sin 75 deg x (273 + 261) = 755 N,
+//! not 1000 N). What is checked instead is what the controller promises while drilling: the
+//! central leg takes the reaction, the thrust is held below what the brace can take (no leg
+//! near the safety limit), the hole reaches its 100 mm and the goal succeeds. See
+//! docs/bracing.md, "Drilling forces beside the paper".
 
 use stinger_control::runner::{paper_plan, MissionReport, Outcome, PhaseSpan, RunOptions, Runner};
 use stinger_control::sim_backend::SimBackend;
 use stinger_control::{Controller, ControllerConfig};
-use stinger_proto::mission::{EventKind, GoalOutcome, Phase, SafetyHalt};
-use stinger_proto::Leg;
+use stinger_proto::mission::{EventKind, GoalOutcome, Phase};
 use stinger_sim::Scenario;
 
 fn run_paper() -> MissionReport {
@@ -78,14 +87,20 @@ fn paper_scenario_reproduces_figure_5() {
     }
     assert_paper_split(hard, "hard bracing");
 
-    // Drilling halts at the safety limit, and the central leg takes the drill's reaction.
+    // The hole is drilled to depth within the brace's capacity; the central leg takes the
+    // drill's reaction.
     let halt = r.events.iter().find_map(|e| match e.kind {
         EventKind::SafetyHalt { halt } => Some(halt),
         _ => None,
     });
+    assert_eq!(halt, None, "no safety halt in the paper's hole");
+    let reached = r.events.iter().find_map(|e| match e.kind {
+        EventKind::DrillDepthReached { depth_m } => Some(depth_m),
+        _ => None,
+    });
     assert!(
-        matches!(halt, Some(SafetyHalt::LegOverload { leg: Leg::Central, force_n }) if force_n > 1000.0),
-        "{halt:?}"
+        reached.is_some_and(|d| d >= 0.1),
+        "hole depth {reached:?}, asked 0.1 m"
     );
     let drilling = span(&r, Phase::Drilling);
     let gain = [0, 1, 2].map(|i| drilling.leg_force_n[i] - hard[i]);
@@ -94,22 +109,27 @@ fn paper_scenario_reproduces_figure_5() {
         "reaction shares {gain:?}"
     );
     assert!(drilling.bit_force_n > 100.0, "bit {}", drilling.bit_force_n);
+    let config = ControllerConfig::default();
+    let ceiling = config.safety_limit_n * (1.0 - config.drill_leg_margin);
     let peak = r
         .samples
         .iter()
         .flat_map(|s| s.leg_force_n)
         .fold(0.0f64, f64::max);
-    assert!(peak < 1050.0, "peak leg force {peak} N");
-    let halted = r.events.iter().any(|e| {
+    assert!(
+        peak < ceiling + 30.0,
+        "peak leg force {peak} N, ceiling {ceiling} N"
+    );
+    let succeeded = r.events.iter().any(|e| {
         matches!(
             e.kind,
             EventKind::GoalFinished {
-                outcome: GoalOutcome::Halted { .. },
-                ..
-            }
+                goal_id,
+                outcome: GoalOutcome::Succeeded,
+            } if goal_id.0 == 2
         )
     });
-    assert!(halted, "the drill goal must end halted");
+    assert!(succeeded, "the drill goal must succeed");
 }
 
 #[test]

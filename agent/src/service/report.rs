@@ -37,7 +37,7 @@ pub fn describe(kind: &EventKind) -> String {
 pub fn describe_outcome(outcome: &GoalOutcome) -> String {
     match outcome {
         GoalOutcome::Succeeded => "succeeded".into(),
-        GoalOutcome::Halted { halt } => format!("halted ({halt})"),
+        GoalOutcome::Halted { halt, .. } => format!("halted ({halt})"),
         GoalOutcome::Failed { fault } => format!("failed ({fault})"),
         GoalOutcome::Cancelled => "cancelled".into(),
     }

@@ -219,7 +219,7 @@ pub fn apply(
         }
         Command::Drill(args) => {
             let id = c.new_goal(Verb::Drill, Some(args));
-            c.halt = None;
+            super::drilling::start(c);
             c.set_phase(Phase::DrillAligning);
             Ok(Some(id))
         }

@@ -4,6 +4,8 @@
 use serde::{Deserialize, Serialize};
 use stinger_proto::RobotSpec;
 
+use super::timeouts::{self, Timeouts};
+
 /// Why a configuration (or a command argument) was refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ConfigError {
@@ -20,46 +22,6 @@ pub enum ConfigError {
     /// The TOML text could not be read.
     #[error("controller configuration: {0}")]
     Parse(String),
-}
-
-/// Per-phase time-outs: a phase running longer goes to `Fault` (`Timeout`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct Timeouts {
-    /// Opening the side legs.
-    pub opening_s: f64,
-    /// Initial bracing (all legs to contact).
-    pub initial_bracing_s: f64,
-    /// Hard bracing.
-    pub hard_bracing_s: f64,
-    /// Aligning the drill.
-    pub drill_aligning_s: f64,
-    /// Extending the drill to the rock.
-    pub drill_approaching_s: f64,
-    /// Drilling itself.
-    pub drilling_s: f64,
-    /// Retracting the drill.
-    pub drill_retracting_s: f64,
-    /// Releasing (retract legs, fold side legs).
-    pub releasing_s: f64,
-    /// Aborting (retract the drill, stop).
-    pub aborting_s: f64,
-}
-
-impl Default for Timeouts {
-    fn default() -> Self {
-        Self {
-            opening_s: 15.0,
-            initial_bracing_s: 90.0,
-            hard_bracing_s: 60.0,
-            drill_aligning_s: 15.0,
-            drill_approaching_s: 60.0,
-            drilling_s: 600.0,
-            drill_retracting_s: 60.0,
-            releasing_s: 90.0,
-            aborting_s: 60.0,
-        }
-    }
 }
 
 /// The bracing and drilling policy's parameters. SI units.
@@ -89,7 +51,8 @@ pub struct ControllerConfig {
     pub contact_speed_mps: f64,
     /// Leg extension speed in hard bracing.
     pub hard_speed_mps: f64,
-    /// Speed a side leg re-extends at while drilling when its force sags below the hard threshold.
+    /// Speed a side leg re-extends at while drilling when its force sags towards the contact
+    /// threshold, and the speed legs give back a ratcheted preload at after a hole.
     pub rebrace_speed_mps: f64,
     /// Leg retraction speed on release.
     pub release_speed_mps: f64,
@@ -101,6 +64,14 @@ pub struct ControllerConfig {
     pub slip_force_rate_n_per_s: f64,
     /// A stopped, braced leg whose length changes by more than this is slipping (creep).
     pub slip_creep_m: f64,
+    /// A leg in contact that extends this far without its force rising is sliding along the
+    /// rock (a pushing leg on rock gains force within a fraction of a millimetre).
+    pub slip_slide_m: f64,
+    /// A leg still extending that loses its force may find the rock again within this much
+    /// more extension before its contact counts as lost.
+    pub reseat_m: f64,
+    /// The force must rise by this much for the slide check to count the extension as pushing.
+    pub slip_slide_rise_n: f64,
     /// Bit force that counts as the bit touching rock.
     pub bit_contact_n: f64,
     /// Drill extension speed while approaching the rock.
@@ -114,6 +85,20 @@ pub struct ControllerConfig {
     /// Rate at which the thrust target ramps up from bit contact to the requested thrust, slow
     /// enough for the side legs to re-brace as the drill unloads them.
     pub drill_thrust_rate_n_per_s: f64,
+    /// Fraction of the safety limit kept free on the most loaded leg while drilling: the thrust
+    /// backs off before any leg reaches `safety_limit_n * (1 - drill_leg_margin)`.
+    pub drill_leg_margin: f64,
+    /// Fraction of the thrust capacity (given, or estimated) kept in reserve.
+    pub thrust_capacity_margin: f64,
+    /// While drilling a side leg below this force is near losing the rock: the thrust backs
+    /// off and the side re-braces.
+    pub drill_side_min_n: f64,
+    /// Top speed of the drill's alignment joint (the spec gives none), for its time-out.
+    pub drill_align_speed_rad_s: f64,
+    /// After a hole each leg comes back to its pre-drill force within this fraction.
+    pub preload_tolerance: f64,
+    /// Longest the preload may take to come back after a hole before the goal ends anyway.
+    pub preload_restore_max_s: f64,
     /// Drill extension that counts as home (retracted).
     pub drill_home_m: f64,
     /// A sensor value repeated bit-identically this long while its actuator moves is frozen.
@@ -129,7 +114,7 @@ pub struct ControllerConfig {
     pub min_supply_voltage_v: f64,
     /// Frames older than this (backend time not advancing) mean the link is lost.
     pub link_timeout_s: f64,
-    /// Per-phase time-outs.
+    /// Per-phase time-outs (derived from the motions unless overridden).
     pub timeouts: Timeouts,
 }
 
@@ -154,12 +139,21 @@ impl Default for ControllerConfig {
             contact_lost_n: 4.0,
             slip_force_rate_n_per_s: 3000.0,
             slip_creep_m: 0.01,
+            slip_slide_m: 0.004,
+            slip_slide_rise_n: 5.0,
+            reseat_m: 0.003,
             bit_contact_n: 10.0,
             drill_approach_speed_mps: 0.01,
             drill_retract_speed_mps: 0.02,
             drill_feed_gain_mps_per_n: 2.0e-5,
             drill_feed_max_mps: 0.002,
             drill_thrust_rate_n_per_s: 40.0,
+            drill_leg_margin: 0.15,
+            thrust_capacity_margin: 0.1,
+            drill_side_min_n: 40.0,
+            drill_align_speed_rad_s: 0.5,
+            preload_tolerance: 0.1,
+            preload_restore_max_s: 20.0,
             drill_home_m: 0.002,
             sensor_freeze_s: 0.5,
             force_noise_expected: true,
@@ -313,20 +307,32 @@ impl ControllerConfig {
                 allowed: ">= 3".into(),
             });
         }
-        let t = &self.timeouts;
-        for (field, v) in [
-            ("timeouts.opening_s", t.opening_s),
-            ("timeouts.initial_bracing_s", t.initial_bracing_s),
-            ("timeouts.hard_bracing_s", t.hard_bracing_s),
-            ("timeouts.drill_aligning_s", t.drill_aligning_s),
-            ("timeouts.drill_approaching_s", t.drill_approaching_s),
-            ("timeouts.drilling_s", t.drilling_s),
-            ("timeouts.drill_retracting_s", t.drill_retracting_s),
-            ("timeouts.releasing_s", t.releasing_s),
-            ("timeouts.aborting_s", t.aborting_s),
-        ] {
-            positive(field, v)?;
+        positive("slip_slide_m", self.slip_slide_m)?;
+        positive("slip_slide_rise_n", self.slip_slide_rise_n)?;
+        check("reseat_m", self.reseat_m, 0.0, self.slip_slide_m)?;
+        check("drill_leg_margin", self.drill_leg_margin, 0.0, 0.9)?;
+        check(
+            "thrust_capacity_margin",
+            self.thrust_capacity_margin,
+            0.0,
+            0.9,
+        )?;
+        if !(self.drill_side_min_n > self.contact_threshold_n
+            && self.drill_side_min_n < self.hard_threshold_n)
+        {
+            return Err(ConfigError::OutOfRange {
+                field: "drill_side_min_n",
+                value: self.drill_side_min_n,
+                allowed: format!(
+                    "> contact_threshold_n ({}) and < hard_threshold_n ({})",
+                    self.contact_threshold_n, self.hard_threshold_n
+                ),
+            });
         }
+        positive("drill_align_speed_rad_s", self.drill_align_speed_rad_s)?;
+        check("preload_tolerance", self.preload_tolerance, 0.01, 0.5)?;
+        positive("preload_restore_max_s", self.preload_restore_max_s)?;
+        timeouts::validate(self, spec)?;
         Ok(())
     }
 }
@@ -385,7 +391,7 @@ mod tests {
             },
             ControllerConfig {
                 timeouts: Timeouts {
-                    drilling_s: 0.0,
+                    drilling_s: Some(0.0),
                     ..Default::default()
                 },
                 ..Default::default()

@@ -2,24 +2,33 @@
 //! "Control Strategy"). It takes the time, a sensor frame and commands, and returns setpoints and
 //! events; it never reads a clock, a socket or a file.
 //!
-//! - [`config`]: thresholds, speeds, time-outs, and their validation.
+//! - [`config`]: thresholds, speeds, margins, and their validation.
+//! - [`timeouts`]: each phase's time-out, derived from stroke and speed.
 //! - `commands`: which command is valid in which phase, and what it starts.
 //! - `phases`: what each phase commands and when it ends.
+//! - `drilling`: the drill phases: thrust regulated within the brace's capacity, the preload
+//!   given back after each hole.
+//! - `contact_watch`: contact loss, force collapse, creep and sliding tips in every bracing
+//!   phase.
 //! - [`faults`]: broken-sensor detection.
 //! - [`events`]: the numbered event outbox.
 
 pub mod config;
 pub mod events;
 pub mod faults;
+pub mod timeouts;
 
 mod commands;
+mod contact_watch;
+mod drilling;
 mod phases;
 #[cfg(test)]
 mod tests;
 
-pub use config::{ConfigError, ControllerConfig, Timeouts};
+pub use config::{ConfigError, ControllerConfig};
 pub use events::EventLog;
 pub use faults::{MonitorSettings, SensorMonitor, SensorRanges};
+pub use timeouts::Timeouts;
 
 use stinger_proto::mission::{
     Command, DrillArgs, Event, EventKind, FaultReason, GoalId, GoalOutcome, Phase, SafetyHalt, Verb,
@@ -61,8 +70,11 @@ pub struct LegState {
     pub above_hard_since_s: Option<f64>,
     /// Length when the leg last stopped, for creep detection.
     pub held_length_m: Option<f64>,
-    /// Re-extending while drilling because the force sagged below the hard threshold.
+    /// Re-extending while drilling because the force sagged towards the contact threshold.
     pub rebracing: bool,
+    /// While the leg extends in contact: the length and force where its force last rose, so
+    /// an extension that gains no force shows as a tip sliding along the rock.
+    pub slide_ref: Option<(f64, f64)>,
 }
 
 /// A read-only view of the controller, for status reports.
@@ -108,6 +120,10 @@ pub struct Controller {
     opening_best_err_rad: [Option<(f64, f64)>; 2],
     /// When the bit touched rock (the thrust ramp starts).
     bit_contact_s: Option<f64>,
+    /// The drill state of the current drill goal.
+    drill: drilling::DrillState,
+    /// Thrust the brace can take, from the plan; `None`: the controller estimates it.
+    thrust_capacity_n: Option<f64>,
     monitor: SensorMonitor,
     events: EventLog,
     last_frame: Option<SensorFrame>,
@@ -145,6 +161,8 @@ impl Controller {
             halt: None,
             all_contact_s: None,
             bit_contact_s: None,
+            drill: drilling::DrillState::default(),
+            thrust_capacity_n: None,
             opening_best_err_rad: [None; 2],
             monitor,
             events: EventLog::default(),
@@ -153,6 +171,32 @@ impl Controller {
             link_down: false,
             last_setpoints: Setpoints::STOP,
         })
+    }
+
+    /// Set the drill thrust the brace can take (the planner's statics), or `None` to let the
+    /// controller estimate it from the measured leg forces. Refused: nothing changes.
+    pub fn set_thrust_capacity_n(&mut self, capacity_n: Option<f64>) -> Result<(), ConfigError> {
+        if let Some(v) = capacity_n {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(ConfigError::OutOfRange {
+                    field: "thrust_capacity_n",
+                    value: v,
+                    allowed: "a finite number > 0".into(),
+                });
+            }
+        }
+        self.thrust_capacity_n = capacity_n;
+        Ok(())
+    }
+
+    /// The thrust capacity set from the plan, if any.
+    pub fn thrust_capacity_n(&self) -> Option<f64> {
+        self.thrust_capacity_n
+    }
+
+    /// Depth drilled in the current (or last) drill goal.
+    pub fn drill_depth_m(&self) -> f64 {
+        self.drill.depth_m
     }
 
     /// The configuration in force.

@@ -1,11 +1,11 @@
 //! What each phase commands and when it ends: the paper's four-phase policy (opening, initial
 //! bracing, hard bracing, drilling) plus release and abort. Also the phase-aware checks: limit
-//! switches, time-outs, overload, contact loss and leg slip.
+//! switches and time-outs (contact loss and slip: `contact_watch`; the drill: `drilling`).
 
-use stinger_proto::mission::{EventKind, FaultReason, GoalOutcome, LimitEnd, Phase, SafetyHalt};
+use stinger_proto::mission::{EventKind, FaultReason, GoalOutcome, LimitEnd, Phase};
 use stinger_proto::{Leg, SensorFrame, Setpoints, Side};
 
-use super::{Controller, LegState};
+use super::{contact_watch, drilling, timeouts, Controller, LegState};
 
 /// Start initial bracing: forget earlier contacts, every leg extends.
 pub(super) fn start_bracing(c: &mut Controller) {
@@ -18,22 +18,6 @@ pub(super) fn start_bracing(c: &mut Controller) {
     }
     c.all_contact_s = None;
     c.set_phase(Phase::InitialBracing);
-}
-
-fn timeout_s(c: &Controller, phase: Phase) -> Option<f64> {
-    let t = &c.config.timeouts;
-    Some(match phase {
-        Phase::Opening => t.opening_s,
-        Phase::InitialBracing => t.initial_bracing_s,
-        Phase::HardBracing => t.hard_bracing_s,
-        Phase::DrillAligning => t.drill_aligning_s,
-        Phase::DrillApproaching => t.drill_approaching_s,
-        Phase::Drilling => t.drilling_s,
-        Phase::DrillRetracting => t.drill_retracting_s,
-        Phase::Releasing => t.releasing_s,
-        Phase::Aborting => t.aborting_s,
-        _ => return None,
-    })
 }
 
 /// A limit switch is expected only while the joint sits near that end, and only in the phases
@@ -64,66 +48,12 @@ fn check_limits(c: &Controller, frame: &SensorFrame) -> Option<FaultReason> {
     None
 }
 
-/// Overload, contact loss and slip of legs that should be braced.
-fn check_braced_legs(c: &Controller, frame: &SensorFrame) -> Option<FaultReason> {
-    let phase = c.phase;
-    let drilling = matches!(
-        phase,
-        Phase::DrillAligning | Phase::DrillApproaching | Phase::Drilling | Phase::DrillRetracting
-    );
-    for leg in Leg::ALL {
-        let i = leg.index();
-        let s = &c.legs[i];
-        let raw = frame.leg_force_n[i];
-        // While drilling an overload halts the drill instead (see `step_drilling`).
-        if !drilling && raw > c.config.safety_limit_n {
-            return Some(FaultReason::Overload {
-                leg,
-                phase,
-                force_n: raw,
-            });
-        }
-        // In hard bracing a leg that is still pushing recovers a sag by itself (the deployment
-        // robot letting go shifts the body's weight); only hard-braced legs must hold.
-        let watched = match phase {
-            Phase::HardBracing => s.hard_braced,
-            Phase::Braced => true,
-            _ => drilling,
-        };
-        if !watched {
-            continue;
-        }
-        if s.force_n < c.config.contact_lost_n {
-            return Some(FaultReason::ContactLost {
-                leg,
-                phase,
-                force_n: s.force_n,
-            });
-        }
-        // Retracting the drill unloads the legs fast by design: not a slip.
-        let falling_fast = phase != Phase::DrillRetracting
-            && s.force_rate_n_per_s < -c.config.slip_force_rate_n_per_s;
-        let creep_m = s
-            .held_length_m
-            .map_or(0.0, |held| frame.leg_length_m[i] - held);
-        if falling_fast || creep_m.abs() > c.config.slip_creep_m {
-            return Some(FaultReason::LegSlipping {
-                leg,
-                phase,
-                force_rate_n_per_s: s.force_rate_n_per_s,
-                creep_m,
-            });
-        }
-    }
-    None
-}
-
 /// One step of the current phase.
 pub(super) fn step(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
     let fault = check_limits(c, frame)
-        .or_else(|| check_braced_legs(c, frame))
+        .or_else(|| contact_watch::check(c, frame))
         .or_else(|| {
-            timeout_s(c, c.phase)
+            timeouts::timeout_s(&c.config, &c.spec, c.phase)
                 .filter(|limit| c.time_s - c.phase_start_s > *limit)
                 .map(|limit_s| FaultReason::Timeout {
                     phase: c.phase,
@@ -138,21 +68,16 @@ pub(super) fn step(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
         Phase::Opening => step_opening(c, frame),
         Phase::InitialBracing => step_initial_bracing(c, frame),
         Phase::HardBracing => step_hard_bracing(c, frame),
-        Phase::DrillAligning | Phase::DrillApproaching | Phase::Drilling => step_drilling(c, frame),
-        Phase::DrillRetracting | Phase::Aborting => step_retract_drill(c, frame),
+        Phase::DrillAligning | Phase::DrillApproaching | Phase::Drilling => {
+            drilling::step(c, frame)
+        }
+        Phase::DrillRetracting | Phase::Aborting => drilling::step_retract(c, frame),
         Phase::Releasing => step_releasing(c, frame),
         Phase::Stowed | Phase::Open | Phase::Braced | Phase::EStop | Phase::Fault => {
             Setpoints::STOP
         }
     };
-    // Remember where each stopped leg stands, so creep under load shows as slip.
-    for (i, leg) in c.legs.iter_mut().enumerate() {
-        if setpoints.leg_velocity_mps[i] != 0.0 {
-            leg.held_length_m = None;
-        } else if leg.hard_braced && leg.held_length_m.is_none() {
-            leg.held_length_m = Some(frame.leg_length_m[i]);
-        }
-    }
+    contact_watch::track(c, frame, &setpoints);
     setpoints
 }
 
@@ -285,120 +210,6 @@ fn step_hard_bracing(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
         c.set_phase(Phase::Braced);
     }
     sp
-}
-
-/// While the drill pushes the body back onto the central leg, the side legs unload: a side leg
-/// that sags below the hard threshold re-extends slowly until it holds it again, so the robot
-/// stays braced, but never towards the safety limit.
-fn rebrace_side_legs(c: &mut Controller, frame: &SensorFrame, sp: &mut Setpoints) {
-    let hard = c.config.hard_threshold_n;
-    for leg in [Leg::Left, Leg::Right] {
-        let i = leg.index();
-        let s = &mut c.legs[i];
-        if s.force_n < hard {
-            s.rebracing = true;
-        } else if s.force_n > 1.1 * hard {
-            s.rebracing = false;
-        }
-        let room = frame.leg_length_m[i] < c.spec.legs.max_length_m - 1e-3;
-        let safe = frame
-            .leg_force_n
-            .iter()
-            .all(|f| *f < 0.9 * c.config.safety_limit_n);
-        if s.rebracing && room && safe {
-            sp.leg_velocity_mps[i] = c.config.rebrace_speed_mps;
-        }
-    }
-}
-
-fn step_drilling(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
-    let Some(args) = c.goal.and_then(|g| g.drill) else {
-        // A drilling phase without a drill goal cannot happen; stop the drill safely.
-        c.set_phase(Phase::DrillRetracting);
-        return Setpoints::STOP;
-    };
-    let align = args.align_rad.unwrap_or(0.0);
-    let mut sp = Setpoints {
-        drill_align_target_rad: Some(align),
-        ..Setpoints::STOP
-    };
-    // The safety limit halts the drill whatever it is doing.
-    if let Some(leg) = Leg::ALL
-        .into_iter()
-        .find(|l| frame.leg_force_n[l.index()] > c.config.safety_limit_n)
-    {
-        let halt = SafetyHalt::LegOverload {
-            leg,
-            force_n: frame.leg_force_n[leg.index()],
-        };
-        c.halt = Some(halt);
-        c.emit(EventKind::SafetyHalt { halt });
-        c.set_phase(Phase::DrillRetracting);
-        return Setpoints::STOP;
-    }
-    rebrace_side_legs(c, frame, &mut sp);
-    match c.phase {
-        Phase::DrillAligning => {
-            if (frame.drill.align_angle_rad - align).abs() <= c.config.angle_tolerance_rad {
-                c.set_phase(Phase::DrillApproaching);
-            }
-        }
-        Phase::DrillApproaching => {
-            if c.bit_force_n > c.config.bit_contact_n {
-                c.emit(EventKind::DrillContact {
-                    force_n: c.bit_force_n,
-                });
-                c.bit_contact_s = Some(c.time_s);
-                c.set_phase(Phase::Drilling);
-            } else if frame.drill.extension_m >= c.spec.drill.stroke_m - 1e-3 {
-                c.go_fault(FaultReason::DrillNoContact {
-                    phase: Phase::DrillApproaching,
-                });
-                return Setpoints::STOP;
-            } else {
-                sp.drill_velocity_mps = c.config.drill_approach_speed_mps;
-            }
-        }
-        _ => {
-            if frame.drill.depth_m >= args.depth_m {
-                c.emit(EventKind::DrillDepthReached {
-                    depth_m: frame.drill.depth_m,
-                });
-                c.set_phase(Phase::DrillRetracting);
-                return sp;
-            }
-            // Feed to hold a thrust target that ramps up to the requested thrust; never pull
-            // back while the bit cuts.
-            let ramp_s = c.time_s - c.bit_contact_s.unwrap_or(c.time_s);
-            let target = (c.config.bit_contact_n + c.config.drill_thrust_rate_n_per_s * ramp_s)
-                .min(args.thrust_n);
-            let v = c.config.drill_feed_gain_mps_per_n * (target - c.bit_force_n);
-            sp.drill_velocity_mps = v.clamp(0.0, c.config.drill_feed_max_mps);
-            sp.drill_spin = c.phase.is_braced_family();
-        }
-    }
-    sp
-}
-
-fn step_retract_drill(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
-    if frame.drill.extension_m > c.config.drill_home_m {
-        return Setpoints {
-            drill_velocity_mps: -c.config.drill_retract_speed_mps,
-            ..Setpoints::STOP
-        };
-    }
-    if c.phase == Phase::DrillRetracting {
-        let outcome = match c.halt.take() {
-            Some(halt) => GoalOutcome::Halted { halt },
-            None => GoalOutcome::Succeeded,
-        };
-        c.finish_goal(outcome);
-        c.set_phase(Phase::Braced);
-    } else {
-        let rest = c.rest_phase();
-        c.set_phase(rest);
-    }
-    Setpoints::STOP
 }
 
 fn step_releasing(c: &mut Controller, frame: &SensorFrame) -> Setpoints {

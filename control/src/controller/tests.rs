@@ -21,6 +21,7 @@ struct Toy {
     wall_m: [f64; 3],
     bit_gap_m: f64,
     noise_k: u64,
+    slew_rad_s: f64,
 }
 
 impl Toy {
@@ -40,6 +41,7 @@ impl Toy {
             wall_m: [0.80, 0.85, 0.85],
             bit_gap_m: 0.05,
             noise_k: 0,
+            slew_rad_s: 0.8,
         }
     }
 
@@ -58,7 +60,8 @@ impl Toy {
         for s in 0..2 {
             if let Some(target) = sp.side_angle_target_rad[s] {
                 let err = target - f.side_angle_rad[s];
-                f.side_angle_rad[s] += err.clamp(-0.8 * DT, 0.8 * DT);
+                let step = self.slew_rad_s * DT;
+                f.side_angle_rad[s] += err.clamp(-step, step);
             }
             f.side_limit_min[s] = f.side_angle_rad[s] <= spec.side_joints.min_angle_rad + 1e-3;
         }
@@ -200,7 +203,8 @@ fn every_leg_stops_at_its_thresholds_and_latched_legs_stay_stopped() {
 }
 
 #[test]
-fn drilling_halts_at_the_safety_limit_and_never_spins_outside_braced_phases() {
+fn drilling_stays_within_capacity_a_safety_limit_still_halts_and_never_spins_outside_braced_phases()
+{
     let mut c = controller();
     let mut toy = Toy::new();
     c.command(0.0, Command::Brace(BraceArgs::default()))
@@ -228,16 +232,29 @@ fn drilling_halts_at_the_safety_limit_and_never_spins_outside_braced_phases() {
     )
     .unwrap();
     let mut peak: f64 = 0.0;
-    while toy.t < 200.0 {
+    let ceiling = {
+        let k = c.config();
+        k.safety_limit_n * (1.0 - k.drill_leg_margin)
+    };
+    // The thrust backs off before the central leg nears the limit: the bit keeps cutting.
+    while toy.t < 200.0 && toy.frame.drill.depth_m < 0.01 {
+        step(&mut c, &mut toy, &mut sp);
+        peak = peak.max(toy.frame.leg_force_n[0]);
+    }
+    assert_eq!(c.phase(), Phase::Drilling);
+    assert!(peak < ceiling + 20.0, "peak central force {peak} N");
+    // A shock the regulator cannot foresee (the central leg's floor heaves by 2 cm): the
+    // safety limit still halts the drill.
+    toy.wall_m[0] -= 0.02;
+    while toy.t < 400.0 {
         step(&mut c, &mut toy, &mut sp);
         peak = peak.max(toy.frame.leg_force_n[0]);
         if c.phase() == Phase::Braced {
             break;
         }
     }
-    assert_eq!(c.phase(), Phase::Braced);
     assert!(!spun_outside);
-    assert!(peak > 1000.0 && peak < 1100.0, "peak central force {peak}");
+    assert!(peak > 1000.0, "peak central force {peak}");
     let halted = c.pending_events().iter().any(|e| {
         matches!(
             e.kind,
@@ -427,15 +444,30 @@ fn link_loss_and_stale_frames_fault_and_reset_needs_the_link_back() {
 
 #[test]
 fn a_phase_past_its_timeout_faults() {
+    // An override shorter than the swing the spec allows is refused, naming the field.
+    let short = ControllerConfig {
+        timeouts: super::Timeouts {
+            opening_s: Some(0.5),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let e = short
+        .validate(&RobotSpec::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("timeouts.opening_s") && e.contains("3.9"), "{e}");
     let config = ControllerConfig {
         timeouts: super::Timeouts {
-            opening_s: 0.5,
+            opening_s: Some(4.0),
             ..Default::default()
         },
         ..Default::default()
     };
     let mut c = Controller::new(config, RobotSpec::default()).unwrap();
     let mut toy = Toy::new();
+    // A joint far slower than its spec: the swing outlasts the time-out.
+    toy.slew_rad_s = 0.3;
     c.command(0.0, Command::Open(OpenArgs::default())).unwrap();
     assert!(run(&mut c, &mut toy, 5.0, |c| c.phase() == Phase::Fault));
     assert!(matches!(
@@ -445,7 +477,7 @@ fn a_phase_past_its_timeout_faults() {
             ..
         })
     ));
-    assert!((toy.t - 0.5).abs() < 0.01, "fault at {}", toy.t);
+    assert!((toy.t - 4.0).abs() < 0.01, "fault at {}", toy.t);
 }
 
 #[test]

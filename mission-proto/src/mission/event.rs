@@ -15,6 +15,9 @@ pub enum GoalOutcome {
     Halted {
         /// Why.
         halt: SafetyHalt,
+        /// Depth drilled when the drill halted (0 for a goal that drills nothing).
+        #[serde(default)]
+        depth_m: f64,
     },
     /// Ended by a fault.
     Failed {

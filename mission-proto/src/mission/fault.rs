@@ -305,6 +305,13 @@ pub enum SafetyHalt {
         /// The force.
         force_n: f64,
     },
+    /// The bit stopped advancing: the thrust the brace allows does not cut this rock.
+    DrillStalled {
+        /// The thrust the brace allowed (below the requested one).
+        allowed_thrust_n: f64,
+        /// How long the depth did not advance.
+        stalled_s: f64,
+    },
 }
 
 impl std::fmt::Display for SafetyHalt {
@@ -319,6 +326,14 @@ impl std::fmt::Display for SafetyHalt {
                     "bit force {force_n:.0} N passed the drill's thrust limit"
                 )
             }
+            SafetyHalt::DrillStalled {
+                allowed_thrust_n,
+                stalled_s,
+            } => write!(
+                f,
+                "the bit did not advance for {stalled_s:.0} s at the {allowed_thrust_n:.0} N \
+                 thrust the brace allows"
+            ),
         }
     }
 }
