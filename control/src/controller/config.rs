@@ -70,6 +70,9 @@ pub struct ControllerConfig {
     /// A leg still extending that loses its force may find the rock again within this much
     /// more extension before its contact counts as lost.
     pub reseat_m: f64,
+    /// A filtered force that falls from the contact threshold to `contact_lost_n` within this
+    /// time has collapsed (rock giving way), even where a slow relaxation is expected.
+    pub collapse_window_s: f64,
     /// The force must rise by this much for the slide check to count the extension as pushing.
     pub slip_slide_rise_n: f64,
     /// Bit force that counts as the bit touching rock.
@@ -142,6 +145,7 @@ impl Default for ControllerConfig {
             slip_slide_m: 0.004,
             slip_slide_rise_n: 5.0,
             reseat_m: 0.003,
+            collapse_window_s: 0.03,
             bit_contact_n: 10.0,
             drill_approach_speed_mps: 0.01,
             drill_retract_speed_mps: 0.02,
@@ -310,6 +314,12 @@ impl ControllerConfig {
         positive("slip_slide_m", self.slip_slide_m)?;
         positive("slip_slide_rise_n", self.slip_slide_rise_n)?;
         check("reseat_m", self.reseat_m, 0.0, self.slip_slide_m)?;
+        check(
+            "collapse_window_s",
+            self.collapse_window_s,
+            5.0 * self.force_filter_tau_s,
+            1.0,
+        )?;
         check("drill_leg_margin", self.drill_leg_margin, 0.0, 0.9)?;
         check(
             "thrust_capacity_margin",

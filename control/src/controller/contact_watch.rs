@@ -4,8 +4,8 @@
 //! whose length creeps, and an extending leg whose force does not rise (its tip slides along the
 //! rock instead of pressing on it). Also the overload fault outside drilling.
 //!
-//! Detection times, with the paper's filter (3 ms): a stopped leg whose contact drops to nothing
-//! is seen in about 5 ms (the filtered force crossing `contact_lost_n`); a leg still pushing
+//! Detection times, with the paper's filter (3 ms): a leg whose contact drops to nothing is seen
+//! in about 5 ms (in the settle dwell, when it falls within `collapse_window_s`) (the filtered force crossing `contact_lost_n`); a leg still pushing
 //! that loses its force is given `reseat_m` of extension to find the rock again (1.5 s at the
 //! hard-bracing speed: the holder letting go settles the body by under a millimetre); a slide
 //! within `slip_slide_m` of extension with no force rise (2 s at the hard-bracing speed).
@@ -14,6 +14,10 @@ use stinger_proto::mission::{FaultReason, Phase};
 use stinger_proto::{Leg, SensorFrame, Setpoints};
 
 use super::Controller;
+
+/// A contact must have held this long for its sudden loss to count as a collapse in the settle
+/// dwell (a free body bounces off a first touch within a few milliseconds).
+const COLLAPSE_HELD_S: f64 = 0.1;
 
 /// Whether `leg` must hold its contact in the current phase.
 fn watched(c: &Controller) -> bool {
@@ -61,12 +65,25 @@ pub(super) fn check(c: &Controller, frame: &SensorFrame) -> Option<FaultReason> 
         let extended_m = s
             .slide_ref
             .map_or(0.0, |(len, _)| frame.leg_length_m[i] - len);
-        let pushing = c.last_setpoints.leg_velocity_mps[i] > 0.0;
-        // In the settle dwell a leg whose force relaxed is extended again by design: only a
-        // slide (extension with no force rise) counts there.
-        let lost = phase != Phase::InitialBracing
-            && s.force_n < c.config.contact_lost_n
-            && (!pushing || extended_m > c.config.reseat_m);
+        // Only hard bracing re-seats (the holder letting go settles the body by a fraction
+        // of a millimetre); a leg re-bracing at the slow drilling speed has no such excuse.
+        let pushing = phase == Phase::HardBracing && c.last_setpoints.leg_velocity_mps[i] > 0.0;
+        let low = s.force_n < c.config.contact_lost_n;
+        // A contact held for a while whose force falls to nothing within the collapse window is
+        // rock giving way; a first touch that bounces off a free body is not.
+        let collapsed = low
+            && match (s.contact_since_s, s.in_contact_s) {
+                (Some(since), Some(last)) => {
+                    c.time_s - last <= c.config.collapse_window_s && last - since >= COLLAPSE_HELD_S
+                }
+                _ => false,
+            };
+        let lost = match phase {
+            // In the settle dwell a relaxed leg is taken up again by design.
+            Phase::InitialBracing => collapsed,
+            _ if pushing => low && extended_m > c.config.reseat_m,
+            _ => low,
+        };
         if lost {
             return Some(FaultReason::ContactLost {
                 leg,
@@ -112,6 +129,12 @@ pub(super) fn track(c: &mut Controller, frame: &SensorFrame, setpoints: &Setpoin
             leg.held_length_m = Some(frame.leg_length_m[i]);
         }
         let pushing = v > 0.0 && watching;
+        if leg.force_n >= c.config.contact_threshold_n {
+            leg.in_contact_s = Some(c.time_s);
+            leg.contact_since_s.get_or_insert(c.time_s);
+        } else if leg.force_n < c.config.contact_lost_n {
+            leg.contact_since_s = None;
+        }
         leg.slide_ref = match leg.slide_ref {
             Some((_, f)) if pushing && leg.force_n < f + rise_n => leg.slide_ref,
             _ if pushing => Some((frame.leg_length_m[i], leg.force_n)),

@@ -75,6 +75,10 @@ pub struct LegState {
     /// While the leg extends in contact: the length and force where its force last rose, so
     /// an extension that gains no force shows as a tip sliding along the rock.
     pub slide_ref: Option<(f64, f64)>,
+    /// When the filtered force was last at or above the contact threshold.
+    pub in_contact_s: Option<f64>,
+    /// Since when the force has held the contact (cleared once it falls to `contact_lost_n`).
+    pub contact_since_s: Option<f64>,
 }
 
 /// A read-only view of the controller, for status reports.

@@ -218,6 +218,8 @@ fn step_releasing(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
         leg.contact = false;
         leg.hard_braced = false;
         leg.rebracing = false;
+        leg.in_contact_s = None;
+        leg.contact_since_s = None;
     }
     let min_len = c.spec.legs.min_length_m;
     let mut sp = Setpoints::STOP;
