@@ -25,7 +25,8 @@ fn check(scenario: &Scenario) -> Outcome {
     let mut plan = paper_plan();
     plan.push(Command::Release);
     let options = RunOptions {
-        max_time_s: 400.0,
+        // Holes are drilled to depth now, at the thrust the brace allows: up to ~6 min each.
+        max_time_s: 1500.0,
         sample_every: 0,
         ..Default::default()
     };

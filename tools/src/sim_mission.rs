@@ -13,7 +13,7 @@ use serde_json::json;
 use stinger_control::runner::{paper_plan, MissionReport, Outcome, RunOptions, Runner};
 use stinger_control::sim_backend::SimBackend;
 use stinger_control::{Controller, ControllerConfig};
-use stinger_proto::mission::{Command, DrillArgs, Phase};
+use stinger_proto::mission::{Command, DrillArgs, EventKind, GoalOutcome, Phase, Verb};
 use stinger_sim::{load_scenario, Scenario};
 
 /// Arguments of `stingerctl sim-mission`.
@@ -41,8 +41,9 @@ pub struct Args {
     /// Release (retract and fold) after drilling, back to stowed.
     #[arg(long)]
     pub release: bool,
-    /// Give up after this much simulated time, seconds.
-    #[arg(long, default_value_t = 600.0)]
+    /// Give up after this much simulated time, seconds (a hole at the thrust the brace allows
+    /// may take several minutes).
+    #[arg(long, default_value_t = 1500.0)]
     pub max_time_s: f64,
     /// Print one JSON object (outcome, phases, forces) instead of the tables.
     #[arg(long)]
@@ -55,12 +56,13 @@ pub struct Args {
     pub plot: Option<PathBuf>,
 }
 
-/// The paper's forces at the end of a phase (central, left, right, bit), where it gives them.
+/// The paper's forces at the end of a phase (central, left, right, bit), where this model is
+/// comparable: the bracing phases. Its drilling forces (1000/273/261 N, bit 239 N) are not in
+/// static balance for a drill coaxial with the central leg (docs/bracing.md).
 fn paper_forces(phase: Phase) -> Option<([f64; 3], Option<f64>)> {
     match phase {
         Phase::InitialBracing => Some(([20.0, 10.0, 10.0], None)),
         Phase::HardBracing => Some(([280.0, 140.0, 140.0], None)),
-        Phase::Drilling => Some(([1000.0, 273.0, 261.0], Some(239.0))),
         _ => None,
     }
 }
@@ -121,10 +123,11 @@ pub fn run(args: Args) -> Result<ExitCode> {
         ..Default::default()
     };
     let report = Runner::new(backend, controller, plan, options)?.run();
+    let drill = DrillSummary::of(&report, args.depth_mm / 1000.0);
     let text = if args.json {
-        serde_json::to_string_pretty(&json_report(&scenario, &report))? + "\n"
+        serde_json::to_string_pretty(&json_report(&scenario, &report, &drill))? + "\n"
     } else {
-        human(&scenario, &report)
+        human(&scenario, &report, &drill)
     };
     crate::workspace_cmd::print_stdout(&text);
     if let Some(path) = &args.csv {
@@ -135,13 +138,81 @@ pub fn run(args: Args) -> Result<ExitCode> {
             .with_context(|| format!("drawing {}", path.display()))?;
     }
     Ok(match report.outcome {
-        Outcome::Done { .. } => ExitCode::SUCCESS,
+        Outcome::Done { .. } if drill.drilled() => ExitCode::SUCCESS,
         _ => ExitCode::from(1),
     })
 }
 
-fn outcome_words(o: &Outcome) -> (String, Option<String>) {
+/// What became of the hole: asked, reached, and why it stopped short.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DrillSummary {
+    /// Depth the plan asked for.
+    pub depth_asked_m: f64,
+    /// Deepest depth the drill reported.
+    pub depth_reached_m: f64,
+    /// The drill goal succeeded.
+    pub succeeded: bool,
+    /// Why the hole stopped short (a safety halt, or the fault that ended the run).
+    pub halt_reason: Option<String>,
+}
+
+impl DrillSummary {
+    /// Read the hole's fate from the run's events and samples.
+    pub fn of(r: &MissionReport, depth_asked_m: f64) -> Self {
+        let drill_goal = r.events.iter().find_map(|e| match e.kind {
+            EventKind::GoalAccepted { goal_id, verb } if verb == Verb::Drill => Some(goal_id),
+            _ => None,
+        });
+        let outcome = r.events.iter().find_map(|e| match e.kind {
+            EventKind::GoalFinished { goal_id, outcome } if Some(goal_id) == drill_goal => {
+                Some(outcome)
+            }
+            _ => None,
+        });
+        let sampled = r
+            .samples
+            .iter()
+            .map(|s| s.drill_depth_m)
+            .fold(0.0, f64::max);
+        let reported = r
+            .events
+            .iter()
+            .filter_map(|e| match e.kind {
+                EventKind::DrillDepthReached { depth_m } => Some(depth_m),
+                EventKind::GoalFinished {
+                    outcome: GoalOutcome::Halted { depth_m, .. },
+                    ..
+                } => Some(depth_m),
+                _ => None,
+            })
+            .fold(sampled, f64::max);
+        let halt_reason = match outcome {
+            Some(GoalOutcome::Succeeded) => None,
+            Some(GoalOutcome::Halted { halt, .. }) => Some(halt.to_string()),
+            Some(GoalOutcome::Failed { fault }) => Some(fault.to_string()),
+            Some(GoalOutcome::Cancelled) => Some("the drill goal was cancelled".into()),
+            None => Some(match &r.outcome {
+                Outcome::Fault { text, .. } => format!("no hole: {text}"),
+                _ => "no hole: the drill never ran".into(),
+            }),
+        };
+        Self {
+            depth_asked_m,
+            depth_reached_m: reported,
+            succeeded: outcome == Some(GoalOutcome::Succeeded),
+            halt_reason,
+        }
+    }
+
+    /// The hole was drilled to its depth.
+    pub fn drilled(&self) -> bool {
+        self.succeeded
+    }
+}
+
+fn outcome_words(o: &Outcome, drill: &DrillSummary) -> (String, Option<String>) {
     match o {
+        Outcome::Done { .. } if !drill.drilled() => ("halted".into(), drill.halt_reason.clone()),
         Outcome::Done { .. } => ("done".into(), None),
         Outcome::Fault { reason, text } => (reason.name().into(), Some(text.clone())),
         Outcome::Rejected { rejection } => ("rejected".into(), Some(rejection.to_string())),
@@ -151,8 +222,12 @@ fn outcome_words(o: &Outcome) -> (String, Option<String>) {
 }
 
 /// The `--json` object.
-pub fn json_report(scenario: &Scenario, r: &MissionReport) -> serde_json::Value {
-    let (outcome, reason) = outcome_words(&r.outcome);
+pub fn json_report(
+    scenario: &Scenario,
+    r: &MissionReport,
+    drill: &DrillSummary,
+) -> serde_json::Value {
+    let (outcome, reason) = outcome_words(&r.outcome, drill);
     let phases: Vec<_> = r
         .phases
         .iter()
@@ -176,14 +251,19 @@ pub fn json_report(scenario: &Scenario, r: &MissionReport) -> serde_json::Value 
         "reason": reason,
         "end_time_s": r.end_time_s,
         "phases": phases,
+        "drill": {
+            "depth_asked_m": drill.depth_asked_m,
+            "depth_reached_m": drill.depth_reached_m,
+            "halt_reason": drill.halt_reason,
+        },
     })
 }
 
 /// The human-readable report: outcome, phases, and the force table beside the paper's values.
-pub fn human(scenario: &Scenario, r: &MissionReport) -> String {
+pub fn human(scenario: &Scenario, r: &MissionReport, drill: &DrillSummary) -> String {
     use std::fmt::Write as _;
     let mut o = String::new();
-    let (outcome, reason) = outcome_words(&r.outcome);
+    let (outcome, reason) = outcome_words(&r.outcome, drill);
     let _ = writeln!(o, "scenario {}: {outcome}", scenario.name);
     if let Some(reason) = reason {
         let _ = writeln!(o, "  {reason}");
@@ -202,7 +282,7 @@ pub fn human(scenario: &Scenario, r: &MissionReport) -> String {
     let _ = writeln!(o);
     let _ = writeln!(
         o,
-        "forces at the end of each phase, N (paper's Figure 5 in brackets)"
+        "forces at the end of each phase, N (paper's Figure 5 bracing forces in brackets)"
     );
     let _ = writeln!(
         o,
@@ -237,6 +317,18 @@ pub fn human(scenario: &Scenario, r: &MissionReport) -> String {
             cell(p.bit_force_n, paper.and_then(|x| x.1)),
         );
     }
+    let _ = writeln!(o);
+    let _ = writeln!(
+        o,
+        "hole: {:.1} of {:.1} mm{}",
+        1000.0 * drill.depth_reached_m,
+        1000.0 * drill.depth_asked_m,
+        drill
+            .halt_reason
+            .as_ref()
+            .map(|r| format!(" ({r})"))
+            .unwrap_or_default()
+    );
     o
 }
 

@@ -38,6 +38,10 @@ fn paper_mission_json_csv_and_plot() {
         "{hard}"
     );
     assert!(phases.iter().any(|p| p["name"] == "drilling"));
+    let drill = &v["drill"];
+    assert_eq!(drill["depth_asked_m"].as_f64(), Some(0.1), "{drill}");
+    assert!(drill["depth_reached_m"].as_f64().unwrap() >= 0.1, "{drill}");
+    assert!(drill["halt_reason"].is_null(), "{drill}");
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
     assert!(lines
@@ -47,6 +51,33 @@ fn paper_mission_json_csv_and_plot() {
     assert!(lines.count() > 1000, "time series too short");
     let plot = std::fs::read_to_string(&svg).unwrap();
     assert!(plot.contains("<svg") && plot.contains("force ratio"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_hole_not_drilled_is_not_done() {
+    let dir = std::env::temp_dir().join(format!("stinger-sim-halt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let config = dir.join("controller.toml");
+    // A brace that cannot take the thrust the rock needs (force margin 0.9: ceiling 100 N).
+    std::fs::write(&config, "drill_leg_margin = 0.9\n").unwrap();
+    let out = stingerctl()
+        .args(["sim-mission", "--scenario", "paper", "--json", "--config"])
+        .arg(&config)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["outcome"], "halted", "{v}");
+    let drill = &v["drill"];
+    assert!(drill["depth_reached_m"].as_f64().unwrap() < 0.1, "{drill}");
+    assert!(
+        drill["halt_reason"]
+            .as_str()
+            .unwrap()
+            .contains("did not advance"),
+        "{drill}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 
