@@ -160,7 +160,10 @@ impl DrillSummary {
     /// Read the hole's fate from the run's events and samples.
     pub fn of(r: &MissionReport, depth_asked_m: f64) -> Self {
         let drill_goal = r.events.iter().find_map(|e| match e.kind {
-            EventKind::GoalAccepted { goal_id, verb } if verb == Verb::Drill => Some(goal_id),
+            EventKind::GoalAccepted {
+                goal_id,
+                verb: Verb::Drill,
+            } => Some(goal_id),
             _ => None,
         });
         let outcome = r.events.iter().find_map(|e| match e.kind {
