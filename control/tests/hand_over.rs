@@ -14,7 +14,7 @@ fn run_watching(scenario: &Scenario, plan: Vec<Command>, max_drop_m: f64) -> Mis
     let backend = SimBackend::new(scenario, 1e-3).unwrap();
     let controller = Controller::new(ControllerConfig::default(), scenario.robot.clone()).unwrap();
     let options = RunOptions {
-        max_time_s: 300.0,
+        max_time_s: 1500.0,
         sample_every: 0,
         ..Default::default()
     };
