@@ -1,0 +1,236 @@
+//! [`PlanRequest`]: what the planner is asked (robot, section, gravity, friction, hold region,
+//! drill target, hole) with documented defaults, and its validation into [`PlanError`].
+
+use serde::{Deserialize, Serialize};
+use stinger_proto::{RobotSpec, Vec2};
+
+use crate::section::Section;
+
+/// Why a request was refused before any planning (bad input never panics).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlanError {
+    /// A number is outside its allowed range (or not finite).
+    #[error("plan request: {field} = {value} is out of range; allowed {allowed}")]
+    OutOfRange {
+        /// Dotted name of the field.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// The allowed range, in words.
+        allowed: String,
+    },
+    /// The cross-section polygon is unusable.
+    #[error("plan request: section polygon {0}")]
+    BadSection(String),
+    /// The robot spec is invalid.
+    #[error("plan request: {0}")]
+    Spec(#[from] stinger_proto::SpecError),
+}
+
+/// The region where the deployment robot can hold the body (section frame, metres, radians).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct HoldRegion {
+    /// Body point x range, across the section.
+    pub x_m: [f64; 2],
+    /// Body point y range, up.
+    pub y_m: [f64; 2],
+    /// Yaw range of the body's up axis from world up, counter-clockwise.
+    pub yaw_rad: [f64; 2],
+}
+
+/// Half-width of the default hold region across the section.
+pub const DEFAULT_HOLD_HALF_WIDTH_M: f64 = 0.15;
+/// Default hold heights of the body point above the floor below the section's middle: the
+/// project's own placements (0.75 m in `paper`, 1.05 m in the Koutzi scenarios) lie inside.
+pub const DEFAULT_HOLD_HEIGHT_M: [f64; 2] = [0.75, 1.2];
+/// Default yaw range: the deployment robot holds the body within 6 deg of upright.
+pub const DEFAULT_HOLD_YAW_RAD: f64 = 0.105;
+
+impl HoldRegion {
+    /// The documented default for a section: centred across it (+-0.15 m), the body 0.75 to
+    /// 1.2 m above the floor below the middle, yaw within +-6 deg.
+    pub fn default_for(section: &Section) -> HoldRegion {
+        let (x0, x1) = section.x_range();
+        let xc = 0.5 * (x0 + x1);
+        let floor = section.floor_below(xc).unwrap_or(section.y_range().0);
+        HoldRegion {
+            x_m: [
+                xc - DEFAULT_HOLD_HALF_WIDTH_M,
+                xc + DEFAULT_HOLD_HALF_WIDTH_M,
+            ],
+            y_m: [
+                floor + DEFAULT_HOLD_HEIGHT_M[0],
+                floor + DEFAULT_HOLD_HEIGHT_M[1],
+            ],
+            yaw_rad: [-DEFAULT_HOLD_YAW_RAD, DEFAULT_HOLD_YAW_RAD],
+        }
+    }
+}
+
+/// Where the drill points.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum DrillTarget {
+    /// Along the body's up axis, coaxial with the central leg (the robot as built).
+    UpAxis,
+    /// At a rock point, within the drill's alignment range of the up axis.
+    RockPoint {
+        /// The point, section frame.
+        point_m: [f64; 2],
+    },
+}
+
+/// Safety margins every plan must keep (all positive; defaults documented per field).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Margins {
+    /// Leg stroke kept free at both ends (20 mm): the brace still extends and retracts.
+    pub stroke_m: f64,
+    /// Joint angle kept from each limit switch (0.05 rad, 2.5 x the encoder's accuracy).
+    pub joint_rad: f64,
+    /// Angle kept inside the edge of every friction cone (3 deg).
+    pub cone_rad: f64,
+    /// Drill stroke kept after the hole is at depth (20 mm).
+    pub reach_m: f64,
+    /// Fraction of the actuators' rated force a leg may carry (0.9).
+    pub force_fraction: f64,
+    /// Least force a leg keeps on the rock under any planned load (20 N, twice the
+    /// controller's 10 N contact threshold): no leg goes off the rock while drilling.
+    pub contact_floor_n: f64,
+    /// Swept clearance of a folded side leg's tip from the rock while it opens (10 mm).
+    pub swing_clearance_m: f64,
+    /// Lateral force (across the up axis, both ways) the preloaded brace must also hold (30 N).
+    pub lateral_disturbance_n: f64,
+}
+
+impl Default for Margins {
+    fn default() -> Self {
+        Margins {
+            stroke_m: 0.02,
+            joint_rad: 0.05,
+            cone_rad: 3f64.to_radians(),
+            reach_m: 0.02,
+            force_fraction: 0.9,
+            contact_floor_n: 20.0,
+            swing_clearance_m: 0.01,
+            lateral_disturbance_n: 30.0,
+        }
+    }
+}
+
+/// Default hole depth (100 mm, as the missions ask).
+pub const DEFAULT_DEPTH_M: f64 = 0.1;
+/// Default thrust the brace must hold: 300 N, above the default rock's 100 N cutting threshold.
+pub const DEFAULT_THRUST_N: f64 = 300.0;
+/// The controller's hard-bracing forces (central, left, right), the paper's 280/140/140 N.
+pub const DEFAULT_PRELOAD_N: [f64; 3] = [280.0, 140.0, 140.0];
+
+/// Everything the planner needs for one section.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanRequest {
+    /// The robot.
+    pub spec: RobotSpec,
+    /// The cross-section (closed, counter-clockwise, metres, x across, y up).
+    pub section: Section,
+    /// Gravity in the section's plane; zero when it acts along the tunnel.
+    pub gravity_mps2: Vec2,
+    /// Mass the gravity acts on (default: the spec's body mass).
+    pub mass_kg: f64,
+    /// Coulomb friction coefficient between a tip and the rock.
+    pub mu: f64,
+    /// Where the deployment robot can hold the body.
+    pub hold: HoldRegion,
+    /// Where the drill points.
+    pub drill: DrillTarget,
+    /// Hole depth asked.
+    pub depth_m: f64,
+    /// Drill thrust the brace must hold.
+    pub thrust_n: f64,
+    /// Least leg forces of the planned preload (hard brace), central, left, right.
+    pub preload_n: [f64; 3],
+    /// Safety margins.
+    pub margins: Margins,
+}
+
+impl PlanRequest {
+    /// A request with every default: real gravity, mu 0.6, the default hold region, the drill
+    /// on the up axis, a 100 mm hole at 300 N.
+    pub fn new(spec: RobotSpec, section: Section) -> PlanRequest {
+        let hold = HoldRegion::default_for(&section);
+        PlanRequest {
+            mass_kg: spec.body.mass_kg,
+            spec,
+            section,
+            gravity_mps2: Vec2::new(0.0, -9.81),
+            mu: 0.6,
+            hold,
+            drill: DrillTarget::UpAxis,
+            depth_m: DEFAULT_DEPTH_M,
+            thrust_n: DEFAULT_THRUST_N,
+            preload_n: DEFAULT_PRELOAD_N,
+            margins: Margins::default(),
+        }
+    }
+
+    /// Checks every field; the error names the field and its allowed range.
+    pub fn validate(&self) -> Result<(), PlanError> {
+        self.spec.validate()?;
+        let g = self.gravity_mps2;
+        range("gravity_mps2.x", g.x, -100.0, 100.0)?;
+        range("gravity_mps2.y", g.y, -100.0, 100.0)?;
+        range("mass_kg", self.mass_kg, 0.0, 1.0e4)?;
+        range("mu", self.mu, 0.0, 5.0)?;
+        let h = &self.hold;
+        range("hold.x_m[0]", h.x_m[0], -1.0e3, 1.0e3)?;
+        range("hold.x_m[1]", h.x_m[1], h.x_m[0], 1.0e3)?;
+        range("hold.y_m[0]", h.y_m[0], -1.0e3, 1.0e3)?;
+        range("hold.y_m[1]", h.y_m[1], h.y_m[0], 1.0e3)?;
+        range("hold.yaw_rad[0]", h.yaw_rad[0], -1.5, 1.5)?;
+        range("hold.yaw_rad[1]", h.yaw_rad[1], h.yaw_rad[0], 1.5)?;
+        if let DrillTarget::RockPoint { point_m } = self.drill {
+            range("drill.point_m[0]", point_m[0], -1.0e3, 1.0e3)?;
+            range("drill.point_m[1]", point_m[1], -1.0e3, 1.0e3)?;
+        }
+        range("depth_m", self.depth_m, 0.0, self.spec.drill.stroke_m)?;
+        range("thrust_n", self.thrust_n, 0.0, self.spec.drill.max_thrust_n)?;
+        let fmax = self.spec.legs.max_force_n * self.margins.force_fraction;
+        for (i, field) in ["preload_n[0]", "preload_n[1]", "preload_n[2]"]
+            .into_iter()
+            .enumerate()
+        {
+            range(field, self.preload_n[i], 0.0, fmax)?;
+        }
+        let m = &self.margins;
+        let (lmin, lmax) = self.spec.leg_length_range();
+        range("margins.stroke_m", m.stroke_m, 0.0, 0.25 * (lmax - lmin))?;
+        range("margins.joint_rad", m.joint_rad, 0.0, 0.5)?;
+        range("margins.cone_rad", m.cone_rad, 0.0, 0.5)?;
+        range("margins.reach_m", m.reach_m, 0.0, self.spec.drill.stroke_m)?;
+        range("margins.force_fraction", m.force_fraction, 0.1, 1.0)?;
+        range(
+            "margins.contact_floor_n",
+            m.contact_floor_n,
+            0.0,
+            0.5 * self.spec.legs.max_force_n,
+        )?;
+        range("margins.swing_clearance_m", m.swing_clearance_m, 0.0, 0.2)?;
+        range(
+            "margins.lateral_disturbance_n",
+            m.lateral_disturbance_n,
+            0.0,
+            self.spec.legs.max_force_n,
+        )?;
+        Ok(())
+    }
+}
+
+fn range(field: &'static str, value: f64, lo: f64, hi: f64) -> Result<(), PlanError> {
+    if value.is_finite() && value >= lo && value <= hi {
+        Ok(())
+    } else {
+        Err(PlanError::OutOfRange {
+            field,
+            value,
+            allowed: format!("[{lo}, {hi}]"),
+        })
+    }
+}
