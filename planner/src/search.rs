@@ -12,7 +12,8 @@ use crate::evaluate::{
 use crate::outcome::{Feasible, Infeasible, Plan, PlanOutcome, Reason};
 use crate::request::{PlanError, PlanRequest};
 
-/// How finely the planner searches (defaults: 5 x 7 x 5 poses, 46 angles a side).
+/// How finely the planner searches (defaults: 5 x 7 x 5 poses, 46 angles a side in 6 bands,
+/// 24 full checks, 2 refinement rounds, 3 alternatives).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SearchGrid {
     /// Body positions across the hold region's x range.
@@ -41,8 +42,8 @@ impl Default for SearchGrid {
             nyaw: 5,
             n_angles: 46,
             per_side: 6,
-            screened: 32,
-            refine_rounds: 3,
+            screened: 24,
+            refine_rounds: 2,
             alternatives: 3,
         }
     }

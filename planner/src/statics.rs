@@ -77,10 +77,10 @@ pub struct Capacity {
 pub fn residual(b: &Brace, leg_forces_n: [f64; 3], thrust_n: f64, extra_n: Vec2) -> [f64; 3] {
     let mut force = b.weight_n + extra_n - b.drill_axis * thrust_n;
     let mut moment = cross(b.drill_origin_rel_m, -b.drill_axis * thrust_n);
-    for i in 0..3 {
-        let push = -b.leg_dirs[i] * leg_forces_n[i];
+    for ((dir, hip), f) in b.leg_dirs.iter().zip(&b.hips_rel_m).zip(leg_forces_n) {
+        let push = -dir * f;
         force += push;
-        moment += cross(b.hips_rel_m[i], push);
+        moment += cross(*hip, push);
     }
     [force.x, force.y, moment]
 }

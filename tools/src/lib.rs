@@ -7,9 +7,11 @@
 //! - [`fleet`]: the fleet subcommands (`status`, `watch`, `list`, one per command verb,
 //!   `mission`) over Zenoh.
 //! - [`sim_mission`]: `stingerctl sim-mission` (headless mission on the simulator).
+//! - [`plan_cmd`]: `stingerctl plan` (the bracing planner on a scenario's section, text, JSON, SVG).
 
 pub mod firmware_emu;
 pub mod fleet;
+pub mod plan_cmd;
 pub mod sim_mission;
 pub mod svg;
 pub mod workspace_cmd;

@@ -17,6 +17,8 @@ enum Command {
     Workspace(stinger_tools::workspace_cmd::Args),
     /// A whole mission headless on the simulator: phases, forces beside the paper's, Figure 5.
     SimMission(stinger_tools::sim_mission::Args),
+    /// The bracing planner on a scenario's section: pose, side angles, margins, or why not.
+    Plan(stinger_tools::plan_cmd::Args),
     /// The full mission over Zenoh: an agent on the simulator, open, brace, drill, release.
     Mission(stinger_tools::fleet::mission::MissionArgs),
     /// Figures of the Zenoh agent: query round trip against a bare queryable, command
@@ -55,6 +57,7 @@ fn main() -> std::process::ExitCode {
     let result = match cli.command {
         Command::Workspace(args) => stinger_tools::workspace_cmd::run(args),
         Command::SimMission(args) => stinger_tools::sim_mission::run(args),
+        Command::Plan(args) => stinger_tools::plan_cmd::run(args),
         Command::Mission(args) => stinger_tools::fleet::mission::run(args),
         Command::Bench(args) => stinger_tools::fleet::bench::run(args),
         Command::Status(args) => stinger_tools::fleet::look::status(args),
