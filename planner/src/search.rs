@@ -270,18 +270,27 @@ fn screen(req: &PlanRequest, lim: &Limits, grid: &SearchGrid) -> Vec<Screened> {
     out
 }
 
-/// Pattern search around a feasible plan: each of x, y, yaw and the two angles in turn, the
-/// step halved each round; a move is kept when the plan stays feasible and scores higher.
-fn refine(req: &PlanRequest, lim: &Limits, grid: &SearchGrid, start: Plan) -> (Plan, usize) {
+/// Pattern search from a candidate: each of x, y, yaw and the two angles in turn, the step
+/// halved each round, within the hold region and the joint ranges. From a feasible plan a move
+/// is kept when the plan stays feasible and scores higher; from an infeasible candidate, when
+/// the violations shrink (a feasible one ends the search: a grid can step over a narrow window).
+fn refine(
+    req: &PlanRequest,
+    lim: &Limits,
+    grid: &SearchGrid,
+    start: Candidate,
+    rounds: usize,
+) -> (Candidate, Evaluation, usize) {
     let h = &req.hold;
     let jm = req.margins.joint_rad;
     let span = |a: [f64; 2], n: usize| (a[1] - a[0]) / (n.max(2) - 1) as f64;
+    let angle_step = 0.5 * (lim.amax - lim.amin) / (grid.n_angles.max(2) - 1) as f64;
     let mut step = [
         0.5 * span(h.x_m, grid.nx),
         0.5 * span(h.y_m, grid.ny),
         0.5 * span(h.yaw_rad, grid.nyaw),
-        0.5 * (lim.amax - lim.amin) / (grid.n_angles.max(2) - 1) as f64,
-        0.5 * (lim.amax - lim.amin) / (grid.n_angles.max(2) - 1) as f64,
+        angle_step,
+        angle_step,
     ];
     let lo = [
         h.x_m[0],
@@ -297,13 +306,17 @@ fn refine(req: &PlanRequest, lim: &Limits, grid: &SearchGrid, start: Plan) -> (P
         lim.amax - jm,
         lim.amax - jm,
     ];
+    // Lower is better: minus the score when feasible, the badness when not.
+    let value = |e: &Evaluation| match e {
+        Evaluation::Feasible(p) => -p.score,
+        e => e.badness(),
+    };
     let mut best = start;
-    let mut evaluated = 0;
-    for _ in 0..grid.refine_rounds {
+    let mut best_eval = evaluate(req, lim, &start);
+    let mut evaluated = 1;
+    let started_feasible = matches!(best_eval, Evaluation::Feasible(_));
+    for _ in 0..rounds {
         for i in 0..5 {
-            if step[i] <= 0.0 {
-                continue;
-            }
             for sign in [1.0, -1.0] {
                 let mut v = [
                     best.pose.x_m,
@@ -321,17 +334,27 @@ fn refine(req: &PlanRequest, lim: &Limits, grid: &SearchGrid, start: Plan) -> (P
                     },
                     side_angles_rad: [v[3], v[4]],
                 };
+                if c == best {
+                    continue;
+                }
                 evaluated += 1;
-                if let Evaluation::Feasible(p) = evaluate(req, lim, &c) {
-                    if p.score > best.score + 1e-9 {
-                        best = *p;
+                let e = evaluate(req, lim, &c);
+                let feasible = matches!(e, Evaluation::Feasible(_));
+                if started_feasible && !feasible {
+                    continue;
+                }
+                if value(&e) < value(&best_eval) - 1e-9 {
+                    best = c;
+                    best_eval = e;
+                    if feasible && !started_feasible {
+                        return (best, best_eval, evaluated);
                     }
                 }
             }
         }
         step = step.map(|s| 0.5 * s);
     }
-    (best, evaluated)
+    (best, best_eval, evaluated)
 }
 
 fn distinct(a: &Plan, b: &Plan) -> bool {
@@ -399,35 +422,67 @@ pub fn plan_with(req: &PlanRequest, grid: &SearchGrid) -> Result<PlanOutcome, Pl
             chosen.push(s);
         }
     }
+    let mut chosen_cands: Vec<Candidate> = Vec::new();
     for s in chosen {
         match evaluate(req, &lim, &s.cand) {
             Evaluation::Feasible(p) => plans.push(*p),
-            e => failed.push(e),
+            e => {
+                failed.push(e);
+                chosen_cands.push(s.cand);
+            }
         }
     }
     if plans.is_empty() {
         let mut bad: Vec<&Screened> = screened.iter().filter(|s| s.badness > 0.0).collect();
         bad.sort_by(|a, b| a.badness.total_cmp(&b.badness));
-        for s in bad.iter().take(4) {
-            failed.push(evaluate(req, &lim, &s.cand));
-        }
-        let best = failed
+        let mut starts: Vec<(Candidate, Evaluation)> = bad
             .iter()
-            .min_by(|a, b| a.badness().total_cmp(&b.badness()));
-        let reason = match best.and_then(Evaluation::binding) {
-            Some(f) => reason_of(req, &lim, f),
-            None => Reason::HoldOutsideSection,
-        };
-        tracing::debug!(%reason, candidates, "no brace");
-        return Ok(PlanOutcome::Infeasible(Infeasible {
-            message: reason.to_string(),
-            reason,
-            candidates,
-        }));
+            .take(4)
+            .map(|s| (s.cand, evaluate(req, &lim, &s.cand)))
+            .collect();
+        starts.extend(
+            failed
+                .into_iter()
+                .zip(chosen_cands.iter().copied())
+                .map(|(e, c)| (c, e)),
+        );
+        starts.sort_by(|a, b| a.1.badness().total_cmp(&b.1.badness()));
+        let mut closest: Option<Evaluation> = None;
+        for (cand, _) in starts.iter().take(3) {
+            let (_, e, n) = refine(req, &lim, grid, *cand, grid.refine_rounds + 2);
+            candidates += n;
+            if let Evaluation::Feasible(p) = e {
+                plans.push(*p);
+                break;
+            }
+            if closest.as_ref().is_none_or(|c| e.badness() < c.badness()) {
+                closest = Some(e);
+            }
+        }
+        if plans.is_empty() {
+            let reason = match closest.as_ref().and_then(Evaluation::binding) {
+                Some(f) => reason_of(req, &lim, f),
+                None => Reason::HoldOutsideSection,
+            };
+            tracing::debug!(%reason, candidates, "no brace");
+            return Ok(PlanOutcome::Infeasible(Infeasible {
+                message: reason.to_string(),
+                reason,
+                candidates,
+            }));
+        }
     }
     plans.sort_by(|a, b| b.score.total_cmp(&a.score));
-    let (best, n) = refine(req, &lim, grid, plans[0].clone());
+    let start = Candidate {
+        pose: plans[0].pose,
+        side_angles_rad: plans[0].side_angles_rad,
+    };
+    let (_, refined, n) = refine(req, &lim, grid, start, grid.refine_rounds);
     candidates += n;
+    let best = match refined {
+        Evaluation::Feasible(p) => *p,
+        _ => plans[0].clone(),
+    };
     let mut alternatives: Vec<Plan> = Vec::new();
     for p in plans {
         if alternatives.len() >= grid.alternatives {
