@@ -38,6 +38,12 @@ pub enum ClientError {
     /// The robot answered something the contract does not allow.
     #[error("protocol: {0}")]
     Protocol(String),
+    /// Events the robot published were lost and could not be recovered from its history.
+    #[error("{count} event(s) lost: they are no longer in the robot's history")]
+    EventsMissed {
+        /// How many.
+        count: u64,
+    },
     /// A subscription ended (the session closed).
     #[error("subscription on {0} ended")]
     Closed(String),

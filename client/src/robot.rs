@@ -1,27 +1,25 @@
 //! [`Robot`]: one robot's status, configuration, workspace and commands.
 //!
 //! Commands behave like ROS 2 actions: the reply only says accepted (with a goal id) or
-//! rejected; [`Robot::wait_goal`] follows the goal to its end on `events` and `status`.
+//! rejected; [`Robot::wait_goal`] follows the goal to its end on `events` and `status`. The
+//! client keeps no goal state of its own: what it reports of a goal is what the robot said.
 
 use std::time::{Duration, Instant};
 
 use serde::de::DeserializeOwned;
 use stinger_proto::codec::{self, Format};
 use stinger_proto::keys::RobotKeys;
-use stinger_proto::mission::{
-    BraceArgs, CancelArgs, Command, DrillArgs, EventKind, GoalId, OpenArgs, Verb,
-};
+use stinger_proto::mission::{BraceArgs, CancelArgs, Command, DrillArgs, GoalId, OpenArgs};
 use stinger_proto::wire::{
-    CommandReply, ConfigReport, EventBody, EventMessage, GoalState, GoalStatus, Rejected,
-    StatusReport, WorkspaceRequest,
+    CommandReply, ConfigReport, EventMessage, GoalStatus, Rejected, StatusReport, WorkspaceRequest,
 };
 use stinger_proto::Workspace;
 use zenoh::bytes::Encoding;
 
-use crate::stream::{Backlog, EventStream, Typed};
+use crate::stream::{EventStream, Typed};
 use crate::{ClientError, StatusStream, TelemetryStream};
 
-/// How often [`Robot::wait_goal`] also asks `status`, in case an event was lost.
+/// How often [`Robot::wait_goal`] also asks `status`, in case events were lost for good.
 const GOAL_POLL: Duration = Duration::from_millis(300);
 
 /// A reply's payload and encoding, or an error reply's.
@@ -184,33 +182,27 @@ impl Robot {
             .map(drop)
     }
 
-    /// The recent events the agent keeps for late joiners, oldest first.
+    /// The recent events (the events publisher's cache), oldest first, as one answer: for a
+    /// look back; [`Robot::events`] follows them.
     pub async fn recent_events(&self) -> Result<Vec<EventMessage>, ClientError> {
         let mut events: Vec<EventMessage> = self.read(self.keys.events(), None).await?;
         events.sort_by_key(|e| e.seq);
         Ok(events)
     }
 
-    /// Events: the recent history first, then live ones.
+    /// Events: the recent history first, then live ones, each once and in order.
     pub async fn events(&self) -> Result<EventStream, ClientError> {
-        let live = Typed::declare(&self.session, self.keys.events(), Backlog::KeepAll).await?;
-        let history = self.recent_events().await.unwrap_or_default();
-        Ok(EventStream::new(history, live))
+        EventStream::declare(&self.session, self.keys.events()).await
     }
 
     /// Status publications; a slow reader drops old ones.
     pub async fn statuses(&self) -> Result<StatusStream, ClientError> {
-        Typed::declare(&self.session, self.keys.status(), Backlog::DropBeyond(8)).await
+        Typed::declare(&self.session, self.keys.status(), 8).await
     }
 
     /// Telemetry; a slow reader drops samples beyond `depth`.
     pub async fn telemetry(&self, depth: usize) -> Result<TelemetryStream, ClientError> {
-        Typed::declare(
-            &self.session,
-            self.keys.telemetry(),
-            Backlog::DropBeyond(depth),
-        )
-        .await
+        Typed::declare(&self.session, self.keys.telemetry(), depth).await
     }
 
     /// Follows goal `goal_id` until it ends (any final state), or fails after `timeout`.
@@ -222,7 +214,6 @@ impl Robot {
         let deadline = Instant::now() + timeout;
         let mut events = self.events().await?;
         let mut poll = tokio::time::interval(GOAL_POLL);
-        let mut verb = None;
         loop {
             let left = deadline.saturating_duration_since(Instant::now());
             if left.is_zero() {
@@ -232,29 +223,18 @@ impl Robot {
                 });
             }
             tokio::select! {
-                event = events.next() => {
-                    let event = event?;
-                    if let EventBody::Controller(EventKind::GoalAccepted { goal_id: id, verb: v }) = event.event {
-                        if id == goal_id {
-                            verb = Some(v);
+                event = events.next() => match event {
+                    Ok(event) => {
+                        if let Some(goal) = event.finished_goal_status() {
+                            if goal.goal_id == goal_id {
+                                return Ok(goal);
+                            }
                         }
                     }
-                    if let Some((id, outcome)) = event.finished_goal() {
-                        if id == goal_id {
-                            let verb = match verb {
-                                Some(v) => v,
-                                None => self.goal_verb(goal_id).await.unwrap_or(Verb::Abort),
-                            };
-                            return Ok(GoalStatus {
-                                goal_id,
-                                verb,
-                                state: GoalState::of_outcome(&outcome),
-                                outcome: Some(outcome),
-                                message: event.text,
-                            });
-                        }
-                    }
-                }
+                    // Lost for good: the status poll still tells how the goal ended.
+                    Err(ClientError::EventsMissed { .. }) => {}
+                    Err(e) => return Err(e),
+                },
                 _ = poll.tick() => {
                     if let Ok(status) = self.status().await {
                         if let Some(goal) = status.goal {
@@ -267,11 +247,6 @@ impl Robot {
                 _ = tokio::time::sleep(left) => {}
             }
         }
-    }
-
-    async fn goal_verb(&self, goal_id: GoalId) -> Option<Verb> {
-        let status = self.status().await.ok()?;
-        status.goal.filter(|g| g.goal_id == goal_id).map(|g| g.verb)
     }
 
     /// Waits until the robot reports a phase for which `done` is true; returns that status.

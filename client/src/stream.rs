@@ -1,7 +1,6 @@
-//! Typed subscriptions: events (reliable, with the agent's recent history first), status and
-//! telemetry (latest-wins: a slow reader drops samples instead of slowing anyone).
-
-use std::collections::VecDeque;
+//! Typed subscriptions: events (reliable, with the agent's recent history first and missed ones
+//! recovered, through zenoh-ext's advanced subscriber), status and telemetry (latest-wins: a slow
+//! reader drops samples instead of slowing anyone).
 
 use serde::de::DeserializeOwned;
 use stinger_proto::codec;
@@ -9,6 +8,10 @@ use stinger_proto::wire::{EventMessage, StatusReport, TelemetrySample};
 use tokio::sync::mpsc;
 use zenoh::pubsub::Subscriber;
 use zenoh::sample::{Sample, SampleKind};
+use zenoh_ext::{
+    AdvancedSubscriber, AdvancedSubscriberBuilderExt, HistoryConfig, Miss, RecoveryConfig,
+    SampleMissListener,
+};
 
 use crate::ClientError;
 
@@ -26,27 +29,18 @@ pub struct Typed<T> {
     _sub: Subscriber<()>,
 }
 
-/// How a [`Typed`] stream treats a reader that falls behind.
-#[derive(Debug, Clone, Copy)]
-pub(crate) enum Backlog {
-    /// Keep up to this many samples, then drop new ones (telemetry, status).
-    DropBeyond(usize),
-    /// Keep everything (events: they are few and must not be lost).
-    KeepAll,
-}
+/// Events queued for a reader that falls behind: deep enough for any burst (they are few and
+/// must not be lost).
+const EVENT_BACKLOG: usize = 65_536;
 
 impl<T: DeserializeOwned + Send + 'static> Typed<T> {
+    /// A subscription that keeps up to `depth` samples for a slow reader, then drops new ones.
     pub(crate) async fn declare(
         session: &zenoh::Session,
         key: String,
-        backlog: Backlog,
+        depth: usize,
     ) -> Result<Self, ClientError> {
-        // A bounded channel of the requested depth, or one deep enough for any event burst.
-        let depth = match backlog {
-            Backlog::DropBeyond(n) => n.max(1),
-            Backlog::KeepAll => 65_536,
-        };
-        let (tx, rx) = mpsc::channel(depth);
+        let (tx, rx) = mpsc::channel(depth.max(1));
         let sub = session
             .declare_subscriber(key.clone())
             .callback(move |sample: Sample| {
@@ -74,41 +68,65 @@ pub type StatusStream = Typed<StatusReport>;
 /// The robot's telemetry (sensor frames; drops under load).
 pub type TelemetryStream = Typed<TelemetrySample>;
 
-/// The robot's events: first the recent history the agent keeps, then live ones, in `seq`
-/// order without duplicates.
+/// The robot's events, in `seq` order, each once: a zenoh-ext advanced subscriber first gets
+/// the events publisher's cache (the history a late joiner missed), then live ones, and asks the
+/// publisher again for any it sees it missed (a gap in the sequence, or the publisher's heartbeat
+/// announcing one it never received). An agent that restarts is a new publisher: its events
+/// follow, numbered from 0 again.
 pub struct EventStream {
-    history: VecDeque<EventMessage>,
-    live: Typed<EventMessage>,
-    last_seq: Option<u64>,
+    key: String,
+    rx: mpsc::Receiver<Result<EventMessage, ClientError>>,
+    _sub: AdvancedSubscriber<()>,
+    _misses: SampleMissListener<()>,
 }
 
 impl EventStream {
-    pub(crate) fn new(history: Vec<EventMessage>, live: Typed<EventMessage>) -> Self {
-        let mut history: Vec<_> = history;
-        history.sort_by_key(|e| e.seq);
-        Self {
-            history: history.into(),
-            live,
-            last_seq: None,
-        }
+    pub(crate) async fn declare(
+        session: &zenoh::Session,
+        key: String,
+    ) -> Result<Self, ClientError> {
+        let (tx, rx) = mpsc::channel(EVENT_BACKLOG);
+        let sub = session
+            .declare_subscriber(key.clone())
+            .history(HistoryConfig::default().detect_late_publishers())
+            .recovery(RecoveryConfig::default().heartbeat())
+            .subscriber_detection()
+            .callback({
+                let tx = tx.clone();
+                move |sample: Sample| {
+                    if sample.kind() == SampleKind::Put {
+                        // Never block Zenoh's thread: a full channel drops the sample.
+                        let _ = tx.try_send(decode_sample::<EventMessage>(&sample));
+                    }
+                }
+            })
+            .await
+            .map_err(ClientError::zenoh)?;
+        // Events the publisher could not send again (gone from its cache) are reported in
+        // their place, so a reader never takes a gap for a full account.
+        let misses = sub
+            .sample_miss_listener()
+            .callback(move |miss: Miss| {
+                let _ = tx.try_send(Err(ClientError::EventsMissed {
+                    count: u64::from(miss.nb()),
+                }));
+            })
+            .await
+            .map_err(ClientError::zenoh)?;
+        Ok(Self {
+            key,
+            rx,
+            _sub: sub,
+            _misses: misses,
+        })
     }
 
-    /// The next event not seen yet.
+    /// The next event; `EventsMissed` where events were lost for good, an error for an
+    /// undecodable one, `Closed` once the session is gone.
     pub async fn next(&mut self) -> Result<EventMessage, ClientError> {
-        loop {
-            let event = match self.history.pop_front() {
-                Some(e) => e,
-                None => self.live.next().await?,
-            };
-            // A restarted agent counts from 0 again: take a lower seq as a new run.
-            let fresh = match self.last_seq {
-                Some(last) => event.seq > last || event.seq == 0,
-                None => true,
-            };
-            if fresh {
-                self.last_seq = Some(event.seq);
-                return Ok(event);
-            }
+        match self.rx.recv().await {
+            Some(item) => item,
+            None => Err(ClientError::Closed(self.key.clone())),
         }
     }
 }

@@ -188,6 +188,30 @@ pub struct GoalStatus {
     pub message: String,
 }
 
+impl GoalStatus {
+    /// A goal just accepted.
+    pub fn accepted(goal_id: GoalId, verb: Verb) -> Self {
+        GoalStatus {
+            goal_id,
+            verb,
+            state: GoalState::Active,
+            outcome: None,
+            message: String::new(),
+        }
+    }
+
+    /// A goal that ended with `outcome` (what the robot's status says of it from then on).
+    pub fn finished(goal_id: GoalId, verb: Verb, outcome: GoalOutcome) -> Self {
+        GoalStatus {
+            goal_id,
+            verb,
+            state: GoalState::of_outcome(&outcome),
+            outcome: Some(outcome),
+            message: outcome.to_string(),
+        }
+    }
+}
+
 /// Joint positions.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct Joints {
@@ -328,7 +352,8 @@ pub enum EventBody {
 /// One event on `events`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EventMessage {
-    /// Event counter of this agent, from 0 without gaps, so a subscriber sees what it missed.
+    /// The event's place in the run, from 0 without gaps (numbered by the controller, the agent's
+    /// own events included), so a subscriber sees what it missed.
     pub seq: u64,
     /// Backend time.
     pub time_s: f64,
@@ -346,9 +371,21 @@ impl EventMessage {
     /// The goal this event ends, with its outcome, if it ends one.
     pub fn finished_goal(&self) -> Option<(GoalId, GoalOutcome)> {
         match self.event {
-            EventBody::Controller(EventKind::GoalFinished { goal_id, outcome }) => {
-                Some((goal_id, outcome))
-            }
+            EventBody::Controller(EventKind::GoalFinished {
+                goal_id, outcome, ..
+            }) => Some((goal_id, outcome)),
+            _ => None,
+        }
+    }
+
+    /// The status of the goal this event ends, if it ends one.
+    pub fn finished_goal_status(&self) -> Option<GoalStatus> {
+        match self.event {
+            EventBody::Controller(EventKind::GoalFinished {
+                goal_id,
+                verb,
+                outcome,
+            }) => Some(GoalStatus::finished(goal_id, verb, outcome)),
             _ => None,
         }
     }

@@ -9,13 +9,11 @@ use std::sync::mpsc as std_mpsc;
 use std::time::{Duration, Instant};
 
 use stinger_proto::mission::{Command, GoalId, Phase, Rejection};
-use stinger_proto::wire::{
-    AgentEvent, EventBody, EventMessage, LinkHealth, StatusReport, TelemetrySample,
-};
+use stinger_proto::wire::{AgentEvent, EventMessage, LinkHealth, StatusReport, TelemetrySample};
 use stinger_proto::{SensorFrame, Setpoints};
 use tokio::sync::{mpsc, oneshot, watch};
 
-use super::report::{self, GoalTracker};
+use super::report;
 use stinger_control::backend::{Backend, LinkHealth as BackendLink};
 use stinger_control::controller::{Controller, Input};
 
@@ -71,8 +69,6 @@ pub struct ControlLoop {
     requests: std_mpsc::Receiver<Request>,
     out: Outputs,
     frame: SensorFrame,
-    goals: GoalTracker,
-    event_seq: u64,
     status_seq: u64,
     step: u64,
     overruns: u64,
@@ -97,8 +93,6 @@ impl ControlLoop {
             requests,
             out,
             frame: SensorFrame::default(),
-            goals: GoalTracker::default(),
-            event_seq: 0,
             status_seq: 0,
             step: 0,
             overruns: 0,
@@ -115,17 +109,10 @@ impl ControlLoop {
             .spawn(move || self.run())
     }
 
-    fn emit(&mut self, time_s: f64, event: EventBody, text: String) {
-        let message = EventMessage {
-            seq: self.event_seq,
-            time_s,
-            phase: self.controller.phase(),
-            leg_force_n: self.frame.leg_force_n,
-            event,
-            text,
-        };
-        self.event_seq += 1;
-        let _ = self.out.events.send(message);
+    /// An event of the agent itself: numbered by the controller, among its own, and sent.
+    fn note(&mut self, event: AgentEvent) {
+        self.controller.note(event);
+        self.forward_events();
     }
 
     /// One control step: read the backend, step the controller, write the setpoints.
@@ -157,23 +144,21 @@ impl ControlLoop {
         self.forward_events();
     }
 
-    /// Numbers the controller's new events and hands them to the events publisher.
+    /// Hands the controller's new events (numbered by it) to the events publisher.
     fn forward_events(&mut self) {
-        let events: Vec<_> = self.controller.drain_events().collect();
+        let events = self.controller.drain_logged();
         if events.is_empty() {
             return;
-        }
-        for event in &events {
-            self.goals.observe(&event.kind);
         }
         // The status cell first, so a client that reads `status` on seeing an event (a goal's
         // result, a phase change) finds the state the event describes, not the tick before.
         self.publish_status();
+        let phase = self.controller.phase();
         for event in events {
-            let message =
-                report::event_message(self.event_seq, &event, self.controller.phase(), &self.frame);
-            self.event_seq += 1;
-            let _ = self.out.events.send(message);
+            let _ = self
+                .out
+                .events
+                .send(report::event_message(event, phase, &self.frame));
         }
     }
 
@@ -212,7 +197,6 @@ impl ControlLoop {
             self.status_seq,
             &self.controller.status(),
             &self.frame,
-            self.goals.goal.clone(),
             link,
         );
         self.status_seq += 1;
@@ -236,14 +220,9 @@ impl ControlLoop {
         if let Err(e) = self.backend.connect() {
             tracing::error!("backend connect failed: {e}");
         }
-        let robot_id = self.params.robot_id.clone();
-        self.emit(
-            0.0,
-            EventBody::Agent(AgentEvent::Started {
-                robot_id: robot_id.clone(),
-            }),
-            format!("agent {robot_id} started"),
-        );
+        self.note(AgentEvent::Started {
+            robot_id: self.params.robot_id.clone(),
+        });
         let period = Duration::from_secs_f64(1.0 / self.params.tick_hz);
         let mut carry = 0.0;
         let mut next = Instant::now();
@@ -310,12 +289,7 @@ impl ControlLoop {
     /// Stop drilling and hold the brace: abort what moves, let the abort settle (at the normal
     /// pace, for a bounded time), then stop every motor and say so.
     fn shut_down(&mut self, reason: String, period: Duration) {
-        let phase = self.controller.phase();
-        let moving = !matches!(
-            phase,
-            Phase::Stowed | Phase::Open | Phase::Braced | Phase::EStop | Phase::Fault
-        );
-        if moving {
+        if self.controller.phase().is_moving() {
             if let Err(r) = self.apply(Command::Abort) {
                 tracing::warn!("shutdown abort refused: {r}");
             }
@@ -332,14 +306,7 @@ impl ControlLoop {
         if let Err(e) = self.backend.write(&Setpoints::STOP) {
             tracing::warn!("final stop not delivered: {e}");
         }
-        let time_s = self.frame.time_s;
-        self.emit(
-            time_s,
-            EventBody::Agent(AgentEvent::Stopping {
-                reason: reason.clone(),
-            }),
-            format!("agent stopping: {reason}"),
-        );
+        self.note(AgentEvent::Stopping { reason });
         self.publish();
     }
 }

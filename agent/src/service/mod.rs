@@ -14,8 +14,7 @@ pub mod publish;
 pub mod queries;
 pub mod report;
 
-use std::collections::VecDeque;
-use std::sync::{mpsc as std_mpsc, Arc, Mutex};
+use std::sync::mpsc as std_mpsc;
 
 use stinger_proto::keys::RobotKeys;
 use stinger_proto::wire::{ConfigReport, LinkHealth, StatusReport, WIRE_VERSION};
@@ -92,7 +91,6 @@ impl Agent {
             0,
             &controller.status(),
             &SensorFrame::default(),
-            None,
             LinkHealth {
                 backend: config.backend.name().into(),
                 ..LinkHealth::default()
@@ -102,14 +100,12 @@ impl Agent {
         let (events_tx, events_rx) = mpsc::unbounded_channel();
         let (telemetry_tx, telemetry_rx) = mpsc::channel(TELEMETRY_QUEUE);
         let (requests_tx, requests_rx) = std_mpsc::channel();
-        let history = Arc::new(Mutex::new(VecDeque::with_capacity(config.event_history)));
 
         let publishers = vec![
             publish::events_task(
                 session.clone(),
                 keys.clone(),
                 config.event_history,
-                history.clone(),
                 events_rx,
             )
             .await?,
@@ -125,7 +121,6 @@ impl Agent {
         let shared = queries::Shared {
             keys: keys.clone(),
             status: status_rx.clone(),
-            history,
             config: config_report,
             spec,
             requests: requests_tx.clone(),

@@ -1,10 +1,9 @@
 //! The publishers: status at a fixed wall-clock rate (latest value, dropped under congestion),
 //! telemetry as the loop produces it (dropped under congestion), events reliably through
-//! zenoh-ext's advanced publisher, whose cache serves late joiners that use an advanced
-//! subscriber; the agent's own history serves plain ones (see `queries`).
+//! zenoh-ext's advanced publisher. Its cache is the only event history the agent keeps: it
+//! serves late joiners and the recovery of missed events for advanced subscribers, and the
+//! `events` queryable reads it for plain clients (see `queries`).
 
-use std::collections::VecDeque;
-use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use stinger_proto::codec::{self, Format};
@@ -18,8 +17,9 @@ use zenoh_ext::{AdvancedPublisherBuilderExt, CacheConfig, MissDetectionConfig};
 
 use super::ServiceError;
 
-/// Recent events, shared by the events publisher (writer) and the `events` queryable (reader).
-pub type History = Arc<Mutex<VecDeque<EventMessage>>>;
+/// How often the events publisher announces its last sequence number, so an
+/// advanced subscriber that missed the last event of a burst notices and asks for it.
+const EVENTS_HEARTBEAT: Duration = Duration::from_millis(500);
 
 fn msgpack() -> Encoding {
     Encoding::from(Format::MsgPack.encoding())
@@ -86,13 +86,12 @@ pub async fn telemetry_task(
     }))
 }
 
-/// Publishes events reliably and keeps the last `depth` in `history`; ends after the loop's
-/// last event.
+/// Publishes events reliably, the last `depth` kept in the publisher's cache; ends after the
+/// loop's last event.
 pub async fn events_task(
     session: zenoh::Session,
     keys: RobotKeys,
     depth: usize,
-    history: History,
     mut events: mpsc::UnboundedReceiver<EventMessage>,
 ) -> Result<JoinHandle<()>, ServiceError> {
     let publisher = session
@@ -100,19 +99,13 @@ pub async fn events_task(
         .encoding(msgpack())
         .congestion_control(CongestionControl::Block)
         .cache(CacheConfig::default().max_samples(depth))
-        .sample_miss_detection(MissDetectionConfig::default())
+        .sample_miss_detection(MissDetectionConfig::default().heartbeat(EVENTS_HEARTBEAT))
         .publisher_detection()
         .await
         .map_err(ServiceError::zenoh)?;
     Ok(tokio::spawn(async move {
         while let Some(event) = events.recv().await {
             let bytes = codec::encode(&event, Format::MsgPack);
-            if let Ok(mut h) = history.lock() {
-                if h.len() == depth {
-                    h.pop_front();
-                }
-                h.push_back(event);
-            }
             match bytes {
                 Ok(bytes) => {
                     if let Err(e) = publisher.put(bytes).await {

@@ -1,5 +1,5 @@
-//! The queryables: `status` (latest), `config`, `workspace`, `events` (recent history) and
-//! `cmd/**`. Each runs as its own task; a command is checked here (key, verb, payload) and only
+//! The queryables: `status` (latest), `config`, `workspace`, `events` (the events publisher's
+//! cache, as one list) and `cmd/**`. Each runs as its own task; a command is checked here (key, verb, payload) and only
 //! a well-formed one goes to the control loop, which answers within one tick. Replies follow the
 //! negotiation of `stinger_proto::codec`; refusals are error replies carrying a `Rejected`.
 
@@ -10,7 +10,7 @@ use serde::Serialize;
 use stinger_proto::codec::{self, Format};
 use stinger_proto::keys::RobotKeys;
 use stinger_proto::wire::{
-    CommandReply, ConfigReport, RejectCode, Rejected, StatusReport, WorkspaceRequest,
+    CommandReply, ConfigReport, EventMessage, RejectCode, Rejected, StatusReport, WorkspaceRequest,
 };
 use stinger_proto::Leg;
 use stinger_proto::{workspace, RobotSpec, Vec2};
@@ -18,17 +18,19 @@ use tokio::sync::{oneshot, watch};
 use tokio::task::JoinHandle;
 use zenoh::bytes::Encoding;
 use zenoh::handlers::FifoChannelHandler;
-use zenoh::query::{Query, Queryable};
+use zenoh::query::{ConsolidationMode, Query, Queryable, ReplyKeyExpr};
+use zenoh::sample::Locality;
 use zenoh::Wait;
 
 use super::control::Request;
-use super::publish::History;
 use super::ServiceError;
 
 /// How long a command waits for the control loop before it is refused as unavailable.
 const LOOP_ANSWER_TIMEOUT: Duration = Duration::from_secs(2);
 /// Default tolerance of the workspace classification.
 const WORKSPACE_TOL_M: f64 = 1e-3;
+/// How long the `events` queryable waits for the publisher's cache (in this process).
+const CACHE_QUERY_TIMEOUT: Duration = Duration::from_secs(2);
 
 /// What the queryables read.
 #[derive(Clone)]
@@ -37,8 +39,6 @@ pub struct Shared {
     pub keys: RobotKeys,
     /// Latest status.
     pub status: watch::Receiver<StatusReport>,
-    /// Recent events.
-    pub history: History,
     /// The agent's configuration as `config` answers it.
     pub config: ConfigReport,
     /// The robot description (for workspaces).
@@ -178,12 +178,10 @@ pub async fn start(
 
     let q = declare(session, keys.events()).await?;
     let s = shared.clone();
+    let own = session.clone();
     tasks.push(tokio::spawn(async move {
         while let Ok(query) = q.recv_async().await {
-            let events: Vec<_> = match s.history.lock() {
-                Ok(h) => h.iter().cloned().collect(),
-                Err(_) => Vec::new(),
-            };
+            let events = cached_events(&own, &s.keys).await;
             match asked_format(&query) {
                 Ok(f) => reply_ok(&query, &s.keys.events(), &events, f).await,
                 Err(r) => reply_err(&query, &r, Format::MsgPack).await,
@@ -215,6 +213,39 @@ pub async fn start(
         }
     }));
     Ok(tasks)
+}
+
+/// The events in the events publisher's cache, oldest first. The cache is zenoh-ext's: its
+/// queryable (`events/@adv/pub/<zid>/<eid>/_`) is asked from this session only, each cached
+/// sample as its own reply (no consolidation, which would keep only the latest per key).
+async fn cached_events(session: &zenoh::Session, keys: &RobotKeys) -> Vec<EventMessage> {
+    let cache_key = format!("{}/@adv/pub/**", keys.events());
+    let replies = match session
+        .get(cache_key)
+        .allowed_destination(Locality::SessionLocal)
+        .consolidation(ConsolidationMode::None)
+        // The cache answers with the samples' own key (`events`), outside the query's.
+        .accept_replies(ReplyKeyExpr::Any)
+        .timeout(CACHE_QUERY_TIMEOUT)
+        .await
+    {
+        Ok(r) => r,
+        Err(e) => {
+            tracing::warn!("events cache not readable: {e}");
+            return Vec::new();
+        }
+    };
+    let mut events = Vec::new();
+    while let Ok(reply) = replies.recv_async().await {
+        let Ok(sample) = reply.result() else { continue };
+        let bytes = sample.payload().to_bytes();
+        match codec::decode::<EventMessage>(&bytes, &sample.encoding().to_string()) {
+            Ok((event, _)) => events.push(event),
+            Err(e) => tracing::warn!("cached event not decodable: {e}"),
+        }
+    }
+    events.sort_by_key(|e| e.seq);
+    events
 }
 
 /// The workspace for the query's anchors, or for the current ones when the legs are braced.

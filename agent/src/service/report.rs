@@ -1,13 +1,13 @@
 //! Pure translations from the controller's view to the wire: status reports, event messages and
 //! their texts for people.
 
-use stinger_proto::mission::{Event, EventKind, GoalOutcome, Phase};
+use stinger_proto::mission::{EventKind, Phase};
 use stinger_proto::wire::{
-    EventBody, EventMessage, GoalState, GoalStatus, LinkHealth, StatusReport, WIRE_VERSION,
+    AgentEvent, EventBody, EventMessage, LinkHealth, StatusReport, WIRE_VERSION,
 };
 use stinger_proto::SensorFrame;
 
-use stinger_control::controller::Status;
+use stinger_control::controller::{Logged, Status};
 
 /// A controller event in words.
 pub fn describe(kind: &EventKind) -> String {
@@ -25,65 +25,45 @@ pub fn describe(kind: &EventKind) -> String {
         }
         EventKind::SafetyHalt { halt } => format!("drill halted: {halt}"),
         EventKind::GoalAccepted { goal_id, verb } => format!("{goal_id} ({verb}) accepted"),
-        EventKind::GoalFinished { goal_id, outcome } => {
-            format!("{goal_id} ended: {}", describe_outcome(outcome))
-        }
+        EventKind::GoalFinished {
+            goal_id,
+            verb,
+            outcome,
+        } => format!("{goal_id} ({verb}) ended: {outcome}"),
         EventKind::Fault { reason } => format!("fault: {reason}"),
         EventKind::FaultCleared => "fault cleared".into(),
     }
 }
 
-/// A goal's outcome in words.
-pub fn describe_outcome(outcome: &GoalOutcome) -> String {
-    match outcome {
-        GoalOutcome::Succeeded => "succeeded".into(),
-        GoalOutcome::Halted { halt } => format!("halted ({halt})"),
-        GoalOutcome::Failed { fault } => format!("failed ({fault})"),
-        GoalOutcome::Cancelled => "cancelled".into(),
+/// An agent event in words.
+pub fn describe_agent(event: &AgentEvent) -> String {
+    match event {
+        AgentEvent::Started { robot_id } => format!("agent {robot_id} started"),
+        AgentEvent::Stopping { reason } => format!("agent stopping: {reason}"),
     }
 }
 
-/// The wire message of a controller event, numbered by the agent.
-pub fn event_message(seq: u64, event: &Event, phase: Phase, frame: &SensorFrame) -> EventMessage {
+/// The wire message of an event or note the controller numbered.
+pub fn event_message(logged: Logged, phase: Phase, frame: &SensorFrame) -> EventMessage {
+    let (seq, time_s, event, text) = match logged {
+        Logged::Controller(e) => (
+            e.seq,
+            e.time_s,
+            EventBody::Controller(e.kind),
+            describe(&e.kind),
+        ),
+        Logged::Agent(n) => {
+            let text = describe_agent(&n.event);
+            (n.seq, n.time_s, EventBody::Agent(n.event), text)
+        }
+    };
     EventMessage {
         seq,
-        time_s: event.time_s,
+        time_s,
         phase,
         leg_force_n: frame.leg_force_n,
-        event: EventBody::Controller(event.kind),
-        text: describe(&event.kind),
-    }
-}
-
-/// Follows the current goal through the controller's events.
-#[derive(Debug, Clone, Default)]
-pub struct GoalTracker {
-    /// The current goal, or the last one once it ended.
-    pub goal: Option<GoalStatus>,
-}
-
-impl GoalTracker {
-    /// Takes note of one controller event.
-    pub fn observe(&mut self, kind: &EventKind) {
-        match *kind {
-            EventKind::GoalAccepted { goal_id, verb } => {
-                self.goal = Some(GoalStatus {
-                    goal_id,
-                    verb,
-                    state: GoalState::Active,
-                    outcome: None,
-                    message: String::new(),
-                });
-            }
-            EventKind::GoalFinished { goal_id, outcome } => {
-                if let Some(g) = self.goal.as_mut().filter(|g| g.goal_id == goal_id) {
-                    g.state = GoalState::of_outcome(&outcome);
-                    g.outcome = Some(outcome);
-                    g.message = describe_outcome(&outcome);
-                }
-            }
-            _ => {}
-        }
+        event,
+        text,
     }
 }
 
@@ -93,7 +73,6 @@ pub fn status_report(
     seq: u64,
     status: &Status,
     frame: &SensorFrame,
-    goal: Option<GoalStatus>,
     link: LinkHealth,
 ) -> StatusReport {
     let (joints, forces) = StatusReport::measurements(frame);
@@ -105,7 +84,7 @@ pub fn status_report(
         time_s: frame.time_s,
         phase: status.phase,
         phase_since_s: status.phase_start_s,
-        goal,
+        goal: status.goal_status.clone(),
         joints,
         forces,
         drill_depth_m: frame.drill.depth_m,
@@ -120,28 +99,36 @@ pub fn status_report(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use stinger_proto::mission::{GoalId, Verb};
+    use stinger_control::controller::Note;
+    use stinger_proto::mission::{Event, GoalId, GoalOutcome, Verb};
 
     #[test]
-    fn tracker_follows_a_goal_to_its_outcome() {
-        let mut t = GoalTracker::default();
-        t.observe(&EventKind::GoalAccepted {
-            goal_id: GoalId(4),
-            verb: Verb::Brace,
+    fn messages_keep_the_controllers_numbers_and_say_what_ended() {
+        let frame = SensorFrame::default();
+        let end = Logged::Controller(Event {
+            time_s: 2.0,
+            seq: 7,
+            kind: EventKind::GoalFinished {
+                goal_id: GoalId(3),
+                verb: Verb::Drill,
+                outcome: GoalOutcome::Cancelled,
+            },
         });
-        assert_eq!(t.goal.as_ref().map(|g| g.state), Some(GoalState::Active));
-        // The end of another goal leaves this one alone.
-        t.observe(&EventKind::GoalFinished {
-            goal_id: GoalId(3),
-            outcome: GoalOutcome::Cancelled,
+        let m = event_message(end, Phase::Braced, &frame);
+        assert_eq!((m.seq, m.time_s), (7, 2.0));
+        assert_eq!(m.text, "goal-3 (drill) ended: cancelled");
+        let stop = Logged::Agent(Note {
+            time_s: 3.0,
+            seq: 8,
+            event: AgentEvent::Stopping {
+                reason: "signal".into(),
+            },
         });
-        assert_eq!(t.goal.as_ref().map(|g| g.state), Some(GoalState::Active));
-        t.observe(&EventKind::GoalFinished {
-            goal_id: GoalId(4),
-            outcome: GoalOutcome::Succeeded,
-        });
-        let g = t.goal.unwrap();
-        assert_eq!((g.goal_id, g.state), (GoalId(4), GoalState::Succeeded));
-        assert_eq!(g.message, "succeeded");
+        let m = event_message(stop, Phase::Braced, &frame);
+        assert_eq!((m.seq, m.text.as_str()), (8, "agent stopping: signal"));
+        assert!(matches!(
+            m.event,
+            EventBody::Agent(AgentEvent::Stopping { .. })
+        ));
     }
 }

@@ -6,24 +6,32 @@
 //! - `commands`: which command is valid in which phase, and what it starts.
 //! - `phases`: what each phase commands and when it ends.
 //! - [`faults`]: broken-sensor detection.
-//! - [`events`]: the numbered event outbox.
+//! - [`events`]: the numbered event outbox, the one event counter of a run.
+//!
+//! The controller owns the goals: their ids, their states and outcomes (the current or last
+//! goal's [`GoalStatus`] is in [`Status`]) and the sequence numbers of every event, its own and
+//! the notes of the shell that drives it ([`Controller::note`]). A shell publishes these and keeps
+//! no copy.
 
 pub mod config;
 pub mod events;
 pub mod faults;
 
 mod commands;
+#[cfg(test)]
+mod goal_tests;
 mod phases;
 #[cfg(test)]
 mod tests;
 
 pub use config::{ConfigError, ControllerConfig, Timeouts};
-pub use events::EventLog;
+pub use events::{EventLog, Logged, Note};
 pub use faults::{MonitorSettings, SensorMonitor, SensorRanges};
 
 use stinger_proto::mission::{
     Command, DrillArgs, Event, EventKind, FaultReason, GoalId, GoalOutcome, Phase, SafetyHalt, Verb,
 };
+use stinger_proto::wire::{AgentEvent, GoalStatus};
 use stinger_proto::{RobotSpec, SensorFrame, Setpoints};
 
 /// What the backend delivered this step.
@@ -66,7 +74,7 @@ pub struct LegState {
 }
 
 /// A read-only view of the controller, for status reports.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Status {
     /// Current phase.
     pub phase: Phase,
@@ -74,6 +82,8 @@ pub struct Status {
     pub phase_start_s: f64,
     /// The goal being worked on.
     pub goal: Option<ActiveGoal>,
+    /// The current goal, or the last one once it ended, as status reports it.
+    pub goal_status: Option<GoalStatus>,
     /// The fault that holds the controller in `Fault`.
     pub fault: Option<FaultReason>,
     /// Filtered leg forces, indexed by `Leg`.
@@ -95,6 +105,8 @@ pub struct Controller {
     phase_start_s: f64,
     time_s: f64,
     goal: Option<ActiveGoal>,
+    /// The current or last goal, with its state and outcome.
+    goal_status: Option<GoalStatus>,
     next_goal: u64,
     side_targets_rad: [f64; 2],
     legs: [LegState; 3],
@@ -137,6 +149,7 @@ impl Controller {
             phase_start_s: 0.0,
             time_s: 0.0,
             goal: None,
+            goal_status: None,
             next_goal: 1,
             legs: [LegState::default(); 3],
             bit_force_n: 0.0,
@@ -181,6 +194,7 @@ impl Controller {
             phase: self.phase,
             phase_start_s: self.phase_start_s,
             goal: self.goal,
+            goal_status: self.goal_status.clone(),
             fault: self.fault,
             leg_force_n: self.legs.map(|l| l.force_n),
             bit_force_n: self.bit_force_n,
@@ -192,6 +206,23 @@ impl Controller {
     /// The setpoints returned by the last step.
     pub fn last_setpoints(&self) -> &Setpoints {
         &self.last_setpoints
+    }
+
+    /// The current goal, or the last one once it ended.
+    pub fn goal_status(&self) -> Option<&GoalStatus> {
+        self.goal_status.as_ref()
+    }
+
+    /// Numbers an event of the shell (an agent starting or stopping) in the controller's event
+    /// sequence, at the controller's time; returns its sequence number. Drain it with
+    /// [`Self::drain_logged`].
+    pub fn note(&mut self, event: AgentEvent) -> u64 {
+        self.events.note(self.time_s, event)
+    }
+
+    /// Take the events and notes produced since the last drain, in sequence order.
+    pub fn drain_logged(&mut self) -> Vec<Logged> {
+        self.events.drain_all()
     }
 
     /// Events produced since the last drain, oldest first.
@@ -306,8 +337,10 @@ impl Controller {
 
     fn finish_goal(&mut self, outcome: GoalOutcome) {
         if let Some(goal) = self.goal.take() {
+            self.goal_status = Some(GoalStatus::finished(goal.id, goal.verb, outcome));
             self.emit(EventKind::GoalFinished {
                 goal_id: goal.id,
+                verb: goal.verb,
                 outcome,
             });
         }
@@ -351,6 +384,7 @@ impl Controller {
         let id = GoalId(self.next_goal);
         self.next_goal += 1;
         self.goal = Some(ActiveGoal { id, verb, drill });
+        self.goal_status = Some(GoalStatus::accepted(id, verb));
         self.emit(EventKind::GoalAccepted { goal_id: id, verb });
         id
     }

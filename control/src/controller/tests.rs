@@ -15,16 +15,16 @@ const DT: f64 = 1e-3;
 /// A toy robot: legs extend at the commanded speed until a wall, then push like springs; side
 /// joints slew to their targets; the bit cuts while it spins and presses.
 #[derive(Debug, Clone)]
-struct Toy {
-    t: f64,
-    frame: SensorFrame,
+pub(super) struct Toy {
+    pub(super) t: f64,
+    pub(super) frame: SensorFrame,
     wall_m: [f64; 3],
     bit_gap_m: f64,
     noise_k: u64,
 }
 
 impl Toy {
-    fn new() -> Self {
+    pub(super) fn new() -> Self {
         let spec = RobotSpec::default();
         let mut frame = SensorFrame {
             leg_length_m: [spec.legs.min_length_m; 3],
@@ -90,12 +90,17 @@ impl Toy {
     }
 }
 
-fn controller() -> Controller {
+pub(super) fn controller() -> Controller {
     Controller::new(ControllerConfig::default(), RobotSpec::default()).unwrap()
 }
 
 /// Step controller and toy until `until` holds or `max_s` passes; returns whether it held.
-fn run(c: &mut Controller, toy: &mut Toy, max_s: f64, until: impl Fn(&Controller) -> bool) -> bool {
+pub(super) fn run(
+    c: &mut Controller,
+    toy: &mut Toy,
+    max_s: f64,
+    until: impl Fn(&Controller) -> bool,
+) -> bool {
     let mut sp = Setpoints::STOP;
     let steps = (max_s / DT) as usize;
     for _ in 0..steps {

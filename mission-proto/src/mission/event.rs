@@ -25,6 +25,17 @@ pub enum GoalOutcome {
     Cancelled,
 }
 
+impl std::fmt::Display for GoalOutcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            GoalOutcome::Succeeded => f.write_str("succeeded"),
+            GoalOutcome::Halted { halt } => write!(f, "halted ({halt})"),
+            GoalOutcome::Failed { fault } => write!(f, "failed ({fault})"),
+            GoalOutcome::Cancelled => f.write_str("cancelled"),
+        }
+    }
+}
+
 /// What happened, as the controller reports it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", tag = "kind")]
@@ -76,6 +87,8 @@ pub enum EventKind {
     GoalFinished {
         /// The goal id.
         goal_id: GoalId,
+        /// The command's verb (so the end of a goal says what ended without its start).
+        verb: Verb,
         /// How it ended.
         outcome: GoalOutcome,
     },
@@ -93,7 +106,8 @@ pub enum EventKind {
 pub struct Event {
     /// Controller time of the event (the time passed to `step`).
     pub time_s: f64,
-    /// Sequence number, increasing by one per event from 0.
+    /// Sequence number, increasing by one per event from 0 (shared with the notes of the shell
+    /// that drives the controller, see `stinger_control::controller::EventLog`).
     pub seq: u64,
     /// What happened.
     pub kind: EventKind,

@@ -82,6 +82,25 @@ mod tests {
     }
 
     #[test]
+    fn goal_paths_run_through_moving_phases_to_a_rest() {
+        for verb in Verb::ALL {
+            let path = Phase::path(verb);
+            let Some((rest, running)) = path.split_last() else {
+                continue;
+            };
+            assert!(rest.is_at_rest(), "{verb} ends in {rest}");
+            // `brace` from stowed passes through `open` without stopping there.
+            for p in running.iter().filter(|p| **p != Phase::Open) {
+                assert!(p.is_moving(), "{verb} runs through {p}");
+            }
+        }
+        for p in Phase::ALL {
+            assert!(!(p.is_moving() && p.is_at_rest()), "{p}");
+        }
+        assert!(!Phase::EStop.is_moving() && !Phase::Fault.is_moving());
+    }
+
+    #[test]
     fn phase_names_match_serde() {
         for p in Phase::ALL {
             let j = serde_json::to_string(&p).unwrap();

@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::Verb;
+
 /// The controller's phase: where the robot is in its mission.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -85,6 +87,49 @@ impl Phase {
                 | Phase::Drilling
                 | Phase::DrillRetracting
         )
+    }
+
+    /// The phases a goal of `verb` passes through while it runs, in order, ending in the phase
+    /// it rests in when it succeeds (`brace` from `stowed` opens first); empty for the verbs that
+    /// act at once. Progress bars and tests read the controller's mission order here.
+    pub const fn path(verb: Verb) -> &'static [Phase] {
+        use Phase::*;
+        match verb {
+            Verb::Open => &[Opening, Open],
+            Verb::Brace => &[Opening, Open, InitialBracing, HardBracing, Braced],
+            Verb::Drill => &[
+                DrillAligning,
+                DrillApproaching,
+                Drilling,
+                DrillRetracting,
+                Braced,
+            ],
+            Verb::Release => &[Releasing, Stowed],
+            Verb::Abort | Verb::Estop | Verb::Reset | Verb::Cancel => &[],
+        }
+    }
+
+    /// True for the phases in which the controller drives a motor on its own (a goal or an abort
+    /// is under way): the phases an `abort` or a shutdown has to stop.
+    pub const fn is_moving(self) -> bool {
+        matches!(
+            self,
+            Phase::Opening
+                | Phase::InitialBracing
+                | Phase::HardBracing
+                | Phase::DrillAligning
+                | Phase::DrillApproaching
+                | Phase::Drilling
+                | Phase::DrillRetracting
+                | Phase::Releasing
+                | Phase::Aborting
+        )
+    }
+
+    /// True for the phases a goal comes to rest in (`stowed`, `open`, `braced`): nothing moves
+    /// and the next command may be given.
+    pub const fn is_at_rest(self) -> bool {
+        matches!(self, Phase::Stowed | Phase::Open | Phase::Braced)
     }
 }
 

@@ -140,7 +140,13 @@ pub fn watch(args: WatchArgs) -> anyhow::Result<ExitCode> {
                     }
                 }
                 e = events.next() => {
-                    let e = e?;
+                    let e = match e {
+                        Err(stinger_client::ClientError::EventsMissed { count }) => {
+                            eprintln!("{count} event(s) lost: no longer in the robot's history");
+                            continue;
+                        }
+                        e => e?,
+                    };
                     if args.json {
                         println!("{}", serde_json::json!({"event": e}));
                     } else {

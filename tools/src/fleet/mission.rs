@@ -1,19 +1,22 @@
 //! `stingerctl mission`: the full mission over the network. Starts an agent on the simulator in
 //! this process (its own Zenoh session, listening on loopback) and drives it from a separate
 //! client session through open, brace, drill and release, printing each phase as it happens;
-//! then prints the forces per phase beside the paper's, and writes the force series.
+//! then prints the forces per phase beside the paper's, writes the force series, and says how the
+//! mission ended: each goal's outcome as the robot reported it (succeeded, halted with the reason,
+//! failed, cancelled). The exit code is 0 only when every goal succeeded.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use serde::Serialize;
+use stinger_client::ClientError;
 use stinger_client::{Mode, ZenohOptions};
 use stinger_control::runner::{MissionReport, Outcome, PhaseSpan, Sample};
-use stinger_proto::mission::{BraceArgs, Event, EventKind, OpenArgs, Phase};
-use stinger_proto::wire::{EventBody, GoalState, TelemetrySample};
+use stinger_proto::mission::{BraceArgs, Event, EventKind, GoalOutcome, OpenArgs, Phase};
+use stinger_proto::wire::{EventBody, GoalState, GoalStatus, TelemetrySample};
 
-use super::net::{block_on, EXIT_FAILED};
+use super::net::{block_on, exit_for, EXIT_REJECTED};
 
 /// `stingerctl mission`.
 #[derive(clap::Args, Debug)]
@@ -55,6 +58,53 @@ pub struct ForceRow {
     pub paper_leg_force_n: [f64; 3],
     /// The paper's bit force, where it gives one.
     pub paper_bit_force_n: Option<f64>,
+}
+
+/// How one step of the mission ended.
+#[derive(Debug, Clone, Serialize)]
+pub struct StepResult {
+    /// The verb's name.
+    pub step: &'static str,
+    /// The goal as the robot reported its end; `None` when the command was refused.
+    pub goal: Option<GoalStatus>,
+    /// The refusal, when the command was refused.
+    pub rejected: Option<String>,
+}
+
+impl StepResult {
+    fn succeeded(&self) -> bool {
+        self.goal
+            .as_ref()
+            .is_some_and(|g| g.state == GoalState::Succeeded)
+    }
+
+    /// The step in words: its state and why.
+    pub fn words(&self) -> String {
+        match (&self.goal, &self.rejected) {
+            (Some(g), _) => match g.outcome {
+                Some(GoalOutcome::Succeeded) | None => g.state.name().to_string(),
+                Some(_) => g.message.clone(),
+            },
+            (None, Some(r)) => format!("rejected ({r})"),
+            (None, None) => "not run".into(),
+        }
+    }
+}
+
+/// The mission's outcome in words and its exit code: success only when every step succeeded;
+/// otherwise the first step that did not, with its reason, and that step's exit code.
+pub fn verdict(steps: &[StepResult]) -> (String, ExitCode) {
+    match steps.iter().find(|s| !s.succeeded()) {
+        None if !steps.is_empty() => ("succeeded".into(), ExitCode::SUCCESS),
+        None => ("nothing run".into(), ExitCode::from(EXIT_REJECTED)),
+        Some(s) => {
+            let code = match &s.goal {
+                Some(g) => exit_for(g.state),
+                None => ExitCode::from(EXIT_REJECTED),
+            };
+            (format!("{}: {}", s.step, s.words()), code)
+        }
+    }
 }
 
 /// The paper's simulated forces (section "Simulation").
@@ -125,7 +175,15 @@ async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
     let printer = tokio::spawn(async move {
         let mut at_end_of = Vec::new();
         let mut controller_events = Vec::new();
-        while let Ok(e) = events.next().await {
+        loop {
+            let e = match events.next().await {
+                Ok(e) => e,
+                Err(ClientError::EventsMissed { count }) => {
+                    eprintln!("warning: {count} event(s) lost");
+                    continue;
+                }
+                Err(_) => break,
+            };
             if let EventBody::Controller(kind) = e.event {
                 controller_events.push(Event {
                     time_s: e.time_s,
@@ -183,24 +241,39 @@ async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
         ),
         ("release", stinger_proto::mission::Command::Release),
     ];
-    let mut ok = true;
+    let mut steps = Vec::new();
     for (name, command) in plan {
         let goal = match robot.command(command).await {
             Ok(Some(g)) => g,
             Ok(None) => anyhow::bail!("{name} accepted without a goal"),
             Err(e) => {
-                eprintln!("{name}: {e}");
-                ok = false;
+                steps.push(StepResult {
+                    step: name,
+                    goal: None,
+                    rejected: Some(e.to_string()),
+                });
                 break;
             }
         };
         let end = robot.wait_goal(goal, Duration::from_secs(600)).await?;
-        println!("{name}: {} ({})", end.state.name(), end.message);
-        if !matches!(end.state, GoalState::Succeeded | GoalState::Halted) {
-            ok = false;
+        let step = StepResult {
+            step: name,
+            goal: Some(end),
+            rejected: None,
+        };
+        println!("{name}: {}", step.words());
+        // A halted drill leaves the robot braced and safe: release it still. Anything else
+        // (a fault, a cancel) leaves it where it is for a person to look at.
+        let go_on = step
+            .goal
+            .as_ref()
+            .is_some_and(|g| matches!(g.state, GoalState::Succeeded | GoalState::Halted));
+        steps.push(step);
+        if !go_on {
             break;
         }
     }
+    let (outcome, exit) = verdict(&steps);
     // Let the last events and samples arrive, then stop the agent (its last event ends the
     // printer).
     tokio::time::sleep(Duration::from_millis(200)).await;
@@ -243,7 +316,13 @@ async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
         }
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&rows)?);
+        let report = serde_json::json!({
+            "outcome": outcome,
+            "succeeded": steps.iter().all(StepResult::succeeded) && !steps.is_empty(),
+            "goals": steps,
+            "forces": rows,
+        });
+        println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         print_table(&rows);
     }
@@ -257,11 +336,10 @@ async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
         args.plot.display(),
         started.elapsed().as_secs_f64()
     );
-    Ok(if ok {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(EXIT_FAILED)
-    })
+    if !args.json {
+        println!("mission: {outcome}");
+    }
+    Ok(exit)
 }
 
 /// The telemetry and events received, in the shape of a headless run's report, so the same
@@ -330,4 +408,54 @@ fn write_csv(path: &std::path::Path, samples: &[TelemetrySample]) -> anyhow::Res
     }
     out.flush()?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use stinger_proto::mission::{GoalId, SafetyHalt, Verb};
+
+    fn ended(step: &'static str, verb: Verb, outcome: GoalOutcome) -> StepResult {
+        StepResult {
+            step,
+            goal: Some(GoalStatus::finished(GoalId(1), verb, outcome)),
+            rejected: None,
+        }
+    }
+
+    #[test]
+    fn a_mission_succeeds_only_when_every_goal_did() {
+        let all = vec![
+            ended("open", Verb::Open, GoalOutcome::Succeeded),
+            ended("brace", Verb::Brace, GoalOutcome::Succeeded),
+        ];
+        let (words, code) = verdict(&all);
+        assert_eq!((words.as_str(), code), ("succeeded", ExitCode::SUCCESS));
+
+        let halt = SafetyHalt::LegOverload {
+            leg: stinger_proto::Leg::Central,
+            force_n: 1001.0,
+        };
+        let halted = vec![
+            ended("brace", Verb::Brace, GoalOutcome::Succeeded),
+            ended("drill", Verb::Drill, GoalOutcome::Halted { halt }),
+            ended("release", Verb::Release, GoalOutcome::Succeeded),
+        ];
+        let (words, code) = verdict(&halted);
+        assert!(words.starts_with("drill: halted ("), "{words}");
+        assert!(words.contains(&halt.to_string()), "{words}");
+        assert_eq!(code, exit_for(GoalState::Halted));
+
+        let cancelled = vec![ended("open", Verb::Open, GoalOutcome::Cancelled)];
+        assert_eq!(verdict(&cancelled).1, exit_for(GoalState::Cancelled));
+
+        let refused = vec![StepResult {
+            step: "drill",
+            goal: None,
+            rejected: Some("wrong_phase: not braced".into()),
+        }];
+        let (words, code) = verdict(&refused);
+        assert!(words.contains("rejected (wrong_phase"), "{words}");
+        assert_eq!(code, ExitCode::from(EXIT_REJECTED));
+    }
 }

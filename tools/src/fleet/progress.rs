@@ -1,37 +1,18 @@
-//! The progress of a goal, estimated from the status: how far through its verb's phases the
-//! robot is, and within the long phases how far the measured quantity is from its target.
+//! The progress of a goal, estimated from the status: how far through its verb's phases
+//! ([`Phase::path`], the controller's order) the robot is, and within the long phases how far the
+//! measured quantity is from its target.
 
 use stinger_proto::mission::{Phase, Verb};
 use stinger_proto::wire::StatusReport;
 
-/// The phases a goal of `verb` goes through, in order.
-pub fn phases_of(verb: Verb) -> &'static [Phase] {
-    use Phase::*;
-    match verb {
-        Verb::Open => &[Stowed, Opening, Open],
-        Verb::Brace => &[Opening, Open, InitialBracing, HardBracing, Braced],
-        Verb::Drill => &[
-            Braced,
-            DrillAligning,
-            DrillApproaching,
-            Drilling,
-            DrillRetracting,
-            Braced,
-        ],
-        Verb::Release => &[Releasing, Stowed],
-        Verb::Abort | Verb::Estop | Verb::Reset | Verb::Cancel => &[],
-    }
-}
-
 /// Fraction done (0 to 1) of a goal of `verb` in status `s`, given the hard-bracing force and
 /// the target depth.
 pub fn fraction(verb: Verb, s: &StatusReport, hard_threshold_n: f64, depth_m: f64) -> f64 {
-    let phases = phases_of(verb);
+    let phases = Phase::path(verb);
     if phases.is_empty() {
         return 0.0;
     }
-    // The last occurrence (drill starts and ends in braced: only the end counts once moving).
-    let index = phases.iter().rposition(|p| *p == s.phase);
+    let index = phases.iter().position(|p| *p == s.phase);
     let Some(i) = index else { return 0.0 };
     let within = match s.phase {
         Phase::HardBracing if hard_threshold_n > 0.0 => {
@@ -46,10 +27,8 @@ pub fn fraction(verb: Verb, s: &StatusReport, hard_threshold_n: f64, depth_m: f6
         Phase::Drilling if depth_m > 0.0 => (s.drill_depth_m / depth_m).clamp(0.0, 1.0),
         _ => 0.0,
     };
+    // The last phase is where the goal rests: reached, it is done.
     let steps = (phases.len() - 1).max(1) as f64;
-    if i + 1 == phases.len() && s.goal.as_ref().is_some_and(|g| g.state.is_final()) {
-        return 1.0;
-    }
     ((i as f64 + within) / steps).clamp(0.0, 1.0)
 }
 
@@ -80,12 +59,44 @@ mod tests {
         assert_eq!(bar(0.0, 3), "[...]   0%");
     }
 
+    fn status_in(phase: Phase) -> StatusReport {
+        StatusReport {
+            wire_version: 1,
+            robot_id: "s1".into(),
+            seq: 0,
+            time_s: 0.0,
+            phase,
+            phase_since_s: 0.0,
+            goal: None,
+            joints: Default::default(),
+            forces: Default::default(),
+            drill_depth_m: 0.0,
+            drill_spinning: false,
+            faults: vec![],
+            fault_text: vec![],
+            link: Default::default(),
+            consumables: Default::default(),
+        }
+    }
+
     #[test]
-    fn brace_phases_are_in_mission_order() {
-        let p = phases_of(Verb::Brace);
-        assert!(
-            p.iter().position(|x| *x == Phase::InitialBracing)
-                < p.iter().position(|x| *x == Phase::HardBracing)
+    fn progress_rises_along_the_verbs_path_and_ends_full() {
+        for verb in [Verb::Open, Verb::Brace, Verb::Drill, Verb::Release] {
+            let path = Phase::path(verb);
+            let fractions: Vec<f64> = path
+                .iter()
+                .map(|p| fraction(verb, &status_in(*p), 280.0, 0.05))
+                .collect();
+            assert!(
+                fractions.windows(2).all(|w| w[1] > w[0]),
+                "{verb}: {fractions:?}"
+            );
+            assert_eq!(fractions.last(), Some(&1.0), "{verb}");
+        }
+        // A phase off the path (a fault) shows no progress.
+        assert_eq!(
+            fraction(Verb::Brace, &status_in(Phase::Fault), 280.0, 0.0),
+            0.0
         );
     }
 }
