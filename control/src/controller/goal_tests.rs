@@ -50,7 +50,8 @@ fn goal_status_follows_each_goal_to_its_outcome() {
 
     // Cancelled: a release cancelled halfway.
     let release = c.command(toy.t, Command::Release).unwrap().unwrap();
-    assert!(run(&mut c, &mut toy, 1.0, |_| false));
+    let _ = run(&mut c, &mut toy, 1.0, |_| false);
+    assert_eq!(c.phase(), Phase::Releasing);
     c.command(toy.t, Command::Cancel(CancelArgs { goal_id: release }))
         .unwrap();
     let cancelled = c.status().goal_status.unwrap();
@@ -70,7 +71,8 @@ fn a_fault_fails_the_running_goal_with_its_reason() {
         .command(0.0, Command::Brace(BraceArgs::default()))
         .unwrap()
         .unwrap();
-    assert!(run(&mut c, &mut toy, 0.5, |_| false));
+    let _ = run(&mut c, &mut toy, 0.5, |_| false);
+    assert!(c.phase().is_moving(), "{}", c.phase());
     c.step(toy.t + 0.001, Input::LinkLost);
     let failed = c.status().goal_status.unwrap();
     assert_eq!((failed.goal_id, failed.state), (brace, GoalState::Failed));
@@ -98,11 +100,15 @@ fn events_and_shell_notes_are_numbered_from_zero_without_gaps() {
     let mut logged = c.drain_logged();
     c.command(0.0, Command::Brace(BraceArgs::default()))
         .unwrap();
-    // Drained in pieces, as a live loop does after every step.
-    for _ in 0..40 {
-        assert!(!run(&mut c, &mut toy, 0.25, |_| false) || c.phase() == Phase::Braced);
+    // Drained in pieces, as a live loop does after every few steps.
+    for _ in 0..240 {
+        let braced = run(&mut c, &mut toy, 0.25, |c| c.phase() == Phase::Braced);
         logged.extend(c.drain_logged());
+        if braced {
+            break;
+        }
     }
+    assert_eq!(c.phase(), Phase::Braced);
     c.note(AgentEvent::Stopping {
         reason: "test".into(),
     });
