@@ -41,7 +41,9 @@ fn run(scenario: &Scenario, plan: Vec<Command>, capacity_n: Option<f64>) -> Miss
 
 fn outcome_of(r: &MissionReport, goal: u64) -> Option<GoalOutcome> {
     r.events.iter().find_map(|e| match e.kind {
-        EventKind::GoalFinished { goal_id, outcome } if goal_id == GoalId(goal) => Some(outcome),
+        EventKind::GoalFinished {
+            goal_id, outcome, ..
+        } if goal_id == GoalId(goal) => Some(outcome),
         _ => None,
     })
 }

@@ -126,6 +126,7 @@ fn paper_scenario_reproduces_figure_5() {
             EventKind::GoalFinished {
                 goal_id,
                 outcome: GoalOutcome::Succeeded,
+                ..
             } if goal_id.0 == 2
         )
     });

@@ -157,9 +157,9 @@ impl DrillSummary {
             _ => None,
         });
         let outcome = r.events.iter().find_map(|e| match e.kind {
-            EventKind::GoalFinished { goal_id, outcome } if Some(goal_id) == drill_goal => {
-                Some(outcome)
-            }
+            EventKind::GoalFinished {
+                goal_id, outcome, ..
+            } if Some(goal_id) == drill_goal => Some(outcome),
             _ => None,
         });
         let sampled = r
