@@ -101,7 +101,14 @@ impl Phase {
         use Phase::*;
         match verb {
             Verb::Open => &[Opening, Open],
-            Verb::Brace => &[Opening, Open, InitialBracing, HardBracing, Braced],
+            Verb::Brace => &[
+                Opening,
+                Open,
+                InitialBracing,
+                HardBracing,
+                HandingOver,
+                Braced,
+            ],
             Verb::Drill => &[
                 DrillAligning,
                 DrillApproaching,
@@ -122,6 +129,7 @@ impl Phase {
             Phase::Opening
                 | Phase::InitialBracing
                 | Phase::HardBracing
+                | Phase::HandingOver
                 | Phase::DrillAligning
                 | Phase::DrillApproaching
                 | Phase::Drilling
