@@ -155,12 +155,8 @@ pub fn controller_for(c: &AgentConfig) -> anyhow::Result<Controller> {
     let spec = robot_spec_for(c)?;
     let config = match &c.controller_config {
         Some(path) => ControllerConfig::from_toml_str(&std::fs::read_to_string(path)?, &spec)?,
-        // Serial telemetry carries forces in 0.1 N steps, so an unloaded sensor may repeat a
-        // reading exactly: the bit-identical "frozen" check is for full-resolution noisy sensors.
-        None if c.backend == BackendKind::Serial => ControllerConfig {
-            force_noise_expected: false,
-            ..ControllerConfig::default()
-        },
+        // The same defaults for every backend: what differs (a quantised, quiet load cell on
+        // serial) the backend declares on configure (`SensorTraits`).
         None => ControllerConfig::default(),
     };
     Ok(Controller::new(config, spec)?)

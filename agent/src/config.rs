@@ -233,6 +233,20 @@ impl AgentConfig {
     pub fn steps_per_tick(&self) -> f64 {
         self.loop_hz * self.time_scale / self.tick_hz()
     }
+
+    /// How the live loop paces the stepper: the simulator on the wall clock (scaled), the
+    /// hardware once per poll, its frames bringing their own time.
+    pub fn pacing(&self) -> stinger_control::Pacing {
+        match self.backend {
+            BackendKind::Sim => stinger_control::Pacing::WallClock {
+                tick_hz: self.tick_hz(),
+                steps_per_tick: self.steps_per_tick(),
+            },
+            BackendKind::Serial => stinger_control::Pacing::PerFrame {
+                poll_hz: self.tick_hz(),
+            },
+        }
+    }
 }
 
 #[cfg(test)]

@@ -2,9 +2,10 @@
 //!
 //! A link thread owns the port's reading side: it opens the port, waits for the firmware's
 //! `Hello`, enables the motors, decodes telemetry and keeps the newest frame; on silence or an
-//! I/O error it closes the port and reconnects with back-off. The control loop's `read` takes the
-//! newest frame (waiting at most `link_timeout` for one); `write` sends setpoints, which also
-//! feed the firmware's watchdog. Corrupt frames are dropped and counted, never acted upon.
+//! I/O error it closes the port and reconnects with back-off. The stepper's `read` takes the
+//! newest frame if one came since the last read, never waiting (no frame for `link_timeout`: the
+//! link is lost); `write` sends setpoints, which also feed the firmware's watchdog; `estop`
+//! latches the firmware's own e-stop. Corrupt frames are dropped and counted, never acted upon.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
@@ -17,7 +18,7 @@ use stinger_proto::serial::message::status_bits;
 use stinger_proto::serial::{encode_frame, FrameDecoder, Message, DEFAULT_BAUD};
 use stinger_proto::{RobotSpec, SensorFrame, Setpoints};
 
-use stinger_control::backend::{Backend, BackendError, LinkCounters, LinkHealth};
+use stinger_control::backend::{Backend, BackendError, LinkCounters, LinkHealth, SensorTraits};
 
 /// Bit force above which the spinning bit is taken to touch rock, for the drilled depth.
 const BIT_CONTACT_N: f64 = 30.0;
@@ -32,6 +33,9 @@ fn enable_request() -> Message {
         enabled: true,
     }
 }
+
+/// Request id of the e-stop latch and its release (acknowledged by the firmware).
+const ESTOP_REQUEST_ID: u16 = 2;
 
 /// How to reach the firmware.
 #[derive(Debug, Clone, PartialEq)]
@@ -328,7 +332,18 @@ fn link_thread(shared: Arc<Shared>, config: SerialConfig, spec: RobotSpec) {
     }
 }
 
-impl Backend for SerialBackend {
+impl SerialBackend {
+    /// Sends one message to the firmware now.
+    fn send_now(&mut self, message: &Message) -> Result<(), BackendError> {
+        let mut st = self.shared.lock();
+        if st.health != Some(LinkHealth::Up) {
+            return Err(BackendError::LinkLost(
+                st.error.clone().unwrap_or_else(|| "link down".into()),
+            ));
+        }
+        send(&mut st, message).map_err(|e| BackendError::LinkLost(format!("write failed: {e}")))
+    }
+
     fn connect(&mut self) -> Result<(), BackendError> {
         if self.thread.is_some() {
             return Ok(());
@@ -362,30 +377,57 @@ impl Backend for SerialBackend {
         self.seen_session_ends = st.sessions_ended;
         Ok(())
     }
+}
 
-    fn read(&mut self) -> Result<SensorFrame, BackendError> {
+impl Backend for SerialBackend {
+    fn configure(&mut self) -> Result<SensorTraits, BackendError> {
+        self.connect()?;
+        // Telemetry carries forces in 0.1 N steps: a quiet load cell repeats a reading exactly.
+        Ok(SensorTraits {
+            force_resolution_n: 0.1,
+            force_noisy: false,
+        })
+    }
+
+    fn activate(&mut self) -> Result<(), BackendError> {
+        // The link thread enables the drivers on every session; wait until telemetry says so,
+        // so the first goal does not meet disabled motors.
+        let deadline = Instant::now() + self.config.hello_timeout;
+        let mut st = self.shared.lock();
+        while st.newest.is_none_or(|f| f.firmware.motors_disabled) {
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                return Err(BackendError::Setup(format!(
+                    "serial port {}: the firmware did not enable its motors",
+                    self.config.port
+                )));
+            }
+            st = self.shared.wait_fresh(st, left);
+        }
+        Ok(())
+    }
+
+    fn read(&mut self) -> Result<Option<SensorFrame>, BackendError> {
         if self.thread.is_none() {
             return Err(BackendError::NotConnected);
         }
-        // Wait for a fresh frame for at most the link time-out, also while the link is down,
-        // so a control loop that retries is paced by the link rather than spinning.
         let timeout = self.config.link_timeout;
-        let deadline = Instant::now() + timeout;
         let mut st = self.shared.lock();
-        while st.newest_count == self.returned_count {
-            let left = deadline.saturating_duration_since(Instant::now());
-            if left.is_zero() {
-                if st.health == Some(LinkHealth::Up) {
-                    st.health = Some(LinkHealth::Lost);
-                }
-                let why = st
-                    .error
-                    .clone()
-                    .filter(|_| st.health != Some(LinkHealth::Up))
-                    .unwrap_or_else(|| format!("no telemetry for {timeout:?}"));
-                return Err(BackendError::LinkLost(why));
+        if st.newest_count == self.returned_count {
+            // No news: fine until the link time-out passes without a frame.
+            let silent = st.newest_at.is_none_or(|t| t.elapsed() > timeout);
+            if st.health == Some(LinkHealth::Up) && !silent {
+                return Ok(None);
             }
-            st = self.shared.wait_fresh(st, left);
+            if st.health == Some(LinkHealth::Up) {
+                st.health = Some(LinkHealth::Lost);
+            }
+            let why = st
+                .error
+                .clone()
+                .filter(|_| st.health != Some(LinkHealth::Up))
+                .unwrap_or_else(|| format!("no telemetry for {timeout:?}"));
+            return Err(BackendError::LinkLost(why));
         }
         // A session that ended and came back between two reads (a rebooted board, a short
         // cut) is still a lost link: the firmware stopped its motors and forgot its state, so
@@ -408,7 +450,7 @@ impl Backend for SerialBackend {
         frame.time_s += self.time_offset_s;
         self.last_time_s = frame.time_s;
         self.add_depth(&mut frame);
-        Ok(frame)
+        Ok(Some(frame))
     }
 
     fn write(&mut self, setpoints: &Setpoints) -> Result<(), BackendError> {
@@ -420,6 +462,21 @@ impl Backend for SerialBackend {
         }
         send(&mut st, &Message::Setpoints(setpoints_to_wire(setpoints)))
             .map_err(|e| BackendError::LinkLost(format!("write failed: {e}")))
+    }
+
+    fn estop(&mut self) -> Result<(), BackendError> {
+        // Setpoints first: they stop the motors even if the EStop frame is lost on the line.
+        let stop = self.write(&Setpoints::STOP);
+        self.send_now(&Message::EStop {
+            request_id: ESTOP_REQUEST_ID,
+        })?;
+        stop
+    }
+
+    fn clear_estop(&mut self) -> Result<(), BackendError> {
+        self.send_now(&Message::ClearEStop {
+            request_id: ESTOP_REQUEST_ID,
+        })
     }
 
     fn link_health(&self) -> LinkHealth {

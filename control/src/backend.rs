@@ -1,6 +1,8 @@
-//! [`Backend`]: what the controller needs from the robot, in the spirit of ros2_control's hardware
-//! interface (connect, read, write, report health). The simulator adapter and, later, the serial
-//! link implement it.
+//! [`Backend`]: what the controller needs from the robot, with a lifecycle after ros2_control's
+//! hardware interface: `configure` (open the link, say what the sensors are like), `activate`
+//! (motors may move), `read` / `write` every step, `deactivate` (every motor stopped, link kept)
+//! and `on_error` (stop every motor by any means left). The simulator adapter and the serial
+//! link implement it; the [`crate::stepper::Stepper`] is the only caller of `read` and `write`.
 
 pub use stinger_proto::wire::LinkCounters;
 use stinger_proto::{SensorFrame, Setpoints};
@@ -31,17 +33,67 @@ pub enum BackendError {
     Setup(String),
 }
 
+/// What a backend's sensors are like, declared on `configure`: the controller's sensor monitor
+/// takes it instead of guessing from the backend's kind.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorTraits {
+    /// Smallest force step the load cells report (0: continuous).
+    pub force_resolution_n: f64,
+    /// The force readings carry noise, so a reading that repeats exactly for many frames is a
+    /// frozen sensor. A quantised, quiet load cell repeats legitimately.
+    pub force_noisy: bool,
+}
+
+impl Default for SensorTraits {
+    fn default() -> Self {
+        Self {
+            force_resolution_n: 0.0,
+            force_noisy: true,
+        }
+    }
+}
+
 /// A robot the controller can drive: real hardware over serial, or the simulator.
 pub trait Backend {
-    /// Open the link. Calling it again on an open link is harmless.
-    fn connect(&mut self) -> Result<(), BackendError>;
+    /// Open the link and wait for the first frame; report what the sensors are like. Calling it
+    /// again on an open link is harmless.
+    fn configure(&mut self) -> Result<SensorTraits, BackendError>;
 
-    /// The next sensor frame. On hardware this waits for the next frame from the firmware; the
-    /// simulator advances one step with the last written setpoints.
-    fn read(&mut self) -> Result<SensorFrame, BackendError>;
+    /// Let the motors move (enable the drivers). Until then every motor is held.
+    fn activate(&mut self) -> Result<(), BackendError> {
+        Ok(())
+    }
+
+    /// The newest sensor frame not yet returned, if any; never waits. The simulator advances
+    /// one step with the last written setpoints, so it always has one; hardware has one when
+    /// the firmware sent telemetry since the last read. An error means the link is down.
+    fn read(&mut self) -> Result<Option<SensorFrame>, BackendError>;
 
     /// Send the setpoints for the next step.
     fn write(&mut self, setpoints: &Setpoints) -> Result<(), BackendError>;
+
+    /// Stop every motor (worm gears hold the brace) and keep the link; the normal end.
+    fn deactivate(&mut self) -> Result<(), BackendError> {
+        self.write(&Setpoints::STOP)
+    }
+
+    /// The error path: stop every motor by any means left; never fails loudly.
+    fn on_error(&mut self) {
+        if let Err(e) = self.write(&Setpoints::STOP) {
+            tracing::warn!("on_error: stop not delivered: {e}");
+        }
+    }
+
+    /// Latch an emergency stop in the robot itself (on hardware: the firmware's `EStop`), so
+    /// the motors stay off whatever later setpoints say, until [`Backend::clear_estop`].
+    fn estop(&mut self) -> Result<(), BackendError> {
+        self.write(&Setpoints::STOP)
+    }
+
+    /// Release the robot's own e-stop latch (after the controller's `reset`).
+    fn clear_estop(&mut self) -> Result<(), BackendError> {
+        Ok(())
+    }
 
     /// The link's health now.
     fn link_health(&self) -> LinkHealth;
@@ -49,5 +101,38 @@ pub trait Backend {
     /// What crossed the link so far.
     fn link_counters(&self) -> LinkCounters {
         LinkCounters::default()
+    }
+}
+
+impl<B: Backend + ?Sized> Backend for Box<B> {
+    fn configure(&mut self) -> Result<SensorTraits, BackendError> {
+        (**self).configure()
+    }
+    fn activate(&mut self) -> Result<(), BackendError> {
+        (**self).activate()
+    }
+    fn read(&mut self) -> Result<Option<SensorFrame>, BackendError> {
+        (**self).read()
+    }
+    fn write(&mut self, setpoints: &Setpoints) -> Result<(), BackendError> {
+        (**self).write(setpoints)
+    }
+    fn deactivate(&mut self) -> Result<(), BackendError> {
+        (**self).deactivate()
+    }
+    fn on_error(&mut self) {
+        (**self).on_error()
+    }
+    fn estop(&mut self) -> Result<(), BackendError> {
+        (**self).estop()
+    }
+    fn clear_estop(&mut self) -> Result<(), BackendError> {
+        (**self).clear_estop()
+    }
+    fn link_health(&self) -> LinkHealth {
+        (**self).link_health()
+    }
+    fn link_counters(&self) -> LinkCounters {
+        (**self).link_counters()
     }
 }

@@ -5,12 +5,15 @@
 //! - [`controller`]: the bracing and drilling policy as a pure, deterministic state machine.
 //! - [`backend`]: the [`backend::Backend`] trait every robot link implements.
 //! - [`sim_backend`]: the simulator behind the `Backend` trait.
+//! - [`stepper`]: the one read-step-write cycle every driver uses, the time rule and pacing.
 //! - [`runner`]: the headless lockstep mission runner.
 
 pub mod backend;
 pub mod controller;
 pub mod runner;
 pub mod sim_backend;
+pub mod stepper;
 
-pub use backend::{Backend, BackendError, LinkHealth};
+pub use backend::{Backend, BackendError, LinkHealth, SensorTraits};
 pub use controller::{Controller, ControllerConfig, Input};
+pub use stepper::{Pacing, Step, Stepper};

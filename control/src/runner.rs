@@ -1,7 +1,6 @@
-//! [`Runner`]: the headless mission runner. It steps a [`Backend`] and the [`Controller`] in
-//! lockstep (read a frame, step the controller at the frame's time, write the setpoints), feeds
-//! a plan of commands one after another, and records phases, events and a force time series.
-//! No Tokio, no Zenoh, no clock: a 120 s mission runs as fast as the CPU allows.
+//! [`Runner`]: the headless mission runner. It drives the [`Stepper`] in lockstep (as fast as
+//! the CPU allows), feeds a plan of commands one after another, and records phases, events and a
+//! force time series. No Tokio, no Zenoh, no clock: a 120 s mission runs in well under a second.
 
 use std::collections::VecDeque;
 
@@ -10,12 +9,13 @@ use stinger_proto::mission::{Command, DrillArgs, Event, FaultReason, Phase, Reje
 use stinger_proto::{SensorFrame, Setpoints};
 
 use crate::backend::Backend;
-use crate::controller::{Controller, Input};
+use crate::controller::Controller;
+use crate::stepper::Stepper;
 
 /// How a run is stepped and recorded.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunOptions {
-    /// Control period used when the backend gives no frame (link lost).
+    /// Nominal control period: time advances by it per step without a frame (link lost).
     pub dt_s: f64,
     /// Give up (outcome `TimedOut`) after this much mission time.
     pub max_time_s: f64,
@@ -144,15 +144,20 @@ pub struct StepView<'a> {
     pub phase: Phase,
 }
 
-/// Steps a backend and a controller in lockstep through a plan of commands.
-#[derive(Debug)]
+/// Called after every step by a paced run (e.g. a sleep until the next poll of a hardware link);
+/// the runner itself never reads a clock.
+pub type Pacer = Box<dyn FnMut()>;
+
+/// Steps a backend and a controller through a plan of commands: in lockstep, or paced by the
+/// driver's [`Pacer`].
 pub struct Runner<B: Backend> {
+    pacer: Option<Pacer>,
     backend: B,
     controller: Controller,
+    stepper: Stepper,
     plan: VecDeque<Command>,
     options: RunOptions,
-    time_s: f64,
-    steps: u64,
+    step_events: Vec<Event>,
     issued_any: bool,
     last_frame: Option<SensorFrame>,
     phases: Vec<PhaseSpan>,
@@ -161,23 +166,37 @@ pub struct Runner<B: Backend> {
     outcome: Option<Outcome>,
 }
 
+impl<B: Backend + std::fmt::Debug> std::fmt::Debug for Runner<B> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Runner")
+            .field("backend", &self.backend)
+            .field("phase", &self.controller.phase())
+            .field("time_s", &self.stepper.time_s())
+            .field("paced", &self.pacer.is_some())
+            .finish_non_exhaustive()
+    }
+}
+
 impl<B: Backend> Runner<B> {
-    /// A runner over a connected `backend`; the plan's first command is sent on the first step.
+    /// A runner over `backend` (configured and activated here); the plan's first command is
+    /// sent on the first step.
     pub fn new(
         mut backend: B,
-        controller: Controller,
+        mut controller: Controller,
         plan: Vec<Command>,
         options: RunOptions,
     ) -> Result<Self, crate::backend::BackendError> {
-        backend.connect()?;
+        let mut stepper = Stepper::new(options.dt_s);
+        stepper.start(&mut backend, &mut controller)?;
         let phase = controller.phase();
         Ok(Self {
+            pacer: None,
             backend,
             controller,
+            stepper,
             plan: plan.into(),
             options,
-            time_s: 0.0,
-            steps: 0,
+            step_events: Vec::new(),
             issued_any: false,
             last_frame: None,
             phases: vec![PhaseSpan {
@@ -191,6 +210,13 @@ impl<B: Backend> Runner<B> {
             samples: Vec::new(),
             outcome: None,
         })
+    }
+
+    /// Pace the run: `pacer` runs after every step (hardware: wait for the next poll, so steps
+    /// without a frame advance time by the nominal period at the wall clock's pace).
+    pub fn paced(mut self, pacer: Pacer) -> Self {
+        self.pacer = Some(pacer);
+        self
     }
 
     /// The backend (to inject faults, read ground truth).
@@ -213,14 +239,19 @@ impl<B: Backend> Runner<B> {
         &mut self,
         command: Command,
     ) -> Result<Option<stinger_proto::mission::GoalId>, Rejection> {
-        let r = self.controller.command(self.time_s, command);
+        let r = self.stepper.command(
+            &mut self.backend,
+            &mut self.controller,
+            command,
+            &mut self.step_events,
+        );
         self.collect_events();
         r
     }
 
     /// Mission time.
     pub fn time_s(&self) -> f64 {
-        self.time_s
+        self.stepper.time_s()
     }
 
     /// The outcome, once the run has ended.
@@ -229,10 +260,7 @@ impl<B: Backend> Runner<B> {
     }
 
     fn at_rest(&self) -> bool {
-        matches!(
-            self.controller.phase(),
-            Phase::Stowed | Phase::Open | Phase::Braced
-        ) && self.controller.status().goal.is_none()
+        self.controller.phase().is_at_rest() && self.controller.status().goal.is_none()
     }
 
     /// One control step; returns the outcome if the run has ended by now. Stepping on after an
@@ -250,46 +278,42 @@ impl<B: Backend> Runner<B> {
         if self.at_rest() {
             if let Some(command) = self.plan.pop_front() {
                 self.issued_any = true;
-                if let Err(rejection) = self.controller.command(self.time_s, command) {
+                if let Err(rejection) = self.command(command) {
                     self.outcome = Some(Outcome::Rejected { rejection });
                     self.close_last_phase();
                     return self.outcome.as_ref();
                 }
-                self.collect_events();
             }
         }
-        let frame = self.backend.read().ok();
-        self.time_s = match &frame {
-            Some(f) if f.time_s > self.time_s => f.time_s,
-            _ => self.time_s + self.options.dt_s,
-        };
-        let input = match &frame {
-            Some(f) => Input::Frame(f),
-            None => Input::LinkLost,
-        };
-        let setpoints = self.controller.step(self.time_s, input);
-        // A failed write is seen by the next read as a lost link.
-        let _ = self.backend.write(&setpoints);
+        let step = self.stepper.step(
+            &mut self.backend,
+            &mut self.controller,
+            &mut self.step_events,
+        );
+        let (frame, setpoints) = (step.frame, step.setpoints);
+        if let Some(pace) = self.pacer.as_mut() {
+            pace();
+        }
         if frame.is_some() {
             self.last_frame = frame;
         }
-        self.steps += 1;
         self.collect_events();
         let phase = self.controller.phase();
         observe(&StepView {
-            time_s: self.time_s,
+            time_s: step.time_s,
             frame: frame.as_ref(),
             setpoints: &setpoints,
             phase,
         });
         if self.options.sample_every > 0
             && self
-                .steps
+                .stepper
+                .steps()
                 .is_multiple_of(u64::from(self.options.sample_every))
         {
             if let Some(f) = &self.last_frame {
                 self.samples.push(Sample {
-                    time_s: self.time_s,
+                    time_s: step.time_s,
                     phase,
                     leg_force_n: f.leg_force_n,
                     bit_force_n: f.drill.bit_force_n,
@@ -310,7 +334,7 @@ impl<B: Backend> Runner<B> {
             _ if self.issued_any && self.plan.is_empty() && self.at_rest() => {
                 Some(Outcome::Done { phase })
             }
-            _ if self.time_s >= self.options.max_time_s => Some(Outcome::TimedOut { phase }),
+            _ if step.time_s >= self.options.max_time_s => Some(Outcome::TimedOut { phase }),
             _ => None,
         };
         if self.outcome.is_some() {
@@ -330,8 +354,10 @@ impl<B: Backend> Runner<B> {
         self.into_report()
     }
 
-    /// The report so far (the outcome is `TimedOut` if the run has not ended).
+    /// The report so far (the outcome is `TimedOut` if the run has not ended). The backend is
+    /// deactivated: every motor stopped.
     pub fn into_report(mut self) -> MissionReport {
+        self.stepper.stop(&mut self.backend);
         self.close_last_phase();
         let phase = self.controller.phase();
         MissionReport {
@@ -339,8 +365,8 @@ impl<B: Backend> Runner<B> {
             phases: self.phases,
             events: self.events,
             samples: self.samples,
-            steps: self.steps,
-            end_time_s: self.time_s,
+            steps: self.stepper.steps(),
+            end_time_s: self.stepper.time_s(),
         }
     }
 
@@ -353,7 +379,7 @@ impl<B: Backend> Runner<B> {
     fn close_last_phase(&mut self) {
         let (legs, bit) = self.forces_now();
         if let Some(last) = self.phases.last_mut() {
-            last.duration_s = self.time_s - last.start_s;
+            last.duration_s = self.stepper.time_s() - last.start_s;
             last.leg_force_n = legs;
             last.bit_force_n = bit;
         }
@@ -361,7 +387,7 @@ impl<B: Backend> Runner<B> {
 
     fn collect_events(&mut self) {
         let (legs, bit) = self.forces_now();
-        for event in self.controller.drain_events() {
+        for event in std::mem::take(&mut self.step_events) {
             if let stinger_proto::mission::EventKind::PhaseChanged { to, .. } = event.kind {
                 if let Some(last) = self.phases.last_mut() {
                     last.duration_s = event.time_s - last.start_s;

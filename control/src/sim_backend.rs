@@ -20,7 +20,7 @@
 use stinger_proto::{SensorFrame, Setpoints};
 use stinger_sim::{FaultKind, Scenario, Simulator};
 
-use crate::backend::{Backend, BackendError, LinkHealth};
+use crate::backend::{Backend, BackendError, LinkHealth, SensorTraits};
 
 /// When the adapter releases the simulator's holder.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -100,6 +100,22 @@ impl SimBackend {
         self.dt_s
     }
 
+    /// Advance the simulated world by `dt_s` under `setpoints` (the firmware emulator's plant
+    /// steps it at its own rate); the holder follows its release rule.
+    pub fn advance(&mut self, setpoints: &Setpoints, dt_s: f64) -> SensorFrame {
+        let releasing = setpoints.leg_velocity_mps.iter().all(|v| *v < 0.0);
+        if releasing && !self.sim.holder_engaged() {
+            self.sim.engage_holder();
+        }
+        let frame = self.sim.step(setpoints, dt_s);
+        if let HolderRelease::Braced { force_n } = self.holder {
+            if self.sim.holder_engaged() && frame.leg_force_n.iter().all(|f| *f >= force_n) {
+                self.sim.release_holder();
+            }
+        }
+        frame
+    }
+
     fn check_up(&self) -> Result<(), BackendError> {
         match self.health {
             LinkHealth::Up => Ok(()),
@@ -110,28 +126,22 @@ impl SimBackend {
 }
 
 impl Backend for SimBackend {
-    fn connect(&mut self) -> Result<(), BackendError> {
-        self.health = LinkHealth::Up;
-        Ok(())
+    fn configure(&mut self) -> Result<SensorTraits, BackendError> {
+        if self.health == LinkHealth::Disconnected {
+            self.health = LinkHealth::Up;
+        }
+        // The simulated load cells are continuous and carry noise.
+        Ok(SensorTraits::default())
     }
 
-    fn read(&mut self) -> Result<SensorFrame, BackendError> {
+    fn read(&mut self) -> Result<Option<SensorFrame>, BackendError> {
         self.check_up()?;
-        let frame = self.sim.step(&self.setpoints, self.dt_s);
-        if let HolderRelease::Braced { force_n } = self.holder {
-            if self.sim.holder_engaged() && frame.leg_force_n.iter().all(|f| *f >= force_n) {
-                self.sim.release_holder();
-            }
-        }
-        Ok(frame)
+        let setpoints = self.setpoints;
+        Ok(Some(self.advance(&setpoints, self.dt_s)))
     }
 
     fn write(&mut self, setpoints: &Setpoints) -> Result<(), BackendError> {
         self.check_up()?;
-        let releasing = setpoints.leg_velocity_mps.iter().all(|v| *v < 0.0);
-        if releasing && !self.sim.holder_engaged() {
-            self.sim.engage_holder();
-        }
         self.setpoints = *setpoints;
         Ok(())
     }

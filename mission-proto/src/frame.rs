@@ -53,6 +53,20 @@ pub struct SensorFrame {
     pub energy_used_j: f64,
     /// Battery, fluid and bit wear.
     pub consumables: Consumables,
+    /// What the robot's firmware reports about itself (all clear where there is no firmware).
+    #[serde(default)]
+    pub firmware: FirmwareFlags,
+}
+
+/// The firmware's own status bits (docs/serial-protocol.md, telemetry `status`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct FirmwareFlags {
+    /// The firmware's e-stop latch holds every motor off until `ClearEStop`.
+    pub estop_latched: bool,
+    /// The firmware's command watchdog stopped the motors.
+    pub watchdog_tripped: bool,
+    /// The motor drivers are disabled.
+    pub motors_disabled: bool,
 }
 
 /// What the controller commands each actuator to do for the next step.

@@ -41,7 +41,7 @@ pub mod sweep;
 pub mod wire;
 pub mod workspace;
 
-pub use frame::{Consumables, DrillReading, SensorFrame, Setpoints};
+pub use frame::{Consumables, DrillReading, FirmwareFlags, SensorFrame, Setpoints};
 pub use kinematics::{BodyPose, ForwardResult, InverseResult, LimitViolation};
 pub use leg::{Leg, Side};
 pub use spec::{RobotSpec, SpecError};

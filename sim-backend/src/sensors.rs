@@ -125,6 +125,7 @@ impl SensorModel {
                 drilling_fluid_l: t.drilling_fluid_l,
                 bit_wear: t.bit_wear,
             },
+            firmware: Default::default(),
         }
     }
 }

@@ -5,9 +5,10 @@ use std::time::{Duration, Instant};
 
 use stinger_agent::serial_backend::{SerialBackend, SerialConfig};
 use stinger_control::backend::{Backend, LinkHealth};
-use stinger_control::controller::{Controller, ControllerConfig, Input};
+use stinger_control::controller::{Controller, ControllerConfig};
 use stinger_control::runner::{paper_plan, Outcome, RunOptions, Runner};
-use stinger_proto::mission::{Command, FaultReason, Phase};
+use stinger_control::Stepper;
+use stinger_proto::mission::{Command, Event, FaultReason, Phase};
 use stinger_proto::RobotSpec;
 use stinger_tests::Emulator;
 
@@ -32,14 +33,62 @@ fn backend(path: &str) -> SerialBackend {
     SerialBackend::new(config, RobotSpec::default())
 }
 
+/// The poll period of the tests' loops (the agent's 1 kHz).
+const POLL: Duration = Duration::from_millis(1);
+
 fn controller() -> Controller {
-    // Telemetry carries forces in 0.1 N steps, so an unloaded sensor may repeat its reading
-    // exactly: the bit-identical "frozen" check is for noisy full-resolution sensors.
-    let config = ControllerConfig {
-        force_noise_expected: false,
-        ..ControllerConfig::default()
-    };
-    Controller::new(config, RobotSpec::default()).expect("paper config")
+    // The same defaults as over the simulator: the serial backend declares its quantised load
+    // cells on configure.
+    Controller::new(ControllerConfig::default(), RobotSpec::default()).expect("paper config")
+}
+
+/// A runner paced as the agent's loop: one step per poll.
+fn paced_runner(path: &str, options: RunOptions) -> Runner<SerialBackend> {
+    Runner::new(backend(path), controller(), paper_plan(), options)
+        .expect("serial link up")
+        .paced(Box::new(|| std::thread::sleep(POLL)))
+}
+
+/// The agent's loop in small: the backend, the controller and the one stepper.
+struct Drive {
+    b: SerialBackend,
+    c: Controller,
+    s: Stepper,
+    events: Vec<Event>,
+}
+
+impl Drive {
+    fn start(path: &str) -> Self {
+        let mut b = backend(path);
+        let mut c = controller();
+        let mut s = Stepper::new(POLL.as_secs_f64());
+        s.start(&mut b, &mut c).expect("link up");
+        Self {
+            b,
+            c,
+            s,
+            events: Vec::new(),
+        }
+    }
+
+    /// One poll: a step, then the wait for the next.
+    fn step(&mut self) -> stinger_control::Step {
+        let t = self.s.time_s();
+        let step = self.s.step(&mut self.b, &mut self.c, &mut self.events);
+        assert!(
+            step.time_s >= t,
+            "the controller's time never runs backwards"
+        );
+        self.events.clear();
+        std::thread::sleep(POLL);
+        step
+    }
+
+    fn command(&mut self, command: Command) -> Result<(), stinger_proto::mission::Rejection> {
+        self.s
+            .command(&mut self.b, &mut self.c, command, &mut self.events)
+            .map(drop)
+    }
 }
 
 #[test]
@@ -50,9 +99,7 @@ fn full_mission_over_the_pseudo_terminal() {
         max_time_s: 400.0,
         ..RunOptions::default()
     };
-    let report = Runner::new(backend(&emu.path), controller(), paper_plan(), options)
-        .expect("serial link up")
-        .run();
+    let report = paced_runner(&emu.path, options).run();
     assert!(
         matches!(
             report.outcome,
@@ -88,9 +135,7 @@ fn full_mission_over_the_pseudo_terminal() {
 fn cable_pulled_during_hard_bracing_faults_then_recovers_after_reset() {
     let _one = serialised();
     let mut emu = Emulator::spawn(EMULATOR, &[]);
-    let mut b = backend(&emu.path);
-    b.connect().expect("link up");
-    let mut c = controller();
+    let mut d = Drive::start(&emu.path);
     let mut plan: Vec<Command> = paper_plan();
     plan.reverse();
     let started = Instant::now();
@@ -98,57 +143,45 @@ fn cable_pulled_during_hard_bracing_faults_then_recovers_after_reset() {
     let mut fault_after: Option<Duration> = None;
     let mut held_lengths: Option<[f64; 3]> = None;
     let mut reset_sent = false;
-    let mut t = 0.0;
     loop {
         assert!(
             started.elapsed() < Duration::from_secs(150),
             "mission stuck in {:?}",
-            c.phase()
+            d.c.phase()
         );
-        let rest = matches!(c.phase(), Phase::Stowed | Phase::Open | Phase::Braced);
-        if rest && c.pending_events().is_empty() {
+        if d.c.phase().is_at_rest() && d.c.status().goal.is_none() {
             if let Some(cmd) = plan.pop() {
-                c.command(t, cmd).expect("plan command accepted");
+                d.command(cmd).expect("plan command accepted");
             } else if reset_sent {
                 break;
             }
         }
-        let frame = b.read();
-        let sp = match &frame {
-            Ok(f) => {
-                t = f.time_s;
-                c.step(t, Input::Frame(f))
-            }
-            // As the agent's loop does: no new frame, no new time.
-            Err(_) => c.step(t, Input::LinkLost),
-        };
-        let _ = b.write(&sp);
-        c.drain_events().for_each(drop);
-        if c.phase() == Phase::HardBracing && pulled_at.is_none() {
+        let step = d.step();
+        if d.c.phase() == Phase::HardBracing && pulled_at.is_none() {
             emu.send("pause 1.5");
             pulled_at = Some(Instant::now());
         }
-        if c.phase() == Phase::Fault && fault_after.is_none() {
+        if d.c.phase() == Phase::Fault && fault_after.is_none() {
             fault_after = pulled_at.map(|p| p.elapsed());
             assert_eq!(
-                c.fault(),
+                d.c.fault(),
                 Some(FaultReason::LinkLost {
                     phase: Phase::HardBracing
                 }),
                 "{:?}",
-                c.fault()
+                d.c.fault()
             );
         }
         if fault_after.is_some() && !reset_sent {
-            if let Ok(f) = &frame {
-                if b.link_health() == LinkHealth::Up {
+            if let Some(f) = &step.frame {
+                if d.b.link_health() == LinkHealth::Up {
                     // The link is back: nothing moved while the robot was in Fault.
                     let first = *held_lengths.get_or_insert(f.leg_length_m);
                     for (k, (now, held)) in f.leg_length_m.iter().zip(first).enumerate() {
                         assert!((now - held).abs() < 2e-4, "leg {k} moved in Fault");
                     }
                     if Instant::now() > pulled_at.unwrap() + Duration::from_millis(2500) {
-                        c.command(t, Command::Reset)
+                        d.command(Command::Reset)
                             .expect("reset once the link is back");
                         reset_sent = true;
                         // Hard bracing starts over from wherever the legs are.
@@ -166,11 +199,11 @@ fn cable_pulled_during_hard_bracing_faults_then_recovers_after_reset() {
     );
     emu.expect_line("EVENT watchdog_tripped", Duration::from_secs(1));
     assert_eq!(
-        c.phase(),
+        d.c.phase(),
         Phase::Braced,
         "mission completed after the reset"
     );
-    assert!(b.link_counters().reconnects >= 1 || b.link_counters().seq_gaps > 0);
+    assert!(d.b.link_counters().reconnects >= 1 || d.b.link_counters().seq_gaps > 0);
 }
 
 #[test]
@@ -181,8 +214,7 @@ fn bit_errors_are_counted_and_never_acted_upon() {
         max_time_s: 400.0,
         ..RunOptions::default()
     };
-    let mut runner =
-        Runner::new(backend(&emu.path), controller(), paper_plan(), options).expect("link up");
+    let mut runner = paced_runner(&emu.path, options);
     let outcome = loop {
         if let Some(o) = runner.step() {
             break o.clone();
@@ -221,77 +253,105 @@ fn bit_errors_are_counted_and_never_acted_upon() {
     );
 }
 
-/// One control step as the agent's loop takes it: read, step the controller, write.
-fn control_step(b: &mut SerialBackend, c: &mut Controller, t: &mut f64) -> bool {
-    let frame = b.read();
-    let sp = match &frame {
-        Ok(f) => {
-            assert!(f.time_s >= *t, "the controller's time never runs backwards");
-            *t = f.time_s;
-            c.step(*t, Input::Frame(f))
-        }
-        Err(_) => c.step(*t, Input::LinkLost),
-    };
-    let _ = b.write(&sp);
-    c.drain_events().for_each(drop);
-    frame.is_ok()
-}
-
 #[test]
 fn a_board_reset_while_braced_is_a_lost_link_and_the_brace_holds() {
     let _one = serialised();
     let mut emu = Emulator::spawn(EMULATOR, &[]);
-    let mut b = backend(&emu.path);
-    b.connect().expect("link up");
-    let mut c = controller();
-    let mut t = 0.0;
+    let mut d = Drive::start(&emu.path);
     let started = Instant::now();
-    c.command(t, Command::Brace(Default::default()))
+    d.command(Command::Brace(Default::default()))
         .expect("brace");
-    while c.phase() != Phase::Braced {
+    while d.c.phase() != Phase::Braced {
         assert!(
             started.elapsed() < Duration::from_secs(60),
             "stuck in {:?}",
-            c.phase()
+            d.c.phase()
         );
-        control_step(&mut b, &mut c, &mut t);
+        d.step();
     }
-    let braced_forces = c.status().leg_force_n;
+    let braced_forces = d.c.status().leg_force_n;
     emu.send("reset");
     emu.expect_line("EVENT board_reset", Duration::from_secs(2));
     let reset_at = Instant::now();
-    while c.phase() != Phase::Fault {
+    while d.c.phase() != Phase::Fault {
         assert!(
             reset_at.elapsed() < Duration::from_secs(2),
             "the reboot went unnoticed"
         );
-        control_step(&mut b, &mut c, &mut t);
+        d.step();
     }
     assert!(
-        matches!(c.fault(), Some(FaultReason::LinkLost { .. })),
+        matches!(d.c.fault(), Some(FaultReason::LinkLost { .. })),
         "{:?}",
-        c.fault()
+        d.c.fault()
     );
     // The agent reconnects by itself; the controller waits for reset, and the legs hold.
-    while !(b.link_health() == LinkHealth::Up && control_step(&mut b, &mut c, &mut t)) {
+    while !(d.b.link_health() == LinkHealth::Up && d.step().frame.is_some()) {
         assert!(reset_at.elapsed() < Duration::from_secs(10), "no reconnect");
     }
-    assert!(b.link_counters().reconnects >= 1, "{:?}", b.link_counters());
-    for _ in 0..50 {
-        control_step(&mut b, &mut c, &mut t);
+    assert!(
+        d.b.link_counters().reconnects >= 1,
+        "{:?}",
+        d.b.link_counters()
+    );
+    for _ in 0..250 {
+        d.step();
     }
-    assert_eq!(c.phase(), Phase::Fault, "nothing resumes before reset");
-    c.command(t, Command::Reset)
+    assert_eq!(d.c.phase(), Phase::Fault, "nothing resumes before reset");
+    d.command(Command::Reset)
         .expect("reset once the link is back");
-    for _ in 0..50 {
-        control_step(&mut b, &mut c, &mut t);
+    for _ in 0..250 {
+        d.step();
     }
     assert_eq!(
-        c.phase(),
+        d.c.phase(),
         Phase::Braced,
         "the self-locking legs kept the brace"
     );
-    for (now, before) in c.status().leg_force_n.iter().zip(braced_forces) {
+    for (now, before) in d.c.status().leg_force_n.iter().zip(braced_forces) {
         assert!((now - before).abs() < 0.2 * before, "{now} vs {before}");
     }
+}
+
+#[test]
+fn estop_latches_the_firmware_and_reset_releases_it() {
+    let _one = serialised();
+    let emu = Emulator::spawn(EMULATOR, &[]);
+    let mut d = Drive::start(&emu.path);
+    d.command(Command::Brace(Default::default()))
+        .expect("brace");
+    let started = Instant::now();
+    while d.c.phase() != Phase::InitialBracing {
+        assert!(
+            started.elapsed() < Duration::from_secs(30),
+            "{:?}",
+            d.c.phase()
+        );
+        d.step();
+    }
+    d.command(Command::Estop).expect("estop is never refused");
+    // The firmware's own latch says so in its telemetry.
+    let latched_at = Instant::now();
+    loop {
+        assert!(
+            latched_at.elapsed() < Duration::from_secs(2),
+            "no latch seen"
+        );
+        if d.step().frame.is_some_and(|f| f.firmware.estop_latched) {
+            break;
+        }
+    }
+    assert_eq!(d.c.phase(), Phase::EStop);
+    d.command(Command::Reset).expect("reset from estop");
+    let cleared_at = Instant::now();
+    loop {
+        assert!(
+            cleared_at.elapsed() < Duration::from_secs(2),
+            "latch never cleared"
+        );
+        if d.step().frame.is_some_and(|f| !f.firmware.estop_latched) {
+            break;
+        }
+    }
+    assert!(d.c.phase().is_at_rest(), "{:?}", d.c.phase());
 }

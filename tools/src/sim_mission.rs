@@ -288,7 +288,7 @@ fn shares(f: [f64; 3]) -> [f64; 3] {
 
 fn phase_colour(p: Phase) -> RGBColor {
     match p {
-        Phase::Stowed | Phase::Open => RGBColor(230, 230, 230),
+        Phase::Stowed | Phase::Held | Phase::Open => RGBColor(230, 230, 230),
         Phase::Opening => RGBColor(200, 220, 255),
         Phase::InitialBracing => RGBColor(200, 255, 200),
         Phase::HardBracing => RGBColor(255, 240, 180),

@@ -1,6 +1,6 @@
 //! The control loop on its own thread, at a fixed wall-clock rate. Each tick takes the queued
-//! commands (never waiting for one), runs `time_scale` control steps of backend, controller and
-//! backend again, then hands the latest status, events and telemetry to the publishers through
+//! commands (never waiting for one), runs the [`Stepper`] as its [`Pacing`] says (the simulator:
+//! `time_scale` steps per tick; hardware: one step per poll), then hands the latest status, events and telemetry to the publishers through
 //! channels that never block it: status is a latest-value cell, telemetry a bounded queue that
 //! drops when full, events an unbounded queue (they are few and must not be lost).
 
@@ -8,16 +8,17 @@ use std::collections::VecDeque;
 use std::sync::mpsc as std_mpsc;
 use std::time::{Duration, Instant};
 
-use stinger_proto::mission::{Command, GoalId, Phase, Rejection};
+use stinger_proto::mission::{Command, Event, GoalId, Phase, Rejection};
 use stinger_proto::wire::{
     AgentEvent, EventBody, EventMessage, LinkHealth, StatusReport, TelemetrySample,
 };
-use stinger_proto::{SensorFrame, Setpoints};
+use stinger_proto::SensorFrame;
 use tokio::sync::{mpsc, oneshot, watch};
 
 use super::report::{self, GoalTracker};
 use stinger_control::backend::{Backend, LinkHealth as BackendLink};
-use stinger_control::controller::{Controller, Input};
+use stinger_control::controller::Controller;
+use stinger_control::{Pacing, Stepper};
 
 /// How many tick periods the jitter statistics look back over.
 const PERIOD_WINDOW: usize = 1000;
@@ -57,16 +58,18 @@ pub struct LoopParams {
     pub robot_id: String,
     /// Backend kind, for status.
     pub backend_name: String,
-    /// Wall-clock tick rate.
-    pub tick_hz: f64,
-    /// Control steps per tick (may be fractional: carried over).
-    pub steps_per_tick: f64,
+    /// How the loop paces the stepper.
+    pub pacing: Pacing,
+    /// Nominal control period (time advances by it per step without a frame).
+    pub nominal_dt_s: f64,
 }
 
 /// The control loop's state, owned by its thread.
 pub struct ControlLoop {
     controller: Controller,
     backend: Box<dyn Backend + Send>,
+    stepper: Stepper,
+    step_events: Vec<Event>,
     params: LoopParams,
     requests: std_mpsc::Receiver<Request>,
     out: Outputs,
@@ -93,6 +96,8 @@ impl ControlLoop {
         Self {
             controller,
             backend,
+            stepper: Stepper::new(params.nominal_dt_s),
+            step_events: Vec::new(),
             params,
             requests,
             out,
@@ -130,28 +135,19 @@ impl ControlLoop {
 
     /// One control step: read the backend, step the controller, write the setpoints.
     fn step_once(&mut self) {
-        let input_time = match self.backend.read() {
-            Ok(frame) => {
-                self.frame = frame;
-                self.connected = self.backend.link_health() == BackendLink::Up;
-                None
+        let step = self.stepper.step(
+            self.backend.as_mut(),
+            &mut self.controller,
+            &mut self.step_events,
+        );
+        if let Some(frame) = step.frame {
+            self.frame = frame;
+            self.connected = self.backend.link_health() == BackendLink::Up;
+        } else if let Some(e) = step.link_error {
+            if self.connected {
+                tracing::warn!("backend read failed: {e}");
             }
-            Err(e) => {
-                if self.connected {
-                    tracing::warn!("backend read failed: {e}");
-                }
-                self.connected = false;
-                Some(self.frame.time_s)
-            }
-        };
-        let setpoints = match input_time {
-            None => self
-                .controller
-                .step(self.frame.time_s, Input::Frame(&self.frame)),
-            Some(t) => self.controller.step(t, Input::LinkLost),
-        };
-        if let Err(e) = self.backend.write(&setpoints) {
-            tracing::warn!("backend write failed: {e}");
+            self.connected = false;
         }
         self.step += 1;
         self.forward_events();
@@ -159,10 +155,10 @@ impl ControlLoop {
 
     /// Numbers the controller's new events and hands them to the events publisher.
     fn forward_events(&mut self) {
-        let events: Vec<_> = self.controller.drain_events().collect();
-        if events.is_empty() {
+        if self.step_events.is_empty() {
             return;
         }
+        let events = std::mem::take(&mut self.step_events);
         for event in &events {
             self.goals.observe(&event.kind);
         }
@@ -178,7 +174,12 @@ impl ControlLoop {
     }
 
     fn apply(&mut self, command: Command) -> Result<Option<GoalId>, Rejection> {
-        let result = self.controller.command(self.frame.time_s, command);
+        let result = self.stepper.command(
+            self.backend.as_mut(),
+            &mut self.controller,
+            command,
+            &mut self.step_events,
+        );
         // Acceptance events (goal accepted, phase changes) go out at once, in order.
         self.forward_events();
         result
@@ -233,8 +234,11 @@ impl ControlLoop {
     }
 
     fn run(&mut self) {
-        if let Err(e) = self.backend.connect() {
-            tracing::error!("backend connect failed: {e}");
+        if let Err(e) = self
+            .stepper
+            .start(self.backend.as_mut(), &mut self.controller)
+        {
+            tracing::error!("backend start failed: {e}");
         }
         let robot_id = self.params.robot_id.clone();
         self.emit(
@@ -244,12 +248,14 @@ impl ControlLoop {
             }),
             format!("agent {robot_id} started"),
         );
-        let period = Duration::from_secs_f64(1.0 / self.params.tick_hz);
+        let tick_hz = self.params.pacing.tick_hz().unwrap_or(1000.0);
+        let steps_per_tick = self.params.pacing.steps_per_tick();
+        let period = Duration::from_secs_f64(1.0 / tick_hz);
         let mut carry = 0.0;
         let mut next = Instant::now();
         let mut last_tick = Instant::now();
         let reason = loop {
-            carry += self.params.steps_per_tick;
+            carry += steps_per_tick;
             let steps = carry.floor();
             carry -= steps;
             for _ in 0..steps as u64 {
@@ -271,7 +277,7 @@ impl ControlLoop {
                 break reason;
             }
         };
-        self.shut_down(reason, period);
+        self.shut_down(reason, period, steps_per_tick);
     }
 
     /// Applies requests as they come until `deadline`; `Some(reason)` when asked to stop.
@@ -309,18 +315,14 @@ impl ControlLoop {
 
     /// Stop drilling and hold the brace: abort what moves, let the abort settle (at the normal
     /// pace, for a bounded time), then stop every motor and say so.
-    fn shut_down(&mut self, reason: String, period: Duration) {
+    fn shut_down(&mut self, reason: String, period: Duration, steps_per_tick: f64) {
         let phase = self.controller.phase();
-        let moving = !matches!(
-            phase,
-            Phase::Stowed | Phase::Open | Phase::Braced | Phase::EStop | Phase::Fault
-        );
-        if moving {
+        if phase.is_moving() {
             if let Err(r) = self.apply(Command::Abort) {
                 tracing::warn!("shutdown abort refused: {r}");
             }
             let until = Instant::now() + SHUTDOWN_SETTLE;
-            let steps = self.params.steps_per_tick.ceil().max(1.0) as u64;
+            let steps = steps_per_tick.ceil().max(1.0) as u64;
             while self.controller.phase() == Phase::Aborting && Instant::now() < until {
                 for _ in 0..steps {
                     self.step_once();
@@ -329,9 +331,8 @@ impl ControlLoop {
                 std::thread::sleep(period);
             }
         }
-        if let Err(e) = self.backend.write(&Setpoints::STOP) {
-            tracing::warn!("final stop not delivered: {e}");
-        }
+        // The backend's lifecycle stops every motor (or its error path, if that fails).
+        self.stepper.stop(self.backend.as_mut());
         let time_s = self.frame.time_s;
         self.emit(
             time_s,

@@ -135,8 +135,8 @@ impl Agent {
         let params = LoopParams {
             robot_id: config.id.clone(),
             backend_name: config.backend.name().into(),
-            tick_hz: config.tick_hz(),
-            steps_per_tick: config.steps_per_tick(),
+            pacing: config.pacing(),
+            nominal_dt_s: 1.0 / config.loop_hz,
         };
         let outputs = Outputs {
             status: status_tx,

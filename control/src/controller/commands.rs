@@ -12,10 +12,12 @@ pub fn valid_phases(verb: Verb) -> &'static [Phase] {
     use Phase::*;
     match verb {
         Verb::Open => &[Stowed, Open],
-        Verb::Brace => &[Stowed, Open],
+        Verb::Brace => &[Stowed, Held, Open],
         Verb::Drill => &[Braced],
-        Verb::Release => &[Open, Braced],
+        Verb::Release => &[Held, Open, Braced],
+        // In `Held` nothing moves: an abort is accepted and changes nothing.
         Verb::Abort => &[
+            Held,
             Opening,
             InitialBracing,
             HardBracing,
@@ -135,6 +137,8 @@ fn fault_persists(c: &Controller, reason: &FaultReason) -> Option<String> {
             .monitor
             .check_supply(frame, c.phase)
             .map(|f| format!("the supply is still low: {f}")),
+        FaultReason::Firmware { bit, .. } => super::start::firmware_bit_set(frame, *bit)
+            .then(|| format!("the firmware still reports that {bit}")),
         FaultReason::Overload { leg, .. } => {
             let f = frame.leg_force_n[leg.index()];
             (f > c.config.safety_limit_n).then(|| {
@@ -183,7 +187,7 @@ pub fn apply(
     // Validate every argument before anything changes.
     let targets = match command {
         Command::Open(a) => Some(check_side_targets(c, a.side_angle_target_rad)?),
-        Command::Brace(a) if c.phase == Phase::Stowed => {
+        Command::Brace(a) if matches!(c.phase, Phase::Stowed | Phase::Held) => {
             Some(check_side_targets(c, a.side_angle_target_rad)?)
         }
         Command::Drill(ref a) => {
@@ -210,7 +214,8 @@ pub fn apply(
                 c.side_targets_rad = t;
             }
             let id = c.new_goal(Verb::Brace, None);
-            if c.phase == Phase::Stowed {
+            if c.phase == Phase::Stowed || (c.phase == Phase::Held && !super::start::sides_open(c))
+            {
                 c.set_phase(Phase::Opening);
             } else {
                 super::phases::start_bracing(c);
@@ -228,6 +233,7 @@ pub fn apply(
             c.set_phase(Phase::Releasing);
             Ok(Some(id))
         }
+        Command::Abort if c.phase == Phase::Held => Ok(None),
         Command::Abort => {
             start_abort(c);
             Ok(None)

@@ -120,6 +120,11 @@ pub struct SensorMonitor {
 }
 
 impl SensorMonitor {
+    /// Whether exactly repeated force readings mean a frozen sensor (noisy sensors only).
+    pub fn set_force_noise_expected(&mut self, expected: bool) {
+        self.settings.force_noise_expected = expected;
+    }
+
     /// A monitor with the given settings.
     pub fn new(settings: MonitorSettings) -> Self {
         Self {

@@ -14,6 +14,7 @@ pub mod faults;
 
 mod commands;
 mod phases;
+mod start;
 #[cfg(test)]
 mod tests;
 
@@ -31,8 +32,11 @@ use stinger_proto::{RobotSpec, SensorFrame, Setpoints};
 pub enum Input<'a> {
     /// A fresh sensor frame.
     Frame(&'a SensorFrame),
-    /// The backend reports its link down (or returned no frame).
+    /// The backend reports its link down.
     LinkLost,
+    /// The link is up but no new frame arrived since the last step: only time advances (the
+    /// link time-out runs), the robot keeps the last command.
+    NoFrame,
 }
 
 /// A goal the controller is working on.
@@ -115,6 +119,8 @@ pub struct Controller {
     /// The last input was `LinkLost`.
     link_down: bool,
     last_setpoints: Setpoints,
+    /// The phase that returned `last_setpoints` (a command since then voids them).
+    setpoints_phase: Phase,
 }
 
 impl Controller {
@@ -152,6 +158,7 @@ impl Controller {
             last_fresh_s: 0.0,
             link_down: false,
             last_setpoints: Setpoints::STOP,
+            setpoints_phase: Phase::Stowed,
         })
     }
 
@@ -227,6 +234,7 @@ impl Controller {
                 Setpoints::STOP
             }
             Input::Frame(frame) => self.step_frame(dt_s, frame),
+            Input::NoFrame => self.step_no_frame(),
         };
         // The safe phases never move a motor, whatever the phase logic said.
         let setpoints = if matches!(self.phase, Phase::Fault | Phase::EStop) {
@@ -235,7 +243,27 @@ impl Controller {
             setpoints
         };
         self.last_setpoints = setpoints;
+        self.setpoints_phase = self.phase;
         setpoints
+    }
+
+    /// Take what the backend declares about its sensors: a quantised, quiet load cell may
+    /// repeat a reading exactly, so the frozen-force check needs noisy sensors.
+    pub fn take_sensor_traits(&mut self, traits: &crate::backend::SensorTraits) {
+        self.monitor
+            .set_force_noise_expected(self.config.force_noise_expected && traits.force_noisy);
+    }
+
+    fn step_no_frame(&mut self) -> Setpoints {
+        if self.last_frame.is_some() && self.time_s - self.last_fresh_s > self.config.link_timeout_s
+        {
+            self.go_fault(FaultReason::LinkLost { phase: self.phase });
+            return Setpoints::STOP;
+        }
+        if self.last_frame.is_none() || self.phase != self.setpoints_phase {
+            return Setpoints::STOP;
+        }
+        self.last_setpoints
     }
 
     fn step_frame(&mut self, dt_s: f64, frame: &SensorFrame) -> Setpoints {
@@ -252,12 +280,20 @@ impl Controller {
         let sensor_fault = self
             .monitor
             .check(frame, &self.last_setpoints, in_contact, self.phase);
+        let first = self.last_frame.is_none();
         self.last_frame = Some(*frame);
         if let Some(reason) = sensor_fault {
             self.go_fault(reason);
             return Setpoints::STOP;
         }
         self.filter(dt_s, frame);
+        if first && start::from_sensed_state(self, frame) {
+            return Setpoints::STOP;
+        }
+        if let Some(reason) = start::firmware_fault(self, frame) {
+            self.go_fault(reason);
+            return Setpoints::STOP;
+        }
         if matches!(self.phase, Phase::Fault | Phase::EStop) {
             return Setpoints::STOP;
         }

@@ -41,7 +41,12 @@ fn timeout_s(c: &Controller, phase: Phase) -> Option<f64> {
 fn check_limits(c: &Controller, frame: &SensorFrame) -> Option<FaultReason> {
     let may_be_folded = matches!(
         c.phase,
-        Phase::Stowed | Phase::Opening | Phase::Open | Phase::Releasing | Phase::Aborting
+        Phase::Stowed
+            | Phase::Held
+            | Phase::Opening
+            | Phase::Open
+            | Phase::Releasing
+            | Phase::Aborting
     );
     let sj = &c.spec.side_joints;
     let window = 2.0 * c.config.limit_margin_rad;
@@ -141,7 +146,7 @@ pub(super) fn step(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
         Phase::DrillAligning | Phase::DrillApproaching | Phase::Drilling => step_drilling(c, frame),
         Phase::DrillRetracting | Phase::Aborting => step_retract_drill(c, frame),
         Phase::Releasing => step_releasing(c, frame),
-        Phase::Stowed | Phase::Open | Phase::Braced | Phase::EStop | Phase::Fault => {
+        Phase::Stowed | Phase::Held | Phase::Open | Phase::Braced | Phase::EStop | Phase::Fault => {
             Setpoints::STOP
         }
     };

@@ -310,6 +310,13 @@ fn controllers_in_every_phase() -> Vec<(Controller, Toy)> {
     frame.leg_force_n[1] = f64::NAN;
     f.step(frame.time_s, Input::Frame(&frame));
     keep(&f, &t2, &mut found);
+    // Started with a leg out: held.
+    let mut h = controller();
+    let mut t3 = Toy::new();
+    t3.frame.leg_length_m[0] += 0.1;
+    let frame = t3.step(&Setpoints::STOP);
+    h.step(frame.time_s, Input::Frame(&frame));
+    keep(&h, &t3, &mut found);
     found
 }
 

@@ -81,6 +81,28 @@ pub enum LimitEnd {
 }
 
 /// Why the controller went to `Fault`.
+/// A status bit of the robot's firmware that stops motion (docs/serial-protocol.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FirmwareBit {
+    /// `ESTOP`: the firmware's e-stop latch holds every motor off.
+    Estop,
+    /// `WATCHDOG`: the firmware's command watchdog stopped the motors.
+    Watchdog,
+    /// `ENABLED` clear: the motor drivers are disabled.
+    MotorsDisabled,
+}
+
+impl std::fmt::Display for FirmwareBit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            FirmwareBit::Estop => "its e-stop latch holds every motor off",
+            FirmwareBit::Watchdog => "its command watchdog stopped the motors",
+            FirmwareBit::MotorsDisabled => "its motor drivers are disabled",
+        })
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", tag = "reason")]
 pub enum FaultReason {
@@ -182,6 +204,13 @@ pub enum FaultReason {
         /// The force.
         force_n: f64,
     },
+    /// The firmware stopped the motors by itself while the controller commanded motion.
+    Firmware {
+        /// The status bit that says so.
+        bit: FirmwareBit,
+        /// The phase the controller was in.
+        phase: Phase,
+    },
 }
 
 impl FaultReason {
@@ -200,6 +229,7 @@ impl FaultReason {
             FaultReason::ActuatorStalled { .. } => "actuator_stalled",
             FaultReason::SupplyLow { .. } => "supply_low",
             FaultReason::SideBlocked { .. } => "side_blocked",
+            FaultReason::Firmware { .. } => "firmware",
         }
     }
 }
@@ -285,6 +315,9 @@ impl std::fmt::Display for FaultReason {
                 f,
                 "{leg} leg force {force_n:.0} N passed the safety limit during {phase}"
             ),
+            FaultReason::Firmware { bit, phase } => {
+                write!(f, "the firmware reports that {bit} during {phase}")
+            }
         }
     }
 }

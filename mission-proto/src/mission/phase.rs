@@ -8,6 +8,10 @@ use serde::{Deserialize, Serialize};
 pub enum Phase {
     /// Idle, side legs folded, legs retracted: the deployment robot may carry it.
     Stowed,
+    /// Started (or restarted) with a leg out or loaded, short of a full hard brace: every motor
+    /// stopped, the worm gears hold what the legs have; `brace` finishes bracing, `release`
+    /// lets go.
+    Held,
     /// Side legs rotating to their target angles under position control.
     Opening,
     /// Side legs open, legs not yet braced: waiting for a brace command.
@@ -38,8 +42,9 @@ pub enum Phase {
 
 impl Phase {
     /// Every phase, in mission order.
-    pub const ALL: [Phase; 14] = [
+    pub const ALL: [Phase; 15] = [
         Phase::Stowed,
+        Phase::Held,
         Phase::Opening,
         Phase::Open,
         Phase::InitialBracing,
@@ -59,6 +64,7 @@ impl Phase {
     pub const fn name(self) -> &'static str {
         match self {
             Phase::Stowed => "stowed",
+            Phase::Held => "held",
             Phase::Opening => "opening",
             Phase::Open => "open",
             Phase::InitialBracing => "initial_bracing",
@@ -72,6 +78,45 @@ impl Phase {
             Phase::Aborting => "aborting",
             Phase::EStop => "e_stop",
             Phase::Fault => "fault",
+        }
+    }
+
+    /// True where the robot rests with no motion commanded and a new goal may start.
+    pub const fn is_at_rest(self) -> bool {
+        matches!(
+            self,
+            Phase::Stowed | Phase::Held | Phase::Open | Phase::Braced
+        )
+    }
+
+    /// True where every motor is held stopped until `reset`.
+    pub const fn is_stopped_until_reset(self) -> bool {
+        matches!(self, Phase::EStop | Phase::Fault)
+    }
+
+    /// True where the controller may command motion: neither at rest nor stopped.
+    pub const fn is_moving(self) -> bool {
+        !self.is_at_rest() && !self.is_stopped_until_reset()
+    }
+
+    /// The phases a goal of `verb` passes through, in mission order, from the phase it may start
+    /// in to the phase it rests in (empty for the verbs that are not goals).
+    pub const fn path(verb: super::Verb) -> &'static [Phase] {
+        use super::Verb;
+        use Phase::*;
+        match verb {
+            Verb::Open => &[Stowed, Opening, Open],
+            Verb::Brace => &[Opening, Open, InitialBracing, HardBracing, Braced],
+            Verb::Drill => &[
+                Braced,
+                DrillAligning,
+                DrillApproaching,
+                Drilling,
+                DrillRetracting,
+                Braced,
+            ],
+            Verb::Release => &[Releasing, Stowed],
+            Verb::Abort | Verb::Estop | Verb::Reset | Verb::Cancel => &[],
         }
     }
 

@@ -127,6 +127,11 @@ pub fn telemetry_to_frame(t: &WireTelemetry, spec: &RobotSpec) -> SensorFrame {
             depth_m: 0.0,
         },
         supply_voltage_v: f64::from(t.supply_mv) * 1e-3,
+        firmware: crate::FirmwareFlags {
+            estop_latched: bit(sb::ESTOP),
+            watchdog_tripped: bit(sb::WATCHDOG),
+            motors_disabled: !bit(sb::ENABLED),
+        },
         ..SensorFrame::default()
     }
 }

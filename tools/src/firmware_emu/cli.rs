@@ -11,7 +11,6 @@ use std::path::Path;
 
 use super::pty::{parse_control, run, Control, PtyOptions};
 use super::{Firmware, FirmwareSettings, Plant};
-use stinger_control::backend::Backend;
 use stinger_control::sim_backend::SimBackend;
 use stinger_proto::{RobotSpec, SensorFrame, Setpoints};
 
@@ -53,10 +52,8 @@ pub struct Args {
 struct SimPlant(SimBackend, RobotSpec);
 
 impl Plant for SimPlant {
-    fn step(&mut self, setpoints: &Setpoints, _dt_s: f64) -> SensorFrame {
-        // The backend steps its own fixed 1 ms; both calls only fail when not connected.
-        let _ = self.0.write(setpoints);
-        self.0.read().unwrap_or_default()
+    fn step(&mut self, setpoints: &Setpoints, dt_s: f64) -> SensorFrame {
+        self.0.advance(setpoints, dt_s)
     }
     fn spec(&self) -> &RobotSpec {
         &self.1
@@ -105,8 +102,7 @@ pub fn main() -> Result<()> {
         args.drop
     );
     let scenario = load_scenario(&args.scenario)?;
-    let mut backend = SimBackend::new(&scenario, 1e-3)?;
-    backend.connect()?;
+    let backend = SimBackend::new(&scenario, 1e-3)?;
     let spec = scenario.robot.clone();
     let firmware = Firmware::new(
         SimPlant(backend, spec),

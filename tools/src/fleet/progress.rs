@@ -4,23 +4,9 @@
 use stinger_proto::mission::{Phase, Verb};
 use stinger_proto::wire::StatusReport;
 
-/// The phases a goal of `verb` goes through, in order.
+/// The phases a goal of `verb` goes through, in order (the controller's own path).
 pub fn phases_of(verb: Verb) -> &'static [Phase] {
-    use Phase::*;
-    match verb {
-        Verb::Open => &[Stowed, Opening, Open],
-        Verb::Brace => &[Opening, Open, InitialBracing, HardBracing, Braced],
-        Verb::Drill => &[
-            Braced,
-            DrillAligning,
-            DrillApproaching,
-            Drilling,
-            DrillRetracting,
-            Braced,
-        ],
-        Verb::Release => &[Releasing, Stowed],
-        Verb::Abort | Verb::Estop | Verb::Reset | Verb::Cancel => &[],
-    }
+    Phase::path(verb)
 }
 
 /// Fraction done (0 to 1) of a goal of `verb` in status `s`, given the hard-bracing force and
