@@ -148,7 +148,14 @@ fn firmware_stop_bits_while_moving_fault_with_the_bit_named() {
         g.time_s = 1.04;
         g.drill.bit_force_n = 0.4;
         g.leg_force_n = [3.6, 3.7, 3.8];
-        let sp = c.step(g.time_s, Input::Frame(&g));
+        let mut sp = c.step(g.time_s, Input::Frame(&g));
+        if bit == FirmwareBit::Watchdog {
+            // One late command is forgiven; a watchdog that stays tripped is not.
+            assert_eq!(c.fault(), None);
+            g.time_s = 1.2;
+            g.leg_force_n = [3.9, 4.0, 4.1];
+            sp = c.step(g.time_s, Input::Frame(&g));
+        }
         assert!(sp.is_stopped());
         assert_eq!(
             c.fault(),
@@ -160,7 +167,7 @@ fn firmware_stop_bits_while_moving_fault_with_the_bit_named() {
         assert!(c.fault().unwrap().to_string().contains("firmware"));
         // Disabled drivers must come back before a reset; the latch and the watchdog are
         // cleared by the reset itself.
-        let reset = c.command(1.05, Command::Reset);
+        let reset = c.command(1.25, Command::Reset);
         assert_eq!(
             reset.is_err(),
             bit == FirmwareBit::MotorsDisabled,

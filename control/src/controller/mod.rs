@@ -121,6 +121,8 @@ pub struct Controller {
     last_setpoints: Setpoints,
     /// The phase that returned `last_setpoints` (a command since then voids them).
     setpoints_phase: Phase,
+    /// Since when the firmware's watchdog bit has been set in every frame.
+    watchdog_since_s: Option<f64>,
 }
 
 impl Controller {
@@ -159,6 +161,7 @@ impl Controller {
             link_down: false,
             last_setpoints: Setpoints::STOP,
             setpoints_phase: Phase::Stowed,
+            watchdog_since_s: None,
         })
     }
 
@@ -290,7 +293,7 @@ impl Controller {
         if first && start::from_sensed_state(self, frame) {
             return Setpoints::STOP;
         }
-        if let Some(reason) = start::firmware_fault(self, frame) {
+        if let Some(reason) = start::firmware_fault(self, frame, self.time_s) {
             self.go_fault(reason);
             return Setpoints::STOP;
         }

@@ -70,21 +70,42 @@ pub(super) fn from_sensed_state(c: &mut Controller, frame: &SensorFrame) -> bool
     phase != Phase::Stowed
 }
 
+/// How long the firmware's watchdog bit may stay set while moving: one late command (a
+/// stalled loop on a loaded machine) trips it and the next setpoints clear it; a watchdog that
+/// stays tripped means the commands do not get through.
+const WATCHDOG_GRACE_S: f64 = 0.1;
+
 /// The firmware's own stop bits, while the controller commands motion. At rest and in the safe
 /// phases they are expected (a watchdog that tripped while no agent ran, the e-stop latch the
 /// controller itself set).
-pub(super) fn firmware_fault(c: &Controller, frame: &SensorFrame) -> Option<FaultReason> {
+pub(super) fn firmware_fault(
+    c: &mut Controller,
+    frame: &SensorFrame,
+    time_s: f64,
+) -> Option<FaultReason> {
+    let fw = frame.firmware;
+    c.watchdog_since_s = if fw.watchdog_tripped {
+        Some(c.watchdog_since_s.unwrap_or(time_s))
+    } else {
+        None
+    };
     if !c.phase.is_moving() {
         return None;
     }
-    let fw = frame.firmware;
+    let watchdog_held = c
+        .watchdog_since_s
+        .is_some_and(|since| time_s - since >= WATCHDOG_GRACE_S);
     let bit = if fw.estop_latched {
         FirmwareBit::Estop
     } else if fw.motors_disabled {
         FirmwareBit::MotorsDisabled
-    } else if fw.watchdog_tripped {
+    } else if watchdog_held {
+        tracing::warn!("the firmware's watchdog stays tripped while moving");
         FirmwareBit::Watchdog
     } else {
+        if fw.watchdog_tripped {
+            tracing::warn!("the firmware's watchdog tripped (a late command)");
+        }
         return None;
     };
     Some(FaultReason::Firmware {
