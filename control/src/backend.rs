@@ -102,6 +102,13 @@ pub trait Backend {
     fn link_counters(&self) -> LinkCounters {
         LinkCounters::default()
     }
+
+    /// The deployment robot's grip, where the backend is a simulated world whose holder the
+    /// driver's [`crate::deployer::Deployer`] plays (`None` on hardware, and where the scenario
+    /// schedules its own release).
+    fn holder(&mut self) -> Option<&mut dyn crate::deployer::Holder> {
+        None
+    }
 }
 
 impl<B: Backend + ?Sized> Backend for Box<B> {
@@ -134,5 +141,8 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn link_counters(&self) -> LinkCounters {
         (**self).link_counters()
+    }
+    fn holder(&mut self) -> Option<&mut dyn crate::deployer::Holder> {
+        (**self).holder()
     }
 }

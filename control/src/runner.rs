@@ -10,6 +10,7 @@ use stinger_proto::{SensorFrame, Setpoints};
 
 use crate::backend::Backend;
 use crate::controller::Controller;
+use crate::deployer::Deployer;
 use crate::stepper::Stepper;
 
 /// How a run is stepped and recorded.
@@ -152,6 +153,7 @@ pub type Pacer = Box<dyn FnMut()>;
 /// driver's [`Pacer`].
 pub struct Runner<B: Backend> {
     pacer: Option<Pacer>,
+    deployer: Option<Deployer>,
     backend: B,
     controller: Controller,
     stepper: Stepper,
@@ -191,6 +193,7 @@ impl<B: Backend> Runner<B> {
         let phase = controller.phase();
         Ok(Self {
             pacer: None,
+            deployer: Some(Deployer::default()),
             backend,
             controller,
             stepper,
@@ -216,6 +219,13 @@ impl<B: Backend> Runner<B> {
     /// without a frame advance time by the nominal period at the wall clock's pace).
     pub fn paced(mut self, pacer: Pacer) -> Self {
         self.pacer = Some(pacer);
+        self
+    }
+
+    /// Who plays the deployment robot on a simulated world (default: [`Deployer::default`];
+    /// `None`: nobody, the holder stays as it is).
+    pub fn with_deployer(mut self, deployer: Option<Deployer>) -> Self {
+        self.deployer = deployer;
         self
     }
 
@@ -299,6 +309,11 @@ impl<B: Backend> Runner<B> {
         }
         self.collect_events();
         let phase = self.controller.phase();
+        if let (Some(deployer), Some(frame)) = (self.deployer.as_mut(), self.last_frame.as_ref()) {
+            if let Some(holder) = self.backend.holder() {
+                deployer.act(holder, Some(phase), frame, setpoints.leg_velocity_mps);
+            }
+        }
         observe(&StepView {
             time_s: step.time_s,
             frame: frame.as_ref(),

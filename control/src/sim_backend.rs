@@ -3,42 +3,18 @@
 //! `read` advances the simulator by one step of `dt_s` under the last written setpoints, so a
 //! read-step-write loop runs as fast as the CPU allows with no clock.
 //!
-//! # When the deployment robot lets go
+//! # The deployment robot's grip
 //!
-//! The simulator's holder is the deployment robot's grip. By default ([`HolderRelease::Braced`])
-//! the adapter lets go once every leg reads at least `force_n` (default 70 N, half the paper's
-//! hard threshold): by then all three legs press on rock, so with gravity in the plane the body
-//! settles onto legs that are already pushing, and the controller's hard bracing absorbs the
-//! redistribution. A scenario that schedules its own release (`holder.release_at_s`) or a
-//! yielding grip (the paper's 2 N holder, which leaves the body free from the first contact)
-//! is left to the scenario with [`HolderRelease::Scenario`], chosen automatically when the
-//! scenario sets `release_at_s`.
-//!
-//! The deployment robot grips the body again as soon as the controller retracts all three legs
-//! (release): with gravity in the plane a body whose legs let go would otherwise fall.
+//! The simulator's holder is the deployment robot's grip: an input of the simulated world
+//! ([`Holder`]: grip, ease, release), never guessed here. The driver plays the deployment robot
+//! with a [`crate::deployer::Deployer`]; a scenario that schedules its own release
+//! (`holder.release_at_s`) keeps the holder to itself ([`Backend::holder`] is then `None`).
 
 use stinger_proto::{SensorFrame, Setpoints};
 use stinger_sim::{FaultKind, Scenario, Simulator};
 
 use crate::backend::{Backend, BackendError, LinkHealth, SensorTraits};
-
-/// When the adapter releases the simulator's holder.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum HolderRelease {
-    /// Once every leg's force reading is at least `force_n`.
-    Braced {
-        /// Force each leg must read.
-        force_n: f64,
-    },
-    /// Never by the adapter: the scenario (or the test) decides.
-    Scenario,
-}
-
-impl Default for HolderRelease {
-    fn default() -> Self {
-        HolderRelease::Braced { force_n: 70.0 }
-    }
-}
+use crate::deployer::Holder;
 
 /// The simulator as a backend.
 #[derive(Debug, Clone)]
@@ -47,7 +23,8 @@ pub struct SimBackend {
     dt_s: f64,
     setpoints: Setpoints,
     health: LinkHealth,
-    holder: HolderRelease,
+    /// The scenario schedules the holder's release itself.
+    scenario_holds: bool,
 }
 
 impl SimBackend {
@@ -60,24 +37,13 @@ impl SimBackend {
             )));
         }
         let sim = Simulator::new(scenario).map_err(|e| BackendError::Setup(e.to_string()))?;
-        let holder = if scenario.holder.release_at_s.is_some() {
-            HolderRelease::Scenario
-        } else {
-            HolderRelease::default()
-        };
         Ok(Self {
+            scenario_holds: scenario.holder.release_at_s.is_some(),
             sim,
             dt_s,
             setpoints: Setpoints::STOP,
             health: LinkHealth::Disconnected,
-            holder,
         })
-    }
-
-    /// Choose when the holder lets go.
-    pub fn with_holder_release(mut self, holder: HolderRelease) -> Self {
-        self.holder = holder;
-        self
     }
 
     /// The simulator, for ground truth.
@@ -101,19 +67,14 @@ impl SimBackend {
     }
 
     /// Advance the simulated world by `dt_s` under `setpoints` (the firmware emulator's plant
-    /// steps it at its own rate); the holder follows its release rule.
+    /// steps it at its own rate).
     pub fn advance(&mut self, setpoints: &Setpoints, dt_s: f64) -> SensorFrame {
-        let releasing = setpoints.leg_velocity_mps.iter().all(|v| *v < 0.0);
-        if releasing && !self.sim.holder_engaged() {
-            self.sim.engage_holder();
-        }
-        let frame = self.sim.step(setpoints, dt_s);
-        if let HolderRelease::Braced { force_n } = self.holder {
-            if self.sim.holder_engaged() && frame.leg_force_n.iter().all(|f| *f >= force_n) {
-                self.sim.release_holder();
-            }
-        }
-        frame
+        self.sim.step(setpoints, dt_s)
+    }
+
+    /// The scenario schedules the holder's release itself (no deployer acts).
+    pub fn scenario_holds(&self) -> bool {
+        self.scenario_holds
     }
 
     fn check_up(&self) -> Result<(), BackendError> {
@@ -148,5 +109,28 @@ impl Backend for SimBackend {
 
     fn link_health(&self) -> LinkHealth {
         self.health
+    }
+
+    fn holder(&mut self) -> Option<&mut dyn Holder> {
+        if self.scenario_holds {
+            None
+        } else {
+            Some(self)
+        }
+    }
+}
+
+impl Holder for SimBackend {
+    fn grip(&mut self) {
+        self.sim.grip();
+    }
+    fn ease(&mut self, load_fraction: f64) -> Result<(), String> {
+        self.sim.ease(load_fraction).map_err(|e| e.to_string())
+    }
+    fn release(&mut self) {
+        self.sim.release();
+    }
+    fn gripping(&self) -> bool {
+        self.sim.holder_engaged()
     }
 }

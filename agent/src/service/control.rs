@@ -18,6 +18,7 @@ use tokio::sync::{mpsc, oneshot, watch};
 use super::report::{self, GoalTracker};
 use stinger_control::backend::{Backend, LinkHealth as BackendLink};
 use stinger_control::controller::Controller;
+use stinger_control::deployer::Deployer;
 use stinger_control::{Pacing, Stepper};
 
 /// How many tick periods the jitter statistics look back over.
@@ -70,6 +71,8 @@ pub struct ControlLoop {
     backend: Box<dyn Backend + Send>,
     stepper: Stepper,
     step_events: Vec<Event>,
+    /// The deployment robot stand-in, for a simulated world.
+    deployer: Deployer,
     params: LoopParams,
     requests: std_mpsc::Receiver<Request>,
     out: Outputs,
@@ -98,6 +101,7 @@ impl ControlLoop {
             backend,
             stepper: Stepper::new(params.nominal_dt_s),
             step_events: Vec::new(),
+            deployer: Deployer::default(),
             params,
             requests,
             out,
@@ -150,6 +154,14 @@ impl ControlLoop {
             self.connected = false;
         }
         self.step += 1;
+        if let Some(holder) = self.backend.holder() {
+            self.deployer.act(
+                holder,
+                Some(self.controller.phase()),
+                &self.frame,
+                step.setpoints.leg_velocity_mps,
+            );
+        }
         self.forward_events();
     }
 

@@ -63,6 +63,8 @@ pub struct Simulator {
     energy_j: f64,
     tips: [TipContact; 3],
     holder_engaged: bool,
+    /// Share of its full grip the holder carries (1 gripping, eased below 1).
+    holder_load_fraction: f64,
     holder_release_at_s: Option<f64>,
     holder_anchor: (Vec2, f64),
     stall_fault: [bool; 3],
@@ -138,6 +140,7 @@ impl Simulator {
             energy_j: 0.0,
             tips: [TipContact::new(); 3],
             holder_engaged: scenario.holder.engaged,
+            holder_load_fraction: 1.0,
             holder_release_at_s: scenario.holder.release_at_s,
             holder_anchor: (p.position(), p.yaw_rad),
             stall_fault: [false; 3],
@@ -191,6 +194,31 @@ impl Simulator {
         Ok(self.frame)
     }
 
+    /// The deployment robot grips the body where it is now, carrying its full load.
+    pub fn grip(&mut self) {
+        self.engage_holder();
+    }
+
+    /// The deployment robot eases its grip to carry at most `load_fraction` (0 to 1) of the
+    /// force and torque it could carry, e.g. while the legs take the load over. Bad input
+    /// changes nothing.
+    pub fn ease(&mut self, load_fraction: f64) -> Result<(), SimError> {
+        if !(0.0..=1.0).contains(&load_fraction) {
+            return Err(SimError::OutOfRange {
+                field: "load_fraction",
+                value: load_fraction,
+                allowed: "0 ..= 1".into(),
+            });
+        }
+        self.holder_load_fraction = load_fraction;
+        Ok(())
+    }
+
+    /// The deployment robot lets go of the body.
+    pub fn release(&mut self) {
+        self.release_holder();
+    }
+
     /// The deployment robot lets go of the body.
     pub fn release_holder(&mut self) {
         if self.holder_engaged {
@@ -203,6 +231,7 @@ impl Simulator {
     /// The deployment robot grips the body again where it is now.
     pub fn engage_holder(&mut self) {
         self.holder_engaged = true;
+        self.holder_load_fraction = 1.0;
         self.holder_release_at_s = None;
         self.holder_anchor = (self.pos, self.yaw);
         self.truth.holder_engaged = true;
@@ -211,6 +240,15 @@ impl Simulator {
     /// True while the deployment robot grips the body.
     pub fn holder_engaged(&self) -> bool {
         self.holder_engaged
+    }
+
+    /// The share of its full grip the holder carries now (0 when released).
+    pub fn holder_load_fraction(&self) -> f64 {
+        if self.holder_engaged {
+            self.holder_load_fraction
+        } else {
+            0.0
+        }
     }
 
     /// Injects a fault now (scheduled faults come from the scenario).

@@ -10,19 +10,21 @@ impl Simulator {
     /// re-anchors where the spring alone carries the capped load.
     pub(super) fn holder_force(&mut self) -> (Vec2, f64) {
         let h = &self.holder_spec;
+        let share = self.holder_load_fraction;
+        let (max_force_n, max_torque_nm) = (h.max_force_n * share, h.max_torque_nm * share);
         let (anchor, anchor_yaw) = self.holder_anchor;
         let mut f = -(self.pos - anchor) * h.stiffness_n_per_m - self.vel * h.damping_n_s_per_m;
         let fmag = f.norm();
-        if fmag > h.max_force_n {
-            f *= h.max_force_n / fmag;
+        if fmag > max_force_n {
+            f *= max_force_n / fmag.max(f64::MIN_POSITIVE);
             if h.stiffness_n_per_m > 0.0 {
                 self.holder_anchor.0 = self.pos + f / h.stiffness_n_per_m;
             }
         }
         let mut m =
             -(self.yaw - anchor_yaw) * h.stiffness_nm_per_rad - self.omega * h.damping_nm_s_per_rad;
-        if m.abs() > h.max_torque_nm {
-            m = h.max_torque_nm * m.signum();
+        if m.abs() > max_torque_nm {
+            m = max_torque_nm * m.signum();
             if h.stiffness_nm_per_rad > 0.0 {
                 self.holder_anchor.1 = self.yaw + m / h.stiffness_nm_per_rad;
             }

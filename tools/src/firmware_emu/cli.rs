@@ -11,6 +11,8 @@ use std::path::Path;
 
 use super::pty::{parse_control, run, Control, PtyOptions};
 use super::{Firmware, FirmwareSettings, Plant};
+use stinger_control::backend::Backend;
+use stinger_control::deployer::{Deployer, DeployerRule};
 use stinger_control::sim_backend::SimBackend;
 use stinger_proto::{RobotSpec, SensorFrame, Setpoints};
 
@@ -48,12 +50,21 @@ pub struct Args {
     seed: u64,
 }
 
-/// The simulator, with the deployment robot's grip released as the agent's sim backend does.
-struct SimPlant(SimBackend, RobotSpec);
+/// The simulator, with a deployment robot stand-in: the firmware does not know the controller's
+/// phase, so the stand-in lets go once every leg presses on rock and grips when all retract.
+struct SimPlant(SimBackend, RobotSpec, Deployer);
+
+/// Force each leg presses with before the emulator's deployment robot lets go: half the default
+/// hard-brace force, so the controller's hard bracing takes the body's weight.
+const RELEASE_FORCE_N: f64 = 70.0;
 
 impl Plant for SimPlant {
     fn step(&mut self, setpoints: &Setpoints, dt_s: f64) -> SensorFrame {
-        self.0.advance(setpoints, dt_s)
+        let frame = self.0.advance(setpoints, dt_s);
+        if let Some(holder) = self.0.holder() {
+            self.2.act(holder, None, &frame, setpoints.leg_velocity_mps);
+        }
+        frame
     }
     fn spec(&self) -> &RobotSpec {
         &self.1
@@ -105,7 +116,13 @@ pub fn main() -> Result<()> {
     let backend = SimBackend::new(&scenario, 1e-3)?;
     let spec = scenario.robot.clone();
     let firmware = Firmware::new(
-        SimPlant(backend, spec),
+        SimPlant(
+            backend,
+            spec,
+            Deployer::new(DeployerRule::OnForces {
+                release_force_n: RELEASE_FORCE_N,
+            }),
+        ),
         FirmwareSettings {
             telemetry_hz: args.telemetry_hz,
             ..FirmwareSettings::default()
