@@ -20,9 +20,6 @@ use stinger_proto::{RobotSpec, SensorFrame, Setpoints};
 
 use stinger_control::backend::{Backend, BackendError, LinkCounters, LinkHealth, SensorTraits};
 
-/// Bit force above which the spinning bit is taken to touch rock, for the drilled depth.
-const BIT_CONTACT_N: f64 = 30.0;
-
 /// How long to wait for the firmware to report its motors enabled before asking again.
 const ENABLE_RETRY: Duration = Duration::from_millis(100);
 
@@ -112,7 +109,6 @@ pub struct SerialBackend {
     shared: Arc<Shared>,
     thread: Option<JoinHandle<()>>,
     returned_count: u64,
-    drill_contact_extension_m: Option<f64>,
     time_offset_s: f64,
     last_time_s: f64,
     seen_session_ends: u64,
@@ -131,27 +127,10 @@ impl SerialBackend {
             }),
             thread: None,
             returned_count: 0,
-            drill_contact_extension_m: None,
             time_offset_s: 0.0,
             last_time_s: 0.0,
             seen_session_ends: 0,
         }
-    }
-
-    /// Drilled depth is the drill's extension since the spinning bit first pressed on rock.
-    fn add_depth(&mut self, frame: &mut SensorFrame) {
-        let d = &mut frame.drill;
-        if d.extension_m < 1e-3 {
-            self.drill_contact_extension_m = None;
-        } else if d.spinning
-            && d.bit_force_n > BIT_CONTACT_N
-            && self.drill_contact_extension_m.is_none()
-        {
-            self.drill_contact_extension_m = Some(d.extension_m);
-        }
-        d.depth_m = self
-            .drill_contact_extension_m
-            .map_or(0.0, |start| (d.extension_m - start).max(0.0));
     }
 
     /// The last link error, for status and logs.
@@ -383,9 +362,11 @@ impl Backend for SerialBackend {
     fn configure(&mut self) -> Result<SensorTraits, BackendError> {
         self.connect()?;
         // Telemetry carries forces in 0.1 N steps: a quiet load cell repeats a reading exactly.
+        // The firmware has no depth sensor: the stepper derives it.
         Ok(SensorTraits {
             force_resolution_n: 0.1,
             force_noisy: false,
+            measures_drill_depth: false,
         })
     }
 
@@ -449,7 +430,6 @@ impl Backend for SerialBackend {
         }
         frame.time_s += self.time_offset_s;
         self.last_time_s = frame.time_s;
-        self.add_depth(&mut frame);
         Ok(Some(frame))
     }
 

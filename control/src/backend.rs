@@ -42,6 +42,9 @@ pub struct SensorTraits {
     /// The force readings carry noise, so a reading that repeats exactly for many frames is a
     /// frozen sensor. A quantised, quiet load cell repeats legitimately.
     pub force_noisy: bool,
+    /// The robot measures the drilled depth itself; otherwise the stepper derives it from the
+    /// drill's extension since bit contact ([`crate::derive::DepthFromContact`]).
+    pub measures_drill_depth: bool,
 }
 
 impl Default for SensorTraits {
@@ -49,6 +52,7 @@ impl Default for SensorTraits {
         Self {
             force_resolution_n: 0.0,
             force_noisy: true,
+            measures_drill_depth: true,
         }
     }
 }

@@ -7,11 +7,13 @@
 //! - [`sim_backend`]: the simulator behind the `Backend` trait.
 //! - [`stepper`]: the one read-step-write cycle every driver uses, the time rule and pacing.
 //! - [`runner`]: the headless lockstep mission runner.
+//! - [`derive`]: what is derived from measured frames (drilled depth), in one place.
 //! - [`deployer`]: a stand-in for the deployment robot that grips and lets go of the body.
 
 pub mod backend;
 pub mod controller;
 pub mod deployer;
+pub mod derive;
 pub mod runner;
 pub mod sim_backend;
 pub mod stepper;

@@ -16,6 +16,7 @@ use stinger_proto::{SensorFrame, Setpoints};
 
 use crate::backend::{Backend, BackendError, SensorTraits};
 use crate::controller::{Controller, Input};
+use crate::derive::DepthFromContact;
 
 /// How a driver paces the stepper; the driver reads this, the stepper never waits.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -80,6 +81,7 @@ pub struct Stepper {
     last_written: Option<Setpoints>,
     estop_sent: bool,
     steps: u64,
+    depth: Option<DepthFromContact>,
 }
 
 impl Stepper {
@@ -93,6 +95,7 @@ impl Stepper {
             last_written: None,
             estop_sent: false,
             steps: 0,
+            depth: None,
         }
     }
 
@@ -105,6 +108,8 @@ impl Stepper {
     ) -> Result<SensorTraits, BackendError> {
         let traits = backend.configure()?;
         controller.take_sensor_traits(&traits);
+        self.depth = (!traits.measures_drill_depth)
+            .then(|| DepthFromContact::new(controller.config().bit_contact_n));
         backend.activate()?;
         Ok(traits)
     }
@@ -136,10 +141,13 @@ impl Stepper {
         controller: &mut Controller,
         events: &mut Vec<Event>,
     ) -> Step {
-        let (frame, link_error) = match backend.read() {
+        let (mut frame, link_error) = match backend.read() {
             Ok(f) => (f, None),
             Err(e) => (None, Some(e)),
         };
+        if let (Some(f), Some(depth)) = (frame.as_mut(), self.depth.as_mut()) {
+            depth.derive(f);
+        }
         match &frame {
             Some(f) => {
                 if f.time_s + self.offset_s <= self.time_s && self.steps > 0 {
