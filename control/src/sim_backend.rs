@@ -13,7 +13,7 @@
 use stinger_proto::{HolderReport, SensorFrame, Setpoints};
 use stinger_sim::{FaultKind, Scenario, Simulator};
 
-use crate::backend::{Backend, BackendError, LinkHealth};
+use crate::backend::{Backend, BackendError, LinkHealth, SensorTraits};
 
 /// The simulator as a backend.
 #[derive(Debug, Clone)]
@@ -62,6 +62,12 @@ impl SimBackend {
         self.dt_s
     }
 
+    /// Advance the simulated world by `dt_s` under `setpoints` (the firmware emulator's plant
+    /// steps it at its own rate).
+    pub fn advance(&mut self, setpoints: &Setpoints, dt_s: f64) -> SensorFrame {
+        self.sim.step(setpoints, dt_s)
+    }
+
     fn check_up(&self) -> Result<(), BackendError> {
         match self.health {
             LinkHealth::Up => Ok(()),
@@ -72,14 +78,18 @@ impl SimBackend {
 }
 
 impl Backend for SimBackend {
-    fn connect(&mut self) -> Result<(), BackendError> {
-        self.health = LinkHealth::Up;
-        Ok(())
+    fn configure(&mut self) -> Result<SensorTraits, BackendError> {
+        if self.health == LinkHealth::Disconnected {
+            self.health = LinkHealth::Up;
+        }
+        // The simulated load cells are continuous and carry noise.
+        Ok(SensorTraits::default())
     }
 
-    fn read(&mut self) -> Result<SensorFrame, BackendError> {
+    fn read(&mut self) -> Result<Option<SensorFrame>, BackendError> {
         self.check_up()?;
-        Ok(self.sim.step(&self.setpoints, self.dt_s))
+        let setpoints = self.setpoints;
+        Ok(Some(self.advance(&setpoints, self.dt_s)))
     }
 
     fn write(&mut self, setpoints: &Setpoints) -> Result<(), BackendError> {
@@ -95,7 +105,8 @@ impl Backend for SimBackend {
     fn holder(&mut self, request: Option<f64>) -> Option<HolderReport> {
         if let Some(fraction) = request {
             if (fraction - self.sim.holder_load_fraction()).abs() > 1e-9 {
-                self.sim.set_holder_load_fraction(fraction);
+                // The controller only asks for fractions in 0..=1.
+                let _ = self.sim.ease(fraction.clamp(0.0, 1.0));
             }
         }
         Some(HolderReport {

@@ -139,6 +139,7 @@ impl SensorModel {
                 bit_wear: t.bit_wear,
             },
             imu,
+            firmware: Default::default(),
         }
     }
 }

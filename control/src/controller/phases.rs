@@ -25,7 +25,12 @@ pub(super) fn start_bracing(c: &mut Controller) {
 fn check_limits(c: &Controller, frame: &SensorFrame) -> Option<FaultReason> {
     let may_be_folded = matches!(
         c.phase,
-        Phase::Stowed | Phase::Opening | Phase::Open | Phase::Releasing | Phase::Aborting
+        Phase::Stowed
+            | Phase::Held
+            | Phase::Opening
+            | Phase::Open
+            | Phase::Releasing
+            | Phase::Aborting
     );
     let sj = &c.spec.side_joints;
     let window = 2.0 * c.config.limit_margin_rad;
@@ -74,7 +79,7 @@ pub(super) fn step(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
         }
         Phase::DrillRetracting | Phase::Aborting => drilling::step_retract(c, frame),
         Phase::Releasing => step_releasing(c, frame),
-        Phase::Stowed | Phase::Open | Phase::Braced | Phase::EStop | Phase::Fault => {
+        Phase::Stowed | Phase::Held | Phase::Open | Phase::Braced | Phase::EStop | Phase::Fault => {
             Setpoints::STOP
         }
     };

@@ -10,6 +10,10 @@ use super::Verb;
 pub enum Phase {
     /// Idle, side legs folded, legs retracted: the deployment robot may carry it.
     Stowed,
+    /// Started (or restarted) with a leg out or loaded, short of a full hard brace: every motor
+    /// stopped, the worm gears hold what the legs have; `brace` finishes bracing, `release`
+    /// lets go.
+    Held,
     /// Side legs rotating to their target angles under position control.
     Opening,
     /// Side legs open, legs not yet braced: waiting for a brace command.
@@ -43,8 +47,9 @@ pub enum Phase {
 
 impl Phase {
     /// Every phase, in mission order.
-    pub const ALL: [Phase; 15] = [
+    pub const ALL: [Phase; 16] = [
         Phase::Stowed,
+        Phase::Held,
         Phase::Opening,
         Phase::Open,
         Phase::InitialBracing,
@@ -65,6 +70,7 @@ impl Phase {
     pub const fn name(self) -> &'static str {
         match self {
             Phase::Stowed => "stowed",
+            Phase::Held => "held",
             Phase::Opening => "opening",
             Phase::Open => "open",
             Phase::InitialBracing => "initial_bracing",
@@ -80,6 +86,24 @@ impl Phase {
             Phase::EStop => "e_stop",
             Phase::Fault => "fault",
         }
+    }
+
+    /// True where the robot rests with no motion commanded and a new goal may start.
+    pub const fn is_at_rest(self) -> bool {
+        matches!(
+            self,
+            Phase::Stowed | Phase::Held | Phase::Open | Phase::Braced
+        )
+    }
+
+    /// True where every motor is held stopped until `reset`.
+    pub const fn is_stopped_until_reset(self) -> bool {
+        matches!(self, Phase::EStop | Phase::Fault)
+    }
+
+    /// True where the controller may command motion: neither at rest nor stopped.
+    pub const fn is_moving(self) -> bool {
+        !self.is_at_rest() && !self.is_stopped_until_reset()
     }
 
     /// True for the phases where all three legs are braced against rock (drilling allowed).
@@ -119,30 +143,6 @@ impl Phase {
             Verb::Release => &[Releasing, Stowed],
             Verb::Abort | Verb::Estop | Verb::Reset | Verb::Cancel => &[],
         }
-    }
-
-    /// True for the phases in which the controller drives a motor on its own (a goal or an abort
-    /// is under way): the phases an `abort` or a shutdown has to stop.
-    pub const fn is_moving(self) -> bool {
-        matches!(
-            self,
-            Phase::Opening
-                | Phase::InitialBracing
-                | Phase::HardBracing
-                | Phase::HandingOver
-                | Phase::DrillAligning
-                | Phase::DrillApproaching
-                | Phase::Drilling
-                | Phase::DrillRetracting
-                | Phase::Releasing
-                | Phase::Aborting
-        )
-    }
-
-    /// True for the phases a goal comes to rest in (`stowed`, `open`, `braced`): nothing moves
-    /// and the next command may be given.
-    pub const fn is_at_rest(self) -> bool {
-        matches!(self, Phase::Stowed | Phase::Open | Phase::Braced)
     }
 }
 

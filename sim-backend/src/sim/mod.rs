@@ -201,6 +201,47 @@ impl Simulator {
         Ok(self.frame)
     }
 
+    /// The deployment robot grips the body where it is now, carrying its full load.
+    pub fn grip(&mut self) {
+        self.engage_holder();
+    }
+
+    /// The deployment robot eases its grip to carry `load_fraction` (0 to 1) of the load (force
+    /// and torque) it carried when it began to ease: 0 lets go, 1 grips fully again; a grip taken
+    /// while released closes where the body is now. Bad input changes nothing.
+    pub fn ease(&mut self, load_fraction: f64) -> Result<(), SimError> {
+        if !(0.0..=1.0).contains(&load_fraction) {
+            return Err(SimError::OutOfRange {
+                field: "load_fraction",
+                value: load_fraction,
+                allowed: "0 ..= 1".into(),
+            });
+        }
+        if load_fraction == 0.0 {
+            self.release_holder();
+            return Ok(());
+        }
+        if !self.holder_engaged {
+            self.engage_holder();
+        }
+        if load_fraction >= 1.0 {
+            self.holder_ease_base = None;
+        } else if self.holder_ease_base.is_none() {
+            self.holder_origin = self.pos;
+            self.holder_ease_base = Some((
+                self.truth.holder_force_n.norm(),
+                self.truth.holder_torque_nm.abs(),
+            ));
+        }
+        self.holder_load_fraction = load_fraction;
+        Ok(())
+    }
+
+    /// The deployment robot lets go of the body.
+    pub fn release(&mut self) {
+        self.release_holder();
+    }
+
     /// The deployment robot lets go of the body.
     pub fn release_holder(&mut self) {
         if self.holder_engaged {
@@ -226,33 +267,6 @@ impl Simulator {
     /// True while the deployment robot grips the body.
     pub fn holder_engaged(&self) -> bool {
         self.holder_engaged
-    }
-
-    /// The deployment robot eases its grip to `fraction` of the load it carried when it began to
-    /// ease (force and torque): 0 lets go, 1 grips fully again; a grip taken while released
-    /// closes where the body is now. Out-of-range values are clamped (NaN is ignored).
-    pub fn set_holder_load_fraction(&mut self, fraction: f64) {
-        if fraction.is_nan() {
-            return;
-        }
-        let fraction = fraction.clamp(0.0, 1.0);
-        if fraction == 0.0 {
-            self.release_holder();
-            return;
-        }
-        if !self.holder_engaged {
-            self.engage_holder();
-        }
-        if fraction >= 1.0 {
-            self.holder_ease_base = None;
-        } else if self.holder_ease_base.is_none() {
-            self.holder_origin = self.pos;
-            self.holder_ease_base = Some((
-                self.truth.holder_force_n.norm(),
-                self.truth.holder_torque_nm.abs(),
-            ));
-        }
-        self.holder_load_fraction = fraction;
     }
 
     /// How far the body has moved from where the holder last gripped it or began to ease (what

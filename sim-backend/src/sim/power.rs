@@ -22,7 +22,7 @@ impl Simulator {
             None => (h.max_force_n, h.max_torque_nm),
         };
         if fmag > max_force_n {
-            f *= max_force_n / fmag;
+            f *= max_force_n / fmag.max(f64::MIN_POSITIVE);
             if h.stiffness_n_per_m > 0.0 {
                 self.holder_anchor.0 = self.pos + f / h.stiffness_n_per_m;
             }

@@ -48,14 +48,28 @@ pub struct Args {
     seed: u64,
 }
 
-/// The simulator, with the deployment robot's grip released as the agent's sim backend does.
+/// The simulator, with a stand-in for the deployment robot of the emulator's world. Serial
+/// protocol v1 carries no hand-over (on a real robot the deployment robot speaks over the fleet
+/// interface), so this world's holder cannot follow the controller: it lets go once every leg
+/// presses on rock and grips again when all retract. A test fixture of the link, not a policy.
 struct SimPlant(SimBackend, RobotSpec);
 
+/// Force each leg presses with before the emulator's deployment robot lets go: half the default
+/// hard-brace force, so the controller's hard bracing takes the body's weight.
+const RELEASE_FORCE_N: f64 = 70.0;
+
 impl Plant for SimPlant {
-    fn step(&mut self, setpoints: &Setpoints, _dt_s: f64) -> SensorFrame {
-        // The backend steps its own fixed 1 ms; both calls only fail when not connected.
-        let _ = self.0.write(setpoints);
-        self.0.read().unwrap_or_default()
+    fn step(&mut self, setpoints: &Setpoints, dt_s: f64) -> SensorFrame {
+        let frame = self.0.advance(setpoints, dt_s);
+        let held = self.0.holder(None).is_some_and(|r| r.load_fraction > 0.0);
+        let pressed = frame.leg_force_n.iter().all(|f| *f >= RELEASE_FORCE_N);
+        let retracting = setpoints.leg_velocity_mps.iter().all(|v| *v < 0.0);
+        if retracting && !held {
+            self.0.holder(Some(1.0));
+        } else if pressed && held && !retracting {
+            self.0.holder(Some(0.0));
+        }
+        frame
     }
     fn spec(&self) -> &RobotSpec {
         &self.1
@@ -90,8 +104,7 @@ pub fn main() -> Result<()> {
         args.drop
     );
     let scenario = stinger_sim::resolve_scenario(&args.scenario)?;
-    let mut backend = SimBackend::new(&scenario, 1e-3)?;
-    backend.connect()?;
+    let backend = SimBackend::new(&scenario, 1e-3)?;
     let spec = scenario.robot.clone();
     let firmware = Firmware::new(
         SimPlant(backend, spec),
