@@ -126,7 +126,9 @@ fn abort_is_valid_exactly_where_a_goal_moves() {
     use super::commands::valid_phases;
     for p in Phase::ALL {
         let abortable = valid_phases(Verb::Abort).contains(&p);
-        // An abort under way is not aborted again.
-        assert_eq!(abortable, p.is_moving() && p != Phase::Aborting, "{p}");
+        // An abort under way is not aborted again; in `held` (a restart found the legs out) an
+        // abort is accepted and changes nothing, so a script's abort never fails there.
+        let expected = (p.is_moving() && p != Phase::Aborting) || p == Phase::Held;
+        assert_eq!(abortable, expected, "{p}");
     }
 }
