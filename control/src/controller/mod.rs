@@ -30,6 +30,8 @@ mod contact_watch;
 mod drilling;
 #[cfg(test)]
 mod goal_tests;
+#[cfg(test)]
+mod handover_tests;
 mod phases;
 mod start;
 #[cfg(test)]

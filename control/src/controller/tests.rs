@@ -10,7 +10,7 @@ use stinger_proto::{HolderReport, Leg, RobotSpec, SensorFrame, Setpoints};
 use super::commands::valid_phases;
 use super::{Controller, ControllerConfig, Input};
 
-const DT: f64 = 1e-3;
+pub(super) const DT: f64 = 1e-3;
 
 /// A toy robot: legs extend at the commanded speed until a wall, then push like springs; side
 /// joints slew to their targets; the bit cuts while it spins and presses.
@@ -18,7 +18,7 @@ const DT: f64 = 1e-3;
 pub(super) struct Toy {
     pub(super) t: f64,
     pub(super) frame: SensorFrame,
-    wall_m: [f64; 3],
+    pub(super) wall_m: [f64; 3],
     bit_gap_m: f64,
     noise_k: u64,
     slew_rad_s: f64,
@@ -45,7 +45,7 @@ impl Toy {
         }
     }
 
-    fn step(&mut self, sp: &Setpoints) -> SensorFrame {
+    pub(super) fn step(&mut self, sp: &Setpoints) -> SensorFrame {
         let spec = RobotSpec::default();
         self.t += DT;
         let f = &mut self.frame;
@@ -94,7 +94,7 @@ impl Toy {
 }
 
 /// A holder report of a grip at `load_fraction` that feels no motion.
-fn held_at(load_fraction: f64) -> HolderReport {
+pub(super) fn held_at(load_fraction: f64) -> HolderReport {
     HolderReport {
         load_fraction,
         moved_m: 0.0,
@@ -124,7 +124,7 @@ pub(super) fn run(
     false
 }
 
-fn phases_seen(c: &Controller) -> Vec<Phase> {
+pub(super) fn phases_seen(c: &Controller) -> Vec<Phase> {
     c.pending_events()
         .iter()
         .filter_map(|e| match e.kind {
@@ -526,222 +526,4 @@ fn an_unexpected_limit_switch_faults_and_reset_waits_for_its_release() {
     c.command(frame.time_s, Command::Reset).unwrap();
     // Still hard-braced: the worm gears held, so the robot settles back in Braced.
     assert_eq!(c.phase(), Phase::Braced);
-}
-
-/// Step controller and toy with a holder that takes `lag_s` to do what it is asked (never, for
-/// `None`), until `until` holds or `max_s` passes. `on_step` may change the toy (the rock).
-fn run_held(
-    c: &mut Controller,
-    toy: &mut Toy,
-    held_at_start: f64,
-    lag_s: Option<f64>,
-    max_s: f64,
-    mut on_step: impl FnMut(&Controller, &mut Toy),
-    until: impl Fn(&Controller) -> bool,
-) -> bool {
-    let mut sp = Setpoints::STOP;
-    let mut held = held_at_start;
-    c.holder_reported(held_at(held));
-    let mut asked_at: Option<(f64, f64)> = None;
-    for _ in 0..(max_s / DT) as usize {
-        let frame = toy.step(&sp);
-        sp = c.step(frame.time_s, Input::Frame(&frame));
-        if let Some(asked) = c.holder_request() {
-            if asked_at.map(|(a, _)| a) != Some(asked) {
-                asked_at = Some((asked, toy.t));
-            }
-            if let (Some(lag), Some((a, since))) = (lag_s, asked_at) {
-                if toy.t - since >= lag {
-                    held = a;
-                }
-            }
-        }
-        c.holder_reported(held_at(held));
-        on_step(c, toy);
-        if until(c) {
-            return true;
-        }
-    }
-    false
-}
-
-#[test]
-fn a_held_brace_is_handed_over_in_checked_steps_before_it_counts_as_braced() {
-    let mut c = controller();
-    let mut toy = Toy::new();
-    c.command(0.0, Command::Brace(BraceArgs::default()))
-        .unwrap();
-    assert!(run_held(
-        &mut c,
-        &mut toy,
-        1.0,
-        Some(0.05),
-        120.0,
-        |_, _| {},
-        |c| { c.phase() == Phase::Braced }
-    ));
-    let events = c.pending_events();
-    let held: Vec<f64> = events
-        .iter()
-        .filter_map(|e| match e.kind {
-            EventKind::LoadStepHeld { load_fraction } => Some(load_fraction),
-            _ => None,
-        })
-        .collect();
-    assert_eq!(held, vec![0.75, 0.5, 0.25, 0.0]);
-    let verified = events
-        .iter()
-        .position(|e| e.kind == EventKind::BraceVerified)
-        .expect("brace verified");
-    let succeeded = events
-        .iter()
-        .position(|e| {
-            matches!(
-                e.kind,
-                EventKind::GoalFinished {
-                    outcome: GoalOutcome::Succeeded,
-                    ..
-                }
-            )
-        })
-        .expect("brace goal succeeded");
-    assert!(
-        verified < succeeded,
-        "the brace succeeds only once verified"
-    );
-    assert!(phases_seen(&c).contains(&Phase::HandingOver));
-    assert_eq!(c.holder_request(), Some(0.0));
-    // Release grips first: nothing retracts until the holder reports a full grip again.
-    c.command(toy.t, Command::Release).unwrap();
-    let lengths = toy.frame.leg_length_m;
-    let never = run_held(&mut c, &mut toy, 0.0, Some(0.5), 0.3, |_, _| {}, |_| false);
-    assert!(!never);
-    assert_eq!(c.holder_request(), Some(1.0));
-    assert_eq!(
-        toy.frame.leg_length_m, lengths,
-        "a leg moved before the holder gripped"
-    );
-    assert!(run_held(
-        &mut c,
-        &mut toy,
-        0.0,
-        Some(0.1),
-        90.0,
-        |_, _| {},
-        |c| { c.phase() == Phase::Stowed }
-    ));
-}
-
-#[test]
-fn a_leg_that_lets_go_while_the_holder_eases_refuses_the_hand_over_and_the_holder_grips_again() {
-    let mut c = controller();
-    let mut toy = Toy::new();
-    c.command(0.0, Command::Brace(BraceArgs::default()))
-        .unwrap();
-    // The left tip's rock gives way once the holder is at half its grip.
-    let ended = run_held(
-        &mut c,
-        &mut toy,
-        1.0,
-        Some(0.02),
-        120.0,
-        |c, toy| {
-            if c.holder_request().is_some_and(|f| f <= 0.5) {
-                toy.wall_m[1] += 2e-5;
-            }
-        },
-        |c| matches!(c.phase(), Phase::Fault | Phase::Braced),
-    );
-    assert!(ended);
-    assert_eq!(c.phase(), Phase::Fault);
-    assert!(
-        matches!(
-            c.fault(),
-            Some(FaultReason::HandOverRefused {
-                cause: stinger_proto::mission::HandOverCause::ForceFell { leg: Leg::Left, .. },
-                ..
-            })
-        ),
-        "{:?}",
-        c.fault()
-    );
-    assert_eq!(
-        c.holder_request(),
-        Some(1.0),
-        "the holder is asked to grip again"
-    );
-    assert!(c.last_setpoints().is_stopped());
-    // Never verified: after a reset it may be released, not drilled.
-    c.command(toy.t, Command::Reset).unwrap();
-    assert_eq!(c.phase(), Phase::Open);
-    let drill = Command::Drill(DrillArgs {
-        depth_m: 0.01,
-        thrust_n: 150.0,
-        align_rad: None,
-    });
-    assert_eq!(
-        c.command(toy.t, drill).unwrap_err().code,
-        RejectionCode::WrongPhase
-    );
-    c.command(toy.t, Command::Release).unwrap();
-}
-
-#[test]
-fn a_holder_that_never_answers_faults_with_the_holder_asked_to_grip() {
-    let mut c = controller();
-    let mut toy = Toy::new();
-    c.command(0.0, Command::Brace(BraceArgs::default()))
-        .unwrap();
-    assert!(run_held(
-        &mut c,
-        &mut toy,
-        1.0,
-        None,
-        120.0,
-        |_, _| {},
-        |c| { c.phase() == Phase::Fault }
-    ));
-    assert!(
-        matches!(c.fault(), Some(FaultReason::HolderSilent { .. })),
-        "{:?}",
-        c.fault()
-    );
-    assert_eq!(c.holder_request(), Some(1.0));
-}
-
-#[test]
-fn a_body_that_turns_while_the_holder_eases_refuses_the_hand_over() {
-    let mut c = controller();
-    let mut toy = Toy::new();
-    toy.frame.imu = Some(stinger_proto::ImuReading::default());
-    c.command(0.0, Command::Brace(BraceArgs::default()))
-        .unwrap();
-    let ended = run_held(
-        &mut c,
-        &mut toy,
-        1.0,
-        Some(0.02),
-        120.0,
-        |c, toy| {
-            if c.holder_request().is_some_and(|f| f <= 0.5) {
-                if let Some(imu) = toy.frame.imu.as_mut() {
-                    imu.attitude_rad += 1e-4;
-                }
-            }
-        },
-        |c| matches!(c.phase(), Phase::Fault | Phase::Braced),
-    );
-    assert!(ended);
-    assert!(
-        matches!(
-            c.fault(),
-            Some(FaultReason::HandOverRefused {
-                cause: stinger_proto::mission::HandOverCause::BodyTilted { .. },
-                ..
-            })
-        ),
-        "{:?}",
-        c.fault()
-    );
-    assert_eq!(c.holder_request(), Some(1.0));
 }

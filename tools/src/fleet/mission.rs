@@ -30,7 +30,7 @@ pub struct MissionArgs {
     /// Hole depth, millimetres.
     #[arg(long, default_value_t = 50.0)]
     pub depth_mm: f64,
-    /// Axial thrust on the bit, newtons (the paper's run halts at the central leg's limit).
+    /// Axial thrust on the bit, newtons (held within what the brace can take).
     #[arg(long, default_value_t = 1200.0)]
     pub thrust_n: f64,
     /// Where to write the force series (CSV: time, phase, leg and bit forces).
@@ -136,6 +136,11 @@ pub fn print_table(rows: &[ForceRow]) {
             r.moment, r.bit_force_n
         );
     }
+    println!(
+        "(the paper's drilling row is shown, not matched: for a drill coaxial with the central leg \
+         its figures are not in static balance, 239 + sin 75 deg x (273 + 261) = 755 N, not \
+         1000 N; here the thrust is held within the brace's capacity: docs/bracing.md)"
+    );
 }
 
 fn free_port() -> anyhow::Result<u16> {
