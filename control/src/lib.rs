@@ -6,12 +6,14 @@
 //! - [`backend`]: the [`backend::Backend`] trait every robot link implements.
 //! - [`sim_backend`]: the simulator behind the `Backend` trait.
 //! - [`stepper`]: the one read-step-write cycle every driver uses, the time rule and pacing.
+//! - [`placement`]: the body's placement resolved in one place (fixed, or by the planner).
 //! - [`runner`]: the headless lockstep mission runner.
 //! - [`derive`]: what is derived from measured frames (drilled depth), in one place.
 
 pub mod backend;
 pub mod controller;
 pub mod derive;
+pub mod placement;
 pub mod runner;
 pub mod sim_backend;
 pub mod stepper;

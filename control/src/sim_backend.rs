@@ -33,6 +33,12 @@ impl SimBackend {
                 stinger_sim::sim::MAX_DT_S
             )));
         }
+        if scenario.placement_mode == stinger_sim::PlacementMode::Plan {
+            return Err(BackendError::Setup(format!(
+                "scenario {}: placement mode \"plan\" is not resolved yet: place it with stinger_control::placement::resolve",
+                scenario.name
+            )));
+        }
         let sim = Simulator::new(scenario).map_err(|e| BackendError::Setup(e.to_string()))?;
         Ok(Self {
             sim,

@@ -6,6 +6,7 @@ use rand_chacha::ChaCha8Rng;
 use stinger_proto::{BodyPose, RobotSpec, Vec2};
 
 use crate::error::ScenarioError;
+use crate::placement::PlacementMode;
 use crate::scenario::{
     HolderSpec, InitialJoints, PowerSpec, RockSpec, Scenario, SensorSpec, TunnelSource,
 };
@@ -53,6 +54,8 @@ fn base(name: &str, source: TunnelSource, placement: BodyPose) -> Result<Scenari
         tunnel,
         robot: RobotSpec::default(),
         placement,
+        placement_mode: PlacementMode::Fixed,
+        reach: None,
         initial: InitialJoints::default(),
         rock: RockSpec::default(),
         sensors: SensorSpec::default(),

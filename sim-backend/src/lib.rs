@@ -12,6 +12,7 @@
 //! - [`tunnel`]: [`Tunnel`], the wall polygon and its geometric queries (parry2d).
 //! - [`shapes`]: built-in tunnel shapes and the cross-section JSON format (Koutzi data shipped).
 //! - [`scenario`]: [`Scenario`] and its TOML format.
+//! - [`placement`]: [`PlacementMode`] (fixed or planned) and [`ReachRegion`].
 //! - [`tunnel_source`]: [`TunnelSource`], how a scenario names its tunnel.
 //! - [`builtin`]: the built-in scenarios (`paper`, shapes, Koutzi sections) and
 //!   [`random_scenario`].
@@ -26,6 +27,7 @@ mod contact;
 pub mod error;
 pub mod fault;
 pub mod load;
+pub mod placement;
 pub mod scenario;
 mod sensors;
 pub mod shapes;
@@ -39,6 +41,7 @@ pub use contact::ContactResult;
 pub use error::{ScenarioError, SimError};
 pub use fault::{FaultEvent, FaultKind, ForceSensor, ScheduledFault};
 pub use load::{load_scenario, resolve_scenario, DEFAULT_SCENARIO};
+pub use placement::{PlacementMode, ReachRegion};
 pub use scenario::{
     HolderSpec, InitialJoints, PowerSpec, RockSpec, Scenario, SensorSpec, TunnelSource,
 };

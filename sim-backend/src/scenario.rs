@@ -6,6 +6,7 @@ use stinger_proto::{BodyPose, RobotSpec};
 
 use crate::error::{check_range, ScenarioError};
 use crate::fault::ScheduledFault;
+use crate::placement::{PlacementFile, PlacementMode, ReachRegion};
 use crate::tunnel::Tunnel;
 pub use crate::tunnel_source::TunnelSource;
 
@@ -176,16 +177,6 @@ pub struct InitialJoints {
     pub side_angle_rad: Option<[f64; 2]>,
 }
 
-/// Where the deployment robot places the body.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct PlacementFile {
-    x_m: f64,
-    y_m: f64,
-    #[serde(default)]
-    yaw_rad: f64,
-}
-
 fn default_gravity() -> [f64; 2] {
     [0.0, -9.81]
 }
@@ -228,8 +219,12 @@ pub struct Scenario {
     pub tunnel: Tunnel,
     /// The robot.
     pub robot: RobotSpec,
-    /// Where the deployment robot places the body.
+    /// Where the deployment robot places the body (in plan mode: provisional until resolved).
     pub placement: BodyPose,
+    /// Who chooses the placement: the file, or the bracing planner.
+    pub placement_mode: PlacementMode,
+    /// Where the deployment robot can hold the body, for the planner (`None`: its default).
+    pub reach: Option<ReachRegion>,
     /// Joint state at placement.
     pub initial: InitialJoints,
     /// Rock properties.
@@ -261,16 +256,15 @@ impl Scenario {
         let file: ScenarioFile =
             toml::from_str(text).map_err(|e| ScenarioError::Parse(e.to_string()))?;
         let tunnel = file.tunnel.build(read)?;
+        let placement = file.placement.pose(&tunnel)?;
         let s = Scenario {
             name: file.name,
             tunnel_source: file.tunnel,
             tunnel,
             robot: file.robot,
-            placement: BodyPose {
-                x_m: file.placement.x_m,
-                y_m: file.placement.y_m,
-                yaw_rad: file.placement.yaw_rad,
-            },
+            placement,
+            placement_mode: file.placement.mode,
+            reach: file.placement.reach,
             initial: file.initial,
             rock: file.rock,
             sensors: file.sensors,
@@ -292,11 +286,7 @@ impl Scenario {
             gravity_mps2: self.gravity_mps2,
             tunnel: self.tunnel_source.clone(),
             robot: self.robot.clone(),
-            placement: PlacementFile {
-                x_m: self.placement.x_m,
-                y_m: self.placement.y_m,
-                yaw_rad: self.placement.yaw_rad,
-            },
+            placement: PlacementFile::of(&self.placement, self.placement_mode, self.reach),
             initial: self.initial.clone(),
             rock: self.rock.clone(),
             sensors: self.sensors.clone(),
@@ -325,7 +315,11 @@ impl Scenario {
             -std::f64::consts::PI,
             std::f64::consts::PI,
         )?;
-        if !self.tunnel.contains(p.position()) {
+        if let Some(r) = &self.reach {
+            r.validate()?;
+        }
+        // In plan mode the pose is provisional: the plan's pose is checked when it is set.
+        if self.placement_mode == PlacementMode::Fixed && !self.tunnel.contains(p.position()) {
             return Err(ScenarioError::OutOfRange {
                 field: "placement".into(),
                 value: p.y_m,

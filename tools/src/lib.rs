@@ -6,11 +6,13 @@
 //! - [`firmware_emu`]: the Arduino firmware emulator behind `stinger-firmware-emu`.
 //! - [`fleet`]: the fleet subcommands (`status`, `watch`, `list`, one per command verb,
 //!   `mission`) over Zenoh.
+//! - [`mission_plan`]: the plan's part of `sim-mission` (JSON, text, a refused mission).
 //! - [`sim_mission`]: `stingerctl sim-mission` (headless mission on the simulator).
 //! - [`plan_cmd`]: `stingerctl plan` (the bracing planner on a scenario's section, text, JSON, SVG).
 
 pub mod firmware_emu;
 pub mod fleet;
+pub mod mission_plan;
 pub mod plan_cmd;
 pub mod sim_mission;
 pub mod svg;

@@ -8,10 +8,11 @@ use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use stinger_plan::{plan, Plan, PlanOutcome, PlanRequest, Section};
+use stinger_control::placement::request_for;
+use stinger_plan::{plan, Plan, PlanOutcome, PlanRequest};
 use stinger_proto::kinematics::forward;
 use stinger_proto::{Leg, Vec2};
-use stinger_sim::{load_scenario, Scenario};
+use stinger_sim::resolve_scenario;
 
 use crate::svg::{ensure_parent, leg_colour};
 
@@ -38,33 +39,9 @@ pub struct Args {
     pub svg: Option<PathBuf>,
 }
 
-/// The scenario named (built-in) or at a path (TOML file).
-fn load(name: &str) -> Result<Scenario> {
-    let path = Path::new(name);
-    if path.exists() {
-        load_scenario(path).with_context(|| format!("loading scenario file {}", path.display()))
-    } else {
-        Scenario::builtin(name)
-            .map_err(|e| anyhow::anyhow!("{e}; or give a scenario TOML file (no file {name:?})"))
-    }
-}
-
-/// The planner's request for a scenario: its tunnel polygon, gravity, rock friction, robot and
-/// mass, with the planner's default hold region, the drill on the up axis.
-pub fn request_for(scenario: &Scenario) -> Result<PlanRequest> {
-    let section = Section::from_pairs(scenario.tunnel.points_m())
-        .with_context(|| format!("tunnel of scenario {}", scenario.name))?;
-    let mut req = PlanRequest::new(scenario.robot.clone(), section);
-    let [gx, gy] = scenario.gravity_mps2;
-    req.gravity_mps2 = Vec2::new(gx, gy);
-    req.mass_kg = scenario.robot.body.mass_kg;
-    req.mu = scenario.rock.friction_mu;
-    Ok(req)
-}
-
 /// Runs the subcommand: exit 0 with a plan, 1 without.
 pub fn run(args: Args) -> Result<ExitCode> {
-    let scenario = load(&args.scenario)?;
+    let scenario = resolve_scenario(&args.scenario)?;
     let mut req = request_for(&scenario)?;
     req.depth_m = args.depth_mm / 1000.0;
     req.thrust_n = args.thrust_n;

@@ -10,6 +10,7 @@ use std::process::ExitCode;
 
 use plotters::prelude::*;
 use serde_json::json;
+use stinger_control::placement;
 use stinger_control::runner::{paper_plan, MissionReport, Outcome, RunOptions, Runner};
 use stinger_control::sim_backend::SimBackend;
 use stinger_control::{Controller, ControllerConfig};
@@ -26,6 +27,10 @@ pub struct Args {
     /// scenario TOML file.
     #[arg(long, default_value = DEFAULT_SCENARIO, value_name = "NAME_OR_FILE")]
     pub scenario: String,
+    /// Override the scenario's `[placement] mode`: `plan` lets the bracing planner place the
+    /// body and choose the side angles (also for a built-in scenario).
+    #[arg(long, value_enum, value_name = "MODE")]
+    pub place: Option<crate::mission_plan::Place>,
     /// Override the scenario's random seed (sensor noise).
     #[arg(long)]
     pub seed: Option<u64>,
@@ -68,7 +73,10 @@ fn paper_forces(phase: Phase) -> Option<([f64; 3], Option<f64>)> {
 }
 
 fn load(args: &Args) -> Result<Scenario> {
-    let scenario = resolve_scenario(&args.scenario)?;
+    let mut scenario = resolve_scenario(&args.scenario)?;
+    if let Some(place) = args.place {
+        scenario.placement_mode = place.into();
+    }
     Ok(match args.seed {
         Some(seed) => scenario.with_seed(seed),
         None => scenario,
@@ -86,7 +94,23 @@ pub fn run(args: Args) -> Result<ExitCode> {
             args.max_time_s
         );
     }
-    let scenario = load(&args)?;
+    let depth_m = args.depth_mm / 1000.0;
+    let placed = match placement::resolve_for_depth(&load(&args)?, depth_m) {
+        Ok(p) => p,
+        Err(e) => {
+            let Some(v) = crate::mission_plan::refused_report(&args.scenario, depth_m, &e) else {
+                return Err(e.into());
+            };
+            let text = if args.json {
+                serde_json::to_string_pretty(&v)? + "\n"
+            } else {
+                format!("scenario {}: refused\n  {e}\n", args.scenario)
+            };
+            crate::workspace_cmd::print_stdout(&text);
+            return Ok(ExitCode::from(1));
+        }
+    };
+    let scenario = &placed.scenario;
     let config = match &args.config {
         Some(path) => {
             let text = std::fs::read_to_string(path)
@@ -95,12 +119,16 @@ pub fn run(args: Args) -> Result<ExitCode> {
         }
         None => ControllerConfig::default(),
     };
-    let controller = Controller::new(config, scenario.robot.clone())?;
-    let backend = SimBackend::new(&scenario, 1e-3)?;
+    let mut controller = Controller::new(config, scenario.robot.clone())?;
+    controller.set_thrust_capacity_n(placed.thrust_capacity_n())?;
+    let backend = SimBackend::new(scenario, 1e-3)?;
     let mut plan = paper_plan();
+    if let Some(Command::Brace(b)) = plan.get_mut(0) {
+        *b = placed.brace_args();
+    }
     if let Some(Command::Drill(d)) = plan.get_mut(1) {
         *d = DrillArgs {
-            depth_m: args.depth_mm / 1000.0,
+            depth_m,
             thrust_n: args.thrust_n,
             align_rad: None,
         };
@@ -113,11 +141,16 @@ pub fn run(args: Args) -> Result<ExitCode> {
         ..Default::default()
     };
     let report = Runner::new(backend, controller, plan, options)?.run();
-    let drill = DrillSummary::of(&report, args.depth_mm / 1000.0);
+    let drill = DrillSummary::of(&report, depth_m);
     let text = if args.json {
-        serde_json::to_string_pretty(&json_report(&scenario, &report, &drill))? + "\n"
+        let mut v = json_report(scenario, &report, &drill);
+        if let Some(o) = v.as_object_mut() {
+            o.insert("plan".into(), crate::mission_plan::plan_json(&placed));
+        }
+        serde_json::to_string_pretty(&v)? + "\n"
     } else {
-        human(&scenario, &report, &drill)
+        let line = crate::mission_plan::plan_line(&placed).unwrap_or_default();
+        human(scenario, &report, &drill) + &line + if line.is_empty() { "" } else { "\n" }
     };
     crate::workspace_cmd::print_stdout(&text);
     if let Some(path) = &args.csv {
