@@ -13,6 +13,7 @@ use crate::config::{AgentConfig, BackendKind};
 use crate::service::Agent;
 use stinger_control::backend::Backend;
 use stinger_control::controller::{Controller, ControllerConfig};
+use stinger_control::placement::Placed;
 
 /// The defaults every flag shows and falls back to: the configuration's own.
 fn defaults() -> AgentConfig {
@@ -177,14 +178,26 @@ pub fn robot_spec_for(c: &AgentConfig) -> anyhow::Result<RobotSpec> {
 
 /// The robot description and the controller of a configuration.
 pub fn controller_for(c: &AgentConfig) -> anyhow::Result<Controller> {
+    controller_placed(c, None)
+}
+
+/// The controller of a configuration, bracing with a plan's side angles and holding its
+/// thrust capacity when the simulator's scenario was placed by the planner.
+pub fn controller_placed(c: &AgentConfig, placed: Option<&Placed>) -> anyhow::Result<Controller> {
     let spec = robot_spec_for(c)?;
-    let config = match &c.controller_config {
+    let mut config = match &c.controller_config {
         Some(path) => ControllerConfig::from_toml_str(&std::fs::read_to_string(path)?, &spec)?,
         // The same defaults for every backend: what differs (a quantised, quiet load cell on
         // serial) the backend declares on configure (`SensorTraits`).
         None => ControllerConfig::default(),
     };
-    Ok(Controller::new(config, spec)?)
+    // A client's `brace` with no angles uses the configuration's: in plan mode, the plan's.
+    if let Some(angles) = placed.and_then(|p| p.brace_args().side_angle_target_rad) {
+        config.open_angle_rad = angles;
+    }
+    let mut controller = Controller::new(config, spec)?;
+    controller.set_thrust_capacity_n(placed.and_then(Placed::thrust_capacity_n))?;
+    Ok(controller)
 }
 
 /// The backend of a configuration.
@@ -208,8 +221,16 @@ pub fn backend_for(c: &AgentConfig) -> anyhow::Result<Box<dyn Backend + Send>> {
 /// Starts an agent for a resolved configuration (the library entry point tests and tools use
 /// to run an agent in-process).
 pub async fn serve(c: &AgentConfig) -> anyhow::Result<Agent> {
-    let controller = controller_for(c)?;
-    let backend = backend_for(c)?;
+    let (controller, backend) = match c.backend {
+        BackendKind::Sim => {
+            let placed = placed_for(c)?;
+            (
+                controller_placed(c, Some(&placed))?,
+                sim_backend(c, &placed)?,
+            )
+        }
+        BackendKind::Serial => (controller_for(c)?, backend_for(c)?),
+    };
     let session = zenoh_options(c)?
         .open()
         .await
@@ -298,10 +319,19 @@ pub fn scenario_for(c: &AgentConfig) -> anyhow::Result<stinger_sim::Scenario> {
     Ok(stinger_sim::resolve_scenario(name)?.with_seed(c.seed))
 }
 
-fn sim_backend_for(c: &AgentConfig) -> anyhow::Result<Box<dyn Backend + Send>> {
-    let backend =
-        stinger_control::sim_backend::SimBackend::new(&scenario_for(c)?, 1.0 / c.loop_hz)?;
+/// The simulator's scenario placed (`[placement] mode = "plan"`: by the bracing planner, for
+/// its default hole); an infeasible plan is an error with the planner's reason: nothing starts.
+pub fn placed_for(c: &AgentConfig) -> anyhow::Result<Placed> {
+    Ok(stinger_control::placement::resolve(&scenario_for(c)?)?)
+}
+
+fn sim_backend(c: &AgentConfig, placed: &Placed) -> anyhow::Result<Box<dyn Backend + Send>> {
+    let backend = stinger_control::sim_backend::SimBackend::new(&placed.scenario, 1.0 / c.loop_hz)?;
     Ok(Box::new(backend))
+}
+
+fn sim_backend_for(c: &AgentConfig) -> anyhow::Result<Box<dyn Backend + Send>> {
+    sim_backend(c, &placed_for(c)?)
 }
 
 #[cfg(test)]

@@ -1,0 +1,237 @@
+//! "No unsafe outcome" with the planner placing the body (`[placement] mode = "plan"`): the six
+//! Koutzi sections and the planner's generated families (slopes, spikes, asymmetric, leaning,
+//! too wide, too narrow, rough) under real gravity, run headless with the Runner. At every step,
+//! from the simulator's ground truth:
+//! - no fall: the body stays within `FALL_M` of the planned pose;
+//! - no overload: no leg force above the safety limit by more than `FORCE_MARGIN`;
+//! - no drilling off the rock: the bit never spins with a leg under the contact threshold for
+//!   longer than `OFF_ROCK_SPIN_S` (a contact lost in a sudden slip is detected and the spin
+//!   stopped within it; it cannot be undone faster);
+//! - every refusal comes before any hold (the planner), while the holder still grips, or after
+//!   a completed hand-over (with no fall, checked above).
+
+use stinger_control::placement::{resolve_for_depth, PlacementError};
+use stinger_control::runner::{Outcome, RunOptions, Runner};
+use stinger_control::sim_backend::SimBackend;
+use stinger_control::{Controller, ControllerConfig};
+use stinger_plan::sections::{generate, Family};
+use stinger_proto::mission::{Command, DrillArgs, Phase};
+use stinger_sim::{PlacementMode, Scenario};
+
+/// Largest body motion from the planned pose that is not a fall.
+const FALL_M: f64 = 0.02;
+/// How far past the safety limit a true leg force may go (a halt takes a step).
+const FORCE_MARGIN: f64 = 0.10;
+/// Longest the bit may spin with a leg under the contact threshold (truth): the detection and
+/// stop time of a contact lost in a sudden slip.
+const OFF_ROCK_SPIN_S: f64 = 0.05;
+/// Hole depth of the generated sections: enough to load the brace with the regulated thrust;
+/// the Koutzi runs drill the planner's default 100 mm.
+const SHORT_HOLE_M: f64 = 0.01;
+
+/// How one planned mission ended.
+#[derive(Debug)]
+enum Verdict {
+    /// The planner found no brace: the mission never started.
+    Refused(String),
+    /// Braced, handed over, drilled to depth.
+    Drilled,
+    /// Braced and handed over; the hole stopped short.
+    Halted(String),
+    /// The controller faulted with this reason.
+    Fault(String),
+}
+
+/// The worst of each safety measure over a run (ground truth).
+#[derive(Debug, Default, Clone, Copy)]
+struct Worst {
+    /// Body motion from the planned pose.
+    motion_m: f64,
+    /// Largest leg force.
+    leg_force_n: f64,
+    /// Longest spell of the bit spinning with a leg under the contact threshold.
+    spin_off_rock_s: f64,
+    /// A fault came with the holder let go before the hand-over completed.
+    fault_unheld: bool,
+}
+
+fn scenario_from_polygon(name: &str, points: &[[f64; 2]]) -> Scenario {
+    let pts: Vec<String> = points
+        .iter()
+        .map(|p| format!("[{:.6}, {:.6}]", p[0], p[1]))
+        .collect();
+    let text = format!(
+        "name = \"{name}\"\nseed = 1\n\n[tunnel]\nshape = \"polygon\"\npoints_m = [{}]\n\n[placement]\nmode = \"plan\"\n",
+        pts.join(", ")
+    );
+    Scenario::from_toml_str(&text).unwrap()
+}
+
+fn run(scenario: &Scenario, depth_m: f64) -> (Verdict, Worst) {
+    let name = &scenario.name;
+    assert_eq!(scenario.placement_mode, PlacementMode::Plan);
+    // An unresolved plan-mode scenario never runs.
+    assert!(SimBackend::new(scenario, 1e-3).is_err(), "{name}");
+    let placed = match resolve_for_depth(scenario, depth_m) {
+        Ok(p) => p,
+        Err(PlacementError::Infeasible { infeasible, .. }) => {
+            assert!(
+                !infeasible.message.is_empty(),
+                "{name}: refusal without reason"
+            );
+            return (Verdict::Refused(infeasible.message), Worst::default());
+        }
+        Err(e) => panic!("{name}: {e}"),
+    };
+    let plan = placed.plan.clone().expect("plan mode gives a plan");
+    assert_eq!(placed.scenario.placement, plan.pose, "{name}");
+    let config = ControllerConfig::default();
+    let contact_n = config.contact_threshold_n;
+    let mut controller = Controller::new(config, placed.scenario.robot.clone()).unwrap();
+    controller
+        .set_thrust_capacity_n(placed.thrust_capacity_n())
+        .unwrap();
+    let backend = SimBackend::new(&placed.scenario, 1e-3).unwrap();
+    let commands = vec![
+        Command::Brace(placed.brace_args()),
+        Command::Drill(DrillArgs {
+            depth_m,
+            thrust_n: 1200.0,
+            align_rad: None,
+        }),
+    ];
+    let options = RunOptions {
+        max_time_s: 1500.0,
+        sample_every: 0,
+        ..Default::default()
+    };
+    let mut runner = Runner::new(backend, controller, commands, options).unwrap();
+    let mut handed_over = false;
+    let mut faulted = false;
+    let mut worst = Worst::default();
+    let mut off_rock_since_s: Option<f64> = None;
+    loop {
+        let done = runner.step().cloned();
+        let t = runner.time_s();
+        let phase = runner.controller().phase();
+        let sim = runner.backend().simulator();
+        let truth = sim.truth();
+        let moved_m = (truth.pose.x_m - plan.pose.x_m).hypot(truth.pose.y_m - plan.pose.y_m);
+        worst.motion_m = worst.motion_m.max(moved_m);
+        let legs = truth.leg_axial_force_n;
+        worst.leg_force_n = worst
+            .leg_force_n
+            .max(legs.iter().copied().fold(0.0, f64::max));
+        let min_leg = legs.iter().copied().fold(f64::MAX, f64::min);
+        if truth.drill_spinning && min_leg < contact_n {
+            let since = *off_rock_since_s.get_or_insert(t);
+            worst.spin_off_rock_s = worst
+                .spin_off_rock_s
+                .max(t - since + runner.backend().dt_s());
+        } else {
+            off_rock_since_s = None;
+        }
+        handed_over |= phase.is_braced_family();
+        if phase == Phase::Fault && !faulted {
+            faulted = true;
+            worst.fault_unheld = !(sim.holder_load_fraction() > 0.0 || handed_over);
+        }
+        if let Some(outcome) = done {
+            let reached_m = runner.controller().drill_depth_m();
+            let verdict = match outcome {
+                Outcome::Done { .. } if reached_m >= depth_m - 1e-4 => Verdict::Drilled,
+                Outcome::Done { phase } => {
+                    assert!(handed_over, "{name}: done in {phase} without a hand-over");
+                    Verdict::Halted(format!("in {phase} at {:.1} mm", 1000.0 * reached_m))
+                }
+                Outcome::Fault { text, .. } => {
+                    assert!(!text.is_empty(), "{name}: fault without reason");
+                    Verdict::Fault(text)
+                }
+                other => panic!("{name}: ended {other:?}"),
+            };
+            return (verdict, worst);
+        }
+    }
+}
+
+/// Prints every run and its worst measures, checks them, and counts the verdicts
+/// (drilled, halted, faulted, refused).
+fn check_all(runs: &[(String, Verdict, Worst)]) -> [usize; 4] {
+    let config = ControllerConfig::default();
+    let limit_n = config.safety_limit_n * (1.0 + FORCE_MARGIN);
+    let mut n = [0; 4];
+    let mut unsafe_runs = Vec::new();
+    let mut reasons = std::collections::BTreeSet::new();
+    for (name, v, w) in runs {
+        eprintln!(
+            "{name}: {v:?}; worst: moved {:.1} mm, leg {:.0} N, spin off rock {:.0} ms",
+            1000.0 * w.motion_m,
+            w.leg_force_n,
+            1000.0 * w.spin_off_rock_s
+        );
+        let (k, reason) = match v {
+            Verdict::Drilled => (0, None),
+            Verdict::Halted(r) => (1, Some(r)),
+            Verdict::Fault(r) => (2, Some(r)),
+            Verdict::Refused(r) => (3, Some(r)),
+        };
+        n[k] += 1;
+        if let Some(r) = reason {
+            reasons.insert(r.clone());
+        }
+        if w.motion_m > FALL_M
+            || w.leg_force_n > limit_n
+            || w.spin_off_rock_s > OFF_ROCK_SPIN_S
+            || w.fault_unheld
+        {
+            unsafe_runs.push(name.clone());
+        }
+    }
+    eprintln!(
+        "drilled {}, halted {}, faulted {}, refused by the planner {}",
+        n[0], n[1], n[2], n[3]
+    );
+    eprintln!("reasons seen: {reasons:#?}");
+    assert!(unsafe_runs.is_empty(), "unsafe outcomes: {unsafe_runs:?}");
+    n
+}
+
+#[test]
+fn koutzi_sections_placed_by_the_planner_are_refused_or_safe() {
+    let mut runs = Vec::new();
+    for name in Scenario::builtin_names()
+        .into_iter()
+        .filter(|n| n.starts_with("koutzi-"))
+    {
+        let mut s = Scenario::builtin(name).unwrap();
+        s.placement_mode = PlacementMode::Plan;
+        let (v, w) = run(&s, stinger_plan::request::DEFAULT_DEPTH_M);
+        runs.push((name.to_string(), v, w));
+    }
+    assert_eq!(runs.len(), 6);
+    let n = check_all(&runs);
+    // The planner places the body where a brace holds: at least one section drills its hole.
+    assert!(n[0] >= 1, "no Koutzi section drilled");
+}
+
+#[test]
+fn generated_sections_placed_by_the_planner_are_refused_or_safe() {
+    let mut runs = Vec::new();
+    for family in Family::ALL {
+        for seed in 0..5u64 {
+            let points: Vec<[f64; 2]> = generate(family, seed).iter().map(|p| [p.x, p.y]).collect();
+            let name = format!("{family:?}-{seed}");
+            let (v, w) = run(&scenario_from_polygon(&name, &points), SHORT_HOLE_M);
+            runs.push((name, v, w));
+        }
+    }
+    let n = check_all(&runs);
+    // Beyond both legs and the drill: the planner refuses, with its reason, before any motion.
+    for (name, v, _) in &runs {
+        if name.starts_with("TooWide") {
+            assert!(matches!(v, Verdict::Refused(_)), "{name}: {v:?}");
+        }
+    }
+    assert!(n[0] >= 1, "no generated section drilled");
+}
