@@ -235,3 +235,44 @@ fn generated_sections_placed_by_the_planner_are_refused_or_safe() {
     }
     assert!(n[0] >= 1, "no generated section drilled");
 }
+
+#[test]
+fn the_plan_keeps_to_the_reach_region_and_a_fixed_placement_passes_through() {
+    let mut s = Scenario::builtin("koutzi-x+061.0").unwrap();
+    let fixed = stinger_control::placement::resolve(&s).unwrap();
+    assert_eq!(fixed.scenario, s);
+    assert!(fixed.plan.is_none());
+    assert_eq!(fixed.brace_args().side_angle_target_rad, None);
+    s.placement_mode = PlacementMode::Plan;
+    let reach = stinger_sim::ReachRegion {
+        x_m: [0.0, 0.1],
+        y_m: [0.95, 1.1],
+        yaw_rad: [-0.05, 0.0],
+    };
+    s.reach = Some(reach);
+    let placed = stinger_control::placement::resolve(&s).unwrap();
+    let plan = placed.plan.as_ref().unwrap();
+    let p = plan.pose;
+    let inside = |v: f64, r: [f64; 2]| v >= r[0] - 1e-9 && v <= r[1] + 1e-9;
+    assert!(
+        inside(p.x_m, reach.x_m) && inside(p.y_m, reach.y_m),
+        "{p:?}"
+    );
+    assert!(inside(p.yaw_rad, reach.yaw_rad), "{p:?}");
+    assert_eq!(placed.scenario.placement_mode, PlacementMode::Fixed);
+    assert_eq!(
+        placed.brace_args().side_angle_target_rad,
+        Some(plan.side_angles_rad)
+    );
+    // A region where the drill cannot reach the roof: refused with the planner's reason.
+    s.reach = Some(stinger_sim::ReachRegion {
+        y_m: [0.3, 0.35],
+        ..reach
+    });
+    match stinger_control::placement::resolve(&s) {
+        Err(PlacementError::Infeasible { infeasible, .. }) => {
+            assert!(!infeasible.message.is_empty());
+        }
+        other => panic!("{other:?}"),
+    }
+}
