@@ -114,3 +114,57 @@ fn unknown_scenario_and_bad_numbers_are_refused() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--depth-mm"));
 }
+
+#[test]
+fn a_planned_mission_reports_its_plan_and_an_infeasible_one_is_refused() {
+    let example = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../sim-backend/scenarios/koutzi-plan.toml"
+    );
+    let out = stingerctl()
+        .args(["sim-mission", "--scenario", example, "--json"])
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let plan = &v["plan"];
+    assert_eq!(plan["feasible"], true, "{plan}");
+    let sides = plan["side_angles_rad"].as_array().unwrap();
+    assert_eq!(sides.len(), 2);
+    assert!(plan["thrust_capacity_n"].as_f64().unwrap() > 0.0, "{plan}");
+    assert!(plan["pose"]["y_m"].is_number() && plan["margins"].is_object());
+    assert!(v["phases"].as_array().unwrap().len() > 3);
+    // koutzi-x+050.5: the roof is beyond the drill's stroke; nothing moves.
+    let out = stingerctl()
+        .args([
+            "sim-mission",
+            "--scenario",
+            "koutzi-x+050.5",
+            "--place",
+            "plan",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["outcome"], "refused", "{v}");
+    assert_eq!(v["plan"]["feasible"], false);
+    let reason = v["reason"].as_str().unwrap();
+    assert!(reason.contains("stroke"), "{reason}");
+    assert_eq!(v["plan"]["reason"], reason);
+    assert!(v["phases"].as_array().unwrap().is_empty());
+    // A fixed placement has no plan.
+    let out = stingerctl()
+        .args([
+            "sim-mission",
+            "--scenario",
+            "paper",
+            "--json",
+            "--depth-mm",
+            "5",
+        ])
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(v["plan"].is_null(), "{}", v["plan"]);
+}
