@@ -344,6 +344,36 @@ mod tests {
     }
 
     #[test]
+    fn a_planned_simulator_scenario_sets_the_brace_angles_and_thrust_capacity() {
+        let example = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../sim-backend/scenarios/koutzi-plan.toml"
+        );
+        let c = parse(&["--scenario", example]).resolve().unwrap();
+        let placed = placed_for(&c).unwrap();
+        let plan = placed.plan.clone().unwrap();
+        let controller = controller_placed(&c, Some(&placed)).unwrap();
+        assert_eq!(controller.thrust_capacity_n(), Some(plan.thrust_capacity_n));
+        assert_eq!(controller.config().open_angle_rad, plan.side_angles_rad);
+        assert!(backend_for(&c).is_ok());
+        // A section where no brace exists: nothing starts, the planner's reason says why.
+        let dir = std::env::temp_dir().join(format!("stinger-cli-plan-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("high-roof.toml");
+        std::fs::write(
+            &file,
+            "name = \"high-roof\"\n[tunnel]\nshape = \"koutzi\"\nsection = \"koutzi-x+050.5\"\n[placement]\nmode = \"plan\"\n",
+        )
+        .unwrap();
+        let c = parse(&["--scenario", file.to_str().unwrap()])
+            .resolve()
+            .unwrap();
+        let e = backend_for(&c).err().expect("no backend without a brace");
+        assert!(e.to_string().contains("stroke"), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
     fn no_flags_resolve_to_the_config_defaults() {
         assert_eq!(parse(&[]).resolve().unwrap(), AgentConfig::default());
     }
