@@ -95,16 +95,17 @@ pub fn run(args: Args) -> Result<ExitCode> {
         );
     }
     let depth_m = args.depth_mm / 1000.0;
-    let placed = match placement::resolve_for_depth(&load(&args)?, depth_m) {
+    let asked = load(&args)?;
+    let placed = match placement::resolve_for_depth(&asked, depth_m) {
         Ok(p) => p,
         Err(e) => {
-            let Some(v) = crate::mission_plan::refused_report(&args.scenario, depth_m, &e) else {
+            let Some(v) = crate::mission_plan::refused_report(&asked.name, depth_m, &e) else {
                 return Err(e.into());
             };
             let text = if args.json {
                 serde_json::to_string_pretty(&v)? + "\n"
             } else {
-                format!("scenario {}: refused\n  {e}\n", args.scenario)
+                format!("scenario {}: refused\n  {e}\n", asked.name)
             };
             crate::workspace_cmd::print_stdout(&text);
             return Ok(ExitCode::from(1));
