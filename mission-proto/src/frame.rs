@@ -71,8 +71,10 @@ pub struct SensorFrame {
     pub supply_voltage_v: f64,
     /// Energy used since start.
     pub energy_used_j: f64,
-    /// Battery, fluid and bit wear.
-    pub consumables: Consumables,
+    /// Battery, fluid and bit wear, where a sensor reports them (`None` on a robot whose
+    /// firmware does not: serial protocol v1 sends none).
+    #[serde(default)]
+    pub consumables: Option<Consumables>,
     /// The body's IMU, where one is fitted.
     #[serde(default)]
     pub imu: Option<ImuReading>,

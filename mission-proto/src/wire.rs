@@ -303,8 +303,9 @@ pub struct StatusReport {
     pub fault_text: Vec<String>,
     /// Backend link and control loop health.
     pub link: LinkHealth,
-    /// Battery, fluid and bit wear.
-    pub consumables: Consumables,
+    /// Battery, fluid and bit wear, where the robot reports them (`None`: no sensor does).
+    #[serde(default)]
+    pub consumables: Option<Consumables>,
 }
 
 impl StatusReport {

@@ -195,6 +195,22 @@ fn telemetry_scaling_keeps_the_controllers_resolution() {
 }
 
 #[test]
+fn serial_telemetry_reports_no_consumables_rather_than_zeros() {
+    let spec = RobotSpec::default();
+    let f = SensorFrame {
+        consumables: Some(stinger_proto::Consumables {
+            battery_energy_j: 5e5,
+            drilling_fluid_l: 2.0,
+            bit_wear: 0.1,
+        }),
+        ..SensorFrame::default()
+    };
+    // Protocol v1 carries none: the frame says so instead of an empty battery and a new bit.
+    let back = telemetry_to_frame(&telemetry_from_frame(&f, &spec, 0, 0), &spec);
+    assert_eq!(back.consumables, None);
+}
+
+#[test]
 fn telemetry_frame_fits_the_wire_budget() {
     let bytes = encode_frame(0xffff, &Message::Telemetry(WireTelemetry::default()));
     // 36 payload + 5 header + 4 CRC + COBS overhead + delimiter.

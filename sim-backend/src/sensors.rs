@@ -133,11 +133,11 @@ impl SensorModel {
             },
             supply_voltage_v: (volts + self.spec.voltage_noise_v * vn).max(0.0),
             energy_used_j: t.energy_used_j,
-            consumables: Consumables {
+            consumables: Some(Consumables {
                 battery_energy_j: t.battery_energy_j,
                 drilling_fluid_l: t.drilling_fluid_l,
                 bit_wear: t.bit_wear,
-            },
+            }),
             imu,
             firmware: Default::default(),
         }

@@ -91,12 +91,17 @@ pub fn status(args: StatusArgs) -> anyhow::Result<ExitCode> {
                 j.drill_align_rad.to_degrees(),
                 j.drill_extension_m * 1000.0
             );
-            let c = &s.consumables;
+            let consumables = match &s.consumables {
+                Some(c) => format!(
+                    "battery {:.0} kJ  fluid {:.2} l  bit wear {:.0} %",
+                    c.battery_energy_j / 1000.0,
+                    c.drilling_fluid_l,
+                    c.bit_wear * 100.0
+                ),
+                None => "consumables not reported".to_string(),
+            };
             println!(
-                "  battery {:.0} kJ  fluid {:.2} l  bit wear {:.0} %  link {} {}  steps {}  tick p99 {:.2} ms",
-                c.battery_energy_j / 1000.0,
-                c.drilling_fluid_l,
-                c.bit_wear * 100.0,
+                "  {consumables}  link {} {}  steps {}  tick p99 {:.2} ms",
                 s.link.backend,
                 if s.link.connected { "up" } else { "DOWN" },
                 s.link.steps,

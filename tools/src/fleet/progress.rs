@@ -75,7 +75,7 @@ mod tests {
             faults: vec![],
             fault_text: vec![],
             link: Default::default(),
-            consumables: Default::default(),
+            consumables: None,
         }
     }
 
