@@ -55,5 +55,11 @@ fn the_bit_cuts_with_thrust_and_its_reaction_loads_the_central_leg() {
     );
     let frame = hard.frame();
     assert_eq!(frame.drill.depth_m, th.drill_depth_m);
-    assert!(frame.consumables.expect("the simulator reports them").bit_wear > 0.0);
+    assert!(
+        frame
+            .consumables
+            .expect("the simulator reports them")
+            .bit_wear
+            > 0.0
+    );
 }
