@@ -15,6 +15,9 @@ use stinger_proto::mission::{
 use stinger_proto::{Leg, Side};
 use stinger_sim::{FaultKind, ForceSensor, Scenario};
 
+mod common;
+use common::detect;
+
 type PaperRunner = Runner<SimBackend>;
 
 fn runner(plan: Vec<Command>) -> PaperRunner {
@@ -36,22 +39,6 @@ fn run_until(r: &mut PaperRunner, phase: Phase) {
         );
         assert!(r.time_s() < 300.0, "never reached {phase}");
     }
-}
-
-/// Inject `fault` now; returns the fault reason and how long it took to be detected.
-fn detect(r: &mut PaperRunner, fault: FaultKind, within_s: f64) -> (FaultReason, f64) {
-    let t0 = r.time_s();
-    r.backend_mut().inject(fault);
-    while r.controller().phase() != Phase::Fault {
-        r.step();
-        assert!(
-            r.time_s() - t0 <= within_s,
-            "{fault:?} not detected within {within_s} s (phase {})",
-            r.controller().phase()
-        );
-    }
-    assert!(r.controller().last_setpoints().is_stopped());
-    (r.controller().fault().unwrap(), r.time_s() - t0)
 }
 
 fn braced() -> PaperRunner {

@@ -14,6 +14,9 @@ use stinger_proto::mission::{BraceArgs, Command, DrillArgs, FaultReason, Phase};
 use stinger_proto::Leg;
 use stinger_sim::{FaultKind, Scenario};
 
+mod common;
+use common::detect;
+
 type SimRunner = Runner<SimBackend>;
 
 fn runner(plan: Vec<Command>) -> SimRunner {
@@ -33,22 +36,6 @@ fn step_until(r: &mut SimRunner, what: &str, until: impl Fn(&SimRunner) -> bool)
         assert!(!ended || until(r), "the run ended before {what}");
         assert!(r.time_s() < 300.0, "never reached {what}");
     }
-}
-
-/// Inject `fault`; the fault reason and its detection time, asserting motors stopped.
-fn detect(r: &mut SimRunner, fault: FaultKind, within_s: f64) -> (FaultReason, f64) {
-    let t0 = r.time_s();
-    r.backend_mut().inject(fault);
-    while r.controller().phase() != Phase::Fault {
-        r.step();
-        assert!(
-            r.time_s() - t0 <= within_s,
-            "{fault:?} not detected within {within_s} s (phase {})",
-            r.controller().phase()
-        );
-    }
-    assert!(r.controller().last_setpoints().is_stopped());
-    (r.controller().fault().unwrap(), r.time_s() - t0)
 }
 
 fn crumble(leg: Leg) -> FaultKind {

@@ -14,7 +14,7 @@ use stinger_proto::kinematics::forward;
 use stinger_proto::{Leg, Vec2};
 use stinger_sim::resolve_scenario;
 
-use crate::svg::{ensure_parent, leg_colour};
+use crate::svg::{ensure_parent, leg_colour, metre_chart};
 
 /// Arguments of `stingerctl plan`.
 #[derive(clap::Args, Debug)]
@@ -185,18 +185,7 @@ pub fn draw(path: &Path, name: &str, req: &PlanRequest, outcome: &PlanOutcome) -
         }
         PlanOutcome::Infeasible(i) => format!("{name}: {}", i.message),
     };
-    let mut chart = ChartBuilder::on(&root)
-        .caption(caption, ("sans-serif", 14))
-        .margin(12)
-        .x_label_area_size(36)
-        .y_label_area_size(44)
-        .build_cartesian_2d(bx0..bx1, by0..by1)?;
-    chart
-        .configure_mesh()
-        .x_desc("x (m)")
-        .y_desc("y (m)")
-        .light_line_style(WHITE.mix(0.0))
-        .draw()?;
+    let mut chart = metre_chart(&root, &caption, 14, bx0..bx1, by0..by1)?;
     let mut rock: Vec<(f64, f64)> = req.section.points().iter().map(|p| (p.x, p.y)).collect();
     if let Some(first) = rock.first().copied() {
         rock.push(first);

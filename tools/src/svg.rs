@@ -2,11 +2,41 @@
 //! Figure 2 and the tunnel-size sweep, as SVG through plotters (SVG needs no font files).
 
 use anyhow::{Context, Result};
+use plotters::coord::types::RangedCoordf64;
+use plotters::coord::Shift;
 use plotters::prelude::*;
+use std::ops::Range;
 use std::path::Path;
 
 use stinger_proto::sweep::SweepRow;
 use stinger_proto::{Leg, RobotSpec, Workspace, WorkspaceKind};
+
+/// A chart in metres of the section's plane.
+pub type MetreChart<'a, 'b> =
+    ChartContext<'a, SVGBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// The chart every figure of the section starts from: a caption, metre axes, no grid.
+pub fn metre_chart<'a, 'b>(
+    root: &'a DrawingArea<SVGBackend<'b>, Shift>,
+    caption: &str,
+    caption_px: u32,
+    x_m: Range<f64>,
+    y_m: Range<f64>,
+) -> Result<MetreChart<'a, 'b>> {
+    let mut chart = ChartBuilder::on(root)
+        .caption(caption, ("sans-serif", caption_px))
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(44)
+        .build_cartesian_2d(x_m, y_m)?;
+    chart
+        .configure_mesh()
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .light_line_style(WHITE.mix(0.0))
+        .draw()?;
+    Ok(chart)
+}
 
 /// Colour of each leg in the paper's figures: central blue, left red, right green.
 pub fn leg_colour(leg: Leg) -> RGBColor {
@@ -62,18 +92,7 @@ pub fn draw_workspace(path: &Path, spec: &RobotSpec, ws: &Workspace, caption: &s
     ensure_parent(path)?;
     let root = SVGBackend::new(path, (640, 700)).into_drawing_area();
     root.fill(&WHITE)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(caption, ("sans-serif", 15))
-        .margin(12)
-        .x_label_area_size(36)
-        .y_label_area_size(44)
-        .build_cartesian_2d(x0..x1, y0..y1)?;
-    chart
-        .configure_mesh()
-        .x_desc("x (m)")
-        .y_desc("y (m)")
-        .light_line_style(WHITE.mix(0.0))
-        .draw()?;
+    let mut chart = metre_chart(&root, caption, 15, x0..x1, y0..y1)?;
     for leg in Leg::ALL {
         let a = ws.anchors[leg.index()];
         let colour = leg_colour(leg);

@@ -1,0 +1,23 @@
+//! Helpers shared by the headless fault tests.
+
+use stinger_control::runner::Runner;
+use stinger_control::sim_backend::SimBackend;
+use stinger_proto::mission::{FaultReason, Phase};
+use stinger_sim::FaultKind;
+
+/// Inject `fault` now; the fault reason and how long it took to be detected, asserting it came
+/// within `within_s` and that every motor is stopped.
+pub fn detect(r: &mut Runner<SimBackend>, fault: FaultKind, within_s: f64) -> (FaultReason, f64) {
+    let t0 = r.time_s();
+    r.backend_mut().inject(fault);
+    while r.controller().phase() != Phase::Fault {
+        r.step();
+        assert!(
+            r.time_s() - t0 <= within_s,
+            "{fault:?} not detected within {within_s} s (phase {})",
+            r.controller().phase()
+        );
+    }
+    assert!(r.controller().last_setpoints().is_stopped());
+    (r.controller().fault().unwrap(), r.time_s() - t0)
+}
