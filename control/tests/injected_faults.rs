@@ -6,30 +6,18 @@
 //! glitches and supply sags within 10 ms; a stalled actuator within 0.7 s (the 0.5 s freeze
 //! time); a slipping tip within 0.5 s; a lost link at the next step.
 
-use stinger_control::runner::{paper_plan, RunOptions, Runner};
+use stinger_control::runner::{paper_plan, Runner};
 use stinger_control::sim_backend::SimBackend;
-use stinger_control::{Controller, ControllerConfig};
 use stinger_proto::mission::{
     BraceArgs, Command, FaultReason, Phase, RejectionCode, Sensor, SensorProblem,
 };
 use stinger_proto::{Leg, Side};
-use stinger_sim::{FaultKind, ForceSensor, Scenario};
+use stinger_sim::{FaultKind, ForceSensor};
 
 mod common;
-use common::detect;
+use common::{detect, runner};
 
 type PaperRunner = Runner<SimBackend>;
-
-fn runner(plan: Vec<Command>) -> PaperRunner {
-    let scenario = Scenario::builtin("paper").unwrap();
-    let backend = SimBackend::new(&scenario, 1e-3).unwrap();
-    let controller = Controller::new(ControllerConfig::default(), scenario.robot.clone()).unwrap();
-    let options = RunOptions {
-        sample_every: 0,
-        ..Default::default()
-    };
-    Runner::new(backend, controller, plan, options).unwrap()
-}
 
 fn run_until(r: &mut PaperRunner, phase: Phase) {
     while r.controller().phase() != phase {

@@ -7,28 +7,16 @@
 //! pushes (it slides along the wall, force does not rise): within `slip_slide_m` of extension,
 //! under 2.5 s at the hard-bracing speed.
 
-use stinger_control::runner::{RunOptions, Runner};
+use stinger_control::runner::Runner;
 use stinger_control::sim_backend::SimBackend;
-use stinger_control::{Controller, ControllerConfig};
 use stinger_proto::mission::{BraceArgs, Command, DrillArgs, FaultReason, Phase};
 use stinger_proto::Leg;
-use stinger_sim::{FaultKind, Scenario};
+use stinger_sim::FaultKind;
 
 mod common;
-use common::detect;
+use common::{detect, runner};
 
 type SimRunner = Runner<SimBackend>;
-
-fn runner(plan: Vec<Command>) -> SimRunner {
-    let scenario = Scenario::builtin("paper").unwrap();
-    let backend = SimBackend::new(&scenario, 1e-3).unwrap();
-    let controller = Controller::new(ControllerConfig::default(), scenario.robot.clone()).unwrap();
-    let options = RunOptions {
-        sample_every: 0,
-        ..Default::default()
-    };
-    Runner::new(backend, controller, plan, options).unwrap()
-}
 
 fn step_until(r: &mut SimRunner, what: &str, until: impl Fn(&SimRunner) -> bool) {
     while !until(r) {

@@ -1,9 +1,10 @@
 //! Helpers shared by the headless fault tests.
 
-use stinger_control::runner::Runner;
+use stinger_control::runner::{RunOptions, Runner};
 use stinger_control::sim_backend::SimBackend;
-use stinger_proto::mission::{FaultReason, Phase};
-use stinger_sim::FaultKind;
+use stinger_control::{Controller, ControllerConfig};
+use stinger_proto::mission::{Command, FaultReason, Phase};
+use stinger_sim::{FaultKind, Scenario};
 
 /// Inject `fault` now; the fault reason and how long it took to be detected, asserting it came
 /// within `within_s` and that every motor is stopped.
@@ -20,4 +21,16 @@ pub fn detect(r: &mut Runner<SimBackend>, fault: FaultKind, within_s: f64) -> (F
     }
     assert!(r.controller().last_setpoints().is_stopped());
     (r.controller().fault().unwrap(), r.time_s() - t0)
+}
+
+/// A runner over the `paper` scenario with `plan`, recording no samples.
+pub fn runner(plan: Vec<Command>) -> Runner<SimBackend> {
+    let scenario = Scenario::builtin("paper").unwrap();
+    let backend = SimBackend::new(&scenario, 1e-3).unwrap();
+    let controller = Controller::new(ControllerConfig::default(), scenario.robot.clone()).unwrap();
+    let options = RunOptions {
+        sample_every: 0,
+        ..Default::default()
+    };
+    Runner::new(backend, controller, plan, options).unwrap()
 }
