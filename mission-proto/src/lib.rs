@@ -9,6 +9,8 @@
 //! - [`serial`]: the agent-firmware serial protocol v1 (framing, messages, scaling).
 //! - [`frame`]: the backend interface types: [`SensorFrame`] in, [`Setpoints`] out.
 //! - [`keys`]: Zenoh key expressions of a robot, id and namespace validation.
+//! - [`fleet`]: keys of the deployment and support robots and of the simulated world, and the
+//!   holding and resupply messages between robots (`docs/fleet.md`).
 //! - [`wire`]: wire contract v1 messages (commands, replies, status, events).
 //! - [`codec`]: MessagePack/JSON encoding and its negotiation.
 //! - [`mission`]: phases, commands, events, fault reasons and rejections (controller and wire).
@@ -30,6 +32,7 @@
 //!   [`Side`] (`left, right`).
 
 pub mod codec;
+pub mod fleet;
 pub mod frame;
 pub mod keys;
 pub mod kinematics;

@@ -1,0 +1,308 @@
+//! The fleet's shared language beyond one Stinger (issue 11, `docs/fleet.md`): the keys of the
+//! deployment and support robots, the simulation-only keys of the simulated world, and the
+//! messages the robots exchange about holding and resupplying a Stinger.
+//!
+//! Two kinds of keys are kept apart on purpose:
+//! - a robot's **interface** (`{ns}/{role}/{id}/...`), what a real robot also has: the Stinger's
+//!   `cmd/holder` (its holder says how much of its weight it carries) and `cmd/resupply`;
+//! - the **simulated world** (`{ns}/sim/stinger/{id}/...`): placing the body in a section,
+//!   gripping and easing it, refilling its consumables. A real robot has none of these: in a mine
+//!   the deployment robot's arm and the support robot's hands do it.
+
+use serde::{Deserialize, Serialize};
+
+use crate::keys::{validate_id, validate_namespace, KeyError};
+use crate::kinematics::BodyPose;
+
+/// The kinds of robot in the fleet, as their keys name them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Role {
+    /// The drilling robot (`stinger-agent`).
+    Stinger,
+    /// The robot that carries, places and holds a Stinger (`deployment-robot`).
+    Deployer,
+    /// The robot that brings batteries, bits and drilling fluid (`support-robot`).
+    Support,
+}
+
+impl Role {
+    /// The key chunk of the role.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Role::Stinger => "stinger",
+            Role::Deployer => "deployer",
+            Role::Support => "support",
+        }
+    }
+}
+
+/// The keys of one fleet robot of any role: `{ns}/{role}/{id}/...`, the same layout as a
+/// Stinger's ([`crate::keys::RobotKeys`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RoleKeys {
+    ns: String,
+    role: Role,
+    id: String,
+}
+
+impl RoleKeys {
+    /// Keys of robot `id` of `role` in namespace `ns`; both names are validated.
+    pub fn new(ns: &str, role: Role, id: &str) -> Result<Self, KeyError> {
+        validate_namespace(ns)?;
+        validate_id(id)?;
+        Ok(Self {
+            ns: ns.to_string(),
+            role,
+            id: id.to_string(),
+        })
+    }
+
+    /// The robot's id.
+    pub fn id(&self) -> &str {
+        &self.id
+    }
+
+    /// The robot's role.
+    pub fn role(&self) -> Role {
+        self.role
+    }
+
+    /// The namespace.
+    pub fn namespace(&self) -> &str {
+        &self.ns
+    }
+
+    /// The liveliness token: `{ns}/{role}/{id}`.
+    pub fn liveliness(&self) -> String {
+        format!("{}/{}/{}", self.ns, self.role.name(), self.id)
+    }
+
+    fn key(&self, leaf: &str) -> String {
+        format!("{}/{leaf}", self.liveliness())
+    }
+
+    /// Status publication and queryable.
+    pub fn status(&self) -> String {
+        self.key("status")
+    }
+
+    /// Events publication (advanced publisher, as a Stinger's) and queryable.
+    pub fn events(&self) -> String {
+        self.key("events")
+    }
+
+    /// The command queryable of one verb (by its wire name).
+    pub fn cmd(&self, verb: &str) -> String {
+        self.key(&format!("cmd/{verb}"))
+    }
+
+    /// Every command of this robot (what its queryable is declared on).
+    pub fn cmd_all(&self) -> String {
+        self.key("cmd/**")
+    }
+
+    /// The verb named by a command key of this robot, or `None` for another key.
+    pub fn verb_of<'k>(&self, key: &'k str) -> Option<&'k str> {
+        key.strip_prefix(&self.key("cmd/"))
+    }
+}
+
+/// Every robot's liveliness token of `role` in namespace `ns`.
+pub fn liveliness_of_role(ns: &str, role: Role) -> String {
+    format!("{ns}/{}/*", role.name())
+}
+
+/// Every Stinger's status in namespace `ns` (what the support robot watches).
+pub fn every_stinger_status(ns: &str) -> String {
+    format!("{ns}/stinger/*/status")
+}
+
+/// The simulation-only keys of one simulated Stinger's world: `{ns}/sim/stinger/{id}/...`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SimKeys {
+    base: String,
+}
+
+impl SimKeys {
+    /// The world keys of Stinger `id` in namespace `ns`.
+    pub fn new(ns: &str, id: &str) -> Result<Self, KeyError> {
+        validate_namespace(ns)?;
+        validate_id(id)?;
+        Ok(Self {
+            base: format!("{ns}/sim/stinger/{id}"),
+        })
+    }
+
+    /// Queryable: put the body in a section at a pose, gripped ([`SimPlace`]).
+    pub fn place(&self) -> String {
+        format!("{}/place", self.base)
+    }
+
+    /// Queryable: grip, ease or release the body ([`SimGrip`]); answers a [`SimGripReport`].
+    pub fn grip(&self) -> String {
+        format!("{}/grip", self.base)
+    }
+
+    /// Queryable: refill consumables in the world ([`SimRefill`]).
+    pub fn refill(&self) -> String {
+        format!("{}/refill", self.base)
+    }
+
+    /// Every world key of this Stinger (what the agent declares its queryable on).
+    pub fn all(&self) -> String {
+        format!("{}/**", self.base)
+    }
+}
+
+/// Arguments of a Stinger's `cmd/holder`: its holder (the deployment robot) says how much of the
+/// robot's weight it carries and how far it felt the body move. The Stinger's controller reads
+/// this as its holder report (`HolderReport`): `load_fraction` 1 is a full grip, 0 let go.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HolderArgs {
+    /// The holder's robot id.
+    pub holder_id: String,
+    /// Share of the load the holder carries, 0 (let go) to 1 (full grip).
+    pub load_fraction: f64,
+    /// How far the holder felt the body move since it began easing, metres (0 or more).
+    #[serde(default)]
+    pub moved_m: f64,
+    /// Where along the tunnel the holder placed the robot, metres (it reports it in `status`).
+    #[serde(default)]
+    pub station_m: Option<f64>,
+}
+
+/// A consumable a support robot brings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Supply {
+    /// A charged battery (power unit).
+    Battery,
+    /// Drilling fluid.
+    Fluid,
+    /// A new drill bit.
+    Bit,
+}
+
+impl Supply {
+    /// Every supply.
+    pub const ALL: [Supply; 3] = [Supply::Battery, Supply::Fluid, Supply::Bit];
+
+    /// The wire name.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Supply::Battery => "battery",
+            Supply::Fluid => "fluid",
+            Supply::Bit => "bit",
+        }
+    }
+}
+
+/// Arguments of a Stinger's `cmd/resupply`: a support robot announces that it refills or swaps
+/// these (refused while the robot moves or drills).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ResupplyArgs {
+    /// The support robot's id.
+    pub by: String,
+    /// What it refills or swaps (at least one).
+    pub supplies: Vec<Supply>,
+}
+
+/// A consumable running low on a Stinger: in its `status.needs` and as a `need_raised` event.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Need {
+    /// What is low.
+    pub supply: Supply,
+    /// Its level, as a share of full (bit: of life left).
+    pub level: f64,
+    /// The share below which the robot asks for it.
+    pub threshold: f64,
+}
+
+/// `sim/.../place`: the simulated world puts the body in a new section at a pose, held by the
+/// deployment robot's grip (load fraction 1), legs stowed. Refused unless the Stinger is stowed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimPlace {
+    /// The section's outline, anticlockwise, metres, in the section's frame (as the shared Koutzi
+    /// files give it, the floor under the body near y = 0).
+    pub section_m: Vec<[f64; 2]>,
+    /// The body's pose in that frame.
+    pub pose: BodyPose,
+    /// Gravity in the section's frame, m/s^2 (the planner's and the simulator's).
+    pub gravity_mps2: [f64; 2],
+    /// Rock friction coefficient.
+    pub friction_mu: f64,
+    /// Where along the tunnel the section is, metres (for status and logs).
+    pub station_m: f64,
+}
+
+/// What the grip of the simulated world is asked to do.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "action")]
+pub enum SimGrip {
+    /// Take the whole load (load fraction 1).
+    Grip,
+    /// Carry this share of the load present when easing began (0..1).
+    Ease {
+        /// Share kept, 0 to 1.
+        load_fraction: f64,
+    },
+    /// Let go entirely.
+    Release,
+    /// Only report.
+    Report,
+}
+
+/// The simulated grip's answer: what it carries now and how far it felt the body move.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SimGripReport {
+    /// Share of the load carried, 0 to 1.
+    pub load_fraction: f64,
+    /// How far the body moved under the grip since easing began, metres.
+    pub moved_m: f64,
+}
+
+/// `sim/.../refill`: the world refills or swaps these consumables.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimRefill {
+    /// What is refilled or swapped.
+    pub supplies: Vec<Supply>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn role_keys_follow_the_stinger_layout() {
+        let d = RoleKeys::new("fleet", Role::Deployer, "d1").unwrap();
+        assert_eq!(d.liveliness(), "fleet/deployer/d1");
+        assert_eq!(d.status(), "fleet/deployer/d1/status");
+        assert_eq!(d.events(), "fleet/deployer/d1/events");
+        assert_eq!(d.cmd("place"), "fleet/deployer/d1/cmd/place");
+        assert_eq!(d.verb_of("fleet/deployer/d1/cmd/lift"), Some("lift"));
+        assert_eq!(d.verb_of("fleet/support/d1/cmd/lift"), None);
+        assert_eq!(
+            liveliness_of_role("fleet", Role::Support),
+            "fleet/support/*"
+        );
+        assert!(RoleKeys::new("fleet", Role::Support, "r*").is_err());
+        let s = SimKeys::new("fleet", "s1").unwrap();
+        assert_eq!(s.place(), "fleet/sim/stinger/s1/place");
+        assert_eq!(s.grip(), "fleet/sim/stinger/s1/grip");
+        assert_eq!(s.all(), "fleet/sim/stinger/s1/**");
+    }
+
+    #[test]
+    fn grip_actions_are_tagged() {
+        let e: SimGrip = serde_json::from_str(r#"{"action":"ease","load_fraction":0.5}"#).unwrap();
+        assert_eq!(e, SimGrip::Ease { load_fraction: 0.5 });
+        let h: Result<HolderArgs, _> =
+            serde_json::from_str(r#"{"holder_id":"d1","load_fraction":1,"typo":1}"#);
+        assert!(h.is_err());
+    }
+}
