@@ -300,6 +300,18 @@ pub fn drill_line(
             });
         }
     }
+    // The bit pushes on the face like a leg's tip: outside the face's friction cone it skids
+    // (and at a vertex the worse face counts).
+    let (off, _) = off_normal(&hit, axis);
+    if off > lim.cone_use {
+        failures.push(Failure {
+            reason: Reason::DrillOffNormal {
+                off_normal_deg: off.to_degrees(),
+                cone_deg: lim.cone_use.to_degrees(),
+            },
+            severity: (off - lim.cone_use) / lim.cone.max(1e-3),
+        });
+    }
     let gap = hit.distance_m - d.base_reach_m;
     let usable = d.stroke_m - req.margins.reach_m;
     if gap <= 0.0 {

@@ -148,6 +148,14 @@ pub enum Reason {
         /// The drill's usable stroke.
         stroke_m: f64,
     },
+    /// The drill meets the rock outside the face's friction cone: its bit would skid along the
+    /// face instead of collaring a hole.
+    DrillOffNormal {
+        /// Angle of the drill's axis off the face's normal where it meets the rock.
+        off_normal_deg: f64,
+        /// The cone's half-angle, atan(mu), less the margin.
+        cone_deg: f64,
+    },
     /// The retracted bit already touches (or is in) the rock.
     DrillTooClose {
         /// Distance from the retracted bit to the rock (negative: inside).
@@ -237,6 +245,13 @@ impl std::fmt::Display for Reason {
             } => write!(
                 f,
                 "rock {gap_m:.2} m from the drill, plus a {depth_m:.2} m hole; its stroke is {stroke_m:.2} m"
+            ),
+            Reason::DrillOffNormal {
+                off_normal_deg,
+                cone_deg,
+            } => write!(
+                f,
+                "the drill meets the rock {off_normal_deg:.0} deg off its normal, the friction cone is {cone_deg:.0} deg: the bit would skid"
             ),
             Reason::DrillTooClose { gap_m } => write!(
                 f,

@@ -6,46 +6,71 @@ use stinger_proto::{BodyPose, Vec2};
 use super::{cross, JointRates, Simulator};
 use crate::contact::ContactResult;
 
+/// A bit meeting the face within this of a hole's mouth is at that hole again.
+const HOLE_SAME_M: f64 = 0.01;
+
+/// A hole collared in the rock: fixed there, whatever the body does afterwards.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Hole {
+    /// Where the hole meets the face.
+    pub mouth: Vec2,
+    /// Unit direction of the hole into the rock (the drill axis when it was collared).
+    pub axis: Vec2,
+}
+
 impl Simulator {
-    /// The bit against the rock along the drill axis (the hole bottom is `depth_m` beyond the
-    /// wall). The reaction acts along the axis through the body point, so it has no moment.
+    /// The bit against the rock along the drill axis. Once a hole is collared it is a line fixed
+    /// in the rock (its mouth and axis): while the bit is in it, its bottom is `depth_m` beyond
+    /// the mouth along that axis, whatever the body does (the rock's face around the mouth no
+    /// longer matters, so a body that shifts or turns a little cannot make the bit meet the face
+    /// anew). Outside a hole the face is found along the drill axis. The reaction acts along the
+    /// drill axis through the body point, so it has no moment.
     pub(super) fn bit_force(&mut self, pose: &BodyPose, rates: &JointRates) -> (Vec2, f64) {
         let d = &self.spec.drill;
         let (s, c) = self.drill_align.sin_cos();
         let axis = pose.rotate(Vec2::new(-s, c));
         let reach = d.base_reach_m + self.drill_ext;
         let bit = self.pos + axis * reach;
+        let in_hole = self
+            .hole
+            .filter(|h| (bit - h.mouth).dot(&h.axis) > 0.0);
+        self.bit_in_hole = in_hole.is_some();
         // In open air with room to spare (and no hole under way), skip the ray cast.
         let moved = (bit - self.bit_probe_at).norm();
-        if self.depth_m == 0.0 && self.bit_clearance_m - moved > 0.0 {
+        if in_hole.is_none() && self.depth_m == 0.0 && self.bit_clearance_m - moved > 0.0 {
             self.truth.bit.set(bit, &ContactResult::default(), 0.0);
             self.truth.bit_force_n = 0.0;
             return (Vec2::zeros(), 0.0);
         }
         self.bit_probe_at = bit;
         self.bit_clearance_m = self.tunnel.probe(bit).clearance_m;
-        let wall = self.tunnel.ray_to_wall(self.pos, axis, reach + 0.5);
+        let pen = match in_hole {
+            Some(h) => Some((bit - h.mouth).dot(&h.axis) - self.depth_m),
+            None => self
+                .tunnel
+                .ray_to_wall(self.pos, axis, reach + 0.5)
+                .map(|w| {
+                    let mouth = self.pos + axis * w;
+                    let depth = match self.hole {
+                        Some(h) if (h.mouth - mouth).norm() < HOLE_SAME_M => self.depth_m,
+                        _ => 0.0,
+                    };
+                    reach - w - depth
+                }),
+        };
         let mut r = ContactResult::default();
-        if let Some(w) = wall {
-            let mouth = self.pos + axis * w;
-            let depth = match self.hole_mouth {
-                Some(m) if (m - mouth).norm() < 0.01 => self.depth_m,
-                _ => 0.0,
+        if let Some(pen) = pen.filter(|&p| p > 0.0) {
+            let rate = rates.drill_mps + self.vel.dot(&axis);
+            let fb = self.law.normal_force(pen, rate);
+            r = ContactResult {
+                force_n: -axis * fb,
+                normal_force_n: fb,
+                tangential_force_n: 0.0,
+                normal: -axis,
+                penetration_m: pen,
+                in_contact: fb > 0.0,
+                slipping: false,
             };
-            let pen = reach - w - depth;
-            if pen > 0.0 {
-                let rate = rates.drill_mps + self.vel.dot(&axis);
-                let fb = self.law.normal_force(pen, rate);
-                r = ContactResult {
-                    force_n: -axis * fb,
-                    normal_force_n: fb,
-                    tangential_force_n: 0.0,
-                    normal: -axis,
-                    penetration_m: pen,
-                    in_contact: fb > 0.0,
-                    slipping: false,
-                };
-            }
         }
         self.truth.bit.set(bit, &r, 0.0);
         self.truth.bit_force_n = r.normal_force_n;
@@ -65,19 +90,23 @@ impl Simulator {
             .min(self.rock.drill_max_rate_mps)
             * (1.0 - 0.7 * self.wear);
         let advance = rate * dt_s;
-        let d = &self.spec.drill;
-        let (s, c) = self.drill_align.sin_cos();
-        let axis = self.pose().rotate(Vec2::new(-s, c));
-        let wall = self
-            .tunnel
-            .ray_to_wall(self.pos, axis, d.base_reach_m + d.stroke_m + 0.5);
-        if let Some(w) = wall {
-            let mouth = self.pos + axis * w;
-            match self.hole_mouth {
-                Some(m) if (m - mouth).norm() < 0.01 => {}
-                _ => {
-                    self.hole_mouth = Some(mouth);
-                    self.depth_m = 0.0;
+        // A bit still in its hole deepens it; else it collars a hole where its axis meets the
+        // face (the same hole again when that is within `HOLE_SAME_M` of its mouth).
+        if !self.bit_in_hole {
+            let d = &self.spec.drill;
+            let (s, c) = self.drill_align.sin_cos();
+            let axis = self.pose().rotate(Vec2::new(-s, c));
+            let wall = self
+                .tunnel
+                .ray_to_wall(self.pos, axis, d.base_reach_m + d.stroke_m + 0.5);
+            if let Some(w) = wall {
+                let mouth = self.pos + axis * w;
+                match self.hole {
+                    Some(h) if (h.mouth - mouth).norm() < HOLE_SAME_M => {}
+                    _ => {
+                        self.hole = Some(Hole { mouth, axis });
+                        self.depth_m = 0.0;
+                    }
                 }
             }
         }

@@ -53,7 +53,10 @@ pub struct Simulator {
     side_angle: [f64; 2],
     drill_align: f64,
     drill_ext: f64,
-    hole_mouth: Option<Vec2>,
+    /// The hole being drilled, fixed in the rock once collared.
+    hole: Option<drill::Hole>,
+    /// The bit is inside `hole` (set by the bit's contact each step).
+    bit_in_hole: bool,
     /// Clearance of the bit at `bit_probe_at`, to skip wall queries while it is far from rock.
     bit_clearance_m: f64,
     bit_probe_at: Vec2,
@@ -136,7 +139,8 @@ impl Simulator {
             omega: 0.0,
             drill_align: 0.0,
             drill_ext: 0.0,
-            hole_mouth: None,
+            hole: None,
+            bit_in_hole: false,
             bit_clearance_m: 0.0,
             bit_probe_at: Vec2::zeros(),
             depth_m: 0.0,
