@@ -24,7 +24,7 @@ const FALL_M: f64 = 0.02;
 const FORCE_MARGIN: f64 = 0.10;
 /// Longest the bit may spin with a leg under the contact threshold (truth): the detection and
 /// stop time of a contact lost in a sudden slip.
-const OFF_ROCK_SPIN_S: f64 = 0.05;
+const OFF_ROCK_SPIN_S: f64 = 0.0;
 /// Hole depth of the generated sections: enough to load the brace with the regulated thrust;
 /// the Koutzi runs drill the planner's default 100 mm.
 const SHORT_HOLE_M: f64 = 0.01;

@@ -30,6 +30,14 @@ pub struct DrillState {
     pub allowed_thrust_n: f64,
     /// When giving the preload back started (the drill is home).
     pub restore_since_s: Option<f64>,
+    /// The bit is stopped and the feed backs off because a leg ran down towards the contact
+    /// threshold: it turns again once every leg holds `drill_side_min_n`.
+    pub paused: bool,
+    /// The thrust the brace showed it can take: below the bit force at which a leg last ran
+    /// down to the pause level (less the capacity margin). Learned from the live forces.
+    pub shown_cap_n: Option<f64>,
+    /// When the drill began to take its thrust off the rock after a hole, and the bit force then.
+    pub unload_from: Option<(f64, f64)>,
 }
 
 /// A drill goal starts: remember the brace it starts from.
@@ -64,27 +72,63 @@ fn allowed_thrust_n(c: &Controller) -> f64 {
     } else {
         f64::INFINITY
     };
-    capacity.min(headroom).min(side_cut).max(0.0)
+    let shown = c.drill.shown_cap_n.unwrap_or(f64::INFINITY);
+    capacity.min(headroom).min(side_cut).min(shown).max(0.0)
 }
 
-/// A side leg running low re-extends slowly until it holds 1.5 times the floor again; never
-/// while a leg is near the ceiling. The thrust backs off meanwhile (see `allowed_thrust_n`).
+/// The force below which a leg is about to leave the rock: twice the contact threshold (the
+/// planner's contact floor). The bit must have stopped before any leg gets there.
+fn pause_below_n(c: &Controller) -> f64 {
+    2.0 * c.config.contact_threshold_n
+}
+
+/// The force each side leg is held at while drilling: its force when the drill goal started
+/// (the planned preload), less the preload tolerance, and never under `drill_side_min_n`.
+/// Kept up, a side contact keeps the normal force its friction needs while the thrust unloads it.
+fn side_hold_n(c: &Controller, i: usize) -> f64 {
+    let pre = c.drill.preload_n.map_or(0.0, |p| p[i]);
+    (pre * (1.0 - c.config.preload_tolerance)).max(c.config.drill_side_min_n)
+}
+
+/// A side leg sagging below its hold force (`side_hold_n`) is brought back to its pre-drill
+/// force, never while a leg is near the ceiling. The thrust pushes the body back along its up
+/// axis (the drill is coaxial with the central leg), so a side leg that points up sags because
+/// the body moved away from its rock: the central leg re-extends and moves the body back along
+/// the same line, so that leg's tip returns to where it was on the rock instead of being pushed
+/// along the face (its own re-extension, along its axis, would load its contact sideways, towards
+/// the edge of its friction cone). A side leg pointing down re-extends itself. The thrust backs
+/// off meanwhile when a leg runs low (see `allowed_thrust_n`).
 fn rebrace_side_legs(c: &mut Controller, frame: &SensorFrame, sp: &mut Setpoints) {
-    let floor = c.config.drill_side_min_n;
     let ceiling = leg_ceiling_n(c);
     let safe = c.legs.iter().all(|l| l.force_n < ceiling);
+    let room = |i: usize| frame.leg_length_m[i] < c.spec.legs.max_length_m - 1e-3;
+    let mut raise_body = false;
     for leg in [Leg::Left, Leg::Right] {
         let i = leg.index();
+        let hold = side_hold_n(c, i);
+        let back = c.drill.preload_n.map_or(hold, |p| p[i]).max(hold);
         let s = &mut c.legs[i];
-        if s.force_n < floor {
+        if s.force_n < hold {
             s.rebracing = true;
-        } else if s.force_n > 1.5 * floor {
+        } else if s.force_n >= back {
             s.rebracing = false;
         }
-        let room = frame.leg_length_m[i] < c.spec.legs.max_length_m - 1e-3;
-        if s.rebracing && room && safe {
+        if !s.rebracing || !safe {
+            continue;
+        }
+        let points_up = leg
+            .side()
+            .is_some_and(|side| frame.side_angle_rad[side.index()] > 0.0);
+        let running_low = s.force_n < c.config.drill_side_min_n;
+        if points_up && room(Leg::Central.index()) {
+            raise_body = true;
+        }
+        if (!points_up || running_low) && room(i) {
             sp.leg_velocity_mps[i] = c.config.rebrace_speed_mps;
         }
+    }
+    if raise_body {
+        sp.leg_velocity_mps[Leg::Central.index()] = c.config.rebrace_speed_mps;
     }
 }
 
@@ -162,6 +206,49 @@ fn step_cutting(
         c.set_phase(Phase::DrillRetracting);
         return sp;
     }
+    // A leg running down towards the contact threshold: stop the bit now (before the leg leaves
+    // the rock, not after), back the feed off so the side re-braces, and remember the thrust the
+    // brace showed it can take. The raw reading counts too: the filter must not delay a stop.
+    let low = Leg::ALL.into_iter().map(|l| l.index()).any(|i| {
+        c.legs[i].force_n.min(frame.leg_force_n[i]) < pause_below_n(c)
+    });
+    if low && !c.drill.paused {
+        let cap = c.bit_force_n * (1.0 - c.config.thrust_capacity_margin);
+        c.drill.shown_cap_n = Some(c.drill.shown_cap_n.map_or(cap, |k| k.min(cap)));
+        c.drill.paused = true;
+        tracing::info!(
+            forces_n = ?c.legs.map(|l| l.force_n),
+            bit_force_n = c.bit_force_n,
+            "a leg ran low while drilling: the bit stops and the thrust backs off"
+        );
+    }
+    if c.drill.paused {
+        let recovered = c
+            .legs
+            .iter()
+            .all(|l| l.force_n >= c.config.drill_side_min_n);
+        if !recovered {
+            if c.bit_force_n > c.config.bit_contact_n {
+                sp.drill_velocity_mps = -c.config.drill_feed_max_mps;
+            }
+            // A brace that never comes back ends the hole as a stall would.
+            let since = c.drill.progress.map_or(c.time_s, |(_, t)| t);
+            if c.time_s - since > STALL_WINDOW_S {
+                halt(
+                    c,
+                    SafetyHalt::DrillStalled {
+                        allowed_thrust_n: 0.0,
+                        stalled_s: c.time_s - since,
+                    },
+                );
+                return Setpoints::STOP;
+            }
+            return sp;
+        }
+        // Turn again, the thrust ramping up from contact to within what the brace showed.
+        c.drill.paused = false;
+        c.bit_contact_s = Some(c.time_s);
+    }
     // Feed to hold a thrust target that ramps up to the requested thrust, never above what
     // the brace allows; never pull back while the bit cuts (cutting relieves the thrust).
     let ramp_s = c.time_s - c.bit_contact_s.unwrap_or(c.time_s);
@@ -234,15 +321,50 @@ fn restore_preload(c: &mut Controller, frame: &SensorFrame, sp: &mut Setpoints) 
     false
 }
 
+/// Takes the thrust off the rock at the rate it went on. Freed of the thrust, the body rises
+/// along its up axis (the central leg pushes it back), unloading a side leg that points down:
+/// while one sags below its hold force the central leg shortens, lowering the body back.
+fn unload(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
+    let (t0, f0) = *c
+        .drill
+        .unload_from
+        .get_or_insert((c.time_s, c.bit_force_n));
+    let target = (f0 - c.config.drill_thrust_rate_n_per_s * (c.time_s - t0)).max(0.0);
+    let v = c.config.drill_feed_gain_mps_per_n * (target - c.bit_force_n);
+    let mut sp = Setpoints {
+        drill_velocity_mps: v.clamp(-c.config.drill_retract_speed_mps, 0.0),
+        ..Setpoints::STOP
+    };
+    let central = Leg::Central.index();
+    let sagging = [Leg::Left, Leg::Right].into_iter().any(|leg| {
+        let down = leg
+            .side()
+            .is_some_and(|side| frame.side_angle_rad[side.index()] <= 0.0);
+        down && c.legs[leg.index()].force_n < side_hold_n(c, leg.index())
+    });
+    if sagging && frame.leg_length_m[central] > c.spec.legs.min_length_m + 1e-3 {
+        sp.leg_velocity_mps[central] = -c.config.rebrace_speed_mps;
+    }
+    sp
+}
+
 /// One step of `DrillRetracting` (then the preload comes back) or `Aborting`.
 pub(super) fn step_retract(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
     c.drill.depth_m = c.drill.depth_m.max(frame.drill.depth_m);
     if frame.drill.extension_m > c.config.drill_home_m {
+        // After a hole the thrust comes off as gently as it went on, the body lowered back as it
+        // rises (see `unload`); after an overload, or when aborting, the drill backs off at once.
+        let overload = matches!(c.halt, Some(SafetyHalt::LegOverload { .. }));
+        if c.phase == Phase::DrillRetracting && !overload && c.bit_force_n > c.config.bit_contact_n
+        {
+            return unload(c, frame);
+        }
         return Setpoints {
             drill_velocity_mps: -c.config.drill_retract_speed_mps,
             ..Setpoints::STOP
         };
     }
+    c.drill.unload_from = None;
     if c.phase == Phase::DrillRetracting {
         let mut sp = Setpoints::STOP;
         if !restore_preload(c, frame, &mut sp) {
