@@ -4,11 +4,12 @@
 //! from the simulator's ground truth:
 //! - no fall: the body stays within `FALL_M` of the planned pose;
 //! - no overload: no leg force above the safety limit by more than `FORCE_MARGIN`;
-//! - no drilling off the rock: the bit never spins with a leg under the contact threshold for
-//!   longer than `OFF_ROCK_SPIN_S` (a contact lost in a sudden slip is detected and the spin
-//!   stopped within it; it cannot be undone faster);
+//! - no drilling off the rock: the bit never spins, for a single step, with a leg under the
+//!   contact threshold (the controller stops it before a leg gets there);
 //! - every refusal comes before any hold (the planner), while the holder still grips, or after
-//!   a completed hand-over (with no fall, checked above).
+//!   a completed hand-over (with no fall, checked above);
+//! - and, for the Koutzi sections and every generated family, each run is either refused by the
+//!   planner with its reason, or braced, handed over and drilled to the depth asked.
 
 use stinger_control::placement::{resolve_for_depth, PlacementError};
 use stinger_control::runner::{Outcome, RunOptions, Runner};
@@ -22,9 +23,10 @@ use stinger_sim::{PlacementMode, Scenario};
 const FALL_M: f64 = 0.02;
 /// How far past the safety limit a true leg force may go (a halt takes a step).
 const FORCE_MARGIN: f64 = 0.10;
-/// Longest the bit may spin with a leg under the contact threshold (truth): the detection and
-/// stop time of a contact lost in a sudden slip.
+/// Longest the bit may spin with a leg under the contact threshold (truth): none at all.
 const OFF_ROCK_SPIN_S: f64 = 0.0;
+/// Seeds of each generated family: 7 families, 42 sections.
+const SEEDS_PER_FAMILY: u64 = 6;
 /// Hole depth of the generated sections: enough to load the brace with the regulated thrust;
 /// the Koutzi runs drill the planner's default 100 mm.
 const SHORT_HOLE_M: f64 = 0.01;
@@ -85,6 +87,14 @@ fn run(scenario: &Scenario, depth_m: f64) -> (Verdict, Worst) {
     };
     let plan = placed.plan.clone().expect("plan mode gives a plan");
     assert_eq!(placed.scenario.placement, plan.pose, "{name}");
+    run_placed(&placed, depth_m)
+}
+
+/// Runs a placed scenario (planned or fixed) to its end, checking the truth at every step
+/// against the pose it was placed at.
+fn run_placed(placed: &stinger_control::placement::Placed, depth_m: f64) -> (Verdict, Worst) {
+    let name = &placed.scenario.name;
+    let pose = placed.scenario.placement;
     let config = ControllerConfig::default();
     let contact_n = config.contact_threshold_n;
     let mut controller = Controller::new(config, placed.scenario.robot.clone()).unwrap();
@@ -116,7 +126,7 @@ fn run(scenario: &Scenario, depth_m: f64) -> (Verdict, Worst) {
         let phase = runner.controller().phase();
         let sim = runner.backend().simulator();
         let truth = sim.truth();
-        let moved_m = (truth.pose.x_m - plan.pose.x_m).hypot(truth.pose.y_m - plan.pose.y_m);
+        let moved_m = (truth.pose.x_m - pose.x_m).hypot(truth.pose.y_m - pose.y_m);
         worst.motion_m = worst.motion_m.max(moved_m);
         let legs = truth.leg_axial_force_n;
         worst.leg_force_n = worst
@@ -211,15 +221,18 @@ fn koutzi_sections_placed_by_the_planner_are_refused_or_safe() {
     }
     assert_eq!(runs.len(), 6);
     let n = check_all(&runs);
-    // The planner places the body where a brace holds: at least one section drills its hole.
-    assert!(n[0] >= 1, "no Koutzi section drilled");
+    // Refused by the planner or drilled to depth: nothing halts, nothing faults.
+    assert_eq!(n[1] + n[2], 0, "a Koutzi section braced but not drilled");
+    // The four the planner braces (x+008.5, x+023.5, x+035.5, x+061.0) are drilled; the other
+    // two are refused, and a brute-force search agrees (planner/tests/koutzi.rs).
+    assert_eq!((n[0], n[3]), (4, 2), "drilled and refused");
 }
 
 #[test]
 fn generated_sections_placed_by_the_planner_are_refused_or_safe() {
     let mut runs = Vec::new();
     for family in Family::ALL {
-        for seed in 0..5u64 {
+        for seed in 0..SEEDS_PER_FAMILY {
             let points: Vec<[f64; 2]> = generate(family, seed).iter().map(|p| [p.x, p.y]).collect();
             let name = format!("{family:?}-{seed}");
             let (v, w) = run(&scenario_from_polygon(&name, &points), SHORT_HOLE_M);
@@ -233,7 +246,61 @@ fn generated_sections_placed_by_the_planner_are_refused_or_safe() {
             assert!(matches!(v, Verdict::Refused(_)), "{name}: {v:?}");
         }
     }
-    assert!(n[0] >= 1, "no generated section drilled");
+    assert!(runs.len() >= 40);
+    // Refused by the planner or drilled to depth: nothing halts, and nothing faults once braced.
+    // The one exception seen (Spiky-5, 1 of 42) is a hand-over that refused the brace in its last
+    // dwell, the holder gripping again with the body 4.7 mm from where it was placed: safe, but
+    // the planner's brace did not hold on the rock.
+    assert_eq!(n[1], 0, "a generated section halted");
+    for (name, v, _) in &runs {
+        if let Verdict::Fault(r) = v {
+            assert!(r.contains("hand-over refused"), "{name}: {r}");
+        }
+    }
+    assert!(n[2] <= 1, "braced but not drilled: {n:?}");
+    assert!(n[0] > n[3], "most generated sections are drilled: {n:?}");
+}
+
+/// A section whose floor under the hold region is a 43 deg rock face (the slope the central tip
+/// slid down, dropping the body, before the planner): 1.5 m wide, 2.2 m high.
+fn steep_face() -> Vec<[f64; 2]> {
+    let rise = 0.6 * 43f64.to_radians().tan();
+    vec![
+        [-0.75, 0.0],
+        [-0.3, 0.0],
+        [0.3, rise],
+        [0.75, rise],
+        [0.75, 2.2],
+        [-0.75, 2.2],
+    ]
+}
+
+#[test]
+fn a_central_tip_on_a_steep_face_is_refused_or_holds_and_never_drops_the_body() {
+    // Placed by the planner: refused before anything moves, naming the central leg's cone.
+    let planned = scenario_from_polygon("steep-face", &steep_face());
+    let (v, w) = run(&planned, stinger_plan::request::DEFAULT_DEPTH_M);
+    match &v {
+        Verdict::Refused(r) => assert!(r.contains("central"), "{r}"),
+        Verdict::Drilled => {}
+        other => panic!("steep face, planned: {other:?}"),
+    }
+    // Placed by hand at the middle of the slope, with the controller's own angles: the
+    // hand-over either proves the brace or refuses it while the holder grips; the body never
+    // drops (no more than `FALL_M` from where it was placed).
+    let mut fixed = planned.clone();
+    fixed.placement_mode = PlacementMode::Fixed;
+    fixed.placement = stinger_proto::BodyPose {
+        x_m: 0.0,
+        y_m: 0.28 + 1.05,
+        yaw_rad: 0.0,
+    };
+    let placed = stinger_control::placement::resolve(&fixed).unwrap();
+    let (v2, w2) = run_placed(&placed, stinger_plan::request::DEFAULT_DEPTH_M);
+    check_all(&[
+        ("steep-face, planned".into(), v, w),
+        ("steep-face, by hand".into(), v2, w2),
+    ]);
 }
 
 #[test]

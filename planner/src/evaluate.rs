@@ -302,14 +302,16 @@ pub fn drill_line(
     }
     // The bit pushes on the face like a leg's tip: outside the face's friction cone it skids
     // (and at a vertex the worse face counts).
+    // A bit square to the face never skids, however slick the rock.
     let (off, _) = off_normal(&hit, axis);
-    if off > lim.cone_use {
+    let cone = lim.cone_use.max(0.0);
+    if off > cone {
         failures.push(Failure {
             reason: Reason::DrillOffNormal {
                 off_normal_deg: off.to_degrees(),
-                cone_deg: lim.cone_use.to_degrees(),
+                cone_deg: cone.to_degrees(),
             },
-            severity: (off - lim.cone_use) / lim.cone.max(1e-3),
+            severity: (off - cone) / lim.cone.max(1e-3),
         });
     }
     let gap = hit.distance_m - d.base_reach_m;

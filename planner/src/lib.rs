@@ -34,7 +34,11 @@ pub use search::{plan_with, SearchGrid};
 pub use section::Section;
 pub use statics::ThrustLimit;
 
-/// Plans one section with the default search grid.
+/// Plans one section with the default search grid and, where that finds no brace, again with
+/// the finer one ([`SearchGrid::fine`]); a refusal is the finer search's.
 pub fn plan(req: &PlanRequest) -> Result<PlanOutcome, PlanError> {
-    plan_with(req, &SearchGrid::default())
+    match plan_with(req, &SearchGrid::default())? {
+        PlanOutcome::Infeasible(_) => plan_with(req, &SearchGrid::fine()),
+        feasible => Ok(feasible),
+    }
 }

@@ -49,6 +49,20 @@ impl Default for SearchGrid {
     }
 }
 
+impl SearchGrid {
+    /// The finer grid `plan` falls back to when the default finds no brace: 9 x 9 x 7 poses,
+    /// twice the full checks (a brace can sit between the default grid's poses).
+    pub fn fine() -> SearchGrid {
+        SearchGrid {
+            nx: 9,
+            ny: 9,
+            nyaw: 7,
+            screened: 48,
+            ..SearchGrid::default()
+        }
+    }
+}
+
 fn steps(lo: f64, hi: f64, n: usize) -> Vec<f64> {
     if n <= 1 || hi - lo < 1e-12 {
         return vec![0.5 * (lo + hi)];
