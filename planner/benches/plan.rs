@@ -1,6 +1,7 @@
 //! Planning one section (Koutzi `koutzi-x+008.5`, defaults: 5 x 7 x 5 poses, 46 angles a side,
 //! 24 full checks, refinement, workspace areas), against two baselines in the same run: one leg
-//! ray cast to that polygon, and one thrust-capacity LP (`clarabel`) for a braced Y.
+//! ray cast to that polygon, and one thrust-capacity LP (`clarabel`) for a braced Y; and a
+//! refusal (`koutzi-x+050.5`: the default grid, then the finer fallback grid, both searched).
 //!
 //! Run: `cargo bench -p stinger-plan --bench plan`
 
@@ -29,6 +30,8 @@ fn section(name: &str) -> Section {
 fn bench(c: &mut Criterion) {
     let req = PlanRequest::new(RobotSpec::default(), section("koutzi-x+008.5"));
     assert!(matches!(plan(&req), Ok(PlanOutcome::Feasible(_))));
+    let refused = PlanRequest::new(RobotSpec::default(), section("koutzi-x+050.5"));
+    assert!(matches!(plan(&refused), Ok(PlanOutcome::Infeasible(_))));
     let theta = 75f64.to_radians();
     let brace = Brace {
         leg_dirs: [
@@ -43,6 +46,9 @@ fn bench(c: &mut Criterion) {
     };
     let mut g = c.benchmark_group("plan");
     g.bench_function("plan_koutzi_x008_5", |b| b.iter(|| plan(black_box(&req))));
+    g.bench_function("refuse_koutzi_x050_5", |b| {
+        b.iter(|| plan(black_box(&refused)))
+    });
     g.bench_function("baseline_one_leg_raycast", |b| {
         b.iter(|| {
             req.section

@@ -209,9 +209,10 @@ fn step_cutting(
     // A leg running down towards the contact threshold: stop the bit now (before the leg leaves
     // the rock, not after), back the feed off so the side re-braces, and remember the thrust the
     // brace showed it can take. The raw reading counts too: the filter must not delay a stop.
-    let low = Leg::ALL.into_iter().map(|l| l.index()).any(|i| {
-        c.legs[i].force_n.min(frame.leg_force_n[i]) < pause_below_n(c)
-    });
+    let low = Leg::ALL
+        .into_iter()
+        .map(|l| l.index())
+        .any(|i| c.legs[i].force_n.min(frame.leg_force_n[i]) < pause_below_n(c));
     if low && !c.drill.paused {
         let cap = c.bit_force_n * (1.0 - c.config.thrust_capacity_margin);
         c.drill.shown_cap_n = Some(c.drill.shown_cap_n.map_or(cap, |k| k.min(cap)));
@@ -325,10 +326,7 @@ fn restore_preload(c: &mut Controller, frame: &SensorFrame, sp: &mut Setpoints) 
 /// along its up axis (the central leg pushes it back), unloading a side leg that points down:
 /// while one sags below its hold force the central leg shortens, lowering the body back.
 fn unload(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
-    let (t0, f0) = *c
-        .drill
-        .unload_from
-        .get_or_insert((c.time_s, c.bit_force_n));
+    let (t0, f0) = *c.drill.unload_from.get_or_insert((c.time_s, c.bit_force_n));
     let target = (f0 - c.config.drill_thrust_rate_n_per_s * (c.time_s - t0)).max(0.0);
     let v = c.config.drill_feed_gain_mps_per_n * (target - c.bit_force_n);
     let mut sp = Setpoints {

@@ -31,9 +31,7 @@ impl Simulator {
         let axis = pose.rotate(Vec2::new(-s, c));
         let reach = d.base_reach_m + self.drill_ext;
         let bit = self.pos + axis * reach;
-        let in_hole = self
-            .hole
-            .filter(|h| (bit - h.mouth).dot(&h.axis) > 0.0);
+        let in_hole = self.hole.filter(|h| (bit - h.mouth).dot(&h.axis) > 0.0);
         self.bit_in_hole = in_hole.is_some();
         // In open air with room to spare (and no hole under way), skip the ray cast.
         let moved = (bit - self.bit_probe_at).norm();

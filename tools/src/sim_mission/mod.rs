@@ -10,21 +10,18 @@ mod plot;
 mod report;
 
 pub use plot::plot;
-pub use report::{human, json_report, DrillSummary};
 use plot::write_csv;
+pub use report::{human, json_report, DrillSummary};
 
 use anyhow::{bail, Context, Result};
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
-use plotters::prelude::*;
-use serde_json::json;
 use stinger_control::placement;
-use stinger_control::runner::{paper_plan, MissionReport, Outcome, RunOptions, Runner};
+use stinger_control::runner::{paper_plan, Outcome, RunOptions, Runner};
 use stinger_control::sim_backend::SimBackend;
 use stinger_control::{Controller, ControllerConfig};
-use stinger_proto::mission::{Command, DrillArgs, EventKind, GoalOutcome, Phase, Verb};
+use stinger_proto::mission::{Command, DrillArgs};
 use stinger_sim::{resolve_scenario, Scenario, DEFAULT_SCENARIO};
 
 /// Arguments of `stingerctl sim-mission`.
@@ -70,7 +67,6 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
 }
-
 
 fn load(args: &Args) -> Result<Scenario> {
     let mut scenario = resolve_scenario(&args.scenario)?;
@@ -166,5 +162,3 @@ pub fn run(args: Args) -> Result<ExitCode> {
         _ => ExitCode::from(1),
     })
 }
-
-/// What became of the hole: asked, reached, and why it stopped short.

@@ -1,7 +1,7 @@
 //! The run's time series: CSV, and the paper's Figure 5 as an SVG (stacked force plots, force
 //! ratio, phases as coloured bands).
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use std::io::Write;
 use std::path::Path;
 

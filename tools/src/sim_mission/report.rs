@@ -17,6 +17,7 @@ fn paper_forces(phase: Phase) -> Option<([f64; 3], Option<f64>)> {
     }
 }
 
+/// What became of the hole: asked, reached, and why it stopped short.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DrillSummary {
     /// Depth the plan asked for.
