@@ -248,7 +248,7 @@ fn every_koutzi_refusal_holds_against_a_brute_force_search() {
             i.message
         );
     }
-    // x+005.5 (the drill meets a sloping roof face) and x+050.5 (roof beyond the stroke); this
+    // x+005.5 and x+050.5 (the roof beyond the drill's stroke from every hold); this
     // search found x+035.5's brace, between the default grid's poses, which the planner's finer
     // fallback grid now finds too.
     assert_eq!(refused, 2, "the shipped sections' refusals changed");
