@@ -1,9 +1,11 @@
 //! The drill phases: align, approach, drill, retract. While the bit cuts, the thrust is held
 //! below what the brace can take: the plan's capacity (less a margin) or, without a plan, the
-//! headroom left on the most loaded leg below the safety limit (less a margin), and it backs
-//! off when a side leg nears its contact threshold while that side re-braces. The safety limit
-//! still halts. After each hole the legs give back what the drill added to the preload, so the
-//! next hole starts from the same brace.
+//! headroom left on the most loaded leg below the safety limit (less a margin), capped again by
+//! what the brace showed it takes. The side legs are held at their pre-drill force (an up-pointing
+//! one by the central leg moving the body back along the line the thrust pushed it). The bit
+//! stops, and the feed backs off, before any leg falls to twice the contact threshold. The safety
+//! limit still halts. After each hole the thrust comes off at the rate it went on, then the legs
+//! give back what the drill added to the preload, so the next hole starts from the same brace.
 
 use stinger_proto::mission::{EventKind, FaultReason, GoalOutcome, Phase, SafetyHalt};
 use stinger_proto::{Leg, SensorFrame, Setpoints};

@@ -6,8 +6,9 @@
 //! - [`timeouts`]: each phase's time-out, derived from stroke and speed.
 //! - `commands`: which command is valid in which phase, and what it starts.
 //! - `phases`: what each phase commands and when it ends.
-//! - `drilling`: the drill phases: thrust regulated within the brace's capacity, the preload
-//!   given back after each hole.
+//! - `drilling`: the drill phases: thrust regulated within the brace's capacity, the side legs
+//!   held at their preload, the bit stopped before a leg leaves the rock, the preload given back
+//!   after each hole (toy-plant tests in `drilling_tests`).
 //! - `contact_watch`: contact loss, force collapse, creep and sliding tips in every bracing
 //!   phase.
 //! - [`faults`]: broken-sensor detection.
@@ -28,6 +29,8 @@ pub mod timeouts;
 mod commands;
 mod contact_watch;
 mod drilling;
+#[cfg(test)]
+mod drilling_tests;
 #[cfg(test)]
 mod goal_tests;
 #[cfg(test)]
