@@ -9,10 +9,10 @@ use clap::{CommandFactory, FromArgMatches, Parser};
 use stinger_client::{Mode, ZenohFlags, ZenohOptions};
 use stinger_proto::RobotSpec;
 
-use crate::config::{AgentConfig, BackendKind};
+use crate::config::{AgentConfig, BackendKind, HolderMode, REMOTE_HOLDER_TIMEOUT_S};
 use crate::service::Agent;
 use stinger_control::backend::Backend;
-use stinger_control::controller::{Controller, ControllerConfig};
+use stinger_control::controller::{Controller, ControllerConfig, HandOverConfig};
 use stinger_control::placement::Placed;
 
 /// The defaults every flag shows and falls back to: the configuration's own.
@@ -72,6 +72,12 @@ pub struct Args {
     /// Controller thresholds (TOML).
     #[arg(long)]
     pub controller_config: Option<PathBuf>,
+    /// Who reports the holder (the deployment robot's grip): `world`, the backend's own (the
+    /// simulated world's grip follows the controller by itself); `remote`, a deployment robot
+    /// over `cmd/holder` (the fleet; the world's grip then changes only on `sim/.../grip`,
+    /// and `release` needs a reported full grip).
+    #[arg(long, default_value_t = defaults().holder.name().to_string())]
+    pub holder: String,
     /// The ids of the flags given on the command line.
     #[arg(skip)]
     given: Vec<String>,
@@ -128,6 +134,15 @@ impl Args {
         }
         if self.given("scenario") {
             c.scenario = Some(self.scenario.clone());
+        }
+        if self.given("holder") {
+            c.holder = match self.holder.as_str() {
+                "world" => HolderMode::World,
+                "remote" => HolderMode::Remote,
+                other => {
+                    anyhow::bail!("--holder {other:?} is not a holder mode; allowed world, remote")
+                }
+            };
         }
         if self.port.is_some() {
             c.port = self.port.clone();
@@ -195,13 +210,33 @@ pub fn controller_placed(c: &AgentConfig, placed: Option<&Placed>) -> anyhow::Re
     if let Some(angles) = placed.and_then(|p| p.brace_args().side_angle_target_rad) {
         config.open_angle_rad = angles;
     }
+    let default_timeout_s = HandOverConfig::default().holder_timeout_s;
+    if c.holder == HolderMode::Remote && config.handover.holder_timeout_s == default_timeout_s {
+        // Two network round trips per easing step (see REMOTE_HOLDER_TIMEOUT_S); a time-out
+        // the controller configuration sets is kept.
+        config.handover.holder_timeout_s = REMOTE_HOLDER_TIMEOUT_S;
+    }
     let mut controller = Controller::new(config, spec)?;
     controller.set_thrust_capacity_n(placed.and_then(Placed::thrust_capacity_n))?;
+    controller.set_holder_required(c.holder == HolderMode::Remote);
     Ok(controller)
 }
 
-/// The backend of a configuration.
+/// The backend of a configuration's holder mode: with a remote holder, its own holder (the
+/// simulated world's grip) no longer follows the controller.
+fn with_holder(c: &AgentConfig, backend: Box<dyn Backend + Send>) -> Box<dyn Backend + Send> {
+    match c.holder {
+        HolderMode::World => backend,
+        HolderMode::Remote => Box::new(stinger_control::remote_holder::RemoteHolder::new(backend)),
+    }
+}
+
+/// The backend of a configuration (wrapped for a remote holder).
 pub fn backend_for(c: &AgentConfig) -> anyhow::Result<Box<dyn Backend + Send>> {
+    Ok(with_holder(c, bare_backend_for(c)?))
+}
+
+fn bare_backend_for(c: &AgentConfig) -> anyhow::Result<Box<dyn Backend + Send>> {
     match c.backend {
         BackendKind::Sim => sim_backend_for(c),
         BackendKind::Serial => {
@@ -226,7 +261,7 @@ pub async fn serve(c: &AgentConfig) -> anyhow::Result<Agent> {
             let placed = placed_for(c)?;
             (
                 controller_placed(c, Some(&placed))?,
-                sim_backend(c, &placed)?,
+                with_holder(c, sim_backend(c, &placed)?),
             )
         }
         BackendKind::Serial => (controller_for(c)?, backend_for(c)?),

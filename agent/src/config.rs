@@ -67,6 +67,37 @@ impl BackendKind {
     }
 }
 
+/// Who reports the robot's holder (the deployment robot's grip) to the controller.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HolderMode {
+    /// The backend's own: on the simulator, the simulated world's grip follows the
+    /// controller's requests by itself (a robot alone, the README mission); a serial robot has
+    /// none.
+    #[default]
+    World,
+    /// A deployment robot over `cmd/holder` (the fleet): the controller's report is the latest
+    /// one it sent, the simulated world's grip changes only through `sim/.../grip`, and
+    /// `release` is refused `not_held` unless it reports a full grip.
+    Remote,
+}
+
+impl HolderMode {
+    /// The name used in flags and files.
+    pub const fn name(self) -> &'static str {
+        match self {
+            HolderMode::World => "world",
+            HolderMode::Remote => "remote",
+        }
+    }
+}
+
+/// The hand-over's holder time-out with a remote holder where the controller configuration
+/// keeps the default (3 s): a report crosses the network twice (event out, `sim/grip` and
+/// `cmd/holder` back), a few milliseconds of wall clock that are tenths of a second of mission
+/// time at `--time-scale` 50, and a real arm takes its time to ease.
+pub const REMOTE_HOLDER_TIMEOUT_S: f64 = 30.0;
+
 /// The agent's configuration.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -109,6 +140,8 @@ pub struct AgentConfig {
     pub robot_spec: Option<PathBuf>,
     /// Controller thresholds (TOML), `None` for the defaults.
     pub controller_config: Option<PathBuf>,
+    /// Who reports the holder: `world` (the backend's own) or `remote` (`cmd/holder`).
+    pub holder: HolderMode,
 }
 
 impl Default for AgentConfig {
@@ -132,6 +165,7 @@ impl Default for AgentConfig {
             event_history: 256,
             robot_spec: None,
             controller_config: None,
+            holder: HolderMode::World,
         }
     }
 }
@@ -263,6 +297,11 @@ mod tests {
         assert_eq!(c.id, "s7");
         assert_eq!(c.time_scale, 20.0);
         assert_eq!(c.loop_hz, AgentConfig::default().loop_hz);
+        assert_eq!(c.holder, HolderMode::World);
+        let c = AgentConfig::from_toml_str("holder = \"remote\"\n", "t.toml").unwrap();
+        assert_eq!(c.holder, HolderMode::Remote);
+        let e = AgentConfig::from_toml_str("holder = \"arm\"\n", "t.toml").unwrap_err();
+        assert!(e.to_string().contains("arm"), "{e}");
         let e = AgentConfig::from_toml_str("time_scael = 2.0\n", "t.toml").unwrap_err();
         assert!(e.to_string().contains("time_scael"), "{e}");
     }

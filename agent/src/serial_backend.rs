@@ -367,6 +367,7 @@ impl Backend for SerialBackend {
             force_resolution_n: 0.1,
             force_noisy: false,
             measures_drill_depth: false,
+            full_consumables: None,
         })
     }
 

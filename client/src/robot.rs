@@ -8,8 +8,9 @@ use std::time::{Duration, Instant};
 
 use serde::de::DeserializeOwned;
 use stinger_proto::codec::{self, Format};
+use stinger_proto::fleet::{HolderArgs, ResupplyArgs};
 use stinger_proto::keys::RobotKeys;
-use stinger_proto::mission::{BraceArgs, CancelArgs, Command, DrillArgs, GoalId, OpenArgs};
+use stinger_proto::mission::{BraceArgs, CancelArgs, Command, DrillArgs, GoalId, OpenArgs, Verb};
 use stinger_proto::wire::{
     CommandReply, ConfigReport, EventMessage, GoalStatus, Rejected, StatusReport, WorkspaceRequest,
 };
@@ -23,10 +24,52 @@ use crate::{ClientError, StatusStream, TelemetryStream};
 const GOAL_POLL: Duration = Duration::from_millis(300);
 
 /// A reply's payload and encoding, or an error reply's.
-struct Answer {
+pub(crate) struct Answer {
     ok: bool,
     bytes: Vec<u8>,
     encoding: String,
+}
+
+/// Asks `key` on `session` (with a MessagePack payload, if any) and takes the first reply.
+pub(crate) async fn ask_on(
+    session: &zenoh::Session,
+    key: String,
+    payload: Option<Vec<u8>>,
+    timeout: Duration,
+) -> Result<Answer, ClientError> {
+    let mut get = session.get(key.clone()).timeout(timeout);
+    if let Some(bytes) = payload {
+        get = get
+            .payload(bytes)
+            .encoding(Encoding::from(Format::MsgPack.encoding()));
+    }
+    let replies = get.await.map_err(ClientError::zenoh)?;
+    match replies.recv_async().await {
+        Ok(reply) => Ok(match reply.result() {
+            Ok(sample) => Answer {
+                ok: true,
+                bytes: sample.payload().to_bytes().into_owned(),
+                encoding: sample.encoding().to_string(),
+            },
+            Err(err) => Answer {
+                ok: false,
+                bytes: err.payload().to_bytes().into_owned(),
+                encoding: err.encoding().to_string(),
+            },
+        }),
+        Err(_) => Err(ClientError::NoReply { key }),
+    }
+}
+
+/// The value of an ok reply, or the refusal of an error reply (`Rejected`, or a command
+/// reply's `rejected`: both carry `code` and `reason`).
+pub(crate) fn answer_value<T: DeserializeOwned>(answer: Answer) -> Result<T, ClientError> {
+    if answer.ok {
+        Ok(codec::decode(&answer.bytes, &answer.encoding)?.0)
+    } else {
+        let (rejected, _): (Rejected, _) = codec::decode(&answer.bytes, &answer.encoding)?;
+        Err(ClientError::Rejected(rejected))
+    }
 }
 
 /// A handle on one robot of the fleet.
@@ -63,28 +106,7 @@ impl Robot {
     }
 
     async fn ask(&self, key: String, payload: Option<Vec<u8>>) -> Result<Answer, ClientError> {
-        let mut get = self.session.get(key.clone()).timeout(self.timeout);
-        if let Some(bytes) = payload {
-            get = get
-                .payload(bytes)
-                .encoding(Encoding::from(Format::MsgPack.encoding()));
-        }
-        let replies = get.await.map_err(ClientError::zenoh)?;
-        match replies.recv_async().await {
-            Ok(reply) => Ok(match reply.result() {
-                Ok(sample) => Answer {
-                    ok: true,
-                    bytes: sample.payload().to_bytes().into_owned(),
-                    encoding: sample.encoding().to_string(),
-                },
-                Err(err) => Answer {
-                    ok: false,
-                    bytes: err.payload().to_bytes().into_owned(),
-                    encoding: err.encoding().to_string(),
-                },
-            }),
-            Err(_) => Err(ClientError::NoReply { key }),
-        }
+        ask_on(&self.session, key, payload, self.timeout).await
     }
 
     async fn read<T: DeserializeOwned>(
@@ -92,13 +114,7 @@ impl Robot {
         key: String,
         payload: Option<Vec<u8>>,
     ) -> Result<T, ClientError> {
-        let answer = self.ask(key, payload).await?;
-        if answer.ok {
-            Ok(codec::decode(&answer.bytes, &answer.encoding)?.0)
-        } else {
-            let (rejected, _): (Rejected, _) = codec::decode(&answer.bytes, &answer.encoding)?;
-            Err(ClientError::Rejected(rejected))
-        }
+        answer_value(self.ask(key, payload).await?)
     }
 
     /// The latest status.
@@ -121,9 +137,12 @@ impl Robot {
     /// `Rejected` otherwise.
     pub async fn command(&self, command: Command) -> Result<Option<GoalId>, ClientError> {
         let payload = codec::encode_command(&command, Format::MsgPack)?;
-        let answer = self
-            .ask(self.keys.cmd(command.verb()), Some(payload))
-            .await?;
+        self.send_verb(command.verb(), payload).await
+    }
+
+    /// Sends `payload` on `cmd/{verb}` and reads the command reply.
+    async fn send_verb(&self, verb: Verb, payload: Vec<u8>) -> Result<Option<GoalId>, ClientError> {
+        let answer = self.ask(self.keys.cmd(verb), Some(payload)).await?;
         let (reply, _): (CommandReply, _) = codec::decode(&answer.bytes, &answer.encoding)?;
         match reply {
             CommandReply::Accepted { goal_id, .. } => Ok(goal_id),
@@ -145,7 +164,8 @@ impl Robot {
         self.goal(Command::Open(args)).await
     }
 
-    /// `brace`: extend to contact, then push to the hard-bracing force.
+    /// `brace`: extend to contact, then push to the hard-bracing force (with the plan's side
+    /// angles and thrust capacity where `args` gives them).
     pub async fn brace(&self, args: BraceArgs) -> Result<GoalId, ClientError> {
         self.goal(Command::Brace(args)).await
     }
@@ -180,6 +200,21 @@ impl Robot {
         self.command(Command::Cancel(CancelArgs { goal_id }))
             .await
             .map(drop)
+    }
+
+    /// `holder`: as the robot's holder (the deployment robot), say how much of its load it
+    /// carries; acts at once. Refused `unavailable` by an agent whose holder is the simulated
+    /// world, `out_of_range` naming the field.
+    pub async fn holder(&self, args: &HolderArgs) -> Result<(), ClientError> {
+        let payload = codec::encode(args, Format::MsgPack)?;
+        self.send_verb(Verb::Holder, payload).await.map(drop)
+    }
+
+    /// `resupply`: as a support robot, announce a refill or swap; acts at once. Refused
+    /// `wrong_phase` while the robot moves, hands over or drills.
+    pub async fn resupply(&self, args: &ResupplyArgs) -> Result<(), ClientError> {
+        let payload = codec::encode(args, Format::MsgPack)?;
+        self.send_verb(Verb::Resupply, payload).await.map(drop)
     }
 
     /// The recent events (the events publisher's cache), oldest first, as one answer: for a

@@ -5,7 +5,7 @@
 //! link implement it; the [`crate::stepper::Stepper`] is the only caller of `read` and `write`.
 
 pub use stinger_proto::wire::LinkCounters;
-use stinger_proto::{HolderReport, SensorFrame, Setpoints};
+use stinger_proto::{Consumables, HolderReport, SensorFrame, Setpoints};
 
 /// The state of a backend's link to the robot.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -45,6 +45,9 @@ pub struct SensorTraits {
     /// The robot measures the drilled depth itself; otherwise the stepper derives it from the
     /// drill's extension since bit contact ([`crate::derive::DepthFromContact`]).
     pub measures_drill_depth: bool,
+    /// The consumables' full levels (a charged battery, a full tank; wear 0), where the robot
+    /// reports consumables: the controller's needs are shares of these. `None`: no needs.
+    pub full_consumables: Option<Consumables>,
 }
 
 impl Default for SensorTraits {
@@ -53,6 +56,7 @@ impl Default for SensorTraits {
             force_resolution_n: 0.0,
             force_noisy: true,
             measures_drill_depth: true,
+            full_consumables: None,
         }
     }
 }
@@ -114,6 +118,20 @@ pub trait Backend {
     fn holder(&mut self, _request: Option<f64>) -> Option<HolderReport> {
         None
     }
+
+    /// A holder's report over the fleet interface (`cmd/holder`), for a backend whose holder
+    /// reports remotely ([`crate::remote_holder::RemoteHolder`]): it becomes what
+    /// [`Backend::holder`] returns. `false`: this backend's holder is its own (the simulated
+    /// world's grip, or none) and the report is not taken.
+    fn take_holder_report(&mut self, _report: HolderReport) -> bool {
+        false
+    }
+
+    /// The simulated world behind this backend, for the fleet's simulated robots
+    /// (`docs/fleet.md`); `None` on a real robot.
+    fn sim_world(&mut self) -> Option<&mut dyn crate::sim_world::SimWorld> {
+        None
+    }
 }
 
 impl<B: Backend + ?Sized> Backend for Box<B> {
@@ -149,5 +167,11 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn holder(&mut self, request: Option<f64>) -> Option<HolderReport> {
         (**self).holder(request)
+    }
+    fn take_holder_report(&mut self, report: HolderReport) -> bool {
+        (**self).take_holder_report(report)
+    }
+    fn sim_world(&mut self) -> Option<&mut dyn crate::sim_world::SimWorld> {
+        (**self).sim_world()
     }
 }

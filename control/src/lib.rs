@@ -5,6 +5,10 @@
 //! - [`controller`]: the bracing and drilling policy as a pure, deterministic state machine.
 //! - [`backend`]: the [`backend::Backend`] trait every robot link implements.
 //! - [`sim_backend`]: the simulator behind the `Backend` trait.
+//! - [`sim_world`]: [`sim_world::SimWorld`], the simulated world the fleet's simulated robots
+//!   act on (place, grip, refill).
+//! - [`remote_holder`]: [`remote_holder::RemoteHolder`], a backend whose holder reports over
+//!   the fleet interface.
 //! - [`stepper`]: the one read-step-write cycle every driver uses, the time rule and pacing.
 //! - [`placement`]: the body's placement resolved in one place (fixed, or by the planner).
 //! - [`runner`]: the headless lockstep mission runner.
@@ -14,8 +18,10 @@ pub mod backend;
 pub mod controller;
 pub mod derive;
 pub mod placement;
+pub mod remote_holder;
 pub mod runner;
 pub mod sim_backend;
+pub mod sim_world;
 pub mod stepper;
 
 pub use backend::{Backend, BackendError, LinkHealth, SensorTraits};

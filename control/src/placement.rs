@@ -50,10 +50,12 @@ pub struct Placed {
 }
 
 impl Placed {
-    /// The brace command: the plan's side angles, or the controller configuration's.
+    /// The brace command: the plan's side angles and thrust capacity, or the controller
+    /// configuration's.
     pub fn brace_args(&self) -> BraceArgs {
         BraceArgs {
             side_angle_target_rad: self.plan.as_ref().map(|p| p.side_angles_rad),
+            thrust_capacity_n: self.thrust_capacity_n(),
         }
     }
 

@@ -18,6 +18,8 @@ use crate::backend::{Backend, BackendError, LinkHealth, SensorTraits};
 /// The simulator as a backend.
 #[derive(Debug, Clone)]
 pub struct SimBackend {
+    /// The scenario of the world now (a `place` replaces it).
+    scenario: Scenario,
     sim: Simulator,
     dt_s: f64,
     setpoints: Setpoints,
@@ -41,6 +43,7 @@ impl SimBackend {
         }
         let sim = Simulator::new(scenario).map_err(|e| BackendError::Setup(e.to_string()))?;
         Ok(Self {
+            scenario: scenario.clone(),
             sim,
             dt_s,
             setpoints: Setpoints::STOP,
@@ -51,6 +54,22 @@ impl SimBackend {
     /// The simulator, for ground truth.
     pub fn simulator(&self) -> &Simulator {
         &self.sim
+    }
+
+    /// The simulator, to act on the world (the fleet's simulated robots, tests).
+    pub fn simulator_mut(&mut self) -> &mut Simulator {
+        &mut self.sim
+    }
+
+    /// The scenario of the world now.
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// Replace the world by `sim`, made from `scenario` (see [`crate::sim_world::SimWorld`]).
+    pub fn replace_world(&mut self, scenario: Scenario, sim: Simulator) {
+        self.scenario = scenario;
+        self.sim = sim;
     }
 
     /// Inject a simulator fault now.
@@ -88,8 +107,12 @@ impl Backend for SimBackend {
         if self.health == LinkHealth::Disconnected {
             self.health = LinkHealth::Up;
         }
-        // The simulated load cells are continuous and carry noise.
-        Ok(SensorTraits::default())
+        // The simulated load cells are continuous and carry noise; the world knows its full
+        // battery and tank.
+        Ok(SensorTraits {
+            full_consumables: Some(self.sim.full_consumables()),
+            ..SensorTraits::default()
+        })
     }
 
     fn read(&mut self) -> Result<Option<SensorFrame>, BackendError> {
@@ -119,5 +142,9 @@ impl Backend for SimBackend {
             load_fraction: self.sim.holder_load_fraction(),
             moved_m: self.sim.holder_moved_m(),
         })
+    }
+
+    fn sim_world(&mut self) -> Option<&mut dyn crate::sim_world::SimWorld> {
+        Some(self)
     }
 }

@@ -18,6 +18,7 @@ mod named;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
+use crate::fleet::{HolderArgs, ResupplyArgs};
 use crate::mission::{BraceArgs, CancelArgs, Command, DrillArgs, OpenArgs, Verb};
 use crate::wire::{NoArgs, RejectCode, Rejected};
 
@@ -240,14 +241,26 @@ pub fn decode<T: DeserializeOwned>(
     decode_as(bytes, format).map(|v| (v, format))
 }
 
-/// Reads the payload of a command of `verb`: the verb's arguments as a map with named fields
-/// (an empty map or an empty payload for a verb without arguments), within the size limit.
-/// `estop` takes any payload, unread. Ranges are the controller's to check.
-pub fn decode_command(
+/// What the payload of `cmd/{verb}` reads as: a controller command, or one of the fleet's
+/// reports to the robot (they carry names, so they are not [`Command`]s).
+#[derive(Debug, Clone, PartialEq)]
+pub enum VerbRequest {
+    /// A command for the controller.
+    Command(Command),
+    /// `holder`: the holder's report.
+    Holder(HolderArgs),
+    /// `resupply`: a support robot's announcement.
+    Resupply(ResupplyArgs),
+}
+
+/// Reads the payload of `cmd/{verb}`: the verb's arguments as a map with named fields (an empty
+/// map or an empty payload for a verb without arguments), within the size limit. `estop` takes
+/// any payload, unread. Ranges are the receiver's to check.
+pub fn decode_verb(
     verb: Verb,
     bytes: &[u8],
     encoding: &str,
-) -> Result<(Command, Format), Rejected> {
+) -> Result<(VerbRequest, Format), Rejected> {
     let format = payload_format(encoding, bytes);
     let command = match verb {
         Verb::Estop => Command::Estop,
@@ -255,6 +268,14 @@ pub fn decode_command(
         Verb::Brace => Command::Brace(decode_request_as::<BraceArgs>(bytes, format)?),
         Verb::Drill => Command::Drill(decode_request_as::<DrillArgs>(bytes, format)?),
         Verb::Cancel => Command::Cancel(decode_request_as::<CancelArgs>(bytes, format)?),
+        Verb::Holder => {
+            let args = decode_request_as::<HolderArgs>(bytes, format)?;
+            return Ok((VerbRequest::Holder(args), format));
+        }
+        Verb::Resupply => {
+            let args = decode_request_as::<ResupplyArgs>(bytes, format)?;
+            return Ok((VerbRequest::Resupply(args), format));
+        }
         Verb::Release | Verb::Abort | Verb::Reset => {
             decode_request_as::<NoArgs>(bytes, format)?;
             match verb {
@@ -264,7 +285,23 @@ pub fn decode_command(
             }
         }
     };
-    Ok((command, format))
+    Ok((VerbRequest::Command(command), format))
+}
+
+/// Reads the payload of a controller command of `verb` ([`decode_verb`]); a fleet report's
+/// verb (`holder`, `resupply`) is refused as `unknown_verb` here.
+pub fn decode_command(
+    verb: Verb,
+    bytes: &[u8],
+    encoding: &str,
+) -> Result<(Command, Format), Rejected> {
+    match decode_verb(verb, bytes, encoding)? {
+        (VerbRequest::Command(c), f) => Ok((c, f)),
+        _ => Err(Rejected {
+            code: RejectCode::UnknownVerb,
+            reason: format!("{verb} is a fleet report, not a controller command"),
+        }),
+    }
 }
 
 /// The payload of a command, as a client sends it on `cmd/{verb}`.

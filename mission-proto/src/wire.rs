@@ -8,6 +8,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::fleet::{Need, Supply};
 use crate::mission::{
     EventKind, FaultReason, GoalId, GoalOutcome, Phase, Rejection, RejectionCode, Verb,
 };
@@ -54,8 +55,15 @@ pub enum RejectCode {
     FaultPersists,
     /// No active goal has the given id.
     UnknownGoal,
-    /// The agent is shutting down or its control loop does not answer.
+    /// The agent is shutting down or its control loop does not answer, or the service asked
+    /// for is not offered by this agent (`cmd/holder` where the simulated world is the holder).
     Unavailable,
+    /// `release` while a leg is out or loaded and no holder reports a full grip (the robot
+    /// would fall).
+    NotHeld,
+    /// A deployment robot's `lift` while the Stinger it holds has a leg loaded or its drill
+    /// turning (reserved for the deployment robot's interface).
+    StingerLoaded,
 }
 
 impl RejectCode {
@@ -72,6 +80,8 @@ impl RejectCode {
             RejectCode::FaultPersists => "fault_persists",
             RejectCode::UnknownGoal => "unknown_goal",
             RejectCode::Unavailable => "unavailable",
+            RejectCode::NotHeld => "not_held",
+            RejectCode::StingerLoaded => "stinger_loaded",
         }
     }
 }
@@ -94,7 +104,7 @@ pub enum CommandReply {
     /// The command was accepted; a goal's progress follows on `events` and `status`.
     Accepted {
         /// The new goal's id, for commands that run over time (open, brace, drill, release);
-        /// `None` for those that act at once (abort, estop, reset, cancel).
+        /// `None` for those that act at once (abort, estop, reset, cancel, holder, resupply).
         goal_id: Option<GoalId>,
         /// The verb accepted.
         verb: Verb,
@@ -115,6 +125,7 @@ impl From<Rejection> for Rejected {
             RejectionCode::InvalidArgument => RejectCode::OutOfRange,
             RejectionCode::FaultPersists => RejectCode::FaultPersists,
             RejectionCode::UnknownGoal => RejectCode::UnknownGoal,
+            RejectionCode::NotHeld => RejectCode::NotHeld,
         };
         Rejected {
             code,
@@ -306,7 +317,35 @@ pub struct StatusReport {
     /// Battery, fluid and bit wear, where the robot reports them (`None`: no sensor does).
     #[serde(default)]
     pub consumables: Option<Consumables>,
+    /// The latest holder report (`None`: no holder has reported).
+    #[serde(default)]
+    pub holder: Option<HolderStatus>,
+    /// Where along the tunnel the holder last placed the robot, metres (`None`: not said).
+    #[serde(default)]
+    pub station_m: Option<f64>,
+    /// The consumables below their thresholds now (each raised once as `need_raised`).
+    #[serde(default)]
+    pub needs: Vec<Need>,
 }
+
+/// The holder the robot last heard from, in `status.holder`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HolderStatus {
+    /// Who reported: the deployment robot's id, or `world` where the simulated world's grip is
+    /// the holder (`--holder world`).
+    pub holder_id: String,
+    /// Share of the robot's load it carries, 0 (let go) to 1 (full grip).
+    pub load_fraction: f64,
+    /// How far it felt the body move since it gripped or began easing, metres.
+    pub moved_m: f64,
+    /// Mission time (`time_s`) the report was received.
+    pub received_s: f64,
+    /// Mission time since then, seconds.
+    pub age_s: f64,
+}
+
+/// The holder id status reports where the simulated world's grip is the holder.
+pub const WORLD_HOLDER_ID: &str = "world";
 
 impl StatusReport {
     /// Joints and forces of a sensor frame.
@@ -340,6 +379,23 @@ pub enum AgentEvent {
         /// Why (signal, request).
         reason: String,
     },
+    /// A holder reported over `cmd/holder` with a new holder id or load fraction (a report
+    /// that only updates the motion felt is no event).
+    HolderReported {
+        /// Who.
+        holder_id: String,
+        /// Share of the load it carries now.
+        load_fraction: f64,
+        /// How far it felt the body move.
+        moved_m: f64,
+    },
+    /// A support robot announced a refill or swap over `cmd/resupply`.
+    Resupplied {
+        /// The support robot's id.
+        by: String,
+        /// What it refilled or swapped.
+        supplies: Vec<Supply>,
+    },
 }
 
 /// What an event on `events` reports: a controller event or an agent event; both carry their
@@ -349,7 +405,7 @@ pub enum AgentEvent {
 pub enum EventBody {
     /// From the controller (phase changes, contacts, goals, faults).
     Controller(EventKind),
-    /// From the agent (start, stop).
+    /// From the agent (start, stop, what other robots report to it).
     Agent(AgentEvent),
 }
 

@@ -8,9 +8,15 @@ use std::collections::VecDeque;
 use std::sync::mpsc as std_mpsc;
 use std::time::{Duration, Instant};
 
+use stinger_proto::fleet::{
+    HolderArgs, ResupplyArgs, SimGrip, SimGripReport, SimPlace, SimRefill, SimWorldReport,
+};
 use stinger_proto::mission::{Command, GoalId, Phase, Rejection};
-use stinger_proto::wire::{AgentEvent, EventMessage, LinkHealth, StatusReport, TelemetrySample};
-use stinger_proto::SensorFrame;
+use stinger_proto::wire::{
+    AgentEvent, EventMessage, HolderStatus, LinkHealth, RejectCode, Rejected, StatusReport,
+    TelemetrySample, WORLD_HOLDER_ID,
+};
+use stinger_proto::{HolderReport, SensorFrame};
 use tokio::sync::{mpsc, oneshot, watch};
 
 use super::report;
@@ -32,11 +38,60 @@ pub enum Request {
         /// Where the controller's answer goes.
         reply: oneshot::Sender<Result<Option<GoalId>, Rejection>>,
     },
+    /// A holder's report (`cmd/holder`, checked); answered within one tick.
+    Holder {
+        /// The report.
+        args: HolderArgs,
+        /// Accepted, or why not.
+        reply: oneshot::Sender<Result<(), Rejected>>,
+    },
+    /// A support robot's announcement (`cmd/resupply`, checked).
+    Resupply {
+        /// The announcement.
+        args: ResupplyArgs,
+        /// Accepted, or the controller's refusal.
+        reply: oneshot::Sender<Result<(), Rejection>>,
+    },
+    /// An act on the simulated world (`sim/stinger/{id}/...`), applied between steps.
+    World {
+        /// What to do.
+        act: WorldAct,
+        /// The world's answer, or why not.
+        reply: oneshot::Sender<Result<WorldAnswer, Rejected>>,
+    },
     /// Stop drilling, hold the brace, publish the last status and events, and end.
     Shutdown {
         /// Why (for the last event).
         reason: String,
     },
+}
+
+/// What the fleet's simulated robots do to the simulated world.
+#[derive(Debug, Clone, PartialEq)]
+pub enum WorldAct {
+    /// `place`.
+    Place(SimPlace),
+    /// `grip`.
+    Grip(SimGrip),
+    /// `refill`.
+    Refill(SimRefill),
+}
+
+/// The simulated world's answer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum WorldAnswer {
+    /// After `place` or `refill`.
+    World(SimWorldReport),
+    /// After `grip`.
+    Grip(SimGripReport),
+}
+
+/// The holder the loop last heard from over `cmd/holder`.
+#[derive(Debug, Clone, PartialEq)]
+struct HeardHolder {
+    holder_id: String,
+    report: HolderReport,
+    received_s: f64,
 }
 
 /// Where the loop's results go.
@@ -78,6 +133,10 @@ pub struct ControlLoop {
     connected: bool,
     periods_s: VecDeque<f64>,
     period_stats: (f64, f64, f64),
+    /// The latest `cmd/holder` report.
+    heard: Option<HeardHolder>,
+    /// Where the holder last said it placed the robot.
+    station_m: Option<f64>,
 }
 
 impl ControlLoop {
@@ -104,6 +163,8 @@ impl ControlLoop {
             connected: false,
             periods_s: VecDeque::with_capacity(PERIOD_WINDOW),
             period_stats: (0.0, 0.0, 0.0),
+            heard: None,
+            station_m: None,
         }
     }
 
@@ -194,15 +255,114 @@ impl ControlLoop {
             period_max_s: max,
             counters: self.backend.link_counters(),
         };
-        let status = report::status_report(
+        let mut status = report::status_report(
             &self.params.robot_id,
             self.status_seq,
             &self.controller.status(),
             &self.frame,
             link,
         );
+        status.holder = self.holder_status();
+        status.station_m = self.station_m;
         self.status_seq += 1;
         self.out.status.send_replace(status);
+    }
+
+    /// The holder as status reports it: the latest `cmd/holder` report, else the backend's own
+    /// holder (the simulated world's grip) as the controller last heard it.
+    fn holder_status(&self) -> Option<HolderStatus> {
+        let now = self.stepper.time_s();
+        if let Some(h) = &self.heard {
+            return Some(HolderStatus {
+                holder_id: h.holder_id.clone(),
+                load_fraction: h.report.load_fraction,
+                moved_m: h.report.moved_m,
+                received_s: h.received_s,
+                age_s: (now - h.received_s).max(0.0),
+            });
+        }
+        let link = self.controller.holder();
+        link.reported.map(|load_fraction| HolderStatus {
+            holder_id: WORLD_HOLDER_ID.to_string(),
+            load_fraction,
+            moved_m: link.moved_m,
+            received_s: now,
+            age_s: 0.0,
+        })
+    }
+
+    /// A holder's report over `cmd/holder`: the controller's holder report from now on (an
+    /// event when the holder or its load fraction changes). Refused where the backend's own
+    /// holder reports (`--holder world`).
+    fn holder_report(&mut self, args: HolderArgs) -> Result<(), Rejected> {
+        let report = HolderReport {
+            load_fraction: args.load_fraction,
+            moved_m: args.moved_m,
+        };
+        if !self.backend.take_holder_report(report) {
+            return Err(Rejected {
+                code: RejectCode::Unavailable,
+                reason: "this agent's holder is its backend's own (--holder world: the simulated \
+                         world's grip follows the controller); start it with --holder remote to \
+                         take cmd/holder"
+                    .into(),
+            });
+        }
+        // At once, so a `release` right after this report sees it.
+        self.controller.holder_reported(report);
+        let changed = self.heard.as_ref().is_none_or(|h| {
+            h.holder_id != args.holder_id || h.report.load_fraction != args.load_fraction
+        });
+        if args.station_m.is_some() {
+            self.station_m = args.station_m;
+        }
+        self.heard = Some(HeardHolder {
+            holder_id: args.holder_id.clone(),
+            report,
+            received_s: self.stepper.time_s(),
+        });
+        if changed {
+            self.note(AgentEvent::HolderReported {
+                holder_id: args.holder_id,
+                load_fraction: args.load_fraction,
+                moved_m: args.moved_m,
+            });
+        }
+        Ok(())
+    }
+
+    fn resupply(&mut self, args: &ResupplyArgs) -> Result<(), Rejection> {
+        let result = self.controller.resupply(self.stepper.time_s(), args);
+        self.step_events.extend(self.controller.drain_logged());
+        self.forward_events();
+        result
+    }
+
+    /// An act on the simulated world, between steps (the world is this thread's).
+    fn world(&mut self, act: WorldAct) -> Result<WorldAnswer, Rejected> {
+        let phase = self.controller.phase();
+        let Some(world) = self.backend.sim_world() else {
+            return Err(Rejected {
+                code: RejectCode::Unavailable,
+                reason: "this agent's backend has no simulated world".into(),
+            });
+        };
+        match act {
+            WorldAct::Place(place) => {
+                if phase != Phase::Stowed {
+                    return Err(Rejected {
+                        code: RejectCode::WrongPhase,
+                        reason: format!(
+                            "`place` is not valid in phase {phase}; valid in: stowed (the robot \
+                             is moved only with its legs in)"
+                        ),
+                    });
+                }
+                world.place(&place).map(WorldAnswer::World)
+            }
+            WorldAct::Grip(grip) => world.grip(grip).map(WorldAnswer::Grip),
+            WorldAct::Refill(refill) => world.refill(&refill.supplies).map(WorldAnswer::World),
+        }
     }
 
     fn record_period(&mut self, period_s: f64) {
@@ -285,6 +445,21 @@ impl ControlLoop {
                 Request::Command { command, reply } => {
                     let result = self.apply(command);
                     // The status answers for the new goal before the command's reply goes out.
+                    self.publish_status();
+                    let _ = reply.send(result);
+                }
+                Request::Holder { args, reply } => {
+                    let result = self.holder_report(args);
+                    self.publish_status();
+                    let _ = reply.send(result);
+                }
+                Request::Resupply { args, reply } => {
+                    let result = self.resupply(&args);
+                    self.publish_status();
+                    let _ = reply.send(result);
+                }
+                Request::World { act, reply } => {
+                    let result = self.world(act);
                     self.publish_status();
                     let _ = reply.send(result);
                 }

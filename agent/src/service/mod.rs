@@ -16,6 +16,7 @@ pub mod report;
 
 use std::sync::mpsc as std_mpsc;
 
+use stinger_proto::fleet::SimKeys;
 use stinger_proto::keys::RobotKeys;
 use stinger_proto::wire::{ConfigReport, LinkHealth, StatusReport, WIRE_VERSION};
 use stinger_proto::SensorFrame;
@@ -68,7 +69,7 @@ impl Agent {
         config: &AgentConfig,
         session: zenoh::Session,
         controller: Controller,
-        backend: Box<dyn Backend + Send>,
+        mut backend: Box<dyn Backend + Send>,
     ) -> Result<Agent, ServiceError> {
         config.validate()?;
         let keys = RobotKeys::new(&config.namespace, &config.id)
@@ -124,6 +125,14 @@ impl Agent {
             config: config_report,
             spec,
             requests: requests_tx.clone(),
+            // Only a backend with a simulated world declares the world's keys.
+            sim: match backend.sim_world() {
+                Some(_) => Some(
+                    SimKeys::new(&config.namespace, &config.id)
+                        .map_err(crate::config::AgentConfigError::from)?,
+                ),
+                None => None,
+            },
         };
         let queryables = queries::start(&session, shared).await?;
 

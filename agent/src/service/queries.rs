@@ -1,5 +1,6 @@
 //! The queryables: `status` (latest), `config`, `workspace`, `events` (the events publisher's
-//! cache, as one list) and `cmd/**`. Each runs as its own task; a command is checked here (key, verb, payload) and only
+//! cache, as one list), `cmd/**` and, on the simulator, the simulated world's
+//! `sim/stinger/{id}/**` (`docs/fleet.md`). Each runs as its own task; a command is checked here (key, verb, payload) and only
 //! a well-formed one goes to the control loop, which answers within one tick. Replies follow the
 //! negotiation of `stinger_proto::codec`; refusals are error replies carrying a `Rejected`.
 
@@ -7,7 +8,8 @@ use std::sync::{mpsc as std_mpsc, Mutex};
 use std::time::Duration;
 
 use serde::Serialize;
-use stinger_proto::codec::{self, Format};
+use stinger_proto::codec::{self, Format, VerbRequest};
+use stinger_proto::fleet::{SimGrip, SimKeys, SimPlace, SimRefill, SIM_ACTS};
 use stinger_proto::keys::RobotKeys;
 use stinger_proto::mission::{Command, Verb};
 use stinger_proto::wire::{
@@ -23,7 +25,7 @@ use zenoh::query::{ConsolidationMode, Query, Queryable, ReplyKeyExpr};
 use zenoh::sample::Locality;
 use zenoh::Wait;
 
-use super::control::Request;
+use super::control::{Request, WorldAct, WorldAnswer};
 use super::ServiceError;
 
 /// How long a command waits for the control loop before it is refused as unavailable.
@@ -46,6 +48,8 @@ pub struct Shared {
     pub spec: RobotSpec,
     /// Commands to the control loop.
     pub requests: std_mpsc::Sender<Request>,
+    /// The simulated world's keys, where the backend has a world (the simulator).
+    pub sim: Option<SimKeys>,
 }
 
 /// The answer format a query asks for, given its (optional) payload.
@@ -209,6 +213,18 @@ pub async fn start(
         }
     }));
 
+    if let Some(sim) = shared.sim.clone() {
+        let q = declare(session, sim.all()).await?;
+        let s = shared.clone();
+        tasks.push(tokio::spawn(async move {
+            while let Ok(query) = q.recv_async().await {
+                let s = s.clone();
+                let sim = sim.clone();
+                tokio::spawn(async move { world(&s, &sim, query).await });
+            }
+        }));
+    }
+
     let q = declare(session, keys.cmd_all()).await?;
     let s = shared;
     tasks.push(tokio::spawn(async move {
@@ -220,6 +236,76 @@ pub async fn start(
         }
     }));
     Ok(tasks)
+}
+
+/// Checks a simulated world's query (key, act, payload) and hands it to the loop; the same
+/// codec, reply and refusal rules as `cmd/**`.
+async fn world(s: &Shared, sim: &SimKeys, query: Query) {
+    let format = match asked_format(&query) {
+        Ok(f) => f,
+        Err(r) => return reply_err(&query, &CommandReply::from(r), Format::MsgPack).await,
+    };
+    let key = query.key_expr().to_string();
+    match checked_world(s, sim, &query).await {
+        Ok(WorldAnswer::World(report)) => reply_ok(&query, &key, &report, format).await,
+        Ok(WorldAnswer::Grip(report)) => reply_ok(&query, &key, &report, format).await,
+        Err(r) => reply_err(&query, &CommandReply::from(r), format).await,
+    }
+}
+
+async fn checked_world(s: &Shared, sim: &SimKeys, query: &Query) -> Result<WorldAnswer, Rejected> {
+    let key = query.key_expr();
+    if key.is_wild() {
+        return Err(Rejected {
+            code: RejectCode::WildcardKey,
+            reason: format!("the simulated world needs an exact key, not the wildcard {key}"),
+        });
+    }
+    let act = sim.act_of(key.as_str()).unwrap_or_default();
+    let size = query.payload().map_or(0, |p| p.len());
+    codec::check_request_size(size).map_err(Rejected::from)?;
+    let (bytes, encoding) = (payload_of(query), encoding_of(query));
+    let act = match act {
+        "place" => WorldAct::Place(codec::decode_request::<SimPlace>(&bytes, &encoding)?.0),
+        "grip" => WorldAct::Grip(codec::decode_request::<SimGrip>(&bytes, &encoding)?.0),
+        "refill" => WorldAct::Refill(codec::decode_request::<SimRefill>(&bytes, &encoding)?.0),
+        other => {
+            return Err(Rejected {
+                code: RejectCode::UnknownVerb,
+                reason: format!(
+                    "unknown simulated-world act {other:?}; allowed {}",
+                    SIM_ACTS.join(", ")
+                ),
+            })
+        }
+    };
+    // Out-of-range values are refused before the loop is bothered.
+    match &act {
+        WorldAct::Place(p) => p.check()?,
+        WorldAct::Grip(g) => g.check()?,
+        WorldAct::Refill(r) => r.check()?,
+    }
+    let (tx, rx) = oneshot::channel();
+    s.requests
+        .send(Request::World { act, reply: tx })
+        .map_err(|_| unavailable("has stopped"))?;
+    await_loop(rx).await?
+}
+
+fn unavailable(why: &str) -> Rejected {
+    Rejected {
+        code: RejectCode::Unavailable,
+        reason: format!("control loop {why}"),
+    }
+}
+
+/// The loop's answer to a request, or `unavailable` when it has stopped or does not answer.
+async fn await_loop<T>(rx: oneshot::Receiver<T>) -> Result<T, Rejected> {
+    match tokio::time::timeout(LOOP_ANSWER_TIMEOUT, rx).await {
+        Ok(Ok(answer)) => Ok(answer),
+        Ok(Err(_)) => Err(unavailable("has stopped")),
+        Err(_) => Err(unavailable("did not answer in time")),
+    }
 }
 
 /// The events in the events publisher's cache, oldest first. The cache is zenoh-ext's: its
@@ -325,25 +411,39 @@ async fn checked_command(s: &Shared, query: &Query) -> Result<CommandReply, Reje
     })?;
     // The size is checked before a byte is copied: an oversized payload costs nothing more.
     // `estop` is exempt, as it reads no payload at all.
-    let command = if verb == Verb::Estop {
-        Command::Estop
+    let request = if verb == Verb::Estop {
+        VerbRequest::Command(Command::Estop)
     } else {
         let size = query.payload().map_or(0, |p| p.len());
         codec::check_request_size(size).map_err(Rejected::from)?;
-        codec::decode_command(verb, &payload_of(query), &encoding_of(query))?.0
+        codec::decode_verb(verb, &payload_of(query), &encoding_of(query))?.0
     };
-    let (tx, rx) = oneshot::channel();
-    let unavailable = |why: &str| Rejected {
-        code: RejectCode::Unavailable,
-        reason: format!("control loop {why}"),
-    };
-    s.requests
-        .send(Request::Command { command, reply: tx })
-        .map_err(|_| unavailable("has stopped"))?;
-    match tokio::time::timeout(LOOP_ANSWER_TIMEOUT, rx).await {
-        Ok(Ok(Ok(goal_id))) => Ok(CommandReply::Accepted { goal_id, verb }),
-        Ok(Ok(Err(rejection))) => Err(rejection.into()),
-        Ok(Err(_)) => Err(unavailable("has stopped")),
-        Err(_) => Err(unavailable("did not answer in time")),
+    let accepted = |goal_id| CommandReply::Accepted { goal_id, verb };
+    match request {
+        VerbRequest::Command(command) => {
+            let (tx, rx) = oneshot::channel();
+            s.requests
+                .send(Request::Command { command, reply: tx })
+                .map_err(|_| unavailable("has stopped"))?;
+            Ok(accepted(await_loop(rx).await?.map_err(Rejected::from)?))
+        }
+        VerbRequest::Holder(args) => {
+            args.check()?;
+            let (tx, rx) = oneshot::channel();
+            s.requests
+                .send(Request::Holder { args, reply: tx })
+                .map_err(|_| unavailable("has stopped"))?;
+            await_loop(rx).await??;
+            Ok(accepted(None))
+        }
+        VerbRequest::Resupply(args) => {
+            args.check()?;
+            let (tx, rx) = oneshot::channel();
+            s.requests
+                .send(Request::Resupply { args, reply: tx })
+                .map_err(|_| unavailable("has stopped"))?;
+            await_loop(rx).await?.map_err(Rejected::from)?;
+            Ok(accepted(None))
+        }
     }
 }

@@ -45,6 +45,17 @@ pub fn describe(kind: &EventKind) -> String {
             )
         }
         EventKind::BraceVerified => "holder let go: brace verified".into(),
+        EventKind::NeedRaised {
+            supply,
+            level,
+            threshold,
+        } => format!(
+            "{} low: {:.0} % left (asks below {:.0} %)",
+            supply.name(),
+            level * 100.0,
+            threshold * 100.0
+        ),
+        EventKind::NeedMet { supply } => format!("{} need met", supply.name()),
     }
 }
 
@@ -53,6 +64,18 @@ pub fn describe_agent(event: &AgentEvent) -> String {
     match event {
         AgentEvent::Started { robot_id } => format!("agent {robot_id} started"),
         AgentEvent::Stopping { reason } => format!("agent stopping: {reason}"),
+        AgentEvent::HolderReported {
+            holder_id,
+            load_fraction,
+            ..
+        } => format!(
+            "holder {holder_id} carries {:.0} % of the load",
+            load_fraction * 100.0
+        ),
+        AgentEvent::Resupplied { by, supplies } => {
+            let names: Vec<&str> = supplies.iter().map(|s| s.name()).collect();
+            format!("{by} resupplied {}", names.join(", "))
+        }
     }
 }
 
@@ -80,7 +103,7 @@ pub fn event_message(logged: Logged, phase: Phase, frame: &SensorFrame) -> Event
     }
 }
 
-/// The status report of one moment.
+/// The status report of one moment (no holder or station: the control loop fills them in).
 pub fn status_report(
     robot_id: &str,
     seq: u64,
@@ -106,6 +129,9 @@ pub fn status_report(
         faults,
         link,
         consumables: frame.consumables,
+        holder: None,
+        station_m: None,
+        needs: status.needs.clone(),
     }
 }
 

@@ -33,6 +33,73 @@ pub fn valid_phases(verb: Verb) -> &'static [Phase] {
         Verb::Reset => &[EStop, Fault],
         // Cancel is checked against the running goal instead.
         Verb::Cancel => &Phase::ALL,
+        // A holder's report is taken whatever the robot does: it is what the holder does.
+        Verb::Holder => &Phase::ALL,
+        // Not while anything moves (a support robot's hands near a moving leg or a turning bit).
+        Verb::Resupply => &[Stowed, Held, Open, Braced, EStop, Fault],
+    }
+}
+
+/// Refuses `verb` where it is not valid in the current phase.
+pub fn check_phase(c: &Controller, verb: Verb) -> Result<(), Rejection> {
+    if valid_phases(verb).contains(&c.phase) {
+        Ok(())
+    } else {
+        Err(wrong_phase(c, verb))
+    }
+}
+
+/// Whether a leg is out (longer than stowed) or loaded (pressing on rock) in the latest frame.
+fn leg_out_or_loaded(c: &Controller) -> bool {
+    let Some(f) = c.last_frame.as_ref() else {
+        return false;
+    };
+    let out = f
+        .leg_length_m
+        .iter()
+        .any(|l| *l > c.spec.legs.min_length_m + 0.01);
+    let loaded = c
+        .legs
+        .iter()
+        .any(|l| l.force_n > c.config.contact_threshold_n);
+    out || loaded
+}
+
+/// The share of a full grip a holder must report before `release` when one is required.
+pub const FULL_GRIP: f64 = 0.99;
+
+/// `release` with a holder required: refused while a leg is out or loaded and the latest
+/// holder report is not a full grip (retracting would drop the robot).
+fn check_held(c: &Controller) -> Result<(), Rejection> {
+    if !c.holder_required || !leg_out_or_loaded(c) {
+        return Ok(());
+    }
+    match c.holder.reported {
+        Some(f) if f >= FULL_GRIP => Ok(()),
+        reported => Err(reject(
+            c,
+            RejectionCode::NotHeld,
+            format!(
+                "`release` would drop the robot: a leg is out or loaded and {}; a holder must \
+                 grip it and report load_fraction >= {FULL_GRIP} on cmd/holder first",
+                match reported {
+                    Some(f) => format!("the holder carries only {f:.2} of its load"),
+                    None => "no holder has reported".to_string(),
+                }
+            ),
+        )),
+    }
+}
+
+fn check_capacity(c: &Controller, capacity: Option<f64>) -> Result<(), Rejection> {
+    match capacity {
+        Some(v) if !(v > 0.0 && v.is_finite()) => Err(invalid(
+            c,
+            "thrust_capacity_n",
+            v,
+            "a finite number > 0 N".into(),
+        )),
+        _ => Ok(()),
     }
 }
 
@@ -189,10 +256,19 @@ pub fn apply(
     let targets = match command {
         Command::Open(a) => Some(check_side_targets(c, a.side_angle_target_rad)?),
         Command::Brace(a) if matches!(c.phase, Phase::Stowed | Phase::Held) => {
+            check_capacity(c, a.thrust_capacity_n)?;
             Some(check_side_targets(c, a.side_angle_target_rad)?)
+        }
+        Command::Brace(a) => {
+            check_capacity(c, a.thrust_capacity_n)?;
+            None
         }
         Command::Drill(ref a) => {
             check_drill(c, a)?;
+            None
+        }
+        Command::Release => {
+            check_held(c)?;
             None
         }
         _ => None,
@@ -210,10 +286,11 @@ pub fn apply(
             c.set_phase(Phase::Opening);
             Ok(Some(id))
         }
-        Command::Brace(_) => {
+        Command::Brace(a) => {
             if let Some(t) = targets {
                 c.side_targets_rad = t;
             }
+            c.thrust_capacity_n = a.thrust_capacity_n.or(c.planned_thrust_capacity_n);
             let id = c.new_goal(Verb::Brace, None);
             if c.phase == Phase::Stowed || (c.phase == Phase::Held && !super::start::sides_open(c))
             {

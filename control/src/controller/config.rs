@@ -121,6 +121,8 @@ pub struct ControllerConfig {
     pub timeouts: Timeouts,
     /// The hand-over from the deployment robot's grip to the brace.
     pub handover: super::handover::HandOverConfig,
+    /// The consumable levels below which the robot asks a support robot for them.
+    pub needs: super::needs::NeedsConfig,
 }
 
 impl Default for ControllerConfig {
@@ -169,6 +171,7 @@ impl Default for ControllerConfig {
             link_timeout_s: 0.1,
             timeouts: Timeouts::default(),
             handover: Default::default(),
+            needs: Default::default(),
         }
     }
 }
@@ -315,6 +318,7 @@ impl ControllerConfig {
             });
         }
         self.handover.validate()?;
+        self.needs.validate()?;
         positive("slip_slide_m", self.slip_slide_m)?;
         positive("slip_slide_rise_n", self.slip_slide_rise_n)?;
         check("reseat_m", self.reseat_m, 0.0, self.slip_slide_m)?;

@@ -11,7 +11,7 @@ use super::{Controller, Input};
 
 /// Step controller and toy with a holder that takes `lag_s` to do what it is asked (never, for
 /// `None`), until `until` holds or `max_s` passes. `on_step` may change the toy (the rock).
-fn run_held(
+pub(super) fn run_held(
     c: &mut Controller,
     toy: &mut Toy,
     held_at_start: f64,

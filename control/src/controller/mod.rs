@@ -11,6 +11,7 @@
 //! - `contact_watch`: contact loss, force collapse, creep and sliding tips in every bracing
 //!   phase.
 //! - [`faults`]: broken-sensor detection.
+//! - [`needs`]: consumables below their thresholds, raised and met.
 //! - [`events`]: the numbered event outbox, the one event counter of a run.
 //!
 //! The controller owns the goals: their ids, their states and outcomes (the current or last
@@ -23,11 +24,14 @@ pub mod config;
 pub mod events;
 pub mod faults;
 pub mod handover;
+pub mod needs;
 pub mod timeouts;
 
 mod commands;
 mod contact_watch;
 mod drilling;
+#[cfg(test)]
+mod fleet_tests;
 #[cfg(test)]
 mod goal_tests;
 #[cfg(test)]
@@ -41,13 +45,15 @@ pub use config::{ConfigError, ControllerConfig};
 pub use events::{EventLog, Logged, Note};
 pub use faults::{MonitorSettings, SensorMonitor, SensorRanges};
 pub use handover::{HandOverConfig, HolderLink};
+pub use needs::NeedsConfig;
 pub use timeouts::Timeouts;
 
+use stinger_proto::fleet::{Need, ResupplyArgs};
 use stinger_proto::mission::{
     Command, DrillArgs, Event, EventKind, FaultReason, GoalId, GoalOutcome, Phase, SafetyHalt, Verb,
 };
 use stinger_proto::wire::{AgentEvent, GoalStatus};
-use stinger_proto::{HolderReport, RobotSpec, SensorFrame, Setpoints};
+use stinger_proto::{Consumables, HolderReport, RobotSpec, SensorFrame, Setpoints};
 
 /// What the backend delivered this step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -119,6 +125,8 @@ pub struct Status {
     pub leg_contact: [bool; 3],
     /// Legs hard-braced, indexed by `Leg`.
     pub leg_hard_braced: [bool; 3],
+    /// Consumables below their thresholds now.
+    pub needs: Vec<Need>,
 }
 
 /// The bracing and drilling state machine.
@@ -149,6 +157,16 @@ pub struct Controller {
     drill: drilling::DrillState,
     /// Thrust the brace can take, from the plan; `None`: the controller estimates it.
     thrust_capacity_n: Option<f64>,
+    /// The capacity set for the agent's run (a planned scenario); a brace without its own
+    /// capacity falls back to it.
+    planned_thrust_capacity_n: Option<f64>,
+    /// `release` needs a holder's full grip while a leg is out or loaded (the holder reports
+    /// over the fleet interface: nothing guarantees one holds the robot).
+    holder_required: bool,
+    /// Full levels of the consumables, from the backend (`None`: no needs).
+    full_consumables: Option<Consumables>,
+    /// Consumables below their thresholds now.
+    needs: Vec<Need>,
     monitor: SensorMonitor,
     events: EventLog,
     last_frame: Option<SensorFrame>,
@@ -197,6 +215,10 @@ impl Controller {
             bit_contact_s: None,
             drill: drilling::DrillState::default(),
             thrust_capacity_n: None,
+            planned_thrust_capacity_n: None,
+            holder_required: false,
+            full_consumables: None,
+            needs: Vec::new(),
             opening_best_err_rad: [None; 2],
             monitor,
             events: EventLog::default(),
@@ -224,10 +246,40 @@ impl Controller {
             }
         }
         self.thrust_capacity_n = capacity_n;
+        self.planned_thrust_capacity_n = capacity_n;
         Ok(())
     }
 
-    /// The thrust capacity set from the plan, if any.
+    /// Whether `release` needs a holder's full grip while a leg is out or loaded (refused
+    /// `NotHeld` otherwise): set where the holder reports over the fleet interface.
+    pub fn set_holder_required(&mut self, required: bool) {
+        self.holder_required = required;
+    }
+
+    /// Whether `release` needs a holder's full grip.
+    pub fn holder_required(&self) -> bool {
+        self.holder_required
+    }
+
+    /// Consumables below their thresholds now.
+    pub fn needs(&self) -> &[Need] {
+        &self.needs
+    }
+
+    /// A support robot announces a refill or swap (`cmd/resupply`): refused `WrongPhase` while
+    /// the robot moves (hands over, drills); accepted, it is an event (`resupplied`). The needs
+    /// are met by the levels the next frames report, not by the announcement.
+    pub fn resupply(&mut self, time_s: f64, args: &ResupplyArgs) -> Result<(), Rejection> {
+        commands::check_phase(self, Verb::Resupply)?;
+        self.time_s = self.time_s.max(time_s);
+        self.note(AgentEvent::Resupplied {
+            by: args.by.clone(),
+            supplies: args.supplies.clone(),
+        });
+        Ok(())
+    }
+
+    /// The thrust capacity in force (the last brace's, else the plan's), if any.
     pub fn thrust_capacity_n(&self) -> Option<f64> {
         self.thrust_capacity_n
     }
@@ -269,6 +321,7 @@ impl Controller {
             bit_force_n: self.bit_force_n,
             leg_contact: self.legs.map(|l| l.contact),
             leg_hard_braced: self.legs.map(|l| l.hard_braced),
+            needs: self.needs.clone(),
         }
     }
 
@@ -367,6 +420,7 @@ impl Controller {
     pub fn take_sensor_traits(&mut self, traits: &crate::backend::SensorTraits) {
         self.monitor
             .set_force_noise_expected(self.config.force_noise_expected && traits.force_noisy);
+        self.full_consumables = traits.full_consumables;
     }
 
     fn step_no_frame(&mut self) -> Setpoints {
@@ -402,6 +456,7 @@ impl Controller {
             return Setpoints::STOP;
         }
         self.filter(dt_s, frame);
+        needs::update(self, frame.consumables);
         if first && start::from_sensed_state(self, frame) {
             return Setpoints::STOP;
         }

@@ -13,13 +13,19 @@ pub struct OpenArgs {
     pub side_angle_target_rad: Option<[f64; 2]>,
 }
 
-/// Arguments of `brace`: as `open` (used when bracing from `Stowed`, which opens first).
+/// Arguments of `brace`: as `open` (used when bracing from `Stowed`, which opens first), and
+/// the drill thrust this brace can take.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BraceArgs {
     /// Target angle of each side joint, indexed by `Side`; `None` uses the configuration.
     #[serde(default)]
     pub side_angle_target_rad: Option<[f64; 2]>,
+    /// The drill thrust this brace can take (the planner's statics, > 0): drilling is regulated
+    /// below it until the next brace; `None` keeps the agent's configured capacity (or lets the
+    /// controller estimate it from the measured leg forces).
+    #[serde(default)]
+    pub thrust_capacity_n: Option<f64>,
 }
 
 /// Arguments of `drill`.
@@ -43,7 +49,10 @@ pub struct CancelArgs {
     pub goal_id: GoalId,
 }
 
-/// A command to the controller, as a person, a script or another robot sends it.
+/// A command to the controller, as a person, a script or another robot sends it. The fleet's
+/// reports to the robot (`holder`, `resupply`: [`crate::fleet::HolderArgs`],
+/// [`crate::fleet::ResupplyArgs`]) are verbs on the wire but not commands of this enum: they
+/// carry names, so they go through their own calls (`codec::VerbRequest`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", tag = "verb", content = "args")]
 pub enum Command {
@@ -93,6 +102,9 @@ pub enum RejectionCode {
     FaultPersists,
     /// `cancel` named a goal that is not running.
     UnknownGoal,
+    /// `release` while a leg is out or loaded and no holder reports a full grip: retracting
+    /// would drop the robot.
+    NotHeld,
 }
 
 /// Why a command was refused; nothing changed.
@@ -134,11 +146,15 @@ pub enum Verb {
     Reset,
     /// `cancel`.
     Cancel,
+    /// `holder`: the holder (deployment robot) reports how much of the robot it carries.
+    Holder,
+    /// `resupply`: a support robot announces a refill or swap.
+    Resupply,
 }
 
 impl Verb {
     /// Every verb.
-    pub const ALL: [Verb; 8] = [
+    pub const ALL: [Verb; 10] = [
         Verb::Open,
         Verb::Brace,
         Verb::Drill,
@@ -147,6 +163,8 @@ impl Verb {
         Verb::Estop,
         Verb::Reset,
         Verb::Cancel,
+        Verb::Holder,
+        Verb::Resupply,
     ];
 
     /// The snake_case name.
@@ -160,6 +178,8 @@ impl Verb {
             Verb::Estop => "estop",
             Verb::Reset => "reset",
             Verb::Cancel => "cancel",
+            Verb::Holder => "holder",
+            Verb::Resupply => "resupply",
         }
     }
 }

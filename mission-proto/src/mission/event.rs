@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::{FaultReason, GoalId, Phase, SafetyHalt, Verb};
+use crate::fleet::Supply;
 use crate::leg::Leg;
 
 /// How a goal ended.
@@ -117,6 +118,20 @@ pub enum EventKind {
     },
     /// The holder has let go and the brace held: the load-transfer check passed.
     BraceVerified,
+    /// A consumable fell below its threshold: the robot asks for it (once, until it is met).
+    NeedRaised {
+        /// What is low.
+        supply: Supply,
+        /// Its level, as a share of full (bit: of life left).
+        level: f64,
+        /// The share below which the robot asks for it.
+        threshold: f64,
+    },
+    /// A raised need was met: the consumable is back above its threshold (refilled, swapped).
+    NeedMet {
+        /// What was refilled.
+        supply: Supply,
+    },
 }
 
 /// One event with its time stamp and sequence number.

@@ -141,7 +141,12 @@ impl Phase {
                 Braced,
             ],
             Verb::Release => &[Releasing, Stowed],
-            Verb::Abort | Verb::Estop | Verb::Reset | Verb::Cancel => &[],
+            Verb::Abort
+            | Verb::Estop
+            | Verb::Reset
+            | Verb::Cancel
+            | Verb::Holder
+            | Verb::Resupply => &[],
         }
     }
 }

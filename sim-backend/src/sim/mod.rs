@@ -8,6 +8,7 @@ use stinger_proto::{BodyPose, Leg, RobotSpec, SensorFrame, Setpoints, Side, Vec2
 
 mod drill;
 mod power;
+mod supplies;
 
 use crate::actuator::{prismatic_step, worm_joint_step};
 use crate::contact::{ContactLaw, ContactResult, TipContact};
@@ -61,6 +62,8 @@ pub struct Simulator {
     wear: f64,
     fluid_l: f64,
     energy_j: f64,
+    /// `energy_j` when the battery in use was swapped in (0: the first battery).
+    battery_swapped_at_j: f64,
     tips: [TipContact; 3],
     holder_engaged: bool,
     /// The share of its full grip the holder carries (1 grips, eased below, 0 let go).
@@ -143,6 +146,7 @@ impl Simulator {
             wear: 0.0,
             fluid_l: scenario.power.drilling_fluid_l,
             energy_j: 0.0,
+            battery_swapped_at_j: 0.0,
             tips: [TipContact::new(); 3],
             holder_engaged: scenario.holder.engaged,
             holder_load_fraction: if scenario.holder.engaged { 1.0 } else { 0.0 },
@@ -536,7 +540,8 @@ impl Simulator {
         t.bit_wear = self.wear;
         t.drilling_fluid_l = self.fluid_l;
         t.energy_used_j = self.energy_j;
-        t.battery_energy_j = (self.power.battery_energy_j - self.energy_j).max(0.0);
+        t.battery_energy_j =
+            (self.power.battery_energy_j - (self.energy_j - self.battery_swapped_at_j)).max(0.0);
         if t.supply_voltage_v == 0.0 && self.time_s == 0.0 {
             t.supply_voltage_v = self.power.nominal_voltage_v;
         }

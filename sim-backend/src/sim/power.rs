@@ -68,7 +68,7 @@ impl Simulator {
         }
         self.energy_j += watts * dt_s;
         let soc = if p.battery_energy_j > 0.0 {
-            (1.0 - self.energy_j / p.battery_energy_j).max(0.0)
+            (1.0 - self.battery_used_j() / p.battery_energy_j).max(0.0)
         } else {
             0.0
         };

@@ -114,6 +114,7 @@ pub fn open(a: OpenCmd) -> anyhow::Result<ExitCode> {
 pub fn brace(a: BraceCmd) -> anyhow::Result<ExitCode> {
     let args = BraceArgs {
         side_angle_target_rad: a.sides.radians(),
+        thrust_capacity_n: None,
     };
     run(Command::Brace(args), a.goal, 0.0)
 }

@@ -76,6 +76,9 @@ mod tests {
             fault_text: vec![],
             link: Default::default(),
             consumables: None,
+            holder: None,
+            station_m: None,
+            needs: vec![],
         }
     }
 
