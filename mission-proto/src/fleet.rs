@@ -356,8 +356,12 @@ impl SimPlace {
 }
 
 /// What the grip of the simulated world is asked to do.
+///
+/// On the wire a map tagged by `action` (`{"action": "ease", "load_fraction": 0.5}`); a field
+/// the action does not have is refused as unknown (serde's tagged enums would let it pass on
+/// the actions without fields).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case", tag = "action", deny_unknown_fields)]
+#[serde(rename_all = "snake_case", tag = "action", try_from = "SimGripFields")]
 pub enum SimGrip {
     /// Take the whole load (load fraction 1).
     Grip,
@@ -370,6 +374,46 @@ pub enum SimGrip {
     Release,
     /// Only report.
     Report,
+}
+
+/// The fields of a [`SimGrip`] as they come, checked against the action.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SimGripFields {
+    action: SimGripAction,
+    #[serde(default)]
+    load_fraction: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum SimGripAction {
+    Grip,
+    Ease,
+    Release,
+    Report,
+}
+
+impl TryFrom<SimGripFields> for SimGrip {
+    type Error = String;
+
+    fn try_from(f: SimGripFields) -> Result<Self, String> {
+        let no_fraction = |grip: SimGrip, action: &str| match f.load_fraction {
+            None => Ok(grip),
+            Some(_) => Err(format!(
+                "unknown field `load_fraction` for action {action}: only ease takes it"
+            )),
+        };
+        match f.action {
+            SimGripAction::Ease => match f.load_fraction {
+                Some(load_fraction) => Ok(SimGrip::Ease { load_fraction }),
+                None => Err("missing field `load_fraction` for action ease".into()),
+            },
+            SimGripAction::Grip => no_fraction(SimGrip::Grip, "grip"),
+            SimGripAction::Release => no_fraction(SimGrip::Release, "release"),
+            SimGripAction::Report => no_fraction(SimGrip::Report, "report"),
+        }
+    }
 }
 
 impl SimGrip {
@@ -446,6 +490,19 @@ mod tests {
     fn grip_actions_are_tagged() {
         let e: SimGrip = serde_json::from_str(r#"{"action":"ease","load_fraction":0.5}"#).unwrap();
         assert_eq!(e, SimGrip::Ease { load_fraction: 0.5 });
+        for g in [SimGrip::Grip, SimGrip::Release, SimGrip::Report, e] {
+            let j = serde_json::to_string(&g).unwrap();
+            assert_eq!(serde_json::from_str::<SimGrip>(&j).unwrap(), g, "{j}");
+        }
+        for bad in [
+            r#"{"action":"grip","force":3}"#,
+            r#"{"action":"grip","load_fraction":0.5}"#,
+            r#"{"action":"ease"}"#,
+            r#"{"action":"squeeze"}"#,
+        ] {
+            let e = serde_json::from_str::<SimGrip>(bad).unwrap_err().to_string();
+            assert!(!e.is_empty(), "{bad}");
+        }
         let h: Result<HolderArgs, _> =
             serde_json::from_str(r#"{"holder_id":"d1","load_fraction":1,"typo":1}"#);
         assert!(h.is_err());

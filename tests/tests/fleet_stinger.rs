@@ -220,11 +220,11 @@ async fn a_deployment_robot_played_by_hand_places_hands_over_and_takes_back_the_
     assert_eq!(s.phase, Phase::Stowed);
     assert!(s.faults.is_empty(), "{:?}", s.fault_text);
     // Stowed and gripped: the deployer may carry it to the next site.
-    let next = world.place(&SimPlace {
+    let next = SimPlace {
         station_m: STATION_M + 5.0,
         ..site
-    });
-    assert_eq!(next.await.unwrap().grip.load_fraction, 1.0);
+    };
+    assert_eq!(world.place(&next).await.unwrap().grip.load_fraction, 1.0);
     agent.shutdown("test over").await.unwrap();
 }
 
