@@ -22,10 +22,15 @@ const SITE: &str = concat!(
 const STATION_M: f64 = 61.0;
 const DEPLOYER: &str = "d1";
 
+/// The fastest time scale the fleet runs the Stinger at (a network round trip is then the most
+/// mission time).
+const FLEET_TIME_SCALE: f64 = 50.0;
+
 fn remote_agent(port: u16) -> AgentConfig {
     AgentConfig {
         scenario: Some(SITE.into()),
         holder: HolderMode::Remote,
+        time_scale: FLEET_TIME_SCALE,
         ..agent_config("s1", port, &[])
     }
 }
@@ -54,14 +59,16 @@ fn kind(e: &EventMessage) -> String {
 
 /// Follows `goal` on `events` to its end, acting as the deployment robot on every
 /// `holder_requested`: the world's grip eases (or grips), then the robot is told what it
-/// carries. Returns every event seen, in order.
+/// carries. Returns every event seen, in order, and the longest round trip (mission time from
+/// a request to the robot receiving the holder's answer).
 async fn follow_as_deployer(
     robot: &Robot,
     world: &SimWorld,
     events: &mut stinger_client::EventStream,
     goal: GoalId,
-) -> Vec<EventMessage> {
+) -> (Vec<EventMessage>, f64) {
     let mut seen = Vec::new();
+    let mut round_trip_s: f64 = 0.0;
     let follow = async {
         loop {
             let e = events.next().await.expect("event");
@@ -80,6 +87,8 @@ async fn follow_as_deployer(
                     .holder(&holder(report.load_fraction, report.moved_m))
                     .await
                     .expect("holder report");
+                let heard = robot.status().await.expect("status").holder.expect("holder");
+                round_trip_s = round_trip_s.max(heard.received_s - e.time_s);
             }
             let done = e.finished_goal().is_some_and(|(g, _)| g == goal);
             seen.push(e);
@@ -91,7 +100,7 @@ async fn follow_as_deployer(
     tokio::time::timeout(Duration::from_secs(90), follow)
         .await
         .expect("goal did not end in time");
-    seen
+    (seen, round_trip_s)
 }
 
 fn position(events: &[EventMessage], what: &str) -> usize {
@@ -154,7 +163,7 @@ async fn a_deployment_robot_played_by_hand_places_hands_over_and_takes_back_the_
         refused_code(world.place(&site).await),
         RejectCode::WrongPhase
     );
-    let seen = follow_as_deployer(&robot, &world, &mut events, goal).await;
+    let (seen, round_trip_s) = follow_as_deployer(&robot, &world, &mut events, goal).await;
     let (_, outcome) = seen.last().and_then(|e| e.finished_goal()).unwrap();
     assert_eq!(
         outcome,
@@ -170,6 +179,16 @@ async fn a_deployment_robot_played_by_hand_places_hands_over_and_takes_back_the_
         })
         .collect();
     assert_eq!(steps, vec![0.75, 0.5, 0.25, 0.0]);
+    // Each easing step's round trip (event out, world grip, cmd/holder back) fits the
+    // hand-over's holder time-out with room to spare, at this time scale.
+    let timeout_s = robot.config().await.unwrap().controller["handover"]["holder_timeout_s"]
+        .as_f64()
+        .unwrap();
+    eprintln!(
+        "hand-over round trip at time scale {}: at most {round_trip_s:.3} s of mission time (time-out {timeout_s} s)",
+        config.time_scale
+    );
+    assert!(round_trip_s > 0.0 && round_trip_s < 0.5 * timeout_s);
     assert!(position(&seen, "holder_requested") < position(&seen, "brace_verified"));
     assert!(position(&seen, "holder_reported") < position(&seen, "brace_verified"));
     let s = robot.status().await.unwrap();
@@ -204,7 +223,7 @@ async fn a_deployment_robot_played_by_hand_places_hands_over_and_takes_back_the_
         refused_code(robot.resupply(&resupply).await),
         RejectCode::WrongPhase
     );
-    let drilled = follow_as_deployer(&robot, &world, &mut events, goal).await;
+    let (drilled, _) = follow_as_deployer(&robot, &world, &mut events, goal).await;
     let (_, outcome) = drilled.last().and_then(|e| e.finished_goal()).unwrap();
     assert_eq!(outcome, stinger_proto::mission::GoalOutcome::Succeeded);
     assert!(robot.status().await.unwrap().drill_depth_m >= 0.019);
@@ -213,7 +232,7 @@ async fn a_deployment_robot_played_by_hand_places_hands_over_and_takes_back_the_
     world.grip(SimGrip::Grip).await.unwrap();
     robot.holder(&holder(1.0, 0.0)).await.unwrap();
     let goal = robot.release().await.unwrap();
-    let released = follow_as_deployer(&robot, &world, &mut events, goal).await;
+    let (released, _) = follow_as_deployer(&robot, &world, &mut events, goal).await;
     let (_, outcome) = released.last().and_then(|e| e.finished_goal()).unwrap();
     assert_eq!(outcome, stinger_proto::mission::GoalOutcome::Succeeded);
     let s = robot.status().await.unwrap();
