@@ -244,6 +244,20 @@ async fn a_deployment_robot_played_by_hand_places_hands_over_and_takes_back_the_
         ..site
     };
     assert_eq!(world.place(&next).await.unwrap().grip.load_fraction, 1.0);
+    // The controller takes the new world's frames as the same robot's: no fault, still stowed,
+    // its consumables carried over (nothing refilled by moving).
+    let t0 = s.time_s;
+    let later = robot
+        .wait_status("a second in the new world", Duration::from_secs(10), |st| {
+            st.time_s > t0 + 1.0
+        })
+        .await
+        .unwrap();
+    assert_eq!(later.phase, Phase::Stowed);
+    assert!(later.faults.is_empty(), "{:?}", later.fault_text);
+    let (before, after) = (s.consumables.unwrap(), later.consumables.unwrap());
+    assert!(after.battery_energy_j <= before.battery_energy_j);
+    assert_eq!(after.bit_wear, before.bit_wear);
     agent.shutdown("test over").await.unwrap();
 }
 
