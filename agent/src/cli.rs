@@ -414,6 +414,48 @@ mod tests {
     }
 
     #[test]
+    fn a_remote_holder_is_required_for_release_and_waits_longer() {
+        let world = parse(&[]).resolve().unwrap();
+        let controller = controller_for(&world).unwrap();
+        assert!(!controller.holder_required());
+        assert_eq!(
+            controller.config().handover.holder_timeout_s,
+            HandOverConfig::default().holder_timeout_s
+        );
+        let mut backend = backend_for(&world).unwrap();
+        assert!(!backend.take_holder_report(Default::default()));
+        let remote = parse(&["--holder", "remote"]).resolve().unwrap();
+        assert_eq!(remote.holder, HolderMode::Remote);
+        let controller = controller_for(&remote).unwrap();
+        assert!(controller.holder_required());
+        assert_eq!(
+            controller.config().handover.holder_timeout_s,
+            REMOTE_HOLDER_TIMEOUT_S
+        );
+        let mut backend = backend_for(&remote).unwrap();
+        assert!(backend.take_holder_report(Default::default()));
+        assert!(backend.sim_world().is_some());
+        // A time-out the controller configuration sets is kept.
+        let dir = std::env::temp_dir().join(format!("stinger-cli-holder-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("controller.toml");
+        std::fs::write(&file, "[handover]\nholder_timeout_s = 7.0\n").unwrap();
+        let given = parse(&[
+            "--holder",
+            "remote",
+            "--controller-config",
+            file.to_str().unwrap(),
+        ])
+        .resolve()
+        .unwrap();
+        let controller = controller_for(&given).unwrap();
+        assert_eq!(controller.config().handover.holder_timeout_s, 7.0);
+        std::fs::remove_dir_all(&dir).ok();
+        let e = parse(&["--holder", "arm"]).resolve().unwrap_err();
+        assert!(e.to_string().contains("world, remote"), "{e}");
+    }
+
+    #[test]
     fn help_shows_the_defaults_the_agent_runs_with() {
         let help = Args::command().render_help().to_string();
         let d = AgentConfig::default();
@@ -427,6 +469,7 @@ mod tests {
             ("--backend", d.backend.name().to_string()),
             ("--mode", d.mode.clone()),
             ("--scenario", stinger_sim::DEFAULT_SCENARIO.to_string()),
+            ("--holder", d.holder.name().to_string()),
         ] {
             // The flag's own line and its help's continuation lines, up to the next flag.
             let line: String = help

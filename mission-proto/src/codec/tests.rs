@@ -194,3 +194,59 @@ fn oversized_requests_are_refused_before_reading() {
     let r = decode_request::<crate::wire::WorkspaceRequest>(&big, "");
     assert!(matches!(r, Err(CodecError::TooLarge { .. })));
 }
+
+#[test]
+fn the_fleets_reports_decode_by_verb_with_the_same_rules() {
+    use crate::fleet::{HolderArgs, ResupplyArgs, SimGrip, Supply};
+    let holder = HolderArgs {
+        holder_id: "d1".into(),
+        load_fraction: 0.75,
+        moved_m: 0.001,
+        station_m: None,
+    };
+    let bytes = encode(&holder, Format::MsgPack).unwrap();
+    let (r, f) = decode_verb(Verb::Holder, &bytes, MSGPACK_ENCODING).unwrap();
+    assert_eq!((r, f), (VerbRequest::Holder(holder), Format::MsgPack));
+    let (r, _) = decode_verb(
+        Verb::Resupply,
+        br#"{"by": "p1", "supplies": ["bit", "fluid"]}"#,
+        JSON_ENCODING,
+    )
+    .unwrap();
+    assert_eq!(
+        r,
+        VerbRequest::Resupply(ResupplyArgs {
+            by: "p1".into(),
+            supplies: vec![Supply::Bit, Supply::Fluid],
+        })
+    );
+    let e = decode_verb(Verb::Holder, br#"{"holder_id": "d1"}"#, JSON_ENCODING).unwrap_err();
+    assert_eq!(e.code, RejectCode::MalformedPayload);
+    assert!(e.reason.contains("load_fraction"), "{}", e.reason);
+    let e = decode_verb(
+        Verb::Holder,
+        br#"{"holder_id": "d1", "load_fraction": 1, "grip": 1}"#,
+        JSON_ENCODING,
+    )
+    .unwrap_err();
+    assert_eq!(e.code, RejectCode::UnknownField);
+    let array = rmp_serde::to_vec(&("p1", ["bit"])).unwrap();
+    let e = decode_verb(Verb::Resupply, &array, MSGPACK_ENCODING).unwrap_err();
+    assert_eq!(e.code, RejectCode::MalformedPayload);
+    // They are not controller commands.
+    let e = decode_command(Verb::Holder, &bytes, MSGPACK_ENCODING).unwrap_err();
+    assert_eq!(e.code, RejectCode::UnknownVerb);
+    // A world grip in MessagePack, and a field its action does not take.
+    let ease = SimGrip::Ease { load_fraction: 0.5 };
+    let bytes = encode(&ease, Format::MsgPack).unwrap();
+    assert_eq!(
+        decode_request_as::<SimGrip>(&bytes, Format::MsgPack),
+        Ok(ease)
+    );
+    let e = decode_request_as::<SimGrip>(
+        br#"{"action": "release", "load_fraction": 0}"#,
+        Format::Json,
+    )
+    .unwrap_err();
+    assert!(matches!(e, CodecError::UnknownField(_)), "{e}");
+}
