@@ -4,4 +4,21 @@
 //! the campaign runner (`stingerctl campaign`, `stingerctl fleet`) drive these models.
 //!
 //! Module map:
-//! - (filled as the modules land: `mine`, `deployer`, `support`, `campaign`.)
+//! - [`mine`]: [`mine::Mine`], the mine file (sections at stations, the rule between them,
+//!   friction, gravity, drill sites), the shipped sample mine; `mine_gen`: [`mine::generate`],
+//!   seeded mines of any length.
+//! - [`drive`]: [`drive::Drive`], the kinematic model both robots move by (speed, acceleration,
+//!   battery).
+//! - [`robot`]: what both robots share on the wire: goals, outcomes, replies, numbered events
+//!   ([`robot::Journal`]), refusal helpers.
+//! - [`deployer`]: [`deployer::Deployer`], the deployment robot (grip, lift, carry, plan, place,
+//!   hold and hand over); `deployer::wire` its verbs and status.
+//! - [`support`]: [`support::Support`], the support robot (needs queue, stock, resupply);
+//!   `support::wire` its verbs and status.
+
+pub mod deployer;
+pub mod drive;
+pub mod mine;
+mod mine_gen;
+pub mod robot;
+pub mod support;

@@ -1,0 +1,261 @@
+//! The deployment robot's wire: its verbs and their arguments (decoded by the contract's
+//! rules), its status, and what it knows of the Stingers it handles.
+
+use serde::{Deserialize, Serialize};
+use stinger_proto::codec::{self, Format};
+use stinger_proto::mission::{CancelArgs, GoalId, Phase};
+use stinger_proto::wire::{NoArgs, Rejected, StatusReport};
+
+use crate::robot::{args, parse_verb, PlacedPlan, RobotGoal};
+
+/// The deployment robot's verbs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum DeployerVerb {
+    /// Drive to a station.
+    Goto,
+    /// Drive to a Stinger and grip it fully.
+    Grip,
+    /// Lift the gripped Stinger (stowed, bit still) onto the robot.
+    Lift,
+    /// Drive to a site, plan, place the carried Stinger and hold it.
+    Place,
+    /// Stop the running goal; the grip stays as it is.
+    Abort,
+    /// Stop every motion at once; the grip freezes.
+    Estop,
+    /// Leave `e_stop`.
+    Reset,
+    /// Cancel a running goal by id.
+    Cancel,
+}
+
+impl DeployerVerb {
+    /// Every verb.
+    pub const ALL: [DeployerVerb; 8] = [
+        DeployerVerb::Goto,
+        DeployerVerb::Grip,
+        DeployerVerb::Lift,
+        DeployerVerb::Place,
+        DeployerVerb::Abort,
+        DeployerVerb::Estop,
+        DeployerVerb::Reset,
+        DeployerVerb::Cancel,
+    ];
+
+    /// The wire name (`cmd/{name}`).
+    pub const fn name(self) -> &'static str {
+        match self {
+            DeployerVerb::Goto => "goto",
+            DeployerVerb::Grip => "grip",
+            DeployerVerb::Lift => "lift",
+            DeployerVerb::Place => "place",
+            DeployerVerb::Abort => "abort",
+            DeployerVerb::Estop => "estop",
+            DeployerVerb::Reset => "reset",
+            DeployerVerb::Cancel => "cancel",
+        }
+    }
+
+    /// The verb of a name, or `unknown_verb` naming the allowed ones.
+    pub fn parse(name: &str) -> Result<DeployerVerb, Rejected> {
+        parse_verb(name, &Self::ALL, Self::name)
+    }
+}
+
+/// Arguments of `goto`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GotoArgs {
+    /// Where to, metres along the tunnel (0 to the mine's length).
+    pub station_m: f64,
+}
+
+/// Arguments of `grip`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GripArgs {
+    /// The Stinger's id.
+    pub stinger: String,
+}
+
+/// Arguments of `place`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlaceArgs {
+    /// The mine's drill site id.
+    pub site: String,
+}
+
+/// A command to the deployment robot.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DeployerCommand {
+    /// `goto`.
+    Goto(GotoArgs),
+    /// `grip`.
+    Grip(GripArgs),
+    /// `lift`.
+    Lift,
+    /// `place`.
+    Place(PlaceArgs),
+    /// `abort`.
+    Abort,
+    /// `estop`.
+    Estop,
+    /// `reset`.
+    Reset,
+    /// `cancel`.
+    Cancel(CancelArgs),
+}
+
+impl DeployerCommand {
+    /// Its verb.
+    pub fn verb(&self) -> DeployerVerb {
+        match self {
+            DeployerCommand::Goto(_) => DeployerVerb::Goto,
+            DeployerCommand::Grip(_) => DeployerVerb::Grip,
+            DeployerCommand::Lift => DeployerVerb::Lift,
+            DeployerCommand::Place(_) => DeployerVerb::Place,
+            DeployerCommand::Abort => DeployerVerb::Abort,
+            DeployerCommand::Estop => DeployerVerb::Estop,
+            DeployerCommand::Reset => DeployerVerb::Reset,
+            DeployerCommand::Cancel(_) => DeployerVerb::Cancel,
+        }
+    }
+
+    /// Decodes the payload of `verb` (`estop` reads none, as a Stinger's).
+    pub fn decode(verb: DeployerVerb, bytes: &[u8], format: Format) -> Result<Self, Rejected> {
+        Ok(match verb {
+            DeployerVerb::Goto => DeployerCommand::Goto(args(bytes, format)?),
+            DeployerVerb::Grip => DeployerCommand::Grip(args(bytes, format)?),
+            DeployerVerb::Place => DeployerCommand::Place(args(bytes, format)?),
+            DeployerVerb::Cancel => DeployerCommand::Cancel(args(bytes, format)?),
+            DeployerVerb::Estop => DeployerCommand::Estop,
+            DeployerVerb::Lift | DeployerVerb::Abort | DeployerVerb::Reset => {
+                args::<NoArgs>(bytes, format)?;
+                match verb {
+                    DeployerVerb::Lift => DeployerCommand::Lift,
+                    DeployerVerb::Abort => DeployerCommand::Abort,
+                    _ => DeployerCommand::Reset,
+                }
+            }
+        })
+    }
+
+    /// The payload a client sends on `cmd/{verb}`.
+    pub fn encode(&self, format: Format) -> Result<Vec<u8>, codec::CodecError> {
+        match self {
+            DeployerCommand::Goto(a) => codec::encode(a, format),
+            DeployerCommand::Grip(a) => codec::encode(a, format),
+            DeployerCommand::Place(a) => codec::encode(a, format),
+            DeployerCommand::Cancel(a) => codec::encode(a, format),
+            _ => codec::encode(&NoArgs {}, format),
+        }
+    }
+}
+
+/// A leg force above this counts as loaded: the Stinger's contact threshold.
+pub const LOADED_LEG_N: f64 = 10.0;
+
+/// What the deployment robot reads of a Stinger from its status before it grips or lifts it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StingerView {
+    /// Its id.
+    pub stinger: String,
+    /// Its phase.
+    pub phase: Phase,
+    /// Its most loaded leg, newtons.
+    pub max_leg_force_n: f64,
+    /// Whether its bit spins.
+    pub drill_spinning: bool,
+    /// Where it stands along the tunnel, if a holder placed it (`status.station_m`).
+    pub station_m: Option<f64>,
+}
+
+impl StingerView {
+    /// The view of a status report (`station_m` is the Stinger's own, where it reports one).
+    pub fn of(status: &StatusReport, station_m: Option<f64>) -> StingerView {
+        StingerView {
+            stinger: status.robot_id.clone(),
+            phase: status.phase,
+            max_leg_force_n: status
+                .forces
+                .leg_force_n
+                .iter()
+                .copied()
+                .fold(0.0, f64::max),
+            drill_spinning: status.drill_spinning,
+            station_m,
+        }
+    }
+
+    /// Why it may not be lifted, if it may not: a leg out or loaded, or the bit turning.
+    pub fn loaded(&self) -> Option<String> {
+        if self.phase != Phase::Stowed {
+            Some(format!(
+                "{} is {} (legs out); lift only a stowed Stinger",
+                self.stinger, self.phase
+            ))
+        } else if self.max_leg_force_n > LOADED_LEG_N {
+            Some(format!(
+                "{} has a leg loaded ({:.0} N > {LOADED_LEG_N} N)",
+                self.stinger, self.max_leg_force_n
+            ))
+        } else if self.drill_spinning {
+            Some(format!("{}'s drill is spinning", self.stinger))
+        } else {
+            None
+        }
+    }
+}
+
+/// The Stinger the deployment robot holds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Holding {
+    /// Its id.
+    pub stinger: String,
+    /// Lifted onto the robot (carried), or held in place in the tunnel.
+    pub lifted: bool,
+    /// Share of its weight the grip carries.
+    pub load_fraction: f64,
+    /// Where it was gripped or placed, metres.
+    pub station_m: f64,
+}
+
+/// The deployment robot's status (`{ns}/deployer/{id}/status`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DeployerStatus {
+    /// Wire contract version.
+    pub wire_version: u32,
+    /// Its id.
+    pub robot_id: String,
+    /// Publication counter.
+    pub seq: u64,
+    /// Model time, seconds.
+    pub time_s: f64,
+    /// `idle`, `driving`, `gripping`, `lifting`, `placing`, `holding`, `e_stop`.
+    pub state: String,
+    /// Model time the state began.
+    pub state_since_s: f64,
+    /// The current goal, or the last one.
+    pub goal: Option<RobotGoal>,
+    /// The mine it works in.
+    pub mine: String,
+    /// Position along the tunnel, metres.
+    pub station_m: f64,
+    /// Signed speed, m/s.
+    pub speed_mps: f64,
+    /// Where it drives to.
+    pub target_station_m: Option<f64>,
+    /// Battery energy left, Wh.
+    pub battery_wh: f64,
+    /// The same as a share of full.
+    pub battery_fraction: f64,
+    /// Metres driven.
+    pub odometer_m: f64,
+    /// The Stinger it grips, if any.
+    pub holding: Option<Holding>,
+    /// The plan of its last placement.
+    pub plan: Option<PlacedPlan>,
+    /// The id of the running goal, if one runs.
+    pub running_goal: Option<GoalId>,
+}
