@@ -238,7 +238,8 @@ pub async fn serve(c: &AgentConfig) -> anyhow::Result<Agent> {
     Ok(Agent::start(c, session, controller, backend).await?)
 }
 
-async fn signalled() -> &'static str {
+/// Waits for SIGINT or SIGTERM; says which (every robot program ends on these).
+pub(crate) async fn signalled() -> &'static str {
     #[cfg(unix)]
     {
         use tokio::signal::unix::{signal, SignalKind};
@@ -282,14 +283,26 @@ async fn run_async(args: Args) -> anyhow::Result<()> {
 
 /// The whole program: parse, run until a signal, shut down; exit 0 on a clean stop.
 pub fn main() -> ExitCode {
+    run_program(|| async {
+        let args = match Args::from_command_line(std::env::args_os()) {
+            Ok(a) => a,
+            Err(e) => e.exit(),
+        };
+        run_async(args).await
+    })
+}
+
+/// Runs a robot program's body: logging to stderr by `RUST_LOG`, a multi-thread runtime (Zenoh
+/// needs one), exit 0 when the body ends well, 2 with the error when not.
+pub(crate) fn run_program<F, Fut>(body: F) -> ExitCode
+where
+    F: FnOnce() -> Fut,
+    Fut: std::future::Future<Output = anyhow::Result<()>>,
+{
     tracing_subscriber::fmt()
         .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
         .with_writer(std::io::stderr)
         .init();
-    let args = match Args::from_command_line(std::env::args_os()) {
-        Ok(a) => a,
-        Err(e) => e.exit(),
-    };
     let runtime = match tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
@@ -300,7 +313,7 @@ pub fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    match runtime.block_on(run_async(args)) {
+    match runtime.block_on(body()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");

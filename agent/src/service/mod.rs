@@ -4,12 +4,15 @@
 //! - [`publish`]: status, telemetry and events publishers.
 //! - [`queries`]: status, config, workspace, events and command queryables.
 //! - [`report`]: controller view to wire messages (pure).
+//! - [`lifecycle`]: [`Declared`], the liveliness-last start and the orderly end every robot's
+//!   service shares (the fleet's other robots too, `crate::fleet_robot`).
 //!
 //! [`Agent::start`] declares everything, the liveliness token last (so a client that sees the
 //! token finds the queryables), and [`Agent::shutdown`] undoes it in reverse: stop drilling and
 //! hold the brace, publish the last status and events, undeclare, close the session.
 
 pub mod control;
+pub mod lifecycle;
 pub mod publish;
 pub mod queries;
 pub mod report;
@@ -20,10 +23,10 @@ use stinger_proto::keys::RobotKeys;
 use stinger_proto::wire::{ConfigReport, LinkHealth, StatusReport, WIRE_VERSION};
 use stinger_proto::SensorFrame;
 use tokio::sync::{mpsc, watch};
-use tokio::task::JoinHandle;
 
 use crate::config::AgentConfig;
 use control::{ControlLoop, LoopParams, Outputs, Request};
+pub use lifecycle::Declared;
 use stinger_control::backend::Backend;
 use stinger_control::controller::Controller;
 
@@ -56,9 +59,7 @@ pub struct Agent {
     session: zenoh::Session,
     requests: std_mpsc::Sender<Request>,
     control: Option<std::thread::JoinHandle<()>>,
-    publishers: Vec<JoinHandle<()>>,
-    queryables: Vec<JoinHandle<()>>,
-    token: Option<zenoh::liveliness::LivelinessToken>,
+    declared: Option<Declared>,
     status: watch::Receiver<StatusReport>,
 }
 
@@ -104,14 +105,14 @@ impl Agent {
         let publishers = vec![
             publish::events_task(
                 session.clone(),
-                keys.clone(),
+                keys.events(),
                 config.event_history,
                 events_rx,
             )
             .await?,
             publish::status_task(
                 session.clone(),
-                keys.clone(),
+                keys.status(),
                 config.status_hz,
                 status_rx.clone(),
             )
@@ -141,20 +142,15 @@ impl Agent {
         let control = ControlLoop::new(controller, backend, params, requests_rx, outputs)
             .spawn()
             .map_err(|e| ServiceError::Loop(e.to_string()))?;
-        let token = session
-            .liveliness()
-            .declare_token(keys.liveliness())
-            .await
-            .map_err(ServiceError::zenoh)?;
+        let declared =
+            Declared::new(session.clone(), publishers, queryables, keys.liveliness()).await?;
         tracing::info!("agent {} up on {}", keys.id(), keys.liveliness());
         Ok(Agent {
             keys,
             session,
             requests: requests_tx,
             control: Some(control),
-            publishers,
-            queryables,
-            token: Some(token),
+            declared: Some(declared),
             status: status_rx,
         })
     }
@@ -193,17 +189,10 @@ impl Agent {
         }
         // The loop is gone, so its channels are closed: each publisher sends what is left
         // (the last status, the last events) and ends.
-        for task in self.publishers.drain(..) {
-            let _ = task.await;
-        }
         let last = self.status.borrow().clone();
-        if let Some(token) = self.token.take() {
-            let _ = token.undeclare().await;
+        if let Some(declared) = self.declared.take() {
+            declared.close().await?;
         }
-        for task in self.queryables.drain(..) {
-            task.abort();
-        }
-        self.session.close().await.map_err(ServiceError::zenoh)?;
         Ok(last)
     }
 }
@@ -214,8 +203,5 @@ impl Drop for Agent {
         let _ = self.requests.send(Request::Shutdown {
             reason: "agent dropped".into(),
         });
-        for task in &self.queryables {
-            task.abort();
-        }
     }
 }

@@ -8,7 +8,8 @@ use std::time::Duration;
 
 use stinger_proto::codec::{self, Format};
 use stinger_proto::keys::RobotKeys;
-use stinger_proto::wire::{EventMessage, StatusReport, TelemetrySample};
+use serde::Serialize;
+use stinger_proto::wire::TelemetrySample;
 use tokio::sync::{mpsc, watch};
 use tokio::task::JoinHandle;
 use zenoh::bytes::Encoding;
@@ -25,15 +26,16 @@ fn msgpack() -> Encoding {
     Encoding::from(Format::MsgPack.encoding())
 }
 
-/// Publishes the latest status every `1 / status_hz` seconds; ends when the loop is gone.
-pub async fn status_task(
+/// Publishes the latest status on `key` every `1 / status_hz` seconds; ends when the loop is
+/// gone. Any robot's status: the Stinger's, the deployment and support robots'.
+pub async fn status_task<T: Serialize + Send + Sync + 'static>(
     session: zenoh::Session,
-    keys: RobotKeys,
+    key: String,
     status_hz: f64,
-    mut status: watch::Receiver<StatusReport>,
+    mut status: watch::Receiver<T>,
 ) -> Result<JoinHandle<()>, ServiceError> {
     let publisher = session
-        .declare_publisher(keys.status())
+        .declare_publisher(key)
         .encoding(msgpack())
         .congestion_control(CongestionControl::Drop)
         .await
@@ -86,16 +88,16 @@ pub async fn telemetry_task(
     }))
 }
 
-/// Publishes events reliably, the last `depth` kept in the publisher's cache; ends after the
-/// loop's last event.
-pub async fn events_task(
+/// Publishes events reliably on `key`, the last `depth` kept in the publisher's cache; ends
+/// after the loop's last event. Any robot's events.
+pub async fn events_task<T: Serialize + Send + 'static>(
     session: zenoh::Session,
-    keys: RobotKeys,
+    key: String,
     depth: usize,
-    mut events: mpsc::UnboundedReceiver<EventMessage>,
+    mut events: mpsc::UnboundedReceiver<T>,
 ) -> Result<JoinHandle<()>, ServiceError> {
     let publisher = session
-        .declare_publisher(keys.events())
+        .declare_publisher(key)
         .encoding(msgpack())
         .congestion_control(CongestionControl::Block)
         .cache(CacheConfig::default().max_samples(depth))

@@ -49,25 +49,25 @@ pub struct Shared {
 }
 
 /// The answer format a query asks for, given its (optional) payload.
-fn asked_format(query: &Query) -> Result<Format, Rejected> {
+pub(crate) fn asked_format(query: &Query) -> Result<Format, Rejected> {
     let param = query.parameters().get(codec::FORMAT_PARAM);
     codec::reply_format(param, payload_head_format(query)).map_err(Rejected::from)
 }
 
 /// The format a query's payload is written in, judged from its first slice only, so an
 /// oversized payload is not copied to be sniffed.
-fn payload_head_format(query: &Query) -> Option<Format> {
+pub(crate) fn payload_head_format(query: &Query) -> Option<Format> {
     query.payload().map(|p| {
         let head = p.slices().find(|s| !s.is_empty()).unwrap_or(&[]);
         codec::payload_format(&encoding_of(query), head)
     })
 }
 
-fn encoding_of(query: &Query) -> String {
+pub(crate) fn encoding_of(query: &Query) -> String {
     query.encoding().map(|e| e.to_string()).unwrap_or_default()
 }
 
-fn payload_of(query: &Query) -> Vec<u8> {
+pub(crate) fn payload_of(query: &Query) -> Vec<u8> {
     query
         .payload()
         .map(|p| p.to_bytes().into_owned())
@@ -75,7 +75,7 @@ fn payload_of(query: &Query) -> Vec<u8> {
 }
 
 /// Replies `value` on `key` (the queryable's own key: a wildcard query gets the concrete one).
-async fn reply_ok<T: Serialize>(query: &Query, key: &str, value: &T, format: Format) {
+pub(crate) async fn reply_ok<T: Serialize>(query: &Query, key: &str, value: &T, format: Format) {
     match codec::encode(value, format) {
         Ok(bytes) => {
             if let Err(e) = query
@@ -91,7 +91,7 @@ async fn reply_ok<T: Serialize>(query: &Query, key: &str, value: &T, format: For
 }
 
 /// Sends an error reply carrying `body` (a `Rejected` or a `CommandReply::Rejected`).
-async fn reply_err<T: Serialize>(query: &Query, body: &T, format: Format) {
+pub(crate) async fn reply_err<T: Serialize>(query: &Query, body: &T, format: Format) {
     if let Ok(bytes) = codec::encode(body, format) {
         if let Err(e) = query
             .reply_err(bytes)
@@ -121,56 +121,7 @@ pub async fn start(
     let keys = shared.keys.clone();
     let mut tasks = Vec::new();
 
-    // Status is the hot path: answered straight from Zenoh's callback (no hop to a task), from
-    // a per-format cache so each status is encoded once however often it is asked for. Neither
-    // the watch read nor the cache lock waits on the control loop for longer than a copy.
-    let s = shared.clone();
-    let cache: Mutex<Option<(u64, Format, Vec<u8>)>> = Mutex::new(None);
-    let key = s.keys.status();
-    let status_q = session
-        .declare_queryable(keys.status())
-        .callback(move |query| {
-            let format = match asked_format(&query) {
-                Ok(f) => f,
-                Err(r) => {
-                    if let Ok(bytes) = codec::encode(&r, Format::MsgPack) {
-                        let _ = query
-                            .reply_err(bytes)
-                            .encoding(Encoding::from(Format::MsgPack.encoding()))
-                            .wait();
-                    }
-                    return;
-                }
-            };
-            let bytes = {
-                let report = s.status.borrow();
-                let Ok(mut cache) = cache.lock() else { return };
-                match &*cache {
-                    Some((seq, f, bytes)) if *seq == report.seq && *f == format => bytes.clone(),
-                    _ => match codec::encode(&*report, format) {
-                        Ok(bytes) => {
-                            *cache = Some((report.seq, format, bytes.clone()));
-                            bytes
-                        }
-                        Err(e) => {
-                            tracing::error!("status not encodable: {e}");
-                            return;
-                        }
-                    },
-                }
-            };
-            let _ = query
-                .reply(&key, bytes)
-                .encoding(Encoding::from(format.encoding()))
-                .wait();
-        })
-        .await
-        .map_err(ServiceError::zenoh)?;
-    // The task only keeps the queryable declared until the service aborts it.
-    tasks.push(tokio::spawn(async move {
-        let _keep = status_q;
-        std::future::pending::<()>().await;
-    }));
+    tasks.push(status_queryable(session, keys.status(), shared.status.clone(), |r| r.seq).await?);
 
     let q = declare(session, keys.config()).await?;
     let s = shared.clone();
@@ -183,18 +134,7 @@ pub async fn start(
         }
     }));
 
-    let q = declare(session, keys.events()).await?;
-    let s = shared.clone();
-    let own = session.clone();
-    tasks.push(tokio::spawn(async move {
-        while let Ok(query) = q.recv_async().await {
-            let events = cached_events(&own, &s.keys).await;
-            match asked_format(&query) {
-                Ok(f) => reply_ok(&query, &s.keys.events(), &events, f).await,
-                Err(r) => reply_err(&query, &r, Format::MsgPack).await,
-            }
-        }
-    }));
+    tasks.push(events_queryable::<EventMessage>(session, keys.events(), |e| e.seq).await?);
 
     let q = declare(session, keys.workspace()).await?;
     let s = shared.clone();
@@ -222,11 +162,97 @@ pub async fn start(
     Ok(tasks)
 }
 
+/// The `status` queryable of any robot on `key`: answered straight from Zenoh's callback (no
+/// hop to a task, it is the hot path), from a per-format cache so each status (numbered by
+/// `seq`) is encoded once however often it is asked for. Neither the watch read nor the cache
+/// lock waits on the robot's loop for longer than a copy. The task only keeps the queryable
+/// declared until the service aborts it.
+pub(crate) async fn status_queryable<T: Serialize + Send + Sync + 'static>(
+    session: &zenoh::Session,
+    key: String,
+    status: watch::Receiver<T>,
+    seq: fn(&T) -> u64,
+) -> Result<JoinHandle<()>, ServiceError> {
+    let cache: Mutex<Option<(u64, Format, Vec<u8>)>> = Mutex::new(None);
+    let reply_key = key.clone();
+    let status_q = session
+        .declare_queryable(key)
+        .callback(move |query| {
+            let format = match asked_format(&query) {
+                Ok(f) => f,
+                Err(r) => {
+                    if let Ok(bytes) = codec::encode(&r, Format::MsgPack) {
+                        let _ = query
+                            .reply_err(bytes)
+                            .encoding(Encoding::from(Format::MsgPack.encoding()))
+                            .wait();
+                    }
+                    return;
+                }
+            };
+            let bytes = {
+                let report = status.borrow();
+                let Ok(mut cache) = cache.lock() else { return };
+                let n = seq(&report);
+                match &*cache {
+                    Some((s, f, bytes)) if *s == n && *f == format => bytes.clone(),
+                    _ => match codec::encode(&*report, format) {
+                        Ok(bytes) => {
+                            *cache = Some((n, format, bytes.clone()));
+                            bytes
+                        }
+                        Err(e) => {
+                            tracing::error!("status not encodable: {e}");
+                            return;
+                        }
+                    },
+                }
+            };
+            let _ = query
+                .reply(&reply_key, bytes)
+                .encoding(Encoding::from(format.encoding()))
+                .wait();
+        })
+        .await
+        .map_err(ServiceError::zenoh)?;
+    Ok(tokio::spawn(async move {
+        let _keep = status_q;
+        std::future::pending::<()>().await;
+    }))
+}
+
+/// The `events` queryable of any robot on `key`: the events publisher's cache as one list,
+/// oldest first (by `seq`).
+pub(crate) async fn events_queryable<T>(
+    session: &zenoh::Session,
+    key: String,
+    seq: fn(&T) -> u64,
+) -> Result<JoinHandle<()>, ServiceError>
+where
+    T: Serialize + serde::de::DeserializeOwned + Send + Sync + 'static,
+{
+    let q = declare(session, key.clone()).await?;
+    let own = session.clone();
+    Ok(tokio::spawn(async move {
+        while let Ok(query) = q.recv_async().await {
+            let events = cached_events::<T>(&own, &key, seq).await;
+            match asked_format(&query) {
+                Ok(f) => reply_ok(&query, &key, &events, f).await,
+                Err(r) => reply_err(&query, &r, Format::MsgPack).await,
+            }
+        }
+    }))
+}
+
 /// The events in the events publisher's cache, oldest first. The cache is zenoh-ext's: its
 /// queryable (`events/@adv/pub/<zid>/<eid>/_`) is asked from this session only, each cached
 /// sample as its own reply (no consolidation, which would keep only the latest per key).
-async fn cached_events(session: &zenoh::Session, keys: &RobotKeys) -> Vec<EventMessage> {
-    let cache_key = format!("{}/@adv/pub/**", keys.events());
+async fn cached_events<T: serde::de::DeserializeOwned>(
+    session: &zenoh::Session,
+    events_key: &str,
+    seq: fn(&T) -> u64,
+) -> Vec<T> {
+    let cache_key = format!("{events_key}/@adv/pub/**");
     let replies = match session
         .get(cache_key)
         .allowed_destination(Locality::SessionLocal)
@@ -246,12 +272,12 @@ async fn cached_events(session: &zenoh::Session, keys: &RobotKeys) -> Vec<EventM
     while let Ok(reply) = replies.recv_async().await {
         let Ok(sample) = reply.result() else { continue };
         let bytes = sample.payload().to_bytes();
-        match codec::decode::<EventMessage>(&bytes, &sample.encoding().to_string()) {
+        match codec::decode::<T>(&bytes, &sample.encoding().to_string()) {
             Ok((event, _)) => events.push(event),
             Err(e) => tracing::warn!("cached event not decodable: {e}"),
         }
     }
-    events.sort_by_key(|e| e.seq);
+    events.sort_by_key(seq);
     events
 }
 
@@ -289,27 +315,41 @@ fn workspace_answer(s: &Shared, query: &Query) -> Result<workspace::Workspace, R
 /// Checks a command query and hands it to the loop.
 async fn command(s: &Shared, query: Query) {
     let verb = s.keys.verb_of(query.key_expr().as_str()).ok();
+    let checked = checked_command(s, &query);
+    answer_command(&query, verb == Some(Verb::Estop), checked).await
+}
+
+/// Answers a command query of any robot: the reply's format negotiated by the contract's
+/// rules (an `estop`'s is never refused: JSON when its `format` cannot be read), then the
+/// accepted reply, or the refusal as an error reply `{"result": "rejected", code, reason}`.
+pub(crate) async fn answer_command<R, F>(query: &Query, estop: bool, checked: F)
+where
+    R: Serialize,
+    F: std::future::Future<Output = Result<R, Rejected>>,
+{
     let format = match codec::command_reply_format(
-        verb,
+        estop.then_some(Verb::Estop),
         query.parameters().get(codec::FORMAT_PARAM),
-        payload_head_format(&query),
+        payload_head_format(query),
     ) {
         Ok(f) => f,
         Err(r) => {
             let r = Rejected::from(r);
-            return reply_err(&query, &CommandReply::from(r), Format::MsgPack).await;
+            return reply_err(query, &CommandReply::from(r), Format::MsgPack).await;
         }
     };
-    match checked_command(s, &query).await {
+    match checked.await {
         Ok(reply) => {
             let key = query.key_expr().to_string();
-            reply_ok(&query, &key, &reply, format).await
+            reply_ok(query, &key, &reply, format).await
         }
-        Err(r) => reply_err(&query, &CommandReply::from(r), format).await,
+        Err(r) => reply_err(query, &CommandReply::from(r), format).await,
     }
 }
 
-async fn checked_command(s: &Shared, query: &Query) -> Result<CommandReply, Rejected> {
+/// Refuses a command addressed with a wildcard (a stop, like every command, must name its
+/// robot).
+pub(crate) fn exact_key(query: &Query) -> Result<(), Rejected> {
     let key = query.key_expr();
     if key.is_wild() {
         return Err(Rejected {
@@ -317,6 +357,12 @@ async fn checked_command(s: &Shared, query: &Query) -> Result<CommandReply, Reje
             reason: format!("commands need an exact key, not the wildcard {key}"),
         });
     }
+    Ok(())
+}
+
+async fn checked_command(s: &Shared, query: &Query) -> Result<CommandReply, Rejected> {
+    exact_key(query)?;
+    let key = query.key_expr();
     let verb = s.keys.verb_of(key.as_str()).map_err(|leaf| Rejected {
         code: RejectCode::UnknownVerb,
         reason: stinger_proto::wire::parse_verb(&leaf)

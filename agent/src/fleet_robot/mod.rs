@@ -1,0 +1,323 @@
+//! The Zenoh shells of the fleet's other robots (`docs/fleet.md`): `deployment-robot` and
+//! `support-robot`, each its own process and participant, over the pure models of
+//! `stinger-fleet`. Thin: a model loop on a task (stepped `time_scale` times faster than the
+//! wall clock), the agent's own publishers, queryables and codec negotiation
+//! (`crate::service`), liveliness declared last and the same orderly shutdown as the Stinger's.
+//!
+//! - [`deployer`]: the deployment robot's actions (the simulated world's grip and placement,
+//!   `cmd/holder` to the Stinger, following its hand-over events).
+//! - [`support`]: the support robot's actions (watching every Stinger's status, `cmd/resupply`,
+//!   the world's refill).
+//! - [`cli`]: both command lines.
+
+pub mod cli;
+pub mod deployer;
+pub mod support;
+
+use std::future::Future;
+use std::pin::Pin;
+use std::sync::Arc;
+use std::time::Duration;
+
+use serde::Serialize;
+use stinger_fleet::robot::{RobotEventMessage, RobotReply};
+use stinger_proto::codec::{self, Format};
+use stinger_proto::fleet::RoleKeys;
+use stinger_proto::mission::GoalId;
+use stinger_proto::wire::{RejectCode, Rejected};
+use tokio::sync::{mpsc, oneshot, watch};
+use tokio::task::JoinHandle;
+use zenoh::query::Query;
+
+use crate::service::{publish, queries, Declared, ServiceError};
+
+/// Wall-clock period of the model loop.
+pub const TICK: Duration = Duration::from_millis(20);
+/// How long a command waits for the model loop before it is refused as unavailable.
+const LOOP_ANSWER_TIMEOUT: Duration = Duration::from_secs(2);
+
+/// A fleet robot's model as its shell drives it (implemented over `stinger-fleet`'s models).
+pub trait Model: Send + 'static {
+    /// A command, with whatever the shell fetched for it.
+    type Command: Send + 'static;
+    /// Something the shell must do.
+    type Action: Send + 'static;
+    /// An answer or an observation coming back.
+    type Input: Send + 'static;
+    /// The status it publishes.
+    type Status: Serialize + Clone + Send + Sync + 'static;
+
+    /// Takes a command.
+    fn command(&mut self, command: Self::Command) -> Result<Option<GoalId>, Rejected>;
+    /// Takes an answer or observation.
+    fn input(&mut self, input: Self::Input);
+    /// Advances `dt_s` of model time.
+    fn step(&mut self, dt_s: f64);
+    /// What to do now.
+    fn take_actions(&mut self) -> Vec<Self::Action>;
+    /// What happened.
+    fn take_events(&mut self) -> Vec<RobotEventMessage>;
+    /// The status, numbered `seq`.
+    fn status(&self, seq: u64) -> Self::Status;
+    /// Logs the last event.
+    fn stopping(&mut self, reason: &str);
+}
+
+/// A message to the model loop.
+pub enum Msg<M: Model> {
+    /// A command and where its answer goes.
+    Command(M::Command, oneshot::Sender<Result<Option<GoalId>, Rejected>>),
+    /// An answer or observation.
+    Input(M::Input),
+    /// Stop: log `stopping`, publish the last status and events, end.
+    Shutdown(String),
+}
+
+/// A boxed future (the command pipeline's role-specific step).
+pub type Boxed<T> = Pin<Box<dyn Future<Output = T> + Send>>;
+
+/// What a role adds to the shared shell: its verbs, what it fetches before a command, and how
+/// it carries out its model's actions.
+pub trait Role: Send + Sync + 'static {
+    /// The model it drives.
+    type Model: Model;
+    /// A decoded command, before the role fetched its context.
+    type Decoded: Send + 'static;
+
+    /// Decodes `cmd/{verb}`'s payload (`estop` is given an empty payload).
+    fn decode(&self, verb: &str, bytes: &[u8], format: Format) -> Result<Self::Decoded, Rejected>;
+    /// Fetches what the model needs to judge the command (a Stinger's status, its spec).
+    fn prepare(
+        &self,
+        decoded: Self::Decoded,
+        status: <Self::Model as Model>::Status,
+    ) -> Boxed<<Self::Model as Model>::Command>;
+    /// Carries out an action; answers go back on `back`.
+    fn act(&self, action: <Self::Model as Model>::Action, back: mpsc::UnboundedSender<Msg<Self::Model>>);
+}
+
+/// Settings every fleet robot's shell takes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShellParams {
+    /// Its keys.
+    pub keys: RoleKeys,
+    /// Model time per wall-clock second.
+    pub time_scale: f64,
+    /// Status publications per second.
+    pub status_hz: f64,
+    /// Events kept in the publisher's cache.
+    pub event_history: usize,
+}
+
+/// A running fleet robot.
+pub struct RoleRobot<M: Model> {
+    keys: RoleKeys,
+    to_loop: mpsc::UnboundedSender<Msg<M>>,
+    model_loop: Option<JoinHandle<()>>,
+    declared: Declared,
+    status: watch::Receiver<M::Status>,
+}
+
+impl<M: Model> RoleRobot<M> {
+    /// Starts the robot: publishers, queryables, the model loop, the liveliness token last.
+    pub async fn start<R: Role<Model = M>>(
+        session: zenoh::Session,
+        params: ShellParams,
+        mut model: M,
+        role: R,
+        seq_of: fn(&M::Status) -> u64,
+    ) -> Result<RoleRobot<M>, ServiceError> {
+        let keys = params.keys.clone();
+        let role = Arc::new(role);
+        let (status_tx, status_rx) = watch::channel(model.status(0));
+        let (events_tx, events_rx) = mpsc::unbounded_channel();
+        let (to_loop, from_shell) = mpsc::unbounded_channel();
+
+        let publishers = vec![
+            publish::events_task(
+                session.clone(),
+                keys.events(),
+                params.event_history,
+                events_rx,
+            )
+            .await?,
+            publish::status_task(session.clone(), keys.status(), params.status_hz, status_rx.clone())
+                .await?,
+        ];
+        let mut queryables = vec![
+            queries::status_queryable(&session, keys.status(), status_rx.clone(), seq_of).await?,
+            queries::events_queryable::<RobotEventMessage>(&session, keys.events(), |e| e.seq)
+                .await?,
+        ];
+        queryables.push(
+            commands(&session, keys.clone(), role.clone(), status_rx.clone(), to_loop.clone())
+                .await?,
+        );
+        // The first events (`started`) go out before anything else happens.
+        for e in model.take_events() {
+            let _ = events_tx.send(e);
+        }
+        let model_loop = tokio::spawn(run_loop(
+            model,
+            role,
+            from_shell,
+            to_loop.clone(),
+            status_tx,
+            events_tx,
+            params.time_scale,
+        ));
+        let declared = Declared::new(session, publishers, queryables, keys.liveliness()).await?;
+        tracing::info!("{} up on {}", keys.id(), keys.liveliness());
+        Ok(RoleRobot {
+            keys,
+            to_loop,
+            model_loop: Some(model_loop),
+            declared,
+            status: status_rx,
+        })
+    }
+
+    /// Its keys.
+    pub fn keys(&self) -> &RoleKeys {
+        &self.keys
+    }
+
+    /// Where answers and observations for the model loop go.
+    pub fn sender(&self) -> mpsc::UnboundedSender<Msg<M>> {
+        self.to_loop.clone()
+    }
+
+    /// The latest status.
+    pub fn status(&self) -> M::Status {
+        self.status.borrow().clone()
+    }
+
+    /// Stops the robot, publishes its last status and `stopping`, undeclares everything (the
+    /// token first), closes the session.
+    pub async fn shutdown(mut self, reason: &str) -> Result<M::Status, ServiceError> {
+        let _ = self.to_loop.send(Msg::Shutdown(reason.to_string()));
+        if let Some(l) = self.model_loop.take() {
+            l.await.map_err(|e| ServiceError::Loop(e.to_string()))?;
+        }
+        let last = self.status.borrow().clone();
+        self.declared.close().await?;
+        Ok(last)
+    }
+}
+
+/// The model loop: commands and inputs as they come, a step every [`TICK`], then the actions
+/// carried out and the events and status published. Ends on `Shutdown`.
+async fn run_loop<R: Role>(
+    mut model: R::Model,
+    role: Arc<R>,
+    mut inbox: mpsc::UnboundedReceiver<Msg<R::Model>>,
+    back: mpsc::UnboundedSender<Msg<R::Model>>,
+    status: watch::Sender<<R::Model as Model>::Status>,
+    events: mpsc::UnboundedSender<RobotEventMessage>,
+    time_scale: f64,
+) {
+    let mut tick = tokio::time::interval(TICK);
+    tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    let mut seq = 0u64;
+    let mut last = tokio::time::Instant::now();
+    loop {
+        let mut stop = None;
+        tokio::select! {
+            msg = inbox.recv() => match msg {
+                Some(Msg::Command(c, reply)) => {
+                    let _ = reply.send(model.command(c));
+                }
+                Some(Msg::Input(i)) => model.input(i),
+                Some(Msg::Shutdown(why)) => stop = Some(why),
+                None => stop = Some("shell gone".to_string()),
+            },
+            now = tick.tick() => {
+                // Model time follows the wall clock, even when a tick comes late.
+                let dt = now.duration_since(last).as_secs_f64() * time_scale;
+                last = now;
+                model.step(dt);
+            }
+        }
+        if let Some(why) = &stop {
+            model.stopping(why);
+        }
+        for a in model.take_actions() {
+            role.act(a, back.clone());
+        }
+        for e in model.take_events() {
+            let _ = events.send(e);
+        }
+        seq += 1;
+        let _ = status.send(model.status(seq));
+        if stop.is_some() {
+            return;
+        }
+    }
+}
+
+/// The `cmd/**` queryable: key, verb and payload checked here by the Stinger's rules, the
+/// role's context fetched, the model's answer replied.
+async fn commands<R: Role>(
+    session: &zenoh::Session,
+    keys: RoleKeys,
+    role: Arc<R>,
+    status: watch::Receiver<<R::Model as Model>::Status>,
+    to_loop: mpsc::UnboundedSender<Msg<R::Model>>,
+) -> Result<JoinHandle<()>, ServiceError> {
+    let q = session
+        .declare_queryable(keys.cmd_all())
+        .await
+        .map_err(ServiceError::zenoh)?;
+    Ok(tokio::spawn(async move {
+        while let Ok(query) = q.recv_async().await {
+            let (keys, role, status, to_loop) =
+                (keys.clone(), role.clone(), status.clone(), to_loop.clone());
+            tokio::spawn(async move {
+                let verb = keys.verb_of(query.key_expr().as_str()).map(str::to_string);
+                let estop = verb.as_deref() == Some("estop");
+                let checked = checked(&*role, &status, &to_loop, &query, verb);
+                queries::answer_command(&query, estop, checked).await;
+            });
+        }
+    }))
+}
+
+async fn checked<R: Role>(
+    role: &R,
+    status: &watch::Receiver<<R::Model as Model>::Status>,
+    to_loop: &mpsc::UnboundedSender<Msg<R::Model>>,
+    query: &Query,
+    verb: Option<String>,
+) -> Result<RobotReply, Rejected> {
+    queries::exact_key(query)?;
+    let verb = verb.ok_or_else(|| Rejected {
+        code: RejectCode::UnknownVerb,
+        reason: format!("{} is not a command key", query.key_expr()),
+    })?;
+    // `estop` reads no payload at all, as a Stinger's: nothing it carries can refuse it.
+    let decoded = if verb == "estop" {
+        role.decode(&verb, &[], Format::MsgPack)?
+    } else {
+        let size = query.payload().map_or(0, |p| p.len());
+        codec::check_request_size(size).map_err(Rejected::from)?;
+        let bytes = queries::payload_of(query);
+        let format = codec::payload_format(&queries::encoding_of(query), &bytes);
+        role.decode(&verb, &bytes, format)?
+    };
+    let now = status.borrow().clone();
+    let command = role.prepare(decoded, now).await;
+    let (tx, rx) = oneshot::channel();
+    let unavailable = |why: &str| Rejected {
+        code: RejectCode::Unavailable,
+        reason: format!("the robot's loop {why}"),
+    };
+    to_loop
+        .send(Msg::Command(command, tx))
+        .map_err(|_| unavailable("has stopped"))?;
+    match tokio::time::timeout(LOOP_ANSWER_TIMEOUT, rx).await {
+        Ok(Ok(Ok(goal_id))) => Ok(RobotReply::Accepted { goal_id, verb }),
+        Ok(Ok(Err(r))) => Err(r),
+        Ok(Err(_)) => Err(unavailable("has stopped")),
+        Err(_) => Err(unavailable("did not answer in time")),
+    }
+}
