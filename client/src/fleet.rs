@@ -88,10 +88,22 @@ impl Fleet {
     /// declared before its token, so commands sent after this find them.
     pub async fn wait_for_robot(&self, id: &str, timeout: Duration) -> Result<Robot, ClientError> {
         let robot = self.robot(id)?;
+        self.wait_token(robot.keys().liveliness(), &format!("robot {id}"), timeout)
+            .await?;
+        Ok(robot)
+    }
+
+    /// Waits until the liveliness token `key` is there (`what` names it in a time-out).
+    pub(crate) async fn wait_token(
+        &self,
+        key: String,
+        what: &str,
+        timeout: Duration,
+    ) -> Result<(), ClientError> {
         let sub = self
             .session
             .liveliness()
-            .declare_subscriber(robot.keys().liveliness())
+            .declare_subscriber(key.clone())
             .history(true)
             .await
             .map_err(ClientError::zenoh)?;
@@ -100,17 +112,16 @@ impl Fleet {
                 match sub.recv_async().await {
                     Ok(s) if s.kind() == SampleKind::Put => return Ok(()),
                     Ok(_) => continue,
-                    Err(_) => return Err(ClientError::Closed(robot.keys().liveliness())),
+                    Err(_) => return Err(ClientError::Closed(key.clone())),
                 }
             }
         };
         tokio::time::timeout(timeout, wait)
             .await
             .map_err(|_| ClientError::Timeout {
-                what: format!("robot {id} to appear"),
+                what: format!("{what} to appear"),
                 after: timeout,
-            })??;
-        Ok(robot)
+            })?
     }
 
     /// Robots appearing and disappearing, starting with those present now.

@@ -7,6 +7,7 @@
 //! - [`fleet`]: [`Fleet`], a session on a namespace: discover robots, get a [`Robot`].
 //! - [`robot`]: the [`Robot`] handle: status, config, workspace, each command, waiting for a goal.
 //! - [`stream`]: typed subscriptions to events, status and telemetry.
+//! - [`role`]: [`RoleRobot`], a deployment or support robot (`docs/fleet.md`).
 //! - [`error`]: [`ClientError`], what every call can fail with.
 //!
 //! ```no_run
@@ -26,6 +27,7 @@ pub mod flags;
 pub mod fleet;
 pub mod options;
 pub mod robot;
+pub mod role;
 pub mod stream;
 
 pub use error::ClientError;
@@ -34,5 +36,6 @@ pub use flags::ZenohFlags;
 pub use fleet::Fleet;
 pub use options::{Mode, ZenohOptions};
 pub use robot::Robot;
+pub use role::RoleRobot;
 pub use stinger_proto as proto;
 pub use stream::{EventStream, StatusStream, TelemetryStream};

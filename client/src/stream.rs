@@ -73,14 +73,17 @@ pub type TelemetryStream = Typed<TelemetrySample>;
 /// publisher again for any it sees it missed (a gap in the sequence, or the publisher's heartbeat
 /// announcing one it never received). An agent that restarts is a new publisher: its events
 /// follow, numbered from 0 again.
-pub struct EventStream {
+///
+/// Any robot's events: a Stinger's are [`EventMessage`]s (the default); the deployment and
+/// support robots' decode into their own type (`stinger_fleet::robot::RobotEventMessage`).
+pub struct EventStream<T = EventMessage> {
     key: String,
-    rx: mpsc::Receiver<Result<EventMessage, ClientError>>,
+    rx: mpsc::Receiver<Result<T, ClientError>>,
     _sub: AdvancedSubscriber<()>,
     _misses: SampleMissListener<()>,
 }
 
-impl EventStream {
+impl<T: DeserializeOwned + Send + 'static> EventStream<T> {
     pub(crate) async fn declare(
         session: &zenoh::Session,
         key: String,
@@ -96,7 +99,7 @@ impl EventStream {
                 move |sample: Sample| {
                     if sample.kind() == SampleKind::Put {
                         // Never block Zenoh's thread: a full channel drops the sample.
-                        let _ = tx.try_send(decode_sample::<EventMessage>(&sample));
+                        let _ = tx.try_send(decode_sample::<T>(&sample));
                     }
                 }
             })
@@ -123,7 +126,7 @@ impl EventStream {
 
     /// The next event; `EventsMissed` where events were lost for good, an error for an
     /// undecodable one, `Closed` once the session is gone.
-    pub async fn next(&mut self) -> Result<EventMessage, ClientError> {
+    pub async fn next(&mut self) -> Result<T, ClientError> {
         match self.rx.recv().await {
             Some(item) => item,
             None => Err(ClientError::Closed(self.key.clone())),

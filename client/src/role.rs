@@ -1,0 +1,163 @@
+//! [`RoleRobot`]: a handle on one of the fleet's other robots (a deployment or a support
+//! robot, `docs/fleet.md`): the same conventions as a Stinger's (commands with goal ids and
+//! refusal codes, status, numbered events), with the robot's own verbs and message types. The
+//! client does not know those types: the caller names them (`stinger_fleet`'s
+//! `DeployerStatus`, `SupportStatus`, `RobotEventMessage`).
+
+use std::time::{Duration, Instant};
+
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+use stinger_proto::codec::{self, Format};
+use stinger_proto::fleet::{Role, RoleKeys};
+use stinger_proto::mission::GoalId;
+use stinger_proto::wire::{RejectCode, Rejected};
+use zenoh::bytes::Encoding;
+
+use crate::stream::EventStream;
+use crate::{ClientError, Fleet};
+
+/// How often [`RoleRobot::wait_status`] asks.
+const POLL: Duration = Duration::from_millis(100);
+
+/// A fleet robot's command reply: `accepted` (with a goal id and its own verb name) or
+/// `rejected` (code and reason).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(tag = "result", rename_all = "snake_case")]
+enum Reply {
+    Accepted { goal_id: Option<GoalId> },
+    Rejected { code: RejectCode, reason: String },
+}
+
+/// A handle on a deployment or support robot.
+#[derive(Clone)]
+pub struct RoleRobot {
+    session: zenoh::Session,
+    keys: RoleKeys,
+    timeout: Duration,
+}
+
+impl RoleRobot {
+    /// The robot `id` of `role` on `fleet`'s session (no check that it is there).
+    pub fn new(fleet: &Fleet, role: Role, id: &str) -> Result<RoleRobot, ClientError> {
+        Ok(RoleRobot {
+            session: fleet.session().clone(),
+            keys: RoleKeys::new(fleet.namespace(), role, id)?,
+            timeout: Duration::from_secs(5),
+        })
+    }
+
+    /// The same robot with another query time-out (5 s by default).
+    pub fn with_timeout(mut self, timeout: Duration) -> Self {
+        self.timeout = timeout;
+        self
+    }
+
+    /// Its keys.
+    pub fn keys(&self) -> &RoleKeys {
+        &self.keys
+    }
+
+    /// Waits until its liveliness token is there (its queryables are declared before it).
+    pub async fn wait_present(&self, fleet: &Fleet, timeout: Duration) -> Result<(), ClientError> {
+        let what = self.keys.liveliness();
+        fleet.wait_token(what.clone(), &what, timeout).await
+    }
+
+    async fn ask(&self, key: String, payload: Option<Vec<u8>>) -> Result<(bool, Vec<u8>, String), ClientError> {
+        let mut get = self.session.get(key.clone()).timeout(self.timeout);
+        if let Some(bytes) = payload {
+            get = get
+                .payload(bytes)
+                .encoding(Encoding::from(Format::MsgPack.encoding()));
+        }
+        let replies = get.await.map_err(ClientError::zenoh)?;
+        let reply = replies
+            .recv_async()
+            .await
+            .map_err(|_| ClientError::NoReply { key })?;
+        Ok(match reply.result() {
+            Ok(s) => (true, s.payload().to_bytes().into_owned(), s.encoding().to_string()),
+            Err(e) => (false, e.payload().to_bytes().into_owned(), e.encoding().to_string()),
+        })
+    }
+
+    /// Sends `args` on `cmd/{verb}`; `Ok` when accepted (with the goal id of a verb that runs
+    /// over time), `Rejected` otherwise.
+    pub async fn command<A: Serialize>(&self, verb: &str, args: &A) -> Result<Option<GoalId>, ClientError> {
+        let payload = codec::encode(args, Format::MsgPack)?;
+        let (_, bytes, encoding) = self.ask(self.keys.cmd(verb), Some(payload)).await?;
+        match codec::decode::<Reply>(&bytes, &encoding)?.0 {
+            Reply::Accepted { goal_id } => Ok(goal_id),
+            Reply::Rejected { code, reason } => Err(ClientError::Rejected(Rejected { code, reason })),
+        }
+    }
+
+    /// Sends a verb that starts a goal; its id.
+    pub async fn goal<A: Serialize>(&self, verb: &str, args: &A) -> Result<GoalId, ClientError> {
+        self.command(verb, args)
+            .await?
+            .ok_or_else(|| ClientError::Protocol(format!("{verb} was accepted without a goal id")))
+    }
+
+    /// The latest status, as `T`.
+    pub async fn status<T: DeserializeOwned>(&self) -> Result<T, ClientError> {
+        let (ok, bytes, encoding) = self.ask(self.keys.status(), None).await?;
+        if ok {
+            Ok(codec::decode(&bytes, &encoding)?.0)
+        } else {
+            Err(ClientError::Rejected(codec::decode(&bytes, &encoding)?.0))
+        }
+    }
+
+    /// The recent events (the publisher's cache), oldest first, as `T`.
+    pub async fn recent_events<T: DeserializeOwned>(&self) -> Result<Vec<T>, ClientError> {
+        let (ok, bytes, encoding) = self.ask(self.keys.events(), None).await?;
+        if ok {
+            Ok(codec::decode(&bytes, &encoding)?.0)
+        } else {
+            Err(ClientError::Rejected(codec::decode(&bytes, &encoding)?.0))
+        }
+    }
+
+    /// Events: the recent history first, then live ones, each once and in order.
+    pub async fn events<T: DeserializeOwned + Send + 'static>(&self) -> Result<EventStream<T>, ClientError> {
+        EventStream::declare(&self.session, self.keys.events()).await
+    }
+
+    /// Asks the status until `done` is true of it; returns that status.
+    pub async fn wait_status<T: DeserializeOwned>(
+        &self,
+        what: &str,
+        timeout: Duration,
+        mut done: impl FnMut(&T) -> bool,
+    ) -> Result<T, ClientError> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            if let Ok(status) = self.status::<T>().await {
+                if done(&status) {
+                    return Ok(status);
+                }
+            }
+            if Instant::now() >= deadline {
+                return Err(ClientError::Timeout {
+                    what: what.to_string(),
+                    after: timeout,
+                });
+            }
+            tokio::time::sleep(POLL).await;
+        }
+    }
+}
+
+impl Fleet {
+    /// A handle on deployment robot `id`.
+    pub fn deployer(&self, id: &str) -> Result<RoleRobot, ClientError> {
+        RoleRobot::new(self, Role::Deployer, id)
+    }
+
+    /// A handle on support robot `id`.
+    pub fn support(&self, id: &str) -> Result<RoleRobot, ClientError> {
+        RoleRobot::new(self, Role::Support, id)
+    }
+}
