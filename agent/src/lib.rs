@@ -13,7 +13,7 @@
 
 pub mod cli;
 pub mod config;
-// TEMP pub mod fleet_robot;
+pub mod fleet_robot;
 pub mod serial_backend;
 pub mod service;
 

@@ -8,6 +8,8 @@
 //! - [`robot`]: the [`Robot`] handle: status, config, workspace, each command, waiting for a goal.
 //! - [`stream`]: typed subscriptions to events, status and telemetry.
 //! - [`role`]: [`RoleRobot`], a deployment or support robot (`docs/fleet.md`).
+//! - [`sim_world`]: [`SimWorld`], a simulated Stinger's world (placing, gripping, refilling:
+//!   simulation only, `docs/fleet.md`).
 //! - [`error`]: [`ClientError`], what every call can fail with.
 //!
 //! ```no_run
@@ -28,6 +30,7 @@ pub mod fleet;
 pub mod options;
 pub mod robot;
 pub mod role;
+pub mod sim_world;
 pub mod stream;
 
 pub use error::ClientError;
@@ -37,5 +40,6 @@ pub use fleet::Fleet;
 pub use options::{Mode, ZenohOptions};
 pub use robot::Robot;
 pub use role::RoleRobot;
+pub use sim_world::SimWorld;
 pub use stinger_proto as proto;
 pub use stream::{EventStream, StatusStream, TelemetryStream};

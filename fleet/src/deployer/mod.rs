@@ -446,7 +446,7 @@ impl Deployer {
                 })?;
                 if let Some(why) = view.loaded() {
                     return Err(refuse(
-                        crate::robot::STINGER_LOADED,
+                        RejectCode::StingerLoaded,
                         format!("lift refused: {why}"),
                     ));
                 }
