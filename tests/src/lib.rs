@@ -3,7 +3,8 @@
 //! Module map (all in this file but the emulator, it is small):
 //! - [`free_port`], [`loopback`]: a private loopback network per test (no multicast).
 //! - [`agent_config`], [`start_agent`]: an agent on the simulator, in-process.
-//! - [`SpawnedAgent`]: the agent program as a child process, killed on drop.
+//! - [`SpawnedAgent`]: the agent program (or a fleet robot's, [`fleet_robot_args`]) as a child
+//!   process, killed on drop.
 //! - [`fleet`], [`robot_on`]: a client session connected to an agent, and one robot on it.
 //! - [`emulator`]: the serial firmware emulator as a child process on a pseudo-terminal.
 
@@ -127,6 +128,28 @@ pub fn agent_args(id: &str, port: u16) -> Vec<String> {
     .iter()
     .map(|s| s.to_string())
     .collect()
+}
+
+/// The command line of a fleet robot (`deployment-robot`, `support-robot`) with id `id`,
+/// listening on `listen` and connected to `connect` on loopback, scouting off, at
+/// `time_scale`, plus `extra`. Peers without scouting reach only those they connect to, so a
+/// client talks to each robot on its own port.
+pub fn fleet_robot_args(
+    id: &str,
+    listen: u16,
+    connect: &[u16],
+    time_scale: f64,
+    extra: &[&str],
+) -> Vec<String> {
+    let mut args: Vec<String> = ["--id", id, "--listen", &loopback(listen), "--no-scouting"]
+        .map(String::from)
+        .to_vec();
+    for p in connect {
+        args.extend(["--connect".to_string(), loopback(*p)]);
+    }
+    args.extend(["--time-scale".to_string(), time_scale.to_string()]);
+    args.extend(extra.iter().map(|s| s.to_string()));
+    args
 }
 
 /// One reply to a raw query: ok or error, its payload decoded to JSON for inspection, and its
