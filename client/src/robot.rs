@@ -149,7 +149,10 @@ impl Robot {
 
     /// Sends `payload` on `cmd/{verb}` and reads the command reply.
     async fn send_verb(&self, verb: Verb, payload: Vec<u8>) -> Result<Option<GoalId>, ClientError> {
-        let reply: CommandReply = self.ask(self.keys.cmd(verb), Some(payload)).await?.decode()?;
+        let reply: CommandReply = self
+            .ask(self.keys.cmd(verb), Some(payload))
+            .await?
+            .decode()?;
         match reply {
             CommandReply::Accepted { goal_id, .. } => Ok(goal_id),
             CommandReply::Rejected { code, reason } => {

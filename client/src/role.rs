@@ -66,13 +66,25 @@ impl RoleRobot {
 
     /// Sends `args` on `cmd/{verb}`; `Ok` when accepted (with the goal id of a verb that runs
     /// over time), `Rejected` otherwise.
-    pub async fn command<A: Serialize>(&self, verb: &str, args: &A) -> Result<Option<GoalId>, ClientError> {
+    pub async fn command<A: Serialize>(
+        &self,
+        verb: &str,
+        args: &A,
+    ) -> Result<Option<GoalId>, ClientError> {
         let payload = codec::encode(args, Format::MsgPack)?;
         // Accepted or refused, the reply is the same shape: read it whichever kind it came as.
-        let answer = ask_on(&self.session, self.keys.cmd(verb), Some(payload), self.timeout).await?;
+        let answer = ask_on(
+            &self.session,
+            self.keys.cmd(verb),
+            Some(payload),
+            self.timeout,
+        )
+        .await?;
         match answer.decode::<Reply>()? {
             Reply::Accepted { goal_id } => Ok(goal_id),
-            Reply::Rejected { code, reason } => Err(ClientError::Rejected(Rejected { code, reason })),
+            Reply::Rejected { code, reason } => {
+                Err(ClientError::Rejected(Rejected { code, reason }))
+            }
         }
     }
 
@@ -94,7 +106,9 @@ impl RoleRobot {
     }
 
     /// Events: the recent history first, then live ones, each once and in order.
-    pub async fn events<T: DeserializeOwned + Send + 'static>(&self) -> Result<EventStream<T>, ClientError> {
+    pub async fn events<T: DeserializeOwned + Send + 'static>(
+        &self,
+    ) -> Result<EventStream<T>, ClientError> {
         EventStream::declare(&self.session, self.keys.events()).await
     }
 

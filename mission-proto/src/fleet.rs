@@ -500,7 +500,9 @@ mod tests {
             r#"{"action":"ease"}"#,
             r#"{"action":"squeeze"}"#,
         ] {
-            let e = serde_json::from_str::<SimGrip>(bad).unwrap_err().to_string();
+            let e = serde_json::from_str::<SimGrip>(bad)
+                .unwrap_err()
+                .to_string();
             assert!(!e.is_empty(), "{bad}");
         }
         let h: Result<HolderArgs, _> =

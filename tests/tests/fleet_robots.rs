@@ -114,11 +114,23 @@ async fn a_deployment_robot_places_a_stinger_hands_it_over_and_refuses_to_lift_i
     let mut s_events = stinger.events().await.unwrap();
 
     // Grip it at the depot, lift it, carry it to site x061 and place it with the plan.
-    let g = d.goal("grip", &serde_json::json!({"stinger": "s1"})).await.unwrap();
-    assert!(matches!(deployer_goal(&d, g).await, RobotOutcome::Succeeded { .. }));
+    let g = d
+        .goal("grip", &serde_json::json!({"stinger": "s1"}))
+        .await
+        .unwrap();
+    assert!(matches!(
+        deployer_goal(&d, g).await,
+        RobotOutcome::Succeeded { .. }
+    ));
     let g = d.goal("lift", &NoArgs {}).await.unwrap();
-    assert!(matches!(deployer_goal(&d, g).await, RobotOutcome::Succeeded { .. }));
-    let g = d.goal("place", &serde_json::json!({"site": "x061"})).await.unwrap();
+    assert!(matches!(
+        deployer_goal(&d, g).await,
+        RobotOutcome::Succeeded { .. }
+    ));
+    let g = d
+        .goal("place", &serde_json::json!({"site": "x061"}))
+        .await
+        .unwrap();
     let RobotOutcome::Succeeded { plan: Some(plan) } = deployer_goal(&d, g).await else {
         panic!("x061 is braced by the planner");
     };
@@ -148,7 +160,10 @@ async fn a_deployment_robot_places_a_stinger_hands_it_over_and_refuses_to_lift_i
     assert_eq!(ds.state, "idle");
     let seen = events_until(&mut d_events, |e| robot_kind(e) == "let_go").await;
     assert!(matches!(seen[0].event, RobotEvent::Started { .. }) && seen[0].seq == 0);
-    assert!(seen.windows(2).all(|w| w[1].seq == w[0].seq + 1), "numbered without gaps");
+    assert!(
+        seen.windows(2).all(|w| w[1].seq == w[0].seq + 1),
+        "numbered without gaps"
+    );
     let eased: Vec<f64> = seen
         .iter()
         .filter_map(|e| match e.event {
@@ -170,18 +185,30 @@ async fn a_deployment_robot_places_a_stinger_hands_it_over_and_refuses_to_lift_i
         .iter()
         .map(kind)
         .collect();
-    let asked = stinger_seen.iter().filter(|k| *k == "holder_requested").count();
+    let asked = stinger_seen
+        .iter()
+        .filter(|k| *k == "holder_requested")
+        .count();
     assert_eq!(asked, 4, "{stinger_seen:?}");
 
     // Grip it again braced: lifting is refused while it is braced, and nothing changes.
-    let g = d.goal("grip", &serde_json::json!({"stinger": "s1"})).await.unwrap();
-    assert!(matches!(deployer_goal(&d, g).await, RobotOutcome::Succeeded { .. }));
+    let g = d
+        .goal("grip", &serde_json::json!({"stinger": "s1"}))
+        .await
+        .unwrap();
+    assert!(matches!(
+        deployer_goal(&d, g).await,
+        RobotOutcome::Succeeded { .. }
+    ));
     let before: DeployerStatus = d.status().await.unwrap();
     let (code, reason) = refused(d.command("lift", &NoArgs {}).await);
     assert_eq!(code, RejectCode::StingerLoaded, "{reason}");
     assert!(reason.contains("braced"), "{reason}");
     let after: DeployerStatus = d.status().await.unwrap();
-    assert_eq!((after.state, after.goal, after.holding), (before.state, before.goal, before.holding));
+    assert_eq!(
+        (after.state, after.goal, after.holding),
+        (before.state, before.goal, before.holding)
+    );
 
     // Released while held, stowed: now it lifts; a site the planner refuses fails with the
     // planner's reason and the Stinger stays on board.
@@ -189,8 +216,14 @@ async fn a_deployment_robot_places_a_stinger_hands_it_over_and_refuses_to_lift_i
     let r = stinger.wait_goal(g, WAIT).await.unwrap();
     assert_eq!(r.state, GoalState::Succeeded, "{r:?}");
     let g = d.goal("lift", &NoArgs {}).await.unwrap();
-    assert!(matches!(deployer_goal(&d, g).await, RobotOutcome::Succeeded { .. }));
-    let g = d.goal("place", &serde_json::json!({"site": "x050-high-roof"})).await.unwrap();
+    assert!(matches!(
+        deployer_goal(&d, g).await,
+        RobotOutcome::Succeeded { .. }
+    ));
+    let g = d
+        .goal("place", &serde_json::json!({"site": "x050-high-roof"}))
+        .await
+        .unwrap();
     match deployer_goal(&d, g).await {
         RobotOutcome::Failed {
             reason,
@@ -248,9 +281,11 @@ async fn a_support_robot_serves_a_low_battery_need_and_the_need_is_met() {
     };
     let agent = start_agent(&config).await.unwrap();
     let r_port = free_port();
-    let _support =
-        SpawnedAgent::spawn(SUPPORT, &fleet_robot_args("r1", r_port, &[port], TIME_SCALE, &[]))
-            .unwrap();
+    let _support = SpawnedAgent::spawn(
+        SUPPORT,
+        &fleet_robot_args("r1", r_port, &[port], TIME_SCALE, &[]),
+    )
+    .unwrap();
     let fleet = fleet(&[port, r_port]).await.unwrap();
     let stinger = fleet.wait_for_robot("s1", WAIT).await.unwrap();
     let mut s_events = stinger.events().await.unwrap();
@@ -273,27 +308,66 @@ async fn a_support_robot_serves_a_low_battery_need_and_the_need_is_met() {
     let met = tokio::time::timeout(Duration::from_secs(90), met)
         .await
         .expect("the need is met in time");
-    assert!(matches!(met.event, EventBody::Controller(EventKind::NeedMet { .. })));
-    let raised = kinds.iter().position(|k| k == "need_raised").expect("raised");
-    let resupplied = kinds.iter().position(|k| k == "resupplied").expect("announced");
+    assert!(matches!(
+        met.event,
+        EventBody::Controller(EventKind::NeedMet { .. })
+    ));
+    let raised = kinds
+        .iter()
+        .position(|k| k == "need_raised")
+        .expect("raised");
+    let resupplied = kinds
+        .iter()
+        .position(|k| k == "resupplied")
+        .expect("announced");
     assert!(raised < resupplied, "{kinds:?}");
     let st: SupportStatus = r
         .wait_status("served", WAIT, |s: &SupportStatus| s.served >= 1)
         .await
         .unwrap();
-    assert_eq!(u64::from(st.stock.battery), 4 - st.served, "a battery a serve");
+    assert_eq!(
+        u64::from(st.stock.battery),
+        4 - st.served,
+        "a battery a serve"
+    );
     let seen = events_until(&mut r_events, |e| robot_kind(e) == "goal_finished").await;
     let order: Vec<String> = seen
         .iter()
         .map(robot_kind)
-        .filter(|k| ["need_received", "goal_accepted", "resupplied", "goal_finished"].contains(&k.as_str()))
+        .filter(|k| {
+            [
+                "need_received",
+                "goal_accepted",
+                "resupplied",
+                "goal_finished",
+            ]
+            .contains(&k.as_str())
+        })
         .collect();
-    assert_eq!(&order[..4], &["need_received", "goal_accepted", "resupplied", "goal_finished"], "{order:?}");
-    let battery = stinger.status().await.unwrap().consumables.unwrap().battery_energy_j;
+    assert_eq!(
+        &order[..4],
+        &[
+            "need_received",
+            "goal_accepted",
+            "resupplied",
+            "goal_finished"
+        ],
+        "{order:?}"
+    );
+    let battery = stinger
+        .status()
+        .await
+        .unwrap()
+        .consumables
+        .unwrap()
+        .battery_energy_j;
     assert!(battery > 0.5 * 500.0, "refilled: {battery} J");
     agent.shutdown("test over").await.unwrap();
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// (key, payload, encoding, expected code, text the reason must contain).
+type Case<'a> = (&'a str, Vec<u8>, Option<&'a str>, &'a str, &'a str);
 
 fn code_of(r: &[RawReply]) -> (bool, String, String) {
     assert_eq!(r.len(), 1, "{r:?}");
@@ -312,9 +386,18 @@ async fn bad_commands_to_both_robots_get_their_refusal_codes_and_change_nothing(
     let flags = |bin: &str, id: &str, port: u16| {
         let listen = stinger_tests::loopback(port);
         let scale = TIME_SCALE.to_string();
-        [bin, "--id", id, "--listen", &listen, "--no-scouting", "--time-scale", &scale]
-            .map(String::from)
-            .to_vec()
+        [
+            bin,
+            "--id",
+            id,
+            "--listen",
+            &listen,
+            "--no-scouting",
+            "--time-scale",
+            &scale,
+        ]
+        .map(String::from)
+        .to_vec()
     };
     let dp = DeployerArgs::try_parse_from(flags("deployment-robot", "d1", port)).unwrap();
     let deployer = serve_deployer(&dp).await.unwrap();
@@ -329,32 +412,163 @@ async fn bad_commands_to_both_robots_get_their_refusal_codes_and_change_nothing(
     let d_before: DeployerStatus = d.status().await.unwrap();
     let r_before: SupportStatus = r.status().await.unwrap();
     let json = Some("application/json");
-    let big = format!(r#"{{"station_m": 1, "pad": "{}"}}"#, "x".repeat(MAX_REQUEST_PAYLOAD_BYTES));
-    let cases: Vec<(&str, Vec<u8>, Option<&str>, &str, &str)> = vec![
-        ("fleet/deployer/d1/cmd/goto", b"{not json".to_vec(), json, "malformed_payload", "json"),
-        ("fleet/deployer/d1/cmd/goto", b"[3.0]".to_vec(), json, "malformed_payload", "named fields"),
-        ("fleet/deployer/d1/cmd/goto", br#"{"station_m": 1, "speed": 2}"#.to_vec(), json, "unknown_field", "speed"),
-        ("fleet/deployer/d1/cmd/goto", br#"{}"#.to_vec(), json, "malformed_payload", "station_m"),
-        ("fleet/deployer/d1/cmd/goto", br#"{"station_m": 500}"#.to_vec(), json, "out_of_range", "station_m = 500"),
-        ("fleet/deployer/d1/cmd/goto", big.into_bytes(), json, "payload_too_large", "65536"),
-        ("fleet/deployer/d1/cmd/place", br#"{"site": "x061"}"#.to_vec(), json, "wrong_phase", "idle"),
-        ("fleet/deployer/d1/cmd/place", br#"{"site": "mars"}"#.to_vec(), json, "out_of_range", "x061"),
-        ("fleet/deployer/d1/cmd/lift", br#"{}"#.to_vec(), json, "wrong_phase", "arm is empty"),
-        ("fleet/deployer/d1/cmd/grip", br#"{"stinger": "s9"}"#.to_vec(), json, "unavailable", "s9"),
-        ("fleet/deployer/d1/cmd/reset", br#"{}"#.to_vec(), json, "wrong_phase", "e_stop"),
-        ("fleet/deployer/d1/cmd/cancel", br#"{"goal_id": 7}"#.to_vec(), json, "unknown_goal", "goal-7"),
-        ("fleet/deployer/d1/cmd/dance", br#"{}"#.to_vec(), json, "unknown_verb", "goto"),
-        ("fleet/deployer/d1/cmd/*", br#"{}"#.to_vec(), json, "wildcard_key", "wildcard"),
-        ("fleet/support/r1/cmd/serve", br#"{"stinger": "s1", "supplies": []}"#.to_vec(), json, "out_of_range", "supplies"),
-        ("fleet/support/r1/cmd/serve", br#"{"stinger": "s1", "supplies": ["gold"]}"#.to_vec(), json, "malformed_payload", "gold"),
-        ("fleet/support/r1/cmd/serve", br#"{"stinger": "s1", "supplies": ["bit"], "x": 1}"#.to_vec(), json, "unknown_field", "x"),
-        ("fleet/support/r1/cmd/reset", br#"{}"#.to_vec(), json, "wrong_phase", "e_stop"),
-        ("fleet/support/r1/cmd/cancel", br#"{"goal_id": 3}"#.to_vec(), json, "unknown_goal", "goal-3"),
-        ("fleet/support/r1/cmd/goto", br#"{}"#.to_vec(), json, "unknown_verb", "serve"),
-        ("fleet/support/**", br#"{}"#.to_vec(), json, "wildcard_key", "wildcard"),
+    let big = format!(
+        r#"{{"station_m": 1, "pad": "{}"}}"#,
+        "x".repeat(MAX_REQUEST_PAYLOAD_BYTES)
+    );
+    let cases: Vec<Case> = vec![
+        (
+            "fleet/deployer/d1/cmd/goto",
+            b"{not json".to_vec(),
+            json,
+            "malformed_payload",
+            "json",
+        ),
+        (
+            "fleet/deployer/d1/cmd/goto",
+            b"[3.0]".to_vec(),
+            json,
+            "malformed_payload",
+            "named fields",
+        ),
+        (
+            "fleet/deployer/d1/cmd/goto",
+            br#"{"station_m": 1, "speed": 2}"#.to_vec(),
+            json,
+            "unknown_field",
+            "speed",
+        ),
+        (
+            "fleet/deployer/d1/cmd/goto",
+            br#"{}"#.to_vec(),
+            json,
+            "malformed_payload",
+            "station_m",
+        ),
+        (
+            "fleet/deployer/d1/cmd/goto",
+            br#"{"station_m": 500}"#.to_vec(),
+            json,
+            "out_of_range",
+            "station_m = 500",
+        ),
+        (
+            "fleet/deployer/d1/cmd/goto",
+            big.into_bytes(),
+            json,
+            "payload_too_large",
+            "65536",
+        ),
+        (
+            "fleet/deployer/d1/cmd/place",
+            br#"{"site": "x061"}"#.to_vec(),
+            json,
+            "wrong_phase",
+            "idle",
+        ),
+        (
+            "fleet/deployer/d1/cmd/place",
+            br#"{"site": "mars"}"#.to_vec(),
+            json,
+            "out_of_range",
+            "x061",
+        ),
+        (
+            "fleet/deployer/d1/cmd/lift",
+            br#"{}"#.to_vec(),
+            json,
+            "wrong_phase",
+            "arm is empty",
+        ),
+        (
+            "fleet/deployer/d1/cmd/grip",
+            br#"{"stinger": "s9"}"#.to_vec(),
+            json,
+            "unavailable",
+            "s9",
+        ),
+        (
+            "fleet/deployer/d1/cmd/reset",
+            br#"{}"#.to_vec(),
+            json,
+            "wrong_phase",
+            "e_stop",
+        ),
+        (
+            "fleet/deployer/d1/cmd/cancel",
+            br#"{"goal_id": 7}"#.to_vec(),
+            json,
+            "unknown_goal",
+            "goal-7",
+        ),
+        (
+            "fleet/deployer/d1/cmd/dance",
+            br#"{}"#.to_vec(),
+            json,
+            "unknown_verb",
+            "goto",
+        ),
+        (
+            "fleet/deployer/d1/cmd/*",
+            br#"{}"#.to_vec(),
+            json,
+            "wildcard_key",
+            "wildcard",
+        ),
+        (
+            "fleet/support/r1/cmd/serve",
+            br#"{"stinger": "s1", "supplies": []}"#.to_vec(),
+            json,
+            "out_of_range",
+            "supplies",
+        ),
+        (
+            "fleet/support/r1/cmd/serve",
+            br#"{"stinger": "s1", "supplies": ["gold"]}"#.to_vec(),
+            json,
+            "malformed_payload",
+            "gold",
+        ),
+        (
+            "fleet/support/r1/cmd/serve",
+            br#"{"stinger": "s1", "supplies": ["bit"], "x": 1}"#.to_vec(),
+            json,
+            "unknown_field",
+            "x",
+        ),
+        (
+            "fleet/support/r1/cmd/reset",
+            br#"{}"#.to_vec(),
+            json,
+            "wrong_phase",
+            "e_stop",
+        ),
+        (
+            "fleet/support/r1/cmd/cancel",
+            br#"{"goal_id": 3}"#.to_vec(),
+            json,
+            "unknown_goal",
+            "goal-3",
+        ),
+        (
+            "fleet/support/r1/cmd/goto",
+            br#"{}"#.to_vec(),
+            json,
+            "unknown_verb",
+            "serve",
+        ),
+        (
+            "fleet/support/**",
+            br#"{}"#.to_vec(),
+            json,
+            "wildcard_key",
+            "wildcard",
+        ),
     ];
     for (key, payload, encoding, code, text) in cases {
-        let replies = raw_get(session, key, Some((payload, encoding))).await.unwrap();
+        let replies = raw_get(session, key, Some((payload, encoding)))
+            .await
+            .unwrap();
         // A wildcard reaches the status and events queryables too: only the command's refusal
         // is checked.
         let replies: Vec<RawReply> = replies.into_iter().filter(|x| !x.ok).collect();
@@ -365,27 +579,44 @@ async fn bad_commands_to_both_robots_get_their_refusal_codes_and_change_nothing(
     }
     let d_after: DeployerStatus = d.status().await.unwrap();
     let r_after: SupportStatus = r.status().await.unwrap();
-    assert_eq!((d_after.state.as_str(), &d_after.goal), (d_before.state.as_str(), &d_before.goal));
+    assert_eq!(
+        (d_after.state.as_str(), &d_after.goal),
+        (d_before.state.as_str(), &d_before.goal)
+    );
     assert_eq!(d_after.station_m, d_before.station_m);
-    assert_eq!((r_after.state.as_str(), &r_after.goal), (r_before.state.as_str(), &r_before.goal));
+    assert_eq!(
+        (r_after.state.as_str(), &r_after.goal),
+        (r_before.state.as_str(), &r_before.goal)
+    );
     // No goal was accepted by any of them.
     let events: Vec<RobotEventMessage> = d.recent_events().await.unwrap();
-    assert!(events.iter().all(|e| !matches!(e.event, RobotEvent::GoalAccepted { .. })));
+    assert!(events
+        .iter()
+        .all(|e| !matches!(e.event, RobotEvent::GoalAccepted { .. })));
 
     // `estop` is never refused for its payload, and a bad format gets the reply in JSON.
-    let replies = raw_get(session, "fleet/deployer/d1/cmd/estop?format=xml", Some((b"junk".to_vec(), None)))
-        .await
-        .unwrap();
+    let replies = raw_get(
+        session,
+        "fleet/deployer/d1/cmd/estop?format=xml",
+        Some((b"junk".to_vec(), None)),
+    )
+    .await
+    .unwrap();
     assert!(replies.len() == 1 && replies[0].ok, "{replies:?}");
     assert_eq!(replies[0].body["result"], "accepted");
     assert!(replies[0].encoding.starts_with("application/json"));
     let s: DeployerStatus = d.status().await.unwrap();
     assert_eq!(s.state, "e_stop");
-    let (code, _) = refused(d.command("goto", &serde_json::json!({"station_m": 3.0})).await);
+    let (code, _) = refused(
+        d.command("goto", &serde_json::json!({"station_m": 3.0}))
+            .await,
+    );
     assert_eq!(code, RejectCode::WrongPhase);
     d.command("reset", &NoArgs {}).await.unwrap();
     // Status in JSON on request.
-    let replies = raw_get(session, "fleet/support/r1/status?format=json", None).await.unwrap();
+    let replies = raw_get(session, "fleet/support/r1/status?format=json", None)
+        .await
+        .unwrap();
     assert!(replies[0].encoding.starts_with("application/json"));
     assert_eq!(replies[0].body["robot_id"], "r1");
     deployer.shutdown("test over").await.unwrap();

@@ -87,7 +87,12 @@ async fn follow_as_deployer(
                     .holder(&holder(report.load_fraction, report.moved_m))
                     .await
                     .expect("holder report");
-                let heard = robot.status().await.expect("status").holder.expect("holder");
+                let heard = robot
+                    .status()
+                    .await
+                    .expect("status")
+                    .holder
+                    .expect("holder");
                 round_trip_s = round_trip_s.max(heard.received_s - e.time_s);
             }
             let done = e.finished_goal().is_some_and(|(g, _)| g == goal);

@@ -224,9 +224,13 @@ pub async fn serve_support(args: &SupportArgs) -> anyhow::Result<RunningSupport>
     let model = Support::new(&args.id, args.config()?, args.common.mine()?);
     let fleet = args.common.fleet().await?;
     let session = fleet.session().clone();
-    let robot = RoleRobot::start(session, params, model, SupportRole::new(fleet.clone()), |s| {
-        s.seq
-    })
+    let robot = RoleRobot::start(
+        session,
+        params,
+        model,
+        SupportRole::new(fleet.clone()),
+        |s| s.seq,
+    )
     .await?;
     let watch = watch_needs(&fleet, robot.sender()).await?;
     Ok(RunningSupport {
@@ -249,7 +253,10 @@ pub fn deployment_main() -> ExitCode {
         let why = crate::cli::signalled().await;
         eprintln!("deployment-robot {}: {why}, shutting down", args.id);
         let last = robot.shutdown(why).await?;
-        eprintln!("deployment-robot {}: stopped in state {}", args.id, last.state);
+        eprintln!(
+            "deployment-robot {}: stopped in state {}",
+            args.id, last.state
+        );
         Ok(())
     })
 }

@@ -106,7 +106,12 @@ impl Role for DeployerRole {
     type Model = Deployer;
     type Decoded = DeployerCommand;
 
-    fn decode(&self, verb: &str, bytes: &[u8], format: Format) -> Result<DeployerCommand, Rejected> {
+    fn decode(
+        &self,
+        verb: &str,
+        bytes: &[u8],
+        format: Format,
+    ) -> Result<DeployerCommand, Rejected> {
         DeployerCommand::decode(DeployerVerb::parse(verb)?, bytes, format)
     }
 

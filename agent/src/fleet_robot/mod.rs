@@ -64,7 +64,10 @@ pub trait Model: Send + 'static {
 /// A message to the model loop.
 pub enum Msg<M: Model> {
     /// A command and where its answer goes.
-    Command(M::Command, oneshot::Sender<Result<Option<GoalId>, Rejected>>),
+    Command(
+        M::Command,
+        oneshot::Sender<Result<Option<GoalId>, Rejected>>,
+    ),
     /// An answer or observation.
     Input(M::Input),
     /// Stop: log `stopping`, publish the last status and events, end.
@@ -91,7 +94,11 @@ pub trait Role: Send + Sync + 'static {
         status: <Self::Model as Model>::Status,
     ) -> Boxed<<Self::Model as Model>::Command>;
     /// Carries out an action; answers go back on `back`.
-    fn act(&self, action: <Self::Model as Model>::Action, back: mpsc::UnboundedSender<Msg<Self::Model>>);
+    fn act(
+        &self,
+        action: <Self::Model as Model>::Action,
+        back: mpsc::UnboundedSender<Msg<Self::Model>>,
+    );
 }
 
 /// Settings every fleet robot's shell takes.
@@ -139,8 +146,13 @@ impl<M: Model> RoleRobot<M> {
                 events_rx,
             )
             .await?,
-            publish::status_task(session.clone(), keys.status(), params.status_hz, status_rx.clone())
-                .await?,
+            publish::status_task(
+                session.clone(),
+                keys.status(),
+                params.status_hz,
+                status_rx.clone(),
+            )
+            .await?,
         ];
         let mut queryables = vec![
             queries::status_queryable(&session, keys.status(), status_rx.clone(), seq_of).await?,
@@ -148,8 +160,14 @@ impl<M: Model> RoleRobot<M> {
                 .await?,
         ];
         queryables.push(
-            commands(&session, keys.clone(), role.clone(), status_rx.clone(), to_loop.clone())
-                .await?,
+            commands(
+                &session,
+                keys.clone(),
+                role.clone(),
+                status_rx.clone(),
+                to_loop.clone(),
+            )
+            .await?,
         );
         // The first events (`started`) go out before anything else happens.
         for e in model.take_events() {
@@ -305,10 +323,12 @@ async fn checked<R: Role>(
     let now = status.borrow().clone();
     let command = role.prepare(decoded, now).await;
     let (tx, rx) = oneshot::channel();
-    to_loop.send(Msg::Command(command, tx)).map_err(|_| Rejected {
-        code: RejectCode::Unavailable,
-        reason: "the robot's loop has stopped".into(),
-    })?;
+    to_loop
+        .send(Msg::Command(command, tx))
+        .map_err(|_| Rejected {
+            code: RejectCode::Unavailable,
+            reason: "the robot's loop has stopped".into(),
+        })?;
     let goal_id = queries::await_loop(rx).await??;
     Ok(RobotReply::Accepted { goal_id, verb })
 }

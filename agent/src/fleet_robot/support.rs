@@ -6,8 +6,7 @@
 use stinger_client::{ClientError, Fleet, SimWorld};
 use stinger_fleet::robot::RobotEventMessage;
 use stinger_fleet::support::{
-    StingerNeeds, Support, SupportAction, SupportCommand, SupportResult, SupportStatus,
-    SupportVerb,
+    StingerNeeds, Support, SupportAction, SupportCommand, SupportResult, SupportStatus, SupportVerb,
 };
 use stinger_proto::codec::{self, Format};
 use stinger_proto::fleet::every_stinger_status;
@@ -110,8 +109,11 @@ impl Role for SupportRole {
                 stinger,
                 refill,
             } => {
-                let world =
-                    SimWorld::new(self.fleet.session().clone(), self.fleet.namespace(), &stinger);
+                let world = SimWorld::new(
+                    self.fleet.session().clone(),
+                    self.fleet.namespace(),
+                    &stinger,
+                );
                 tokio::spawn(async move {
                     let r = match world {
                         Ok(w) => w.refill(&refill).await.map(drop),

@@ -6,9 +6,9 @@
 
 use std::time::Duration;
 
+use serde::Serialize;
 use stinger_proto::codec::{self, Format};
 use stinger_proto::keys::RobotKeys;
-use serde::Serialize;
 use stinger_proto::wire::TelemetrySample;
 use tokio::sync::{mpsc, watch};
 use tokio::task::JoinHandle;
