@@ -4,4 +4,7 @@
 //! the campaign runner (`stingerctl campaign`, `stingerctl fleet`) drive these models.
 //!
 //! Module map:
-//! - (filled as the modules land: `mine`, `deployer`, `support`, `campaign`.)
+//! - [`campaign`]: the campaign file, the schedule of sites, the report and the timeline.
+//! - (to come: `mine`, `deployer`, `support`.)
+
+pub mod campaign;

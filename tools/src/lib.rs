@@ -1,6 +1,7 @@
 //! `stinger-tools`: the library behind `stingerctl`.
 //!
 //! Module map:
+//! - [`campaign`]: `stingerctl campaign`, `stingerctl fleet`, `stingerctl bench-fleet` (issue 11).
 //! - [`workspace_cmd`]: `stingerctl workspace` (summary, JSON, SVG, paper figure, sweep).
 //! - [`svg`]: the small SVG writer the figures share.
 //! - [`firmware_emu`]: the Arduino firmware emulator behind `stinger-firmware-emu`.
@@ -10,6 +11,7 @@
 //! - [`sim_mission`]: `stingerctl sim-mission` (headless mission on the simulator).
 //! - [`plan_cmd`]: `stingerctl plan` (the bracing planner on a scenario's section, text, JSON, SVG).
 
+pub mod campaign;
 pub mod firmware_emu;
 pub mod fleet;
 pub mod mission_plan;

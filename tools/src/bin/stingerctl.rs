@@ -24,6 +24,12 @@ enum Command {
     /// Figures of the Zenoh agent: query round trip against a bare queryable, command
     /// latency, telemetry, control-loop jitter, CPU and memory.
     Bench(stinger_tools::fleet::bench::BenchArgs),
+    /// Run a campaign file (sites, robots, rules) against a running fleet.
+    Campaign(stinger_tools::campaign::CampaignArgs),
+    /// Start a whole simulated fleet on this machine and run a campaign file.
+    Fleet(stinger_tools::campaign::FleetArgs),
+    /// Figures of the fleet: a campaign's speed, agents per machine.
+    BenchFleet(stinger_tools::campaign::bench::BenchFleetArgs),
     /// A robot's latest status.
     Status(stinger_tools::fleet::look::StatusArgs),
     /// A live view of a robot's phase, forces, faults and events.
@@ -60,6 +66,9 @@ fn main() -> std::process::ExitCode {
         Command::Plan(args) => stinger_tools::plan_cmd::run(args),
         Command::Mission(args) => stinger_tools::fleet::mission::run(args),
         Command::Bench(args) => stinger_tools::fleet::bench::run(args),
+        Command::Campaign(args) => stinger_tools::campaign::campaign(args),
+        Command::Fleet(args) => stinger_tools::campaign::fleet(args),
+        Command::BenchFleet(args) => stinger_tools::campaign::bench::run(args),
         Command::Status(args) => stinger_tools::fleet::look::status(args),
         Command::Watch(args) => stinger_tools::fleet::look::watch(args),
         Command::List(args) => stinger_tools::fleet::look::list(args),

@@ -148,7 +148,7 @@ fn free_port() -> anyhow::Result<u16> {
 }
 
 /// CPU seconds (user + system) of a process, from /proc.
-fn cpu_s(pid: u32) -> Option<f64> {
+pub fn cpu_s(pid: u32) -> Option<f64> {
     let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
     // Fields after the command name (which may hold spaces) start after the last ')'.
     let rest = &stat[stat.rfind(')')? + 2..];
@@ -159,7 +159,7 @@ fn cpu_s(pid: u32) -> Option<f64> {
 }
 
 /// (resident, peak resident) memory of a process in MiB, from /proc.
-fn rss_mib(pid: u32) -> Option<(f64, f64)> {
+pub fn rss_mib(pid: u32) -> Option<(f64, f64)> {
     let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
     let kib = |name: &str| -> Option<f64> {
         let line = status.lines().find(|l| l.starts_with(name))?;

@@ -1,0 +1,484 @@
+//! The campaign file (TOML, `docs/fleet.md` "The campaign file"): which mine, which sites, which
+//! robots, which rules; and its validation against the mine's sites into a [`Campaign`].
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use stinger_proto::keys::{validate_id, validate_namespace};
+
+/// Why a campaign file was refused (nothing was run).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CampaignError {
+    /// The file could not be read or parsed (syntax, wrong type, unknown key).
+    #[error("campaign file {path}: {detail}")]
+    File {
+        /// The file.
+        path: String,
+        /// What went wrong.
+        detail: String,
+    },
+    /// A value is wrong; the message names the field, the value and what is allowed.
+    #[error("campaign: {field} = {value} is not allowed; {allowed}")]
+    Invalid {
+        /// The field, dotted (`rules.assign.s1`).
+        field: String,
+        /// The value given.
+        value: String,
+        /// What is allowed.
+        allowed: String,
+    },
+}
+
+fn invalid(field: impl Into<String>, value: impl Into<String>, allowed: impl Into<String>) -> CampaignError {
+    CampaignError::Invalid {
+        field: field.into(),
+        value: value.into(),
+        allowed: allowed.into(),
+    }
+}
+
+/// Which of the mine's sites to drill.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum SiteSelection {
+    /// `"all"`: every site of the mine, in the mine's order.
+    Word(String),
+    /// These sites, in this order.
+    List(Vec<String>),
+}
+
+impl Default for SiteSelection {
+    fn default() -> Self {
+        SiteSelection::Word("all".into())
+    }
+}
+
+/// Which Stinger drills which site.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum AssignRule {
+    /// `"auto"`: a free Stinger takes the nearest undrilled site.
+    Word(String),
+    /// `{ s1 = ["A", "C"], s2 = ["B"] }`: each Stinger drills its sites in this order.
+    Explicit(BTreeMap<String, Vec<String>>),
+}
+
+impl Default for AssignRule {
+    fn default() -> Self {
+        AssignRule::Word("auto".into())
+    }
+}
+
+/// The robots the campaign drives, by id.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RobotIds {
+    /// Stinger agents (at least one).
+    pub stingers: Vec<String>,
+    /// Deployment robots (at least one).
+    pub deployers: Vec<String>,
+    /// Support robots (none or more; they serve needs on their own).
+    pub support: Vec<String>,
+}
+
+/// The campaign's rules.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Rules {
+    /// `"auto"` or an explicit `stinger -> sites` table.
+    pub assign: AssignRule,
+}
+
+/// The hole drilled at every site, where the campaign overrides the mine's own figures.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DrillSpec {
+    /// Hole depth, millimetres (0 < depth <= 300); absent: each site's own.
+    pub depth_mm: Option<f64>,
+    /// Axial thrust asked, newtons (0 < thrust <= 5000); absent: each site's own. The campaign
+    /// holds it under the plan's thrust capacity.
+    pub thrust_n: Option<f64>,
+}
+
+/// The campaign file as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CampaignFile {
+    /// A name for reports.
+    #[serde(default = "default_name")]
+    pub name: String,
+    /// The mine file, relative to the campaign file.
+    pub mine: PathBuf,
+    /// `"all"` or a list of site ids.
+    #[serde(default)]
+    pub sites: SiteSelection,
+    /// The fleet namespace.
+    #[serde(default = "default_namespace")]
+    pub namespace: String,
+    /// The robots.
+    pub robots: RobotIds,
+    /// The rules.
+    #[serde(default)]
+    pub rules: Rules,
+    /// The hole.
+    #[serde(default)]
+    pub drill: DrillSpec,
+    /// How many times faster than real time the simulated fleet runs (`stingerctl fleet`; a
+    /// campaign against a running fleet takes the fleet's own). 0.01 to 1000.
+    #[serde(default = "default_time_scale")]
+    pub time_scale: f64,
+    /// Campaign seconds (simulated) one site may take before it is failed as timed out.
+    #[serde(default = "default_site_timeout_s")]
+    pub site_timeout_s: f64,
+}
+
+fn default_name() -> String {
+    "campaign".into()
+}
+fn default_namespace() -> String {
+    stinger_proto::keys::DEFAULT_NAMESPACE.into()
+}
+fn default_time_scale() -> f64 {
+    50.0
+}
+fn default_site_timeout_s() -> f64 {
+    1800.0
+}
+
+/// A drill site as the campaign needs it from the mine: its id, where it is, the hole.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SiteRef {
+    /// The site's id.
+    pub id: String,
+    /// Where along the tunnel it is, metres.
+    pub station_m: f64,
+    /// Hole depth, metres (the mine's, or the campaign's override).
+    pub depth_m: f64,
+    /// Drill thrust, newtons (the mine's, or the campaign's override).
+    pub thrust_n: f64,
+}
+
+/// The mine's drill sites as the campaign sees them, in the mine's order.
+pub fn sites_of(mine: &crate::mine::Mine) -> Vec<SiteRef> {
+    mine.sites
+        .iter()
+        .map(|s| SiteRef {
+            id: s.id.clone(),
+            station_m: s.station_m,
+            depth_m: s.depth_m,
+            thrust_n: s.thrust_n,
+        })
+        .collect()
+}
+
+/// How the sites are shared out, validated.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "mode", content = "sites")]
+pub enum Assignment {
+    /// A free Stinger takes the nearest undrilled site.
+    Auto,
+    /// Each Stinger drills these sites, in this order.
+    Explicit(BTreeMap<String, Vec<String>>),
+}
+
+/// A campaign checked against its mine: every name known, every site drilled by one Stinger.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Campaign {
+    /// The name.
+    pub name: String,
+    /// The mine file, resolved against the campaign file's folder.
+    pub mine: PathBuf,
+    /// The fleet namespace.
+    pub namespace: String,
+    /// The sites to drill, in the order given (or the mine's).
+    pub sites: Vec<SiteRef>,
+    /// The robots.
+    pub robots: RobotIds,
+    /// How the sites are shared out.
+    pub assignment: Assignment,
+    /// The hole.
+    pub drill: DrillSpec,
+    /// The time scale of a simulated fleet.
+    pub time_scale: f64,
+    /// The longest a site may take, campaign seconds.
+    pub site_timeout_s: f64,
+}
+
+impl CampaignFile {
+    /// Parses TOML text (`path` is only for messages).
+    pub fn from_toml_str(text: &str, path: &str) -> Result<Self, CampaignError> {
+        toml::from_str(text).map_err(|e| CampaignError::File {
+            path: path.into(),
+            detail: e.to_string(),
+        })
+    }
+
+    /// Reads and parses a file.
+    pub fn from_file(path: &Path) -> Result<Self, CampaignError> {
+        let shown = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| CampaignError::File {
+            path: shown.clone(),
+            detail: e.to_string(),
+        })?;
+        Self::from_toml_str(&text, &shown)
+    }
+
+    /// The mine file's path, relative to the folder of the campaign file at `file`.
+    pub fn mine_path(&self, file: &Path) -> PathBuf {
+        match file.parent() {
+            Some(dir) if self.mine.is_relative() => dir.join(&self.mine),
+            _ => self.mine.clone(),
+        }
+    }
+
+    /// Checks the file against the mine's sites (`mine_sites`, in the mine's order) and resolves
+    /// the mine's path against `file`'s folder.
+    pub fn resolve(&self, file: &Path, mine_sites: &[SiteRef]) -> Result<Campaign, CampaignError> {
+        validate_namespace(&self.namespace)
+            .map_err(|e| invalid("namespace", &self.namespace, e.to_string()))?;
+        let r = &self.robots;
+        if r.stingers.is_empty() {
+            return Err(invalid("robots.stingers", "[]", "at least one Stinger id"));
+        }
+        if r.deployers.is_empty() {
+            return Err(invalid("robots.deployers", "[]", "at least one deployment robot id"));
+        }
+        let mut seen = BTreeSet::new();
+        for (field, ids) in [
+            ("robots.stingers", &r.stingers),
+            ("robots.deployers", &r.deployers),
+            ("robots.support", &r.support),
+        ] {
+            for id in ids {
+                validate_id(id).map_err(|e| invalid(field, id, e.to_string()))?;
+                if !seen.insert((field, id.clone())) {
+                    return Err(invalid(field, id, "each id once"));
+                }
+            }
+        }
+        let overrides = [
+            ("drill.depth_mm", self.drill.depth_mm, 0.0, 300.0),
+            ("drill.thrust_n", self.drill.thrust_n, 0.0, 5000.0),
+        ];
+        for (field, value, lo, hi) in overrides
+            .into_iter()
+            .filter_map(|(f, v, lo, hi)| v.map(|v| (f, v, lo, hi)))
+            .chain([
+                ("time_scale", self.time_scale, 0.01, 1000.0),
+                ("site_timeout_s", self.site_timeout_s, 0.0, 1.0e6),
+            ])
+        {
+            if !(value.is_finite() && value > lo && value <= hi) {
+                return Err(invalid(field, value.to_string(), format!("allowed ({lo}, {hi}]")));
+            }
+        }
+        let known: Vec<&str> = mine_sites.iter().map(|s| s.id.as_str()).collect();
+        let find = |field: &str, id: &str| -> Result<SiteRef, CampaignError> {
+            mine_sites
+                .iter()
+                .find(|s| s.id == id)
+                .cloned()
+                .ok_or_else(|| invalid(field, id, format!("a site of the mine: {}", known.join(", "))))
+        };
+        let drill = self.drill;
+        let with_drill = |mut s: SiteRef| {
+            if let Some(d) = drill.depth_mm {
+                s.depth_m = d / 1000.0;
+            }
+            if let Some(t) = drill.thrust_n {
+                s.thrust_n = t;
+            }
+            s
+        };
+        let sites: Vec<SiteRef> = match &self.sites {
+            SiteSelection::Word(w) if w == "all" => mine_sites.iter().cloned().map(with_drill).collect(),
+            SiteSelection::Word(w) => {
+                return Err(invalid("sites", w, "\"all\" or a list of site ids"))
+            }
+            SiteSelection::List(ids) => {
+                let mut out = Vec::new();
+                for id in ids {
+                    if out.iter().any(|s: &SiteRef| &s.id == id) {
+                        return Err(invalid("sites", id, "each site once"));
+                    }
+                    out.push(with_drill(find("sites", id)?));
+                }
+                out
+            }
+        };
+        if sites.is_empty() {
+            return Err(invalid("sites", "[]", "at least one site"));
+        }
+        let assignment = match &self.rules.assign {
+            AssignRule::Word(w) if w == "auto" => Assignment::Auto,
+            AssignRule::Word(w) => {
+                return Err(invalid(
+                    "rules.assign",
+                    w,
+                    "\"auto\" or a table of stinger = [sites]",
+                ))
+            }
+            AssignRule::Explicit(table) => {
+                let mut owner: BTreeMap<&str, &str> = BTreeMap::new();
+                for (stinger, list) in table {
+                    let field = format!("rules.assign.{stinger}");
+                    if !r.stingers.contains(stinger) {
+                        return Err(invalid(
+                            field,
+                            stinger,
+                            format!("a Stinger of robots.stingers: {}", r.stingers.join(", ")),
+                        ));
+                    }
+                    for site in list {
+                        if !sites.iter().any(|s| &s.id == site) {
+                            let chosen: Vec<&str> = sites.iter().map(|s| s.id.as_str()).collect();
+                            return Err(invalid(
+                                field,
+                                site,
+                                format!("a site of the campaign: {}", chosen.join(", ")),
+                            ));
+                        }
+                        if let Some(other) = owner.insert(site, stinger) {
+                            return Err(invalid(
+                                field,
+                                site,
+                                format!("one Stinger per site (already {other}'s)"),
+                            ));
+                        }
+                    }
+                }
+                if let Some(lone) = sites.iter().find(|s| !owner.contains_key(s.id.as_str())) {
+                    return Err(invalid(
+                        "rules.assign",
+                        &lone.id,
+                        "every site of the campaign given to a Stinger (or assign = \"auto\")",
+                    ));
+                }
+                Assignment::Explicit(table.clone())
+            }
+        };
+        Ok(Campaign {
+            name: self.name.clone(),
+            mine: self.mine_path(file),
+            namespace: self.namespace.clone(),
+            sites,
+            robots: r.clone(),
+            assignment,
+            drill: self.drill,
+            time_scale: self.time_scale,
+            site_timeout_s: self.site_timeout_s,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mine() -> Vec<SiteRef> {
+        ["A", "B", "C"]
+            .iter()
+            .enumerate()
+            .map(|(i, id)| SiteRef {
+                id: id.to_string(),
+                station_m: 10.0 * i as f64,
+                depth_m: 0.1,
+                thrust_n: 300.0,
+            })
+            .collect()
+    }
+
+    const BASE: &str = r#"
+mine = "mine.toml"
+[robots]
+stingers = ["s1", "s2"]
+deployers = ["d1"]
+support = ["u1"]
+"#;
+
+    fn resolve(extra: &str) -> Result<Campaign, CampaignError> {
+        let text = format!("{extra}\n{BASE}");
+        CampaignFile::from_toml_str(&text, "c.toml")?.resolve(Path::new("dir/c.toml"), &mine())
+    }
+
+    #[test]
+    fn defaults_are_every_site_auto_assigned() {
+        let c = resolve("").unwrap();
+        assert_eq!(c.sites.len(), 3);
+        assert_eq!(c.assignment, Assignment::Auto);
+        assert_eq!(c.mine, Path::new("dir/mine.toml"));
+        assert_eq!(c.drill, DrillSpec::default());
+        assert_eq!(c.sites[0].depth_m, 0.1, "the mine's own hole");
+        let c = resolve("[drill]\ndepth_mm = 20\nthrust_n = 500").unwrap();
+        assert!(c.sites.iter().all(|s| s.depth_m == 0.02 && s.thrust_n == 500.0));
+    }
+
+    #[test]
+    fn a_site_list_keeps_its_order_and_refuses_unknown_sites() {
+        let c = resolve(r#"sites = ["C", "A"]"#).unwrap();
+        let ids: Vec<_> = c.sites.iter().map(|s| s.id.as_str()).collect();
+        assert_eq!(ids, ["C", "A"]);
+        let e = resolve(r#"sites = ["A", "Z"]"#).unwrap_err().to_string();
+        assert!(e.contains("sites = Z") && e.contains("A, B, C"), "{e}");
+        let e = resolve(r#"sites = ["A", "A"]"#).unwrap_err().to_string();
+        assert!(e.contains("each site once"), "{e}");
+        let e = resolve(r#"sites = "some""#).unwrap_err().to_string();
+        assert!(e.contains("\"all\""), "{e}");
+    }
+
+    #[test]
+    fn explicit_assignment_gives_every_site_to_one_known_stinger() {
+        let ok = resolve("[rules]\nassign = { s1 = [\"A\", \"C\"], s2 = [\"B\"] }").unwrap();
+        let Assignment::Explicit(t) = ok.assignment else {
+            panic!("explicit")
+        };
+        assert_eq!(t["s1"], ["A", "C"]);
+        for (rule, words) in [
+            ("{ s1 = [\"A\", \"B\"], s2 = [\"B\", \"C\"] }", "already s1's"),
+            ("{ s1 = [\"A\", \"B\"] }", "every site"),
+            ("{ s9 = [\"A\", \"B\", \"C\"] }", "rules.assign.s9"),
+            ("{ s1 = [\"A\", \"B\", \"Q\"] }", "rules.assign.s1 = Q"),
+            ("\"random\"", "\"auto\""),
+        ] {
+            let e = resolve(&format!("[rules]\nassign = {rule}"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(words), "{rule}: {e}");
+        }
+    }
+
+    #[test]
+    fn bad_values_name_the_field_and_range() {
+        for (line, field) in [
+            ("time_scale = 0", "time_scale"),
+            ("time_scale = 5000", "time_scale"),
+            ("site_timeout_s = -1", "site_timeout_s"),
+            ("namespace = \"a/*\"", "namespace"),
+        ] {
+            let e = resolve(line).unwrap_err().to_string();
+            assert!(e.contains(field), "{line}: {e}");
+        }
+        let e = resolve("[drill]\ndepth_mm = 900").unwrap_err().to_string();
+        assert!(e.contains("drill.depth_mm") && e.contains("300"), "{e}");
+        let e = CampaignFile::from_toml_str("mine = \"m\"\ntypo = 1\n[robots]\n", "c.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("typo"), "{e}");
+        let e = CampaignFile::from_toml_str(
+            "mine = \"m\"\n[robots]\nstingers = [\"s*\"]\ndeployers = [\"d1\"]",
+            "c.toml",
+        )
+        .unwrap()
+        .resolve(Path::new("c.toml"), &mine())
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("robots.stingers = s*"), "{e}");
+        let e = CampaignFile::from_toml_str("mine = \"m\"\n[robots]\nstingers = [\"s1\"]", "c.toml")
+            .unwrap()
+            .resolve(Path::new("c.toml"), &mine())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("robots.deployers"), "{e}");
+    }
+}

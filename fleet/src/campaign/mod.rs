@@ -1,0 +1,16 @@
+//! Campaigns (`docs/fleet.md`, "The campaign file"): several sites drilled by a fleet.
+//!
+//! - [`file`]: the campaign file (TOML) and its validation against the mine ([`Campaign`]).
+//! - [`schedule`]: which Stinger drills which site next ([`Schedule`]).
+//! - [`report`]: per-site results, the table, the verdict ([`CampaignReport`]).
+//! - [`timeline`]: what each robot did when ([`Activity`]), for the SVG.
+
+pub mod file;
+pub mod report;
+pub mod schedule;
+pub mod timeline;
+
+pub use file::{Assignment, Campaign, CampaignError, CampaignFile, SiteRef};
+pub use report::{CampaignReport, SiteOutcome, SiteResult};
+pub use schedule::{Schedule, SiteState};
+pub use timeline::{Activity, ActivityKind, Timeline};

@@ -1,0 +1,273 @@
+//! What a campaign did: one [`SiteResult`] per site and the [`CampaignReport`] with its table
+//! (text) and JSON form, and the verdict (exit code 0 only when every site was drilled or
+//! skipped with the planner's reason).
+
+use serde::{Deserialize, Serialize};
+use stinger_proto::fleet::Supply;
+use stinger_proto::kinematics::BodyPose;
+
+use super::timeline::Activity;
+
+/// How a site ended.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "outcome")]
+pub enum SiteOutcome {
+    /// The hole was drilled (to depth, or halted safely short of it: `halted` says why).
+    Drilled {
+        /// Why the drill stopped short, when it did.
+        #[serde(default)]
+        halted: Option<String>,
+    },
+    /// The planner refused the site: nowhere to brace.
+    Skipped {
+        /// The planner's reason.
+        reason: String,
+    },
+    /// Something went wrong (a fault, a robot lost, a refusal, a time-out).
+    Failed {
+        /// What.
+        reason: String,
+    },
+}
+
+impl SiteOutcome {
+    /// One word: drilled, skipped, failed.
+    pub fn word(&self) -> &'static str {
+        match self {
+            SiteOutcome::Drilled { .. } => "drilled",
+            SiteOutcome::Skipped { .. } => "skipped",
+            SiteOutcome::Failed { .. } => "failed",
+        }
+    }
+
+    /// True for an outcome the campaign accepts: drilled, or skipped with a reason.
+    pub fn is_acceptable(&self) -> bool {
+        match self {
+            SiteOutcome::Drilled { .. } => true,
+            SiteOutcome::Skipped { reason } => !reason.trim().is_empty(),
+            SiteOutcome::Failed { .. } => false,
+        }
+    }
+
+    /// The outcome in words, with its reason.
+    pub fn words(&self) -> String {
+        match self {
+            SiteOutcome::Drilled { halted: None } => "drilled".into(),
+            SiteOutcome::Drilled { halted: Some(h) } => format!("drilled, halted: {h}"),
+            SiteOutcome::Skipped { reason } => format!("skipped: {reason}"),
+            SiteOutcome::Failed { reason } => format!("failed: {reason}"),
+        }
+    }
+}
+
+/// What happened at one site.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SiteResult {
+    /// The site's id.
+    pub site: String,
+    /// Where it is along the tunnel, metres.
+    pub station_m: f64,
+    /// The Stinger that took it (`None`: nobody could).
+    pub stinger: Option<String>,
+    /// The deployment robot that placed it.
+    pub deployer: Option<String>,
+    /// The planner's body pose, section frame.
+    pub planned_pose: Option<BodyPose>,
+    /// The planner's side angles, left, right.
+    pub side_angles_rad: Option<[f64; 2]>,
+    /// The plan's thrust capacity, newtons.
+    pub thrust_capacity_n: Option<f64>,
+    /// Leg forces once braced (central, left, right), newtons.
+    pub brace_forces_n: Option<[f64; 3]>,
+    /// Thrust asked of the drill (the campaign's, held under the capacity), newtons.
+    pub thrust_n: Option<f64>,
+    /// Depth drilled, metres.
+    pub depth_m: f64,
+    /// When the Stinger took the site, campaign seconds.
+    pub start_s: f64,
+    /// When the site ended, campaign seconds.
+    pub end_s: f64,
+    /// Supplies brought to the Stinger while it was on the site.
+    pub resupplies: Vec<Supply>,
+    /// How it ended.
+    pub outcome: SiteOutcome,
+}
+
+impl SiteResult {
+    /// A site that starts now with nothing known yet (failed until it says otherwise).
+    pub fn begin(site: &str, station_m: f64, stinger: Option<&str>, start_s: f64) -> Self {
+        SiteResult {
+            site: site.into(),
+            station_m,
+            stinger: stinger.map(str::to_string),
+            deployer: None,
+            planned_pose: None,
+            side_angles_rad: None,
+            thrust_capacity_n: None,
+            brace_forces_n: None,
+            thrust_n: None,
+            depth_m: 0.0,
+            start_s,
+            end_s: start_s,
+            resupplies: Vec::new(),
+            outcome: SiteOutcome::Failed {
+                reason: "not finished".into(),
+            },
+        }
+    }
+
+    /// Campaign seconds the site took.
+    pub fn duration_s(&self) -> f64 {
+        (self.end_s - self.start_s).max(0.0)
+    }
+}
+
+/// The whole campaign.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CampaignReport {
+    /// The campaign's name.
+    pub name: String,
+    /// One result per site, in the campaign's order.
+    pub sites: Vec<SiteResult>,
+    /// What each robot did and when (campaign seconds).
+    pub timeline: Vec<Activity>,
+    /// The fleet's time scale (campaign seconds per wall second, nominal).
+    pub time_scale: f64,
+    /// Campaign seconds from start to end.
+    pub campaign_s: f64,
+    /// Wall-clock seconds from start to end.
+    pub wall_s: f64,
+}
+
+impl CampaignReport {
+    /// True when every site was drilled or skipped with a reason.
+    pub fn succeeded(&self) -> bool {
+        !self.sites.is_empty() && self.sites.iter().all(|s| s.outcome.is_acceptable())
+    }
+
+    /// Sites per outcome word: (drilled, skipped, failed).
+    pub fn counts(&self) -> (usize, usize, usize) {
+        let n = |w: &str| self.sites.iter().filter(|s| s.outcome.word() == w).count();
+        (n("drilled"), n("skipped"), n("failed"))
+    }
+
+    /// Campaign seconds per wall second, as achieved.
+    pub fn speed_ratio(&self) -> f64 {
+        if self.wall_s > 0.0 {
+            self.campaign_s / self.wall_s
+        } else {
+            0.0
+        }
+    }
+
+    /// The table per site, for people.
+    pub fn table(&self) -> String {
+        let mut out = String::new();
+        let dash = || "-".to_string();
+        out.push_str(&format!(
+            "{:<8} {:<7} {:>7} {:<22} {:>16} {:>7} {:>6} {:>8} {:<10} outcome\n",
+            "site", "stinger", "station", "planned pose x,y,yaw", "brace C/L/R (N)", "cap (N)",
+            "depth", "time (s)", "resupply"
+        ));
+        for s in &self.sites {
+            let pose = s.planned_pose.map_or_else(dash, |p| {
+                format!("{:.2},{:.2},{:.1}deg", p.x_m, p.y_m, p.yaw_rad.to_degrees())
+            });
+            let forces = s
+                .brace_forces_n
+                .map_or_else(dash, |f| format!("{:.0}/{:.0}/{:.0}", f[0], f[1], f[2]));
+            let cap = s.thrust_capacity_n.map_or_else(dash, |c| format!("{c:.0}"));
+            let supplies = if s.resupplies.is_empty() {
+                dash()
+            } else {
+                s.resupplies
+                    .iter()
+                    .map(|x| x.name())
+                    .collect::<Vec<_>>()
+                    .join(",")
+            };
+            out.push_str(&format!(
+                "{:<8} {:<7} {:>7.1} {:<22} {:>16} {:>7} {:>4.0}mm {:>8.1} {:<10} {}\n",
+                s.site,
+                s.stinger.as_deref().unwrap_or("-"),
+                s.station_m,
+                pose,
+                forces,
+                cap,
+                s.depth_m * 1000.0,
+                s.duration_s(),
+                supplies,
+                s.outcome.words()
+            ));
+        }
+        let (d, k, f) = self.counts();
+        out.push_str(&format!(
+            "campaign {}: {d} drilled, {k} skipped, {f} failed; {:.0} s of campaign time in {:.1} s of wall clock ({:.0}x real time)\n",
+            self.name,
+            self.campaign_s,
+            self.wall_s,
+            self.speed_ratio()
+        ));
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn site(outcome: SiteOutcome) -> SiteResult {
+        let mut s = SiteResult::begin("A", 10.0, Some("s1"), 5.0);
+        s.end_s = 65.0;
+        s.outcome = outcome;
+        s
+    }
+
+    fn report(sites: Vec<SiteResult>) -> CampaignReport {
+        CampaignReport {
+            name: "t".into(),
+            sites,
+            timeline: vec![],
+            time_scale: 50.0,
+            campaign_s: 100.0,
+            wall_s: 2.0,
+        }
+    }
+
+    #[test]
+    fn the_verdict_accepts_drilled_and_reasoned_skips_only() {
+        let drilled = site(SiteOutcome::Drilled { halted: None });
+        let skipped = site(SiteOutcome::Skipped {
+            reason: "too wide: 3.1 m".into(),
+        });
+        assert!(report(vec![drilled.clone(), skipped]).succeeded());
+        let silent = site(SiteOutcome::Skipped { reason: " ".into() });
+        assert!(!report(vec![drilled.clone(), silent]).succeeded());
+        let failed = site(SiteOutcome::Failed {
+            reason: "fault".into(),
+        });
+        assert!(!report(vec![drilled, failed]).succeeded());
+        assert!(!report(vec![]).succeeded());
+    }
+
+    #[test]
+    fn the_table_has_a_row_per_site_with_its_reason_and_the_totals() {
+        let mut a = site(SiteOutcome::Drilled { halted: None });
+        a.brace_forces_n = Some([281.0, 140.0, 141.0]);
+        a.depth_m = 0.05;
+        a.resupplies = vec![Supply::Battery];
+        let mut b = site(SiteOutcome::Skipped {
+            reason: "too wide".into(),
+        });
+        b.site = "B".into();
+        let r = report(vec![a, b]);
+        let t = r.table();
+        assert_eq!(t.lines().count(), 4, "{t}");
+        assert!(t.contains("281/140/141") && t.contains("battery"), "{t}");
+        assert!(t.contains("skipped: too wide"), "{t}");
+        assert!(t.contains("1 drilled, 1 skipped, 0 failed") && t.contains("50x"), "{t}");
+        let back: CampaignReport =
+            serde_json::from_str(&serde_json::to_string(&r).unwrap()).unwrap();
+        assert_eq!(back, r);
+    }
+}

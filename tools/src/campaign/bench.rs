@@ -1,0 +1,389 @@
+//! `stingerctl bench-fleet`: the fleet's figures, each against a baseline measured in the same
+//! run (docs/BENCHMARKS.md, "The fleet"):
+//!
+//! - **campaign speed**: a generated mine of `--sites` sites drilled by two Stingers, one
+//!   deployment robot and one support robot at `--time-scale`; campaign seconds per wall second,
+//!   against the Stingers' own simulated clock measured idle in the same run (the most a
+//!   campaign can reach);
+//! - **agents per machine**: `--agents` idle agents (status at 10 Hz each) spawned at once; CPU
+//!   and resident memory per agent, status publications received per agent and second, events
+//!   lost (each agent is sent estop/reset pairs, every event must arrive in order), and the
+//!   status query round trip at N agents against the same with one agent.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result};
+use serde::Serialize;
+use stinger_client::{ClientError, Fleet, Robot};
+use stinger_fleet::campaign::CampaignFile;
+use stinger_proto::fleet::Role;
+
+use super::launch::{Proc, Processes, Programs};
+use super::{run_campaign, start_fleet, LaunchOptions, RunOptions};
+use crate::fleet::bench::{cpu_s, rss_mib};
+use crate::fleet::net::block_on;
+
+/// `stingerctl bench-fleet`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct BenchFleetArgs {
+    /// Sites of the generated mine the campaign drills.
+    #[arg(long, default_value_t = 10)]
+    pub sites: usize,
+    /// Time scale of the campaign's fleet.
+    #[arg(long, default_value_t = 100.0)]
+    pub time_scale: f64,
+    /// Numbers of idle agents to measure, comma-separated (1 is always measured first, as the
+    /// baseline).
+    #[arg(long, value_delimiter = ',', default_value = "10,25,50")]
+    pub agents: Vec<usize>,
+    /// Seconds each agent count is measured.
+    #[arg(long, default_value_t = 5.0)]
+    pub window_s: f64,
+    /// estop/reset pairs sent to each agent (4 events each) to count lost events.
+    #[arg(long, default_value_t = 5)]
+    pub command_pairs: usize,
+    /// Skip the campaign part.
+    #[arg(long)]
+    pub no_campaign: bool,
+    /// Where the robot programs are (default: beside stingerctl).
+    #[arg(long)]
+    pub bin_dir: Option<PathBuf>,
+    /// Print the figures as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The campaign's speed.
+#[derive(Debug, Clone, Serialize)]
+pub struct CampaignSpeed {
+    /// Sites in the mine.
+    pub sites: usize,
+    /// Sites drilled, skipped, failed.
+    pub drilled: usize,
+    /// Sites the planner refused.
+    pub skipped: usize,
+    /// Sites that failed.
+    pub failed: usize,
+    /// The fleet's time scale asked.
+    pub time_scale: f64,
+    /// Campaign seconds.
+    pub campaign_s: f64,
+    /// Wall-clock seconds.
+    pub wall_s: f64,
+    /// Campaign seconds per wall second.
+    pub speed: f64,
+    /// Baseline: the idle Stingers' simulated seconds per wall second, same run.
+    pub baseline_clock_speed: f64,
+    /// speed / baseline.
+    pub ratio: f64,
+}
+
+/// Figures at one number of agents.
+#[derive(Debug, Clone, Serialize)]
+pub struct AgentsRow {
+    /// Agents running.
+    pub agents: usize,
+    /// Mean CPU per agent over the window, percent of one core.
+    pub cpu_percent_per_agent: f64,
+    /// All agents' CPU, percent of one core.
+    pub cpu_percent_total: f64,
+    /// Mean resident memory per agent, MiB.
+    pub rss_mib_per_agent: f64,
+    /// Status publications received per agent and second (published at 10 Hz).
+    pub status_hz_per_agent: f64,
+    /// Events expected (4 per estop/reset pair, per agent).
+    pub events_expected: u64,
+    /// Events received in order.
+    pub events_received: u64,
+    /// Events lost (gaps, misses reported, or never arrived).
+    pub events_lost: u64,
+    /// Median status query round trip, microseconds.
+    pub status_rtt_p50_us: f64,
+    /// 99th percentile of the same.
+    pub status_rtt_p99_us: f64,
+    /// Median round trip over the one-agent median (the baseline).
+    pub rtt_ratio: f64,
+}
+
+/// Everything `bench-fleet` measures.
+#[derive(Debug, Clone, Serialize)]
+pub struct FleetBench {
+    /// The campaign's speed, unless skipped.
+    pub campaign: Option<CampaignSpeed>,
+    /// One row per agent count, the baseline (1) first.
+    pub agents: Vec<AgentsRow>,
+}
+
+/// Runs `bench-fleet`.
+pub fn run(args: BenchFleetArgs) -> Result<ExitCode> {
+    let programs = match &args.bin_dir {
+        Some(d) => Programs::in_dir(d)?,
+        None => Programs::beside_current_exe()?,
+    };
+    block_on(async move {
+        let campaign = if args.no_campaign {
+            None
+        } else {
+            Some(campaign_speed(&args, &programs).await?)
+        };
+        let mut counts = vec![1];
+        counts.extend(args.agents.iter().copied().filter(|n| *n > 1));
+        let mut rows: Vec<AgentsRow> = Vec::new();
+        for n in counts {
+            let base = rows.first().map(|r| r.status_rtt_p50_us);
+            let row = agents_row(n, &args, &programs, base).await?;
+            if !args.json {
+                print_row(&row);
+            }
+            rows.push(row);
+        }
+        let report = FleetBench {
+            campaign,
+            agents: rows,
+        };
+        if args.json {
+            println!("{}", serde_json::to_string_pretty(&report)?);
+        } else if let Some(c) = &report.campaign {
+            println!(
+                "campaign: {} sites ({} drilled, {} skipped, {} failed), {:.0} s of campaign time in {:.1} s: {:.0}x real time; \
+                 baseline (idle Stinger clock) {:.0}x; ratio {:.2}",
+                c.sites, c.drilled, c.skipped, c.failed, c.campaign_s, c.wall_s, c.speed, c.baseline_clock_speed, c.ratio
+            );
+        }
+        Ok(ExitCode::SUCCESS)
+    })
+}
+
+fn print_row(r: &AgentsRow) {
+    println!(
+        "{:>3} agents: CPU {:>5.1} % per agent ({:>5.1} % total), RSS {:>5.1} MiB per agent, status {:>4.1} Hz per agent, \
+         events {}/{} ({} lost), status RTT p50 {:.0} us p99 {:.0} us ({:.2}x the 1-agent baseline)",
+        r.agents,
+        r.cpu_percent_per_agent,
+        r.cpu_percent_total,
+        r.rss_mib_per_agent,
+        r.status_hz_per_agent,
+        r.events_received,
+        r.events_expected,
+        r.events_lost,
+        r.status_rtt_p50_us,
+        r.status_rtt_p99_us,
+        r.rtt_ratio
+    );
+}
+
+/// The simulated seconds per wall second of a Stinger's clock, from two status reads.
+async fn clock_speed(robot: &Robot) -> Result<f64> {
+    let a = robot.status().await?;
+    let t = Instant::now();
+    tokio::time::sleep(Duration::from_secs(2)).await;
+    let b = robot.status().await?;
+    Ok((b.time_s - a.time_s) / t.elapsed().as_secs_f64())
+}
+
+async fn campaign_speed(args: &BenchFleetArgs, programs: &Programs) -> Result<CampaignSpeed> {
+    let dir = std::env::temp_dir().join(format!("stinger-bench-fleet-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let length_m = (args.sites as f64 * 6.0).max(20.0);
+    let mine = stinger_fleet::mine::generate(7, args.sites, length_m)?;
+    let mine_path = dir.join("mine.toml");
+    std::fs::write(&mine_path, toml::to_string(&mine.to_file())?)?;
+    let campaign_path = dir.join("campaign.toml");
+    std::fs::write(
+        &campaign_path,
+        format!(
+            "name = \"bench-{}-sites\"\nmine = \"mine.toml\"\ntime_scale = {}\n[robots]\nstingers = [\"s1\", \"s2\"]\ndeployers = [\"d1\"]\nsupport = [\"u1\"]\n",
+            args.sites, args.time_scale
+        ),
+    )?;
+    let file = CampaignFile::from_file(&campaign_path)?;
+    let campaign = file.resolve(&campaign_path, &stinger_fleet::campaign::file::sites_of(&mine))?;
+    let options = LaunchOptions {
+        programs: programs.clone(),
+        time_scale: args.time_scale,
+        robot_logs: false,
+        agent_args: vec![],
+    };
+    let mut local = start_fleet(&campaign, &options).await?;
+    let s1 = local.fleet.robot("s1")?;
+    let baseline = clock_speed(&s1).await?;
+    let report = run_campaign(&local.fleet, &campaign, mine.depot_station_m, RunOptions::default()).await;
+    local.procs.stop_all(Duration::from_secs(5));
+    let _ = std::fs::remove_dir_all(&dir);
+    let report = report?;
+    let (drilled, skipped, failed) = report.counts();
+    let speed = report.speed_ratio();
+    Ok(CampaignSpeed {
+        sites: args.sites,
+        drilled,
+        skipped,
+        failed,
+        time_scale: args.time_scale,
+        campaign_s: report.campaign_s,
+        wall_s: report.wall_s,
+        speed,
+        baseline_clock_speed: baseline,
+        ratio: speed / baseline,
+    })
+}
+
+fn percentile(sorted: &[f64], q: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    sorted[((sorted.len() - 1) as f64 * q).round() as usize]
+}
+
+async fn agents_row(
+    n: usize,
+    args: &BenchFleetArgs,
+    programs: &Programs,
+    baseline_p50_us: Option<f64>,
+) -> Result<AgentsRow> {
+    let port = std::net::TcpListener::bind("127.0.0.1:0")?.local_addr()?.port();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let session = stinger_client::ZenohOptions {
+        mode: stinger_client::Mode::Router,
+        listen: vec![endpoint.clone()],
+        connect: vec![],
+        config_file: None,
+        no_scouting: true,
+    }
+    .open()
+    .await?;
+    let fleet = Fleet::from_session(session, "bench")?;
+    let mut procs = Processes::default();
+    let ids: Vec<String> = (0..n).map(|i| format!("a{i:03}")).collect();
+    for id in &ids {
+        let args: Vec<String> = [
+            "--id", id, "--namespace", "bench", "--mode", "client", "--connect", &endpoint,
+            "--no-scouting", "--status-hz", "10",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        procs
+            .procs
+            .push(Proc::spawn(&format!("stinger/{id}"), &programs.agent, &args, true)?);
+    }
+    let robots: Vec<(Role, String)> = ids.iter().map(|i| (Role::Stinger, i.clone())).collect();
+    super::launch::wait_for_tokens(
+        fleet.session(),
+        "bench",
+        &robots,
+        Duration::from_secs(30 + 2 * n as u64),
+        &mut procs,
+    )
+    .await
+    .context("agents did not come up")?;
+    let handles: Vec<Robot> = ids
+        .iter()
+        .map(|i| fleet.robot(i).map(|r| r.with_timeout(Duration::from_secs(10))))
+        .collect::<std::result::Result<_, _>>()?;
+
+    // Status publications, all agents, counted over the window.
+    let status_seen = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
+    let mut status_tasks = Vec::new();
+    for r in &handles {
+        let mut st = r.statuses().await?;
+        let seen = status_seen.clone();
+        status_tasks.push(tokio::spawn(async move {
+            while st.next().await.is_ok() {
+                seen.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            }
+        }));
+    }
+    // Events: subscribe to each, then estop/reset pairs.
+    let mut event_tasks = Vec::new();
+    for r in &handles {
+        let mut ev = r.events().await?;
+        event_tasks.push(tokio::spawn(async move {
+            let (mut got, mut lost, mut last): (u64, u64, Option<u64>) = (0, 0, None);
+            loop {
+                match tokio::time::timeout(Duration::from_secs(3), ev.next()).await {
+                    Ok(Ok(e)) => {
+                        if let Some(l) = last {
+                            lost += e.seq.saturating_sub(l + 1);
+                        }
+                        last = Some(e.seq);
+                        got += 1;
+                    }
+                    Ok(Err(ClientError::EventsMissed { count })) => lost += count,
+                    _ => break,
+                }
+            }
+            (got, lost, last)
+        }));
+    }
+    let pids: Vec<u32> = procs.procs.iter().map(|p| p.pid()).collect();
+    let cpu0: Vec<Option<f64>> = pids.iter().map(|p| cpu_s(*p)).collect();
+    let status0 = status_seen.load(std::sync::atomic::Ordering::Relaxed);
+    let t0 = Instant::now();
+    let mut rtt = Vec::new();
+    let window = Duration::from_secs_f64(args.window_s.max(1.0));
+    let mut sent_pairs = 0;
+    while t0.elapsed() < window {
+        for r in &handles {
+            let t = Instant::now();
+            r.status().await?;
+            rtt.push(t.elapsed().as_secs_f64() * 1e6);
+        }
+        if sent_pairs < args.command_pairs {
+            for r in &handles {
+                r.estop().await?;
+                r.reset().await?;
+            }
+            sent_pairs += 1;
+        }
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    let wall = t0.elapsed().as_secs_f64();
+    let status_total = status_seen.load(std::sync::atomic::Ordering::Relaxed) - status0;
+    for t in &status_tasks {
+        t.abort();
+    }
+    let cpu: Vec<f64> = pids
+        .iter()
+        .zip(&cpu0)
+        .filter_map(|(p, c0)| Some((cpu_s(*p)? - (*c0)?) / wall * 100.0))
+        .collect();
+    let rss: Vec<f64> = pids.iter().filter_map(|p| rss_mib(*p).map(|r| r.0)).collect();
+    // Let the last events arrive (each task stops 3 s after its last event), then stop
+    // counting status.
+    let mut events_received = 0;
+    let mut events_lost = 0;
+    // Every agent: `started` (seq 0) and 4 events per pair (estop: goal-less stop, phase
+    // change; reset: cleared, phase change) as the controller numbers them.
+    for t in event_tasks {
+        let (got, lost, last) = t.await?;
+        events_received += got;
+        events_lost += lost;
+        let _ = last;
+    }
+    // Expected: what the agents numbered (their last seq + 1), so a tail lost is counted too.
+    let mut events_expected = 0;
+    for r in &handles {
+        let recent = r.recent_events().await.unwrap_or_default();
+        events_expected += recent.iter().map(|e| e.seq + 1).max().unwrap_or(0);
+    }
+    events_lost = events_lost.max(events_expected.saturating_sub(events_received));
+    procs.stop_all(Duration::from_secs(5));
+    rtt.sort_by(f64::total_cmp);
+    let p50 = percentile(&rtt, 0.5);
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    Ok(AgentsRow {
+        agents: n,
+        cpu_percent_per_agent: mean(&cpu),
+        cpu_percent_total: cpu.iter().sum(),
+        rss_mib_per_agent: mean(&rss),
+        status_hz_per_agent: status_total as f64 / n as f64 / wall,
+        events_expected,
+        events_received,
+        events_lost,
+        status_rtt_p50_us: p50,
+        status_rtt_p99_us: percentile(&rtt, 0.99),
+        rtt_ratio: baseline_p50_us.map_or(1.0, |b| p50 / b),
+    })
+}

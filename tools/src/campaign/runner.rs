@@ -1,0 +1,706 @@
+//! The campaign runner: drives a running fleet over Zenoh through a [`Campaign`]. One task per
+//! Stinger takes its sites from the [`Schedule`]; the deployment robots are a pool a task holds
+//! while it moves its Stinger (so one deployer serves both Stingers: while one drills, it moves
+//! the other). Per site: the deployer goes to the Stinger and grips it (a braced Stinger is
+//! released first), lifts it, places it at the site (the planner may refuse: skipped with its
+//! reason), the Stinger braces with the plan's side angles and thrust capacity (the hand-over
+//! runs between the two robots by themselves), the deployer is free again, the Stinger drills.
+//! A Stinger that faults is recovered (gripped, reset, released) and its site failed; one that
+//! disappears is out of the campaign. Support robots serve needs by themselves: their events
+//! give the resupplies per site and their bars on the timeline.
+
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use anyhow::Result;
+use stinger_client::{ClientError, Fleet, Peer, Robot};
+use stinger_fleet::campaign::{
+    ActivityKind, Campaign, CampaignReport, Schedule, SiteOutcome, SiteRef, SiteResult, Timeline,
+};
+use stinger_fleet::robot::{PlacedPlan, RobotEvent, RobotEventMessage, RobotOutcome};
+use stinger_proto::fleet::Role;
+use stinger_proto::mission::{BraceArgs, DrillArgs, GoalOutcome, Phase};
+use stinger_proto::wire::{GoalState, GoalStatus};
+use tokio::sync::{mpsc, watch};
+
+use super::peers::{run_goal, Ended};
+
+/// Campaign time: wall-clock seconds since the start times the fleet's time scale.
+#[derive(Debug, Clone, Copy)]
+pub struct Clock {
+    start: Instant,
+    scale: f64,
+}
+
+impl Clock {
+    /// A clock starting now at `scale` campaign seconds per wall second.
+    pub fn new(scale: f64) -> Self {
+        Self {
+            start: Instant::now(),
+            scale,
+        }
+    }
+
+    /// Campaign seconds since the start.
+    pub fn now_s(&self) -> f64 {
+        self.start.elapsed().as_secs_f64() * self.scale
+    }
+
+    /// Wall-clock seconds since the start.
+    pub fn wall_s(&self) -> f64 {
+        self.start.elapsed().as_secs_f64()
+    }
+
+    /// Wall-clock time of `campaign_s` campaign seconds (at least `floor`).
+    pub fn wall_of(&self, campaign_s: f64, floor: Duration) -> Duration {
+        Duration::from_secs_f64((campaign_s / self.scale).max(floor.as_secs_f64()))
+    }
+}
+
+/// How the runner talks while it runs.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct RunOptions {
+    /// Print a line per step to stderr.
+    pub verbose: bool,
+}
+
+/// What every task shares.
+struct Shared {
+    schedule: Schedule,
+    timeline: Timeline,
+    results: Vec<SiteResult>,
+    /// The index in `results` of the site each Stinger is on (or was last on).
+    current: HashMap<String, usize>,
+}
+
+struct Ctx {
+    shared: Mutex<Shared>,
+    clock: Clock,
+    campaign: Campaign,
+    /// The deployment robots free for a task to take.
+    pool_tx: mpsc::UnboundedSender<Peer>,
+    pool_rx: tokio::sync::Mutex<mpsc::UnboundedReceiver<Peer>>,
+    /// Per Stinger: false once its liveliness token is gone.
+    alive: HashMap<String, watch::Receiver<bool>>,
+    options: RunOptions,
+    /// How long one goal may take, wall clock.
+    goal_timeout: Duration,
+}
+
+impl Ctx {
+    fn say(&self, who: &str, what: &str) {
+        if self.options.verbose {
+            eprintln!("[{:>8.1} s] {who:<6} {what}", self.clock.now_s());
+        }
+    }
+
+    fn record(&self, robot: &str, kind: ActivityKind, site: Option<&str>, start_s: f64, ok: bool) {
+        let end = self.clock.now_s();
+        if let Ok(mut s) = self.shared.lock() {
+            s.timeline.record(robot, kind, site, start_s, end, ok);
+        }
+    }
+
+    fn with_result(&self, stinger: &str, f: impl FnOnce(&mut SiteResult)) {
+        if let Ok(mut s) = self.shared.lock() {
+            if let Some(i) = s.current.get(stinger).copied() {
+                f(&mut s.results[i]);
+            }
+        }
+    }
+
+    async fn take_deployer(&self) -> Option<Peer> {
+        self.pool_rx.lock().await.recv().await
+    }
+
+    fn give_back(&self, d: Peer) {
+        let _ = self.pool_tx.send(d);
+    }
+
+    fn is_alive(&self, stinger: &str) -> bool {
+        self.alive.get(stinger).is_none_or(|rx| *rx.borrow())
+    }
+
+    /// Resolves when `stinger`'s token goes.
+    async fn lost(&self, stinger: &str) {
+        let Some(mut rx) = self.alive.get(stinger).cloned() else {
+            return std::future::pending().await;
+        };
+        while *rx.borrow_and_update() {
+            if rx.changed().await.is_err() {
+                return std::future::pending().await;
+            }
+        }
+    }
+}
+
+/// Why a step of a site did not go on.
+enum Stop {
+    /// The planner refused the site (its reason).
+    Skipped(String),
+    /// The site failed; the Stinger is still there (recover it).
+    Failed(String),
+    /// The Stinger's agent is gone.
+    Lost(String),
+}
+
+/// A deployer holding a Stinger.
+struct Carrier {
+    /// The deployer.
+    d: Peer,
+    /// Lifted onto the deployer (ready for `place`), or only gripped where it stands.
+    lifted: bool,
+}
+
+/// Where one Stinger stands between sites.
+struct StingerState {
+    /// The deployer holding it, if one does.
+    held_by: Option<Carrier>,
+    /// Braced somewhere (a deployer must grip and release it before moving it).
+    braced: bool,
+    /// The last site it was braced at (where it can be parked again).
+    last_braced: Option<SiteRef>,
+}
+
+/// Runs `campaign` over `fleet`. `depot_station_m` is where Stingers start.
+pub async fn run_campaign(
+    fleet: &Fleet,
+    campaign: &Campaign,
+    depot_station_m: f64,
+    options: RunOptions,
+) -> Result<CampaignReport> {
+    let wait = Duration::from_secs(20);
+    let mut stingers = Vec::new();
+    for id in &campaign.robots.stingers {
+        stingers.push(fleet.wait_for_robot(id, wait).await?);
+    }
+    let mut deployers = Vec::new();
+    for id in &campaign.robots.deployers {
+        deployers.push(fleet.wait_for_peer(Role::Deployer, id, wait).await?);
+    }
+    let mut supports = Vec::new();
+    for id in &campaign.robots.support {
+        supports.push(fleet.wait_for_peer(Role::Support, id, wait).await?);
+    }
+    // Campaign time is the Stingers' simulated time: their time scale.
+    let scale = stingers[0].config().await?.time_scale.max(1e-3);
+    let clock = Clock::new(scale);
+
+    let mut schedule = Schedule::new(campaign, depot_station_m);
+    for s in &stingers {
+        if let Ok(Some(st)) = s.status().await.map(|st| st.station_m) {
+            schedule.set_station(s.id(), st);
+        }
+    }
+    let mut alive_tx = HashMap::new();
+    let mut alive = HashMap::new();
+    for id in &campaign.robots.stingers {
+        let (tx, rx) = watch::channel(true);
+        alive_tx.insert(id.clone(), tx);
+        alive.insert(id.clone(), rx);
+    }
+    let mut presence = fleet.presence().await?;
+    let watcher = tokio::spawn(async move {
+        while let Ok(p) = presence.next().await {
+            if let Some(tx) = alive_tx.get(&p.id) {
+                let _ = tx.send(p.alive);
+            }
+        }
+    });
+
+    let (pool_tx, pool_rx) = mpsc::unbounded_channel();
+    for d in deployers {
+        let _ = pool_tx.send(d.with_timeout(Duration::from_secs(10)));
+    }
+    let results = campaign
+        .sites
+        .iter()
+        .map(|s| SiteResult::begin(&s.id, s.station_m, None, 0.0))
+        .collect();
+    let ctx = Arc::new(Ctx {
+        shared: Mutex::new(Shared {
+            schedule,
+            timeline: Timeline::new(),
+            results,
+            current: HashMap::new(),
+        }),
+        clock,
+        campaign: campaign.clone(),
+        pool_tx,
+        pool_rx: tokio::sync::Mutex::new(pool_rx),
+        alive,
+        options,
+        goal_timeout: clock.wall_of(campaign.site_timeout_s, Duration::from_secs(30)),
+    });
+
+    let support_tasks: Vec<_> = supports
+        .into_iter()
+        .map(|p| tokio::spawn(follow_support(ctx.clone(), p)))
+        .collect();
+    let tasks: Vec<_> = stingers
+        .into_iter()
+        .map(|r| tokio::spawn(stinger_task(ctx.clone(), r.with_timeout(Duration::from_secs(10)))))
+        .collect();
+    for t in tasks {
+        if let Err(e) = t.await {
+            tracing::error!("a Stinger task ended abnormally: {e}");
+        }
+    }
+    for t in support_tasks {
+        t.abort();
+        let _ = t.await;
+    }
+    watcher.abort();
+    let _ = watcher.await;
+    let wall_s = ctx.clock.wall_s();
+    let campaign_s = ctx.clock.now_s();
+    let shared = match Arc::try_unwrap(ctx) {
+        Ok(ctx) => ctx.shared.into_inner().map_err(|_| anyhow::anyhow!("campaign state poisoned"))?,
+        Err(_) => anyhow::bail!("campaign tasks still hold the state"),
+    };
+    let mut results = shared.results;
+    for r in &mut results {
+        if r.stinger.is_none() {
+            if let SiteOutcome::Failed { reason } = &mut r.outcome {
+                if reason == "not finished" {
+                    *reason = "no Stinger left to drill it".into();
+                }
+            }
+        }
+    }
+    Ok(CampaignReport {
+        name: campaign.name.clone(),
+        sites: results,
+        timeline: shared.timeline.into_activities(),
+        time_scale: scale,
+        campaign_s,
+        wall_s,
+    })
+}
+
+/// One Stinger's part of the campaign: its sites one after another.
+async fn stinger_task(ctx: Arc<Ctx>, robot: Robot) {
+    let id = robot.id().to_string();
+    let mut state = StingerState {
+        held_by: None,
+        braced: matches!(robot.status().await.map(|s| s.phase), Ok(Phase::Braced)),
+        last_braced: None,
+    };
+    loop {
+        let Some(site) = ctx.shared.lock().ok().and_then(|mut s| s.schedule.take(&id)) else {
+            break;
+        };
+        let start = ctx.clock.now_s();
+        if let Ok(mut s) = ctx.shared.lock() {
+            if let Some(i) = s.results.iter().position(|r| r.site == site.id) {
+                s.results[i] = SiteResult::begin(&site.id, site.station_m, Some(&id), start);
+                s.current.insert(id.clone(), i);
+            }
+        }
+        ctx.say(&id, &format!("takes site {} ({:.1} m)", site.id, site.station_m));
+        let stop = run_site(&ctx, &robot, &site, &mut state).await;
+        let (outcome, moved, lost) = match stop {
+            Ok(halted) => (SiteOutcome::Drilled { halted }, true, None),
+            Err(Stop::Skipped(reason)) => (SiteOutcome::Skipped { reason }, false, None),
+            Err(Stop::Failed(reason)) => {
+                let recovered = recover(&ctx, &robot, &site, &mut state).await;
+                let reason = match &recovered {
+                    Ok(()) => reason,
+                    Err(why) => format!("{reason}; not recovered: {why}"),
+                };
+                (SiteOutcome::Failed { reason }, true, recovered.err())
+            }
+            Err(Stop::Lost(reason)) => (SiteOutcome::Failed { reason: reason.clone() }, false, Some(reason)),
+        };
+        ctx.say(&id, &format!("site {}: {}", site.id, outcome.words()));
+        let end = ctx.clock.now_s();
+        ctx.with_result(&id, |r| {
+            r.end_s = end;
+            r.outcome = outcome;
+        });
+        let mut orphans = Vec::new();
+        if let Ok(mut s) = ctx.shared.lock() {
+            s.schedule.finish(&site.id, moved);
+            if let Some(why) = &lost {
+                orphans = s.schedule.retire(&id, why);
+                for o in &orphans {
+                    if let Some(r) = s.results.iter_mut().find(|r| r.site == o.id) {
+                        r.outcome = SiteOutcome::Failed {
+                            reason: format!("its Stinger {id} is out of the campaign: {why}"),
+                        };
+                        r.start_s = end;
+                        r.end_s = end;
+                    }
+                }
+            }
+        }
+        if lost.is_some() {
+            if let Some(c) = state.held_by.take() {
+                free_deployer(&ctx, c.d).await;
+            }
+            break;
+        }
+    }
+    // Nothing left, and still on a deployer (its last site refused, or recovered): parked
+    // braced at the last site it braced at, so the deployer can serve the others.
+    if state.held_by.is_some() {
+        match park(&ctx, &robot, &mut state).await {
+            Ok(()) => ctx.say(&id, "parked"),
+            Err(why) => {
+                ctx.say(&id, &format!("not parked: {why}"));
+                if let Some(c) = state.held_by.take() {
+                    ctx.give_back(c.d);
+                }
+            }
+        }
+    }
+}
+
+/// Puts a carried Stinger back at the last site it braced at and braces it there (the
+/// hand-over frees the deployer).
+async fn park(ctx: &Ctx, robot: &Robot, state: &mut StingerState) -> Result<(), String> {
+    let site = state
+        .last_braced
+        .clone()
+        .ok_or("it braced nowhere in this campaign")?;
+    let c = state.held_by.take().ok_or("not carried")?;
+    let id = robot.id();
+    if !c.lifted {
+        if let Err(e) = deployer_goal(ctx, &c.d, id, "lift", &stinger_client::peer::Empty {}, None, ActivityKind::Place).await {
+            state.held_by = Some(c);
+            return Err(stop_words(e));
+        }
+    }
+    let placed = deployer_goal(ctx, &c.d, id, "place", &PlaceArgs { site: &site.id }, None, ActivityKind::Place).await;
+    state.held_by = Some(Carrier { d: c.d, lifted: false });
+    let plan = match placed.map_err(stop_words)? {
+        RobotOutcome::Succeeded { plan: Some(p) } => p,
+        other => return Err(format!("place ended without a plan: {other}")),
+    };
+    let g = stinger_goal(ctx, robot, brace_command(&plan)).await.map_err(stop_words)?;
+    if g.state != GoalState::Succeeded {
+        return Err(format!("brace: {}", goal_words(&g)));
+    }
+    state.braced = true;
+    if let Some(c) = state.held_by.take() {
+        ctx.give_back(c.d);
+    }
+    Ok(())
+}
+
+fn brace_command(plan: &PlacedPlan) -> stinger_proto::mission::Command {
+    stinger_proto::mission::Command::Brace(BraceArgs {
+        side_angle_target_rad: Some(plan.side_angles_rad),
+        thrust_capacity_n: Some(plan.thrust_capacity_n),
+    })
+}
+
+fn goal_words(g: &GoalStatus) -> String {
+    if g.message.is_empty() {
+        g.state.name().to_string()
+    } else {
+        g.message.clone()
+    }
+}
+
+/// Runs a Stinger goal to its end, unless the Stinger disappears first.
+async fn stinger_goal(
+    ctx: &Ctx,
+    robot: &Robot,
+    command: stinger_proto::mission::Command,
+) -> Result<GoalStatus, Stop> {
+    let verb = command.verb();
+    let goal = match robot.command(command).await {
+        Ok(Some(g)) => g,
+        Ok(None) => return Err(Stop::Failed(format!("{verb} accepted without a goal"))),
+        Err(e) => return Err(client_stop(ctx, robot.id(), &format!("{verb}"), e)),
+    };
+    tokio::select! {
+        r = robot.wait_goal(goal, ctx.goal_timeout) => r.map_err(|e| client_stop(ctx, robot.id(), &format!("{verb}"), e)),
+        _ = ctx.lost(robot.id()) => Err(Stop::Lost(format!("{} lost during {verb} (its liveliness token went away)", robot.id()))),
+    }
+}
+
+fn client_stop(ctx: &Ctx, stinger: &str, what: &str, e: ClientError) -> Stop {
+    if !ctx.is_alive(stinger) {
+        Stop::Lost(format!("{stinger} lost during {what} (its liveliness token went away)"))
+    } else {
+        Stop::Failed(format!("{what}: {e}"))
+    }
+}
+
+/// A deployer goal that must succeed; the Stinger's loss wins over the deployer's answer.
+async fn deployer_goal<A: serde::Serialize>(
+    ctx: &Ctx,
+    d: &Peer,
+    stinger: &str,
+    verb: &str,
+    args: &A,
+    site: Option<&str>,
+    kind: ActivityKind,
+) -> Result<RobotOutcome, Stop> {
+    let t = ctx.clock.now_s();
+    ctx.say(d.id(), &format!("{verb} ({stinger})"));
+    let ended = tokio::select! {
+        r = run_goal(d, verb, args, ctx.goal_timeout) => r,
+        _ = ctx.lost(stinger) => {
+            ctx.record(d.id(), kind, site, t, false);
+            return Err(Stop::Lost(format!("{stinger} lost while {} did {verb}", d.id())));
+        }
+    };
+    let ok = matches!(&ended, Ok(e) if e.succeeded());
+    ctx.record(d.id(), kind, site, t, ok);
+    match ended {
+        Ok(Ended::Outcome(o @ RobotOutcome::Succeeded { .. })) => Ok(o),
+        Ok(Ended::Outcome(o @ RobotOutcome::Failed { plan_refused: Some(_), .. })) if verb == "place" => {
+            Err(Stop::Skipped(match o {
+                RobotOutcome::Failed { reason, .. } => reason,
+                other => other.to_string(),
+            }))
+        }
+        Ok(other) => {
+            if !ctx.is_alive(stinger) {
+                return Err(Stop::Lost(format!("{stinger} lost while {} did {verb}", d.id())));
+            }
+            Err(Stop::Failed(format!("{} {verb}: {}", d.id(), other.words())))
+        }
+        Err(e) => Err(Stop::Failed(format!("{} {verb}: {e}", d.id()))),
+    }
+}
+
+#[derive(serde::Serialize)]
+struct GripArgs<'a> {
+    stinger: &'a str,
+}
+#[derive(serde::Serialize)]
+struct PlaceArgs<'a> {
+    site: &'a str,
+}
+
+/// A deployer goes to the Stinger and grips it (`grip` drives there); a braced Stinger is
+/// released into its grip.
+async fn pick_up(ctx: &Ctx, robot: &Robot, d: &Peer, state: &mut StingerState, site: Option<&str>) -> Result<(), Stop> {
+    let id = robot.id();
+    deployer_goal(ctx, d, id, "grip", &GripArgs { stinger: id }, site, ActivityKind::Grip).await?;
+    let phase = robot.status().await.map(|s| s.phase).ok();
+    if state.braced || !matches!(phase, Some(Phase::Stowed) | None) {
+        let t = ctx.clock.now_s();
+        ctx.say(id, "release (held)");
+        let g = stinger_goal(ctx, robot, stinger_proto::mission::Command::Release).await;
+        let ok = matches!(&g, Ok(g) if g.state == GoalState::Succeeded);
+        ctx.record(id, ActivityKind::Release, site, t, ok);
+        let g = g?;
+        if g.state != GoalState::Succeeded {
+            return Err(Stop::Failed(format!("release: {}", goal_words(&g))));
+        }
+        state.braced = false;
+    }
+    Ok(())
+}
+
+/// One site; `Ok` with the halt reason, if the drill halted short, once drilled.
+async fn run_site(ctx: &Ctx, robot: &Robot, site: &SiteRef, state: &mut StingerState) -> Result<Option<String>, Stop> {
+    let id = robot.id();
+    // 1. Onto a deployer, lifted.
+    let c = match state.held_by.take() {
+        Some(c) => c,
+        None => {
+            let Some(d) = ctx.take_deployer().await else {
+                return Err(Stop::Failed("no deployment robot left".into()));
+            };
+            let picked = pick_up(ctx, robot, &d, state, Some(&site.id)).await;
+            let c = Carrier { d, lifted: false };
+            if let Err(e) = picked {
+                state.held_by = Some(c);
+                return Err(e);
+            }
+            c
+        }
+    };
+    let d = c.d;
+    if !c.lifted {
+        if let Err(e) = deployer_goal(ctx, &d, id, "lift", &stinger_client::peer::Empty {}, Some(&site.id), ActivityKind::Place).await {
+            state.held_by = Some(Carrier { d, lifted: false });
+            return Err(e);
+        }
+    }
+    ctx.with_result(id, |r| r.deployer = Some(d.id().to_string()));
+    // 2. Placed at the site with a plan (or refused by the planner: still lifted).
+    let placed = deployer_goal(ctx, &d, id, "place", &PlaceArgs { site: &site.id }, Some(&site.id), ActivityKind::Place).await;
+    let lifted = matches!(placed, Err(Stop::Skipped(_)));
+    state.held_by = Some(Carrier { d, lifted });
+    let plan: PlacedPlan = match placed? {
+        RobotOutcome::Succeeded { plan: Some(p) } => p,
+        other => return Err(Stop::Failed(format!("place ended without a plan: {other}"))),
+    };
+    ctx.with_result(id, |r| {
+        r.planned_pose = Some(plan.pose);
+        r.side_angles_rad = Some(plan.side_angles_rad);
+        r.thrust_capacity_n = Some(plan.thrust_capacity_n);
+    });
+    // 3. Brace with the plan; the hand-over lets the deployer go.
+    let t = ctx.clock.now_s();
+    ctx.say(id, &format!("brace (capacity {:.0} N)", plan.thrust_capacity_n));
+    let brace = stinger_goal(ctx, robot, brace_command(&plan)).await;
+    let ok = matches!(&brace, Ok(g) if g.state == GoalState::Succeeded);
+    ctx.record(id, ActivityKind::Brace, Some(&site.id), t, ok);
+    let brace = brace?;
+    if brace.state != GoalState::Succeeded {
+        return Err(Stop::Failed(format!("brace: {}", goal_words(&brace))));
+    }
+    state.braced = true;
+    state.last_braced = Some(site.clone());
+    if let Some(c) = state.held_by.take() {
+        ctx.give_back(c.d);
+    }
+    if let Ok(s) = robot.status().await {
+        ctx.with_result(id, |r| r.brace_forces_n = Some(s.forces.leg_force_n));
+    }
+    // 4. Drill, the thrust held under what the brace takes.
+    let thrust = site.thrust_n.min(plan.thrust_capacity_n);
+    ctx.with_result(id, |r| r.thrust_n = Some(thrust));
+    let t = ctx.clock.now_s();
+    ctx.say(id, &format!("drill {:.0} mm at {thrust:.0} N", site.depth_m * 1000.0));
+    let drill = stinger_goal(
+        ctx,
+        robot,
+        stinger_proto::mission::Command::Drill(DrillArgs {
+            depth_m: site.depth_m,
+            thrust_n: thrust,
+            align_rad: None,
+        }),
+    )
+    .await;
+    let ok = matches!(&drill, Ok(g) if matches!(g.state, GoalState::Succeeded | GoalState::Halted));
+    ctx.record(id, ActivityKind::Drill, Some(&site.id), t, ok);
+    let drill = drill?;
+    let depth = match drill.outcome {
+        Some(GoalOutcome::Halted { depth_m, .. }) => depth_m,
+        _ => robot.status().await.map(|s| s.drill_depth_m).unwrap_or(site.depth_m),
+    };
+    ctx.with_result(id, |r| r.depth_m = depth);
+    match drill.state {
+        GoalState::Succeeded => Ok(None),
+        GoalState::Halted => Ok(Some(goal_words(&drill))),
+        _ => Err(Stop::Failed(format!("drill: {}", goal_words(&drill)))),
+    }
+}
+
+/// Recovers a Stinger whose site failed: a deployer grips it (if none holds it), the Stinger is
+/// reset and released into the grip; it stays on the deployer for its next site.
+async fn recover(ctx: &Ctx, robot: &Robot, site: &SiteRef, state: &mut StingerState) -> Result<(), String> {
+    let id = robot.id();
+    if !ctx.is_alive(id) {
+        return Err(format!("{id} is gone"));
+    }
+    let t = ctx.clock.now_s();
+    ctx.say(id, "recovering");
+    let status = robot.status().await.map_err(|e| e.to_string())?;
+    if status.phase == Phase::Stowed {
+        // Nothing out: it stays as it is (on its deployer, if one carries it).
+        state.braced = false;
+        ctx.record(id, ActivityKind::Recover, Some(&site.id), t, true);
+        return Ok(());
+    }
+    let (d, already) = match state.held_by.take() {
+        Some(c) => (c.d, true),
+        None => (ctx.take_deployer().await.ok_or("no deployment robot left")?, false),
+    };
+    {
+        // A deployer still holding it (a refused hand-over) has gripped again by itself.
+        if !already {
+            let grip = deployer_goal(ctx, &d, id, "grip", &GripArgs { stinger: id }, Some(&site.id), ActivityKind::Grip).await;
+            if let Err(e) = grip {
+                free_deployer(ctx, d).await;
+                ctx.record(id, ActivityKind::Recover, Some(&site.id), t, false);
+                return Err(stop_words(e));
+            }
+        }
+        if matches!(status.phase, Phase::Fault | Phase::EStop) {
+            if let Err(e) = robot.reset().await {
+                state.held_by = Some(Carrier { d, lifted: false });
+                ctx.record(id, ActivityKind::Recover, Some(&site.id), t, false);
+                return Err(format!("reset: {e}"));
+            }
+        }
+        match stinger_goal(ctx, robot, stinger_proto::mission::Command::Release).await {
+            Ok(g) if g.state == GoalState::Succeeded => {}
+            Ok(g) => {
+                state.held_by = Some(Carrier { d, lifted: false });
+                ctx.record(id, ActivityKind::Recover, Some(&site.id), t, false);
+                return Err(format!("release: {}", goal_words(&g)));
+            }
+            Err(e) => {
+                free_deployer(ctx, d).await;
+                ctx.record(id, ActivityKind::Recover, Some(&site.id), t, false);
+                return Err(stop_words(e));
+            }
+        }
+    }
+    state.braced = false;
+    state.held_by = Some(Carrier { d, lifted: false });
+    ctx.record(id, ActivityKind::Recover, Some(&site.id), t, true);
+    Ok(())
+}
+
+fn stop_words(s: Stop) -> String {
+    match s {
+        Stop::Skipped(r) | Stop::Failed(r) | Stop::Lost(r) => r,
+    }
+}
+
+/// A deployer whose Stinger is gone or stuck: abort what it does, reset it, back to the pool.
+async fn free_deployer(ctx: &Ctx, d: Peer) {
+    let empty = stinger_client::peer::Empty {};
+    let _ = d.command("abort", &empty).await;
+    let _ = d.command("reset", &empty).await;
+    ctx.say(d.id(), "freed");
+    ctx.give_back(d);
+}
+
+/// A support robot's events: resupplies go to the site their Stinger is on, its busy spells
+/// onto the timeline.
+async fn follow_support(ctx: Arc<Ctx>, peer: Peer) {
+    // The history before the campaign started is not the campaign's.
+    let before = peer
+        .recent_events::<RobotEventMessage>()
+        .await
+        .ok()
+        .and_then(|v| v.iter().map(|m| m.seq).max());
+    let Ok(mut events) = peer.events::<RobotEventMessage>().await else {
+        return;
+    };
+    let mut open: Option<(ActivityKind, f64)> = None;
+    loop {
+        let m = match events.next().await {
+            Ok(m) => m,
+            Err(ClientError::EventsMissed { .. }) => continue,
+            Err(_) => break,
+        };
+        if before.is_some_and(|b| m.seq <= b) {
+            continue;
+        }
+        match &m.event {
+            RobotEvent::Resupplied { stinger, supplies, .. } => {
+                ctx.say(peer.id(), &m.text);
+                let supplies = supplies.clone();
+                ctx.with_result(stinger, |r| r.resupplies.extend(supplies));
+            }
+            RobotEvent::StateChanged { to, .. } => {
+                if let Some((kind, t)) = open.take() {
+                    ctx.record(peer.id(), kind, None, t, true);
+                }
+                let kind = if to.contains("serv") || to.contains("swap") || to.contains("refill") {
+                    Some(ActivityKind::Resupply)
+                } else if to.contains("travel") || to.contains("driv") || to.contains("going") || to.contains("return") {
+                    Some(ActivityKind::Travel)
+                } else {
+                    None
+                };
+                open = kind.map(|k| (k, ctx.clock.now_s()));
+            }
+            _ => {}
+        }
+    }
+}
