@@ -159,19 +159,6 @@ pub struct SiteRef {
     pub thrust_n: f64,
 }
 
-/// The mine's drill sites as the campaign sees them, in the mine's order.
-pub fn sites_of(mine: &crate::mine::Mine) -> Vec<SiteRef> {
-    mine.sites
-        .iter()
-        .map(|s| SiteRef {
-            id: s.id.clone(),
-            station_m: s.station_m,
-            depth_m: s.depth_m,
-            thrust_n: s.thrust_n,
-        })
-        .collect()
-}
-
 /// How the sites are shared out, validated.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", tag = "mode", content = "sites")]
@@ -398,7 +385,12 @@ support = ["u1"]
 "#;
 
     fn resolve(extra: &str) -> Result<Campaign, CampaignError> {
-        let text = format!("{extra}\n{BASE}");
+        // Top-level keys before the tables, tables after them.
+        let text = if extra.starts_with('[') {
+            format!("{BASE}\n{extra}")
+        } else {
+            format!("{extra}\n{BASE}")
+        };
         CampaignFile::from_toml_str(&text, "c.toml")?.resolve(Path::new("dir/c.toml"), &mine())
     }
 
