@@ -691,12 +691,11 @@ async fn follow_support(ctx: Arc<Ctx>, peer: Peer) {
                 if let Some((kind, t)) = open.take() {
                     ctx.record(peer.id(), kind, None, t, true);
                 }
-                let kind = if to.contains("serv") || to.contains("swap") || to.contains("refill") {
-                    Some(ActivityKind::Resupply)
-                } else if to.contains("travel") || to.contains("driv") || to.contains("going") || to.contains("return") {
-                    Some(ActivityKind::Travel)
-                } else {
-                    None
+                // The support robot's states (docs/fleet.md, "The support robot").
+                let kind = match to.as_str() {
+                    "resupplying" | "waiting" | "restocking" => Some(ActivityKind::Resupply),
+                    "driving" => Some(ActivityKind::Travel),
+                    _ => None,
                 };
                 open = kind.map(|k| (k, ctx.clock.now_s()));
             }

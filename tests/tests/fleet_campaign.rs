@@ -1,0 +1,254 @@
+//! Campaigns end to end over loopback (issue 11, docs/fleet.md): two Stingers, one deployment
+//! robot and one support robot, each its own process (the programs of this crate's
+//! `*-under-test` binaries), through the campaign runner of `stingerctl campaign`:
+//!
+//! - a campaign of several sites completes, and the events show every hand-over in order
+//!   (held, brace verified, let go, drilled, gripped, retracted);
+//! - a site the planner refuses is skipped with the planner's reason;
+//! - a Stinger killed mid-drill is marked failed and the campaign finishes the other sites.
+//!
+//! Short holes and a high time scale keep each under two minutes on two cores.
+
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+use stinger_client::{ClientError, Fleet};
+use stinger_fleet::campaign::{Campaign, CampaignReport, SiteOutcome};
+use stinger_fleet::robot::{RobotEvent, RobotEventMessage};
+use stinger_proto::fleet::Role;
+use stinger_proto::mission::{EventKind, GoalOutcome, Phase, Verb};
+use stinger_proto::wire::EventBody;
+use stinger_tools::campaign::launch::Programs;
+use stinger_tools::campaign::{run_campaign, start_fleet, LaunchOptions, LocalFleet, RunOptions};
+
+const AGENT: &str = env!("CARGO_BIN_EXE_stinger-agent-under-test");
+const DEPLOYER: &str = env!("CARGO_BIN_EXE_deployment-robot-under-test");
+const SUPPORT: &str = env!("CARGO_BIN_EXE_support-robot-under-test");
+/// Fast enough for CI, slow enough for four robots on two cores.
+const TIME_SCALE: f64 = 40.0;
+
+fn sample_mine() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../fleet/mines/koutzi-sample.toml")
+}
+
+/// A campaign file in a fresh folder (the sample mine by absolute path), resolved.
+fn campaign(name: &str, body: &str) -> (Campaign, stinger_fleet::mine::Mine, PathBuf) {
+    let dir = std::env::temp_dir().join(format!("stinger-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("campaign.toml");
+    let text = format!(
+        "name = \"{name}\"\nmine = {:?}\ntime_scale = {TIME_SCALE}\n{body}",
+        sample_mine().display().to_string()
+    );
+    std::fs::write(&path, text).unwrap();
+    let (c, mine) = stinger_tools::campaign::load(&path).unwrap();
+    (c, mine, dir)
+}
+
+async fn launch(c: &Campaign) -> LocalFleet {
+    let options = LaunchOptions {
+        programs: Programs {
+            agent: AGENT.into(),
+            deployer: DEPLOYER.into(),
+            support: SUPPORT.into(),
+        },
+        time_scale: c.time_scale,
+        robot_logs: std::env::var_os("STINGER_ROBOT_LOGS").is_some(),
+        agent_args: vec![],
+    };
+    start_fleet(c, &options).await.unwrap()
+}
+
+/// What the hand-over test watches, in the order it arrived: (Stinger, step, site if known).
+type Log = Arc<Mutex<Vec<(String, &'static str, Option<String>)>>>;
+
+/// Records the hand-over steps of `stingers` (their events) and of deployer `d1`.
+async fn watch(fleet: &Fleet, stingers: &[&str], log: Log) -> Vec<tokio::task::JoinHandle<()>> {
+    let mut tasks = Vec::new();
+    for id in stingers {
+        let robot = fleet.robot(id).unwrap();
+        let mut events = robot.events().await.unwrap();
+        let (log, id) = (log.clone(), id.to_string());
+        tasks.push(tokio::spawn(async move {
+            loop {
+                let e = match events.next().await {
+                    Ok(e) => e,
+                    Err(ClientError::EventsMissed { count }) => panic!("{id}: {count} events lost"),
+                    Err(_) => break,
+                };
+                let step = match e.event {
+                    EventBody::Controller(EventKind::BraceVerified) => Some("brace verified"),
+                    EventBody::Controller(EventKind::GoalFinished {
+                        verb: Verb::Drill,
+                        outcome: GoalOutcome::Succeeded | GoalOutcome::Halted { .. },
+                        ..
+                    }) => Some("drilled"),
+                    EventBody::Controller(EventKind::GoalFinished {
+                        verb: Verb::Release,
+                        outcome: GoalOutcome::Succeeded,
+                        ..
+                    }) if e.phase == Phase::Stowed => Some("retracted"),
+                    _ => None,
+                };
+                if let Some(step) = step {
+                    log.lock().unwrap().push((id.clone(), step, None));
+                }
+            }
+        }));
+    }
+    let d1 = fleet.peer(Role::Deployer, "d1").unwrap();
+    let mut events = d1.events::<RobotEventMessage>().await.unwrap();
+    tasks.push(tokio::spawn(async move {
+        while let Ok(m) = events.next().await {
+            let (who, step, site) = match m.event {
+                RobotEvent::Placed { stinger, plan } => (stinger, "held", Some(plan.site)),
+                RobotEvent::LetGo { stinger, .. } => (stinger, "let go", None),
+                RobotEvent::Gripped { stinger, .. } => (stinger, "gripped", None),
+                _ => continue,
+            };
+            log.lock().unwrap().push((who, step, site));
+        }
+    }));
+    tasks
+}
+
+fn drilled(r: &CampaignReport) -> Vec<&str> {
+    r.sites
+        .iter()
+        .filter(|s| matches!(s.outcome, SiteOutcome::Drilled { .. }))
+        .map(|s| s.site.as_str())
+        .collect()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_campaign_of_several_sites_completes_with_every_hand_over_in_order() {
+    let (c, mine, dir) = campaign(
+        "several-sites",
+        "sites = [\"x008\", \"x023\", \"x061\"]\n[robots]\nstingers = [\"s1\", \"s2\"]\n\
+         deployers = [\"d1\"]\nsupport = [\"u1\"]\n[drill]\ndepth_mm = 10\n",
+    );
+    let mut local = launch(&c).await;
+    let log: Log = Arc::default();
+    let watchers = watch(&local.fleet, &["s1", "s2"], log.clone()).await;
+    let t = Instant::now();
+    let report = run_campaign(&local.fleet, &c, mine.depot_station_m, RunOptions { verbose: true })
+        .await
+        .unwrap();
+    eprintln!("{}", report.table());
+    // Let the last events arrive before the robots stop.
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    local.procs.stop_all(Duration::from_secs(5));
+    for w in watchers {
+        w.abort();
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(report.succeeded(), "{}", report.table());
+    assert_eq!(drilled(&report), ["x008", "x023", "x061"], "{}", report.table());
+    let users: std::collections::BTreeSet<_> =
+        report.sites.iter().filter_map(|s| s.stinger.clone()).collect();
+    assert_eq!(users.len(), 2, "both Stingers drilled: {users:?}");
+    for s in &report.sites {
+        let f = s.brace_forces_n.expect("brace forces");
+        assert!(f.iter().all(|f| *f > 50.0), "{}: braced legs {f:?}", s.site);
+        assert!(s.depth_m >= 0.009, "{}: {} m", s.site, s.depth_m);
+        assert!(s.thrust_n.unwrap() <= s.thrust_capacity_n.unwrap() + 1e-9);
+    }
+    eprintln!("campaign took {:.1} s", t.elapsed().as_secs_f64());
+
+    // Per Stinger, every site it drilled: held, brace verified, let go, drilled; and where it
+    // went on to another site: gripped and retracted before it was held again.
+    let log = log.lock().unwrap().clone();
+    for id in ["s1", "s2"] {
+        let steps: Vec<&str> = log.iter().filter(|(w, ..)| w == id).map(|(_, s, _)| *s).collect();
+        let sites = report.sites.iter().filter(|s| s.stinger.as_deref() == Some(id)).count();
+        let mut expected = Vec::new();
+        for k in 0..sites {
+            // Gripped where it stands: at the depot first, braced at its last site after.
+            expected.push("gripped");
+            if k > 0 {
+                expected.push("retracted");
+            }
+            expected.extend(["held", "brace verified", "let go", "drilled"]);
+        }
+        assert_eq!(steps, expected, "{id}'s hand-overs: {log:?}");
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_site_the_planner_refuses_is_skipped_with_its_reason() {
+    let (c, mine, dir) = campaign(
+        "refused-site",
+        "sites = [\"x050-high-roof\", \"x061\"]\n[robots]\nstingers = [\"s1\"]\n\
+         deployers = [\"d1\"]\n[drill]\ndepth_mm = 10\n",
+    );
+    let mut local = launch(&c).await;
+    let report = run_campaign(&local.fleet, &c, mine.depot_station_m, RunOptions { verbose: true })
+        .await
+        .unwrap();
+    local.procs.stop_all(Duration::from_secs(5));
+    let _ = std::fs::remove_dir_all(&dir);
+    eprintln!("{}", report.table());
+    let refused = &report.sites[0];
+    let SiteOutcome::Skipped { reason } = &refused.outcome else {
+        panic!("x050 not skipped: {}", report.table());
+    };
+    // The planner's own words for this section (the roof beyond the drill's reach).
+    let plan = mine
+        .plan_site(mine.site("x050-high-roof").unwrap(), &Default::default())
+        .unwrap();
+    let stinger_plan::PlanOutcome::Infeasible(why) = plan else {
+        panic!("the planner braces x050 now: the sample mine changed");
+    };
+    let words = why.message.clone();
+    assert!(reason.contains(&words), "skip reason {reason:?} lacks the planner's {words:?}");
+    assert!(refused.planned_pose.is_none());
+    // The campaign went on: the Stinger still carried was placed at the next site.
+    assert!(matches!(report.sites[1].outcome, SiteOutcome::Drilled { .. }), "{}", report.table());
+    assert!(report.succeeded(), "a reasoned skip is a success: {}", report.table());
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_stinger_killed_mid_drill_fails_its_site_and_the_campaign_finishes_the_rest() {
+    // s2 drills the long hole of x061; s1 the two others.
+    let (c, mine, dir) = campaign(
+        "killed-stinger",
+        "sites = [\"x008\", \"x023\", \"x061\"]\n[robots]\nstingers = [\"s1\", \"s2\"]\n\
+         deployers = [\"d1\"]\n[rules]\nassign = { s1 = [\"x008\", \"x023\"], s2 = [\"x061\"] }\n\
+         [drill]\ndepth_mm = 40\n",
+    );
+    let mut local = launch(&c).await;
+    let s2 = local.fleet.robot("s2").unwrap();
+    let mut events = s2.events().await.unwrap();
+    let pid = local
+        .procs
+        .get_mut("stinger/s2")
+        .map(|p| p.pid())
+        .expect("s2's process");
+    let killer = tokio::spawn(async move {
+        while let Ok(e) = events.next().await {
+            if e.phase == Phase::Drilling {
+                // Dead at once: no clean stop, no `stopping` event.
+                let _ = std::process::Command::new("kill")
+                    .args(["-KILL", &pid.to_string()])
+                    .status();
+                return true;
+            }
+        }
+        false
+    });
+    let report = run_campaign(&local.fleet, &c, mine.depot_station_m, RunOptions { verbose: true })
+        .await
+        .unwrap();
+    local.procs.stop_all(Duration::from_secs(5));
+    let _ = std::fs::remove_dir_all(&dir);
+    eprintln!("{}", report.table());
+    assert!(killer.await.unwrap(), "s2 never drilled");
+    let x061 = report.sites.iter().find(|s| s.site == "x061").unwrap();
+    let SiteOutcome::Failed { reason } = &x061.outcome else {
+        panic!("x061 not failed: {}", report.table());
+    };
+    assert!(reason.contains("s2") && reason.contains("lost"), "{reason}");
+    assert_eq!(drilled(&report), ["x008", "x023"], "{}", report.table());
+    assert!(!report.succeeded());
+}
