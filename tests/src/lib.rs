@@ -6,8 +6,10 @@
 //! - [`SpawnedAgent`]: the agent program as a child process, killed on drop.
 //! - [`fleet`], [`robot_on`]: a client session connected to an agent, and one robot on it.
 //! - [`emulator`]: the serial firmware emulator as a child process on a pseudo-terminal.
+//! - [`python`]: the Python interpreter of the Python script tests (CI fails, people skip).
 
 pub mod emulator;
+pub mod python;
 pub use emulator::Emulator;
 
 use std::process::{Child, Command, Stdio};

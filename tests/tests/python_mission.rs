@@ -5,85 +5,14 @@
 //! test with the reason, so CI cannot be green with the Python path never run; on a person's
 //! machine the test says why and skips.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 use std::time::Duration;
 
+use stinger_tests::python::{in_ci, python};
 use stinger_tests::{agent_args, fleet, free_port, loopback, SpawnedAgent};
 
 const AGENT: &str = env!("CARGO_BIN_EXE_stinger-agent-under-test");
-/// What the script needs; `.ci/run` installs the same list (keep them together).
-const PACKAGES: [&str; 2] = ["eclipse-zenoh==1.10.2", "msgpack"];
-/// The interpreter to use, set by `.ci/run`.
-const PYTHON_ENV: &str = "STINGER_PYTHON";
-
-/// True under a CI runner (`CI` set to anything but empty, `0` or `false`).
-fn in_ci() -> bool {
-    std::env::var("CI").is_ok_and(|v| !matches!(v.trim(), "" | "0" | "false"))
-}
-
-/// Checks that an interpreter can import what the script needs.
-fn can_import(python: &Path) -> Result<PathBuf, String> {
-    let out = Command::new(python)
-        .args(["-c", "import zenoh, msgpack"])
-        .output()
-        .map_err(|e| format!("{} does not run ({e})", python.display()))?;
-    if !out.status.success() {
-        return Err(format!(
-            "{} cannot import zenoh and msgpack: {}",
-            python.display(),
-            String::from_utf8_lossy(&out.stderr).trim()
-        ));
-    }
-    Ok(python.to_path_buf())
-}
-
-/// A venv with the packages under the target directory, or why there is none.
-fn own_venv() -> Result<PathBuf, String> {
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../target"));
-    let dir = target.join("py-venv");
-    let python = dir.join("bin/python");
-    let ready = dir.join(".installed");
-    let wanted = PACKAGES.join(" ");
-    let installed = std::fs::read_to_string(&ready).unwrap_or_default();
-    if installed.trim() == wanted && python.exists() {
-        return Ok(python);
-    }
-    let made = Command::new("python3")
-        .args(["-m", "venv"])
-        .arg(&dir)
-        .status()
-        .map_err(|e| format!("no python3 ({e})"))?;
-    if !made.success() {
-        return Err("python3 -m venv failed (is python3-venv installed?)".into());
-    }
-    let pip = Command::new(&python)
-        .args([
-            "-m",
-            "pip",
-            "install",
-            "--quiet",
-            "--disable-pip-version-check",
-        ])
-        .args(PACKAGES)
-        .status()
-        .map_err(|e| format!("pip did not run ({e})"))?;
-    if !pip.success() {
-        return Err(format!("pip install {wanted} failed (no package index?)"));
-    }
-    std::fs::write(&ready, wanted + "\n").map_err(|e| e.to_string())?;
-    Ok(python)
-}
-
-/// The interpreter: the one CI set up, else our own venv.
-fn python() -> Result<PathBuf, String> {
-    match std::env::var_os(PYTHON_ENV) {
-        Some(p) => can_import(Path::new(&p)).map_err(|e| format!("{PYTHON_ENV}: {e}")),
-        None => own_venv().and_then(|p| can_import(&p)),
-    }
-}
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn python_script_braces_and_drills() {
