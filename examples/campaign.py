@@ -166,14 +166,7 @@ def run_site(fleet, deployer, stinger, site, held):
     plan = outcome["plan"]
     row["pose"] = plan["pose"]
     row["capacity_n"] = plan["thrust_capacity_n"]
-    g = fleet.goal(
-        "stinger",
-        stinger,
-        "brace",
-        {"side_angle_target_rad": plan["side_angles_rad"], "thrust_capacity_n": plan["thrust_capacity_n"]},
-    )
-    if g["state"] != "succeeded":
-        raise Failed(f"brace: {g['message']}")
+    brace_with(fleet, stinger, plan)
     held[stinger] = None
     row["brace_n"] = fleet.status("stinger", stinger)["forces"]["leg_force_n"]
     thrust = min(site["thrust_n"], plan["thrust_capacity_n"])
@@ -185,6 +178,28 @@ def run_site(fleet, deployer, stinger, site, held):
     row["reason"] = "" if g["state"] == "succeeded" else g["message"]
     row["time_s"] = time.time() - start
     return row
+
+
+def brace_with(fleet, stinger, plan):
+    g = fleet.goal(
+        "stinger",
+        stinger,
+        "brace",
+        {"side_angle_target_rad": plan["side_angles_rad"], "thrust_capacity_n": plan["thrust_capacity_n"]},
+    )
+    if g["state"] != "succeeded":
+        raise Failed(f"brace: {g['message']}")
+
+
+def park(fleet, deployer, stinger, site_id, held):
+    """A Stinger left on the deployer: placed and braced again at a site it braced at, so the
+    deployer can take another."""
+    g = fleet.goal("deployer", deployer, "place", {"site": site_id})
+    if g["state"] != "succeeded":
+        raise Failed(f"park {stinger} at {site_id}: {g['message']}")
+    held[stinger] = "gripped"
+    brace_with(fleet, stinger, g["outcome"]["plan"])
+    held[stinger] = None
 
 
 def recover(fleet, deployer, stinger, held):
@@ -222,9 +237,12 @@ def main():
         fleet.wait_for("deployer", d)
     deployer = robots["deployers"][0]
 
-    rows, held = [], {}
+    rows, held, braced_at = [], {}, {}
     for stinger, site in next_pairs(campaign, mine, sites):
         print(f"{stinger} -> site {site['id']} ({site['station_m']:.1f} m)", flush=True)
+        for other, how in list(held.items()):
+            if other != stinger and how is not None and other in braced_at:
+                park(fleet, deployer, other, braced_at[other], held)
         try:
             row = run_site(fleet, deployer, stinger, site, held)
         except Skipped as e:
@@ -235,6 +253,8 @@ def main():
                 recover(fleet, deployer, stinger, held)
             except Failed as why:
                 row["reason"] += f"; not recovered: {why}"
+        if row["outcome"] == "drilled":
+            braced_at[stinger] = site["id"]
         print(f"site {row['site']}: {row['outcome']} {row['reason']}".rstrip(), flush=True)
         rows.append(row)
 
