@@ -63,7 +63,11 @@ fn a_bad_campaign_file_is_refused_naming_the_field() {
     ] {
         let file = write("bad.toml", &body);
         for cmd in ["campaign", "fleet"] {
-            let (code, text) = run(&[cmd, "--file", file.to_str().unwrap(), "--no-scouting"]);
+            let mut args = vec![cmd, "--file", file.to_str().unwrap()];
+            if cmd == "campaign" {
+                args.push("--no-scouting");
+            }
+            let (code, text) = run(&args);
             assert_eq!(code, 2, "{cmd} {body}: {text}");
             assert!(text.contains(words), "{cmd}: {text} lacks {words}");
         }
