@@ -184,7 +184,7 @@ pub async fn wait_for_tokens(
             );
         }
         // A child that died will never announce itself: say so now, not at the time-out.
-        if let Some(dead) = procs.procs.iter_mut().find(|p| !p.running()) {
+        if let Some(dead) = procs.procs.iter_mut().find_map(|p| (!p.running()).then_some(p)) {
             bail!("{} exited during start-up (see its messages above)", dead.name);
         }
         match tokio::time::timeout(left.min(Duration::from_millis(250)), sub.recv_async()).await {

@@ -77,7 +77,6 @@ struct Shared {
 struct Ctx {
     shared: Mutex<Shared>,
     clock: Clock,
-    campaign: Campaign,
     /// The deployment robots free for a task to take.
     pool_tx: mpsc::UnboundedSender<Peer>,
     pool_rx: tokio::sync::Mutex<mpsc::UnboundedReceiver<Peer>>,
@@ -226,7 +225,6 @@ pub async fn run_campaign(
             current: HashMap::new(),
         }),
         clock,
-        campaign: campaign.clone(),
         pool_tx,
         pool_rx: tokio::sync::Mutex::new(pool_rx),
         alive,
@@ -319,11 +317,10 @@ async fn stinger_task(ctx: Arc<Ctx>, robot: Robot) {
             r.end_s = end;
             r.outcome = outcome;
         });
-        let mut orphans = Vec::new();
         if let Ok(mut s) = ctx.shared.lock() {
             s.schedule.finish(&site.id, moved);
             if let Some(why) = &lost {
-                orphans = s.schedule.retire(&id, why);
+                let orphans = s.schedule.retire(&id, why);
                 for o in &orphans {
                     if let Some(r) = s.results.iter_mut().find(|r| r.site == o.id) {
                         r.outcome = SiteOutcome::Failed {
