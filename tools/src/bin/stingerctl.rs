@@ -24,9 +24,8 @@ enum Command {
     /// Figures of the Zenoh agent: query round trip against a bare queryable, command
     /// latency, telemetry, control-loop jitter, CPU and memory.
     Bench(stinger_tools::fleet::bench::BenchArgs),
-    /// Run a campaign file (sites, robots, rules) against a running fleet.
+    // The commands' help is their arguments' doc comment (a long one).
     Campaign(stinger_tools::campaign::CampaignArgs),
-    /// Start a whole simulated fleet on this machine and run a campaign file.
     Fleet(stinger_tools::campaign::FleetArgs),
     /// Figures of the fleet: a campaign's speed, agents per machine.
     BenchFleet(stinger_tools::campaign::bench::BenchFleetArgs),

@@ -30,7 +30,7 @@ pub use runner::{run_campaign, RunOptions};
 /// Exit code: a site failed (or was skipped without a reason).
 pub const EXIT_SITE_FAILED: u8 = 1;
 
-/// `stingerctl campaign`: runs a campaign file against a running fleet.
+/// Run a campaign file (sites, robots, rules) against a running fleet (`stingerctl campaign`).
 ///
 /// A site is drilled by one Stinger at a time: a deployment robot grips the Stinger (releasing
 /// it first where it is braced), lifts it, places it at the site with the bracing planner's plan,
@@ -57,7 +57,7 @@ pub struct CampaignArgs {
     pub zenoh: ZenohFlags,
 }
 
-/// `stingerctl fleet`: starts a whole simulated fleet on this machine and runs the campaign.
+/// Start a whole simulated fleet on this machine and run a campaign file (`stingerctl fleet`).
 ///
 /// The Stinger agents (simulator backend, remote holder, the depot scenario), the deployment and
 /// support robots are started as processes (the programs beside stingerctl), on loopback through

@@ -126,8 +126,9 @@ mod tests {
         draw_timeline(&path, "test", &a).unwrap();
         let svg = std::fs::read_to_string(&path).unwrap();
         let _ = std::fs::remove_dir_all(&dir);
-        for word in ["d1", "s1", "s2", "drill", "recover", ">A<"] {
-            assert!(svg.contains(word), "{word} missing");
+        // plotters writes each text on its own line.
+        for word in ["d1", "s1", "s2", "drill", "recover", "A"] {
+            assert!(svg.lines().any(|l| l.trim() == word), "{word} missing");
         }
         // Four bars, one red outline, eight legend swatches at least.
         assert!(svg.matches("<rect").count() >= 4 + 1 + 8, "{svg}");
