@@ -88,13 +88,28 @@ impl Fleet {
     /// declared before its token, so commands sent after this find them.
     pub async fn wait_for_robot(&self, id: &str, timeout: Duration) -> Result<Robot, ClientError> {
         let robot = self.robot(id)?;
-        crate::peer::wait_token(
-            &self.session,
-            robot.keys().liveliness(),
-            format!("robot {id} to appear"),
-            timeout,
-        )
-        .await?;
+        let sub = self
+            .session
+            .liveliness()
+            .declare_subscriber(robot.keys().liveliness())
+            .history(true)
+            .await
+            .map_err(ClientError::zenoh)?;
+        let wait = async {
+            loop {
+                match sub.recv_async().await {
+                    Ok(s) if s.kind() == SampleKind::Put => return Ok(()),
+                    Ok(_) => continue,
+                    Err(_) => return Err(ClientError::Closed(robot.keys().liveliness())),
+                }
+            }
+        };
+        tokio::time::timeout(timeout, wait)
+            .await
+            .map_err(|_| ClientError::Timeout {
+                what: format!("robot {id} to appear"),
+                after: timeout,
+            })??;
         Ok(robot)
     }
 

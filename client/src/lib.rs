@@ -5,7 +5,6 @@
 //! - [`options`]: how to join the network ([`ZenohOptions`]: mode, endpoints, config file).
 //! - `flags` (feature `clap`): `ZenohFlags`, the same Zenoh flags for every binary.
 //! - [`fleet`]: [`Fleet`], a session on a namespace: discover robots, get a [`Robot`].
-//! - [`peer`]: [`Peer`], a handle on a fleet robot of any role (deployment, support).
 //! - [`robot`]: the [`Robot`] handle: status, config, workspace, each command, waiting for a goal.
 //! - [`stream`]: typed subscriptions to events, status and telemetry.
 //! - [`error`]: [`ClientError`], what every call can fail with.
@@ -26,7 +25,6 @@ pub mod error;
 pub mod flags;
 pub mod fleet;
 pub mod options;
-pub mod peer;
 pub mod robot;
 pub mod stream;
 
@@ -35,7 +33,6 @@ pub use error::ClientError;
 pub use flags::ZenohFlags;
 pub use fleet::Fleet;
 pub use options::{Mode, ZenohOptions};
-pub use peer::Peer;
 pub use robot::Robot;
 pub use stinger_proto as proto;
-pub use stream::{EventStream, EventStreamOf, StatusStream, TelemetryStream};
+pub use stream::{EventStream, StatusStream, TelemetryStream};

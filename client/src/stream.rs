@@ -68,25 +68,23 @@ pub type StatusStream = Typed<StatusReport>;
 /// The robot's telemetry (sensor frames; drops under load).
 pub type TelemetryStream = Typed<TelemetrySample>;
 
-/// A robot's events, in `seq` order, each once: a zenoh-ext advanced subscriber first gets
+/// The robot's events, in `seq` order, each once: a zenoh-ext advanced subscriber first gets
 /// the events publisher's cache (the history a late joiner missed), then live ones, and asks the
 /// publisher again for any it sees it missed (a gap in the sequence, or the publisher's heartbeat
 /// announcing one it never received). An agent that restarts is a new publisher: its events
-/// follow, numbered from 0 again. `T` is the robot's event message: a Stinger's
-/// [`EventMessage`] ([`EventStream`]), or another fleet robot's.
-pub struct EventStreamOf<T> {
+/// follow, numbered from 0 again.
+pub struct EventStream {
     key: String,
-    rx: mpsc::Receiver<Result<T, ClientError>>,
+    rx: mpsc::Receiver<Result<EventMessage, ClientError>>,
     _sub: AdvancedSubscriber<()>,
     _misses: SampleMissListener<()>,
 }
 
-/// A Stinger's events.
-pub type EventStream = EventStreamOf<EventMessage>;
-
-impl<T: DeserializeOwned + Send + 'static> EventStreamOf<T> {
-    /// Subscribes to the events published on `key` (a robot's `.../events`).
-    pub async fn declare(session: &zenoh::Session, key: String) -> Result<Self, ClientError> {
+impl EventStream {
+    pub(crate) async fn declare(
+        session: &zenoh::Session,
+        key: String,
+    ) -> Result<Self, ClientError> {
         let (tx, rx) = mpsc::channel(EVENT_BACKLOG);
         let sub = session
             .declare_subscriber(key.clone())
@@ -98,7 +96,7 @@ impl<T: DeserializeOwned + Send + 'static> EventStreamOf<T> {
                 move |sample: Sample| {
                     if sample.kind() == SampleKind::Put {
                         // Never block Zenoh's thread: a full channel drops the sample.
-                        let _ = tx.try_send(decode_sample::<T>(&sample));
+                        let _ = tx.try_send(decode_sample::<EventMessage>(&sample));
                     }
                 }
             })
@@ -125,7 +123,7 @@ impl<T: DeserializeOwned + Send + 'static> EventStreamOf<T> {
 
     /// The next event; `EventsMissed` where events were lost for good, an error for an
     /// undecodable one, `Closed` once the session is gone.
-    pub async fn next(&mut self) -> Result<T, ClientError> {
+    pub async fn next(&mut self) -> Result<EventMessage, ClientError> {
         match self.rx.recv().await {
             Some(item) => item,
             None => Err(ClientError::Closed(self.key.clone())),

@@ -16,7 +16,6 @@ use std::time::{Duration, Instant};
 use stinger_client::{ClientError, Fleet};
 use stinger_fleet::campaign::{Campaign, CampaignReport, SiteOutcome};
 use stinger_fleet::robot::{RobotEvent, RobotEventMessage};
-use stinger_proto::fleet::Role;
 use stinger_proto::mission::{EventKind, GoalOutcome, Phase, Verb};
 use stinger_proto::wire::EventBody;
 use stinger_tools::campaign::launch::Programs;
@@ -97,7 +96,7 @@ async fn watch(fleet: &Fleet, stingers: &[&str], log: Log) -> Vec<tokio::task::J
             }
         }));
     }
-    let d1 = fleet.peer(Role::Deployer, "d1").unwrap();
+    let d1 = fleet.deployer("d1").unwrap();
     let mut events = d1.events::<RobotEventMessage>().await.unwrap();
     tasks.push(tokio::spawn(async move {
         while let Ok(m) = events.next().await {

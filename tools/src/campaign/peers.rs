@@ -5,7 +5,7 @@
 use std::time::{Duration, Instant};
 
 use serde::Serialize;
-use stinger_client::{ClientError, EventStreamOf, Peer};
+use stinger_client::{ClientError, EventStream, RoleRobot};
 use stinger_fleet::robot::{RobotEventMessage, RobotGoal, RobotOutcome};
 use stinger_proto::mission::GoalId;
 
@@ -44,13 +44,13 @@ struct GoalOnly {
 
 /// Sends `verb` with `args` to `peer` and follows its goal to the end (`timeout` of wall clock).
 pub async fn run_goal<A: Serialize>(
-    peer: &Peer,
+    peer: &RoleRobot,
     verb: &str,
     args: &A,
     timeout: Duration,
 ) -> Result<Ended, ClientError> {
     // Subscribe first: a short goal may end before a later subscription would see it.
-    let mut events: EventStreamOf<RobotEventMessage> = peer.events().await?;
+    let mut events: EventStream<RobotEventMessage> = peer.events().await?;
     let goal_id = match peer.command(verb, args).await {
         Ok(Some(g)) => g,
         Ok(None) => return Ok(Ended::Outcome(RobotOutcome::Succeeded { plan: None })),
@@ -62,8 +62,8 @@ pub async fn run_goal<A: Serialize>(
 
 /// Follows `goal_id` of `peer` on `events` (and `status`) until it ends.
 pub async fn wait_goal(
-    peer: &Peer,
-    events: &mut EventStreamOf<RobotEventMessage>,
+    peer: &RoleRobot,
+    events: &mut EventStream<RobotEventMessage>,
     goal_id: GoalId,
     timeout: Duration,
 ) -> Result<RobotOutcome, ClientError> {
@@ -73,7 +73,7 @@ pub async fn wait_goal(
         let left = deadline.saturating_duration_since(Instant::now());
         if left.is_zero() {
             return Err(ClientError::Timeout {
-                what: format!("{} {goal_id} to end", peer.id()),
+                what: format!("{} {goal_id} to end", peer.keys().id()),
                 after: timeout,
             });
         }

@@ -14,12 +14,11 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::Result;
-use stinger_client::{ClientError, Fleet, Peer, Robot};
+use stinger_client::{ClientError, Fleet, RoleRobot, Robot};
 use stinger_fleet::campaign::{
     ActivityKind, Campaign, CampaignReport, Schedule, SiteOutcome, SiteRef, SiteResult, Timeline,
 };
 use stinger_fleet::robot::{PlacedPlan, RobotEvent, RobotEventMessage, RobotOutcome};
-use stinger_proto::fleet::Role;
 use stinger_proto::mission::{BraceArgs, DrillArgs, GoalOutcome, Phase};
 use stinger_proto::wire::{GoalState, GoalStatus};
 use tokio::sync::{mpsc, watch};
@@ -78,8 +77,8 @@ struct Ctx {
     shared: Mutex<Shared>,
     clock: Clock,
     /// The deployment robots free for a task to take.
-    pool_tx: mpsc::UnboundedSender<Peer>,
-    pool_rx: tokio::sync::Mutex<mpsc::UnboundedReceiver<Peer>>,
+    pool_tx: mpsc::UnboundedSender<RoleRobot>,
+    pool_rx: tokio::sync::Mutex<mpsc::UnboundedReceiver<RoleRobot>>,
     /// Per Stinger: false once its liveliness token is gone.
     alive: HashMap<String, watch::Receiver<bool>>,
     options: RunOptions,
@@ -109,11 +108,11 @@ impl Ctx {
         }
     }
 
-    async fn take_deployer(&self) -> Option<Peer> {
+    async fn take_deployer(&self) -> Option<RoleRobot> {
         self.pool_rx.lock().await.recv().await
     }
 
-    fn give_back(&self, d: Peer) {
+    fn give_back(&self, d: RoleRobot) {
         let _ = self.pool_tx.send(d);
     }
 
@@ -147,7 +146,7 @@ enum Stop {
 /// A deployer holding a Stinger.
 struct Carrier {
     /// The deployer.
-    d: Peer,
+    d: RoleRobot,
     /// Lifted onto the deployer (ready for `place`), or only gripped where it stands.
     lifted: bool,
 }
@@ -176,11 +175,15 @@ pub async fn run_campaign(
     }
     let mut deployers = Vec::new();
     for id in &campaign.robots.deployers {
-        deployers.push(fleet.wait_for_peer(Role::Deployer, id, wait).await?);
+        let d = fleet.deployer(id)?;
+        d.wait_present(fleet, wait).await?;
+        deployers.push(d);
     }
     let mut supports = Vec::new();
     for id in &campaign.robots.support {
-        supports.push(fleet.wait_for_peer(Role::Support, id, wait).await?);
+        let s = fleet.support(id)?;
+        s.wait_present(fleet, wait).await?;
+        supports.push(s);
     }
     // Campaign time is the Stingers' simulated time: their time scale.
     let scale = stingers[0].config().await?.time_scale.max(1e-3);
@@ -364,7 +367,7 @@ async fn park(ctx: &Ctx, robot: &Robot, state: &mut StingerState) -> Result<(), 
     let c = state.held_by.take().ok_or("not carried")?;
     let id = robot.id();
     if !c.lifted {
-        if let Err(e) = deployer_goal(ctx, &c.d, id, "lift", &stinger_client::peer::Empty {}, None, ActivityKind::Place).await {
+        if let Err(e) = deployer_goal(ctx, &c.d, id, "lift", &stinger_proto::wire::NoArgs {}, None, ActivityKind::Place).await {
             state.held_by = Some(c);
             return Err(stop_words(e));
         }
@@ -430,7 +433,7 @@ fn client_stop(ctx: &Ctx, stinger: &str, what: &str, e: ClientError) -> Stop {
 /// A deployer goal that must succeed; the Stinger's loss wins over the deployer's answer.
 async fn deployer_goal<A: serde::Serialize>(
     ctx: &Ctx,
-    d: &Peer,
+    d: &RoleRobot,
     stinger: &str,
     verb: &str,
     args: &A,
@@ -438,16 +441,16 @@ async fn deployer_goal<A: serde::Serialize>(
     kind: ActivityKind,
 ) -> Result<RobotOutcome, Stop> {
     let t = ctx.clock.now_s();
-    ctx.say(d.id(), &format!("{verb} ({stinger})"));
+    ctx.say(d.keys().id(), &format!("{verb} ({stinger})"));
     let ended = tokio::select! {
         r = run_goal(d, verb, args, ctx.goal_timeout) => r,
         _ = ctx.lost(stinger) => {
-            ctx.record(d.id(), kind, site, t, false);
-            return Err(Stop::Lost(format!("{stinger} lost while {} did {verb}", d.id())));
+            ctx.record(d.keys().id(), kind, site, t, false);
+            return Err(Stop::Lost(format!("{stinger} lost while {} did {verb}", d.keys().id())));
         }
     };
     let ok = matches!(&ended, Ok(e) if e.succeeded());
-    ctx.record(d.id(), kind, site, t, ok);
+    ctx.record(d.keys().id(), kind, site, t, ok);
     match ended {
         Ok(Ended::Outcome(o @ RobotOutcome::Succeeded { .. })) => Ok(o),
         Ok(Ended::Outcome(o @ RobotOutcome::Failed { plan_refused: Some(_), .. })) if verb == "place" => {
@@ -458,11 +461,11 @@ async fn deployer_goal<A: serde::Serialize>(
         }
         Ok(other) => {
             if !ctx.is_alive(stinger) {
-                return Err(Stop::Lost(format!("{stinger} lost while {} did {verb}", d.id())));
+                return Err(Stop::Lost(format!("{stinger} lost while {} did {verb}", d.keys().id())));
             }
-            Err(Stop::Failed(format!("{} {verb}: {}", d.id(), other.words())))
+            Err(Stop::Failed(format!("{} {verb}: {}", d.keys().id(), other.words())))
         }
-        Err(e) => Err(Stop::Failed(format!("{} {verb}: {e}", d.id()))),
+        Err(e) => Err(Stop::Failed(format!("{} {verb}: {e}", d.keys().id()))),
     }
 }
 
@@ -477,7 +480,7 @@ struct PlaceArgs<'a> {
 
 /// A deployer goes to the Stinger and grips it (`grip` drives there); a braced Stinger is
 /// released into its grip.
-async fn pick_up(ctx: &Ctx, robot: &Robot, d: &Peer, state: &mut StingerState, site: Option<&str>) -> Result<(), Stop> {
+async fn pick_up(ctx: &Ctx, robot: &Robot, d: &RoleRobot, state: &mut StingerState, site: Option<&str>) -> Result<(), Stop> {
     let id = robot.id();
     deployer_goal(ctx, d, id, "grip", &GripArgs { stinger: id }, site, ActivityKind::Grip).await?;
     let phase = robot.status().await.map(|s| s.phase).ok();
@@ -517,12 +520,12 @@ async fn run_site(ctx: &Ctx, robot: &Robot, site: &SiteRef, state: &mut StingerS
     };
     let d = c.d;
     if !c.lifted {
-        if let Err(e) = deployer_goal(ctx, &d, id, "lift", &stinger_client::peer::Empty {}, Some(&site.id), ActivityKind::Place).await {
+        if let Err(e) = deployer_goal(ctx, &d, id, "lift", &stinger_proto::wire::NoArgs {}, Some(&site.id), ActivityKind::Place).await {
             state.held_by = Some(Carrier { d, lifted: false });
             return Err(e);
         }
     }
-    ctx.with_result(id, |r| r.deployer = Some(d.id().to_string()));
+    ctx.with_result(id, |r| r.deployer = Some(d.keys().id().to_string()));
     // 2. Placed at the site with a plan (or refused by the planner: still lifted).
     let placed = deployer_goal(ctx, &d, id, "place", &PlaceArgs { site: &site.id }, Some(&site.id), ActivityKind::Place).await;
     let lifted = matches!(placed, Err(Stop::Skipped(_)));
@@ -648,17 +651,17 @@ fn stop_words(s: Stop) -> String {
 }
 
 /// A deployer whose Stinger is gone or stuck: abort what it does, reset it, back to the pool.
-async fn free_deployer(ctx: &Ctx, d: Peer) {
-    let empty = stinger_client::peer::Empty {};
+async fn free_deployer(ctx: &Ctx, d: RoleRobot) {
+    let empty = stinger_proto::wire::NoArgs {};
     let _ = d.command("abort", &empty).await;
     let _ = d.command("reset", &empty).await;
-    ctx.say(d.id(), "freed");
+    ctx.say(d.keys().id(), "freed");
     ctx.give_back(d);
 }
 
 /// A support robot's events: resupplies go to the site their Stinger is on, its busy spells
 /// onto the timeline.
-async fn follow_support(ctx: Arc<Ctx>, peer: Peer) {
+async fn follow_support(ctx: Arc<Ctx>, peer: RoleRobot) {
     // The history before the campaign started is not the campaign's.
     let before = peer
         .recent_events::<RobotEventMessage>()
@@ -680,13 +683,13 @@ async fn follow_support(ctx: Arc<Ctx>, peer: Peer) {
         }
         match &m.event {
             RobotEvent::Resupplied { stinger, supplies, .. } => {
-                ctx.say(peer.id(), &m.text);
+                ctx.say(peer.keys().id(), &m.text);
                 let supplies = supplies.clone();
                 ctx.with_result(stinger, |r| r.resupplies.extend(supplies));
             }
             RobotEvent::StateChanged { to, .. } => {
                 if let Some((kind, t)) = open.take() {
-                    ctx.record(peer.id(), kind, None, t, true);
+                    ctx.record(peer.keys().id(), kind, None, t, true);
                 }
                 // The support robot's states (docs/fleet.md, "The support robot").
                 let kind = match to.as_str() {
