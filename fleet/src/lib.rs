@@ -4,7 +4,24 @@
 //! the campaign runner (`stingerctl campaign`, `stingerctl fleet`) drive these models.
 //!
 //! Module map:
-//! - [`campaign`]: the campaign file, the schedule of sites, the report and the timeline.
-//! - (to come: `mine`, `deployer`, `support`.)
+//! - [`mine`]: [`mine::Mine`], the mine file (sections at stations, the rule between them,
+//!   friction, gravity, drill sites), the shipped sample mine; `mine_gen`: [`mine::generate`],
+//!   seeded mines of any length.
+//! - [`drive`]: [`drive::Drive`], the kinematic model both robots move by (speed, acceleration,
+//!   battery).
+//! - [`robot`]: what both robots share on the wire: goals, outcomes, replies, numbered events
+//!   ([`robot::Journal`]), refusal helpers.
+//! - [`deployer`]: [`deployer::Deployer`], the deployment robot (grip, lift, carry, plan, place,
+//!   hold and hand over); `deployer::wire` its verbs and status.
+//! - [`support`]: [`support::Support`], the support robot (needs queue, stock, resupply);
+//!   `support::wire` its verbs and status.
+//! - [`campaign`]: the campaign file (checked against the mine), the schedule of sites, the
+//!   report (table, JSON, verdict) and the timeline.
 
 pub mod campaign;
+pub mod deployer;
+pub mod drive;
+pub mod mine;
+mod mine_gen;
+pub mod robot;
+pub mod support;

@@ -1,11 +1,13 @@
 //! Campaigns (`docs/fleet.md`, "The campaign file"): several sites drilled by a fleet.
 //!
 //! - [`file`]: the campaign file (TOML) and its validation against the mine ([`Campaign`]).
+//! - [`of_mine`]: the mine's sites as the campaign sees them.
 //! - [`schedule`]: which Stinger drills which site next ([`Schedule`]).
 //! - [`report`]: per-site results, the table, the verdict ([`CampaignReport`]).
 //! - [`timeline`]: what each robot did when ([`Activity`]), for the SVG.
 
 pub mod file;
+pub mod of_mine;
 pub mod report;
 pub mod schedule;
 pub mod timeline;

@@ -199,7 +199,7 @@ async fn campaign_speed(args: &BenchFleetArgs, programs: &Programs) -> Result<Ca
         ),
     )?;
     let file = CampaignFile::from_file(&campaign_path)?;
-    let campaign = file.resolve(&campaign_path, &stinger_fleet::campaign::file::sites_of(&mine))?;
+    let campaign = file.resolve(&campaign_path, &stinger_fleet::campaign::of_mine::sites_of(&mine))?;
     let options = LaunchOptions {
         programs: programs.clone(),
         time_scale: args.time_scale,
