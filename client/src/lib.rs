@@ -9,6 +9,7 @@
 //! - [`stream`]: typed subscriptions to events, status and telemetry.
 //! - [`sim_world`]: [`SimWorld`], a simulated Stinger's world (placing, gripping, refilling:
 //!   simulation only, `docs/fleet.md`).
+//! - [`role`]: [`RoleRobot`], a deployment or support robot (`docs/fleet.md`).
 //! - [`error`]: [`ClientError`], what every call can fail with.
 //!
 //! ```no_run
@@ -28,6 +29,7 @@ pub mod flags;
 pub mod fleet;
 pub mod options;
 pub mod robot;
+pub mod role;
 pub mod sim_world;
 pub mod stream;
 
@@ -38,5 +40,6 @@ pub use fleet::Fleet;
 pub use options::{Mode, ZenohOptions};
 pub use robot::Robot;
 pub use sim_world::SimWorld;
+pub use role::RoleRobot;
 pub use stinger_proto as proto;
 pub use stream::{EventStream, StatusStream, TelemetryStream};
