@@ -59,7 +59,7 @@ pub struct CampaignArgs {
 
 /// Start a whole simulated fleet on this machine and run a campaign file (`stingerctl fleet`).
 ///
-/// The Stinger agents (simulator backend, remote holder, the depot scenario), the deployment and
+/// The Stinger agents (simulator backend, remote holder, starting stowed), the deployment and
 /// support robots are started as processes (the programs beside stingerctl), on loopback through
 /// this program's Zenoh router (a free port, scouting off); once every robot's liveliness token
 /// is there the campaign runs, then every process is stopped (SIGINT, then killed). Same report
@@ -209,7 +209,9 @@ pub async fn start_fleet(campaign: &Campaign, options: &LaunchOptions) -> Result
     let mut procs = Processes::default();
     let quiet = !options.robot_logs;
     for (i, id) in campaign.robots.stingers.iter().enumerate() {
-        let mut args: Vec<String> = ["--id", id, "--holder", "remote", "--scenario", "depot"]
+        // The simulator's scenario only sets where the Stinger starts (stowed): the deployment
+        // robot puts it in each site's section (`sim/.../place`).
+        let mut args: Vec<String> = ["--id", id, "--holder", "remote"]
             .iter()
             .map(|s| s.to_string())
             .collect();
