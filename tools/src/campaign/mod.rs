@@ -209,9 +209,10 @@ pub async fn start_fleet(campaign: &Campaign, options: &LaunchOptions) -> Result
     let mut procs = Processes::default();
     let quiet = !options.robot_logs;
     for (i, id) in campaign.robots.stingers.iter().enumerate() {
-        // The simulator's scenario only sets where the Stinger starts (stowed): the deployment
-        // robot puts it in each site's section (`sim/.../place`).
-        let mut args: Vec<String> = ["--id", id, "--holder", "remote"]
+        // The scenario only sets where the Stinger starts (stowed) and its world's constants:
+        // the deployment robot puts it in each site's section (`sim/.../place`), which keeps
+        // the rest. Not `paper`: its grip (2 N, for zero gravity) drops a body under gravity.
+        let mut args: Vec<String> = ["--id", id, "--holder", "remote", "--scenario", "rectangle"]
             .iter()
             .map(|s| s.to_string())
             .collect();

@@ -618,7 +618,17 @@ async fn recover(ctx: &Ctx, robot: &Robot, site: &SiteRef, state: &mut StingerSt
             }
         }
         if matches!(status.phase, Phase::Fault | Phase::EStop) {
-            if let Err(e) = robot.reset().await {
+            let reset = match robot.reset().await {
+                Ok(()) => robot
+                    .wait_status("the fault to clear", Duration::from_secs(5), |s| {
+                        !matches!(s.phase, Phase::Fault | Phase::EStop)
+                    })
+                    .await
+                    .map(drop)
+                    .map_err(|e| e.to_string()),
+                Err(e) => Err(e.to_string()),
+            };
+            if let Err(e) = reset {
                 state.held_by = Some(Carrier { d, lifted: false });
                 ctx.record(id, ActivityKind::Recover, Some(&site.id), t, false);
                 return Err(format!("reset: {e}"));
