@@ -9,7 +9,7 @@
 //!
 //! Short holes and a high time scale keep each under two minutes on two cores.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -27,19 +27,41 @@ const SUPPORT: &str = env!("CARGO_BIN_EXE_support-robot-under-test");
 /// Fast enough for CI, slow enough for four robots on two cores.
 const TIME_SCALE: f64 = 40.0;
 
-fn sample_mine() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../fleet/mines/koutzi-sample.toml")
-}
+/// The test mine: two Koutzi sections the planner braces in (x+023.5 near 5 m, x+061.0 near
+/// 15 m) and one it refuses (x+050.5 at 25 m: the roof beyond the drill's reach), short drives.
+pub const TEST_MINE: &str = r#"
+name = "e2e"
+depot_station_m = 0.0
+[[sections]]
+station_m = 5.0
+koutzi = "koutzi-x+023.5"
+[[sections]]
+station_m = 15.0
+koutzi = "koutzi-x+061.0"
+[[sections]]
+station_m = 25.0
+koutzi = "koutzi-x+050.5"
+[[sites]]
+id = "a"
+station_m = 4.0
+[[sites]]
+id = "b"
+station_m = 6.0
+[[sites]]
+id = "c"
+station_m = 15.0
+[[sites]]
+id = "roof"
+station_m = 25.0
+"#;
 
-/// A campaign file in a fresh folder (the sample mine by absolute path), resolved.
+/// A campaign file over the test mine in a fresh folder, resolved.
 fn campaign(name: &str, body: &str) -> (Campaign, stinger_fleet::mine::Mine, PathBuf) {
     let dir = std::env::temp_dir().join(format!("stinger-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("mine.toml"), TEST_MINE).unwrap();
     let path = dir.join("campaign.toml");
-    let text = format!(
-        "name = \"{name}\"\nmine = {:?}\ntime_scale = {TIME_SCALE}\n{body}",
-        sample_mine().display().to_string()
-    );
+    let text = format!("name = \"{name}\"\nmine = \"mine.toml\"\ntime_scale = {TIME_SCALE}\n{body}");
     std::fs::write(&path, text).unwrap();
     let (c, mine) = stinger_tools::campaign::load(&path).unwrap();
     (c, mine, dir)
@@ -124,7 +146,7 @@ fn drilled(r: &CampaignReport) -> Vec<&str> {
 async fn a_campaign_of_several_sites_completes_with_every_hand_over_in_order() {
     let (c, mine, dir) = campaign(
         "several-sites",
-        "sites = [\"x008\", \"x023\", \"x061\"]\n[robots]\nstingers = [\"s1\", \"s2\"]\n\
+        "sites = [\"a\", \"b\", \"c\"]\n[robots]\nstingers = [\"s1\", \"s2\"]\n\
          deployers = [\"d1\"]\nsupport = [\"u1\"]\n[drill]\ndepth_mm = 10\n",
     );
     let mut local = launch(&c).await;
@@ -143,7 +165,7 @@ async fn a_campaign_of_several_sites_completes_with_every_hand_over_in_order() {
     }
     let _ = std::fs::remove_dir_all(&dir);
     assert!(report.succeeded(), "{}", report.table());
-    assert_eq!(drilled(&report), ["x008", "x023", "x061"], "{}", report.table());
+    assert_eq!(drilled(&report), ["a", "b", "c"], "{}", report.table());
     let users: std::collections::BTreeSet<_> =
         report.sites.iter().filter_map(|s| s.stinger.clone()).collect();
     assert_eq!(users.len(), 2, "both Stingers drilled: {users:?}");
@@ -178,7 +200,7 @@ async fn a_campaign_of_several_sites_completes_with_every_hand_over_in_order() {
 async fn a_site_the_planner_refuses_is_skipped_with_its_reason() {
     let (c, mine, dir) = campaign(
         "refused-site",
-        "sites = [\"x050-high-roof\", \"x061\"]\n[robots]\nstingers = [\"s1\"]\n\
+        "sites = [\"roof\", \"c\"]\n[robots]\nstingers = [\"s1\"]\n\
          deployers = [\"d1\"]\n[drill]\ndepth_mm = 10\n",
     );
     let mut local = launch(&c).await;
@@ -190,14 +212,14 @@ async fn a_site_the_planner_refuses_is_skipped_with_its_reason() {
     eprintln!("{}", report.table());
     let refused = &report.sites[0];
     let SiteOutcome::Skipped { reason } = &refused.outcome else {
-        panic!("x050 not skipped: {}", report.table());
+        panic!("roof not skipped: {}", report.table());
     };
     // The planner's own words for this section (the roof beyond the drill's reach).
     let plan = mine
-        .plan_site(mine.site("x050-high-roof").unwrap(), &Default::default())
+        .plan_site(mine.site("roof").unwrap(), &Default::default())
         .unwrap();
     let stinger_plan::PlanOutcome::Infeasible(why) = plan else {
-        panic!("the planner braces x050 now: the sample mine changed");
+        panic!("the planner braces x+050.5 now: choose another refused section");
     };
     let words = why.message.clone();
     assert!(reason.contains(&words), "skip reason {reason:?} lacks the planner's {words:?}");
@@ -209,11 +231,11 @@ async fn a_site_the_planner_refuses_is_skipped_with_its_reason() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_stinger_killed_mid_drill_fails_its_site_and_the_campaign_finishes_the_rest() {
-    // s2 drills the long hole of x061; s1 the two others.
+    // s2 drills the long hole of c; s1 the two others.
     let (c, mine, dir) = campaign(
         "killed-stinger",
-        "sites = [\"x008\", \"x023\", \"x061\"]\n[robots]\nstingers = [\"s1\", \"s2\"]\n\
-         deployers = [\"d1\"]\n[rules]\nassign = { s1 = [\"x008\", \"x023\"], s2 = [\"x061\"] }\n\
+        "sites = [\"a\", \"b\", \"c\"]\n[robots]\nstingers = [\"s1\", \"s2\"]\n\
+         deployers = [\"d1\"]\n[rules]\nassign = { s1 = [\"a\", \"b\"], s2 = [\"c\"] }\n\
          [drill]\ndepth_mm = 40\n",
     );
     let mut local = launch(&c).await;
@@ -243,11 +265,11 @@ async fn a_stinger_killed_mid_drill_fails_its_site_and_the_campaign_finishes_the
     let _ = std::fs::remove_dir_all(&dir);
     eprintln!("{}", report.table());
     assert!(killer.await.unwrap(), "s2 never drilled");
-    let x061 = report.sites.iter().find(|s| s.site == "x061").unwrap();
-    let SiteOutcome::Failed { reason } = &x061.outcome else {
-        panic!("x061 not failed: {}", report.table());
+    let c = report.sites.iter().find(|s| s.site == "c").unwrap();
+    let SiteOutcome::Failed { reason } = &c.outcome else {
+        panic!("c not failed: {}", report.table());
     };
     assert!(reason.contains("s2") && reason.contains("lost"), "{reason}");
-    assert_eq!(drilled(&report), ["x008", "x023"], "{}", report.table());
+    assert_eq!(drilled(&report), ["a", "b"], "{}", report.table());
     assert!(!report.succeeded());
 }

@@ -587,8 +587,10 @@ async fn run_site(ctx: &Ctx, robot: &Robot, site: &SiteRef, state: &mut StingerS
     }
 }
 
-/// Recovers a Stinger whose site failed: a deployer grips it (if none holds it), the Stinger is
-/// reset and released into the grip; it stays on the deployer for its next site.
+/// Recovers a Stinger whose site failed: reset (if it faulted; a fault whose cause persists
+/// leaves it where it is, no deployer tied to it), then a deployer grips it (one still holding
+/// it after a refused hand-over has gripped again by itself) and it is released into the grip;
+/// it stays on the deployer for its next site.
 async fn recover(ctx: &Ctx, robot: &Robot, site: &SiteRef, state: &mut StingerState) -> Result<(), String> {
     let id = robot.id();
     if !ctx.is_alive(id) {
@@ -596,8 +598,21 @@ async fn recover(ctx: &Ctx, robot: &Robot, site: &SiteRef, state: &mut StingerSt
     }
     let t = ctx.clock.now_s();
     ctx.say(id, "recovering");
-    let status = robot.status().await.map_err(|e| e.to_string())?;
-    if status.phase == Phase::Stowed {
+    let failed = |why: String| {
+        ctx.record(id, ActivityKind::Recover, Some(&site.id), t, false);
+        why
+    };
+    let status = robot.status().await.map_err(|e| failed(e.to_string()))?;
+    if matches!(status.phase, Phase::Fault | Phase::EStop) {
+        robot.reset().await.map_err(|e| failed(format!("reset: {e}")))?;
+        robot
+            .wait_status("the fault to clear", Duration::from_secs(5), |s| {
+                !matches!(s.phase, Phase::Fault | Phase::EStop)
+            })
+            .await
+            .map_err(|e| failed(format!("reset: {e}")))?;
+    }
+    if matches!(robot.status().await.map(|s| s.phase), Ok(Phase::Stowed)) {
         // Nothing out: it stays as it is (on its deployer, if one carries it).
         state.braced = false;
         ctx.record(id, ActivityKind::Recover, Some(&site.id), t, true);
@@ -607,45 +622,22 @@ async fn recover(ctx: &Ctx, robot: &Robot, site: &SiteRef, state: &mut StingerSt
         Some(c) => (c.d, true),
         None => (ctx.take_deployer().await.ok_or("no deployment robot left")?, false),
     };
-    {
-        // A deployer still holding it (a refused hand-over) has gripped again by itself.
-        if !already {
-            let grip = deployer_goal(ctx, &d, id, "grip", &GripArgs { stinger: id }, Some(&site.id), ActivityKind::Grip).await;
-            if let Err(e) = grip {
-                free_deployer(ctx, d).await;
-                ctx.record(id, ActivityKind::Recover, Some(&site.id), t, false);
-                return Err(stop_words(e));
-            }
+    if !already {
+        let grip = deployer_goal(ctx, &d, id, "grip", &GripArgs { stinger: id }, Some(&site.id), ActivityKind::Grip).await;
+        if let Err(e) = grip {
+            free_deployer(ctx, d).await;
+            return Err(failed(stop_words(e)));
         }
-        if matches!(status.phase, Phase::Fault | Phase::EStop) {
-            let reset = match robot.reset().await {
-                Ok(()) => robot
-                    .wait_status("the fault to clear", Duration::from_secs(5), |s| {
-                        !matches!(s.phase, Phase::Fault | Phase::EStop)
-                    })
-                    .await
-                    .map(drop)
-                    .map_err(|e| e.to_string()),
-                Err(e) => Err(e.to_string()),
-            };
-            if let Err(e) = reset {
-                state.held_by = Some(Carrier { d, lifted: false });
-                ctx.record(id, ActivityKind::Recover, Some(&site.id), t, false);
-                return Err(format!("reset: {e}"));
-            }
+    }
+    match stinger_goal(ctx, robot, stinger_proto::mission::Command::Release).await {
+        Ok(g) if g.state == GoalState::Succeeded => {}
+        Ok(g) => {
+            state.held_by = Some(Carrier { d, lifted: false });
+            return Err(failed(format!("release: {}", goal_words(&g))));
         }
-        match stinger_goal(ctx, robot, stinger_proto::mission::Command::Release).await {
-            Ok(g) if g.state == GoalState::Succeeded => {}
-            Ok(g) => {
-                state.held_by = Some(Carrier { d, lifted: false });
-                ctx.record(id, ActivityKind::Recover, Some(&site.id), t, false);
-                return Err(format!("release: {}", goal_words(&g)));
-            }
-            Err(e) => {
-                free_deployer(ctx, d).await;
-                ctx.record(id, ActivityKind::Recover, Some(&site.id), t, false);
-                return Err(stop_words(e));
-            }
+        Err(e) => {
+            free_deployer(ctx, d).await;
+            return Err(failed(stop_words(e)));
         }
     }
     state.braced = false;
