@@ -79,4 +79,3 @@ pub fn python() -> Result<PathBuf, String> {
         None => own_venv().and_then(|p| can_import(&p)),
     }
 }
-

@@ -61,7 +61,8 @@ fn campaign(name: &str, body: &str) -> (Campaign, stinger_fleet::mine::Mine, Pat
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("mine.toml"), TEST_MINE).unwrap();
     let path = dir.join("campaign.toml");
-    let text = format!("name = \"{name}\"\nmine = \"mine.toml\"\ntime_scale = {TIME_SCALE}\n{body}");
+    let text =
+        format!("name = \"{name}\"\nmine = \"mine.toml\"\ntime_scale = {TIME_SCALE}\n{body}");
     std::fs::write(&path, text).unwrap();
     let (c, mine) = stinger_tools::campaign::load(&path).unwrap();
     (c, mine, dir)
@@ -153,9 +154,14 @@ async fn a_campaign_of_several_sites_completes_with_every_hand_over_in_order() {
     let log: Log = Arc::default();
     let watchers = watch(&local.fleet, &["s1", "s2"], log.clone()).await;
     let t = Instant::now();
-    let report = run_campaign(&local.fleet, &c, mine.depot_station_m, RunOptions { verbose: true })
-        .await
-        .unwrap();
+    let report = run_campaign(
+        &local.fleet,
+        &c,
+        mine.depot_station_m,
+        RunOptions { verbose: true },
+    )
+    .await
+    .unwrap();
     eprintln!("{}", report.table());
     // Let the last events arrive before the robots stop.
     tokio::time::sleep(Duration::from_millis(500)).await;
@@ -166,8 +172,11 @@ async fn a_campaign_of_several_sites_completes_with_every_hand_over_in_order() {
     let _ = std::fs::remove_dir_all(&dir);
     assert!(report.succeeded(), "{}", report.table());
     assert_eq!(drilled(&report), ["a", "b", "c"], "{}", report.table());
-    let users: std::collections::BTreeSet<_> =
-        report.sites.iter().filter_map(|s| s.stinger.clone()).collect();
+    let users: std::collections::BTreeSet<_> = report
+        .sites
+        .iter()
+        .filter_map(|s| s.stinger.clone())
+        .collect();
     assert_eq!(users.len(), 2, "both Stingers drilled: {users:?}");
     for s in &report.sites {
         let f = s.brace_forces_n.expect("brace forces");
@@ -181,8 +190,16 @@ async fn a_campaign_of_several_sites_completes_with_every_hand_over_in_order() {
     // went on to another site: gripped and retracted before it was held again.
     let log = log.lock().unwrap().clone();
     for id in ["s1", "s2"] {
-        let steps: Vec<&str> = log.iter().filter(|(w, ..)| w == id).map(|(_, s, _)| *s).collect();
-        let sites = report.sites.iter().filter(|s| s.stinger.as_deref() == Some(id)).count();
+        let steps: Vec<&str> = log
+            .iter()
+            .filter(|(w, ..)| w == id)
+            .map(|(_, s, _)| *s)
+            .collect();
+        let sites = report
+            .sites
+            .iter()
+            .filter(|s| s.stinger.as_deref() == Some(id))
+            .count();
         let mut expected = Vec::new();
         for k in 0..sites {
             // Gripped where it stands: at the depot first, braced at its last site after.
@@ -204,9 +221,14 @@ async fn a_site_the_planner_refuses_is_skipped_with_its_reason() {
          deployers = [\"d1\"]\n[drill]\ndepth_mm = 10\n",
     );
     let mut local = launch(&c).await;
-    let report = run_campaign(&local.fleet, &c, mine.depot_station_m, RunOptions { verbose: true })
-        .await
-        .unwrap();
+    let report = run_campaign(
+        &local.fleet,
+        &c,
+        mine.depot_station_m,
+        RunOptions { verbose: true },
+    )
+    .await
+    .unwrap();
     local.procs.stop_all(Duration::from_secs(5));
     let _ = std::fs::remove_dir_all(&dir);
     eprintln!("{}", report.table());
@@ -222,11 +244,22 @@ async fn a_site_the_planner_refuses_is_skipped_with_its_reason() {
         panic!("the planner braces x+050.5 now: choose another refused section");
     };
     let words = why.message.clone();
-    assert!(reason.contains(&words), "skip reason {reason:?} lacks the planner's {words:?}");
+    assert!(
+        reason.contains(&words),
+        "skip reason {reason:?} lacks the planner's {words:?}"
+    );
     assert!(refused.planned_pose.is_none());
     // The campaign went on: the Stinger still carried was placed at the next site.
-    assert!(matches!(report.sites[1].outcome, SiteOutcome::Drilled { .. }), "{}", report.table());
-    assert!(report.succeeded(), "a reasoned skip is a success: {}", report.table());
+    assert!(
+        matches!(report.sites[1].outcome, SiteOutcome::Drilled { .. }),
+        "{}",
+        report.table()
+    );
+    assert!(
+        report.succeeded(),
+        "a reasoned skip is a success: {}",
+        report.table()
+    );
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
@@ -258,9 +291,14 @@ async fn a_stinger_killed_mid_drill_fails_its_site_and_the_campaign_finishes_the
         }
         false
     });
-    let report = run_campaign(&local.fleet, &c, mine.depot_station_m, RunOptions { verbose: true })
-        .await
-        .unwrap();
+    let report = run_campaign(
+        &local.fleet,
+        &c,
+        mine.depot_station_m,
+        RunOptions { verbose: true },
+    )
+    .await
+    .unwrap();
     local.procs.stop_all(Duration::from_secs(5));
     let _ = std::fs::remove_dir_all(&dir);
     eprintln!("{}", report.table());

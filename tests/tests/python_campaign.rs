@@ -51,7 +51,15 @@ async fn python_campaign_drills_and_skips_with_the_planners_reason() {
             .arg(script)
             .arg("--file")
             .arg(&file)
-            .args(["--mode", "client", "--connect", &endpoint, "--timeout-s", "120", "--json"])
+            .args([
+                "--mode",
+                "client",
+                "--connect",
+                &endpoint,
+                "--timeout-s",
+                "120",
+                "--json",
+            ])
             .output()
     })
     .await
@@ -68,13 +76,21 @@ async fn python_campaign_drills_and_skips_with_the_planners_reason() {
     let outcome = |site: &str| {
         rows.iter()
             .find(|r| r["site"] == site)
-            .map(|r| (r["outcome"].as_str().unwrap_or("").to_string(), r["reason"].as_str().unwrap_or("").to_string()))
+            .map(|r| {
+                (
+                    r["outcome"].as_str().unwrap_or("").to_string(),
+                    r["reason"].as_str().unwrap_or("").to_string(),
+                )
+            })
             .unwrap()
     };
     assert_eq!(outcome("x061").0, "drilled", "{stdout}");
     assert_eq!(outcome("x023").0, "drilled", "{stdout}");
     let (word, reason) = outcome("x050-high-roof");
     assert_eq!(word, "skipped", "{stdout}");
-    assert!(reason.contains("no brace at site x050-high-roof"), "{reason}");
+    assert!(
+        reason.contains("no brace at site x050-high-roof"),
+        "{reason}"
+    );
     assert!(stdout.contains("campaign: succeeded"), "{stdout}");
 }

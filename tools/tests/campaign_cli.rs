@@ -90,7 +90,13 @@ fn fleet_names_the_missing_programs_and_how_to_build_them() {
         text.contains("stinger-agent") && text.contains("cargo build"),
         "{text}"
     );
-    let (code, text) = run(&["fleet", "--file", sample().to_str().unwrap(), "--time-scale", "0"]);
+    let (code, text) = run(&[
+        "fleet",
+        "--file",
+        sample().to_str().unwrap(),
+        "--time-scale",
+        "0",
+    ]);
     assert_eq!(code, 2, "{text}");
     assert!(text.contains("--time-scale"), "{text}");
 }

@@ -30,7 +30,11 @@ pub enum CampaignError {
     },
 }
 
-fn invalid(field: impl Into<String>, value: impl Into<String>, allowed: impl Into<String>) -> CampaignError {
+fn invalid(
+    field: impl Into<String>,
+    value: impl Into<String>,
+    allowed: impl Into<String>,
+) -> CampaignError {
     CampaignError::Invalid {
         field: field.into(),
         value: value.into(),
@@ -229,7 +233,11 @@ impl CampaignFile {
             return Err(invalid("robots.stingers", "[]", "at least one Stinger id"));
         }
         if r.deployers.is_empty() {
-            return Err(invalid("robots.deployers", "[]", "at least one deployment robot id"));
+            return Err(invalid(
+                "robots.deployers",
+                "[]",
+                "at least one deployment robot id",
+            ));
         }
         let mut seen = BTreeSet::new();
         for (field, ids) in [
@@ -257,7 +265,11 @@ impl CampaignFile {
             ])
         {
             if !(value.is_finite() && value > lo && value <= hi) {
-                return Err(invalid(field, value.to_string(), format!("allowed ({lo}, {hi}]")));
+                return Err(invalid(
+                    field,
+                    value.to_string(),
+                    format!("allowed ({lo}, {hi}]"),
+                ));
             }
         }
         let known: Vec<&str> = mine_sites.iter().map(|s| s.id.as_str()).collect();
@@ -266,7 +278,13 @@ impl CampaignFile {
                 .iter()
                 .find(|s| s.id == id)
                 .cloned()
-                .ok_or_else(|| invalid(field, id, format!("a site of the mine: {}", known.join(", "))))
+                .ok_or_else(|| {
+                    invalid(
+                        field,
+                        id,
+                        format!("a site of the mine: {}", known.join(", ")),
+                    )
+                })
         };
         let drill = self.drill;
         let with_drill = |mut s: SiteRef| {
@@ -279,7 +297,9 @@ impl CampaignFile {
             s
         };
         let sites: Vec<SiteRef> = match &self.sites {
-            SiteSelection::Word(w) if w == "all" => mine_sites.iter().cloned().map(with_drill).collect(),
+            SiteSelection::Word(w) if w == "all" => {
+                mine_sites.iter().cloned().map(with_drill).collect()
+            }
             SiteSelection::Word(w) => {
                 return Err(invalid("sites", w, "\"all\" or a list of site ids"))
             }
@@ -403,7 +423,10 @@ support = ["u1"]
         assert_eq!(c.drill, DrillSpec::default());
         assert_eq!(c.sites[0].depth_m, 0.1, "the mine's own hole");
         let c = resolve("[drill]\ndepth_mm = 20\nthrust_n = 500").unwrap();
-        assert!(c.sites.iter().all(|s| s.depth_m == 0.02 && s.thrust_n == 500.0));
+        assert!(c
+            .sites
+            .iter()
+            .all(|s| s.depth_m == 0.02 && s.thrust_n == 500.0));
     }
 
     #[test]
@@ -427,7 +450,10 @@ support = ["u1"]
         };
         assert_eq!(t["s1"], ["A", "C"]);
         for (rule, words) in [
-            ("{ s1 = [\"A\", \"B\"], s2 = [\"B\", \"C\"] }", "already s1's"),
+            (
+                "{ s1 = [\"A\", \"B\"], s2 = [\"B\", \"C\"] }",
+                "already s1's",
+            ),
             ("{ s1 = [\"A\", \"B\"] }", "every site"),
             ("{ s9 = [\"A\", \"B\", \"C\"] }", "rules.assign.s9"),
             ("{ s1 = [\"A\", \"B\", \"Q\"] }", "rules.assign.s1 = Q"),
@@ -466,11 +492,12 @@ support = ["u1"]
         .unwrap_err()
         .to_string();
         assert!(e.contains("robots.stingers = s*"), "{e}");
-        let e = CampaignFile::from_toml_str("mine = \"m\"\n[robots]\nstingers = [\"s1\"]", "c.toml")
-            .unwrap()
-            .resolve(Path::new("c.toml"), &mine())
-            .unwrap_err()
-            .to_string();
+        let e =
+            CampaignFile::from_toml_str("mine = \"m\"\n[robots]\nstingers = [\"s1\"]", "c.toml")
+                .unwrap()
+                .resolve(Path::new("c.toml"), &mine())
+                .unwrap_err()
+                .to_string();
         assert!(e.contains("robots.deployers"), "{e}");
     }
 }

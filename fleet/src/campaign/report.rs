@@ -166,8 +166,15 @@ impl CampaignReport {
         let dash = || "-".to_string();
         out.push_str(&format!(
             "{:<8} {:<7} {:>7} {:<22} {:>16} {:>7} {:>6} {:>8} {:<10} outcome\n",
-            "site", "stinger", "station", "planned pose x,y,yaw", "brace C/L/R (N)", "cap (N)",
-            "depth", "time (s)", "resupply"
+            "site",
+            "stinger",
+            "station",
+            "planned pose x,y,yaw",
+            "brace C/L/R (N)",
+            "cap (N)",
+            "depth",
+            "time (s)",
+            "resupply"
         ));
         for s in &self.sites {
             let pose = s.planned_pose.map_or_else(dash, |p| {
@@ -265,7 +272,10 @@ mod tests {
         assert_eq!(t.lines().count(), 4, "{t}");
         assert!(t.contains("281/140/141") && t.contains("battery"), "{t}");
         assert!(t.contains("skipped: too wide"), "{t}");
-        assert!(t.contains("1 drilled, 1 skipped, 0 failed") && t.contains("50x"), "{t}");
+        assert!(
+            t.contains("1 drilled, 1 skipped, 0 failed") && t.contains("50x"),
+            "{t}"
+        );
         let back: CampaignReport =
             serde_json::from_str(&serde_json::to_string(&r).unwrap()).unwrap();
         assert_eq!(back, r);

@@ -203,7 +203,12 @@ mod tests {
     #[test]
     fn auto_takes_the_nearest_undrilled_site_one_stinger_at_a_time() {
         let c = campaign(
-            &[("far", 90.0), ("mid", 40.0), ("near", 10.0), ("near2", 12.0)],
+            &[
+                ("far", 90.0),
+                ("mid", 40.0),
+                ("near", 10.0),
+                ("near2", 12.0),
+            ],
             Assignment::Auto,
         );
         let mut s = Schedule::new(&c, 0.0);
@@ -228,7 +233,10 @@ mod tests {
         let mut table = BTreeMap::new();
         table.insert("s1".to_string(), vec!["c".to_string(), "a".to_string()]);
         table.insert("s2".to_string(), vec!["b".to_string()]);
-        let c = campaign(&[("a", 0.0), ("b", 5.0), ("c", 9.0)], Assignment::Explicit(table));
+        let c = campaign(
+            &[("a", 0.0), ("b", 5.0), ("c", 9.0)],
+            Assignment::Explicit(table),
+        );
         let mut s = Schedule::new(&c, 0.0);
         assert_eq!(s.take("s1").unwrap().id, "c");
         assert_eq!(s.take("s2").unwrap().id, "b");
@@ -243,7 +251,10 @@ mod tests {
         let mut table = BTreeMap::new();
         table.insert("s1".to_string(), vec!["a".to_string(), "c".to_string()]);
         table.insert("s2".to_string(), vec!["b".to_string()]);
-        let c = campaign(&[("a", 0.0), ("b", 5.0), ("c", 9.0)], Assignment::Explicit(table));
+        let c = campaign(
+            &[("a", 0.0), ("b", 5.0), ("c", 9.0)],
+            Assignment::Explicit(table),
+        );
         let mut s = Schedule::new(&c, 0.0);
         assert_eq!(s.take("s1").unwrap().id, "a");
         s.finish("a", false);
@@ -261,6 +272,9 @@ mod tests {
         assert_eq!(s.take("s2").unwrap().id, "b");
         // The last Stinger out: nobody can drill what is left.
         let orphans = s.retire("s2", "fault");
-        assert_eq!(orphans.iter().map(|o| o.id.as_str()).collect::<Vec<_>>(), ["c"]);
+        assert_eq!(
+            orphans.iter().map(|o| o.id.as_str()).collect::<Vec<_>>(),
+            ["c"]
+        );
     }
 }

@@ -104,7 +104,8 @@ impl Timeline {
 
     /// Every activity, sorted by start.
     pub fn into_activities(mut self) -> Vec<Activity> {
-        self.activities.sort_by(|a, b| a.start_s.total_cmp(&b.start_s));
+        self.activities
+            .sort_by(|a, b| a.start_s.total_cmp(&b.start_s));
         self.activities
     }
 }

@@ -199,7 +199,10 @@ async fn campaign_speed(args: &BenchFleetArgs, programs: &Programs) -> Result<Ca
         ),
     )?;
     let file = CampaignFile::from_file(&campaign_path)?;
-    let campaign = file.resolve(&campaign_path, &stinger_fleet::campaign::of_mine::sites_of(&mine))?;
+    let campaign = file.resolve(
+        &campaign_path,
+        &stinger_fleet::campaign::of_mine::sites_of(&mine),
+    )?;
     let options = LaunchOptions {
         programs: programs.clone(),
         time_scale: args.time_scale,
@@ -209,7 +212,13 @@ async fn campaign_speed(args: &BenchFleetArgs, programs: &Programs) -> Result<Ca
     let mut local = start_fleet(&campaign, &options).await?;
     let s1 = local.fleet.robot("s1")?;
     let baseline = clock_speed(&s1).await?;
-    let report = run_campaign(&local.fleet, &campaign, mine.depot_station_m, RunOptions::default()).await;
+    let report = run_campaign(
+        &local.fleet,
+        &campaign,
+        mine.depot_station_m,
+        RunOptions::default(),
+    )
+    .await;
     local.procs.stop_all(Duration::from_secs(5));
     let _ = std::fs::remove_dir_all(&dir);
     let report = report?;
@@ -242,7 +251,9 @@ async fn agents_row(
     programs: &Programs,
     baseline_p50_us: Option<f64>,
 ) -> Result<AgentsRow> {
-    let port = std::net::TcpListener::bind("127.0.0.1:0")?.local_addr()?.port();
+    let port = std::net::TcpListener::bind("127.0.0.1:0")?
+        .local_addr()?
+        .port();
     let endpoint = format!("tcp/127.0.0.1:{port}");
     let session = stinger_client::ZenohOptions {
         mode: stinger_client::Mode::Router,
@@ -258,15 +269,27 @@ async fn agents_row(
     let ids: Vec<String> = (0..n).map(|i| format!("a{i:03}")).collect();
     for id in &ids {
         let args: Vec<String> = [
-            "--id", id, "--namespace", "bench", "--mode", "client", "--connect", &endpoint,
-            "--no-scouting", "--status-hz", "10",
+            "--id",
+            id,
+            "--namespace",
+            "bench",
+            "--mode",
+            "client",
+            "--connect",
+            &endpoint,
+            "--no-scouting",
+            "--status-hz",
+            "10",
         ]
         .iter()
         .map(|s| s.to_string())
         .collect();
-        procs
-            .procs
-            .push(Proc::spawn(&format!("stinger/{id}"), &programs.agent, &args, true)?);
+        procs.procs.push(Proc::spawn(
+            &format!("stinger/{id}"),
+            &programs.agent,
+            &args,
+            true,
+        )?);
     }
     let robots: Vec<(Role, String)> = ids.iter().map(|i| (Role::Stinger, i.clone())).collect();
     super::launch::wait_for_tokens(
@@ -280,7 +303,11 @@ async fn agents_row(
     .context("agents did not come up")?;
     let handles: Vec<Robot> = ids
         .iter()
-        .map(|i| fleet.robot(i).map(|r| r.with_timeout(Duration::from_secs(10))))
+        .map(|i| {
+            fleet
+                .robot(i)
+                .map(|r| r.with_timeout(Duration::from_secs(10)))
+        })
         .collect::<std::result::Result<_, _>>()?;
 
     // Status publications, all agents, counted over the window.
@@ -349,7 +376,10 @@ async fn agents_row(
         .zip(&cpu0)
         .filter_map(|(p, c0)| Some((cpu_s(*p)? - (*c0)?) / wall * 100.0))
         .collect();
-    let rss: Vec<f64> = pids.iter().filter_map(|p| rss_mib(*p).map(|r| r.0)).collect();
+    let rss: Vec<f64> = pids
+        .iter()
+        .filter_map(|p| rss_mib(*p).map(|r| r.0))
+        .collect();
     // Let the last events arrive (each task stops 3 s after its last event), then stop
     // counting status.
     let mut events_received = 0;

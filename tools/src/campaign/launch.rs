@@ -8,7 +8,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
-use stinger_proto::fleet::{RoleKeys, Role};
+use stinger_proto::fleet::{Role, RoleKeys};
 use zenoh::sample::SampleKind;
 
 /// The programs of a fleet.
@@ -65,8 +65,16 @@ impl Proc {
         let child = Command::new(program)
             .args(args)
             .stdin(Stdio::null())
-            .stdout(if quiet { Stdio::null() } else { Stdio::inherit() })
-            .stderr(if quiet { Stdio::null() } else { Stdio::inherit() })
+            .stdout(if quiet {
+                Stdio::null()
+            } else {
+                Stdio::inherit()
+            })
+            .stderr(if quiet {
+                Stdio::null()
+            } else {
+                Stdio::inherit()
+            })
             .spawn()
             .with_context(|| format!("starting {name} ({})", program.display()))?;
         Ok(Proc {
@@ -184,8 +192,15 @@ pub async fn wait_for_tokens(
             );
         }
         // A child that died will never announce itself: say so now, not at the time-out.
-        if let Some(dead) = procs.procs.iter_mut().find_map(|p| (!p.running()).then_some(p)) {
-            bail!("{} exited during start-up (see its messages above)", dead.name);
+        if let Some(dead) = procs
+            .procs
+            .iter_mut()
+            .find_map(|p| (!p.running()).then_some(p))
+        {
+            bail!(
+                "{} exited during start-up (see its messages above)",
+                dead.name
+            );
         }
         match tokio::time::timeout(left.min(Duration::from_millis(250)), sub.recv_async()).await {
             Ok(Ok(s)) if s.kind() == SampleKind::Put => {

@@ -247,9 +247,27 @@ pub async fn start_fleet(campaign: &Campaign, options: &LaunchOptions) -> Result
         )?);
     }
     let mut robots: Vec<(Role, String)> = Vec::new();
-    robots.extend(campaign.robots.stingers.iter().map(|i| (Role::Stinger, i.clone())));
-    robots.extend(campaign.robots.deployers.iter().map(|i| (Role::Deployer, i.clone())));
-    robots.extend(campaign.robots.support.iter().map(|i| (Role::Support, i.clone())));
+    robots.extend(
+        campaign
+            .robots
+            .stingers
+            .iter()
+            .map(|i| (Role::Stinger, i.clone())),
+    );
+    robots.extend(
+        campaign
+            .robots
+            .deployers
+            .iter()
+            .map(|i| (Role::Deployer, i.clone())),
+    );
+    robots.extend(
+        campaign
+            .robots
+            .support
+            .iter()
+            .map(|i| (Role::Support, i.clone())),
+    );
     launch::wait_for_tokens(
         fleet.session(),
         &campaign.namespace,

@@ -57,7 +57,9 @@ pub async fn run_goal<A: Serialize>(
         Err(ClientError::Rejected(r)) => return Ok(Ended::Refused(r.to_string())),
         Err(e) => return Err(e),
     };
-    wait_goal(peer, &mut events, goal_id, timeout).await.map(Ended::Outcome)
+    wait_goal(peer, &mut events, goal_id, timeout)
+        .await
+        .map(Ended::Outcome)
 }
 
 /// Follows `goal_id` of `peer` on `events` (and `status`) until it ends.

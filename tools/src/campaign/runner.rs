@@ -14,7 +14,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::Result;
-use stinger_client::{ClientError, Fleet, RoleRobot, Robot};
+use stinger_client::{ClientError, Fleet, Robot, RoleRobot};
 use stinger_fleet::campaign::{
     ActivityKind, Campaign, CampaignReport, Schedule, SiteOutcome, SiteRef, SiteResult, Timeline,
 };
@@ -241,7 +241,12 @@ pub async fn run_campaign(
         .collect();
     let tasks: Vec<_> = stingers
         .into_iter()
-        .map(|r| tokio::spawn(stinger_task(ctx.clone(), r.with_timeout(Duration::from_secs(10)))))
+        .map(|r| {
+            tokio::spawn(stinger_task(
+                ctx.clone(),
+                r.with_timeout(Duration::from_secs(10)),
+            ))
+        })
         .collect();
     for t in tasks {
         if let Err(e) = t.await {
@@ -257,7 +262,10 @@ pub async fn run_campaign(
     let wall_s = ctx.clock.wall_s();
     let campaign_s = ctx.clock.now_s();
     let shared = match Arc::try_unwrap(ctx) {
-        Ok(ctx) => ctx.shared.into_inner().map_err(|_| anyhow::anyhow!("campaign state poisoned"))?,
+        Ok(ctx) => ctx
+            .shared
+            .into_inner()
+            .map_err(|_| anyhow::anyhow!("campaign state poisoned"))?,
         Err(_) => anyhow::bail!("campaign tasks still hold the state"),
     };
     let mut results = shared.results;
@@ -289,7 +297,12 @@ async fn stinger_task(ctx: Arc<Ctx>, robot: Robot) {
         last_braced: None,
     };
     loop {
-        let Some(site) = ctx.shared.lock().ok().and_then(|mut s| s.schedule.take(&id)) else {
+        let Some(site) = ctx
+            .shared
+            .lock()
+            .ok()
+            .and_then(|mut s| s.schedule.take(&id))
+        else {
             break;
         };
         let start = ctx.clock.now_s();
@@ -299,7 +312,10 @@ async fn stinger_task(ctx: Arc<Ctx>, robot: Robot) {
                 s.current.insert(id.clone(), i);
             }
         }
-        ctx.say(&id, &format!("takes site {} ({:.1} m)", site.id, site.station_m));
+        ctx.say(
+            &id,
+            &format!("takes site {} ({:.1} m)", site.id, site.station_m),
+        );
         let stop = run_site(&ctx, &robot, &site, &mut state).await;
         let (outcome, moved, lost) = match stop {
             Ok(halted) => (SiteOutcome::Drilled { halted }, true, None),
@@ -312,7 +328,13 @@ async fn stinger_task(ctx: Arc<Ctx>, robot: Robot) {
                 };
                 (SiteOutcome::Failed { reason }, true, recovered.err())
             }
-            Err(Stop::Lost(reason)) => (SiteOutcome::Failed { reason: reason.clone() }, false, Some(reason)),
+            Err(Stop::Lost(reason)) => (
+                SiteOutcome::Failed {
+                    reason: reason.clone(),
+                },
+                false,
+                Some(reason),
+            ),
         };
         ctx.say(&id, &format!("site {}: {}", site.id, outcome.words()));
         let end = ctx.clock.now_s();
@@ -367,18 +389,42 @@ async fn park(ctx: &Ctx, robot: &Robot, state: &mut StingerState) -> Result<(), 
     let c = state.held_by.take().ok_or("not carried")?;
     let id = robot.id();
     if !c.lifted {
-        if let Err(e) = deployer_goal(ctx, &c.d, id, "lift", &stinger_proto::wire::NoArgs {}, None, ActivityKind::Place).await {
+        if let Err(e) = deployer_goal(
+            ctx,
+            &c.d,
+            id,
+            "lift",
+            &stinger_proto::wire::NoArgs {},
+            None,
+            ActivityKind::Place,
+        )
+        .await
+        {
             state.held_by = Some(c);
             return Err(stop_words(e));
         }
     }
-    let placed = deployer_goal(ctx, &c.d, id, "place", &PlaceArgs { site: &site.id }, None, ActivityKind::Place).await;
-    state.held_by = Some(Carrier { d: c.d, lifted: false });
+    let placed = deployer_goal(
+        ctx,
+        &c.d,
+        id,
+        "place",
+        &PlaceArgs { site: &site.id },
+        None,
+        ActivityKind::Place,
+    )
+    .await;
+    state.held_by = Some(Carrier {
+        d: c.d,
+        lifted: false,
+    });
     let plan = match placed.map_err(stop_words)? {
         RobotOutcome::Succeeded { plan: Some(p) } => p,
         other => return Err(format!("place ended without a plan: {other}")),
     };
-    let g = stinger_goal(ctx, robot, brace_command(&plan)).await.map_err(stop_words)?;
+    let g = stinger_goal(ctx, robot, brace_command(&plan))
+        .await
+        .map_err(stop_words)?;
     if g.state != GoalState::Succeeded {
         return Err(format!("brace: {}", goal_words(&g)));
     }
@@ -424,7 +470,9 @@ async fn stinger_goal(
 
 fn client_stop(ctx: &Ctx, stinger: &str, what: &str, e: ClientError) -> Stop {
     if !ctx.is_alive(stinger) {
-        Stop::Lost(format!("{stinger} lost during {what} (its liveliness token went away)"))
+        Stop::Lost(format!(
+            "{stinger} lost during {what} (its liveliness token went away)"
+        ))
     } else {
         Stop::Failed(format!("{what}: {e}"))
     }
@@ -453,17 +501,27 @@ async fn deployer_goal<A: serde::Serialize>(
     ctx.record(d.keys().id(), kind, site, t, ok);
     match ended {
         Ok(Ended::Outcome(o @ RobotOutcome::Succeeded { .. })) => Ok(o),
-        Ok(Ended::Outcome(o @ RobotOutcome::Failed { plan_refused: Some(_), .. })) if verb == "place" => {
-            Err(Stop::Skipped(match o {
-                RobotOutcome::Failed { reason, .. } => reason,
-                other => other.to_string(),
-            }))
-        }
+        Ok(Ended::Outcome(
+            o @ RobotOutcome::Failed {
+                plan_refused: Some(_),
+                ..
+            },
+        )) if verb == "place" => Err(Stop::Skipped(match o {
+            RobotOutcome::Failed { reason, .. } => reason,
+            other => other.to_string(),
+        })),
         Ok(other) => {
             if !ctx.is_alive(stinger) {
-                return Err(Stop::Lost(format!("{stinger} lost while {} did {verb}", d.keys().id())));
+                return Err(Stop::Lost(format!(
+                    "{stinger} lost while {} did {verb}",
+                    d.keys().id()
+                )));
             }
-            Err(Stop::Failed(format!("{} {verb}: {}", d.keys().id(), other.words())))
+            Err(Stop::Failed(format!(
+                "{} {verb}: {}",
+                d.keys().id(),
+                other.words()
+            )))
         }
         Err(e) => Err(Stop::Failed(format!("{} {verb}: {e}", d.keys().id()))),
     }
@@ -480,9 +538,24 @@ struct PlaceArgs<'a> {
 
 /// A deployer goes to the Stinger and grips it (`grip` drives there); a braced Stinger is
 /// released into its grip.
-async fn pick_up(ctx: &Ctx, robot: &Robot, d: &RoleRobot, state: &mut StingerState, site: Option<&str>) -> Result<(), Stop> {
+async fn pick_up(
+    ctx: &Ctx,
+    robot: &Robot,
+    d: &RoleRobot,
+    state: &mut StingerState,
+    site: Option<&str>,
+) -> Result<(), Stop> {
     let id = robot.id();
-    deployer_goal(ctx, d, id, "grip", &GripArgs { stinger: id }, site, ActivityKind::Grip).await?;
+    deployer_goal(
+        ctx,
+        d,
+        id,
+        "grip",
+        &GripArgs { stinger: id },
+        site,
+        ActivityKind::Grip,
+    )
+    .await?;
     let phase = robot.status().await.map(|s| s.phase).ok();
     if state.braced || !matches!(phase, Some(Phase::Stowed) | None) {
         let t = ctx.clock.now_s();
@@ -500,7 +573,12 @@ async fn pick_up(ctx: &Ctx, robot: &Robot, d: &RoleRobot, state: &mut StingerSta
 }
 
 /// One site; `Ok` with the halt reason, if the drill halted short, once drilled.
-async fn run_site(ctx: &Ctx, robot: &Robot, site: &SiteRef, state: &mut StingerState) -> Result<Option<String>, Stop> {
+async fn run_site(
+    ctx: &Ctx,
+    robot: &Robot,
+    site: &SiteRef,
+    state: &mut StingerState,
+) -> Result<Option<String>, Stop> {
     let id = robot.id();
     // 1. Onto a deployer, lifted.
     let c = match state.held_by.take() {
@@ -520,14 +598,33 @@ async fn run_site(ctx: &Ctx, robot: &Robot, site: &SiteRef, state: &mut StingerS
     };
     let d = c.d;
     if !c.lifted {
-        if let Err(e) = deployer_goal(ctx, &d, id, "lift", &stinger_proto::wire::NoArgs {}, Some(&site.id), ActivityKind::Place).await {
+        if let Err(e) = deployer_goal(
+            ctx,
+            &d,
+            id,
+            "lift",
+            &stinger_proto::wire::NoArgs {},
+            Some(&site.id),
+            ActivityKind::Place,
+        )
+        .await
+        {
             state.held_by = Some(Carrier { d, lifted: false });
             return Err(e);
         }
     }
     ctx.with_result(id, |r| r.deployer = Some(d.keys().id().to_string()));
     // 2. Placed at the site with a plan (or refused by the planner: still lifted).
-    let placed = deployer_goal(ctx, &d, id, "place", &PlaceArgs { site: &site.id }, Some(&site.id), ActivityKind::Place).await;
+    let placed = deployer_goal(
+        ctx,
+        &d,
+        id,
+        "place",
+        &PlaceArgs { site: &site.id },
+        Some(&site.id),
+        ActivityKind::Place,
+    )
+    .await;
     let lifted = matches!(placed, Err(Stop::Skipped(_)));
     state.held_by = Some(Carrier { d, lifted });
     let plan: PlacedPlan = match placed? {
@@ -541,7 +638,10 @@ async fn run_site(ctx: &Ctx, robot: &Robot, site: &SiteRef, state: &mut StingerS
     });
     // 3. Brace with the plan; the hand-over lets the deployer go.
     let t = ctx.clock.now_s();
-    ctx.say(id, &format!("brace (capacity {:.0} N)", plan.thrust_capacity_n));
+    ctx.say(
+        id,
+        &format!("brace (capacity {:.0} N)", plan.thrust_capacity_n),
+    );
     let brace = stinger_goal(ctx, robot, brace_command(&plan)).await;
     let ok = matches!(&brace, Ok(g) if g.state == GoalState::Succeeded);
     ctx.record(id, ActivityKind::Brace, Some(&site.id), t, ok);
@@ -561,7 +661,10 @@ async fn run_site(ctx: &Ctx, robot: &Robot, site: &SiteRef, state: &mut StingerS
     let thrust = site.thrust_n.min(plan.thrust_capacity_n);
     ctx.with_result(id, |r| r.thrust_n = Some(thrust));
     let t = ctx.clock.now_s();
-    ctx.say(id, &format!("drill {:.0} mm at {thrust:.0} N", site.depth_m * 1000.0));
+    ctx.say(
+        id,
+        &format!("drill {:.0} mm at {thrust:.0} N", site.depth_m * 1000.0),
+    );
     let drill = stinger_goal(
         ctx,
         robot,
@@ -577,7 +680,11 @@ async fn run_site(ctx: &Ctx, robot: &Robot, site: &SiteRef, state: &mut StingerS
     let drill = drill?;
     let depth = match drill.outcome {
         Some(GoalOutcome::Halted { depth_m, .. }) => depth_m,
-        _ => robot.status().await.map(|s| s.drill_depth_m).unwrap_or(site.depth_m),
+        _ => robot
+            .status()
+            .await
+            .map(|s| s.drill_depth_m)
+            .unwrap_or(site.depth_m),
     };
     ctx.with_result(id, |r| r.depth_m = depth);
     match drill.state {
@@ -591,7 +698,12 @@ async fn run_site(ctx: &Ctx, robot: &Robot, site: &SiteRef, state: &mut StingerS
 /// leaves it where it is, no deployer tied to it), then a deployer grips it (one still holding
 /// it after a refused hand-over has gripped again by itself) and it is released into the grip;
 /// it stays on the deployer for its next site.
-async fn recover(ctx: &Ctx, robot: &Robot, site: &SiteRef, state: &mut StingerState) -> Result<(), String> {
+async fn recover(
+    ctx: &Ctx,
+    robot: &Robot,
+    site: &SiteRef,
+    state: &mut StingerState,
+) -> Result<(), String> {
     let id = robot.id();
     if !ctx.is_alive(id) {
         return Err(format!("{id} is gone"));
@@ -604,7 +716,10 @@ async fn recover(ctx: &Ctx, robot: &Robot, site: &SiteRef, state: &mut StingerSt
     };
     let status = robot.status().await.map_err(|e| failed(e.to_string()))?;
     if matches!(status.phase, Phase::Fault | Phase::EStop) {
-        robot.reset().await.map_err(|e| failed(format!("reset: {e}")))?;
+        robot
+            .reset()
+            .await
+            .map_err(|e| failed(format!("reset: {e}")))?;
         robot
             .wait_status("the fault to clear", Duration::from_secs(5), |s| {
                 !matches!(s.phase, Phase::Fault | Phase::EStop)
@@ -620,10 +735,24 @@ async fn recover(ctx: &Ctx, robot: &Robot, site: &SiteRef, state: &mut StingerSt
     }
     let (d, already) = match state.held_by.take() {
         Some(c) => (c.d, true),
-        None => (ctx.take_deployer().await.ok_or("no deployment robot left")?, false),
+        None => (
+            ctx.take_deployer()
+                .await
+                .ok_or("no deployment robot left")?,
+            false,
+        ),
     };
     if !already {
-        let grip = deployer_goal(ctx, &d, id, "grip", &GripArgs { stinger: id }, Some(&site.id), ActivityKind::Grip).await;
+        let grip = deployer_goal(
+            ctx,
+            &d,
+            id,
+            "grip",
+            &GripArgs { stinger: id },
+            Some(&site.id),
+            ActivityKind::Grip,
+        )
+        .await;
         if let Err(e) = grip {
             free_deployer(ctx, d).await;
             return Err(failed(stop_words(e)));
@@ -684,7 +813,9 @@ async fn follow_support(ctx: Arc<Ctx>, peer: RoleRobot) {
             continue;
         }
         match &m.event {
-            RobotEvent::Resupplied { stinger, supplies, .. } => {
+            RobotEvent::Resupplied {
+                stinger, supplies, ..
+            } => {
                 ctx.say(peer.keys().id(), &m.text);
                 let supplies = supplies.clone();
                 ctx.with_result(stinger, |r| r.resupplies.extend(supplies));

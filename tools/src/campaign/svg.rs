@@ -27,11 +27,7 @@ pub fn kind_colour(kind: ActivityKind) -> RGBColor {
 /// Draws `activities` (robots against campaign time) into `path`.
 pub fn draw_timeline(path: &Path, title: &str, activities: &[Activity]) -> Result<()> {
     let rows = robots(activities);
-    let end = activities
-        .iter()
-        .map(|a| a.end_s)
-        .fold(1.0_f64, f64::max)
-        * 1.02;
+    let end = activities.iter().map(|a| a.end_s).fold(1.0_f64, f64::max) * 1.02;
     let n = rows.len().max(1) as f64;
     ensure_parent(path)?;
     let height = 120 + 46 * rows.len().max(1) as u32;
@@ -79,7 +75,10 @@ pub fn draw_timeline(path: &Path, title: &str, activities: &[Activity]) -> Resul
         // A failed activity gets a red outline, so it reads without colour too.
         chart.draw_series(mine.iter().filter(|a| !a.ok).map(|a| {
             let top = n - row_of(&a.robot) - 0.15;
-            Rectangle::new([(a.start_s, top - 0.7), (a.end_s, top)], RED.stroke_width(2))
+            Rectangle::new(
+                [(a.start_s, top - 0.7), (a.end_s, top)],
+                RED.stroke_width(2),
+            )
         }))?;
     }
     // Site names on drilling bars, where the sites are told apart.
