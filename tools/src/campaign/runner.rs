@@ -108,6 +108,11 @@ impl Ctx {
         }
     }
 
+    /// The next site for `stinger` (the lock is held for the schedule's decision only).
+    fn take_site(&self, stinger: &str) -> Option<SiteRef> {
+        self.shared.lock().ok()?.schedule.take(stinger)
+    }
+
     async fn take_deployer(&self) -> Option<RoleRobot> {
         self.pool_rx.lock().await.recv().await
     }
@@ -296,15 +301,7 @@ async fn stinger_task(ctx: Arc<Ctx>, robot: Robot) {
         braced: matches!(robot.status().await.map(|s| s.phase), Ok(Phase::Braced)),
         last_braced: None,
     };
-    loop {
-        let Some(site) = ctx
-            .shared
-            .lock()
-            .ok()
-            .and_then(|mut s| s.schedule.take(&id))
-        else {
-            break;
-        };
+    while let Some(site) = ctx.take_site(&id) {
         let start = ctx.clock.now_s();
         if let Ok(mut s) = ctx.shared.lock() {
             if let Some(i) = s.results.iter().position(|r| r.site == site.id) {
