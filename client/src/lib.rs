@@ -7,9 +7,9 @@
 //! - [`fleet`]: [`Fleet`], a session on a namespace: discover robots, get a [`Robot`].
 //! - [`robot`]: the [`Robot`] handle: status, config, workspace, each command, waiting for a goal.
 //! - [`stream`]: typed subscriptions to events, status and telemetry.
+//! - [`role`]: [`RoleRobot`], a deployment or support robot (`docs/fleet.md`).
 //! - [`sim_world`]: [`SimWorld`], a simulated Stinger's world (placing, gripping, refilling:
 //!   simulation only, `docs/fleet.md`).
-//! - [`role`]: [`RoleRobot`], a deployment or support robot (`docs/fleet.md`).
 //! - [`error`]: [`ClientError`], what every call can fail with.
 //!
 //! ```no_run
@@ -39,7 +39,7 @@ pub use flags::ZenohFlags;
 pub use fleet::Fleet;
 pub use options::{Mode, ZenohOptions};
 pub use robot::Robot;
-pub use sim_world::SimWorld;
 pub use role::RoleRobot;
+pub use sim_world::SimWorld;
 pub use stinger_proto as proto;
 pub use stream::{EventStream, StatusStream, TelemetryStream};

@@ -30,6 +30,13 @@ pub(crate) struct Answer {
     encoding: String,
 }
 
+impl Answer {
+    /// The payload, ok or error reply alike (a command reply carries its own result tag).
+    pub(crate) fn decode<T: DeserializeOwned>(&self) -> Result<T, ClientError> {
+        Ok(codec::decode(&self.bytes, &self.encoding)?.0)
+    }
+}
+
 /// Asks `key` on `session` (with a MessagePack payload, if any) and takes the first reply.
 pub(crate) async fn ask_on(
     session: &zenoh::Session,
@@ -142,8 +149,7 @@ impl Robot {
 
     /// Sends `payload` on `cmd/{verb}` and reads the command reply.
     async fn send_verb(&self, verb: Verb, payload: Vec<u8>) -> Result<Option<GoalId>, ClientError> {
-        let answer = self.ask(self.keys.cmd(verb), Some(payload)).await?;
-        let (reply, _): (CommandReply, _) = codec::decode(&answer.bytes, &answer.encoding)?;
+        let reply: CommandReply = self.ask(self.keys.cmd(verb), Some(payload)).await?.decode()?;
         match reply {
             CommandReply::Accepted { goal_id, .. } => Ok(goal_id),
             CommandReply::Rejected { code, reason } => {

@@ -12,8 +12,8 @@ use stinger_proto::codec::{self, Format};
 use stinger_proto::fleet::{Role, RoleKeys};
 use stinger_proto::mission::GoalId;
 use stinger_proto::wire::{RejectCode, Rejected};
-use zenoh::bytes::Encoding;
 
+use crate::robot::{answer_value, ask_on};
 use crate::stream::EventStream;
 use crate::{ClientError, Fleet};
 
@@ -64,30 +64,13 @@ impl RoleRobot {
         fleet.wait_token(what.clone(), &what, timeout).await
     }
 
-    async fn ask(&self, key: String, payload: Option<Vec<u8>>) -> Result<(bool, Vec<u8>, String), ClientError> {
-        let mut get = self.session.get(key.clone()).timeout(self.timeout);
-        if let Some(bytes) = payload {
-            get = get
-                .payload(bytes)
-                .encoding(Encoding::from(Format::MsgPack.encoding()));
-        }
-        let replies = get.await.map_err(ClientError::zenoh)?;
-        let reply = replies
-            .recv_async()
-            .await
-            .map_err(|_| ClientError::NoReply { key })?;
-        Ok(match reply.result() {
-            Ok(s) => (true, s.payload().to_bytes().into_owned(), s.encoding().to_string()),
-            Err(e) => (false, e.payload().to_bytes().into_owned(), e.encoding().to_string()),
-        })
-    }
-
     /// Sends `args` on `cmd/{verb}`; `Ok` when accepted (with the goal id of a verb that runs
     /// over time), `Rejected` otherwise.
     pub async fn command<A: Serialize>(&self, verb: &str, args: &A) -> Result<Option<GoalId>, ClientError> {
         let payload = codec::encode(args, Format::MsgPack)?;
-        let (_, bytes, encoding) = self.ask(self.keys.cmd(verb), Some(payload)).await?;
-        match codec::decode::<Reply>(&bytes, &encoding)?.0 {
+        // Accepted or refused, the reply is the same shape: read it whichever kind it came as.
+        let answer = ask_on(&self.session, self.keys.cmd(verb), Some(payload), self.timeout).await?;
+        match answer.decode::<Reply>()? {
             Reply::Accepted { goal_id } => Ok(goal_id),
             Reply::Rejected { code, reason } => Err(ClientError::Rejected(Rejected { code, reason })),
         }
@@ -102,22 +85,12 @@ impl RoleRobot {
 
     /// The latest status, as `T`.
     pub async fn status<T: DeserializeOwned>(&self) -> Result<T, ClientError> {
-        let (ok, bytes, encoding) = self.ask(self.keys.status(), None).await?;
-        if ok {
-            Ok(codec::decode(&bytes, &encoding)?.0)
-        } else {
-            Err(ClientError::Rejected(codec::decode(&bytes, &encoding)?.0))
-        }
+        answer_value(ask_on(&self.session, self.keys.status(), None, self.timeout).await?)
     }
 
     /// The recent events (the publisher's cache), oldest first, as `T`.
     pub async fn recent_events<T: DeserializeOwned>(&self) -> Result<Vec<T>, ClientError> {
-        let (ok, bytes, encoding) = self.ask(self.keys.events(), None).await?;
-        if ok {
-            Ok(codec::decode(&bytes, &encoding)?.0)
-        } else {
-            Err(ClientError::Rejected(codec::decode(&bytes, &encoding)?.0))
-        }
+        answer_value(ask_on(&self.session, self.keys.events(), None, self.timeout).await?)
     }
 
     /// Events: the recent history first, then live ones, each once and in order.

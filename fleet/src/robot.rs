@@ -457,6 +457,3 @@ pub fn args<T: serde::de::DeserializeOwned>(
 ) -> Result<T, Rejected> {
     stinger_proto::codec::decode_request_as(bytes, format).map_err(Rejected::from)
 }
-
-/// TEMPORARY until the merge of `fleet-stinger` brings `RejectCode::StingerLoaded`.
-pub const STINGER_LOADED: RejectCode = RejectCode::WrongPhase;

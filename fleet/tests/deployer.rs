@@ -261,7 +261,7 @@ fn lift_is_refused_while_a_leg_is_out_or_loaded_or_the_bit_turns() {
         let e = d
             .command(DeployerCommand::Lift, Some(&v), None)
             .unwrap_err();
-        assert_eq!(e.code, stinger_fleet::robot::STINGER_LOADED, "{e}");
+        assert_eq!(e.code, RejectCode::StingerLoaded, "{e}");
         assert!(e.reason.contains(why), "{e}");
         assert_eq!(d.status(), before, "a refusal changes nothing");
     }
@@ -531,7 +531,7 @@ proptest! {
             prop_assert_eq!(d.holding().is_some(), !verified);
             if !verified {
                 let e = d.command(DeployerCommand::Lift, Some(&view(Phase::Braced, 280.0, false)), None);
-                prop_assert_eq!(e.unwrap_err().code, stinger_fleet::robot::STINGER_LOADED);
+                prop_assert_eq!(e.unwrap_err().code, RejectCode::StingerLoaded);
             }
         }
         // Every report after placing was one of the shares asked (or 0 on verification).

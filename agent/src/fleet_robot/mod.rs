@@ -33,8 +33,6 @@ use crate::service::{publish, queries, Declared, ServiceError};
 
 /// Wall-clock period of the model loop.
 pub const TICK: Duration = Duration::from_millis(20);
-/// How long a command waits for the model loop before it is refused as unavailable.
-const LOOP_ANSWER_TIMEOUT: Duration = Duration::from_secs(2);
 
 /// A fleet robot's model as its shell drives it (implemented over `stinger-fleet`'s models).
 pub trait Model: Send + 'static {
@@ -307,17 +305,10 @@ async fn checked<R: Role>(
     let now = status.borrow().clone();
     let command = role.prepare(decoded, now).await;
     let (tx, rx) = oneshot::channel();
-    let unavailable = |why: &str| Rejected {
+    to_loop.send(Msg::Command(command, tx)).map_err(|_| Rejected {
         code: RejectCode::Unavailable,
-        reason: format!("the robot's loop {why}"),
-    };
-    to_loop
-        .send(Msg::Command(command, tx))
-        .map_err(|_| unavailable("has stopped"))?;
-    match tokio::time::timeout(LOOP_ANSWER_TIMEOUT, rx).await {
-        Ok(Ok(Ok(goal_id))) => Ok(RobotReply::Accepted { goal_id, verb }),
-        Ok(Ok(Err(r))) => Err(r),
-        Ok(Err(_)) => Err(unavailable("has stopped")),
-        Err(_) => Err(unavailable("did not answer in time")),
-    }
+        reason: "the robot's loop has stopped".into(),
+    })?;
+    let goal_id = queries::await_loop(rx).await??;
+    Ok(RobotReply::Accepted { goal_id, verb })
 }

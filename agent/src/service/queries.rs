@@ -321,8 +321,9 @@ fn unavailable(why: &str) -> Rejected {
     }
 }
 
-/// The loop's answer to a request, or `unavailable` when it has stopped or does not answer.
-async fn await_loop<T>(rx: oneshot::Receiver<T>) -> Result<T, Rejected> {
+/// The loop's answer to a request, or `unavailable` when it has stopped or does not answer
+/// (any robot's loop: the fleet robots' too).
+pub(crate) async fn await_loop<T>(rx: oneshot::Receiver<T>) -> Result<T, Rejected> {
     match tokio::time::timeout(LOOP_ANSWER_TIMEOUT, rx).await {
         Ok(Ok(answer)) => Ok(answer),
         Ok(Err(_)) => Err(unavailable("has stopped")),
