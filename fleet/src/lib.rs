@@ -15,7 +15,10 @@
 //!   hold and hand over); `deployer::wire` its verbs and status.
 //! - [`support`]: [`support::Support`], the support robot (needs queue, stock, resupply);
 //!   `support::wire` its verbs and status.
+//! - [`campaign`]: the campaign file (checked against the mine), the schedule of sites, the
+//!   report (table, JSON, verdict) and the timeline.
 
+pub mod campaign;
 pub mod deployer;
 pub mod drive;
 pub mod mine;
