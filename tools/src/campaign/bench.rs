@@ -99,6 +99,8 @@ pub struct AgentsRow {
     pub events_received: u64,
     /// Events lost (gaps, misses reported, or never arrived).
     pub events_lost: u64,
+    /// Status queries and commands that got no answer in 10 s.
+    pub failed_queries: u64,
     /// Median status query round trip, microseconds.
     pub status_rtt_p50_us: f64,
     /// 99th percentile of the same.
@@ -128,6 +130,9 @@ pub fn run(args: BenchFleetArgs) -> Result<ExitCode> {
         } else {
             Some(campaign_speed(&args, &programs).await?)
         };
+        if let (Some(c), false) = (&campaign, args.json) {
+            print_campaign(c);
+        }
         let mut counts = vec![1];
         counts.extend(args.agents.iter().copied().filter(|n| *n > 1));
         let mut rows: Vec<AgentsRow> = Vec::new();
@@ -145,21 +150,23 @@ pub fn run(args: BenchFleetArgs) -> Result<ExitCode> {
         };
         if args.json {
             println!("{}", serde_json::to_string_pretty(&report)?);
-        } else if let Some(c) = &report.campaign {
-            println!(
-                "campaign: {} sites ({} drilled, {} skipped, {} failed), {:.0} s of campaign time in {:.1} s: {:.0}x real time; \
-                 baseline (idle Stinger clock) {:.0}x; ratio {:.2}",
-                c.sites, c.drilled, c.skipped, c.failed, c.campaign_s, c.wall_s, c.speed, c.baseline_clock_speed, c.ratio
-            );
         }
         Ok(ExitCode::SUCCESS)
     })
 }
 
+fn print_campaign(c: &CampaignSpeed) {
+    println!(
+        "campaign: {} sites ({} drilled, {} skipped, {} failed), {:.0} s of campaign time in {:.1} s: {:.0}x real time; \
+         baseline (idle Stinger clock) {:.0}x; ratio {:.2}",
+        c.sites, c.drilled, c.skipped, c.failed, c.campaign_s, c.wall_s, c.speed, c.baseline_clock_speed, c.ratio
+    );
+}
+
 fn print_row(r: &AgentsRow) {
     println!(
         "{:>3} agents: CPU {:>5.1} % per agent ({:>5.1} % total), RSS {:>5.1} MiB per agent, status {:>4.1} Hz per agent, \
-         events {}/{} ({} lost), status RTT p50 {:.0} us p99 {:.0} us ({:.2}x the 1-agent baseline)",
+         events {}/{} ({} lost), {} queries unanswered, status RTT p50 {:.0} us p99 {:.0} us ({:.2}x the 1-agent baseline)",
         r.agents,
         r.cpu_percent_per_agent,
         r.cpu_percent_total,
@@ -168,6 +175,7 @@ fn print_row(r: &AgentsRow) {
         r.events_received,
         r.events_expected,
         r.events_lost,
+        r.failed_queries,
         r.status_rtt_p50_us,
         r.status_rtt_p99_us,
         r.rtt_ratio
@@ -351,16 +359,20 @@ async fn agents_row(
     let mut rtt = Vec::new();
     let window = Duration::from_secs_f64(args.window_s.max(1.0));
     let mut sent_pairs = 0;
+    let mut failed_queries = 0u64;
     while t0.elapsed() < window {
         for r in &handles {
             let t = Instant::now();
-            r.status().await?;
-            rtt.push(t.elapsed().as_secs_f64() * 1e6);
+            match r.status().await {
+                Ok(_) => rtt.push(t.elapsed().as_secs_f64() * 1e6),
+                Err(_) => failed_queries += 1,
+            }
         }
         if sent_pairs < args.command_pairs {
             for r in &handles {
-                r.estop().await?;
-                r.reset().await?;
+                if r.estop().await.is_err() || r.reset().await.is_err() {
+                    failed_queries += 1;
+                }
             }
             sent_pairs += 1;
         }
@@ -412,6 +424,7 @@ async fn agents_row(
         events_expected,
         events_received,
         events_lost,
+        failed_queries,
         status_rtt_p50_us: p50,
         status_rtt_p99_us: percentile(&rtt, 0.99),
         rtt_ratio: baseline_p50_us.map_or(1.0, |b| p50 / b),
