@@ -68,11 +68,11 @@ pub struct CampaignSpeed {
     pub failed: usize,
     /// The fleet's time scale asked.
     pub time_scale: f64,
-    /// Campaign seconds.
+    /// Simulated seconds the Stingers covered during the campaign (s1's clock).
     pub campaign_s: f64,
     /// Wall-clock seconds.
     pub wall_s: f64,
-    /// Campaign seconds per wall second.
+    /// Simulated seconds per wall second.
     pub speed: f64,
     /// Baseline: the idle Stingers' simulated seconds per wall second, same run.
     pub baseline_clock_speed: f64,
@@ -220,6 +220,10 @@ async fn campaign_speed(args: &BenchFleetArgs, programs: &Programs) -> Result<Ca
     let mut local = start_fleet(&campaign, &options).await?;
     let s1 = local.fleet.robot("s1")?;
     let baseline = clock_speed(&s1).await?;
+    // The campaign's own clock is nominal (wall time x the time scale): the simulated time
+    // the Stingers really covered is read from their status.
+    let sim0 = s1.status().await?.time_s;
+    let t0 = Instant::now();
     let report = run_campaign(
         &local.fleet,
         &campaign,
@@ -227,19 +231,22 @@ async fn campaign_speed(args: &BenchFleetArgs, programs: &Programs) -> Result<Ca
         RunOptions::default(),
     )
     .await;
+    let wall_s = t0.elapsed().as_secs_f64();
+    let sim1 = s1.status().await.map(|s| s.time_s);
     local.procs.stop_all(Duration::from_secs(5));
     let _ = std::fs::remove_dir_all(&dir);
     let report = report?;
     let (drilled, skipped, failed) = report.counts();
-    let speed = report.speed_ratio();
+    let campaign_s = sim1? - sim0;
+    let speed = campaign_s / wall_s;
     Ok(CampaignSpeed {
         sites: args.sites,
         drilled,
         skipped,
         failed,
         time_scale: args.time_scale,
-        campaign_s: report.campaign_s,
-        wall_s: report.wall_s,
+        campaign_s,
+        wall_s,
         speed,
         baseline_clock_speed: baseline,
         ratio: speed / baseline,
@@ -332,12 +339,20 @@ async fn agents_row(
     }
     // Events: subscribe to each, then estop/reset pairs.
     let mut event_tasks = Vec::new();
+    // Each counter reads until told to stop, then drains what is still on its way (1 s quiet).
+    let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
     for r in &handles {
         let mut ev = r.events().await?;
+        let mut stop = stop_rx.clone();
         event_tasks.push(tokio::spawn(async move {
             let (mut got, mut lost, mut last): (u64, u64, Option<u64>) = (0, 0, None);
             loop {
-                match tokio::time::timeout(Duration::from_secs(3), ev.next()).await {
+                let quiet = if *stop.borrow() { 1 } else { 3600 };
+                let next = tokio::select! {
+                    n = tokio::time::timeout(Duration::from_secs(quiet), ev.next()) => n,
+                    _ = stop.changed() => continue,
+                };
+                match next {
                     Ok(Ok(e)) => {
                         if let Some(l) = last {
                             lost += e.seq.saturating_sub(l + 1);
@@ -394,6 +409,7 @@ async fn agents_row(
         .collect();
     // Let the last events arrive (each task stops 3 s after its last event), then stop
     // counting status.
+    let _ = stop_tx.send(true);
     let mut events_received = 0;
     let mut events_lost = 0;
     // Every agent: `started` (seq 0) and 4 events per pair (estop: goal-less stop, phase
