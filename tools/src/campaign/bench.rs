@@ -68,11 +68,11 @@ pub struct CampaignSpeed {
     pub failed: usize,
     /// The fleet's time scale asked.
     pub time_scale: f64,
-    /// Campaign seconds.
+    /// Simulated seconds the Stingers covered during the campaign (s1's clock).
     pub campaign_s: f64,
     /// Wall-clock seconds.
     pub wall_s: f64,
-    /// Campaign seconds per wall second.
+    /// Simulated seconds per wall second.
     pub speed: f64,
     /// Baseline: the idle Stingers' simulated seconds per wall second, same run.
     pub baseline_clock_speed: f64,
@@ -99,6 +99,8 @@ pub struct AgentsRow {
     pub events_received: u64,
     /// Events lost (gaps, misses reported, or never arrived).
     pub events_lost: u64,
+    /// Status queries and commands that got no answer in 10 s.
+    pub failed_queries: u64,
     /// Median status query round trip, microseconds.
     pub status_rtt_p50_us: f64,
     /// 99th percentile of the same.
@@ -128,6 +130,9 @@ pub fn run(args: BenchFleetArgs) -> Result<ExitCode> {
         } else {
             Some(campaign_speed(&args, &programs).await?)
         };
+        if let (Some(c), false) = (&campaign, args.json) {
+            print_campaign(c);
+        }
         let mut counts = vec![1];
         counts.extend(args.agents.iter().copied().filter(|n| *n > 1));
         let mut rows: Vec<AgentsRow> = Vec::new();
@@ -145,21 +150,23 @@ pub fn run(args: BenchFleetArgs) -> Result<ExitCode> {
         };
         if args.json {
             println!("{}", serde_json::to_string_pretty(&report)?);
-        } else if let Some(c) = &report.campaign {
-            println!(
-                "campaign: {} sites ({} drilled, {} skipped, {} failed), {:.0} s of campaign time in {:.1} s: {:.0}x real time; \
-                 baseline (idle Stinger clock) {:.0}x; ratio {:.2}",
-                c.sites, c.drilled, c.skipped, c.failed, c.campaign_s, c.wall_s, c.speed, c.baseline_clock_speed, c.ratio
-            );
         }
         Ok(ExitCode::SUCCESS)
     })
 }
 
+fn print_campaign(c: &CampaignSpeed) {
+    println!(
+        "campaign: {} sites ({} drilled, {} skipped, {} failed), {:.0} s of campaign time in {:.1} s: {:.0}x real time; \
+         baseline (idle Stinger clock) {:.0}x; ratio {:.2}",
+        c.sites, c.drilled, c.skipped, c.failed, c.campaign_s, c.wall_s, c.speed, c.baseline_clock_speed, c.ratio
+    );
+}
+
 fn print_row(r: &AgentsRow) {
     println!(
         "{:>3} agents: CPU {:>5.1} % per agent ({:>5.1} % total), RSS {:>5.1} MiB per agent, status {:>4.1} Hz per agent, \
-         events {}/{} ({} lost), status RTT p50 {:.0} us p99 {:.0} us ({:.2}x the 1-agent baseline)",
+         events {}/{} ({} lost), {} queries unanswered, status RTT p50 {:.0} us p99 {:.0} us ({:.2}x the 1-agent baseline)",
         r.agents,
         r.cpu_percent_per_agent,
         r.cpu_percent_total,
@@ -168,6 +175,7 @@ fn print_row(r: &AgentsRow) {
         r.events_received,
         r.events_expected,
         r.events_lost,
+        r.failed_queries,
         r.status_rtt_p50_us,
         r.status_rtt_p99_us,
         r.rtt_ratio
@@ -212,6 +220,10 @@ async fn campaign_speed(args: &BenchFleetArgs, programs: &Programs) -> Result<Ca
     let mut local = start_fleet(&campaign, &options).await?;
     let s1 = local.fleet.robot("s1")?;
     let baseline = clock_speed(&s1).await?;
+    // The campaign's own clock is nominal (wall time x the time scale): the simulated time
+    // the Stingers really covered is read from their status.
+    let sim0 = s1.status().await?.time_s;
+    let t0 = Instant::now();
     let report = run_campaign(
         &local.fleet,
         &campaign,
@@ -219,19 +231,22 @@ async fn campaign_speed(args: &BenchFleetArgs, programs: &Programs) -> Result<Ca
         RunOptions::default(),
     )
     .await;
+    let wall_s = t0.elapsed().as_secs_f64();
+    let sim1 = s1.status().await.map(|s| s.time_s);
     local.procs.stop_all(Duration::from_secs(5));
     let _ = std::fs::remove_dir_all(&dir);
     let report = report?;
     let (drilled, skipped, failed) = report.counts();
-    let speed = report.speed_ratio();
+    let campaign_s = sim1? - sim0;
+    let speed = campaign_s / wall_s;
     Ok(CampaignSpeed {
         sites: args.sites,
         drilled,
         skipped,
         failed,
         time_scale: args.time_scale,
-        campaign_s: report.campaign_s,
-        wall_s: report.wall_s,
+        campaign_s,
+        wall_s,
         speed,
         baseline_clock_speed: baseline,
         ratio: speed / baseline,
@@ -324,12 +339,20 @@ async fn agents_row(
     }
     // Events: subscribe to each, then estop/reset pairs.
     let mut event_tasks = Vec::new();
+    // Each counter reads until told to stop, then drains what is still on its way (1 s quiet).
+    let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
     for r in &handles {
         let mut ev = r.events().await?;
+        let mut stop = stop_rx.clone();
         event_tasks.push(tokio::spawn(async move {
             let (mut got, mut lost, mut last): (u64, u64, Option<u64>) = (0, 0, None);
             loop {
-                match tokio::time::timeout(Duration::from_secs(3), ev.next()).await {
+                let quiet = if *stop.borrow() { 1 } else { 3600 };
+                let next = tokio::select! {
+                    n = tokio::time::timeout(Duration::from_secs(quiet), ev.next()) => n,
+                    _ = stop.changed() => continue,
+                };
+                match next {
                     Ok(Ok(e)) => {
                         if let Some(l) = last {
                             lost += e.seq.saturating_sub(l + 1);
@@ -351,16 +374,20 @@ async fn agents_row(
     let mut rtt = Vec::new();
     let window = Duration::from_secs_f64(args.window_s.max(1.0));
     let mut sent_pairs = 0;
+    let mut failed_queries = 0u64;
     while t0.elapsed() < window {
         for r in &handles {
             let t = Instant::now();
-            r.status().await?;
-            rtt.push(t.elapsed().as_secs_f64() * 1e6);
+            match r.status().await {
+                Ok(_) => rtt.push(t.elapsed().as_secs_f64() * 1e6),
+                Err(_) => failed_queries += 1,
+            }
         }
         if sent_pairs < args.command_pairs {
             for r in &handles {
-                r.estop().await?;
-                r.reset().await?;
+                if r.estop().await.is_err() || r.reset().await.is_err() {
+                    failed_queries += 1;
+                }
             }
             sent_pairs += 1;
         }
@@ -382,6 +409,7 @@ async fn agents_row(
         .collect();
     // Let the last events arrive (each task stops 3 s after its last event), then stop
     // counting status.
+    let _ = stop_tx.send(true);
     let mut events_received = 0;
     let mut events_lost = 0;
     // Every agent: `started` (seq 0) and 4 events per pair (estop: goal-less stop, phase
@@ -412,6 +440,7 @@ async fn agents_row(
         events_expected,
         events_received,
         events_lost,
+        failed_queries,
         status_rtt_p50_us: p50,
         status_rtt_p99_us: percentile(&rtt, 0.99),
         rtt_ratio: baseline_p50_us.map_or(1.0, |b| p50 / b),
