@@ -231,11 +231,31 @@ pub async fn serve(c: &AgentConfig) -> anyhow::Result<Agent> {
         }
         BackendKind::Serial => (controller_for(c)?, backend_for(c)?),
     };
-    let session = zenoh_options(c)?
-        .open()
-        .await
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let session = open_session(c).await?;
     Ok(Agent::start(c, session, controller, backend).await?)
+}
+
+/// Opens the session of a robot's program: listening on loopback unless the flags or the Zenoh
+/// file name endpoints, and warning (log and stderr) when it listens beyond loopback without
+/// authentication, encryption or access control (`docs/security.md`). Every program that
+/// serves a robot's keys opens its session here.
+pub async fn open_session(c: &AgentConfig) -> anyhow::Result<zenoh::Session> {
+    let mut config = zenoh_options(c)?
+        .to_config()
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    if stinger_client::exposure::listen_on_loopback_by_default(&mut config)? {
+        tracing::info!(
+            "listening on {} (loopback only; --listen to be reached from elsewhere)",
+            stinger_client::exposure::LOOPBACK_LISTEN
+        );
+    }
+    for warning in stinger_client::exposure::warnings(&config) {
+        tracing::warn!("{warning}");
+        eprintln!("{}: warning: {warning}", c.id);
+    }
+    zenoh::open(config)
+        .await
+        .map_err(|e| anyhow::anyhow!("zenoh session: {e}"))
 }
 
 async fn signalled() -> &'static str {

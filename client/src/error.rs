@@ -44,6 +44,15 @@ pub enum ClientError {
         /// How many.
         count: u64,
     },
+    /// Only another session than the robot's own answered (or the robot's session is not
+    /// known): nothing it said was taken.
+    #[error("untrusted answer on {key}: {detail}")]
+    Untrusted {
+        /// The key asked.
+        key: String,
+        /// Who answered, and whom the client trusts.
+        detail: String,
+    },
     /// A subscription ended (the session closed).
     #[error("subscription on {0} ended")]
     Closed(String),

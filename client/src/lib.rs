@@ -7,6 +7,10 @@
 //! - [`fleet`]: [`Fleet`], a session on a namespace: discover robots, get a [`Robot`].
 //! - [`robot`]: the [`Robot`] handle: status, config, workspace, each command, waiting for a goal.
 //! - [`stream`]: typed subscriptions to events, status and telemetry.
+//! - [`trust`]: [`Trust`], which Zenoh session speaks for a robot (replies and samples from
+//!   any other are dropped, with a warning).
+//! - [`exposure`]: what a Zenoh configuration exposes (listening beyond loopback without
+//!   authentication), for the warnings every binary logs.
 //! - [`error`]: [`ClientError`], what every call can fail with.
 //!
 //! ```no_run
@@ -27,6 +31,8 @@ pub mod fleet;
 pub mod options;
 pub mod robot;
 pub mod stream;
+pub mod trust;
+pub mod exposure;
 
 pub use error::ClientError;
 #[cfg(feature = "clap")]
@@ -36,3 +42,4 @@ pub use options::{Mode, ZenohOptions};
 pub use robot::Robot;
 pub use stinger_proto as proto;
 pub use stream::{EventStream, StatusStream, TelemetryStream};
+pub use trust::Trust;

@@ -4,6 +4,7 @@
 //! rejected; [`Robot::wait_goal`] follows the goal to its end on `events` and `status`. The
 //! client keeps no goal state of its own: what it reports of a goal is what the robot said.
 
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use serde::de::DeserializeOwned;
@@ -15,9 +16,11 @@ use stinger_proto::wire::{
 };
 use stinger_proto::Workspace;
 use zenoh::bytes::Encoding;
+use zenoh::query::ConsolidationMode;
+use zenoh::session::ZenohId;
 
 use crate::stream::{EventStream, Typed};
-use crate::{ClientError, StatusStream, TelemetryStream};
+use crate::{ClientError, StatusStream, TelemetryStream, Trust};
 
 /// How often [`Robot::wait_goal`] also asks `status`, in case events were lost for good.
 const GOAL_POLL: Duration = Duration::from_millis(300);
@@ -29,12 +32,14 @@ struct Answer {
     encoding: String,
 }
 
-/// A handle on one robot of the fleet.
+/// A handle on one robot of the fleet. It takes answers, status and events only from the
+/// robot's own session (see [`Trust`]); clones share that knowledge.
 #[derive(Clone)]
 pub struct Robot {
     session: zenoh::Session,
     keys: RobotKeys,
     timeout: Duration,
+    trust: Arc<tokio::sync::OnceCell<Arc<Trust>>>,
 }
 
 impl Robot {
@@ -43,6 +48,31 @@ impl Robot {
             session,
             keys,
             timeout: Duration::from_secs(5),
+            trust: Arc::default(),
+        }
+    }
+
+    /// Which session speaks for this robot (followed from its session tokens once asked).
+    pub async fn trust(&self) -> Result<Arc<Trust>, ClientError> {
+        self.trust
+            .get_or_try_init(|| async {
+                Trust::follow(&self.session, self.keys.clone())
+                    .await
+                    .map(Arc::new)
+            })
+            .await
+            .cloned()
+    }
+
+    /// The robot's own session id now, asking again once if none is known yet.
+    pub async fn session_id(&self) -> Result<ZenohId, ClientError> {
+        let trust = self.trust().await?;
+        match trust.trusted() {
+            Ok(zid) => Ok(zid),
+            Err(_) => {
+                trust.refresh(&self.session).await?;
+                trust.trusted()
+            }
         }
     }
 
@@ -62,16 +92,36 @@ impl Robot {
         self.keys.id()
     }
 
+    /// One query; the first reply from the robot's own session. Replies from any other
+    /// session are dropped with a warning; if only such replies came, `Untrusted`.
     async fn ask(&self, key: String, payload: Option<Vec<u8>>) -> Result<Answer, ClientError> {
-        let mut get = self.session.get(key.clone()).timeout(self.timeout);
+        let mut trusted = self.session_id().await?;
+        let trust = self.trust().await?;
+        // Every reply as it comes (no consolidation): a forged one must not hide the robot's.
+        let mut get = self
+            .session
+            .get(key.clone())
+            .consolidation(ConsolidationMode::None)
+            .timeout(self.timeout);
         if let Some(bytes) = payload {
             get = get
                 .payload(bytes)
                 .encoding(Encoding::from(Format::MsgPack.encoding()));
         }
         let replies = get.await.map_err(ClientError::zenoh)?;
-        match replies.recv_async().await {
-            Ok(reply) => Ok(match reply.result() {
+        let mut foreign = Vec::new();
+        while let Ok(reply) = replies.recv_async().await {
+            let from = reply.replier_id().map(|id| id.zid());
+            if from != Some(trusted) {
+                // The robot may have restarted since: its new session is the one to trust.
+                trust.refresh(&self.session).await?;
+                trusted = trust.trusted()?;
+            }
+            if !trust.accepts(from, &key) {
+                foreign.push(from.map_or_else(|| "an unnamed replier".into(), |z| z.to_string()));
+                continue;
+            }
+            return Ok(match reply.result() {
                 Ok(sample) => Answer {
                     ok: true,
                     bytes: sample.payload().to_bytes().into_owned(),
@@ -82,8 +132,19 @@ impl Robot {
                     bytes: err.payload().to_bytes().into_owned(),
                     encoding: err.encoding().to_string(),
                 },
-            }),
-            Err(_) => Err(ClientError::NoReply { key }),
+            });
+        }
+        if foreign.is_empty() {
+            Err(ClientError::NoReply { key })
+        } else {
+            Err(ClientError::Untrusted {
+                key,
+                detail: format!(
+                    "only {} answered, not robot {}'s session {trusted}",
+                    foreign.join(", "),
+                    self.keys.id()
+                ),
+            })
         }
     }
 
@@ -191,18 +252,28 @@ impl Robot {
     }
 
     /// Events: the recent history first, then live ones, each once and in order.
+    /// Only the robot's own session's events are taken (by their source id).
     pub async fn events(&self) -> Result<EventStream, ClientError> {
-        EventStream::declare(&self.session, self.keys.events()).await
+        self.session_id().await?;
+        EventStream::declare(&self.session, self.keys.events(), self.trust().await?).await
     }
 
-    /// Status publications; a slow reader drops old ones.
+    /// Status publications; a slow reader drops old ones. Only the robot's own session's.
     pub async fn statuses(&self) -> Result<StatusStream, ClientError> {
-        Typed::declare(&self.session, self.keys.status(), 8).await
+        self.session_id().await?;
+        Typed::declare(&self.session, self.keys.status(), 8, self.trust().await?).await
     }
 
-    /// Telemetry; a slow reader drops samples beyond `depth`.
+    /// Telemetry; a slow reader drops samples beyond `depth`. Only the robot's own session's.
     pub async fn telemetry(&self, depth: usize) -> Result<TelemetryStream, ClientError> {
-        Typed::declare(&self.session, self.keys.telemetry(), depth).await
+        self.session_id().await?;
+        Typed::declare(
+            &self.session,
+            self.keys.telemetry(),
+            depth,
+            self.trust().await?,
+        )
+        .await
     }
 
     /// Follows goal `goal_id` until it ends (any final state), or fails after `timeout`.

@@ -13,7 +13,8 @@ use zenoh_ext::{
     SampleMissListener,
 };
 
-use crate::ClientError;
+use crate::{ClientError, Trust};
+use std::sync::Arc;
 
 /// Decodes one sample with the contract's negotiation rules.
 pub(crate) fn decode_sample<T: DeserializeOwned>(sample: &Sample) -> Result<T, ClientError> {
@@ -39,12 +40,13 @@ impl<T: DeserializeOwned + Send + 'static> Typed<T> {
         session: &zenoh::Session,
         key: String,
         depth: usize,
+        trust: Arc<Trust>,
     ) -> Result<Self, ClientError> {
         let (tx, rx) = mpsc::channel(depth.max(1));
         let sub = session
             .declare_subscriber(key.clone())
             .callback(move |sample: Sample| {
-                if sample.kind() == SampleKind::Put {
+                if sample.kind() == SampleKind::Put && trust.accepts_sample(&sample) {
                     // Never block Zenoh's thread: a full channel drops the sample.
                     let _ = tx.try_send(decode_sample::<T>(&sample));
                 }
@@ -68,7 +70,8 @@ pub type StatusStream = Typed<StatusReport>;
 /// The robot's telemetry (sensor frames; drops under load).
 pub type TelemetryStream = Typed<TelemetrySample>;
 
-/// The robot's events, in `seq` order, each once: a zenoh-ext advanced subscriber first gets
+/// The robot's events, in `seq` order, each once, from the robot's own session only (see
+/// [`Trust`]): a zenoh-ext advanced subscriber first gets
 /// the events publisher's cache (the history a late joiner missed), then live ones, and asks the
 /// publisher again for any it sees it missed (a gap in the sequence, or the publisher's heartbeat
 /// announcing one it never received). An agent that restarts is a new publisher: its events
@@ -84,6 +87,7 @@ impl EventStream {
     pub(crate) async fn declare(
         session: &zenoh::Session,
         key: String,
+        trust: Arc<Trust>,
     ) -> Result<Self, ClientError> {
         let (tx, rx) = mpsc::channel(EVENT_BACKLOG);
         let sub = session
@@ -94,7 +98,7 @@ impl EventStream {
             .callback({
                 let tx = tx.clone();
                 move |sample: Sample| {
-                    if sample.kind() == SampleKind::Put {
+                    if sample.kind() == SampleKind::Put && trust.accepts_sample(&sample) {
                         // Never block Zenoh's thread: a full channel drops the sample.
                         let _ = tx.try_send(decode_sample::<EventMessage>(&sample));
                     }

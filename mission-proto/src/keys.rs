@@ -164,6 +164,24 @@ impl RobotKeys {
     pub fn workspace(&self) -> String {
         self.key("workspace")
     }
+
+    /// The liveliness token naming the Zenoh session that speaks for this robot:
+    /// `{ns}/stinger/{id}/session/{zid}`. Clients take replies and samples only from it.
+    pub fn session(&self, zid: &str) -> String {
+        self.key(&format!("session/{zid}"))
+    }
+
+    /// Every session token of this robot (normally one).
+    pub fn sessions(&self) -> String {
+        self.key("session/*")
+    }
+
+    /// The session id named by a session token key of this robot, or `None` for another key.
+    pub fn zid_of_session<'a>(&self, key: &'a str) -> Option<&'a str> {
+        let prefix = self.key("session/");
+        key.strip_prefix(&prefix)
+            .filter(|z| !z.is_empty() && z.chars().all(|c| c.is_ascii_hexdigit()))
+    }
 }
 
 #[cfg(test)]
@@ -180,6 +198,11 @@ mod tests {
         assert_eq!(k.config(), "fleet/stinger/s1/config");
         assert_eq!(k.workspace(), "fleet/stinger/s1/workspace");
         assert_eq!(k.liveliness(), "fleet/stinger/s1");
+        assert_eq!(k.session("a1b2"), "fleet/stinger/s1/session/a1b2");
+        assert_eq!(k.sessions(), "fleet/stinger/s1/session/*");
+        assert_eq!(k.zid_of_session("fleet/stinger/s1/session/a1b2"), Some("a1b2"));
+        assert_eq!(k.zid_of_session("fleet/stinger/s2/session/a1b2"), None);
+        assert_eq!(k.zid_of_session("fleet/stinger/s1/session/x*"), None);
         assert_eq!(k.verb_of("fleet/stinger/s1/cmd/drill"), Ok(Verb::Drill));
         assert_eq!(k.verb_of("fleet/stinger/s1/cmd/dance"), Err("dance".into()));
     }

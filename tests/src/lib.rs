@@ -6,8 +6,11 @@
 //! - [`SpawnedAgent`]: the agent program as a child process, killed on drop.
 //! - [`fleet`], [`robot_on`]: a client session connected to an agent, and one robot on it.
 //! - [`emulator`]: the serial firmware emulator as a child process on a pseudo-terminal.
+//! - [`secure`]: secure mode: a fleet's certificates and configurations, secure agents and
+//!   client sessions.
 
 pub mod emulator;
+pub mod secure;
 pub use emulator::Emulator;
 
 use std::process::{Child, Command, Stdio};

@@ -8,12 +8,15 @@
 //!   `mission`) over Zenoh.
 //! - [`mission_plan`]: the plan's part of `sim-mission` (JSON, text, a refused mission).
 //! - [`sim_mission`]: `stingerctl sim-mission` (headless mission on the simulator).
+//! - [`secure`]: secure mode: roles, the access-control policy, certificates and Zenoh
+//!   configurations (`stingerctl certs`).
 //! - [`plan_cmd`]: `stingerctl plan` (the bracing planner on a scenario's section, text, JSON, SVG).
 
 pub mod firmware_emu;
 pub mod fleet;
 pub mod mission_plan;
 pub mod plan_cmd;
+pub mod secure;
 pub mod sim_mission;
 pub mod svg;
 pub mod workspace_cmd;

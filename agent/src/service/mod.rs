@@ -59,6 +59,7 @@ pub struct Agent {
     publishers: Vec<JoinHandle<()>>,
     queryables: Vec<JoinHandle<()>>,
     token: Option<zenoh::liveliness::LivelinessToken>,
+    session_token: Option<zenoh::liveliness::LivelinessToken>,
     status: watch::Receiver<StatusReport>,
 }
 
@@ -141,6 +142,13 @@ impl Agent {
         let control = ControlLoop::new(controller, backend, params, requests_rx, outputs)
             .spawn()
             .map_err(|e| ServiceError::Loop(e.to_string()))?;
+        // Which session speaks for the robot: clients take answers and samples only from it.
+        // Declared before the presence token, so a client that sees the robot finds it.
+        let session_token = session
+            .liveliness()
+            .declare_token(keys.session(&session.zid().to_string()))
+            .await
+            .map_err(ServiceError::zenoh)?;
         let token = session
             .liveliness()
             .declare_token(keys.liveliness())
@@ -155,6 +163,7 @@ impl Agent {
             publishers,
             queryables,
             token: Some(token),
+            session_token: Some(session_token),
             status: status_rx,
         })
     }
@@ -198,6 +207,9 @@ impl Agent {
         }
         let last = self.status.borrow().clone();
         if let Some(token) = self.token.take() {
+            let _ = token.undeclare().await;
+        }
+        if let Some(token) = self.session_token.take() {
             let _ = token.undeclare().await;
         }
         for task in self.queryables.drain(..) {

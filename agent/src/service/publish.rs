@@ -13,6 +13,7 @@ use tokio::sync::{mpsc, watch};
 use tokio::task::JoinHandle;
 use zenoh::bytes::Encoding;
 use zenoh::qos::{CongestionControl, Priority};
+use zenoh::sample::SourceInfo;
 use zenoh_ext::{AdvancedPublisherBuilderExt, CacheConfig, MissDetectionConfig};
 
 use super::ServiceError;
@@ -39,6 +40,9 @@ pub async fn status_task(
         .await
         .map_err(ServiceError::zenoh)?;
     Ok(tokio::spawn(async move {
+        // Every sample names its source (the agent's session), which clients check.
+        let id = publisher.id();
+        let mut sn: u32 = 0;
         let mut tick = tokio::time::interval(Duration::from_secs_f64(1.0 / status_hz));
         tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
         loop {
@@ -49,7 +53,9 @@ pub async fn status_task(
             };
             match bytes {
                 Ok(bytes) => {
-                    if let Err(e) = publisher.put(bytes).await {
+                    sn = sn.wrapping_add(1);
+                    let put = publisher.put(bytes).source_info(SourceInfo::new(id, sn));
+                    if let Err(e) = put.await {
                         tracing::warn!("status put failed: {e}");
                     }
                 }
@@ -77,9 +83,15 @@ pub async fn telemetry_task(
         .await
         .map_err(ServiceError::zenoh)?;
     Ok(tokio::spawn(async move {
+        let id = publisher.id();
+        let mut sn: u32 = 0;
         while let Some(sample) = samples.recv().await {
             if let Ok(bytes) = codec::encode(&sample, Format::MsgPack) {
-                let _ = publisher.put(bytes).await;
+                sn = sn.wrapping_add(1);
+                let _ = publisher
+                    .put(bytes)
+                    .source_info(SourceInfo::new(id, sn))
+                    .await;
             }
         }
         let _ = publisher.undeclare().await;

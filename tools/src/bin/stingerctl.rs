@@ -46,6 +46,9 @@ enum Command {
     Reset(stinger_tools::fleet::command::PlainCmd),
     /// Cancel a running goal by id.
     Cancel(stinger_tools::fleet::command::CancelCmd),
+    /// Secure mode: a fleet CA, per-robot and per-role certificates and Zenoh configurations
+    /// with the access-control policy (docs/security.md).
+    Certs(stinger_tools::secure::certs_cmd::CertsArgs),
 }
 
 fn main() -> std::process::ExitCode {
@@ -79,6 +82,7 @@ fn main() -> std::process::ExitCode {
             stinger_tools::fleet::command::plain(stinger_proto::mission::Verb::Reset, args)
         }
         Command::Cancel(args) => stinger_tools::fleet::command::cancel(args),
+        Command::Certs(args) => stinger_tools::secure::certs_cmd::run(args),
     };
     match result {
         Ok(code) => code,

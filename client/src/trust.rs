@@ -1,0 +1,235 @@
+//! [`Trust`]: which Zenoh session speaks for a robot. The agent declares a liveliness token
+//! `{ns}/stinger/{id}/session/{zid}` beside its presence token; the client takes replies (by
+//! their replier id) and samples (by their source id) only from that session, and says so when
+//! anything else answers or publishes on the robot's keys.
+//!
+//! What this adds and what it does not: in secure mode (`docs/security.md`) the access-control
+//! lists let only the robot's certificate declare tokens, queryables and publications under
+//! its keys, so the session token is the robot's own and this check is a second wall. On a
+//! plain network anyone can declare a token or set a source id: there the first session seen
+//! is trusted until its token goes away (trust on first use), and two claims at once trust
+//! neither, so a forger can deny service but not be believed.
+
+use std::collections::BTreeSet;
+use std::sync::{Arc, Mutex};
+
+use stinger_proto::keys::RobotKeys;
+use zenoh::sample::{Sample, SampleKind};
+use zenoh::session::ZenohId;
+
+use crate::ClientError;
+
+/// The sessions claiming a robot: the one trusted, and the others seen.
+#[derive(Debug, Default)]
+struct Claims {
+    trusted: Option<ZenohId>,
+    others: BTreeSet<ZenohId>,
+    /// Foreign sources already reported (one warning each).
+    reported: BTreeSet<String>,
+}
+
+impl Claims {
+    fn put(&mut self, zid: ZenohId, id: &str) {
+        match self.trusted {
+            None if self.others.is_empty() => self.trusted = Some(zid),
+            Some(t) if t == zid => {}
+            _ => {
+                if self.others.insert(zid) {
+                    tracing::warn!(
+                        "another session ({zid}) claims to be robot {id}; trusting {}",
+                        self.trusted
+                            .map(|t| t.to_string())
+                            .unwrap_or_else(|| "none".into())
+                    );
+                }
+            }
+        }
+    }
+
+    fn delete(&mut self, zid: ZenohId) {
+        if self.trusted == Some(zid) {
+            self.trusted = None;
+        } else if self.others.remove(&zid) && self.trusted.is_none() && self.others.len() == 1 {
+            // A competing claim went away and one is left: the robot's new session (its old
+            // one went first, or that removal would not have come here).
+            self.trusted = self.others.pop_first();
+        }
+    }
+
+    /// The claims present now (from a liveliness query): the trusted one stays if present;
+    /// otherwise a single claim is trusted and several trust none.
+    fn present(&mut self, present: BTreeSet<ZenohId>) {
+        if self.trusted.is_some_and(|t| !present.contains(&t)) {
+            self.trusted = None;
+        }
+        if self.trusted.is_none() && present.len() == 1 {
+            self.trusted = present.first().copied();
+        }
+        self.others = present;
+        if let Some(t) = self.trusted {
+            self.others.remove(&t);
+        }
+    }
+}
+
+/// The session trusted to speak for one robot, kept up to date from its session tokens.
+pub struct Trust {
+    keys: RobotKeys,
+    claims: Arc<Mutex<Claims>>,
+    _sub: zenoh::pubsub::Subscriber<()>,
+}
+
+fn zid_of(keys: &RobotKeys, key: &str) -> Option<ZenohId> {
+    keys.zid_of_session(key)?.parse().ok()
+}
+
+impl Trust {
+    /// Follows robot `keys`' session tokens on `session`: the ones present now, then changes.
+    pub async fn follow(session: &zenoh::Session, keys: RobotKeys) -> Result<Self, ClientError> {
+        let claims = Arc::new(Mutex::new(Claims::default()));
+        let sub = session
+            .liveliness()
+            .declare_subscriber(keys.sessions())
+            .callback({
+                let (claims, keys) = (claims.clone(), keys.clone());
+                move |sample: Sample| {
+                    let Some(zid) = zid_of(&keys, sample.key_expr().as_str()) else {
+                        return;
+                    };
+                    let Ok(mut c) = claims.lock() else { return };
+                    match sample.kind() {
+                        SampleKind::Put => c.put(zid, keys.id()),
+                        SampleKind::Delete => c.delete(zid),
+                    }
+                }
+            })
+            .await
+            .map_err(ClientError::zenoh)?;
+        let trust = Self {
+            keys,
+            claims,
+            _sub: sub,
+        };
+        trust.refresh(session).await?;
+        Ok(trust)
+    }
+
+    /// Asks for the session tokens present now. Two or more at once, with none trusted yet,
+    /// trust none of them.
+    pub async fn refresh(&self, session: &zenoh::Session) -> Result<(), ClientError> {
+        let replies = session
+            .liveliness()
+            .get(self.keys.sessions())
+            .await
+            .map_err(ClientError::zenoh)?;
+        let mut present = BTreeSet::new();
+        while let Ok(reply) = replies.recv_async().await {
+            if let Ok(sample) = reply.result() {
+                if let Some(zid) = zid_of(&self.keys, sample.key_expr().as_str()) {
+                    present.insert(zid);
+                }
+            }
+        }
+        self.lock()?.present(present);
+        Ok(())
+    }
+
+    fn lock(&self) -> Result<std::sync::MutexGuard<'_, Claims>, ClientError> {
+        self.claims
+            .lock()
+            .map_err(|_| ClientError::Protocol("trust state poisoned".into()))
+    }
+
+    /// The session trusted now, or why there is none.
+    pub fn trusted(&self) -> Result<ZenohId, ClientError> {
+        let c = self.lock()?;
+        match c.trusted {
+            Some(zid) => Ok(zid),
+            None if c.others.is_empty() => Err(ClientError::Untrusted {
+                key: self.keys.sessions(),
+                detail: format!(
+                    "robot {} announces no session (not up, or an agent without session tokens)",
+                    self.keys.id()
+                ),
+            }),
+            None => Err(ClientError::Untrusted {
+                key: self.keys.sessions(),
+                detail: format!(
+                    "{} sessions claim to be robot {} ({}); trusting none",
+                    c.others.len(),
+                    self.keys.id(),
+                    c.others
+                        .iter()
+                        .map(ZenohId::to_string)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            }),
+        }
+    }
+
+    /// True when `from` is the trusted session; otherwise false, with one warning per
+    /// foreign source and key.
+    pub fn accepts(&self, from: Option<ZenohId>, key: &str) -> bool {
+        let Ok(mut c) = self.claims.lock() else {
+            return false;
+        };
+        if from.is_some() && from == c.trusted {
+            return true;
+        }
+        let who = from.map_or_else(|| "an unnamed source".to_string(), |z| z.to_string());
+        if c.reported.insert(format!("{who} {key}")) {
+            tracing::warn!(
+                "ignoring {key} from {who}: not robot {}'s session ({})",
+                self.keys.id(),
+                c.trusted
+                    .map(|t| t.to_string())
+                    .unwrap_or_else(|| "none known".into())
+            );
+        }
+        false
+    }
+
+    /// True when sample `sample` comes from the trusted session (by its source id).
+    pub fn accepts_sample(&self, sample: &Sample) -> bool {
+        let from = sample.source_info().map(|s| s.source_id().zid());
+        self.accepts(from, sample.key_expr().as_str())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn zid(s: &str) -> ZenohId {
+        s.parse().unwrap()
+    }
+
+    #[test]
+    fn the_first_claim_is_trusted_until_it_goes_and_a_second_is_not() {
+        let mut c = Claims::default();
+        c.put(zid("a1"), "s1");
+        c.put(zid("b2"), "s1");
+        assert_eq!(c.trusted, Some(zid("a1")));
+        assert!(c.others.contains(&zid("b2")));
+        // The robot restarts: its old session goes, the forger is not promoted, the new
+        // session is trusted once the forger is gone too.
+        c.delete(zid("a1"));
+        assert_eq!(c.trusted, None);
+        c.put(zid("c3"), "s1");
+        assert_eq!(c.trusted, None);
+        c.delete(zid("b2"));
+        assert_eq!(c.trusted, Some(zid("c3")));
+    }
+
+    #[test]
+    fn two_claims_present_at_once_trust_neither() {
+        let mut c = Claims::default();
+        c.present([zid("a1"), zid("b2")].into());
+        assert_eq!(c.trusted, None);
+        assert_eq!(c.others.len(), 2);
+        c.present([zid("a1")].into());
+        assert_eq!(c.trusted, Some(zid("a1")));
+        assert!(c.others.is_empty());
+    }
+}

@@ -1,0 +1,262 @@
+//! The fleet's access-control policy, as Zenoh's `access_control` section. Every node of the
+//! fleet enforces the same policy on its links (Zenoh checks a message where it crosses a
+//! link: `ingress` from the subject on the other side, `egress` to it), so a forgery is
+//! dropped at its first hop, whatever the topology.
+//!
+//! The policy is about who may *say* what (ingress); what may be *told* to any authenticated
+//! fleet member (egress) is everything in the namespace, since observers read all of it.
+//!
+//! | subject | may send |
+//! | --- | --- |
+//! | everyone | subscriptions, liveliness queries and subscriptions in `{ns}`; queries on the read keys (`status`, `telemetry`, `events` and its history, `config`, `workspace`) of every robot; an events subscriber's detection token |
+//! | `mission-*` | also queries on every robot's `cmd/**` |
+//! | `deployer-{id}` | also queries on `{ns}/stinger/*/cmd/holder` and `{ns}/sim/stinger/*/**`; publications, queryables, replies and tokens under `{ns}/deployer/{id}` |
+//! | `support-{id}` | also queries on `{ns}/stinger/*/cmd/resupply` and `{ns}/sim/stinger/*/refill`; the same under `{ns}/support/{id}` |
+//! | `stinger-{id}` | publications, queryables, replies and tokens under `{ns}/stinger/{id}` and `{ns}/sim/stinger/{id}` |
+//! | `router-*` | everything (it enforced the policy on the links it forwards from) |
+//!
+//! Subjects are matched by certificate common name; people's and tools' subjects (observer,
+//! mission) also by usrpwd user name, so a stolen certificate needs its own password too.
+//! Robots' and routers' subjects are matched by common name alone: they listen, and a
+//! listener's side of a link carries no user name.
+
+use serde_json::{json, Value};
+
+use super::{Role, Subject};
+
+/// Every message kind Zenoh's access control knows.
+const ALL_MESSAGES: [&str; 9] = [
+    "put",
+    "delete",
+    "declare_subscriber",
+    "query",
+    "reply",
+    "declare_queryable",
+    "liveliness_token",
+    "liveliness_query",
+    "declare_liveliness_subscriber",
+];
+
+/// What a robot does under its own keys.
+const OWNER_MESSAGES: [&str; 5] = [
+    "put",
+    "delete",
+    "declare_queryable",
+    "reply",
+    "liveliness_token",
+];
+
+/// The robots' key roots under a namespace.
+const ROBOT_ROOTS: [&str; 3] = ["stinger", "deployer", "support"];
+
+/// The keys a robot reads from (`{ns}/{root}/*/{leaf}`).
+const READ_LEAVES: [&str; 5] = ["status", "telemetry", "events", "config", "workspace"];
+
+fn rule(id: &str, messages: &[&str], flows: &[&str], key_exprs: Vec<String>) -> Value {
+    json!({
+        "id": id,
+        "messages": messages,
+        "flows": flows,
+        "permission": "allow",
+        "key_exprs": key_exprs,
+    })
+}
+
+/// The keys owned by robot `root/id`: its token, everything below it, and zenoh-ext's
+/// `@adv` keys of its advanced publishers (a `**` does not cross an `@` chunk).
+fn owned(ns: &str, root: &str, id: &str) -> Vec<String> {
+    vec![
+        format!("{ns}/{root}/{id}"),
+        format!("{ns}/{root}/{id}/**"),
+        format!("{ns}/{root}/{id}/*/@adv/**"),
+    ]
+}
+
+/// The rule id of what subject `s` may send under its own keys.
+fn own_rule_id(s: &Subject) -> String {
+    format!("own-{}", s.common_name())
+}
+
+/// The rules (each with its id) that a subject of `role` named `name` gets.
+fn rules_of(s: &Subject) -> Vec<&'static str> {
+    let mut ids = vec!["receive", "read", "read-query", "events-subscriber"];
+    match s.role {
+        Role::Mission => ids.push("command"),
+        Role::Deployer => ids.push("hand-over"),
+        Role::Support => ids.push("resupply"),
+        Role::Router => return vec!["router"],
+        Role::Stinger | Role::Observer => {}
+    }
+    ids
+}
+
+/// The `access_control` section for namespace `ns` and the fleet's `subjects`.
+pub fn access_control(ns: &str, subjects: &[Subject]) -> Value {
+    let mut rules = vec![
+        rule(
+            "receive",
+            &ALL_MESSAGES,
+            &["egress"],
+            vec![format!("{ns}/**"), format!("{ns}/*/*/*/@adv/**")],
+        ),
+        rule(
+            "read",
+            &[
+                "declare_subscriber",
+                "declare_liveliness_subscriber",
+                "liveliness_query",
+            ],
+            &["ingress"],
+            vec![format!("{ns}/**"), format!("{ns}/*/*/*/@adv/**")],
+        ),
+        rule(
+            "read-query",
+            &["query"],
+            &["ingress"],
+            ROBOT_ROOTS
+                .iter()
+                .flat_map(|root| {
+                    READ_LEAVES
+                        .iter()
+                        .map(move |leaf| format!("{ns}/{root}/*/{leaf}"))
+                        .chain([format!("{ns}/{root}/*/events/@adv/**")])
+                })
+                .collect(),
+        ),
+        rule(
+            "events-subscriber",
+            &["liveliness_token"],
+            &["ingress"],
+            vec![format!("{ns}/*/*/*/@adv/sub/**")],
+        ),
+        rule(
+            "command",
+            &["query"],
+            &["ingress"],
+            ROBOT_ROOTS
+                .iter()
+                .map(|root| format!("{ns}/{root}/*/cmd/**"))
+                .collect(),
+        ),
+        rule(
+            "hand-over",
+            &["query"],
+            &["ingress"],
+            vec![
+                format!("{ns}/stinger/*/cmd/holder"),
+                format!("{ns}/sim/stinger/*/**"),
+            ],
+        ),
+        rule(
+            "resupply",
+            &["query"],
+            &["ingress"],
+            vec![
+                format!("{ns}/stinger/*/cmd/resupply"),
+                format!("{ns}/sim/stinger/*/refill"),
+            ],
+        ),
+        rule(
+            "router",
+            &ALL_MESSAGES,
+            &["ingress", "egress"],
+            vec!["**".into(), "**/@adv/**".into()],
+        ),
+    ];
+    let mut policies = Vec::new();
+    let mut subject_list = Vec::new();
+    for s in subjects {
+        let cn = s.common_name();
+        let mut ids: Vec<String> = rules_of(s).into_iter().map(String::from).collect();
+        if s.role.is_robot() {
+            let root = s.role.name();
+            let mut keys = owned(ns, root, &s.name);
+            if s.role == Role::Stinger {
+                keys.extend(owned(ns, "sim/stinger", &s.name));
+            }
+            rules.push(rule(&own_rule_id(s), &OWNER_MESSAGES, &["ingress"], keys));
+            ids.push(own_rule_id(s));
+        }
+        subject_list.push(if matches!(s.role, Role::Observer | Role::Mission) {
+            json!({"id": cn, "cert_common_names": [cn], "usernames": [cn]})
+        } else {
+            json!({"id": cn, "cert_common_names": [cn]})
+        });
+        policies.push(json!({"id": format!("policy-{cn}"), "rules": ids, "subjects": [cn]}));
+    }
+    json!({
+        "enabled": true,
+        "default_permission": "deny",
+        "rules": rules,
+        "subjects": subject_list,
+        "policies": policies,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn subjects() -> Vec<Subject> {
+        vec![
+            Subject::new(Role::Stinger, "s1").unwrap(),
+            Subject::new(Role::Deployer, "d1").unwrap(),
+            Subject::new(Role::Observer, "viewer").unwrap(),
+        ]
+    }
+
+    fn rule_keys(acl: &Value, id: &str) -> Vec<String> {
+        acl["rules"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["id"] == id)
+            .map(|r| serde_json::from_value(r["key_exprs"].clone()).unwrap())
+            .unwrap_or_default()
+    }
+
+    #[test]
+    fn a_robot_owns_its_keys_only_and_an_observer_owns_none() {
+        let acl = access_control("fleet", &subjects());
+        let s1 = rule_keys(&acl, "own-stinger-s1");
+        assert!(s1.contains(&"fleet/stinger/s1/**".to_string()), "{s1:?}");
+        assert!(s1.contains(&"fleet/sim/stinger/s1/**".to_string()), "{s1:?}");
+        assert!(s1.iter().all(|k| k.contains("/s1")), "{s1:?}");
+        let d1 = rule_keys(&acl, "own-deployer-d1");
+        assert!(d1.iter().all(|k| k.starts_with("fleet/deployer/d1")), "{d1:?}");
+        assert!(rule_keys(&acl, "own-observer-viewer").is_empty());
+        let policy = |cn: &str| -> Vec<String> {
+            let p = acl["policies"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|p| p["subjects"][0] == cn)
+                .unwrap();
+            serde_json::from_value(p["rules"].clone()).unwrap()
+        };
+        assert!(!policy("observer-viewer").contains(&"command".to_string()));
+        assert!(policy("deployer-d1").contains(&"hand-over".to_string()));
+        assert!(!policy("deployer-d1").contains(&"command".to_string()));
+        // Nobody but a mission subject may query commands beyond the hand-over verbs.
+        assert!(rule_keys(&acl, "read-query")
+            .iter()
+            .all(|k| !k.contains("cmd")));
+    }
+
+    #[test]
+    fn people_are_matched_by_certificate_and_password_robots_by_certificate() {
+        let acl = access_control("fleet", &subjects());
+        let subject = |cn: &str| {
+            acl["subjects"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|s| s["id"] == cn)
+                .unwrap()
+                .clone()
+        };
+        assert_eq!(subject("observer-viewer")["usernames"][0], "observer-viewer");
+        assert!(subject("stinger-s1").get("usernames").is_none());
+        assert_eq!(acl["default_permission"], "deny");
+    }
+}
