@@ -7,7 +7,7 @@
 
 use std::time::{Duration, Instant};
 
-use stinger_client::{ClientError, Robot};
+use stinger_client::{ClientError, Fleet, Mode, Robot, ZenohOptions};
 use stinger_proto::codec::{self, Format};
 use stinger_proto::mission::{BraceArgs, EventKind, GoalId, GoalOutcome, OpenArgs, Phase, Verb};
 use stinger_proto::wire::{EventBody, EventMessage, GoalState};
@@ -107,6 +107,33 @@ impl Drop for Forger {
     fn drop(&mut self) {
         self.publishing.abort();
     }
+}
+
+/// True when a raw subscriber (no client check) on robot s1's keys hears a forged sample
+/// within 0.8 s; it must hear the robot's own status in that time either way.
+async fn hears_forged(fleet: &Fleet) -> bool {
+    let raw = fleet
+        .session()
+        .declare_subscriber("fleet/stinger/s1/*")
+        .await
+        .unwrap();
+    let until = Instant::now() + Duration::from_millis(800);
+    let (mut forged, mut own) = (false, false);
+    while let Ok(Ok(sample)) = tokio::time::timeout(
+        until.saturating_duration_since(Instant::now()),
+        raw.recv_async(),
+    )
+    .await
+    {
+        let bytes = sample.payload().to_bytes();
+        if String::from_utf8_lossy(&bytes).contains("forged") {
+            forged = true;
+        } else if sample.key_expr().as_str().ends_with("/status") {
+            own = true;
+        }
+    }
+    assert!(own, "the robot's own status comes through");
+    forged
 }
 
 /// Braces and waits: the wait must end with the robot's own end of the goal (phase braced),
@@ -267,8 +294,16 @@ async fn another_robots_certificate_cannot_speak_for_this_robot() {
     let robot = mission.wait_for_robot("s1", WAIT).await.unwrap();
     tokio::time::sleep(Duration::from_millis(300)).await;
 
-    // The fake token is not seen; the robot's session is the only one claiming it.
-    assert_eq!(mission.list(Duration::from_secs(1)).await.unwrap(), ["s1"]);
+    // The fake token is not seen; the robot's session is the only one claiming it. (The first
+    // liveliness query of a new secure session has come back empty, rarely: asked again.)
+    let mut listed = Vec::new();
+    for _ in 0..3 {
+        listed = mission.list(Duration::from_secs(1)).await.unwrap();
+        if !listed.is_empty() {
+            break;
+        }
+    }
+    assert_eq!(listed, ["s1"]);
     assert_eq!(robot.session_id().await.unwrap(), agent.session().zid());
     // The rogue queryable never gets the query: one answer, the robot's refusal.
     let replies = raw_get(mission.session(), "fleet/stinger/s1/cmd/dance", None)
@@ -278,28 +313,10 @@ async fn another_robots_certificate_cannot_speak_for_this_robot() {
     assert!(!replies[0].ok && replies[0].body["code"] == "unknown_verb");
     // Forged publications are dropped at the forger's first hop: a raw subscriber (no client
     // check) hears none of them.
-    let raw = mission
-        .session()
-        .declare_subscriber("fleet/stinger/s1/*")
-        .await
-        .unwrap();
-    let until = Instant::now() + Duration::from_millis(800);
-    let mut heard = 0;
-    while let Ok(Ok(sample)) = tokio::time::timeout(
-        until.saturating_duration_since(Instant::now()),
-        raw.recv_async(),
-    )
-    .await
-    {
-        let bytes = sample.payload().to_bytes();
-        assert!(
-            !String::from_utf8_lossy(&bytes).contains("forged"),
-            "a forged sample on {} reached the mission",
-            sample.key_expr()
-        );
-        heard += 1;
-    }
-    assert!(heard > 0, "the robot's own status comes through");
+    assert!(
+        !hears_forged(&mission).await,
+        "a forged sample reached the mission"
+    );
 
     brace_is_not_fooled(&robot).await;
     drop(forger);
@@ -307,26 +324,40 @@ async fn another_robots_certificate_cannot_speak_for_this_robot() {
     agent.shutdown("test over").await.unwrap();
 }
 
+/// A plain client session connected to the agent on `port`.
+fn plain_client(port: u16) -> ZenohOptions {
+    ZenohOptions::loopback(Mode::Client, vec![], vec![loopback(port)])
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn on_a_plain_network_the_client_takes_only_the_robots_session() {
     let port = free_port();
     let agent = start_agent(&agent_config("s1", port, &[])).await.unwrap();
-    let client = stinger_tests::fleet(&[port]).await.unwrap();
+    // The same topology as in secure mode: everyone a client of the agent, which routes.
+    let client = Fleet::connect(&plain_client(port), "fleet").await.unwrap();
     let robot = client.wait_for_robot("s1", WAIT).await.unwrap();
     assert_eq!(robot.session_id().await.unwrap(), agent.session().zid());
 
     // Nothing stops a plain peer from answering and publishing on the robot's keys...
-    let forger_session = stinger_tests::fleet(&[port]).await.unwrap().session().clone();
+    let forger_session = plain_client(port).open().await.unwrap();
     let forger = Forger::start(forger_session.clone(), "s1").await;
     tokio::time::sleep(Duration::from_millis(500)).await;
     let replies = raw_get(client.session(), "fleet/stinger/s1/cmd/dance", None)
         .await
         .unwrap();
     assert_eq!(replies.len(), 2, "the rogue answers too: {replies:?}");
+    assert!(
+        hears_forged(&client).await,
+        "forged samples reach a plain session"
+    );
 
     // ...but the client takes the robot's refusal, not the rogue's acceptance,
-    let e = robot.command(stinger_proto::mission::Command::Drill(Default::default()));
-    match e.await {
+    let drill = stinger_proto::mission::DrillArgs {
+        depth_m: 0.05,
+        thrust_n: 1200.0,
+        align_rad: None,
+    };
+    match robot.drill(drill).await {
         Err(ClientError::Rejected(r)) => assert!(r.reason.contains("phase"), "{r:?}"),
         other => panic!("the robot refuses a drill while stowed: {other:?}"),
     }
@@ -334,7 +365,7 @@ async fn on_a_plain_network_the_client_takes_only_the_robots_session() {
     brace_is_not_fooled(&robot).await;
 
     // A client that arrives while two sessions claim the robot trusts neither, and says so.
-    let late = stinger_tests::fleet(&[port])
+    let late = Fleet::connect(&plain_client(port), "fleet")
         .await
         .unwrap()
         .robot("s1")
