@@ -3,6 +3,7 @@
 
     pip install eclipse-zenoh==1.10.2 msgpack
     python3 examples/mission.py --connect tcp/127.0.0.1:7447 --id s1
+    python3 examples/mission.py --zenoh-config certs/mission-ops/zenoh.json5 --id s1   # secure
 
 Payloads are MessagePack maps with named fields (wire contract v1). A command's reply says
 accepted (with a goal id) or rejected (an error reply with a code and a reason); the goal's
@@ -21,8 +22,11 @@ MSGPACK = zenoh.Encoding("application/msgpack")
 
 
 def open_session(args):
-    conf = zenoh.Config()
-    conf.insert_json5("mode", json.dumps(args.mode))
+    # Secure mode (docs/security.md): the subject's configuration from `stingerctl certs`
+    # (TLS with its certificate, its password, the access-control policy).
+    conf = zenoh.Config.from_file(args.zenoh_config) if args.zenoh_config else zenoh.Config()
+    if args.mode or not args.zenoh_config:
+        conf.insert_json5("mode", json.dumps(args.mode or "peer"))
     if args.connect:
         conf.insert_json5("connect/endpoints", json.dumps(args.connect))
         conf.insert_json5("scouting/multicast/enabled", "false")
@@ -77,7 +81,9 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--id", default="s1")
     p.add_argument("--namespace", default="fleet")
-    p.add_argument("--mode", default="peer", choices=["peer", "client"])
+    p.add_argument("--mode", default=None, choices=["peer", "client"],
+                   help="peer by default, or the --zenoh-config's mode")
+    p.add_argument("--zenoh-config", help="a Zenoh json5 configuration (secure mode)")
     p.add_argument("--connect", action="append", default=[])
     p.add_argument("--depth-mm", type=float, default=50.0)
     p.add_argument("--thrust-n", type=float, default=1200.0)

@@ -2,6 +2,8 @@
 //!
 //! ```text
 //! cargo run -p stinger-client --example mission -- tcp/127.0.0.1:7447 s1
+//! # secure mode (docs/security.md): a mission subject's configuration from `stingerctl certs`
+//! cargo run -p stinger-client --example mission -- tls/127.0.0.1:7447 s1 certs/mission-ops/zenoh.json5
 //! ```
 //! (an agent to talk to: `cargo run -p stinger-agent -- --listen tcp/127.0.0.1:7447 --time-scale 20`)
 
@@ -17,7 +19,15 @@ async fn main() -> Result<(), Box<dyn std::error::Error>> {
     let endpoint = args.next().unwrap_or_else(|| "tcp/127.0.0.1:7447".into());
     let id = args.next().unwrap_or_else(|| "s1".into());
 
-    let options = ZenohOptions::loopback(Mode::Peer, vec![], vec![endpoint]);
+    let options = match args.next() {
+        // The subject's configuration carries TLS, its password and the access-control policy.
+        Some(config) => ZenohOptions {
+            mode: Mode::Client,
+            config_file: Some(config.into()),
+            ..ZenohOptions::loopback(Mode::Client, vec![], vec![endpoint])
+        },
+        None => ZenohOptions::loopback(Mode::Peer, vec![], vec![endpoint]),
+    };
     let fleet = Fleet::connect(&options, "fleet").await?;
     let robot = fleet.wait_for_robot(&id, Duration::from_secs(10)).await?;
     let phase = robot.status().await?.phase;

@@ -77,3 +77,63 @@ async fn list_status_and_commands_with_exit_codes() {
     );
     agent.shutdown("test over").await.unwrap();
 }
+
+/// Runs stingerctl with `args` as given; (exit code, stdout, stderr).
+async fn ctl_raw(args: Vec<String>) -> (i32, String, String) {
+    let out = tokio::task::spawn_blocking(move || Command::new(CTL).args(&args).output())
+        .await
+        .unwrap()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).to_string(),
+        String::from_utf8_lossy(&out.stderr).to_string(),
+    )
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn secure_mode_from_the_command_line_certs_then_roles() {
+    let dir = std::env::temp_dir().join(format!("stinger-cli-certs-{}", std::process::id()));
+    let port = free_port();
+    let endpoint = format!("tls/127.0.0.1:{port}");
+    let s = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    let dir_s = dir.display().to_string();
+    let (code, out, err) = ctl_raw(s(&[
+        "certs", "--out", &dir_s, "--stinger", "cli2", "--observer", "viewer", "--mission",
+        "ops", "--listen", &endpoint, "--connect", &endpoint, "--days", "2",
+    ]))
+    .await;
+    assert_eq!(code, 0, "{out} {err}");
+    let config = |cn: &str| dir.join(cn).join("zenoh.json5");
+    assert!(out.contains(&config("observer-viewer").display().to_string()), "{out}");
+    // A second run keeps the CA (its certificates would stop working).
+    let (code, _, err) = ctl_raw(s(&["certs", "--out", &dir_s, "--stinger", "cli2"])).await;
+    assert_eq!(code, 2);
+    assert!(err.contains("--force"), "{err}");
+
+    let agent_config = AgentConfig {
+        id: "cli2".into(),
+        zenoh_config: Some(config("stinger-cli2")),
+        time_scale: 40.0,
+        ..AgentConfig::default()
+    };
+    let agent = stinger_agent::cli::serve(&agent_config).await.unwrap();
+    let as_subject = |cn: &str, args: &[&str]| {
+        let mut all = s(args);
+        all.extend(s(&["--id", "cli2", "--json", "--timeout-s", "2"]));
+        all.extend(["--zenoh-config".into(), config(cn).display().to_string()]);
+        all
+    };
+    let (code, out, err) = ctl_raw(as_subject("observer-viewer", &["status"])).await;
+    assert_eq!(code, 0, "{out} {err}");
+    assert!(out.contains("\"stowed\""), "{out}");
+    // The observer's command is heard by nobody: no reply, the tool fails (2), nothing moves.
+    let (code, out, err) = ctl_raw(as_subject("observer-viewer", &["open", "--wait"])).await;
+    assert_eq!(code, 2, "{out} {err}");
+    assert!(err.contains("no reply"), "{err}");
+    let (code, out, err) = ctl_raw(as_subject("mission-ops", &["open", "--wait"])).await;
+    assert_eq!(code, 0, "{out} {err}");
+    assert!(out.contains("succeeded"), "{out}");
+    agent.shutdown("test over").await.unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+}
