@@ -7,6 +7,8 @@
 //! - telemetry received per second;
 //! - the control loop's tick period (p50, p99, max) idle and under that load;
 //! - the agent's CPU (share of one core) and memory (resident set).
+//!
+//! `--secure` measures instead what secure mode costs (`super::bench_secure`).
 
 use std::path::PathBuf;
 use std::process::{Child, Command as Process, ExitCode, Stdio};
@@ -36,6 +38,10 @@ pub struct BenchArgs {
     /// Print the figures as JSON.
     #[arg(long)]
     pub json: bool,
+    /// Measure secure mode's cost instead: the status round trip of a secure agent (TLS,
+    /// client certificates, usrpwd, access control) against a plain one, in the same run.
+    #[arg(long)]
+    pub secure: bool,
     /// Internal: be the bare queryable (in its own process, like the agent) on this port.
     #[arg(long, hide = true)]
     pub bare_server_port: Option<u16>,
@@ -77,7 +83,7 @@ pub struct Latency {
     pub mean_us: f64,
 }
 
-fn latency(mut samples: Vec<f64>) -> Latency {
+pub(crate) fn latency(mut samples: Vec<f64>) -> Latency {
     samples.sort_by(f64::total_cmp);
     let at = |q: f64| samples[((samples.len() - 1) as f64 * q).round() as usize] * 1e6;
     Latency {
@@ -133,7 +139,8 @@ pub struct BenchReport {
     pub agent_peak_rss_mib: f64,
 }
 
-struct Child_(Child);
+/// A child process, killed (and reaped) on drop.
+pub(crate) struct Child_(pub(crate) Child);
 impl Drop for Child_ {
     fn drop(&mut self) {
         let _ = self.0.kill();
@@ -141,7 +148,7 @@ impl Drop for Child_ {
     }
 }
 
-fn free_port() -> anyhow::Result<u16> {
+pub(crate) fn free_port() -> anyhow::Result<u16> {
     Ok(std::net::TcpListener::bind("127.0.0.1:0")?
         .local_addr()?
         .port())
@@ -193,18 +200,8 @@ async fn time_gets(session: &zenoh::Session, key: &str, n: usize) -> anyhow::Res
     Ok(out)
 }
 
-/// Runs `bench`.
-pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
-    match args.bare_server_port {
-        Some(port) => block_on(bare_server(port, args.bare_size)),
-        None => block_on(bench(args)),
-    }
-}
-
-async fn bench(mut args: BenchArgs) -> anyhow::Result<ExitCode> {
-    // Percentiles need samples: at least 10 blocks of 1 query, and one command pair.
-    args.queries = args.queries.max(10);
-    args.commands = args.commands.max(1);
+/// The agent program to spawn: `--agent-bin`, or `stinger-agent` beside this program.
+pub(crate) fn agent_bin(args: &BenchArgs) -> anyhow::Result<PathBuf> {
     let agent_bin = match &args.agent_bin {
         Some(p) => p.clone(),
         None => std::env::current_exe()?.with_file_name("stinger-agent"),
@@ -214,6 +211,23 @@ async fn bench(mut args: BenchArgs) -> anyhow::Result<ExitCode> {
         "{} not found: build it (cargo build -p stinger-agent) or give --agent-bin",
         agent_bin.display()
     );
+    Ok(agent_bin)
+}
+
+/// Runs `bench`.
+pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
+    match args.bare_server_port {
+        Some(port) => block_on(bare_server(port, args.bare_size)),
+        None if args.secure => block_on(super::bench_secure::bench(args)),
+        None => block_on(bench(args)),
+    }
+}
+
+async fn bench(mut args: BenchArgs) -> anyhow::Result<ExitCode> {
+    // Percentiles need samples: at least 10 blocks of 1 query, and one command pair.
+    args.queries = args.queries.max(10);
+    args.commands = args.commands.max(1);
+    let agent_bin = agent_bin(&args)?;
     let (agent_port, bare_port) = (free_port()?, free_port()?);
     let endpoint = |p: u16| format!("tcp/127.0.0.1:{p}");
     let child = Process::new(&agent_bin)

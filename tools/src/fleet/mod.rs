@@ -3,11 +3,14 @@
 //! - [`net`]: the network flags every fleet subcommand shares, and exit codes.
 //! - [`look`]: `status`, `watch`, `list`.
 //! - [`bench`]: `stingerctl bench`, the agent's latency, throughput, jitter, CPU and memory.
+//! - [`bench_secure`]: `stingerctl bench --secure`, what secure mode costs on the status
+//!   round trip.
 //! - [`command`]: one subcommand per command verb, with `--wait` and `--json`.
 //! - [`progress`]: the progress line of a goal being followed.
 //! - [`mission`]: `stingerctl mission`, the full mission against an agent on the simulator.
 
 pub mod bench;
+pub mod bench_secure;
 pub mod command;
 pub mod look;
 pub mod mission;

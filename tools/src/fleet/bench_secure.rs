@@ -1,0 +1,150 @@
+//! `stingerctl bench --secure`: what secure mode costs. One run spawns two agents on the
+//! simulator, a plain one (TCP, no authentication) and a secure one (TLS with client
+//! certificates, usrpwd, the fleet's access-control policy, from `stingerctl certs` in a
+//! temporary directory), and times `status` through the typed client (the same trust checks
+//! on both) in alternating blocks, so drift hits both. The figure is the ratio secure / plain.
+
+use std::process::{Command as Process, ExitCode, Stdio};
+use std::time::{Duration, Instant};
+
+use serde::Serialize;
+use stinger_client::{Fleet, Mode, Robot, ZenohOptions};
+
+use super::bench::{agent_bin, free_port, latency, BenchArgs, Child_, Latency};
+use crate::secure::certs_cmd::{generate, CertsArgs};
+
+/// What `bench --secure` measures.
+#[derive(Debug, Clone, Serialize)]
+pub struct SecureBenchReport {
+    /// `status` round trip, plain agent.
+    pub plain: Latency,
+    /// `status` round trip, secure agent.
+    pub secure: Latency,
+    /// Secure mean over plain mean.
+    pub ratio_mean: f64,
+    /// Secure median over plain median.
+    pub ratio_p50: f64,
+    /// Session opening (TLS handshake, authentication) of the secure client, milliseconds.
+    pub secure_open_ms: f64,
+}
+
+async fn time_status(robot: &Robot, n: usize) -> anyhow::Result<Vec<f64>> {
+    let mut out = Vec::with_capacity(n);
+    for _ in 0..n {
+        let t = Instant::now();
+        robot.status().await?;
+        out.push(t.elapsed().as_secs_f64());
+    }
+    Ok(out)
+}
+
+/// Runs `bench --secure`.
+pub async fn bench(mut args: BenchArgs) -> anyhow::Result<ExitCode> {
+    args.queries = args.queries.max(10);
+    let agent = agent_bin(&args)?;
+    let (plain_port, secure_port) = (free_port()?, free_port()?);
+    let dir = std::env::temp_dir().join(format!("stinger-bench-secure-{}", std::process::id()));
+    let tls = format!("tls/127.0.0.1:{secure_port}");
+    let written = generate(&CertsArgs {
+        out: dir.clone(),
+        namespace: "fleet".into(),
+        stingers: vec!["sec".into()],
+        deployers: vec![],
+        supports: vec![],
+        observers: vec![],
+        missions: vec!["bench".into()],
+        router: None,
+        listen: tls.clone(),
+        connect: tls.clone(),
+        sans: vec![],
+        days: 1,
+        force: true,
+    })?;
+    let config = |cn: &str| written.dir.join(cn).join("zenoh.json5");
+    let spawn = |extra: Vec<String>| {
+        Process::new(&agent)
+            .args(extra)
+            .stdin(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+    };
+    let plain_endpoint = format!("tcp/127.0.0.1:{plain_port}");
+    let _plain = Child_(spawn(
+        ["--id", "plain", "--no-scouting", "--listen", &plain_endpoint]
+            .map(String::from)
+            .to_vec(),
+    )?);
+    let _secure = Child_(spawn(vec![
+        "--id".into(),
+        "sec".into(),
+        "--zenoh-config".into(),
+        config("stinger-sec").display().to_string(),
+    ])?);
+
+    let plain_fleet = Fleet::connect(
+        &ZenohOptions::loopback(Mode::Peer, vec![], vec![plain_endpoint]),
+        "fleet",
+    )
+    .await?;
+    let plain = plain_fleet
+        .wait_for_robot("plain", Duration::from_secs(10))
+        .await?;
+    let secure_options = ZenohOptions {
+        mode: Mode::Client,
+        listen: vec![],
+        connect: vec![tls],
+        config_file: Some(config("mission-bench")),
+        no_scouting: true,
+    };
+    // The secure agent may still be starting: retry the session until it listens.
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let (secure_fleet, secure_open_ms) = loop {
+        let t = Instant::now();
+        match Fleet::connect(&secure_options, "fleet").await {
+            Ok(f) => break (f, t.elapsed().as_secs_f64() * 1e3),
+            Err(e) if Instant::now() > deadline => return Err(e.into()),
+            Err(_) => tokio::time::sleep(Duration::from_millis(100)).await,
+        }
+    };
+    let secure = secure_fleet
+        .wait_for_robot("sec", Duration::from_secs(10))
+        .await?;
+
+    time_status(&plain, 50).await?;
+    time_status(&secure, 50).await?;
+    let (mut plain_rt, mut secure_rt) = (Vec::new(), Vec::new());
+    for _ in 0..10 {
+        plain_rt.extend(time_status(&plain, args.queries / 10).await?);
+        secure_rt.extend(time_status(&secure, args.queries / 10).await?);
+    }
+    let (plain, secure) = (latency(plain_rt), latency(secure_rt));
+    let report = SecureBenchReport {
+        ratio_mean: secure.mean_us / plain.mean_us,
+        ratio_p50: secure.p50_us / plain.p50_us,
+        plain,
+        secure,
+        secure_open_ms,
+    };
+    std::fs::remove_dir_all(&dir).ok();
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        let lat = |name: &str, l: &Latency| {
+            println!(
+                "{name:<34} p50 {:>8.1} us  p99 {:>8.1} us  mean {:>8.1} us",
+                l.p50_us, l.p99_us, l.mean_us
+            )
+        };
+        lat("status, plain agent (tcp)", &report.plain);
+        lat("status, secure agent (tls, mTLS, ACL)", &report.secure);
+        println!(
+            "{:<34} mean {:.2}  p50 {:.2}  (target < 1.5)",
+            "ratio secure / plain", report.ratio_mean, report.ratio_p50
+        );
+        println!(
+            "{:<34} {:.1} ms",
+            "secure session opening", report.secure_open_ms
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
