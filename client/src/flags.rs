@@ -11,13 +11,15 @@ pub struct ZenohFlags {
     /// Zenoh mode: peer, client or router.
     #[arg(long, default_value_t = Mode::default(), global = true)]
     pub mode: Mode,
-    /// Endpoint to listen on (repeatable), e.g. tcp/0.0.0.0:7447.
+    /// Endpoint to listen on (repeatable), e.g. tcp/0.0.0.0:7447. A robot's program given none
+    /// (here or in --zenoh-config) listens on loopback only.
     #[arg(long, global = true)]
     pub listen: Vec<String>,
     /// Endpoint to connect to (repeatable), e.g. tcp/10.0.0.2:7447.
     #[arg(long, global = true)]
     pub connect: Vec<String>,
-    /// A Zenoh json5 configuration file (TLS, access control).
+    /// A Zenoh json5 configuration file: secure mode (TLS with client certificates, password,
+    /// access control) is the subject's file from `stingerctl certs` (docs/security.md).
     #[arg(long, global = true)]
     pub zenoh_config: Option<PathBuf>,
     /// Turn off multicast scouting and gossip (use the explicit endpoints only).

@@ -219,6 +219,13 @@ async fn an_observer_reads_but_its_commands_change_nothing_and_a_mission_command
     let done = robot.wait_goal(goal, Duration::from_secs(20)).await.unwrap();
     assert_eq!(done.state, GoalState::Succeeded);
     assert_eq!(watcher.status().await.unwrap().phase, Phase::Open);
+    // A wildcard command is refused by the robot, on a key that is not its own: the refusal
+    // does not pass the access control, and nothing changes.
+    let replies = raw_get(mission.session(), "fleet/stinger/*/cmd/estop", None)
+        .await
+        .unwrap();
+    assert!(replies.is_empty(), "{replies:?}");
+    assert_eq!(watcher.status().await.unwrap().phase, Phase::Open);
     agent.shutdown("test over").await.unwrap();
 }
 
