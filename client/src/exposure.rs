@@ -56,7 +56,8 @@ pub fn is_loopback(endpoint: &str) -> bool {
         .map_or(address, |(host, _)| host)
         .trim_start_matches('[')
         .trim_end_matches(']');
-    host.eq_ignore_ascii_case("localhost") || host.parse::<IpAddr>().is_ok_and(|ip| ip.is_loopback())
+    host.eq_ignore_ascii_case("localhost")
+        || host.parse::<IpAddr>().is_ok_and(|ip| ip.is_loopback())
 }
 
 /// True when connections on `endpoint` must authenticate: a usrpwd dictionary, or a TLS
@@ -137,7 +138,12 @@ mod tests {
         ] {
             assert!(is_loopback(e), "{e}");
         }
-        for e in ["tcp/0.0.0.0:7447", "tcp/[::]:0", "tls/10.0.0.2:7447", "tcp/robot-3:7447"] {
+        for e in [
+            "tcp/0.0.0.0:7447",
+            "tcp/[::]:0",
+            "tls/10.0.0.2:7447",
+            "tcp/robot-3:7447",
+        ] {
             assert!(!is_loopback(e), "{e}");
         }
     }
@@ -154,7 +160,10 @@ mod tests {
     fn an_open_listener_without_authentication_is_warned_about_and_loopback_is_not() {
         let open = config(&[("listen/endpoints", r#"["tcp/0.0.0.0:7447"]"#)]);
         let w = warnings(&open);
-        assert!(w.iter().any(|w| w.contains("without authentication")), "{w:?}");
+        assert!(
+            w.iter().any(|w| w.contains("without authentication")),
+            "{w:?}"
+        );
         assert!(w.iter().any(|w| w.contains("no access control")), "{w:?}");
         let local = config(&[("listen/endpoints", r#"["tcp/127.0.0.1:7447"]"#)]);
         assert!(warnings(&local).is_empty());
@@ -180,6 +189,9 @@ mod tests {
         assert_eq!(listen_endpoints(&none), vec![LOOPBACK_LISTEN.to_string()]);
         let mut given = config(&[("listen/endpoints", r#"["tcp/0.0.0.0:7447"]"#)]);
         assert!(!listen_on_loopback_by_default(&mut given).unwrap());
-        assert_eq!(listen_endpoints(&given), vec!["tcp/0.0.0.0:7447".to_string()]);
+        assert_eq!(
+            listen_endpoints(&given),
+            vec!["tcp/0.0.0.0:7447".to_string()]
+        );
     }
 }

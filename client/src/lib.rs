@@ -25,6 +25,7 @@
 //! ```
 
 pub mod error;
+pub mod exposure;
 #[cfg(feature = "clap")]
 pub mod flags;
 pub mod fleet;
@@ -32,7 +33,6 @@ pub mod options;
 pub mod robot;
 pub mod stream;
 pub mod trust;
-pub mod exposure;
 
 pub use error::ClientError;
 #[cfg(feature = "clap")]

@@ -25,6 +25,9 @@ use crate::{ClientError, StatusStream, TelemetryStream, Trust};
 /// How often [`Robot::wait_goal`] also asks `status`, in case events were lost for good.
 const GOAL_POLL: Duration = Duration::from_millis(300);
 
+/// How long [`Robot::session_id`] waits for the robot's session token before giving up.
+const SESSION_WAIT: Duration = Duration::from_secs(1);
+
 /// A reply's payload and encoding, or an error reply's.
 struct Answer {
     ok: bool,
@@ -64,14 +67,19 @@ impl Robot {
             .cloned()
     }
 
-    /// The robot's own session id now, asking again once if none is known yet.
+    /// The robot's own session id now; if none is known yet, asks again for up to a second
+    /// (the tokens may still be on their way).
     pub async fn session_id(&self) -> Result<ZenohId, ClientError> {
         let trust = self.trust().await?;
-        match trust.trusted() {
-            Ok(zid) => Ok(zid),
-            Err(_) => {
-                trust.refresh(&self.session).await?;
-                trust.trusted()
+        let deadline = Instant::now() + SESSION_WAIT;
+        loop {
+            match trust.trusted() {
+                Ok(zid) => return Ok(zid),
+                Err(e) if Instant::now() >= deadline => return Err(e),
+                Err(_) => {
+                    tokio::time::sleep(Duration::from_millis(50)).await;
+                    trust.refresh(&self.session).await?;
+                }
             }
         }
     }
@@ -115,7 +123,7 @@ impl Robot {
             if from != Some(trusted) {
                 // The robot may have restarted since: its new session is the one to trust.
                 trust.refresh(&self.session).await?;
-                trusted = trust.trusted()?;
+                trusted = trust.trusted().unwrap_or(trusted);
             }
             if !trust.accepts(from, &key) {
                 foreign.push(from.map_or_else(|| "an unnamed replier".into(), |z| z.to_string()));

@@ -19,17 +19,25 @@ use zenoh::session::ZenohId;
 
 use crate::ClientError;
 
-/// The sessions claiming a robot: the one trusted, and the others seen.
+/// The sessions claiming a robot: the one trusted, and the others seen. Claims seen before
+/// the first use are weighed together (one: trusted; several: none); after that, the first
+/// claim while none is trusted is (trust on first use).
 #[derive(Debug, Default)]
 struct Claims {
     trusted: Option<ZenohId>,
     others: BTreeSet<ZenohId>,
+    /// True once the claims seen at the start were weighed.
+    settled: bool,
     /// Foreign sources already reported (one warning each).
     reported: BTreeSet<String>,
 }
 
 impl Claims {
     fn put(&mut self, zid: ZenohId, id: &str) {
+        if !self.settled {
+            self.others.insert(zid);
+            return;
+        }
         match self.trusted {
             None if self.others.is_empty() => self.trusted = Some(zid),
             Some(t) if t == zid => {}
@@ -49,25 +57,25 @@ impl Claims {
     fn delete(&mut self, zid: ZenohId) {
         if self.trusted == Some(zid) {
             self.trusted = None;
-        } else if self.others.remove(&zid) && self.trusted.is_none() && self.others.len() == 1 {
+        } else if self.others.remove(&zid)
+            && self.settled
+            && self.trusted.is_none()
+            && self.others.len() == 1
+        {
             // A competing claim went away and one is left: the robot's new session (its old
             // one went first, or that removal would not have come here).
             self.trusted = self.others.pop_first();
         }
     }
 
-    /// The claims present now (from a liveliness query): the trusted one stays if present;
-    /// otherwise a single claim is trusted and several trust none.
-    fn present(&mut self, present: BTreeSet<ZenohId>) {
-        if self.trusted.is_some_and(|t| !present.contains(&t)) {
-            self.trusted = None;
+    /// Weighs the claims seen so far, once: a single one is trusted, several trust none.
+    fn settle(&mut self) {
+        if self.settled || self.others.is_empty() {
+            return;
         }
-        if self.trusted.is_none() && present.len() == 1 {
-            self.trusted = present.first().copied();
-        }
-        self.others = present;
-        if let Some(t) = self.trusted {
-            self.others.remove(&t);
+        self.settled = true;
+        if self.others.len() == 1 {
+            self.trusted = self.others.pop_first();
         }
     }
 }
@@ -87,9 +95,11 @@ impl Trust {
     /// Follows robot `keys`' session tokens on `session`: the ones present now, then changes.
     pub async fn follow(session: &zenoh::Session, keys: RobotKeys) -> Result<Self, ClientError> {
         let claims = Arc::new(Mutex::new(Claims::default()));
+        // With history: the tokens present now come first, as puts.
         let sub = session
             .liveliness()
             .declare_subscriber(keys.sessions())
+            .history(true)
             .callback({
                 let (claims, keys) = (claims.clone(), keys.clone());
                 move |sample: Sample| {
@@ -114,8 +124,8 @@ impl Trust {
         Ok(trust)
     }
 
-    /// Asks for the session tokens present now. Two or more at once, with none trusted yet,
-    /// trust none of them.
+    /// Asks for the session tokens present now, as claims (an empty answer removes none: only
+    /// a token's going away does).
     pub async fn refresh(&self, session: &zenoh::Session) -> Result<(), ClientError> {
         let replies = session
             .liveliness()
@@ -130,7 +140,10 @@ impl Trust {
                 }
             }
         }
-        self.lock()?.present(present);
+        let mut c = self.lock()?;
+        for zid in present {
+            c.put(zid, self.keys.id());
+        }
         Ok(())
     }
 
@@ -142,7 +155,8 @@ impl Trust {
 
     /// The session trusted now, or why there is none.
     pub fn trusted(&self) -> Result<ZenohId, ClientError> {
-        let c = self.lock()?;
+        let mut c = self.lock()?;
+        c.settle();
         match c.trusted {
             Some(zid) => Ok(zid),
             None if c.others.is_empty() => Err(ClientError::Untrusted {
@@ -209,6 +223,7 @@ mod tests {
     fn the_first_claim_is_trusted_until_it_goes_and_a_second_is_not() {
         let mut c = Claims::default();
         c.put(zid("a1"), "s1");
+        c.settle();
         c.put(zid("b2"), "s1");
         assert_eq!(c.trusted, Some(zid("a1")));
         assert!(c.others.contains(&zid("b2")));
@@ -223,13 +238,21 @@ mod tests {
     }
 
     #[test]
-    fn two_claims_present_at_once_trust_neither() {
+    fn two_claims_seen_at_the_start_trust_neither_until_one_goes() {
         let mut c = Claims::default();
-        c.present([zid("a1"), zid("b2")].into());
+        c.put(zid("a1"), "s1");
+        c.put(zid("b2"), "s1");
+        c.settle();
         assert_eq!(c.trusted, None);
         assert_eq!(c.others.len(), 2);
-        c.present([zid("a1")].into());
+        c.delete(zid("b2"));
         assert_eq!(c.trusted, Some(zid("a1")));
-        assert!(c.others.is_empty());
+        // Nothing seen yet settles nothing: the first claim to come is weighed then.
+        let mut empty = Claims::default();
+        empty.settle();
+        assert!(!empty.settled);
+        empty.put(zid("a1"), "s1");
+        empty.settle();
+        assert_eq!(empty.trusted, Some(zid("a1")));
     }
 }

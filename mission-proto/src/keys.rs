@@ -200,7 +200,10 @@ mod tests {
         assert_eq!(k.liveliness(), "fleet/stinger/s1");
         assert_eq!(k.session("a1b2"), "fleet/stinger/s1/session/a1b2");
         assert_eq!(k.sessions(), "fleet/stinger/s1/session/*");
-        assert_eq!(k.zid_of_session("fleet/stinger/s1/session/a1b2"), Some("a1b2"));
+        assert_eq!(
+            k.zid_of_session("fleet/stinger/s1/session/a1b2"),
+            Some("a1b2")
+        );
         assert_eq!(k.zid_of_session("fleet/stinger/s2/session/a1b2"), None);
         assert_eq!(k.zid_of_session("fleet/stinger/s1/session/x*"), None);
         assert_eq!(k.verb_of("fleet/stinger/s1/cmd/drill"), Ok(Verb::Drill));

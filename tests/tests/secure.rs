@@ -143,7 +143,10 @@ async fn brace_is_not_fooled(robot: &Robot) {
     let mut statuses = robot.statuses().await.unwrap();
     let goal = robot.brace(BraceArgs::default()).await.unwrap();
     let started = Instant::now();
-    let done = robot.wait_goal(goal, Duration::from_secs(40)).await.unwrap();
+    let done = robot
+        .wait_goal(goal, Duration::from_secs(40))
+        .await
+        .unwrap();
     assert_eq!(done.state, GoalState::Succeeded, "{done:?}");
     assert_ne!(done.message, "forged", "{done:?}");
     let status = robot.status().await.unwrap();
@@ -216,7 +219,10 @@ async fn an_observer_reads_but_its_commands_change_nothing_and_a_mission_command
     let mission = certs.fleet("mission-ops", port).await.unwrap();
     let robot = mission.wait_for_robot("s1", WAIT).await.unwrap();
     let goal = robot.open(OpenArgs::default()).await.unwrap();
-    let done = robot.wait_goal(goal, Duration::from_secs(20)).await.unwrap();
+    let done = robot
+        .wait_goal(goal, Duration::from_secs(20))
+        .await
+        .unwrap();
     assert_eq!(done.state, GoalState::Succeeded);
     assert_eq!(watcher.status().await.unwrap().phase, Phase::Open);
     // A wildcard command is refused by the robot, on a key that is not its own: the refusal
@@ -424,5 +430,8 @@ async fn the_certs_command_refuses_bad_subjects_and_keeps_an_existing_ca() {
     let e = stinger_tools::secure::certs_cmd::generate(&args).unwrap_err();
     assert!(e.to_string().contains("no robot"), "{e}");
     // Nothing was written by the refused runs.
-    assert_eq!(std::fs::read_to_string(certs.dir.join("ca.pem")).unwrap(), ca);
+    assert_eq!(
+        std::fs::read_to_string(certs.dir.join("ca.pem")).unwrap(),
+        ca
+    );
 }

@@ -99,13 +99,29 @@ async fn secure_mode_from_the_command_line_certs_then_roles() {
     let s = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
     let dir_s = dir.display().to_string();
     let (code, out, err) = ctl_raw(s(&[
-        "certs", "--out", &dir_s, "--stinger", "cli2", "--observer", "viewer", "--mission",
-        "ops", "--listen", &endpoint, "--connect", &endpoint, "--days", "2",
+        "certs",
+        "--out",
+        &dir_s,
+        "--stinger",
+        "cli2",
+        "--observer",
+        "viewer",
+        "--mission",
+        "ops",
+        "--listen",
+        &endpoint,
+        "--connect",
+        &endpoint,
+        "--days",
+        "2",
     ]))
     .await;
     assert_eq!(code, 0, "{out} {err}");
     let config = |cn: &str| dir.join(cn).join("zenoh.json5");
-    assert!(out.contains(&config("observer-viewer").display().to_string()), "{out}");
+    assert!(
+        out.contains(&config("observer-viewer").display().to_string()),
+        "{out}"
+    );
     // A second run keeps the CA (its certificates would stop working).
     let (code, _, err) = ctl_raw(s(&["certs", "--out", &dir_s, "--stinger", "cli2"])).await;
     assert_eq!(code, 2);

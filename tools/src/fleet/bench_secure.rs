@@ -1,8 +1,8 @@
 //! `stingerctl bench --secure`: what secure mode costs. One run spawns two agents on the
 //! simulator, a plain one (TCP, no authentication) and a secure one (TLS with client
 //! certificates, usrpwd, the fleet's access-control policy, from `stingerctl certs` in a
-//! temporary directory), and times `status` through the typed client (the same trust checks
-//! on both) in alternating blocks, so drift hits both. The figure is the ratio secure / plain.
+//! temporary directory), and times `status` through the typed client (both in client mode,
+//! the same trust checks) in alternating blocks, so drift hits both. The figure is the ratio secure / plain.
 
 use std::process::{Command as Process, ExitCode, Stdio};
 use std::time::{Duration, Instant};
@@ -26,16 +26,40 @@ pub struct SecureBenchReport {
     pub ratio_p50: f64,
     /// Session opening (TLS handshake, authentication) of the secure client, milliseconds.
     pub secure_open_ms: f64,
+    /// Status queries of the plain client that got no answer (not timed).
+    pub plain_failed: usize,
+    /// The same, secure.
+    pub secure_failed: usize,
 }
 
-async fn time_status(robot: &Robot, n: usize) -> anyhow::Result<Vec<f64>> {
+/// `n` status round trips, seconds each; an unanswered one is counted in `failed`, not timed.
+async fn time_status(robot: &Robot, n: usize, failed: &mut usize) -> Vec<f64> {
     let mut out = Vec::with_capacity(n);
     for _ in 0..n {
         let t = Instant::now();
-        robot.status().await?;
-        out.push(t.elapsed().as_secs_f64());
+        match robot.status().await {
+            Ok(_) => out.push(t.elapsed().as_secs_f64()),
+            Err(e) => {
+                *failed += 1;
+                tracing::warn!("{} status: {e}", robot.id());
+            }
+        }
     }
-    Ok(out)
+    out
+}
+
+/// A client session, retried while the agent is still starting; and how long the successful
+/// opening took, milliseconds.
+async fn connect(options: &ZenohOptions) -> anyhow::Result<(Fleet, f64)> {
+    let deadline = Instant::now() + Duration::from_secs(10);
+    loop {
+        let t = Instant::now();
+        match Fleet::connect(options, "fleet").await {
+            Ok(f) => return Ok((f, t.elapsed().as_secs_f64() * 1e3)),
+            Err(e) if Instant::now() > deadline => return Err(e.into()),
+            Err(_) => tokio::time::sleep(Duration::from_millis(100)).await,
+        }
+    }
 }
 
 /// Runs `bench --secure`.
@@ -70,9 +94,15 @@ pub async fn bench(mut args: BenchArgs) -> anyhow::Result<ExitCode> {
     };
     let plain_endpoint = format!("tcp/127.0.0.1:{plain_port}");
     let _plain = Child_(spawn(
-        ["--id", "plain", "--no-scouting", "--listen", &plain_endpoint]
-            .map(String::from)
-            .to_vec(),
+        [
+            "--id",
+            "plain",
+            "--no-scouting",
+            "--listen",
+            &plain_endpoint,
+        ]
+        .map(String::from)
+        .to_vec(),
     )?);
     let _secure = Child_(spawn(vec![
         "--id".into(),
@@ -81,10 +111,11 @@ pub async fn bench(mut args: BenchArgs) -> anyhow::Result<ExitCode> {
         config("stinger-sec").display().to_string(),
     ])?);
 
-    let plain_fleet = Fleet::connect(
-        &ZenohOptions::loopback(Mode::Peer, vec![], vec![plain_endpoint]),
-        "fleet",
-    )
+    let (plain_fleet, _) = connect(&ZenohOptions::loopback(
+        Mode::Client,
+        vec![],
+        vec![plain_endpoint],
+    ))
     .await?;
     let plain = plain_fleet
         .wait_for_robot("plain", Duration::from_secs(10))
@@ -96,27 +127,23 @@ pub async fn bench(mut args: BenchArgs) -> anyhow::Result<ExitCode> {
         config_file: Some(config("mission-bench")),
         no_scouting: true,
     };
-    // The secure agent may still be starting: retry the session until it listens.
-    let deadline = Instant::now() + Duration::from_secs(10);
-    let (secure_fleet, secure_open_ms) = loop {
-        let t = Instant::now();
-        match Fleet::connect(&secure_options, "fleet").await {
-            Ok(f) => break (f, t.elapsed().as_secs_f64() * 1e3),
-            Err(e) if Instant::now() > deadline => return Err(e.into()),
-            Err(_) => tokio::time::sleep(Duration::from_millis(100)).await,
-        }
-    };
+    let (secure_fleet, secure_open_ms) = connect(&secure_options).await?;
     let secure = secure_fleet
         .wait_for_robot("sec", Duration::from_secs(10))
         .await?;
 
-    time_status(&plain, 50).await?;
-    time_status(&secure, 50).await?;
+    let (mut plain_failed, mut secure_failed) = (0, 0);
+    time_status(&plain, 50, &mut plain_failed).await;
+    time_status(&secure, 50, &mut secure_failed).await;
     let (mut plain_rt, mut secure_rt) = (Vec::new(), Vec::new());
     for _ in 0..10 {
-        plain_rt.extend(time_status(&plain, args.queries / 10).await?);
-        secure_rt.extend(time_status(&secure, args.queries / 10).await?);
+        plain_rt.extend(time_status(&plain, args.queries / 10, &mut plain_failed).await);
+        secure_rt.extend(time_status(&secure, args.queries / 10, &mut secure_failed).await);
     }
+    anyhow::ensure!(
+        !plain_rt.is_empty() && !secure_rt.is_empty(),
+        "no status answered (plain {plain_failed}, secure {secure_failed} unanswered)"
+    );
     let (plain, secure) = (latency(plain_rt), latency(secure_rt));
     let report = SecureBenchReport {
         ratio_mean: secure.mean_us / plain.mean_us,
@@ -124,6 +151,8 @@ pub async fn bench(mut args: BenchArgs) -> anyhow::Result<ExitCode> {
         plain,
         secure,
         secure_open_ms,
+        plain_failed,
+        secure_failed,
     };
     std::fs::remove_dir_all(&dir).ok();
     if args.json {
@@ -144,6 +173,10 @@ pub async fn bench(mut args: BenchArgs) -> anyhow::Result<ExitCode> {
         println!(
             "{:<34} {:.1} ms",
             "secure session opening", report.secure_open_ms
+        );
+        println!(
+            "{:<34} plain {}, secure {}",
+            "unanswered status queries", report.plain_failed, report.secure_failed
         );
     }
     Ok(ExitCode::SUCCESS)

@@ -220,10 +220,16 @@ mod tests {
         let acl = access_control("fleet", &subjects());
         let s1 = rule_keys(&acl, "own-stinger-s1");
         assert!(s1.contains(&"fleet/stinger/s1/**".to_string()), "{s1:?}");
-        assert!(s1.contains(&"fleet/sim/stinger/s1/**".to_string()), "{s1:?}");
+        assert!(
+            s1.contains(&"fleet/sim/stinger/s1/**".to_string()),
+            "{s1:?}"
+        );
         assert!(s1.iter().all(|k| k.contains("/s1")), "{s1:?}");
         let d1 = rule_keys(&acl, "own-deployer-d1");
-        assert!(d1.iter().all(|k| k.starts_with("fleet/deployer/d1")), "{d1:?}");
+        assert!(
+            d1.iter().all(|k| k.starts_with("fleet/deployer/d1")),
+            "{d1:?}"
+        );
         assert!(rule_keys(&acl, "own-observer-viewer").is_empty());
         let policy = |cn: &str| -> Vec<String> {
             let p = acl["policies"]
@@ -255,7 +261,10 @@ mod tests {
                 .unwrap()
                 .clone()
         };
-        assert_eq!(subject("observer-viewer")["usernames"][0], "observer-viewer");
+        assert_eq!(
+            subject("observer-viewer")["usernames"][0],
+            "observer-viewer"
+        );
         assert!(subject("stinger-s1").get("usernames").is_none());
         assert_eq!(acl["default_permission"], "deny");
     }

@@ -77,9 +77,10 @@ impl CertsArgs {
             (Role::Mission, &self.missions),
         ] {
             for name in names {
-                subjects.push(Subject::new(role, name).with_context(|| {
-                    format!("--{} {name:?}", role.name())
-                })?);
+                subjects.push(
+                    Subject::new(role, name)
+                        .with_context(|| format!("--{} {name:?}", role.name()))?,
+                );
             }
         }
         if let Some(name) = &self.router {
@@ -196,7 +197,10 @@ pub fn generate(args: &CertsArgs) -> anyhow::Result<Written> {
 /// Runs `certs`.
 pub fn run(args: CertsArgs) -> anyhow::Result<ExitCode> {
     let written = generate(&args)?;
-    println!("fleet CA: {}/ca.pem (keep ca.key off the robots)", written.dir.display());
+    println!(
+        "fleet CA: {}/ca.pem (keep ca.key off the robots)",
+        written.dir.display()
+    );
     for (cn, file) in &written.configs {
         println!("{cn:<24} --zenoh-config {}", file.display());
     }

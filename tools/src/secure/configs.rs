@@ -122,12 +122,17 @@ mod tests {
         let c = zenoh_config(&robot, "pw", &files, &topology, &acl);
         assert_eq!(c["mode"], "peer");
         assert_eq!(c["listen"]["endpoints"][0], "tls/127.0.0.1:7447");
-        assert_eq!(c["transport"]["auth"]["usrpwd"]["dictionary_file"], "/c/passwords.txt");
+        assert_eq!(
+            c["transport"]["auth"]["usrpwd"]["dictionary_file"],
+            "/c/passwords.txt"
+        );
         let person = Subject::new(Role::Observer, "viewer").unwrap();
         let c = zenoh_config(&person, "pw", &files, &topology, &acl);
         assert_eq!(c["mode"], "client");
         assert_eq!(c["connect"]["endpoints"][0], "tls/127.0.0.1:7447");
-        assert!(c["transport"]["auth"]["usrpwd"].get("dictionary_file").is_none());
+        assert!(c["transport"]["auth"]["usrpwd"]
+            .get("dictionary_file")
+            .is_none());
         assert_eq!(c["transport"]["auth"]["usrpwd"]["user"], "observer-viewer");
         // Behind a router the robots connect too.
         let routed = Topology {

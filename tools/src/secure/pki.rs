@@ -76,7 +76,12 @@ impl Authority {
 
     /// A certificate for `common_name`, valid `days` days for `hosts` (names or addresses a
     /// peer connects to), for both the server and the client side of TLS.
-    pub fn issue(&self, common_name: &str, hosts: &[String], days: u32) -> Result<Issued, PkiError> {
+    pub fn issue(
+        &self,
+        common_name: &str,
+        hosts: &[String],
+        days: u32,
+    ) -> Result<Issued, PkiError> {
         let mut params = CertificateParams::new(Vec::<String>::new())?;
         params.distinguished_name = name(common_name);
         params.subject_alt_names = hosts
