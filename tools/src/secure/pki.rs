@@ -130,8 +130,7 @@ mod tests {
         assert_ne!(leaf.cert_pem, ca.issued().cert_pem);
         let e = ca
             .issue("stinger-s1", &["robot one".into(), "ünïcode".into()], 30)
-            .err()
-            .expect("a non-ASCII host is refused");
+            .expect_err("a non-ASCII host is refused");
         assert!(e.to_string().contains("ünïcode"), "{e}");
     }
 }
