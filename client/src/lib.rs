@@ -10,6 +10,10 @@
 //! - [`role`]: [`RoleRobot`], a deployment or support robot (`docs/fleet.md`).
 //! - [`sim_world`]: [`SimWorld`], a simulated Stinger's world (placing, gripping, refilling:
 //!   simulation only, `docs/fleet.md`).
+//! - [`trust`]: [`Trust`], which Zenoh session speaks for a robot (replies and samples from
+//!   any other are dropped, with a warning).
+//! - [`exposure`]: what a Zenoh configuration exposes (listening beyond loopback without
+//!   authentication), for the warnings every binary logs.
 //! - [`error`]: [`ClientError`], what every call can fail with.
 //!
 //! ```no_run
@@ -24,6 +28,7 @@
 //! ```
 
 pub mod error;
+pub mod exposure;
 #[cfg(feature = "clap")]
 pub mod flags;
 pub mod fleet;
@@ -32,6 +37,7 @@ pub mod robot;
 pub mod role;
 pub mod sim_world;
 pub mod stream;
+pub mod trust;
 
 pub use error::ClientError;
 #[cfg(feature = "clap")]
@@ -43,3 +49,4 @@ pub use role::RoleRobot;
 pub use sim_world::SimWorld;
 pub use stinger_proto as proto;
 pub use stream::{EventStream, StatusStream, TelemetryStream};
+pub use trust::Trust;

@@ -4,6 +4,7 @@
 //! rejected; [`Robot::wait_goal`] follows the goal to its end on `events` and `status`. The
 //! client keeps no goal state of its own: what it reports of a goal is what the robot said.
 
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use serde::de::DeserializeOwned;
@@ -16,12 +17,17 @@ use stinger_proto::wire::{
 };
 use stinger_proto::Workspace;
 use zenoh::bytes::Encoding;
+use zenoh::query::ConsolidationMode;
+use zenoh::session::ZenohId;
 
 use crate::stream::{EventStream, Typed};
-use crate::{ClientError, StatusStream, TelemetryStream};
+use crate::{ClientError, StatusStream, TelemetryStream, Trust};
 
 /// How often [`Robot::wait_goal`] also asks `status`, in case events were lost for good.
 const GOAL_POLL: Duration = Duration::from_millis(300);
+
+/// How long [`Robot::session_id`] waits for the robot's session token before giving up.
+const SESSION_WAIT: Duration = Duration::from_secs(1);
 
 /// A reply's payload and encoding, or an error reply's.
 pub(crate) struct Answer {
@@ -31,6 +37,22 @@ pub(crate) struct Answer {
 }
 
 impl Answer {
+    /// The payload and encoding of a reply, ok or error.
+    pub(crate) fn of(reply: &zenoh::query::Reply) -> Answer {
+        match reply.result() {
+            Ok(sample) => Answer {
+                ok: true,
+                bytes: sample.payload().to_bytes().into_owned(),
+                encoding: sample.encoding().to_string(),
+            },
+            Err(err) => Answer {
+                ok: false,
+                bytes: err.payload().to_bytes().into_owned(),
+                encoding: err.encoding().to_string(),
+            },
+        }
+    }
+
     /// The payload, ok or error reply alike (a command reply carries its own result tag).
     pub(crate) fn decode<T: DeserializeOwned>(&self) -> Result<T, ClientError> {
         Ok(codec::decode(&self.bytes, &self.encoding)?.0)
@@ -52,18 +74,7 @@ pub(crate) async fn ask_on(
     }
     let replies = get.await.map_err(ClientError::zenoh)?;
     match replies.recv_async().await {
-        Ok(reply) => Ok(match reply.result() {
-            Ok(sample) => Answer {
-                ok: true,
-                bytes: sample.payload().to_bytes().into_owned(),
-                encoding: sample.encoding().to_string(),
-            },
-            Err(err) => Answer {
-                ok: false,
-                bytes: err.payload().to_bytes().into_owned(),
-                encoding: err.encoding().to_string(),
-            },
-        }),
+        Ok(reply) => Ok(Answer::of(&reply)),
         Err(_) => Err(ClientError::NoReply { key }),
     }
 }
@@ -79,12 +90,14 @@ pub(crate) fn answer_value<T: DeserializeOwned>(answer: Answer) -> Result<T, Cli
     }
 }
 
-/// A handle on one robot of the fleet.
+/// A handle on one robot of the fleet. It takes answers, status and events only from the
+/// robot's own session (see [`Trust`]); clones share that knowledge.
 #[derive(Clone)]
 pub struct Robot {
     session: zenoh::Session,
     keys: RobotKeys,
     timeout: Duration,
+    trust: Arc<tokio::sync::OnceCell<Arc<Trust>>>,
 }
 
 impl Robot {
@@ -93,6 +106,36 @@ impl Robot {
             session,
             keys,
             timeout: Duration::from_secs(5),
+            trust: Arc::default(),
+        }
+    }
+
+    /// Which session speaks for this robot (followed from its session tokens once asked).
+    pub async fn trust(&self) -> Result<Arc<Trust>, ClientError> {
+        self.trust
+            .get_or_try_init(|| async {
+                Trust::follow(&self.session, self.keys.clone())
+                    .await
+                    .map(Arc::new)
+            })
+            .await
+            .cloned()
+    }
+
+    /// The robot's own session id now; if none is known yet, asks again for up to a second
+    /// (the tokens may still be on their way).
+    pub async fn session_id(&self) -> Result<ZenohId, ClientError> {
+        let trust = self.trust().await?;
+        let deadline = Instant::now() + SESSION_WAIT;
+        loop {
+            match trust.trusted() {
+                Ok(zid) => return Ok(zid),
+                Err(e) if Instant::now() >= deadline => return Err(e),
+                Err(_) => {
+                    tokio::time::sleep(Duration::from_millis(50)).await;
+                    trust.refresh(&self.session).await?;
+                }
+            }
         }
     }
 
@@ -112,8 +155,49 @@ impl Robot {
         self.keys.id()
     }
 
+    /// One query; the first reply from the robot's own session. Replies from any other
+    /// session are dropped with a warning; if only such replies came, `Untrusted`.
     async fn ask(&self, key: String, payload: Option<Vec<u8>>) -> Result<Answer, ClientError> {
-        ask_on(&self.session, key, payload, self.timeout).await
+        let mut trusted = self.session_id().await?;
+        let trust = self.trust().await?;
+        // Every reply as it comes (no consolidation): a forged one must not hide the robot's.
+        let mut get = self
+            .session
+            .get(key.clone())
+            .consolidation(ConsolidationMode::None)
+            .timeout(self.timeout);
+        if let Some(bytes) = payload {
+            get = get
+                .payload(bytes)
+                .encoding(Encoding::from(Format::MsgPack.encoding()));
+        }
+        let replies = get.await.map_err(ClientError::zenoh)?;
+        let mut foreign = Vec::new();
+        while let Ok(reply) = replies.recv_async().await {
+            let from = reply.replier_id().map(|id| id.zid());
+            if from != Some(trusted) {
+                // The robot may have restarted since: its new session is the one to trust.
+                trust.refresh(&self.session).await?;
+                trusted = trust.trusted().unwrap_or(trusted);
+            }
+            if !trust.accepts(from, &key) {
+                foreign.push(from.map_or_else(|| "an unnamed replier".into(), |z| z.to_string()));
+                continue;
+            }
+            return Ok(Answer::of(&reply));
+        }
+        if foreign.is_empty() {
+            Err(ClientError::NoReply { key })
+        } else {
+            Err(ClientError::Untrusted {
+                key,
+                detail: format!(
+                    "only {} answered, not robot {}'s session {trusted}",
+                    foreign.join(", "),
+                    self.keys.id()
+                ),
+            })
+        }
     }
 
     async fn read<T: DeserializeOwned>(
@@ -235,18 +319,28 @@ impl Robot {
     }
 
     /// Events: the recent history first, then live ones, each once and in order.
+    /// Only the robot's own session's events are taken (by their source id).
     pub async fn events(&self) -> Result<EventStream, ClientError> {
-        EventStream::declare(&self.session, self.keys.events()).await
+        self.session_id().await?;
+        EventStream::declare(&self.session, self.keys.events(), Some(self.trust().await?)).await
     }
 
-    /// Status publications; a slow reader drops old ones.
+    /// Status publications; a slow reader drops old ones. Only the robot's own session's.
     pub async fn statuses(&self) -> Result<StatusStream, ClientError> {
-        Typed::declare(&self.session, self.keys.status(), 8).await
+        self.session_id().await?;
+        Typed::declare(&self.session, self.keys.status(), 8, self.trust().await?).await
     }
 
-    /// Telemetry; a slow reader drops samples beyond `depth`.
+    /// Telemetry; a slow reader drops samples beyond `depth`. Only the robot's own session's.
     pub async fn telemetry(&self, depth: usize) -> Result<TelemetryStream, ClientError> {
-        Typed::declare(&self.session, self.keys.telemetry(), depth).await
+        self.session_id().await?;
+        Typed::declare(
+            &self.session,
+            self.keys.telemetry(),
+            depth,
+            self.trust().await?,
+        )
+        .await
     }
 
     /// Follows goal `goal_id` until it ends (any final state), or fails after `timeout`.

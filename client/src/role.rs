@@ -109,7 +109,7 @@ impl RoleRobot {
     pub async fn events<T: DeserializeOwned + Send + 'static>(
         &self,
     ) -> Result<EventStream<T>, ClientError> {
-        EventStream::declare(&self.session, self.keys.events()).await
+        EventStream::declare(&self.session, self.keys.events(), None).await
     }
 
     /// Asks the status until `done` is true of it; returns that status.

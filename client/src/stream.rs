@@ -13,7 +13,8 @@ use zenoh_ext::{
     SampleMissListener,
 };
 
-use crate::ClientError;
+use crate::{ClientError, Trust};
+use std::sync::Arc;
 
 /// Decodes one sample with the contract's negotiation rules.
 pub(crate) fn decode_sample<T: DeserializeOwned>(sample: &Sample) -> Result<T, ClientError> {
@@ -39,12 +40,13 @@ impl<T: DeserializeOwned + Send + 'static> Typed<T> {
         session: &zenoh::Session,
         key: String,
         depth: usize,
+        trust: Arc<Trust>,
     ) -> Result<Self, ClientError> {
         let (tx, rx) = mpsc::channel(depth.max(1));
         let sub = session
             .declare_subscriber(key.clone())
             .callback(move |sample: Sample| {
-                if sample.kind() == SampleKind::Put {
+                if sample.kind() == SampleKind::Put && trust.accepts_sample(&sample) {
                     // Never block Zenoh's thread: a full channel drops the sample.
                     let _ = tx.try_send(decode_sample::<T>(&sample));
                 }
@@ -68,7 +70,8 @@ pub type StatusStream = Typed<StatusReport>;
 /// The robot's telemetry (sensor frames; drops under load).
 pub type TelemetryStream = Typed<TelemetrySample>;
 
-/// The robot's events, in `seq` order, each once: a zenoh-ext advanced subscriber first gets
+/// The robot's events, in `seq` order, each once, from the robot's own session only (see
+/// [`Trust`]): a zenoh-ext advanced subscriber first gets
 /// the events publisher's cache (the history a late joiner missed), then live ones, and asks the
 /// publisher again for any it sees it missed (a gap in the sequence, or the publisher's heartbeat
 /// announcing one it never received). An agent that restarts is a new publisher: its events
@@ -76,6 +79,8 @@ pub type TelemetryStream = Typed<TelemetrySample>;
 ///
 /// Any robot's events: a Stinger's are [`EventMessage`]s (the default); the deployment and
 /// support robots' decode into their own type (`stinger_fleet::robot::RobotEventMessage`).
+/// Without a [`Trust`] (the deployment and support robots' streams, for now) every publisher's
+/// events are taken.
 pub struct EventStream<T = EventMessage> {
     key: String,
     rx: mpsc::Receiver<Result<T, ClientError>>,
@@ -87,6 +92,7 @@ impl<T: DeserializeOwned + Send + 'static> EventStream<T> {
     pub(crate) async fn declare(
         session: &zenoh::Session,
         key: String,
+        trust: Option<Arc<Trust>>,
     ) -> Result<Self, ClientError> {
         let (tx, rx) = mpsc::channel(EVENT_BACKLOG);
         let sub = session
@@ -97,7 +103,9 @@ impl<T: DeserializeOwned + Send + 'static> EventStream<T> {
             .callback({
                 let tx = tx.clone();
                 move |sample: Sample| {
-                    if sample.kind() == SampleKind::Put {
+                    if sample.kind() == SampleKind::Put
+                        && trust.as_ref().is_none_or(|t| t.accepts_sample(&sample))
+                    {
                         // Never block Zenoh's thread: a full channel drops the sample.
                         let _ = tx.try_send(decode_sample::<T>(&sample));
                     }

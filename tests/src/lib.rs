@@ -8,9 +8,12 @@
 //! - [`fleet`], [`robot_on`]: a client session connected to an agent, and one robot on it.
 //! - [`emulator`]: the serial firmware emulator as a child process on a pseudo-terminal.
 //! - [`python`]: the Python interpreter of the Python script tests (CI fails, people skip).
+//! - [`secure`]: secure mode: a fleet's certificates and configurations, secure agents and
+//!   client sessions.
 
 pub mod emulator;
 pub mod python;
+pub mod secure;
 pub use emulator::Emulator;
 
 use std::process::{Child, Command, Stdio};

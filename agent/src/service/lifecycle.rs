@@ -14,6 +14,7 @@ pub struct Declared {
     publishers: Vec<JoinHandle<()>>,
     queryables: Vec<JoinHandle<()>>,
     token: Option<zenoh::liveliness::LivelinessToken>,
+    session_token: Option<zenoh::liveliness::LivelinessToken>,
 }
 
 impl Declared {
@@ -24,6 +25,14 @@ impl Declared {
         queryables: Vec<JoinHandle<()>>,
         liveliness: String,
     ) -> Result<Declared, ServiceError> {
+        // Which session speaks for the robot (`{liveliness}/session/{zid}`): clients take
+        // answers and samples only from it (docs/security.md). Declared before the presence
+        // token, so a client that sees the robot can already tell its session.
+        let session_token = session
+            .liveliness()
+            .declare_token(format!("{liveliness}/session/{}", session.zid()))
+            .await
+            .map_err(ServiceError::zenoh)?;
         let token = session
             .liveliness()
             .declare_token(liveliness)
@@ -34,6 +43,7 @@ impl Declared {
             publishers,
             queryables,
             token: Some(token),
+            session_token: Some(session_token),
         })
     }
 
@@ -45,6 +55,9 @@ impl Declared {
             let _ = task.await;
         }
         if let Some(token) = self.token.take() {
+            let _ = token.undeclare().await;
+        }
+        if let Some(token) = self.session_token.take() {
             let _ = token.undeclare().await;
         }
         for task in self.queryables.drain(..) {
