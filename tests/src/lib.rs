@@ -129,6 +129,12 @@ pub fn agent_args(id: &str, port: u16) -> Vec<String> {
     .collect()
 }
 
+/// The kind of an event, as a word (`event.kind`, controller and agent events alike).
+pub fn event_kind(e: &stinger_proto::wire::EventMessage) -> String {
+    let body = serde_json::to_value(&e.event).unwrap_or_default();
+    body["kind"].as_str().unwrap_or_default().to_string()
+}
+
 /// One reply to a raw query: ok or error, its payload decoded to JSON for inspection, and its
 /// encoding.
 #[derive(Debug, Clone)]

@@ -6,6 +6,8 @@
 //! - [`timeouts`]: each phase's time-out, derived from stroke and speed.
 //! - `commands`: which command is valid in which phase, and what it starts.
 //! - `phases`: what each phase commands and when it ends.
+//! - `fleet`: what the fleet tells the controller: a holder required for `release`, resupplies,
+//!   the needs (kept by [`needs`]).
 //! - `drilling`: the drill phases: thrust regulated within the brace's capacity, the preload
 //!   given back after each hole.
 //! - `contact_watch`: contact loss, force collapse, creep and sliding tips in every bracing
@@ -30,6 +32,7 @@ pub mod timeouts;
 mod commands;
 mod contact_watch;
 mod drilling;
+mod fleet;
 #[cfg(test)]
 mod fleet_tests;
 #[cfg(test)]
@@ -48,7 +51,7 @@ pub use handover::{HandOverConfig, HolderLink};
 pub use needs::NeedsConfig;
 pub use timeouts::Timeouts;
 
-use stinger_proto::fleet::{Need, ResupplyArgs};
+use stinger_proto::fleet::Need;
 use stinger_proto::mission::{
     Command, DrillArgs, Event, EventKind, FaultReason, GoalId, GoalOutcome, Phase, SafetyHalt, Verb,
 };
@@ -247,35 +250,6 @@ impl Controller {
         }
         self.thrust_capacity_n = capacity_n;
         self.planned_thrust_capacity_n = capacity_n;
-        Ok(())
-    }
-
-    /// Whether `release` needs a holder's full grip while a leg is out or loaded (refused
-    /// `NotHeld` otherwise): set where the holder reports over the fleet interface.
-    pub fn set_holder_required(&mut self, required: bool) {
-        self.holder_required = required;
-    }
-
-    /// Whether `release` needs a holder's full grip.
-    pub fn holder_required(&self) -> bool {
-        self.holder_required
-    }
-
-    /// Consumables below their thresholds now.
-    pub fn needs(&self) -> &[Need] {
-        &self.needs
-    }
-
-    /// A support robot announces a refill or swap (`cmd/resupply`): refused `WrongPhase` while
-    /// the robot moves (hands over, drills); accepted, it is an event (`resupplied`). The needs
-    /// are met by the levels the next frames report, not by the announcement.
-    pub fn resupply(&mut self, time_s: f64, args: &ResupplyArgs) -> Result<(), Rejection> {
-        commands::check_phase(self, Verb::Resupply)?;
-        self.time_s = self.time_s.max(time_s);
-        self.note(AgentEvent::Resupplied {
-            by: args.by.clone(),
-            supplies: args.supplies.clone(),
-        });
         Ok(())
     }
 
