@@ -9,9 +9,7 @@ use stinger_agent::config::{AgentConfig, HolderMode};
 use stinger_client::{ClientError, Robot, SimWorld};
 use stinger_proto::fleet::{HolderArgs, ResupplyArgs, SimGrip, SimPlace, Supply};
 use stinger_proto::mission::{BraceArgs, DrillArgs, EventKind, GoalId, Phase};
-use stinger_proto::wire::{
-    AgentEvent, EventBody, EventMessage, GoalState, RejectCode, StatusReport,
-};
+use stinger_proto::wire::{EventBody, EventMessage, GoalState, RejectCode};
 use stinger_tests::{agent_config, event_kind as kind, fleet, free_port, start_agent};
 
 /// The shipped planned section (Koutzi x+061.0, real gravity): the agent starts there.
