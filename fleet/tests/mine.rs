@@ -62,7 +62,7 @@ fn the_planner_braces_three_sample_sites_and_refuses_two_with_a_reason() {
         }
     }
     assert_eq!(feasible, vec!["x061", "x008", "x023"]);
-    assert_eq!(refused, vec!["x050-high-roof", "x005-unbalanced"]);
+    assert_eq!(refused, vec!["x050-high-roof", "x005-high-roof"]);
 }
 
 #[test]

@@ -33,9 +33,9 @@ pub mod timeouts;
 mod commands;
 mod contact_watch;
 mod drilling;
-mod fleet;
 #[cfg(test)]
 mod drilling_tests;
+mod fleet;
 #[cfg(test)]
 mod fleet_tests;
 #[cfg(test)]
