@@ -226,25 +226,31 @@ pub async fn start_fleet(campaign: &Campaign, options: &LaunchOptions) -> Result
             quiet,
         )?);
     }
-    for id in &campaign.robots.deployers {
-        let mut args: Vec<String> = vec!["--id".into(), id.clone(), "--mine".into(), mine.clone()];
-        args.extend(net.iter().cloned());
-        procs.procs.push(launch::Proc::spawn(
-            &format!("deployer/{id}"),
+    // The deployment and support robots take the same flags: their id, the mine, the network.
+    let fleet_robots = [
+        (
+            "deployer",
             &options.programs.deployer,
-            &args,
-            quiet,
-        )?);
-    }
-    for id in &campaign.robots.support {
-        let mut args: Vec<String> = vec!["--id".into(), id.clone(), "--mine".into(), mine.clone()];
-        args.extend(net.iter().cloned());
-        procs.procs.push(launch::Proc::spawn(
-            &format!("support/{id}"),
+            &campaign.robots.deployers,
+        ),
+        (
+            "support",
             &options.programs.support,
-            &args,
-            quiet,
-        )?);
+            &campaign.robots.support,
+        ),
+    ];
+    for (role, program, ids) in fleet_robots {
+        for id in ids {
+            let mut args: Vec<String> =
+                vec!["--id".into(), id.clone(), "--mine".into(), mine.clone()];
+            args.extend(net.iter().cloned());
+            procs.procs.push(launch::Proc::spawn(
+                &format!("{role}/{id}"),
+                program,
+                &args,
+                quiet,
+            )?);
+        }
     }
     let mut robots: Vec<(Role, String)> = Vec::new();
     robots.extend(
