@@ -33,6 +33,11 @@ pub struct Args {
     /// The robot's id.
     #[arg(long, default_value_t = defaults().id)]
     pub id: String,
+    /// Take the id from the container: PREFIX and its replica number (`s` -> `s3` in replica 3
+    /// of `docker compose up --scale stinger=N`); the seed too, unless given. `{id}` in
+    /// `--zenoh-config` becomes the id (each robot its own certificate).
+    #[arg(long, value_name = "PREFIX", conflicts_with = "id")]
+    pub id_from_container: Option<String>,
     /// The fleet namespace.
     #[arg(long, default_value_t = defaults().namespace)]
     pub namespace: String,
@@ -125,6 +130,13 @@ impl Args {
             status_hz,
             event_history
         );
+        if let Some(prefix) = &self.id_from_container {
+            let (id, replica) = crate::container::replica_id(prefix)?;
+            c.id = id;
+            if !self.given("seed") {
+                c.seed = u64::from(replica);
+            }
+        }
         if self.given("backend") {
             c.backend = match self.backend.as_str() {
                 "sim" => BackendKind::Sim,
@@ -157,8 +169,10 @@ impl Args {
         if self.given("mode") {
             c.mode = z.mode.name().to_string();
         }
-        if z.zenoh_config.is_some() {
-            c.zenoh_config = z.zenoh_config.clone();
+        if let Some(path) = &z.zenoh_config {
+            c.zenoh_config = Some(PathBuf::from(
+                path.to_string_lossy().replace("{id}", &c.id),
+            ));
         }
         if !z.listen.is_empty() {
             c.listen = z.listen.clone();

@@ -6,11 +6,14 @@
 //! - [`SpawnedAgent`]: the agent program (or a fleet robot's, [`fleet_robot_args`]) as a child
 //!   process, killed on drop.
 //! - [`fleet`], [`robot_on`]: a client session connected to an agent, and one robot on it.
+//! - [`compose`]: the compose fleet of `deploy/compose.yml` on real containers, one project per
+//!   test, brought down when it ends.
 //! - [`emulator`]: the serial firmware emulator as a child process on a pseudo-terminal.
 //! - [`python`]: the Python interpreter of the Python script tests (CI fails, people skip).
 //! - [`secure`]: secure mode: a fleet's certificates and configurations, secure agents and
 //!   client sessions.
 
+pub mod compose;
 pub mod emulator;
 pub mod python;
 pub mod secure;

@@ -158,7 +158,10 @@ async fn a_campaign_of_several_sites_completes_with_every_hand_over_in_order() {
         &local.fleet,
         &c,
         mine.depot_station_m,
-        RunOptions { verbose: true },
+        RunOptions {
+            verbose: true,
+            lost_after: std::time::Duration::from_secs(2),
+        },
     )
     .await
     .unwrap();
@@ -225,7 +228,10 @@ async fn a_site_the_planner_refuses_is_skipped_with_its_reason() {
         &local.fleet,
         &c,
         mine.depot_station_m,
-        RunOptions { verbose: true },
+        RunOptions {
+            verbose: true,
+            lost_after: std::time::Duration::from_secs(2),
+        },
     )
     .await
     .unwrap();
@@ -295,7 +301,10 @@ async fn a_stinger_killed_mid_drill_fails_its_site_and_the_campaign_finishes_the
         &local.fleet,
         &c,
         mine.depot_station_m,
-        RunOptions { verbose: true },
+        RunOptions {
+            verbose: true,
+            lost_after: std::time::Duration::from_secs(2),
+        },
     )
     .await
     .unwrap();

@@ -4,15 +4,18 @@
 //! - [`of_mine`]: the mine's sites as the campaign sees them.
 //! - [`schedule`]: which Stinger drills which site next ([`Schedule`]).
 //! - [`report`]: per-site results, the table, the verdict ([`CampaignReport`]).
+//! - [`links`]: each Stinger's outages and events as received ([`LinkTally`]).
 //! - [`timeline`]: what each robot did when ([`Activity`]), for the SVG.
 
 pub mod file;
+pub mod links;
 pub mod of_mine;
 pub mod report;
 pub mod schedule;
 pub mod timeline;
 
 pub use file::{Assignment, Campaign, CampaignError, CampaignFile, SiteRef};
-pub use report::{CampaignReport, SiteOutcome, SiteResult};
+pub use links::LinkTally;
+pub use report::{CampaignReport, Outage, SiteOutcome, SiteResult, StingerLink};
 pub use schedule::{Schedule, SiteState};
 pub use timeline::{Activity, ActivityKind, Timeline};

@@ -137,6 +137,42 @@ pub struct CampaignReport {
     pub campaign_s: f64,
     /// Wall-clock seconds from start to end.
     pub wall_s: f64,
+    /// Each Stinger's link as the campaign saw it: outages, events received.
+    #[serde(default)]
+    pub links: Vec<StingerLink>,
+}
+
+/// One Stinger's link over the campaign: when its liveliness token went and came back, and the
+/// events the campaign received from it (numbered from 0 per run of its agent).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct StingerLink {
+    /// The Stinger.
+    pub stinger: String,
+    /// Its token's absences (campaign seconds; `back_s` none when it never came back).
+    pub outages: Vec<Outage>,
+    /// Events received (duplicates not counted).
+    pub events: u64,
+    /// The highest event number received in the agent's latest run.
+    pub last_seq: Option<u64>,
+    /// Event numbers received twice.
+    pub duplicates: u64,
+    /// Event numbers never received below `last_seq` (in the latest run).
+    pub gaps: u64,
+    /// Events Zenoh reported lost for good (gone from the agent's history).
+    pub missed: u64,
+    /// Runs of its agent seen (a restarted agent numbers its events from 0 again).
+    pub runs: u32,
+    /// True when it was out of the campaign (gone longer than the campaign waits).
+    pub lost: bool,
+}
+
+/// A time a Stinger's liveliness token was gone.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Outage {
+    /// Campaign seconds when it went.
+    pub gone_s: f64,
+    /// Campaign seconds when it came back.
+    pub back_s: Option<f64>,
 }
 
 impl CampaignReport {
@@ -232,6 +268,7 @@ mod tests {
 
     fn report(sites: Vec<SiteResult>) -> CampaignReport {
         CampaignReport {
+            links: Vec::new(),
             name: "t".into(),
             sites,
             timeline: vec![],

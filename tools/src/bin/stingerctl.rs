@@ -35,6 +35,9 @@ enum Command {
     Watch(stinger_tools::fleet::look::WatchArgs),
     /// The robots present on the network.
     List(stinger_tools::fleet::look::ListArgs),
+    /// Exit 0 when a robot (or the router) is up and answers, 1 when not: a container's
+    /// health check.
+    Health(stinger_tools::fleet::health::HealthArgs),
     /// Rotate the side legs out.
     Open(stinger_tools::fleet::command::OpenCmd),
     /// Extend to contact, then push to the hard-bracing force.
@@ -74,6 +77,7 @@ fn main() -> std::process::ExitCode {
         Command::Status(args) => stinger_tools::fleet::look::status(args),
         Command::Watch(args) => stinger_tools::fleet::look::watch(args),
         Command::List(args) => stinger_tools::fleet::look::list(args),
+        Command::Health(args) => stinger_tools::fleet::health::health(args),
         Command::Open(args) => stinger_tools::fleet::command::open(args),
         Command::Brace(args) => stinger_tools::fleet::command::brace(args),
         Command::Drill(args) => stinger_tools::fleet::command::drill(args),

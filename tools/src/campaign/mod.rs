@@ -2,6 +2,7 @@
 //! (`docs/fleet.md`, "The campaign file and `stingerctl campaign` / `stingerctl fleet`").
 //!
 //! - [`runner`]: the campaign runner (one task per Stinger, the deployers as a pool).
+//! - [`links`]: each Stinger's link: outages, the grace before it is lost, events received.
 //! - [`peers`]: the deployment and support robots' goals, followed to their end.
 //! - [`launch`]: the fleet's processes (agents, deployment and support robots) on loopback.
 //! - [`svg`]: the timeline (robots against campaign time) as SVG.
@@ -9,6 +10,7 @@
 
 pub mod bench;
 pub mod launch;
+pub mod links;
 pub mod peers;
 pub mod runner;
 pub mod svg;
@@ -52,6 +54,10 @@ pub struct CampaignArgs {
     /// Print each step as it happens (to stderr).
     #[arg(long)]
     pub verbose: bool,
+    /// Seconds a Stinger may be unreachable (its liveliness token gone) before its site is
+    /// failed and the campaign goes on without it.
+    #[arg(long, default_value_t = runner::DEFAULT_LOST_AFTER.as_secs_f64())]
+    pub lost_after_s: f64,
     /// How to join the fleet's Zenoh network.
     #[command(flatten)]
     pub zenoh: ZenohFlags,
@@ -81,6 +87,9 @@ pub struct FleetArgs {
     /// Print each step as it happens (to stderr).
     #[arg(long)]
     pub verbose: bool,
+    /// Seconds a Stinger may be unreachable before its site is failed.
+    #[arg(long, default_value_t = runner::DEFAULT_LOST_AFTER.as_secs_f64())]
+    pub lost_after_s: f64,
     /// Where the robot programs are (default: beside stingerctl).
     #[arg(long)]
     pub bin_dir: Option<PathBuf>,
@@ -133,6 +142,7 @@ pub fn campaign(args: CampaignArgs) -> Result<ExitCode> {
             mine.depot_station_m,
             RunOptions {
                 verbose: args.verbose,
+                lost_after: Duration::from_secs_f64(args.lost_after_s.clamp(0.0, 86_400.0)),
             },
         )
         .await?;
@@ -331,6 +341,7 @@ pub fn fleet(args: FleetArgs) -> Result<ExitCode> {
             mine.depot_station_m,
             RunOptions {
                 verbose: args.verbose,
+                lost_after: Duration::from_secs_f64(args.lost_after_s.clamp(0.0, 86_400.0)),
             },
         )
         .await;

@@ -23,6 +23,7 @@ use stinger_proto::mission::{BraceArgs, DrillArgs, GoalOutcome, Phase};
 use stinger_proto::wire::{GoalState, GoalStatus};
 use tokio::sync::{mpsc, watch};
 
+use super::links::Links;
 use super::peers::{run_goal, Ended};
 
 /// Campaign time: wall-clock seconds since the start times the fleet's time scale.
@@ -57,12 +58,29 @@ impl Clock {
     }
 }
 
-/// How the runner talks while it runs.
-#[derive(Debug, Clone, Copy, Default)]
+/// How the runner talks while it runs, and how long it waits for a Stinger that went away.
+#[derive(Debug, Clone, Copy)]
 pub struct RunOptions {
     /// Print a line per step to stderr.
     pub verbose: bool,
+    /// Wall-clock time a Stinger's liveliness token may be gone (a cut network, a restarting
+    /// router) before the Stinger is out of the campaign and its site failed.
+    pub lost_after: Duration,
 }
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            verbose: false,
+            lost_after: DEFAULT_LOST_AFTER,
+        }
+    }
+}
+
+/// How long a Stinger may be unreachable by default: longer than a router restart or a short cut
+/// (both seen to heal in a few seconds, docs/fleet.md), short enough that a dead Stinger's site
+/// is failed within the minute.
+pub const DEFAULT_LOST_AFTER: Duration = Duration::from_secs(20);
 
 /// What every task shares.
 struct Shared {
@@ -200,21 +218,7 @@ pub async fn run_campaign(
             schedule.set_station(s.id(), st);
         }
     }
-    let mut alive_tx = HashMap::new();
-    let mut alive = HashMap::new();
-    for id in &campaign.robots.stingers {
-        let (tx, rx) = watch::channel(true);
-        alive_tx.insert(id.clone(), tx);
-        alive.insert(id.clone(), rx);
-    }
-    let mut presence = fleet.presence().await?;
-    let watcher = tokio::spawn(async move {
-        while let Ok(p) = presence.next().await {
-            if let Some(tx) = alive_tx.get(&p.id) {
-                let _ = tx.send(p.alive);
-            }
-        }
-    });
+    let (links, alive) = Links::follow(fleet, &stingers, clock, options.lost_after).await?;
 
     let (pool_tx, pool_rx) = mpsc::unbounded_channel();
     for d in deployers {
@@ -262,8 +266,7 @@ pub async fn run_campaign(
         t.abort();
         let _ = t.await;
     }
-    watcher.abort();
-    let _ = watcher.await;
+    let links = links.finish(&campaign.robots.stingers).await;
     let wall_s = ctx.clock.wall_s();
     let campaign_s = ctx.clock.now_s();
     let shared = match Arc::try_unwrap(ctx) {
@@ -290,6 +293,7 @@ pub async fn run_campaign(
         time_scale: scale,
         campaign_s,
         wall_s,
+        links,
     })
 }
 

@@ -2,6 +2,7 @@
 //!
 //! - [`net`]: the network flags every fleet subcommand shares, and exit codes.
 //! - [`look`]: `status`, `watch`, `list`.
+//! - [`health`]: `health`, a robot's or the router's health check (containers).
 //! - [`bench`]: `stingerctl bench`, the agent's latency, throughput, jitter, CPU and memory.
 //! - [`bench_secure`]: `stingerctl bench --secure`, what secure mode costs on the status
 //!   round trip.
@@ -12,6 +13,7 @@
 pub mod bench;
 pub mod bench_secure;
 pub mod command;
+pub mod health;
 pub mod look;
 pub mod mission;
 pub mod net;

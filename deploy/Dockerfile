@@ -1,0 +1,10 @@
+# The fleet's one image: every program of the fleet on nothing but the shared libraries they
+# link. Built by deploy/build-images from a staged folder (no registry: FROM scratch needs none).
+FROM scratch
+COPY . /
+ENV PATH=/usr/local/bin
+# Nobody's uid: the programs need no privilege, and write nothing but to stdout/stderr.
+USER 65534:65534
+WORKDIR /fleet
+LABEL org.opencontainers.image.title="stinger" \
+      org.opencontainers.image.description="Stinger fleet: stinger-agent, deployment-robot, support-robot, stingerctl, stinger-router"

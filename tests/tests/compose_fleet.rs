@@ -1,0 +1,420 @@
+//! The fleet in containers (issue 13, docs/fleet.md "The fleet in containers"): the compose
+//! project of `deploy/compose.yml` on real containers, one project at a time, each brought down
+//! when its test ends. Without the Docker engine or the image (`deploy/build-images`) these
+//! skip, saying why; in CI they fail instead.
+//!
+//! - a campaign over the compose fleet gives the same per-site results as the same campaign
+//!   run by `stingerctl fleet`'s launcher on the host;
+//! - a Stinger cut off the network mid-drill (`docker network disconnect`, 10 s) keeps its
+//!   brace, ends its hole, is seen to go and come back, and every event it published while cut
+//!   off reaches the campaign, none twice;
+//! - the router restarted mid-campaign: every robot is back within a stated time and the
+//!   campaign finishes;
+//! - a Stinger's container killed while braced: its site fails with the reason, the others are
+//!   drilled;
+//! - the deployment robot's container killed while it holds a Stinger: the Stinger stays held
+//!   or braced, nothing lets go.
+
+use std::collections::BTreeMap;
+use std::time::{Duration, Instant};
+
+use stinger_client::{Fleet, Robot};
+use stinger_fleet::campaign::{CampaignReport, SiteOutcome};
+use stinger_proto::mission::Phase;
+use stinger_tests::compose::{can_run, docker, ComposeFleet, FleetSpec};
+use stinger_tools::campaign::launch::Programs;
+use stinger_tools::campaign::{run_campaign, start_fleet, LaunchOptions, RunOptions};
+
+/// Per site: the outcome's word, and a skipped site's reason.
+fn outcomes(r: &CampaignReport) -> BTreeMap<String, (String, Option<String>)> {
+    r.sites
+        .iter()
+        .map(|s| {
+            let reason = match &s.outcome {
+                SiteOutcome::Skipped { reason } => Some(reason.clone()),
+                _ => None,
+            };
+            (s.site.clone(), (s.outcome.word().to_string(), reason))
+        })
+        .collect()
+}
+
+fn tokio() -> tokio::runtime::Runtime {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .expect("a tokio runtime")
+}
+
+/// Waits until one of `ids` reports `phase`; that one's id.
+async fn until_phase(fleet: &Fleet, ids: &[&str], phase: Phase, timeout: Duration) -> String {
+    let deadline = Instant::now() + timeout;
+    let mut robots: Vec<Robot> = Vec::new();
+    for id in ids {
+        robots.push(
+            fleet
+                .wait_for_robot(id, Duration::from_secs(20))
+                .await
+                .unwrap_or_else(|e| panic!("{id} is not there: {e}"))
+                .with_timeout(Duration::from_secs(2)),
+        );
+    }
+    while Instant::now() < deadline {
+        for r in &robots {
+            if r.status().await.is_ok_and(|s| s.phase == phase) {
+                return r.id().to_string();
+            }
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    panic!("none of {ids:?} reached {phase} within {timeout:?}");
+}
+
+#[test]
+fn a_campaign_in_containers_gives_the_same_sites_as_on_the_host() {
+    let Some(_one) = can_run("compose campaign") else {
+        return;
+    };
+    let fleet = ComposeFleet::up("campaign", &FleetSpec::default()).expect("the fleet comes up");
+    let t = Instant::now();
+    let (report, out) = fleet.campaign(&[]).expect("the campaign runs");
+    eprintln!(
+        "compose campaign: {:?} in {:.1} s",
+        report.counts(),
+        t.elapsed().as_secs_f64()
+    );
+    assert!(
+        out.status.success(),
+        "the campaign container's exit code says it failed: {}\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // The REST plugin answers from the host.
+    let url = format!(
+        "http://127.0.0.1:{}/fleet/stinger/s1/status?format=json",
+        fleet.rest_port
+    );
+    let body = std::process::Command::new("curl")
+        .args(["-sf", "--max-time", "5", &url])
+        .output()
+        .expect("curl runs");
+    let text = String::from_utf8_lossy(&body.stdout);
+    assert!(
+        body.status.success() && text.contains("\"robot_id\""),
+        "REST {url}: {} {text}",
+        body.status
+    );
+    drop(fleet);
+
+    // The same campaign file by the host's launcher (the programs beside the test).
+    let host = host_campaign();
+    assert_eq!(
+        outcomes(&report),
+        outcomes(&host),
+        "containers and host disagree on the sites"
+    );
+    let (drilled, skipped, failed) = report.counts();
+    assert!(
+        drilled >= 1 && failed == 0,
+        "{drilled} drilled, {skipped} skipped, {failed} failed"
+    );
+}
+
+/// The sample campaign run on the host by `stingerctl fleet`'s launcher and runner (the
+/// robots' programs beside the test: this crate's `*-under-test` binaries, the same code).
+fn host_campaign() -> CampaignReport {
+    let file = stinger_tests::compose::root().join("fleet/campaigns/koutzi-sample.toml");
+    let (campaign, mine) = stinger_tools::campaign::load(&file).expect("the sample campaign");
+    tokio().block_on(async {
+        let options = LaunchOptions {
+            programs: Programs {
+                agent: env!("CARGO_BIN_EXE_stinger-agent-under-test").into(),
+                deployer: env!("CARGO_BIN_EXE_deployment-robot-under-test").into(),
+                support: env!("CARGO_BIN_EXE_support-robot-under-test").into(),
+            },
+            time_scale: campaign.time_scale,
+            robot_logs: false,
+            agent_args: vec![],
+        };
+        let mut local = start_fleet(&campaign, &options)
+            .await
+            .expect("the host fleet starts");
+        let report = run_campaign(
+            &local.fleet,
+            &campaign,
+            mine.depot_station_m,
+            RunOptions::default(),
+        )
+        .await
+        .expect("the host campaign runs");
+        local.procs.stop_all(Duration::from_secs(5));
+        report
+    })
+}
+
+#[test]
+fn a_stinger_cut_off_mid_drill_keeps_its_brace_and_loses_no_event() {
+    let Some(_one) = can_run("compose partition") else {
+        return;
+    };
+    let spec = FleetSpec {
+        // Slow enough that the hole outlasts the time it takes to cut the network.
+        time_scale: 10.0,
+        ..FleetSpec::default()
+    };
+    let fleet = ComposeFleet::up("partition", &spec).expect("the fleet comes up");
+    let rt = tokio();
+    let session = rt
+        .block_on(fleet.session("fleet"))
+        .expect("a host session");
+    let campaign = fleet
+        .campaign_command(&["--lost-after-s", "60"])
+        .spawn()
+        .expect("the campaign starts");
+    let drilling = rt.block_on(until_phase(
+        &session,
+        &["s1", "s2"],
+        Phase::Drilling,
+        Duration::from_secs(240),
+    ));
+    let replica: usize = drilling[1..].parse().expect("s{k}");
+    let container = fleet.container("stinger", replica).expect("its container");
+    let cut = Instant::now();
+    docker(&["network", "disconnect", &fleet.network(), &container]).expect("cut");
+    std::thread::sleep(Duration::from_secs(10));
+    docker(&["network", "connect", &fleet.network(), &container]).expect("reconnect");
+    eprintln!(
+        "{drilling} ({container}) cut off for {:.1} s",
+        cut.elapsed().as_secs_f64()
+    );
+    let out = campaign.wait_with_output().expect("the campaign ends");
+    let report = fleet.report_of(&out).expect("a report");
+    let link = report
+        .links
+        .iter()
+        .find(|l| l.stinger == drilling)
+        .expect("the cut Stinger's link");
+    eprintln!("{link:?}");
+    assert!(
+        link.outages.iter().any(|o| o.back_s.is_some()),
+        "the campaign saw {drilling} go and come back: {:?}",
+        link.outages
+    );
+    assert!(!link.lost, "{drilling} was given up for lost");
+    assert_eq!(link.duplicates, 0, "events received twice");
+    assert_eq!(link.gaps, 0, "events missing below the last");
+    assert_eq!(link.missed, 0, "events lost for good");
+    assert_eq!(link.runs, 1, "the agent never restarted");
+    // The hole it was drilling when cut: ended (drilled or halted), not failed.
+    let site = report
+        .sites
+        .iter()
+        .filter(|s| s.stinger.as_deref() == Some(drilling.as_str()))
+        .find(|s| s.start_s <= link.outages[0].gone_s)
+        .expect("the site it drilled when cut");
+    assert!(
+        matches!(site.outcome, SiteOutcome::Drilled { .. }),
+        "{drilling}'s hole when cut: {:?}",
+        site.outcome
+    );
+    // Nothing it published is missing: the campaign's last event is the robot's last.
+    let robot = rt
+        .block_on(session.wait_for_robot(&drilling, Duration::from_secs(10)))
+        .expect("back on the network");
+    let last = rt.block_on(async {
+        let mut events = robot.events().await.expect("events");
+        let mut last = None;
+        while let Ok(Ok(e)) = tokio::time::timeout(Duration::from_secs(2), events.next()).await {
+            last = Some(e.seq);
+        }
+        last
+    });
+    assert_eq!(
+        link.last_seq, last,
+        "the campaign's last event against the robot's history"
+    );
+    assert!(
+        out.status.success(),
+        "campaign exit {}: {}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn the_router_restarted_mid_campaign_every_robot_comes_back_and_it_finishes() {
+    let Some(_one) = can_run("compose router restart") else {
+        return;
+    };
+    let spec = FleetSpec {
+        time_scale: 20.0,
+        ..FleetSpec::default()
+    };
+    let fleet = ComposeFleet::up("restart", &spec).expect("the fleet comes up");
+    let rt = tokio();
+    let session = rt.block_on(fleet.session("fleet")).expect("a host session");
+    let campaign = fleet
+        .campaign_command(&[])
+        .spawn()
+        .expect("the campaign starts");
+    rt.block_on(until_phase(
+        &session,
+        &["s1", "s2"],
+        Phase::Braced,
+        Duration::from_secs(240),
+    ));
+    drop(session);
+    let t = Instant::now();
+    fleet.run(&["restart", "-t", "2", "router"]).expect("restart");
+    fleet
+        .wait_healthy(Duration::from_secs(60))
+        .expect("every robot healthy again");
+    let back = t.elapsed();
+    eprintln!(
+        "router restarted: every robot healthy {:.1} s after the restart began",
+        back.as_secs_f64()
+    );
+    assert!(
+        back < Duration::from_secs(30),
+        "robots back within 30 s: {back:?}"
+    );
+    let out = campaign.wait_with_output().expect("the campaign ends");
+    let report = fleet.report_of(&out).expect("a report");
+    let (drilled, skipped, failed) = report.counts();
+    eprintln!("after the restart: {drilled} drilled, {skipped} skipped, {failed} failed");
+    assert!(
+        report.sites.iter().all(|s| s.outcome.word() != "failed"),
+        "a site failed: {:?}",
+        report.sites
+    );
+    assert!(
+        out.status.success(),
+        "campaign exit {}: {}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn a_stinger_container_killed_while_braced_fails_its_site_and_the_rest_finish() {
+    let Some(_one) = can_run("compose killed stinger") else {
+        return;
+    };
+    let spec = FleetSpec {
+        time_scale: 20.0,
+        ..FleetSpec::default()
+    };
+    let fleet = ComposeFleet::up("killed", &spec).expect("the fleet comes up");
+    let rt = tokio();
+    let session = rt.block_on(fleet.session("fleet")).expect("a host session");
+    let campaign = fleet
+        .campaign_command(&["--lost-after-s", "5"])
+        .spawn()
+        .expect("the campaign starts");
+    let braced = rt.block_on(until_phase(
+        &session,
+        &["s1", "s2"],
+        Phase::Braced,
+        Duration::from_secs(240),
+    ));
+    let replica: usize = braced[1..].parse().expect("s{k}");
+    let container = fleet.container("stinger", replica).expect("its container");
+    docker(&["kill", &container]).expect("kill");
+    eprintln!("killed {braced} ({container}) while braced");
+    let out = campaign.wait_with_output().expect("the campaign ends");
+    let report = fleet.report_of(&out).expect("a report");
+    let failed: Vec<_> = report
+        .sites
+        .iter()
+        .filter(|s| s.outcome.word() == "failed")
+        .collect();
+    assert_eq!(failed.len(), 1, "one site failed: {:?}", report.sites);
+    let SiteOutcome::Failed { reason } = &failed[0].outcome else {
+        unreachable!()
+    };
+    assert!(
+        reason.contains(&braced) && reason.contains("lost"),
+        "the reason names the Stinger and its loss: {reason}"
+    );
+    let (drilled, _, _) = report.counts();
+    assert!(drilled >= 1, "the other Stinger drilled: {:?}", report.sites);
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "a failed site is exit code 1: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn the_deployers_container_killed_while_holding_lets_nothing_go() {
+    let Some(_one) = can_run("compose killed deployer") else {
+        return;
+    };
+    let spec = FleetSpec {
+        time_scale: 10.0,
+        ..FleetSpec::default()
+    };
+    let fleet = ComposeFleet::up("holding", &spec).expect("the fleet comes up");
+    let rt = tokio();
+    let session = rt.block_on(fleet.session("fleet")).expect("a host session");
+    let mut campaign = fleet
+        .campaign_command(&[])
+        .spawn()
+        .expect("the campaign starts");
+    // Held: the deployer has placed the Stinger and holds it while it braces.
+    let held = rt.block_on(until_phase(
+        &session,
+        &["s1", "s2"],
+        Phase::InitialBracing,
+        Duration::from_secs(240),
+    ));
+    let deployer = fleet.container("deployer", 1).expect("the deployer's container");
+    docker(&["kill", &deployer]).expect("kill");
+    eprintln!("killed the deployer while it held {held}");
+    let robot = rt
+        .block_on(session.wait_for_robot(&held, Duration::from_secs(5)))
+        .expect("the Stinger")
+        .with_timeout(Duration::from_secs(2));
+    // Well past the Stinger's wait for its holder (30 s of its time, 3 s at 10x).
+    let watch_until = Instant::now() + Duration::from_secs(15);
+    let mut phases = Vec::new();
+    let mut worst_moved_m: f64 = 0.0;
+    while Instant::now() < watch_until {
+        if let Ok(s) = rt.block_on(robot.status()) {
+            if phases.last() != Some(&s.phase) {
+                phases.push(s.phase);
+            }
+            if let Some(h) = &s.holder {
+                worst_moved_m = worst_moved_m.max(h.moved_m.abs());
+            }
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let _ = campaign.kill();
+    let _ = campaign.wait();
+    eprintln!("{held}'s phases after the kill: {phases:?}, moved {worst_moved_m:.4} m");
+    let unplanned = [Phase::Releasing, Phase::Stowed, Phase::Open, Phase::Opening];
+    assert!(
+        !phases.iter().any(|p| unplanned.contains(p)),
+        "{held} let go: {phases:?}"
+    );
+    let last = phases.last().copied().expect("statuses came");
+    assert!(
+        matches!(
+            last,
+            Phase::Held
+                | Phase::InitialBracing
+                | Phase::HardBracing
+                | Phase::HandingOver
+                | Phase::Braced
+                | Phase::Fault
+        ),
+        "{held} ends {last}: held, bracing or braced"
+    );
+    assert!(
+        worst_moved_m < 0.01,
+        "the body moved {worst_moved_m} m under a dead holder"
+    );
+}
