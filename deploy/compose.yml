@@ -51,7 +51,7 @@ services:
     healthcheck:
       test: ["CMD", "stingerctl", "health", "--role", "stinger", "--id-from-container", "s", "--quiet",
              "--zenoh-config", "/etc/stinger/robot.json5", "--timeout-s", "2"]
-      interval: 2s
+      interval: 3s
       timeout: 5s
       retries: 30
 

@@ -25,6 +25,10 @@ use crate::ClientError;
 #[derive(Debug, Default)]
 struct Claims {
     trusted: Option<ZenohId>,
+    /// The trusted session whose token went, until another is trusted: a robot cut off the
+    /// network and back keeps its session, and what it missed (recovered from its history) may
+    /// arrive before its token does.
+    lapsed: Option<ZenohId>,
     others: BTreeSet<ZenohId>,
     /// True once the claims seen at the start were weighed.
     settled: bool,
@@ -57,6 +61,7 @@ impl Claims {
     fn delete(&mut self, zid: ZenohId) {
         if self.trusted == Some(zid) {
             self.trusted = None;
+            self.lapsed = Some(zid);
         } else if self.others.remove(&zid)
             && self.settled
             && self.trusted.is_none()
@@ -191,6 +196,9 @@ impl Trust {
         if from.is_some() && from == c.trusted {
             return true;
         }
+        if from.is_some() && c.trusted.is_none() && from == c.lapsed {
+            return true;
+        }
         let who = from.map_or_else(|| "an unnamed source".to_string(), |z| z.to_string());
         if c.reported.insert(format!("{who} {key}")) {
             tracing::warn!(
@@ -235,6 +243,22 @@ mod tests {
         assert_eq!(c.trusted, None);
         c.delete(zid("b2"));
         assert_eq!(c.trusted, Some(zid("c3")));
+    }
+
+    #[test]
+    fn a_session_cut_off_and_back_is_heard_before_its_token_returns_but_not_beside_another() {
+        let mut c = Claims::default();
+        c.put(zid("a1"), "s1");
+        c.settle();
+        c.delete(zid("a1"));
+        assert_eq!((c.trusted, c.lapsed), (None, Some(zid("a1"))));
+        c.put(zid("a1"), "s1");
+        assert_eq!(c.trusted, Some(zid("a1")));
+        // Another session trusted after it: the lapsed one no longer counts.
+        c.delete(zid("a1"));
+        c.put(zid("c3"), "s1");
+        assert_eq!(c.trusted, Some(zid("c3")));
+        assert_ne!(c.trusted, c.lapsed);
     }
 
     #[test]

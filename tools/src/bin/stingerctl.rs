@@ -29,6 +29,9 @@ enum Command {
     Fleet(stinger_tools::campaign::FleetArgs),
     /// Figures of the fleet: a campaign's speed, agents per machine.
     BenchFleet(stinger_tools::campaign::bench::BenchFleetArgs),
+    /// Every Stinger's status round trip through a router, against the router's own answer
+    /// (the compose fleet at scale: deploy/bench-scale).
+    BenchRouter(stinger_tools::fleet::bench_router::BenchRouterArgs),
     /// A robot's latest status.
     Status(stinger_tools::fleet::look::StatusArgs),
     /// A live view of a robot's phase, forces, faults and events.
@@ -74,6 +77,7 @@ fn main() -> std::process::ExitCode {
         Command::Campaign(args) => stinger_tools::campaign::campaign(args),
         Command::Fleet(args) => stinger_tools::campaign::fleet(args),
         Command::BenchFleet(args) => stinger_tools::campaign::bench::run(args),
+        Command::BenchRouter(args) => stinger_tools::fleet::bench_router::run(args),
         Command::Status(args) => stinger_tools::fleet::look::status(args),
         Command::Watch(args) => stinger_tools::fleet::look::watch(args),
         Command::List(args) => stinger_tools::fleet::look::list(args),

@@ -4,6 +4,8 @@
 //! - [`look`]: `status`, `watch`, `list`.
 //! - [`health`]: `health`, a robot's or the router's health check (containers).
 //! - [`bench`]: `stingerctl bench`, the agent's latency, throughput, jitter, CPU and memory.
+//! - [`bench_router`]: `stingerctl bench-router`, every Stinger's status round trip through a
+//!   router (the compose fleet at scale).
 //! - [`bench_secure`]: `stingerctl bench --secure`, what secure mode costs on the status
 //!   round trip.
 //! - [`command`]: one subcommand per command verb, with `--wait` and `--json`.
@@ -11,6 +13,7 @@
 //! - [`mission`]: `stingerctl mission`, the full mission against an agent on the simulator.
 
 pub mod bench;
+pub mod bench_router;
 pub mod bench_secure;
 pub mod command;
 pub mod health;
