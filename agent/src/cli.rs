@@ -170,9 +170,7 @@ impl Args {
             c.mode = z.mode.name().to_string();
         }
         if let Some(path) = &z.zenoh_config {
-            c.zenoh_config = Some(PathBuf::from(
-                path.to_string_lossy().replace("{id}", &c.id),
-            ));
+            c.zenoh_config = Some(PathBuf::from(path.to_string_lossy().replace("{id}", &c.id)));
         }
         if !z.listen.is_empty() {
             c.listen = z.listen.clone();

@@ -116,6 +116,9 @@ mod tests {
     #[test]
     fn a_bad_prefix_is_refused_before_any_lookup() {
         assert!(matches!(replica_id(""), Err(ContainerError::BadPrefix(_))));
-        assert!(matches!(replica_id("s/1"), Err(ContainerError::BadPrefix(_))));
+        assert!(matches!(
+            replica_id("s/1"),
+            Err(ContainerError::BadPrefix(_))
+        ));
     }
 }

@@ -8,7 +8,8 @@ use crate::options::{Mode, ZenohOptions};
 /// How a program joins the Zenoh network, as command-line flags (`#[command(flatten)]`).
 #[derive(clap::Args, Debug, Clone, PartialEq)]
 pub struct ZenohFlags {
-    /// Zenoh mode: peer, client or router.
+    /// Zenoh mode: peer, client or router (a --zenoh-config file's own mode wins over the
+    /// default, peer).
     #[arg(long, default_value_t = Mode::default(), global = true)]
     pub mode: Mode,
     /// Endpoint to listen on (repeatable), e.g. tcp/0.0.0.0:7447. A robot's program given none

@@ -82,12 +82,20 @@ impl ZenohOptions {
                 .map_err(|e| ClientError::Zenoh(format!("zenoh config {}: {e}", path.display())))?,
             None => zenoh::Config::default(),
         };
+        // A file that names its mode keeps it unless another mode is asked for: the default
+        // (peer) must not turn a config file's client into a peer.
+        let file_mode = self.config_file.is_some()
+            && config
+                .get_json("mode")
+                .is_ok_and(|m| !matches!(m.trim(), "null" | ""));
         let mut set = |key: &str, value: String| {
             config
                 .insert_json5(key, &value)
                 .map_err(|e| ClientError::Zenoh(format!("zenoh config {key} = {value}: {e}")))
         };
-        set("mode", format!("{:?}", self.mode.name()))?;
+        if !file_mode || self.mode != Mode::default() {
+            set("mode", format!("{:?}", self.mode.name()))?;
+        }
         let list = |v: &[String]| {
             let quoted: Vec<String> = v.iter().map(|e| format!("{e:?}")).collect();
             format!("[{}]", quoted.join(","))
@@ -110,5 +118,29 @@ impl ZenohOptions {
         zenoh::open(self.to_config()?)
             .await
             .map_err(ClientError::zenoh)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_config_files_mode_wins_over_the_default_but_not_over_another_mode() {
+        let path = std::env::temp_dir().join(format!("stinger-mode-{}.json5", std::process::id()));
+        std::fs::write(&path, r#"{ mode: "client" }"#).unwrap();
+        let mode_of = |mode: Mode| {
+            let options = ZenohOptions {
+                mode,
+                config_file: Some(path.clone()),
+                ..ZenohOptions::default()
+            };
+            options.to_config().unwrap().get_json("mode").unwrap()
+        };
+        assert_eq!(mode_of(Mode::default()), r#""client""#);
+        assert_eq!(mode_of(Mode::Router), r#""router""#);
+        let none = ZenohOptions::default().to_config().unwrap();
+        assert_eq!(none.get_json("mode").unwrap(), r#""peer""#);
+        let _ = std::fs::remove_file(&path);
     }
 }

@@ -145,7 +145,10 @@ impl ComposeFleet {
             ("STINGER_ZENOH_PORT".to_string(), zenoh_port.to_string()),
             ("STINGER_REST_PORT".to_string(), rest_port.to_string()),
             ("STINGER_COUNT".to_string(), spec.stingers.to_string()),
-            ("STINGER_TIME_SCALE".to_string(), spec.time_scale.to_string()),
+            (
+                "STINGER_TIME_SCALE".to_string(),
+                spec.time_scale.to_string(),
+            ),
         ];
         let fleet = Self {
             project,
@@ -260,7 +263,10 @@ impl ComposeFleet {
 
     /// Every container's log (for a failure's message).
     pub fn logs(&self) -> String {
-        match self.command(&["logs", "--no-color", "--tail", "40"]).output() {
+        match self
+            .command(&["logs", "--no-color", "--tail", "40"])
+            .output()
+        {
             Ok(o) => String::from_utf8_lossy(&o.stdout).into_owned(),
             Err(e) => format!("(no logs: {e})"),
         }
@@ -314,11 +320,8 @@ impl ComposeFleet {
 
     /// A client session from the host, through the router's published port.
     pub async fn session(&self, namespace: &str) -> anyhow::Result<Fleet> {
-        let options = ZenohOptions::loopback(
-            Mode::Client,
-            vec![],
-            vec![crate::loopback(self.zenoh_port)],
-        );
+        let options =
+            ZenohOptions::loopback(Mode::Client, vec![], vec![crate::loopback(self.zenoh_port)]);
         Ok(Fleet::connect(&options, namespace).await?)
     }
 }
@@ -329,7 +332,15 @@ impl Drop for ComposeFleet {
             eprintln!("--- compose logs of {} ---\n{}", self.project, self.logs());
         }
         let down = self
-            .command(&["--profile", "campaign", "down", "-v", "--remove-orphans", "-t", "2"])
+            .command(&[
+                "--profile",
+                "campaign",
+                "down",
+                "-v",
+                "--remove-orphans",
+                "-t",
+                "2",
+            ])
             .output();
         if let Ok(o) = down {
             if !o.status.success() {

@@ -165,9 +165,7 @@ fn a_stinger_cut_off_mid_drill_keeps_its_brace_and_loses_no_event() {
     };
     let fleet = ComposeFleet::up("partition", &spec).expect("the fleet comes up");
     let rt = tokio();
-    let session = rt
-        .block_on(fleet.session("fleet"))
-        .expect("a host session");
+    let session = rt.block_on(fleet.session("fleet")).expect("a host session");
     let campaign = fleet
         .campaign_command(&["--lost-after-s", "60"])
         .spawn()
@@ -266,7 +264,9 @@ fn the_router_restarted_mid_campaign_every_robot_comes_back_and_it_finishes() {
     ));
     drop(session);
     let t = Instant::now();
-    fleet.run(&["restart", "-t", "2", "router"]).expect("restart");
+    fleet
+        .run(&["restart", "-t", "2", "router"])
+        .expect("restart");
     fleet
         .wait_healthy(Duration::from_secs(60))
         .expect("every robot healthy again");
@@ -338,7 +338,11 @@ fn a_stinger_container_killed_while_braced_fails_its_site_and_the_rest_finish() 
         "the reason names the Stinger and its loss: {reason}"
     );
     let (drilled, _, _) = report.counts();
-    assert!(drilled >= 1, "the other Stinger drilled: {:?}", report.sites);
+    assert!(
+        drilled >= 1,
+        "the other Stinger drilled: {:?}",
+        report.sites
+    );
     assert_eq!(
         out.status.code(),
         Some(1),
@@ -370,7 +374,9 @@ fn the_deployers_container_killed_while_holding_lets_nothing_go() {
         Phase::InitialBracing,
         Duration::from_secs(240),
     ));
-    let deployer = fleet.container("deployer", 1).expect("the deployer's container");
+    let deployer = fleet
+        .container("deployer", 1)
+        .expect("the deployer's container");
     docker(&["kill", &deployer]).expect("kill");
     eprintln!("killed the deployer while it held {held}");
     let robot = rt

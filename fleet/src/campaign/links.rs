@@ -111,7 +111,10 @@ mod tests {
             t.event(seq, seq as f64, "e");
         }
         let r = t.report();
-        assert_eq!((r.events, r.duplicates, r.gaps, r.last_seq), (4, 1, 0, Some(3)));
+        assert_eq!(
+            (r.events, r.duplicates, r.gaps, r.last_seq),
+            (4, 1, 0, Some(3))
+        );
         t.event(6, 6.0, "e");
         assert_eq!(t.report().gaps, 2, "4 and 5 never came");
     }
@@ -125,7 +128,10 @@ mod tests {
         t.event(0, 0.001, "started again");
         t.event(1, 0.5, "after");
         let r = t.report();
-        assert_eq!((r.runs, r.last_seq, r.gaps, r.duplicates), (2, Some(1), 0, 0));
+        assert_eq!(
+            (r.runs, r.last_seq, r.gaps, r.duplicates),
+            (2, Some(1), 0, 0)
+        );
         assert_eq!(r.events, 7);
     }
 

@@ -185,7 +185,11 @@ async fn jitter(robot: &Robot) -> anyhow::Result<Jitter> {
     })
 }
 
-pub(crate) async fn time_gets(session: &zenoh::Session, key: &str, n: usize) -> anyhow::Result<Vec<f64>> {
+pub(crate) async fn time_gets(
+    session: &zenoh::Session,
+    key: &str,
+    n: usize,
+) -> anyhow::Result<Vec<f64>> {
     let mut out = Vec::with_capacity(n);
     for _ in 0..n {
         let t = Instant::now();

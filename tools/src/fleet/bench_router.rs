@@ -61,7 +61,10 @@ struct RouterBench {
 /// Runs `bench-router`.
 pub fn run(args: BenchRouterArgs) -> anyhow::Result<ExitCode> {
     block_on(async move {
-        anyhow::ensure!(args.queries >= 1, "--queries 0 is out of range; allowed 1 or more");
+        anyhow::ensure!(
+            args.queries >= 1,
+            "--queries 0 is out of range; allowed 1 or more"
+        );
         let fleet = args.net.fleet().await?;
         let deadline = std::time::Instant::now() + args.net.timeout().max(Duration::from_secs(5));
         let mut ids = fleet.list(Duration::from_secs(2)).await?;
