@@ -127,6 +127,12 @@ pub trait Backend {
         false
     }
 
+    /// Forgets the holder's last report (the holder is gone from the network): true where the
+    /// holder reports from outside ([`crate::RemoteHolder`]).
+    fn forget_holder(&mut self) -> bool {
+        false
+    }
+
     /// The simulated world behind this backend, for the fleet's simulated robots
     /// (`docs/fleet.md`); `None` on a real robot.
     fn sim_world(&mut self) -> Option<&mut dyn crate::sim_world::SimWorld> {
@@ -170,6 +176,9 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn take_holder_report(&mut self, report: HolderReport) -> bool {
         (**self).take_holder_report(report)
+    }
+    fn forget_holder(&mut self) -> bool {
+        (**self).forget_holder()
     }
     fn sim_world(&mut self) -> Option<&mut dyn crate::sim_world::SimWorld> {
         (**self).sim_world()

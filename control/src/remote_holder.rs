@@ -75,6 +75,10 @@ impl<B: Backend> Backend for RemoteHolder<B> {
         self.latest = Some(report);
         true
     }
+    fn forget_holder(&mut self) -> bool {
+        self.latest = None;
+        true
+    }
     fn sim_world(&mut self) -> Option<&mut dyn SimWorld> {
         self.inner.sim_world()
     }

@@ -389,6 +389,13 @@ pub enum AgentEvent {
         /// How far it felt the body move.
         moved_m: f64,
     },
+    /// The holder that last reported over `cmd/holder` is gone from the network (its liveliness
+    /// token went away): its last report no longer counts (no `release` on it; a hand-over
+    /// waiting for it faults when its time-out passes).
+    HolderLost {
+        /// Who.
+        holder_id: String,
+    },
     /// A support robot announced a refill or swap over `cmd/resupply`.
     Resupplied {
         /// The support robot's id.

@@ -267,17 +267,40 @@ fn the_router_restarted_mid_campaign_every_robot_comes_back_and_it_finishes() {
     fleet
         .run(&["restart", "-t", "2", "router"])
         .expect("restart");
-    fleet
-        .wait_healthy(Duration::from_secs(60))
-        .expect("every robot healthy again");
-    let back = t.elapsed();
+    let restarted = t.elapsed();
+    // Every robot's token back at the router, seen from a new session on the host.
+    let back = rt.block_on(async {
+        let deadline = Instant::now() + Duration::from_secs(60);
+        loop {
+            assert!(Instant::now() < deadline, "robots not back within 60 s");
+            let Ok(session) = fleet.session("fleet").await else {
+                tokio::time::sleep(Duration::from_millis(100)).await;
+                continue;
+            };
+            let stingers = session
+                .list(Duration::from_secs(1))
+                .await
+                .unwrap_or_default();
+            let d1 = session.deployer("d1").expect("d1's keys");
+            let u1 = session.support("u1").expect("u1's keys");
+            let short = Duration::from_millis(500);
+            if stingers.len() == 2
+                && d1.wait_present(&session, short).await.is_ok()
+                && u1.wait_present(&session, short).await.is_ok()
+            {
+                return t.elapsed();
+            }
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    });
     eprintln!(
-        "router restarted: every robot healthy {:.1} s after the restart began",
+        "router restarted in {:.1} s; every robot's token back {:.1} s after the restart began",
+        restarted.as_secs_f64(),
         back.as_secs_f64()
     );
     assert!(
-        back < Duration::from_secs(30),
-        "robots back within 30 s: {back:?}"
+        back < restarted + Duration::from_secs(10),
+        "robots back within 10 s of the router: {back:?} (restart took {restarted:?})"
     );
     let out = campaign.wait_with_output().expect("the campaign ends");
     let report = fleet.report_of(&out).expect("a report");
@@ -312,10 +335,12 @@ fn a_stinger_container_killed_while_braced_fails_its_site_and_the_rest_finish() 
         .campaign_command(&["--lost-after-s", "5"])
         .spawn()
         .expect("the campaign starts");
+    // Drilling: braced, and no deployer holds it (one holding a Stinger that dies keeps
+    // holding it, out of the campaign: that is the deployer test's case).
     let braced = rt.block_on(until_phase(
         &session,
         &["s1", "s2"],
-        Phase::Braced,
+        Phase::Drilling,
         Duration::from_secs(240),
     ));
     let replica: usize = braced[1..].parse().expect("s{k}");

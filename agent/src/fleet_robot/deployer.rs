@@ -163,7 +163,7 @@ impl Role for DeployerRole {
                 let world = self.world(&stinger);
                 tokio::spawn(async move {
                     let r = match world {
-                        Ok(w) => w.place(&place).await.map(drop),
+                        Ok(w) => again_on_no_reply(|| w.place(&place)).await.map(drop),
                         Err(e) => Err(e),
                     };
                     done(token, done_or_failed(r));
@@ -177,7 +177,7 @@ impl Role for DeployerRole {
                 let world = self.world(&stinger);
                 tokio::spawn(async move {
                     let r = match world {
-                        Ok(w) => w.grip(grip).await,
+                        Ok(w) => again_on_no_reply(|| w.grip(grip)).await,
                         Err(e) => Err(e),
                     };
                     done(
@@ -197,12 +197,35 @@ impl Role for DeployerRole {
                 let robot = self.robot(&stinger);
                 tokio::spawn(async move {
                     let r = match robot {
-                        Ok(r) => r.holder(&args).await,
+                        Ok(r) => again_on_no_reply(|| r.holder(&args)).await,
                         Err(e) => Err(e),
                     };
                     done(token, done_or_failed(r));
                 });
             }
+        }
+    }
+}
+
+/// How long an act on a Stinger or its world is asked again when nobody answered: a link down
+/// for a moment (the router restarting, a robot reconnecting) is not a failed grip. Each act is
+/// idempotent (a grip to a share, a place at a pose, a report of the grip as it is).
+const AGAIN_FOR: std::time::Duration = std::time::Duration::from_secs(10);
+
+/// `act()`, asked again while it gets no reply at all, for up to [`AGAIN_FOR`].
+async fn again_on_no_reply<T, F, Fut>(mut act: F) -> Result<T, ClientError>
+where
+    F: FnMut() -> Fut,
+    Fut: std::future::Future<Output = Result<T, ClientError>>,
+{
+    let deadline = std::time::Instant::now() + AGAIN_FOR;
+    loop {
+        match act().await {
+            Err(ClientError::NoReply { key }) if std::time::Instant::now() < deadline => {
+                tracing::info!("no reply on {key}; asking again");
+                tokio::time::sleep(std::time::Duration::from_millis(250)).await;
+            }
+            other => return other,
         }
     }
 }

@@ -45,6 +45,12 @@ pub enum Request {
         /// Accepted, or why not.
         reply: oneshot::Sender<Result<(), Rejected>>,
     },
+    /// A holder's liveliness token went away (`{ns}/deployer/{id}`): if it is the holder
+    /// last heard, its report no longer counts.
+    HolderGone {
+        /// The holder's id.
+        holder_id: String,
+    },
     /// A support robot's announcement (`cmd/resupply`, checked).
     Resupply {
         /// The announcement.
@@ -331,6 +337,19 @@ impl ControlLoop {
         Ok(())
     }
 
+    /// The holder last heard is gone from the network: forget its report.
+    fn holder_gone(&mut self, holder_id: String) {
+        if self.heard.as_ref().is_none_or(|h| h.holder_id != holder_id) {
+            return;
+        }
+        if self.backend.forget_holder() {
+            self.controller.holder_lost();
+        }
+        self.heard = None;
+        tracing::warn!("holder {holder_id} is gone: its last report no longer counts");
+        self.note(AgentEvent::HolderLost { holder_id });
+    }
+
     fn resupply(&mut self, args: &ResupplyArgs) -> Result<(), Rejection> {
         let result = self.controller.resupply(self.stepper.time_s(), args);
         self.step_events.extend(self.controller.drain_logged());
@@ -452,6 +471,10 @@ impl ControlLoop {
                     let result = self.holder_report(args);
                     self.publish_status();
                     let _ = reply.send(result);
+                }
+                Request::HolderGone { holder_id } => {
+                    self.holder_gone(holder_id);
+                    self.publish_status();
                 }
                 Request::Resupply { args, reply } => {
                     let result = self.resupply(&args);

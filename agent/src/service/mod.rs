@@ -62,6 +62,8 @@ pub struct Agent {
     control: Option<std::thread::JoinHandle<()>>,
     declared: Option<Declared>,
     status: watch::Receiver<StatusReport>,
+    /// The deployment robots' tokens (`--holder remote`): a holder that goes is forgotten.
+    _holders: Option<zenoh::pubsub::Subscriber<()>>,
 }
 
 impl Agent {
@@ -151,6 +153,12 @@ impl Agent {
         let control = ControlLoop::new(controller, backend, params, requests_rx, outputs)
             .spawn()
             .map_err(|e| ServiceError::Loop(e.to_string()))?;
+        let holders = match config.holder {
+            crate::config::HolderMode::Remote => {
+                Some(watch_holders(&session, &config.namespace, requests_tx.clone()).await?)
+            }
+            crate::config::HolderMode::World => None,
+        };
         let declared =
             Declared::new(session.clone(), publishers, queryables, keys.liveliness()).await?;
         tracing::info!("agent {} up on {}", keys.id(), keys.liveliness());
@@ -161,6 +169,7 @@ impl Agent {
             control: Some(control),
             declared: Some(declared),
             status: status_rx,
+            _holders: holders,
         })
     }
 
@@ -213,4 +222,37 @@ impl Drop for Agent {
             reason: "agent dropped".into(),
         });
     }
+}
+
+/// Follows the deployment robots' liveliness tokens: when one goes, the control loop forgets
+/// its holder report if it was the holder (a dead deployer's last "full grip" must not let the
+/// Stinger release).
+async fn watch_holders(
+    session: &zenoh::Session,
+    namespace: &str,
+    requests: std_mpsc::Sender<Request>,
+) -> Result<zenoh::pubsub::Subscriber<()>, ServiceError> {
+    let key =
+        stinger_proto::fleet::liveliness_of_role(namespace, stinger_proto::fleet::Role::Deployer);
+    let prefix = format!("{}/", key.trim_end_matches("/*"));
+    session
+        .liveliness()
+        .declare_subscriber(key)
+        .callback(move |sample: zenoh::sample::Sample| {
+            if sample.kind() != zenoh::sample::SampleKind::Delete {
+                return;
+            }
+            let Some(holder_id) = sample.key_expr().as_str().strip_prefix(&prefix) else {
+                return;
+            };
+            // Its presence token only (a deployer's session token is `{id}/session/{zid}`).
+            if holder_id.contains('/') {
+                return;
+            }
+            let _ = requests.send(Request::HolderGone {
+                holder_id: holder_id.to_string(),
+            });
+        })
+        .await
+        .map_err(ServiceError::zenoh)
 }

@@ -72,6 +72,9 @@ pub fn describe_agent(event: &AgentEvent) -> String {
             "holder {holder_id} carries {:.0} % of the load",
             load_fraction * 100.0
         ),
+        AgentEvent::HolderLost { holder_id } => {
+            format!("holder {holder_id} is gone: its last report no longer counts")
+        }
         AgentEvent::Resupplied { by, supplies } => {
             let names: Vec<&str> = supplies.iter().map(|s| s.name()).collect();
             format!("{by} resupplied {}", names.join(", "))

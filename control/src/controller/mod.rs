@@ -314,6 +314,14 @@ impl Controller {
         self.holder.moved_m = report.moved_m.max(0.0);
     }
 
+    /// The holder is gone (its last report no longer counts): as if none had reported. A
+    /// `release` that needs a holder is refused again, and a hand-over waiting for the holder
+    /// faults once its time-out passes (`HolderSilent`): nothing lets go on a dead holder's word.
+    pub fn holder_lost(&mut self) {
+        self.holder.reported = None;
+        self.holder.moved_m = 0.0;
+    }
+
     /// The share of its grip the controller asks of the holder, if it has asked anything.
     pub fn holder_request(&self) -> Option<f64> {
         self.holder.requested.map(|(f, _)| f)

@@ -18,6 +18,7 @@ use stinger_client::{ClientError, Fleet, Robot, RoleRobot};
 use stinger_fleet::campaign::{
     ActivityKind, Campaign, CampaignReport, Schedule, SiteOutcome, SiteRef, SiteResult, Timeline,
 };
+use stinger_fleet::deployer::DeployerStatus;
 use stinger_fleet::robot::{PlacedPlan, RobotEvent, RobotEventMessage, RobotOutcome};
 use stinger_proto::mission::{BraceArgs, DrillArgs, GoalOutcome, Phase};
 use stinger_proto::wire::{GoalState, GoalStatus};
@@ -97,6 +98,8 @@ struct Ctx {
     /// The deployment robots free for a task to take.
     pool_tx: mpsc::UnboundedSender<RoleRobot>,
     pool_rx: tokio::sync::Mutex<mpsc::UnboundedReceiver<RoleRobot>>,
+    /// Deployment robots still in the campaign (one left holding a lost Stinger is not).
+    deployers_left: watch::Sender<usize>,
     /// Per Stinger: false once its liveliness token is gone.
     alive: HashMap<String, watch::Receiver<bool>>,
     options: RunOptions,
@@ -131,8 +134,27 @@ impl Ctx {
         self.shared.lock().ok()?.schedule.take(stinger)
     }
 
+    /// A free deployment robot; `None` once none is left in the campaign.
     async fn take_deployer(&self) -> Option<RoleRobot> {
-        self.pool_rx.lock().await.recv().await
+        let mut left = self.deployers_left.subscribe();
+        let mut rx = self.pool_rx.lock().await;
+        loop {
+            if *left.borrow_and_update() == 0 {
+                return rx.try_recv().ok();
+            }
+            tokio::select! {
+                d = rx.recv() => return d,
+                changed = left.changed() => if changed.is_err() { return None },
+            }
+        }
+    }
+
+    /// `d` is out of the campaign (`why`): it stays where it is.
+    fn retire_deployer(&self, d: &RoleRobot, why: &str) {
+        self.deployers_left
+            .send_modify(|n| *n = n.saturating_sub(1));
+        self.say(d.keys().id(), &format!("out of the campaign: {why}"));
+        tracing::warn!("{} is out of the campaign: {why}", d.keys().id());
     }
 
     fn give_back(&self, d: RoleRobot) {
@@ -221,6 +243,7 @@ pub async fn run_campaign(
     let (links, alive) = Links::follow(fleet, &stingers, clock, options.lost_after).await?;
 
     let (pool_tx, pool_rx) = mpsc::unbounded_channel();
+    let (deployers_left, _) = watch::channel(deployers.len());
     for d in deployers {
         let _ = pool_tx.send(d.with_timeout(Duration::from_secs(10)));
     }
@@ -239,6 +262,7 @@ pub async fn run_campaign(
         clock,
         pool_tx,
         pool_rx: tokio::sync::Mutex::new(pool_rx),
+        deployers_left,
         alive,
         options,
         goal_timeout: clock.wall_of(campaign.site_timeout_s, Duration::from_secs(30)),
@@ -782,13 +806,26 @@ fn stop_words(s: Stop) -> String {
     }
 }
 
-/// A deployer whose Stinger is gone or stuck: abort what it does, reset it, back to the pool.
+/// A deployer whose Stinger is gone or stuck: abort what it does, reset it, back to the pool;
+/// unless it still holds the Stinger (lost mid-release, say), which it must not drop: then it
+/// stays, holding, out of the campaign, until people set the Stinger down.
 async fn free_deployer(ctx: &Ctx, d: RoleRobot) {
     let empty = stinger_proto::wire::NoArgs {};
     let _ = d.command("abort", &empty).await;
     let _ = d.command("reset", &empty).await;
-    ctx.say(d.keys().id(), "freed");
-    ctx.give_back(d);
+    match d.status::<DeployerStatus>().await {
+        Ok(s) if s.holding.is_some() => {
+            let held = s.holding.map(|h| h.stinger).unwrap_or_default();
+            ctx.retire_deployer(
+                &d,
+                &format!("it holds {held}, which is gone; it keeps holding"),
+            );
+        }
+        _ => {
+            ctx.say(d.keys().id(), "freed");
+            ctx.give_back(d);
+        }
+    }
 }
 
 /// A support robot's events: resupplies go to the site their Stinger is on, its busy spells
