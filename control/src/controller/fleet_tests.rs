@@ -53,6 +53,22 @@ fn release_is_refused_not_held_until_the_required_holder_grips_fully() {
 }
 
 #[test]
+fn a_full_grip_from_a_holder_that_is_gone_no_longer_lets_it_release() {
+    let (mut c, toy) = braced_and_let_go();
+    c.holder_reported(held_at(1.0));
+    c.holder_lost();
+    assert_eq!(c.holder().reported, None);
+    let refused = c.command(toy.t, Command::Release).unwrap_err();
+    assert_eq!(refused.code, RejectionCode::NotHeld);
+    assert!(refused.reason.contains("no holder"), "{}", refused.reason);
+    assert_eq!(c.phase(), Phase::Braced, "a refusal changed the phase");
+    // A holder that grips again (a new report) is heard again.
+    c.holder_reported(held_at(1.0));
+    c.command(toy.t, Command::Release).unwrap();
+    assert_eq!(c.phase(), Phase::Releasing);
+}
+
+#[test]
 fn release_without_a_required_holder_keeps_todays_behaviour() {
     let (mut c, toy) = braced_and_let_go();
     c.set_holder_required(false);
