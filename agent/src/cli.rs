@@ -270,14 +270,21 @@ pub async fn serve(c: &AgentConfig) -> anyhow::Result<Agent> {
     Ok(Agent::start(c, session, controller, backend).await?)
 }
 
-/// Opens the session of a robot's program: listening on loopback unless the flags or the Zenoh
-/// file name endpoints, and warning (log and stderr) when it listens beyond loopback without
-/// authentication, encryption or access control (`docs/security.md`). Every program that
-/// serves a robot's keys opens its session here.
+/// Opens the agent's session ([`open_robot_session`] with the configuration's Zenoh options).
 pub async fn open_session(c: &AgentConfig) -> anyhow::Result<zenoh::Session> {
-    let mut config = zenoh_options(c)?
-        .to_config()
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    open_robot_session(&zenoh_options(c)?, &c.id).await
+}
+
+/// Opens the session of a robot's program (`who` names it in warnings): listening on
+/// loopback unless the flags or the Zenoh file name endpoints, and warning (log and stderr)
+/// when it listens beyond loopback without authentication, encryption or access control
+/// (`docs/security.md`). Every program that serves a robot's keys (the agent, the deployment
+/// and support robots) opens its session here.
+pub async fn open_robot_session(
+    options: &ZenohOptions,
+    who: &str,
+) -> anyhow::Result<zenoh::Session> {
+    let mut config = options.to_config().map_err(|e| anyhow::anyhow!("{e}"))?;
     if stinger_client::exposure::listen_on_loopback_by_default(&mut config)? {
         tracing::info!(
             "listening on {} (loopback only; --listen to be reached from elsewhere)",
@@ -286,7 +293,7 @@ pub async fn open_session(c: &AgentConfig) -> anyhow::Result<zenoh::Session> {
     }
     for warning in stinger_client::exposure::warnings(&config) {
         tracing::warn!("{warning}");
-        eprintln!("{}: warning: {warning}", c.id);
+        eprintln!("{who}: warning: {warning}");
     }
     zenoh::open(config)
         .await

@@ -16,18 +16,14 @@ use stinger_proto::wire::{
     CommandReply, ConfigReport, EventMessage, GoalStatus, Rejected, StatusReport, WorkspaceRequest,
 };
 use stinger_proto::Workspace;
-use zenoh::bytes::Encoding;
-use zenoh::query::ConsolidationMode;
 use zenoh::session::ZenohId;
 
 use crate::stream::{EventStream, Typed};
+use crate::trust::Speaker;
 use crate::{ClientError, StatusStream, TelemetryStream, Trust};
 
 /// How often [`Robot::wait_goal`] also asks `status`, in case events were lost for good.
 const GOAL_POLL: Duration = Duration::from_millis(300);
-
-/// How long [`Robot::session_id`] waits for the robot's session token before giving up.
-const SESSION_WAIT: Duration = Duration::from_secs(1);
 
 /// A reply's payload and encoding, or an error reply's.
 pub(crate) struct Answer {
@@ -59,26 +55,6 @@ impl Answer {
     }
 }
 
-/// Asks `key` on `session` (with a MessagePack payload, if any) and takes the first reply.
-pub(crate) async fn ask_on(
-    session: &zenoh::Session,
-    key: String,
-    payload: Option<Vec<u8>>,
-    timeout: Duration,
-) -> Result<Answer, ClientError> {
-    let mut get = session.get(key.clone()).timeout(timeout);
-    if let Some(bytes) = payload {
-        get = get
-            .payload(bytes)
-            .encoding(Encoding::from(Format::MsgPack.encoding()));
-    }
-    let replies = get.await.map_err(ClientError::zenoh)?;
-    match replies.recv_async().await {
-        Ok(reply) => Ok(Answer::of(&reply)),
-        Err(_) => Err(ClientError::NoReply { key }),
-    }
-}
-
 /// The value of an ok reply, or the refusal of an error reply (`Rejected`, or a command
 /// reply's `rejected`: both carry `code` and `reason`).
 pub(crate) fn answer_value<T: DeserializeOwned>(answer: Answer) -> Result<T, ClientError> {
@@ -94,49 +70,29 @@ pub(crate) fn answer_value<T: DeserializeOwned>(answer: Answer) -> Result<T, Cli
 /// robot's own session (see [`Trust`]); clones share that knowledge.
 #[derive(Clone)]
 pub struct Robot {
-    session: zenoh::Session,
+    speaker: Speaker,
     keys: RobotKeys,
     timeout: Duration,
-    trust: Arc<tokio::sync::OnceCell<Arc<Trust>>>,
 }
 
 impl Robot {
     pub(crate) fn new(session: zenoh::Session, keys: RobotKeys) -> Self {
         Self {
-            session,
+            speaker: Speaker::new(session, keys.clone()),
             keys,
             timeout: Duration::from_secs(5),
-            trust: Arc::default(),
         }
     }
 
     /// Which session speaks for this robot (followed from its session tokens once asked).
     pub async fn trust(&self) -> Result<Arc<Trust>, ClientError> {
-        self.trust
-            .get_or_try_init(|| async {
-                Trust::follow(&self.session, self.keys.clone())
-                    .await
-                    .map(Arc::new)
-            })
-            .await
-            .cloned()
+        self.speaker.trust().await
     }
 
     /// The robot's own session id now; if none is known yet, asks again for up to a second
     /// (the tokens may still be on their way).
     pub async fn session_id(&self) -> Result<ZenohId, ClientError> {
-        let trust = self.trust().await?;
-        let deadline = Instant::now() + SESSION_WAIT;
-        loop {
-            match trust.trusted() {
-                Ok(zid) => return Ok(zid),
-                Err(e) if Instant::now() >= deadline => return Err(e),
-                Err(_) => {
-                    tokio::time::sleep(Duration::from_millis(50)).await;
-                    trust.refresh(&self.session).await?;
-                }
-            }
-        }
+        self.speaker.session_id().await
     }
 
     /// The same robot with another query time-out (5 s by default).
@@ -155,49 +111,9 @@ impl Robot {
         self.keys.id()
     }
 
-    /// One query; the first reply from the robot's own session. Replies from any other
-    /// session are dropped with a warning; if only such replies came, `Untrusted`.
+    /// One query; the first reply from the robot's own session (see [`Speaker::ask`]).
     async fn ask(&self, key: String, payload: Option<Vec<u8>>) -> Result<Answer, ClientError> {
-        let mut trusted = self.session_id().await?;
-        let trust = self.trust().await?;
-        // Every reply as it comes (no consolidation): a forged one must not hide the robot's.
-        let mut get = self
-            .session
-            .get(key.clone())
-            .consolidation(ConsolidationMode::None)
-            .timeout(self.timeout);
-        if let Some(bytes) = payload {
-            get = get
-                .payload(bytes)
-                .encoding(Encoding::from(Format::MsgPack.encoding()));
-        }
-        let replies = get.await.map_err(ClientError::zenoh)?;
-        let mut foreign = Vec::new();
-        while let Ok(reply) = replies.recv_async().await {
-            let from = reply.replier_id().map(|id| id.zid());
-            if from != Some(trusted) {
-                // The robot may have restarted since: its new session is the one to trust.
-                trust.refresh(&self.session).await?;
-                trusted = trust.trusted().unwrap_or(trusted);
-            }
-            if !trust.accepts(from, &key) {
-                foreign.push(from.map_or_else(|| "an unnamed replier".into(), |z| z.to_string()));
-                continue;
-            }
-            return Ok(Answer::of(&reply));
-        }
-        if foreign.is_empty() {
-            Err(ClientError::NoReply { key })
-        } else {
-            Err(ClientError::Untrusted {
-                key,
-                detail: format!(
-                    "only {} answered, not robot {}'s session {trusted}",
-                    foreign.join(", "),
-                    self.keys.id()
-                ),
-            })
-        }
+        self.speaker.ask(key, payload, self.timeout).await
     }
 
     async fn read<T: DeserializeOwned>(
@@ -322,20 +238,31 @@ impl Robot {
     /// Only the robot's own session's events are taken (by their source id).
     pub async fn events(&self) -> Result<EventStream, ClientError> {
         self.session_id().await?;
-        EventStream::declare(&self.session, self.keys.events(), Some(self.trust().await?)).await
+        EventStream::declare(
+            self.speaker.session(),
+            self.keys.events(),
+            self.trust().await?,
+        )
+        .await
     }
 
     /// Status publications; a slow reader drops old ones. Only the robot's own session's.
     pub async fn statuses(&self) -> Result<StatusStream, ClientError> {
         self.session_id().await?;
-        Typed::declare(&self.session, self.keys.status(), 8, self.trust().await?).await
+        Typed::declare(
+            self.speaker.session(),
+            self.keys.status(),
+            8,
+            self.trust().await?,
+        )
+        .await
     }
 
     /// Telemetry; a slow reader drops samples beyond `depth`. Only the robot's own session's.
     pub async fn telemetry(&self, depth: usize) -> Result<TelemetryStream, ClientError> {
         self.session_id().await?;
         Typed::declare(
-            &self.session,
+            self.speaker.session(),
             self.keys.telemetry(),
             depth,
             self.trust().await?,

@@ -2,8 +2,11 @@
 //! robot, `docs/fleet.md`): the same conventions as a Stinger's (commands with goal ids and
 //! refusal codes, status, numbered events), with the robot's own verbs and message types. The
 //! client does not know those types: the caller names them (`stinger_fleet`'s
-//! `DeployerStatus`, `SupportStatus`, `RobotEventMessage`).
+//! `DeployerStatus`, `SupportStatus`, `RobotEventMessage`). As a [`crate::Robot`], it takes
+//! replies, status and events only from the robot's own session (its token
+//! `{ns}/{role}/{id}/session/{zid}`, see [`Trust`]).
 
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use serde::de::DeserializeOwned;
@@ -13,9 +16,10 @@ use stinger_proto::fleet::{Role, RoleKeys};
 use stinger_proto::mission::GoalId;
 use stinger_proto::wire::{RejectCode, Rejected};
 
-use crate::robot::{answer_value, ask_on};
+use crate::robot::{answer_value, Answer};
 use crate::stream::EventStream;
-use crate::{ClientError, Fleet};
+use crate::trust::Speaker;
+use crate::{ClientError, Fleet, Trust};
 
 /// How often [`RoleRobot::wait_status`] asks.
 const POLL: Duration = Duration::from_millis(100);
@@ -29,10 +33,10 @@ enum Reply {
     Rejected { code: RejectCode, reason: String },
 }
 
-/// A handle on a deployment or support robot.
+/// A handle on a deployment or support robot; clones share what they know of its session.
 #[derive(Clone)]
 pub struct RoleRobot {
-    session: zenoh::Session,
+    speaker: Speaker,
     keys: RoleKeys,
     timeout: Duration,
 }
@@ -40,11 +44,27 @@ pub struct RoleRobot {
 impl RoleRobot {
     /// The robot `id` of `role` on `fleet`'s session (no check that it is there).
     pub fn new(fleet: &Fleet, role: Role, id: &str) -> Result<RoleRobot, ClientError> {
+        let keys = RoleKeys::new(fleet.namespace(), role, id)?;
         Ok(RoleRobot {
-            session: fleet.session().clone(),
-            keys: RoleKeys::new(fleet.namespace(), role, id)?,
+            speaker: Speaker::new(fleet.session().clone(), &keys),
+            keys,
             timeout: Duration::from_secs(5),
         })
+    }
+
+    /// Which session speaks for this robot (followed from its session tokens once asked).
+    pub async fn trust(&self) -> Result<Arc<Trust>, ClientError> {
+        self.speaker.trust().await
+    }
+
+    /// The robot's own session id now (waiting up to a second for its token).
+    pub async fn session_id(&self) -> Result<zenoh::session::ZenohId, ClientError> {
+        self.speaker.session_id().await
+    }
+
+    /// One query; the first reply from the robot's own session.
+    async fn ask(&self, key: String, payload: Option<Vec<u8>>) -> Result<Answer, ClientError> {
+        self.speaker.ask(key, payload, self.timeout).await
     }
 
     /// The same robot with another query time-out (5 s by default).
@@ -73,13 +93,7 @@ impl RoleRobot {
     ) -> Result<Option<GoalId>, ClientError> {
         let payload = codec::encode(args, Format::MsgPack)?;
         // Accepted or refused, the reply is the same shape: read it whichever kind it came as.
-        let answer = ask_on(
-            &self.session,
-            self.keys.cmd(verb),
-            Some(payload),
-            self.timeout,
-        )
-        .await?;
+        let answer = self.ask(self.keys.cmd(verb), Some(payload)).await?;
         match answer.decode::<Reply>()? {
             Reply::Accepted { goal_id } => Ok(goal_id),
             Reply::Rejected { code, reason } => {
@@ -97,19 +111,26 @@ impl RoleRobot {
 
     /// The latest status, as `T`.
     pub async fn status<T: DeserializeOwned>(&self) -> Result<T, ClientError> {
-        answer_value(ask_on(&self.session, self.keys.status(), None, self.timeout).await?)
+        answer_value(self.ask(self.keys.status(), None).await?)
     }
 
     /// The recent events (the publisher's cache), oldest first, as `T`.
     pub async fn recent_events<T: DeserializeOwned>(&self) -> Result<Vec<T>, ClientError> {
-        answer_value(ask_on(&self.session, self.keys.events(), None, self.timeout).await?)
+        answer_value(self.ask(self.keys.events(), None).await?)
     }
 
-    /// Events: the recent history first, then live ones, each once and in order.
+    /// Events: the recent history first, then live ones, each once and in order; only the
+    /// robot's own session's (by their source id).
     pub async fn events<T: DeserializeOwned + Send + 'static>(
         &self,
     ) -> Result<EventStream<T>, ClientError> {
-        EventStream::declare(&self.session, self.keys.events(), None).await
+        self.session_id().await?;
+        EventStream::declare(
+            self.speaker.session(),
+            self.keys.events(),
+            self.trust().await?,
+        )
+        .await
     }
 
     /// Asks the status until `done` is true of it; returns that status.

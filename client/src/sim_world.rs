@@ -1,6 +1,7 @@
 //! [`SimWorld`]: the simulated world of one simulated Stinger (`{ns}/sim/stinger/{id}/...`,
 //! `docs/fleet.md`): what a simulated deployment or support robot does to it physically. A
-//! real robot has none of this; only an agent on the simulator backend answers.
+//! real robot has none of this; only an agent on the simulator backend answers, and only its
+//! answers are taken (its session token, as [`crate::Robot`]'s: see [`crate::Trust`]).
 
 use std::time::Duration;
 
@@ -8,14 +9,17 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 use stinger_proto::codec::{self, Format};
 use stinger_proto::fleet::{SimGrip, SimGripReport, SimKeys, SimPlace, SimRefill, SimWorldReport};
+use stinger_proto::keys::RobotKeys;
 
-use crate::robot::{answer_value, ask_on};
+use crate::robot::answer_value;
+use crate::trust::Speaker;
 use crate::ClientError;
 
 /// A handle on one simulated Stinger's world.
 #[derive(Clone)]
 pub struct SimWorld {
-    session: zenoh::Session,
+    /// The Stinger's agent answers for its simulated world: its session is the one trusted.
+    speaker: Speaker,
     keys: SimKeys,
     timeout: Duration,
 }
@@ -24,7 +28,7 @@ impl SimWorld {
     /// The world of Stinger `id` in namespace `ns` (no check that it is there).
     pub fn new(session: zenoh::Session, ns: &str, id: &str) -> Result<Self, ClientError> {
         Ok(Self {
-            session,
+            speaker: Speaker::new(session, RobotKeys::new(ns, id)?),
             keys: SimKeys::new(ns, id)?,
             timeout: Duration::from_secs(5),
         })
@@ -47,7 +51,7 @@ impl SimWorld {
         args: &A,
     ) -> Result<T, ClientError> {
         let payload = codec::encode(args, Format::MsgPack)?;
-        answer_value(ask_on(&self.session, key, Some(payload), self.timeout).await?)
+        answer_value(self.speaker.ask(key, Some(payload), self.timeout).await?)
     }
 
     /// Puts the body in a new section at a pose, gripped at full load, legs stowed; the

@@ -78,9 +78,8 @@ pub type TelemetryStream = Typed<TelemetrySample>;
 /// follow, numbered from 0 again.
 ///
 /// Any robot's events: a Stinger's are [`EventMessage`]s (the default); the deployment and
-/// support robots' decode into their own type (`stinger_fleet::robot::RobotEventMessage`).
-/// Without a [`Trust`] (the deployment and support robots' streams, for now) every publisher's
-/// events are taken.
+/// support robots' decode into their own type (`stinger_fleet::robot::RobotEventMessage`),
+/// checked by the same [`Trust`] against their own session token.
 pub struct EventStream<T = EventMessage> {
     key: String,
     rx: mpsc::Receiver<Result<T, ClientError>>,
@@ -92,7 +91,7 @@ impl<T: DeserializeOwned + Send + 'static> EventStream<T> {
     pub(crate) async fn declare(
         session: &zenoh::Session,
         key: String,
-        trust: Option<Arc<Trust>>,
+        trust: Arc<Trust>,
     ) -> Result<Self, ClientError> {
         let (tx, rx) = mpsc::channel(EVENT_BACKLOG);
         let sub = session
@@ -103,9 +102,7 @@ impl<T: DeserializeOwned + Send + 'static> EventStream<T> {
             .callback({
                 let tx = tx.clone();
                 move |sample: Sample| {
-                    if sample.kind() == SampleKind::Put
-                        && trust.as_ref().is_none_or(|t| t.accepts_sample(&sample))
-                    {
+                    if sample.kind() == SampleKind::Put && trust.accepts_sample(&sample) {
                         // Never block Zenoh's thread: a full channel drops the sample.
                         let _ = tx.try_send(decode_sample::<T>(&sample));
                     }

@@ -1,7 +1,9 @@
-//! [`Trust`]: which Zenoh session speaks for a robot. The agent declares a liveliness token
-//! `{ns}/stinger/{id}/session/{zid}` beside its presence token; the client takes replies (by
-//! their replier id) and samples (by their source id) only from that session, and says so when
-//! anything else answers or publishes on the robot's keys.
+//! [`Trust`]: which Zenoh session speaks for a robot. Every robot's service (the Stinger's
+//! agent, the deployment and support robots) declares a liveliness token
+//! `{liveliness}/session/{zid}` beside its presence token `{liveliness}` (`{ns}/stinger/{id}`,
+//! `{ns}/deployer/{id}`, ...); the client takes replies (by their replier id) and samples (by
+//! their source id) only from that session, and says so when anything else answers or
+//! publishes on the robot's keys. [`Speaker`] is that check as the handles use it.
 //!
 //! What this adds and what it does not: in secure mode (`docs/security.md`) the access-control
 //! lists let only the robot's certificate declare tokens, queryables and publications under
@@ -12,12 +14,68 @@
 
 use std::collections::BTreeSet;
 use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
 
+use stinger_proto::codec::Format;
+use stinger_proto::fleet::RoleKeys;
 use stinger_proto::keys::RobotKeys;
+use zenoh::bytes::Encoding;
+use zenoh::query::ConsolidationMode;
 use zenoh::sample::{Sample, SampleKind};
 use zenoh::session::ZenohId;
 
+use crate::robot::Answer;
 use crate::ClientError;
+
+/// How long [`Speaker::session_id`] waits for the robot's session token before giving up.
+const SESSION_WAIT: Duration = Duration::from_secs(1);
+
+/// Whose session tokens a [`Trust`] follows: a robot's presence token (`{ns}/stinger/s1`,
+/// `{ns}/deployer/d1`) and the name used in messages.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SessionKeys {
+    liveliness: String,
+    name: String,
+}
+
+impl SessionKeys {
+    /// Every session token of the robot (normally one): `{liveliness}/session/*`.
+    pub fn sessions(&self) -> String {
+        format!("{}/session/*", self.liveliness)
+    }
+
+    /// The robot's name in messages (`s1`, `deployer d1`).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The session id named by a session token key of this robot, or `None` for another key.
+    fn zid_of(&self, key: &str) -> Option<ZenohId> {
+        key.strip_prefix(&self.liveliness)?
+            .strip_prefix("/session/")
+            .filter(|z| !z.is_empty() && z.chars().all(|c| c.is_ascii_hexdigit()))?
+            .parse()
+            .ok()
+    }
+}
+
+impl From<RobotKeys> for SessionKeys {
+    fn from(keys: RobotKeys) -> Self {
+        Self {
+            liveliness: keys.liveliness(),
+            name: keys.id().to_string(),
+        }
+    }
+}
+
+impl From<&RoleKeys> for SessionKeys {
+    fn from(keys: &RoleKeys) -> Self {
+        Self {
+            liveliness: keys.liveliness(),
+            name: format!("{} {}", keys.role().name(), keys.id()),
+        }
+    }
+}
 
 /// The sessions claiming a robot: the one trusted, and the others seen. Claims seen before
 /// the first use are weighed together (one: trusted; several: none); after that, the first
@@ -82,18 +140,18 @@ impl Claims {
 
 /// The session trusted to speak for one robot, kept up to date from its session tokens.
 pub struct Trust {
-    keys: RobotKeys,
+    keys: SessionKeys,
     claims: Arc<Mutex<Claims>>,
     _sub: zenoh::pubsub::Subscriber<()>,
 }
 
-fn zid_of(keys: &RobotKeys, key: &str) -> Option<ZenohId> {
-    keys.zid_of_session(key)?.parse().ok()
-}
-
 impl Trust {
     /// Follows robot `keys`' session tokens on `session`: the ones present now, then changes.
-    pub async fn follow(session: &zenoh::Session, keys: RobotKeys) -> Result<Self, ClientError> {
+    pub async fn follow(
+        session: &zenoh::Session,
+        keys: impl Into<SessionKeys>,
+    ) -> Result<Self, ClientError> {
+        let keys: SessionKeys = keys.into();
         let claims = Arc::new(Mutex::new(Claims::default()));
         // With history: the tokens present now come first, as puts.
         let sub = session
@@ -103,12 +161,12 @@ impl Trust {
             .callback({
                 let (claims, keys) = (claims.clone(), keys.clone());
                 move |sample: Sample| {
-                    let Some(zid) = zid_of(&keys, sample.key_expr().as_str()) else {
+                    let Some(zid) = keys.zid_of(sample.key_expr().as_str()) else {
                         return;
                     };
                     let Ok(mut c) = claims.lock() else { return };
                     match sample.kind() {
-                        SampleKind::Put => c.put(zid, keys.id()),
+                        SampleKind::Put => c.put(zid, keys.name()),
                         SampleKind::Delete => c.delete(zid),
                     }
                 }
@@ -135,14 +193,14 @@ impl Trust {
         let mut present = BTreeSet::new();
         while let Ok(reply) = replies.recv_async().await {
             if let Ok(sample) = reply.result() {
-                if let Some(zid) = zid_of(&self.keys, sample.key_expr().as_str()) {
+                if let Some(zid) = self.keys.zid_of(sample.key_expr().as_str()) {
                     present.insert(zid);
                 }
             }
         }
         let mut c = self.lock()?;
         for zid in present {
-            c.put(zid, self.keys.id());
+            c.put(zid, self.keys.name());
         }
         Ok(())
     }
@@ -163,7 +221,7 @@ impl Trust {
                 key: self.keys.sessions(),
                 detail: format!(
                     "robot {} announces no session (not up, or an agent without session tokens)",
-                    self.keys.id()
+                    self.keys.name()
                 ),
             }),
             None => Err(ClientError::Untrusted {
@@ -171,7 +229,7 @@ impl Trust {
                 detail: format!(
                     "{} sessions claim to be robot {} ({}); trusting none",
                     c.others.len(),
-                    self.keys.id(),
+                    self.keys.name(),
                     c.others
                         .iter()
                         .map(ZenohId::to_string)
@@ -195,7 +253,7 @@ impl Trust {
         if c.reported.insert(format!("{who} {key}")) {
             tracing::warn!(
                 "ignoring {key} from {who}: not robot {}'s session ({})",
-                self.keys.id(),
+                self.keys.name(),
                 c.trusted
                     .map(|t| t.to_string())
                     .unwrap_or_else(|| "none known".into())
@@ -208,6 +266,113 @@ impl Trust {
     pub fn accepts_sample(&self, sample: &Sample) -> bool {
         let from = sample.source_info().map(|s| s.source_id().zid());
         self.accepts(from, sample.key_expr().as_str())
+    }
+}
+
+/// A robot's handle's side of [`Trust`]: the session it asks on, whose tokens to follow, and
+/// the [`Trust`] made on first use (clones share it). [`crate::Robot`] and
+/// [`crate::RoleRobot`] ask through it.
+#[derive(Clone)]
+pub(crate) struct Speaker {
+    session: zenoh::Session,
+    keys: SessionKeys,
+    trust: Arc<tokio::sync::OnceCell<Arc<Trust>>>,
+}
+
+impl Speaker {
+    /// The robot of `keys` seen from `session`; nothing is asked yet.
+    pub(crate) fn new(session: zenoh::Session, keys: impl Into<SessionKeys>) -> Self {
+        Self {
+            session,
+            keys: keys.into(),
+            trust: Arc::default(),
+        }
+    }
+
+    /// The session asked on.
+    pub(crate) fn session(&self) -> &zenoh::Session {
+        &self.session
+    }
+
+    /// Which session speaks for the robot (followed from its session tokens once asked).
+    pub(crate) async fn trust(&self) -> Result<Arc<Trust>, ClientError> {
+        self.trust
+            .get_or_try_init(|| async {
+                Trust::follow(&self.session, self.keys.clone())
+                    .await
+                    .map(Arc::new)
+            })
+            .await
+            .cloned()
+    }
+
+    /// The robot's own session id now; if none is known yet, asks again for up to a second
+    /// (the tokens may still be on their way).
+    pub(crate) async fn session_id(&self) -> Result<ZenohId, ClientError> {
+        let trust = self.trust().await?;
+        let deadline = Instant::now() + SESSION_WAIT;
+        loop {
+            match trust.trusted() {
+                Ok(zid) => return Ok(zid),
+                Err(e) if Instant::now() >= deadline => return Err(e),
+                Err(_) => {
+                    tokio::time::sleep(Duration::from_millis(50)).await;
+                    trust.refresh(&self.session).await?;
+                }
+            }
+        }
+    }
+
+    /// One query; the first reply from the robot's own session. Replies from any other
+    /// session are dropped with a warning; if only such replies came, `Untrusted`.
+    pub(crate) async fn ask(
+        &self,
+        key: String,
+        payload: Option<Vec<u8>>,
+        timeout: Duration,
+    ) -> Result<Answer, ClientError> {
+        let mut trusted = self.session_id().await?;
+        let trust = self.trust().await?;
+        // Every reply as it comes (no consolidation): a forged one must not hide the robot's.
+        let mut get = self
+            .session
+            .get(key.clone())
+            .consolidation(ConsolidationMode::None)
+            .timeout(timeout);
+        if let Some(bytes) = payload {
+            get = get
+                .payload(bytes)
+                .encoding(Encoding::from(Format::MsgPack.encoding()));
+        }
+        let replies = get.await.map_err(ClientError::zenoh)?;
+        let mut foreign = Vec::new();
+        while let Ok(reply) = replies.recv_async().await {
+            let from = reply.replier_id().map(|id| id.zid());
+            tracing::debug!(%key, ?from, %trusted, ok = reply.result().is_ok(), "reply");
+            if from != Some(trusted) {
+                // The robot may have restarted since: its new session is the one to trust.
+                trust.refresh(&self.session).await?;
+                trusted = trust.trusted().unwrap_or(trusted);
+            }
+            if !trust.accepts(from, &key) {
+                foreign.push(from.map_or_else(|| "an unnamed replier".into(), |z| z.to_string()));
+                continue;
+            }
+            return Ok(Answer::of(&reply));
+        }
+        tracing::debug!(%key, ?foreign, "no trusted reply");
+        if foreign.is_empty() {
+            Err(ClientError::NoReply { key })
+        } else {
+            Err(ClientError::Untrusted {
+                key,
+                detail: format!(
+                    "only {} answered, not robot {}'s session {trusted}",
+                    foreign.join(", "),
+                    self.keys.name()
+                ),
+            })
+        }
     }
 }
 
@@ -235,6 +400,24 @@ mod tests {
         assert_eq!(c.trusted, None);
         c.delete(zid("b2"));
         assert_eq!(c.trusted, Some(zid("c3")));
+    }
+
+    #[test]
+    fn session_tokens_are_read_for_any_role() {
+        let s1: SessionKeys = RobotKeys::new("fleet", "s1").unwrap().into();
+        assert_eq!(s1.sessions(), "fleet/stinger/s1/session/*");
+        assert_eq!(
+            s1.zid_of("fleet/stinger/s1/session/a1b2"),
+            Some(zid("a1b2"))
+        );
+        assert_eq!(s1.zid_of("fleet/stinger/s10/session/a1b2"), None);
+        assert_eq!(s1.zid_of("fleet/stinger/s1/session/x*"), None);
+        let d1 = RoleKeys::new("fleet", stinger_proto::fleet::Role::Deployer, "d1").unwrap();
+        let d1 = SessionKeys::from(&d1);
+        assert_eq!(d1.sessions(), "fleet/deployer/d1/session/*");
+        assert_eq!(d1.zid_of("fleet/deployer/d1/session/c3"), Some(zid("c3")));
+        assert_eq!(d1.zid_of("fleet/stinger/d1/session/c3"), None);
+        assert_eq!(d1.name(), "deployer d1");
     }
 
     #[test]

@@ -102,8 +102,11 @@ impl CommonArgs {
         })
     }
 
-    async fn fleet(&self) -> anyhow::Result<Fleet> {
-        Ok(Fleet::connect(&self.zenoh.options(), &self.namespace).await?)
+    /// The robot's session, opened as the agent's is (loopback by default, the exposure
+    /// warnings: `crate::cli::open_robot_session`).
+    async fn fleet(&self, who: &str) -> anyhow::Result<Fleet> {
+        let session = crate::cli::open_robot_session(&self.zenoh.options(), who).await?;
+        Ok(Fleet::from_session(session, &self.namespace)?)
     }
 }
 
@@ -197,7 +200,7 @@ impl SupportArgs {
 pub async fn serve_deployer(args: &DeployerArgs) -> anyhow::Result<RoleRobot<Deployer>> {
     let params = args.common.params(FleetRole::Deployer, &args.id)?;
     let model = Deployer::new(&args.id, args.config()?, args.common.mine()?);
-    let fleet = args.common.fleet().await?;
+    let fleet = args.common.fleet(&format!("deployer {}", args.id)).await?;
     let session = fleet.session().clone();
     Ok(RoleRobot::start(session, params, model, DeployerRole::new(fleet), |s| s.seq).await?)
 }
@@ -222,7 +225,7 @@ impl RunningSupport {
 pub async fn serve_support(args: &SupportArgs) -> anyhow::Result<RunningSupport> {
     let params = args.common.params(FleetRole::Support, &args.id)?;
     let model = Support::new(&args.id, args.config()?, args.common.mine()?);
-    let fleet = args.common.fleet().await?;
+    let fleet = args.common.fleet(&format!("support {}", args.id)).await?;
     let session = fleet.session().clone();
     let robot = RoleRobot::start(
         session,
