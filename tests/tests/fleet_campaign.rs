@@ -78,6 +78,7 @@ async fn launch(c: &Campaign) -> LocalFleet {
         time_scale: c.time_scale,
         robot_logs: std::env::var_os("STINGER_ROBOT_LOGS").is_some(),
         agent_args: vec![],
+        secure: None,
     };
     start_fleet(c, &options).await.unwrap()
 }

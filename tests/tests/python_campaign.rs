@@ -42,6 +42,7 @@ async fn python_campaign_drills_and_skips_with_the_planners_reason() {
         time_scale: campaign.time_scale,
         robot_logs: false,
         agent_args: vec![],
+        secure: None,
     };
     let mut local = start_fleet(&campaign, &options).await.unwrap();
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/campaign.py");

@@ -216,6 +216,7 @@ async fn campaign_speed(args: &BenchFleetArgs, programs: &Programs) -> Result<Ca
         time_scale: args.time_scale,
         robot_logs: false,
         agent_args: vec![],
+        secure: None,
     };
     let mut local = start_fleet(&campaign, &options).await?;
     let s1 = local.fleet.robot("s1")?;

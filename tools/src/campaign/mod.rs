@@ -4,6 +4,7 @@
 //! - [`runner`]: the campaign runner (one task per Stinger, the deployers as a pool).
 //! - [`peers`]: the deployment and support robots' goals, followed to their end.
 //! - [`launch`]: the fleet's processes (agents, deployment and support robots) on loopback.
+//! - [`secure_launch`]: the same fleet in secure mode (`stingerctl fleet --secure`).
 //! - [`svg`]: the timeline (robots against campaign time) as SVG.
 //! - [`bench`]: `stingerctl bench-fleet`, the campaign's speed and agents per machine.
 
@@ -11,6 +12,7 @@ pub mod bench;
 pub mod launch;
 pub mod peers;
 pub mod runner;
+pub mod secure_launch;
 pub mod svg;
 
 use std::path::{Path, PathBuf};
@@ -26,6 +28,7 @@ use stinger_proto::fleet::Role;
 use crate::fleet::net::block_on;
 use launch::{Processes, Programs};
 pub use runner::{run_campaign, RunOptions};
+pub use secure_launch::{SecureFleetCerts, SecureOptions};
 
 /// Exit code: a site failed (or was skipped without a reason).
 pub const EXIT_SITE_FAILED: u8 = 1;
@@ -63,7 +66,9 @@ pub struct CampaignArgs {
 /// support robots are started as processes (the programs beside stingerctl), on loopback through
 /// this program's Zenoh router (a free port, scouting off); once every robot's liveliness token
 /// is there the campaign runs, then every process is stopped (SIGINT, then killed). Same report
-/// and exit codes as `stingerctl campaign`.
+/// and exit codes as `stingerctl campaign`. With `--secure`, the fleet's certificates are made
+/// first (the router as hub, the campaign as subject `mission-campaign`) and every process runs
+/// with its subject's `--zenoh-config` (docs/security.md).
 #[derive(clap::Args, Debug, Clone)]
 pub struct FleetArgs {
     /// The campaign file (TOML; docs/fleet.md "The campaign file").
@@ -87,6 +92,15 @@ pub struct FleetArgs {
     /// Show the robots' own log lines (stderr).
     #[arg(long)]
     pub robot_logs: bool,
+    /// Secure mode: TLS with client certificates, passwords and the fleet's access control
+    /// (certificates made by `stingerctl certs` for every robot, this router `router-hub`, the
+    /// campaign `mission-campaign` and an observer `observer-viewer`).
+    #[arg(long)]
+    pub secure: bool,
+    /// With --secure: write the certificates here and keep them (the observer's configuration
+    /// watches the fleet while it runs); default: a temporary directory, removed at the end.
+    #[arg(long, value_name = "DIR", requires = "secure")]
+    pub certs: Option<PathBuf>,
 }
 
 /// A campaign file, its mine, and the campaign checked against it.
@@ -142,12 +156,17 @@ pub fn campaign(args: CampaignArgs) -> Result<ExitCode> {
 
 /// A simulated fleet running on this machine: its processes and a session on its router.
 pub struct LocalFleet {
-    /// The session (this process is the fleet's router).
+    /// The session the campaign runs on: the router's own in plain mode; in secure mode a
+    /// client of the router as subject `mission-campaign` (a mission's rights, no more).
     pub fleet: Fleet,
     /// The robots' processes, by `role/id`.
     pub procs: Processes,
     /// The router's endpoint.
     pub endpoint: String,
+    /// Secure mode: the certificates and configurations (removed on drop unless kept).
+    pub certs: Option<SecureFleetCerts>,
+    /// Secure mode: the router's session (this process), apart from the campaign's.
+    pub router: Option<zenoh::Session>,
 }
 
 /// How to start a local fleet.
@@ -161,9 +180,11 @@ pub struct LaunchOptions {
     pub robot_logs: bool,
     /// Extra arguments for every Stinger agent.
     pub agent_args: Vec<String>,
+    /// Secure mode (`None`: a plain loopback network).
+    pub secure: Option<SecureOptions>,
 }
 
-fn free_port() -> Result<u16> {
+pub(crate) fn free_port() -> Result<u16> {
     Ok(std::net::TcpListener::bind("127.0.0.1:0")?
         .local_addr()?
         .port())
@@ -189,18 +210,54 @@ fn child_net(namespace: &str, endpoint: &str, time_scale: f64) -> Vec<String> {
 
 /// Starts the campaign's robots on this machine and waits for their liveliness tokens.
 pub async fn start_fleet(campaign: &Campaign, options: &LaunchOptions) -> Result<LocalFleet> {
-    let endpoint = format!("tcp/127.0.0.1:{}", free_port()?);
+    let certs = match &options.secure {
+        Some(secure) => Some(SecureFleetCerts::generate(campaign, secure)?),
+        None => None,
+    };
+    let endpoint = match &certs {
+        Some(c) => c.endpoint.clone(),
+        None => format!("tcp/127.0.0.1:{}", free_port()?),
+    };
     let session = ZenohOptions {
         mode: Mode::Router,
         listen: vec![endpoint.clone()],
         connect: vec![],
-        config_file: None,
+        config_file: certs.as_ref().map(|c| c.config(secure_launch::ROUTER)),
         no_scouting: true,
     }
     .open()
     .await?;
-    let fleet = Fleet::from_session(session, &campaign.namespace)?;
+    let (fleet, router) = match &certs {
+        // The campaign is a client of the router with a mission's rights: the router's own
+        // session would bypass every check (it may do anything).
+        Some(c) => (
+            Fleet::connect(
+                &ZenohOptions {
+                    mode: Mode::Client,
+                    listen: vec![],
+                    connect: vec![endpoint.clone()],
+                    config_file: Some(c.config(secure_launch::CAMPAIGN)),
+                    no_scouting: true,
+                },
+                &campaign.namespace,
+            )
+            .await?,
+            Some(session),
+        ),
+        None => (Fleet::from_session(session, &campaign.namespace)?, None),
+    };
     let net = child_net(&campaign.namespace, &endpoint, options.time_scale);
+    // Secure: each robot's own subject configuration (its certificate, password, the policy).
+    let subject_net = |subject: &str| -> Vec<String> {
+        let mut args = net.clone();
+        if let Some(c) = &certs {
+            args.extend([
+                "--zenoh-config".into(),
+                c.config(subject).display().to_string(),
+            ]);
+        }
+        args
+    };
     let mine = campaign
         .mine
         .canonicalize()
@@ -217,7 +274,7 @@ pub async fn start_fleet(campaign: &Campaign, options: &LaunchOptions) -> Result
             .map(|s| s.to_string())
             .collect();
         args.extend(["--seed".to_string(), (i + 1).to_string()]);
-        args.extend(net.iter().cloned());
+        args.extend(subject_net(&format!("stinger-{id}")));
         args.extend(options.agent_args.iter().cloned());
         procs.procs.push(launch::Proc::spawn(
             &format!("stinger/{id}"),
@@ -243,7 +300,7 @@ pub async fn start_fleet(campaign: &Campaign, options: &LaunchOptions) -> Result
         for id in ids {
             let mut args: Vec<String> =
                 vec!["--id".into(), id.clone(), "--mine".into(), mine.clone()];
-            args.extend(net.iter().cloned());
+            args.extend(subject_net(&format!("{role}-{id}")));
             procs.procs.push(launch::Proc::spawn(
                 &format!("{role}/{id}"),
                 program,
@@ -286,6 +343,8 @@ pub async fn start_fleet(campaign: &Campaign, options: &LaunchOptions) -> Result
         fleet,
         procs,
         endpoint,
+        certs,
+        router,
     })
 }
 
@@ -309,9 +368,20 @@ pub fn fleet(args: FleetArgs) -> Result<ExitCode> {
             time_scale: campaign.time_scale,
             robot_logs: args.robot_logs,
             agent_args: vec![],
+            secure: args.secure.then(|| SecureOptions {
+                certs: args.certs.clone(),
+            }),
         };
         let mut local = start_fleet(&campaign, &options).await?;
         if !args.json {
+            if let Some(c) = &local.certs {
+                println!(
+                    "secure mode: certificates in {}{}; observe with --zenoh-config {}",
+                    c.dir.display(),
+                    if c.kept { "" } else { " (removed at the end)" },
+                    c.config(secure_launch::OBSERVER).display()
+                );
+            }
             println!(
                 "fleet up on {}: Stingers {}, deployers {}, support {} at {}x real time",
                 local.endpoint,

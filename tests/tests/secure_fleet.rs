@@ -1,0 +1,348 @@
+//! The fleet in secure mode, end to end on loopback (docs/security.md, issue 12):
+//!
+//! - a campaign run by `stingerctl fleet --secure`'s launcher (every process with its own
+//!   subject's configuration from `stingerctl certs`, the router as hub, the campaign as a
+//!   `mission` subject) gives the same per-site results as in plain mode, and a process holding
+//!   another subject's certificate (a Stinger's, the support robot's, an observer's) cannot
+//!   command the deployment robot: only the mission subject may;
+//! - on a plain network, a deployment robot's handle (`RoleRobot`) takes replies, status and
+//!   events only from the robot's own session: a rogue queryable and forged events on its keys
+//!   fool neither a command, nor a status read, nor a goal followed to its end.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use clap::Parser;
+use serde_json::json;
+use stinger_agent::fleet_robot::cli::{serve_deployer, DeployerArgs};
+use stinger_client::{ClientError, Fleet, Mode, ZenohOptions};
+use stinger_fleet::campaign::{Campaign, CampaignReport, SiteOutcome};
+use stinger_fleet::deployer::DeployerStatus;
+use stinger_fleet::robot::{RobotEvent, RobotEventMessage, RobotOutcome};
+use stinger_proto::codec::{self, Format};
+use stinger_proto::mission::GoalId;
+use stinger_proto::wire::RejectCode;
+use stinger_tests::{free_port, loopback, raw_get};
+use stinger_tools::campaign::launch::Programs;
+use stinger_tools::campaign::peers::{run_goal, Ended};
+use stinger_tools::campaign::secure_launch::{CAMPAIGN, OBSERVER};
+use stinger_tools::campaign::{
+    run_campaign, start_fleet, LaunchOptions, RunOptions, SecureOptions,
+};
+use zenoh::sample::SourceInfo;
+
+const AGENT: &str = env!("CARGO_BIN_EXE_stinger-agent-under-test");
+const DEPLOYER: &str = env!("CARGO_BIN_EXE_deployment-robot-under-test");
+const SUPPORT: &str = env!("CARGO_BIN_EXE_support-robot-under-test");
+const TIME_SCALE: f64 = 40.0;
+const WAIT: Duration = Duration::from_secs(30);
+
+/// Two sites: one the planner braces in (x+023.5, near 5 m), one it refuses (x+050.5 at 15 m:
+/// the roof beyond the drill's reach). Short drives.
+const MINE: &str = r#"
+name = "secure-e2e"
+depot_station_m = 0.0
+[[sections]]
+station_m = 5.0
+koutzi = "koutzi-x+023.5"
+[[sections]]
+station_m = 15.0
+koutzi = "koutzi-x+050.5"
+[[sites]]
+id = "a"
+station_m = 4.0
+[[sites]]
+id = "roof"
+station_m = 15.0
+"#;
+
+/// The campaign file in a fresh folder (removed by the caller), resolved.
+fn campaign() -> (Campaign, f64, PathBuf) {
+    let dir = std::env::temp_dir().join(format!(
+        "stinger-secure-fleet-{}-{}",
+        std::process::id(),
+        free_port()
+    ));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("mine.toml"), MINE).unwrap();
+    let path = dir.join("campaign.toml");
+    std::fs::write(
+        &path,
+        format!(
+            "name = \"secure\"\nmine = \"mine.toml\"\ntime_scale = {TIME_SCALE}\n\
+             sites = [\"a\", \"roof\"]\n[robots]\nstingers = [\"s1\"]\ndeployers = [\"d1\"]\n\
+             support = [\"u1\"]\n[drill]\ndepth_mm = 10\n"
+        ),
+    )
+    .unwrap();
+    let (c, mine) = stinger_tools::campaign::load(&path).unwrap();
+    (c, mine.depot_station_m, dir)
+}
+
+fn options(secure: Option<SecureOptions>) -> LaunchOptions {
+    LaunchOptions {
+        programs: Programs {
+            agent: AGENT.into(),
+            deployer: DEPLOYER.into(),
+            support: SUPPORT.into(),
+        },
+        time_scale: TIME_SCALE,
+        robot_logs: std::env::var_os("STINGER_ROBOT_LOGS").is_some(),
+        agent_args: vec![],
+        secure,
+    }
+}
+
+/// Per site: its id, the outcome's word, and the planner's reason where it skipped.
+fn outcomes(r: &CampaignReport) -> Vec<(String, &'static str, Option<String>)> {
+    r.sites
+        .iter()
+        .map(|s| {
+            let reason = match &s.outcome {
+                SiteOutcome::Skipped { reason } => Some(reason.clone()),
+                _ => None,
+            };
+            (s.site.clone(), s.outcome.word(), reason)
+        })
+        .collect()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_secure_campaign_gives_the_plain_results_and_only_the_mission_commands_the_deployer() {
+    let (c, depot, dir) = campaign();
+
+    let mut plain = start_fleet(&c, &options(None)).await.unwrap();
+    assert!(plain.certs.is_none());
+    let plain_report = run_campaign(&plain.fleet, &c, depot, RunOptions::default())
+        .await
+        .unwrap();
+    plain.procs.stop_all(Duration::from_secs(5));
+    drop(plain);
+    let expected = outcomes(&plain_report);
+    assert_eq!(
+        expected.iter().map(|o| o.1).collect::<Vec<_>>(),
+        ["drilled", "skipped"],
+        "{expected:?}"
+    );
+
+    let mut secure = start_fleet(&c, &options(Some(SecureOptions::default())))
+        .await
+        .unwrap();
+    let certs = secure.certs.as_ref().expect("secure mode's certificates");
+    assert!(secure.endpoint.starts_with("tls/127.0.0.1:"));
+    let secure_report = run_campaign(&secure.fleet, &c, depot, RunOptions::default())
+        .await
+        .unwrap();
+    assert_eq!(
+        outcomes(&secure_report),
+        expected,
+        "secure mode changes no site's result"
+    );
+    assert!(secure_report.succeeded());
+
+    // Another subject's certificate (and its own password) gets a session, but its command to
+    // the deployment robot is dropped by the access control: no reply, nothing moves.
+    let d1 = secure.fleet.deployer("d1").unwrap();
+    // Once it is back and idle, so that only a command could move it.
+    let before: DeployerStatus = d1
+        .wait_status("d1 idle", WAIT, |s: &DeployerStatus| s.state == "idle")
+        .await
+        .unwrap();
+    let goto = json!({"station_m": before.station_m + 2.0}).to_string();
+    for cn in ["stinger-s1", "support-u1", OBSERVER] {
+        let other = Fleet::connect(
+            &ZenohOptions {
+                mode: Mode::Client,
+                listen: vec![],
+                connect: vec![secure.endpoint.clone()],
+                config_file: Some(certs.config(cn)),
+                no_scouting: true,
+            },
+            "fleet",
+        )
+        .await
+        .unwrap();
+        let replies = raw_get(
+            other.session(),
+            "fleet/deployer/d1/cmd/goto",
+            Some((goto.clone().into_bytes(), Some("application/json"))),
+        )
+        .await
+        .unwrap();
+        assert!(
+            replies.is_empty(),
+            "{cn} commanded the deployer: {replies:?}"
+        );
+        // It still reads: the denial is of the command, not of the session.
+        let seen: DeployerStatus = other.deployer("d1").unwrap().status().await.unwrap();
+        assert_eq!(seen.robot_id, "d1", "{cn}");
+        other.session().close().await.unwrap();
+    }
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let after: DeployerStatus = d1.status().await.unwrap();
+    assert_eq!(
+        (after.state.as_str(), after.goal.map(|g| g.goal_id)),
+        ("idle", before.goal.map(|g| g.goal_id)),
+        "no goal reached the deployer"
+    );
+    // The campaign's mission subject may.
+    let ended = run_goal(
+        &d1,
+        "goto",
+        &json!({"station_m": before.station_m + 2.0}),
+        WAIT,
+    )
+    .await
+    .unwrap();
+    assert!(ended.succeeded(), "{}", ended.words());
+    assert_eq!(certs.config(CAMPAIGN).file_name().unwrap(), "zenoh.json5");
+
+    secure.procs.stop_all(Duration::from_secs(5));
+    let certs_dir = certs.dir.clone();
+    drop(secure);
+    assert!(
+        !certs_dir.exists(),
+        "a temporary certificates directory is removed"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A forged `goal_finished` (failed) of the deployer's goal `goal`, numbered far ahead.
+fn forged_end(goal: u64, seq: u64) -> Vec<u8> {
+    let e = RobotEventMessage {
+        seq,
+        time_s: 0.0,
+        state: "idle".into(),
+        event: RobotEvent::GoalFinished {
+            goal_id: GoalId(goal),
+            verb: "goto".into(),
+            outcome: RobotOutcome::Failed {
+                reason: "forged".into(),
+                plan_refused: None,
+            },
+        },
+        text: "forged".into(),
+    };
+    codec::encode(&e, Format::MsgPack).unwrap()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn on_a_plain_network_a_deployers_handle_takes_only_the_deployers_session() {
+    let port = free_port();
+    let listen = loopback(port);
+    let args = DeployerArgs::try_parse_from([
+        "deployment-robot",
+        "--id",
+        "d1",
+        "--listen",
+        &listen,
+        "--no-scouting",
+        "--time-scale",
+        &TIME_SCALE.to_string(),
+    ])
+    .unwrap();
+    let deployer = serve_deployer(&args).await.unwrap();
+    let client_of = || ZenohOptions::loopback(Mode::Client, vec![], vec![loopback(port)]);
+    let fleet = Fleet::connect(&client_of(), "fleet").await.unwrap();
+    let d1 = fleet.deployer("d1").unwrap();
+    d1.wait_present(&fleet, WAIT).await.unwrap();
+    let own = d1.session_id().await.unwrap();
+    let mut events = d1.events::<RobotEventMessage>().await.unwrap();
+
+    // A forger on the same network: a claim to be the deployer's session, a queryable that
+    // answers every key of the deployer (an "accepted" command, a forged status), forged
+    // `goal_finished` events with and without a source id.
+    let forger = client_of().open().await.unwrap();
+    let _claim = forger
+        .liveliness()
+        .declare_token(format!("fleet/deployer/d1/session/{}", forger.zid()))
+        .await
+        .unwrap();
+    let _rogue = forger
+        .declare_queryable("fleet/deployer/d1/**")
+        .callback(|q| {
+            let body = if q.key_expr().as_str().contains("/cmd/") {
+                br#"{"result": "accepted", "goal_id": 1}"#.to_vec()
+            } else {
+                br#"{"forged": true}"#.to_vec()
+            };
+            let _ = zenoh::Wait::wait(
+                q.reply(q.key_expr().clone(), body)
+                    .encoding(zenoh::bytes::Encoding::APPLICATION_JSON),
+            );
+        })
+        .await
+        .unwrap();
+    let publishing = tokio::spawn({
+        let forger = forger.clone();
+        async move {
+            let mut seq = 1_000u64;
+            loop {
+                for goal in 0..8 {
+                    seq += 1;
+                    let sinfo = SourceInfo::new(
+                        zenoh::session::EntityGlobalId::new(forger.zid(), 1),
+                        seq as u32,
+                    );
+                    for put in [
+                        forger
+                            .put("fleet/deployer/d1/events", forged_end(goal, seq))
+                            .source_info(sinfo),
+                        forger.put("fleet/deployer/d1/events", forged_end(goal, seq + 9_999)),
+                    ] {
+                        let _ = put
+                            .encoding(zenoh::bytes::Encoding::from("application/msgpack"))
+                            .await;
+                    }
+                }
+                tokio::time::sleep(Duration::from_millis(20)).await;
+            }
+        }
+    });
+    tokio::time::sleep(Duration::from_millis(500)).await;
+
+    // The forgeries do reach this network: two answers to a status query.
+    let replies = raw_get(fleet.session(), "fleet/deployer/d1/status", None)
+        .await
+        .unwrap();
+    assert_eq!(replies.len(), 2, "the rogue answers too: {replies:?}");
+    // The handle takes the robot's status and its refusal, not the rogue's acceptance.
+    let status: DeployerStatus = d1.status().await.unwrap();
+    assert_eq!(status.robot_id, "d1");
+    match d1.command("dance", &json!({})).await {
+        Err(ClientError::Rejected(r)) => assert_eq!(r.code, RejectCode::UnknownVerb, "{r:?}"),
+        other => panic!("the deployer refuses an unknown verb: {other:?}"),
+    }
+    assert_eq!(d1.session_id().await.unwrap(), own);
+    // A goal followed to its end ends on the robot's own word (succeeded), not on a forged
+    // `goal_finished` (failed, "forged") for the same goal id.
+    match run_goal(&d1, "goto", &json!({"station_m": 3.0}), WAIT)
+        .await
+        .unwrap()
+    {
+        Ended::Outcome(RobotOutcome::Succeeded { .. }) => {}
+        other => panic!("the goal ended on a forgery: {}", other.words()),
+    }
+    let arrived: DeployerStatus = d1.status().await.unwrap();
+    assert!(
+        (arrived.station_m - 3.0).abs() < 0.05,
+        "{}",
+        arrived.station_m
+    );
+    // Every event the stream took is the robot's: numbered from 0 without gaps, none forged.
+    let mut seqs = Vec::new();
+    while let Ok(Ok(e)) = tokio::time::timeout(Duration::from_millis(300), events.next()).await {
+        assert_ne!(e.text, "forged", "{e:?}");
+        seqs.push(e.seq);
+    }
+    assert!(seqs.len() >= 3, "{seqs:?}");
+    assert_eq!(
+        seqs,
+        (0..seqs.len() as u64).collect::<Vec<_>>(),
+        "the robot's events, each once"
+    );
+
+    publishing.abort();
+    forger.close().await.unwrap();
+    deployer.shutdown("test over").await.unwrap();
+}
