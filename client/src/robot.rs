@@ -121,7 +121,7 @@ impl Robot {
         key: String,
         payload: Option<Vec<u8>>,
     ) -> Result<T, ClientError> {
-        answer_value(self.ask(key, payload).await?)
+        answer_value(self.speaker.read(key, payload, self.timeout).await?)
     }
 
     /// The latest status.

@@ -111,12 +111,20 @@ impl RoleRobot {
 
     /// The latest status, as `T`.
     pub async fn status<T: DeserializeOwned>(&self) -> Result<T, ClientError> {
-        answer_value(self.ask(self.keys.status(), None).await?)
+        answer_value(
+            self.speaker
+                .read(self.keys.status(), None, self.timeout)
+                .await?,
+        )
     }
 
     /// The recent events (the publisher's cache), oldest first, as `T`.
     pub async fn recent_events<T: DeserializeOwned>(&self) -> Result<Vec<T>, ClientError> {
-        answer_value(self.ask(self.keys.events(), None).await?)
+        answer_value(
+            self.speaker
+                .read(self.keys.events(), None, self.timeout)
+                .await?,
+        )
     }
 
     /// Events: the recent history first, then live ones, each once and in order; only the

@@ -30,6 +30,11 @@ use crate::ClientError;
 /// How long [`Speaker::session_id`] waits for the robot's session token before giving up.
 const SESSION_WAIT: Duration = Duration::from_secs(1);
 
+/// How many times [`Speaker::read`] asks when the answer comes back empty at once.
+const READ_ATTEMPTS: u32 = 4;
+/// The pause before a read is asked again (a client reconnects within milliseconds).
+const READ_RETRY_PAUSE: Duration = Duration::from_millis(150);
+
 /// Whose session tokens a [`Trust`] follows: a robot's presence token (`{ns}/stinger/s1`,
 /// `{ns}/deployer/d1`) and the name used in messages.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -319,6 +324,35 @@ impl Speaker {
                     tokio::time::sleep(Duration::from_millis(50)).await;
                     trust.refresh(&self.session).await?;
                 }
+            }
+        }
+    }
+
+    /// A read (a query that changes nothing: status, config, events, workspace): as
+    /// [`Speaker::ask`], but asked again (up to [`READ_ATTEMPTS`] times) when no reply came and
+    /// the query ended well before its time-out. That is a link that went down under the query,
+    /// not a silent robot: Zenoh 1.10's TLS link shares one rustls connection between its
+    /// reading and writing tasks, and a write that meets a read fails and closes the link
+    /// (eclipse-zenoh/zenoh#2557, docs/security.md "Known issues"); the client reconnects at
+    /// once. Commands are never asked again: their effect may have happened.
+    pub(crate) async fn read(
+        &self,
+        key: String,
+        payload: Option<Vec<u8>>,
+        timeout: Duration,
+    ) -> Result<Answer, ClientError> {
+        let mut attempt = 1;
+        loop {
+            let asked = Instant::now();
+            match self.ask(key.clone(), payload.clone(), timeout).await {
+                Err(ClientError::NoReply { .. })
+                    if attempt < READ_ATTEMPTS && asked.elapsed() < timeout / 2 =>
+                {
+                    tracing::debug!(%key, attempt, "empty answer at once: asked again");
+                    attempt += 1;
+                    tokio::time::sleep(READ_RETRY_PAUSE).await;
+                }
+                other => return other,
             }
         }
     }

@@ -45,7 +45,11 @@ fn config(args: &Args) -> Result<zenoh::Config> {
             .insert_json5("listen/endpoints", &format!("[{DEFAULT_LISTEN:?}]"))
             .map_err(|e| anyhow::anyhow!("listen/endpoints: {e}"))?;
     }
-    let multicast = if args.multicast_scouting { "true" } else { "false" };
+    let multicast = if args.multicast_scouting {
+        "true"
+    } else {
+        "false"
+    };
     config
         .insert_json5("scouting/multicast/enabled", multicast)
         .map_err(|e| anyhow::anyhow!("scouting/multicast/enabled: {e}"))?;
@@ -95,7 +99,11 @@ async fn run(args: Args) -> Result<()> {
     eprintln!(
         "stinger-router {}: up (REST {})",
         runtime.zid(),
-        if rest { args.rest_http_port.as_str() } else { "off" }
+        if rest {
+            args.rest_http_port.as_str()
+        } else {
+            "off"
+        }
     );
     wait_for_signal().await;
     eprintln!("stinger-router: stopping");

@@ -177,7 +177,7 @@ impl Role for DeployerRole {
                 let world = self.world(&stinger);
                 tokio::spawn(async move {
                     let r = match world {
-                        Ok(w) => w.grip(grip).await,
+                        Ok(w) => again_if_lost(|| w.grip(grip)).await,
                         Err(e) => Err(e),
                     };
                     done(
@@ -197,12 +197,35 @@ impl Role for DeployerRole {
                 let robot = self.robot(&stinger);
                 tokio::spawn(async move {
                     let r = match robot {
-                        Ok(r) => r.holder(&args).await,
+                        Ok(r) => again_if_lost(|| r.holder(&args)).await,
                         Err(e) => Err(e),
                     };
                     done(token, done_or_failed(r));
                 });
             }
+        }
+    }
+}
+
+/// Sends an act that sets an absolute state (the holder's load, the world's grip) and sends it
+/// again when its answer came back empty at once: a reply lost with its link (Zenoh's TLS
+/// links drop under load, docs/security.md "Known issues"), where sending it twice is harmless.
+async fn again_if_lost<T, F, Fut>(mut act: F) -> Result<T, ClientError>
+where
+    F: FnMut() -> Fut,
+    Fut: std::future::Future<Output = Result<T, ClientError>>,
+{
+    let mut attempt = 1;
+    loop {
+        let sent = std::time::Instant::now();
+        match act().await {
+            Err(ClientError::NoReply { .. })
+                if attempt < 3 && sent.elapsed() < std::time::Duration::from_secs(1) =>
+            {
+                attempt += 1;
+                tokio::time::sleep(std::time::Duration::from_millis(150)).await;
+            }
+            other => return other,
         }
     }
 }

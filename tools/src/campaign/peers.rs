@@ -51,7 +51,7 @@ pub async fn run_goal<A: Serialize>(
 ) -> Result<Ended, ClientError> {
     // Subscribe first: a short goal may end before a later subscription would see it.
     let mut events: EventStream<RobotEventMessage> = peer.events().await?;
-    let goal_id = match peer.command(verb, args).await {
+    let goal_id = match send_goal(peer, verb, args).await {
         Ok(Some(g)) => g,
         Ok(None) => return Ok(Ended::Outcome(RobotOutcome::Succeeded { plan: None })),
         Err(ClientError::Rejected(r)) => return Ok(Ended::Refused(r.to_string())),
@@ -60,6 +60,43 @@ pub async fn run_goal<A: Serialize>(
     wait_goal(peer, &mut events, goal_id, timeout)
         .await
         .map(Ended::Outcome)
+}
+
+/// The robot's current (or last) goal, from its status.
+async fn current_goal(peer: &RoleRobot) -> Option<RobotGoal> {
+    peer.status::<GoalOnly>().await.ok().and_then(|s| s.goal)
+}
+
+/// Sends `verb`. An empty answer that comes back at once is a reply lost with its link
+/// (docs/security.md, "Known issues"): the robot's status tells whether the command arrived
+/// (a new goal of this verb is the one it accepted); if it did not, it is sent once more.
+async fn send_goal<A: Serialize>(
+    peer: &RoleRobot,
+    verb: &str,
+    args: &A,
+) -> Result<Option<GoalId>, ClientError> {
+    let before = current_goal(peer).await.map(|g| g.goal_id);
+    let sent = Instant::now();
+    match peer.command(verb, args).await {
+        Err(ClientError::NoReply { .. }) if sent.elapsed() < super::runner::LOST_REPLY_WITHIN => {
+            if let Some(g) = current_goal(peer).await {
+                if g.verb == verb && Some(g.goal_id) != before {
+                    tracing::info!(
+                        "{}: {verb}'s reply was lost; accepted as {}",
+                        peer.keys().id(),
+                        g.goal_id
+                    );
+                    return Ok(Some(g.goal_id));
+                }
+            }
+            tracing::info!(
+                "{}: {verb} got no reply at once; sent again",
+                peer.keys().id()
+            );
+            peer.command(verb, args).await
+        }
+        other => other,
+    }
 }
 
 /// Follows `goal_id` of `peer` on `events` (and `status`) until it ends.

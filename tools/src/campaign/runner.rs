@@ -19,11 +19,19 @@ use stinger_fleet::campaign::{
     ActivityKind, Campaign, CampaignReport, Schedule, SiteOutcome, SiteRef, SiteResult, Timeline,
 };
 use stinger_fleet::robot::{PlacedPlan, RobotEvent, RobotEventMessage, RobotOutcome};
-use stinger_proto::mission::{BraceArgs, DrillArgs, GoalOutcome, Phase};
+use stinger_proto::mission::{BraceArgs, DrillArgs, GoalId, GoalOutcome, Phase};
 use stinger_proto::wire::{GoalState, GoalStatus};
 use tokio::sync::{mpsc, watch};
 
 use super::peers::{run_goal, Ended};
+
+/// How long a robot's liveliness token must stay away before the robot counts as gone (wall
+/// clock): a link that drops comes back within milliseconds, its tokens with it.
+const LOST_AFTER: Duration = Duration::from_secs(2);
+
+/// An empty answer to a command within this is a reply lost with its link, not a silent robot
+/// (whose command times out).
+pub(crate) const LOST_REPLY_WITHIN: Duration = Duration::from_secs(1);
 
 /// Campaign time: wall-clock seconds since the start times the fleet's time scale.
 #[derive(Debug, Clone, Copy)]
@@ -209,9 +217,37 @@ pub async fn run_campaign(
     }
     let mut presence = fleet.presence().await?;
     let watcher = tokio::spawn(async move {
-        while let Ok(p) = presence.next().await {
-            if let Some(tx) = alive_tx.get(&p.id) {
-                let _ = tx.send(p.alive);
+        // A token that comes back within LOST_AFTER was a link that dropped and reconnected
+        // (docs/security.md, "Known issues"), not a robot gone: only one that stays away is.
+        let mut gone_since: HashMap<String, Instant> = HashMap::new();
+        let mut tick = tokio::time::interval(Duration::from_millis(100));
+        loop {
+            tokio::select! {
+                p = presence.next() => {
+                    let Ok(p) = p else { break };
+                    if !alive_tx.contains_key(&p.id) {
+                        continue;
+                    }
+                    if p.alive {
+                        gone_since.remove(&p.id);
+                        if let Some(tx) = alive_tx.get(&p.id) {
+                            let _ = tx.send(true);
+                        }
+                    } else {
+                        gone_since.entry(p.id).or_insert_with(Instant::now);
+                    }
+                }
+                _ = tick.tick() => {
+                    gone_since.retain(|id, since| {
+                        if since.elapsed() < LOST_AFTER {
+                            return true;
+                        }
+                        if let Some(tx) = alive_tx.get(id) {
+                            let _ = tx.send(false);
+                        }
+                        false
+                    });
+                }
             }
         }
     });
@@ -454,7 +490,7 @@ async fn stinger_goal(
     command: stinger_proto::mission::Command,
 ) -> Result<GoalStatus, Stop> {
     let verb = command.verb();
-    let goal = match robot.command(command).await {
+    let goal = match send_goal(robot, command).await {
         Ok(Some(g)) => g,
         Ok(None) => return Err(Stop::Failed(format!("{verb} accepted without a goal"))),
         Err(e) => return Err(client_stop(ctx, robot.id(), &format!("{verb}"), e)),
@@ -462,6 +498,41 @@ async fn stinger_goal(
     tokio::select! {
         r = robot.wait_goal(goal, ctx.goal_timeout) => r.map_err(|e| client_stop(ctx, robot.id(), &format!("{verb}"), e)),
         _ = ctx.lost(robot.id()) => Err(Stop::Lost(format!("{} lost during {verb} (its liveliness token went away)", robot.id()))),
+    }
+}
+
+/// Sends a Stinger goal command. An empty answer that comes back at once is a reply lost with
+/// its link (docs/security.md, "Known issues"), not a refusal: the robot's status tells whether
+/// the command arrived (a new goal of this verb is the one it accepted); if it did not, the
+/// command is sent once more.
+async fn send_goal(
+    robot: &Robot,
+    command: stinger_proto::mission::Command,
+) -> Result<Option<GoalId>, ClientError> {
+    let verb = command.verb();
+    let before = robot
+        .status()
+        .await
+        .ok()
+        .and_then(|s| s.goal)
+        .map(|g| g.goal_id);
+    let sent = Instant::now();
+    match robot.command(command).await {
+        Err(ClientError::NoReply { .. }) if sent.elapsed() < LOST_REPLY_WITHIN => {
+            if let Some(g) = robot.status().await.ok().and_then(|s| s.goal) {
+                if g.verb == verb && Some(g.goal_id) != before {
+                    tracing::info!(
+                        "{}: {verb}'s reply was lost; accepted as {}",
+                        robot.id(),
+                        g.goal_id
+                    );
+                    return Ok(Some(g.goal_id));
+                }
+            }
+            tracing::info!("{}: {verb} got no reply at once; sent again", robot.id());
+            robot.command(command).await
+        }
+        other => other,
     }
 }
 
