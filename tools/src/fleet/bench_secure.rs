@@ -3,8 +3,12 @@
 //! certificates, usrpwd, the fleet's access-control policy, from `stingerctl certs` in a
 //! temporary directory), and times `status` through the typed client (both in client mode,
 //! the same trust checks) in alternating blocks, so drift hits both. The figure is the ratio secure / plain.
+//! It also counts the transports each client lost during the run: Zenoh 1.10's TLS links drop
+//! under load (docs/security.md, "Known issues"), and a read caught by a drop is asked again.
 
 use std::process::{Command as Process, ExitCode, Stdio};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use serde::Serialize;
@@ -30,6 +34,35 @@ pub struct SecureBenchReport {
     pub plain_failed: usize,
     /// The same, secure.
     pub secure_failed: usize,
+    /// Transports the plain client lost during the measurement (each reconnected at once).
+    pub plain_links_dropped: usize,
+    /// The same, secure (a TLS link that dropped: eclipse-zenoh/zenoh#2557).
+    pub secure_links_dropped: usize,
+}
+
+/// Counts the transports `fleet`'s session loses while the returned listener lives.
+async fn count_drops(
+    fleet: &Fleet,
+) -> anyhow::Result<(
+    Arc<AtomicUsize>,
+    zenoh::session::TransportEventsListener<()>,
+)> {
+    let drops = Arc::new(AtomicUsize::new(0));
+    let listener = fleet
+        .session()
+        .info()
+        .transport_events_listener()
+        .callback({
+            let drops = drops.clone();
+            move |e: zenoh::session::TransportEvent| {
+                if e.kind() == zenoh::sample::SampleKind::Delete {
+                    drops.fetch_add(1, Ordering::Relaxed);
+                }
+            }
+        })
+        .await
+        .map_err(|e| anyhow::anyhow!("transport events: {e}"))?;
+    Ok((drops, listener))
 }
 
 /// `n` status round trips, seconds each; an unanswered one is counted in `failed`, not timed.
@@ -132,6 +165,8 @@ pub async fn bench(mut args: BenchArgs) -> anyhow::Result<ExitCode> {
         .wait_for_robot("sec", Duration::from_secs(10))
         .await?;
 
+    let (plain_drops, _plain_listener) = count_drops(&plain_fleet).await?;
+    let (secure_drops, _secure_listener) = count_drops(&secure_fleet).await?;
     let (mut plain_failed, mut secure_failed) = (0, 0);
     time_status(&plain, 50, &mut plain_failed).await;
     time_status(&secure, 50, &mut secure_failed).await;
@@ -153,6 +188,8 @@ pub async fn bench(mut args: BenchArgs) -> anyhow::Result<ExitCode> {
         secure_open_ms,
         plain_failed,
         secure_failed,
+        plain_links_dropped: plain_drops.load(Ordering::Relaxed),
+        secure_links_dropped: secure_drops.load(Ordering::Relaxed),
     };
     std::fs::remove_dir_all(&dir).ok();
     if args.json {
@@ -177,6 +214,10 @@ pub async fn bench(mut args: BenchArgs) -> anyhow::Result<ExitCode> {
         println!(
             "{:<34} plain {}, secure {}",
             "unanswered status queries", report.plain_failed, report.secure_failed
+        );
+        println!(
+            "{:<34} plain {}, secure {} (reads caught by one are asked again)",
+            "links dropped during the run", report.plain_links_dropped, report.secure_links_dropped
         );
     }
     Ok(ExitCode::SUCCESS)
