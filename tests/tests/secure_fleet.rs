@@ -7,7 +7,9 @@
 //!   command the deployment robot: only the mission subject may;
 //! - on a plain network, a deployment robot's handle (`RoleRobot`) takes replies, status and
 //!   events only from the robot's own session: a rogue queryable and forged events on its keys
-//!   fool neither a command, nor a status read, nor a goal followed to its end.
+//!   fool neither a command, nor a status read, nor a goal followed to its end;
+//! - a read whose answer comes back empty at once (a link that dropped under it) is asked
+//!   again, a command is not.
 
 use std::path::PathBuf;
 use std::time::Duration;
@@ -345,4 +347,69 @@ async fn on_a_plain_network_a_deployers_handle_takes_only_the_deployers_session(
     publishing.abort();
     forger.close().await.unwrap();
     deployer.shutdown("test over").await.unwrap();
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_read_answered_empty_at_once_is_asked_again_and_a_command_is_not() {
+    // A stand-in robot whose first status query, and every command, ends without a reply at
+    // once: what a link that drops under a query looks like (docs/security.md, "Known issues").
+    let port = free_port();
+    let robot = ZenohOptions::loopback(Mode::Peer, vec![loopback(port)], vec![])
+        .open()
+        .await
+        .unwrap();
+    let _tokens = (
+        robot
+            .liveliness()
+            .declare_token("fleet/deployer/d9")
+            .await
+            .unwrap(),
+        robot
+            .liveliness()
+            .declare_token(format!("fleet/deployer/d9/session/{}", robot.zid()))
+            .await
+            .unwrap(),
+    );
+    let counts = std::sync::Arc::new(std::sync::Mutex::new((0u32, 0u32)));
+    let _queryable = robot
+        .declare_queryable("fleet/deployer/d9/**")
+        .callback({
+            let counts = counts.clone();
+            move |q| {
+                let mut c = counts.lock().unwrap();
+                if q.key_expr().as_str().contains("/cmd/") {
+                    c.1 += 1;
+                    return; // dropped unanswered: the querier gets its final at once
+                }
+                c.0 += 1;
+                if c.0 > 1 {
+                    let _ = zenoh::Wait::wait(
+                        q.reply(q.key_expr().clone(), br#"{"state": "idle"}"#.to_vec())
+                            .encoding(zenoh::bytes::Encoding::APPLICATION_JSON),
+                    );
+                }
+            }
+        })
+        .await
+        .unwrap();
+    let fleet = Fleet::connect(
+        &ZenohOptions::loopback(Mode::Client, vec![], vec![loopback(port)]),
+        "fleet",
+    )
+    .await
+    .unwrap();
+    let d9 = fleet.deployer("d9").unwrap();
+    d9.wait_present(&fleet, WAIT).await.unwrap();
+    let status: serde_json::Value = d9.status().await.unwrap();
+    assert_eq!(status["state"], "idle");
+    assert_eq!(
+        counts.lock().unwrap().0,
+        2,
+        "asked twice: the first came back empty"
+    );
+    let sent = d9.command("goto", &json!({"station_m": 1.0})).await;
+    assert!(matches!(sent, Err(ClientError::NoReply { .. })), "{sent:?}");
+    assert_eq!(counts.lock().unwrap().1, 1, "a command is sent once");
+    fleet.session().close().await.unwrap();
+    robot.close().await.unwrap();
 }
