@@ -204,7 +204,7 @@ pub async fn bench(mut args: BenchArgs) -> anyhow::Result<ExitCode> {
         lat("status, plain agent (tcp)", &report.plain);
         lat("status, secure agent (tls, mTLS, ACL)", &report.secure);
         println!(
-            "{:<34} mean {:.2}  p50 {:.2}  (target < 1.5)",
+            "{:<34} mean {:.2}  p50 {:.2}  (bound: 1.6 at p50, release)",
             "ratio secure / plain", report.ratio_mean, report.ratio_p50
         );
         println!(
