@@ -136,6 +136,7 @@ fn host_campaign() -> CampaignReport {
             time_scale: campaign.time_scale,
             robot_logs: false,
             agent_args: vec![],
+            secure: None,
         };
         let mut local = start_fleet(&campaign, &options)
             .await
