@@ -69,6 +69,47 @@ fn a_full_grip_from_a_holder_that_is_gone_no_longer_lets_it_release() {
 }
 
 #[test]
+fn a_holder_that_goes_while_it_carries_a_brace_under_way_faults_it_where_it_is() {
+    let mut c = controller();
+    c.set_holder_required(true);
+    let mut toy = Toy::new();
+    c.command(0.0, Command::Brace(BraceArgs::default()))
+        .unwrap();
+    assert!(run_held(
+        &mut c,
+        &mut toy,
+        1.0,
+        Some(0.05),
+        120.0,
+        |_, _| {},
+        |c| c.phase() == Phase::HardBracing
+    ));
+    c.holder_lost();
+    assert_eq!(
+        c.phase(),
+        Phase::Fault,
+        "bracing went on without its holder"
+    );
+    assert_eq!(
+        c.fault().map(|f| f.name()),
+        Some("holder_lost"),
+        "{:?}",
+        c.fault()
+    );
+    // Nothing to drill on: the brace was never verified.
+    assert!(c
+        .command(
+            toy.t,
+            Command::Drill(stinger_proto::mission::DrillArgs {
+                depth_m: 0.01,
+                thrust_n: 200.0,
+                align_rad: None,
+            })
+        )
+        .is_err());
+}
+
+#[test]
 fn release_without_a_required_holder_keeps_todays_behaviour() {
     let (mut c, toy) = braced_and_let_go();
     c.set_holder_required(false);

@@ -318,8 +318,18 @@ impl Controller {
     /// `release` that needs a holder is refused again, and a hand-over waiting for the holder
     /// faults once its time-out passes (`HolderSilent`): nothing lets go on a dead holder's word.
     pub fn holder_lost(&mut self) {
+        let carrying = self.holder.reported.is_some_and(|f| f > 0.0);
         self.holder.reported = None;
         self.holder.moved_m = 0.0;
+        // Gone before the hand-over proved the brace holds without it: no bracing on as if
+        // nobody had held the body (which would skip the hand-over), no drilling on it.
+        let bracing = matches!(
+            self.phase,
+            Phase::InitialBracing | Phase::HardBracing | Phase::HandingOver
+        );
+        if carrying && bracing {
+            self.go_fault(FaultReason::HolderLost { phase: self.phase });
+        }
     }
 
     /// The share of its grip the controller asks of the holder, if it has asked anything.

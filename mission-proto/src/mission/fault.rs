@@ -306,6 +306,12 @@ pub enum FaultReason {
         /// The phase the controller was in.
         phase: Phase,
     },
+    /// The holder carrying the body went away (its liveliness token deleted) before the
+    /// hand-over verified the brace without it: bracing stops where it is.
+    HolderLost {
+        /// The phase the controller was in.
+        phase: Phase,
+    },
     /// A leg force passed the safety limit outside drilling (where it only halts the drill).
     Overload {
         /// The leg.
@@ -342,6 +348,7 @@ impl FaultReason {
             FaultReason::SideBlocked { .. } => "side_blocked",
             FaultReason::HandOverRefused { .. } => "hand_over_refused",
             FaultReason::HolderSilent { .. } => "holder_silent",
+            FaultReason::HolderLost { .. } => "holder_lost",
             FaultReason::Firmware { .. } => "firmware",
         }
     }
@@ -436,6 +443,11 @@ impl std::fmt::Display for FaultReason {
                 f,
                 "the holder did not report a grip of {:.0} % within {waited_s:.1} s during {phase}",
                 asked * 100.0
+            ),
+            FaultReason::HolderLost { phase } => write!(
+                f,
+                "the holder carrying the body went away during {phase}, before the hand-over \
+                 verified the brace without it; the legs hold as they are"
             ),
             FaultReason::HandOverRefused {
                 load_fraction,
