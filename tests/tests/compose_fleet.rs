@@ -71,6 +71,32 @@ async fn until_phase(fleet: &Fleet, ids: &[&str], phase: Phase, timeout: Duratio
     panic!("none of {ids:?} reached {phase} within {timeout:?}");
 }
 
+/// A compose fleet up at `time_scale`, a host session on it, and a campaign (`stingerctl
+/// campaign` with `args`) running in its container.
+fn fleet_with_campaign(
+    name: &str,
+    time_scale: f64,
+    args: &[&str],
+) -> (
+    ComposeFleet,
+    tokio::runtime::Runtime,
+    Fleet,
+    std::process::Child,
+) {
+    let spec = FleetSpec {
+        time_scale,
+        ..FleetSpec::default()
+    };
+    let fleet = ComposeFleet::up(name, &spec).expect("the fleet comes up");
+    let rt = tokio();
+    let session = rt.block_on(fleet.session("fleet")).expect("a host session");
+    let campaign = fleet
+        .campaign_command(args)
+        .spawn()
+        .expect("the campaign starts");
+    (fleet, rt, session, campaign)
+}
+
 #[test]
 fn a_campaign_in_containers_gives_the_same_sites_as_on_the_host() {
     let Some(_one) = can_run("compose campaign") else {
@@ -159,18 +185,9 @@ fn a_stinger_cut_off_mid_drill_keeps_its_brace_and_loses_no_event() {
     let Some(_one) = can_run("compose partition") else {
         return;
     };
-    let spec = FleetSpec {
-        // Slow enough that the hole outlasts the time it takes to cut the network.
-        time_scale: 10.0,
-        ..FleetSpec::default()
-    };
-    let fleet = ComposeFleet::up("partition", &spec).expect("the fleet comes up");
-    let rt = tokio();
-    let session = rt.block_on(fleet.session("fleet")).expect("a host session");
-    let campaign = fleet
-        .campaign_command(&["--lost-after-s", "60"])
-        .spawn()
-        .expect("the campaign starts");
+    // 10x: slow enough that the hole outlasts the time it takes to cut the network.
+    let (fleet, rt, session, campaign) =
+        fleet_with_campaign("partition", 10.0, &["--lost-after-s", "60"]);
     let drilling = rt.block_on(until_phase(
         &session,
         &["s1", "s2"],
@@ -246,17 +263,7 @@ fn the_router_restarted_mid_campaign_every_robot_comes_back_and_it_finishes() {
     let Some(_one) = can_run("compose router restart") else {
         return;
     };
-    let spec = FleetSpec {
-        time_scale: 20.0,
-        ..FleetSpec::default()
-    };
-    let fleet = ComposeFleet::up("restart", &spec).expect("the fleet comes up");
-    let rt = tokio();
-    let session = rt.block_on(fleet.session("fleet")).expect("a host session");
-    let campaign = fleet
-        .campaign_command(&[])
-        .spawn()
-        .expect("the campaign starts");
+    let (fleet, rt, session, campaign) = fleet_with_campaign("restart", 20.0, &[]);
     rt.block_on(until_phase(
         &session,
         &["s1", "s2"],
@@ -325,17 +332,8 @@ fn a_stinger_container_killed_while_braced_fails_its_site_and_the_rest_finish() 
     let Some(_one) = can_run("compose killed stinger") else {
         return;
     };
-    let spec = FleetSpec {
-        time_scale: 20.0,
-        ..FleetSpec::default()
-    };
-    let fleet = ComposeFleet::up("killed", &spec).expect("the fleet comes up");
-    let rt = tokio();
-    let session = rt.block_on(fleet.session("fleet")).expect("a host session");
-    let campaign = fleet
-        .campaign_command(&["--lost-after-s", "5"])
-        .spawn()
-        .expect("the campaign starts");
+    let (fleet, rt, session, campaign) =
+        fleet_with_campaign("killed", 20.0, &["--lost-after-s", "5"]);
     // Drilling: braced, and no deployer holds it (one holding a Stinger that dies keeps
     // holding it, out of the campaign: that is the deployer test's case).
     let braced = rt.block_on(until_phase(
@@ -382,17 +380,7 @@ fn the_deployers_container_killed_while_holding_lets_nothing_go() {
     let Some(_one) = can_run("compose killed deployer") else {
         return;
     };
-    let spec = FleetSpec {
-        time_scale: 10.0,
-        ..FleetSpec::default()
-    };
-    let fleet = ComposeFleet::up("holding", &spec).expect("the fleet comes up");
-    let rt = tokio();
-    let session = rt.block_on(fleet.session("fleet")).expect("a host session");
-    let mut campaign = fleet
-        .campaign_command(&[])
-        .spawn()
-        .expect("the campaign starts");
+    let (fleet, rt, session, mut campaign) = fleet_with_campaign("holding", 10.0, &[]);
     // Held: the deployer has placed the Stinger and holds it while it braces.
     let held = rt.block_on(until_phase(
         &session,
