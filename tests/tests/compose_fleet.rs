@@ -415,24 +415,34 @@ fn the_deployers_container_killed_while_holding_lets_nothing_go() {
     let _ = campaign.kill();
     let _ = campaign.wait();
     eprintln!("{held}'s phases after the kill: {phases:?}, moved {worst_moved_m:.4} m");
-    let unplanned = [Phase::Releasing, Phase::Stowed, Phase::Open, Phase::Opening];
+    // The campaign may reset a fault (its recovery), which leaves the legs where they are; it
+    // must never get the Stinger to retract or drill on a brace its dead holder never saw
+    // verified.
+    let unplanned = [
+        Phase::Releasing,
+        Phase::Stowed,
+        Phase::DrillApproaching,
+        Phase::Drilling,
+    ];
     assert!(
         !phases.iter().any(|p| unplanned.contains(p)),
-        "{held} let go: {phases:?}"
+        "{held} let go or drilled: {phases:?}"
     );
-    let last = phases.last().copied().expect("statuses came");
-    assert!(
-        matches!(
-            last,
-            Phase::Held
-                | Phase::InitialBracing
-                | Phase::HardBracing
-                | Phase::HandingOver
-                | Phase::Braced
-                | Phase::Fault
-        ),
-        "{held} ends {last}: held, bracing or braced"
-    );
+    // It heard its holder go.
+    let heard = rt.block_on(async {
+        let mut events = robot.events().await.expect("events");
+        let mut heard = Vec::new();
+        while let Ok(Ok(e)) = tokio::time::timeout(Duration::from_secs(2), events.next()).await {
+            if e.text.contains("holder d1 is gone")
+                || e.text.contains("holder carrying the body went away")
+            {
+                heard.push(e.text);
+            }
+        }
+        heard
+    });
+    assert!(!heard.is_empty(), "{held} never said its holder was gone");
+    eprintln!("{held} said: {heard:?}");
     assert!(
         worst_moved_m < 0.01,
         "the body moved {worst_moved_m} m under a dead holder"
