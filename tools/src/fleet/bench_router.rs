@@ -1,7 +1,8 @@
 //! `stingerctl bench-router`: the status round trip of every Stinger present, through a router
 //! (the compose fleet's, `deploy/bench-scale`), against the router's own answer in the same run
-//! (a get of its admin space: the same client hop, no robot behind it). The ratio is what the
-//! robot hop and the agent's answer add at this fleet size.
+//! (a liveliness query of a Stinger's token, which the router answers from its own table: the
+//! same client hop, no robot behind it). The ratio is what the robot hop and the agent's answer
+//! add at this fleet size.
 
 use std::process::ExitCode;
 use std::time::Duration;
@@ -58,6 +59,30 @@ struct RouterBench {
     slowest_stinger_p50_ms: f64,
 }
 
+/// Round trips of a liveliness query (the router answers it from its token table).
+async fn time_liveliness(
+    session: &zenoh::Session,
+    key: &str,
+    n: usize,
+) -> anyhow::Result<Vec<f64>> {
+    let mut out = Vec::with_capacity(n);
+    for _ in 0..n {
+        let t = std::time::Instant::now();
+        let replies = session
+            .liveliness()
+            .get(key)
+            .await
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        let mut got = false;
+        while let Ok(r) = replies.recv_async().await {
+            got |= r.result().is_ok();
+        }
+        anyhow::ensure!(got, "no token on {key}");
+        out.push(t.elapsed().as_secs_f64());
+    }
+    Ok(out)
+}
+
 /// Runs `bench-router`.
 pub fn run(args: BenchRouterArgs) -> anyhow::Result<ExitCode> {
     block_on(async move {
@@ -79,13 +104,8 @@ pub fn run(args: BenchRouterArgs) -> anyhow::Result<ExitCode> {
             args.expect
         );
         let session = fleet.session();
-        let router = session
-            .info()
-            .routers_zid()
-            .await
-            .next()
-            .ok_or_else(|| anyhow::anyhow!("no router reached"))?;
-        let baseline = time_gets(session, &format!("@/{router}/router"), args.queries).await?;
+        let first = fleet.robot(&ids[0])?;
+        let baseline = time_liveliness(session, &first.keys().liveliness(), args.queries).await?;
         let mut all = Vec::new();
         let mut slowest: f64 = 0.0;
         for id in &ids {
@@ -112,7 +132,7 @@ pub fn run(args: BenchRouterArgs) -> anyhow::Result<ExitCode> {
                 r.stingers, r.queries_per_stinger
             );
             println!(
-                "  router's own answer  p50 {:.2} ms  p99 {:.2} ms  max {:.2} ms",
+                "  router's own answer (a token)  p50 {:.2} ms  p99 {:.2} ms  max {:.2} ms",
                 r.router_baseline.p50_ms, r.router_baseline.p99_ms, r.router_baseline.max_ms
             );
             println!(
