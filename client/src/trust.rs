@@ -225,16 +225,19 @@ impl Trust {
     pub fn trusted(&self) -> Result<ZenohId, ClientError> {
         let mut c = self.lock()?;
         c.settle();
-        match c.trusted {
-            Some(zid) => Ok(zid),
-            None if c.others.is_empty() => Err(ClientError::Untrusted {
+        match (c.trusted, c.lapsed) {
+            (Some(zid), _) => Ok(zid),
+            // Its token went with a link (a router restarting, a cut network) and no other
+            // session claims the robot: still its session, until it comes back or another does.
+            (None, Some(lapsed)) if c.others.is_empty() => Ok(lapsed),
+            (None, _) if c.others.is_empty() => Err(ClientError::Untrusted {
                 key: self.keys.sessions(),
                 detail: format!(
                     "robot {} announces no session (not up, or an agent without session tokens)",
                     self.keys.name()
                 ),
             }),
-            None => Err(ClientError::Untrusted {
+            (None, _) => Err(ClientError::Untrusted {
                 key: self.keys.sessions(),
                 detail: format!(
                     "{} sessions claim to be robot {} ({}); trusting none",

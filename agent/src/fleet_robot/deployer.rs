@@ -223,8 +223,11 @@ where
     let deadline = std::time::Instant::now() + AGAIN_FOR;
     loop {
         match act().await {
-            Err(ClientError::NoReply { key }) if std::time::Instant::now() < deadline => {
-                tracing::info!("no reply on {key}; asking again");
+            // Nobody answered, or the Stinger's session token is not back yet after a reconnect.
+            Err(ClientError::NoReply { key } | ClientError::Untrusted { key, .. })
+                if std::time::Instant::now() < deadline =>
+            {
+                tracing::info!("no (trusted) reply on {key}; asking again");
                 tokio::time::sleep(std::time::Duration::from_millis(250)).await;
             }
             other => return other,
