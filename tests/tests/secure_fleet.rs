@@ -138,7 +138,12 @@ async fn a_secure_campaign_gives_the_plain_results_and_only_the_mission_commands
     assert_eq!(
         outcomes(&secure_report),
         expected,
-        "secure mode changes no site's result"
+        "secure mode changes no site's result: {:?}",
+        secure_report
+            .sites
+            .iter()
+            .map(|s| (&s.site, &s.outcome))
+            .collect::<Vec<_>>()
     );
     assert!(secure_report.succeeded());
 

@@ -224,9 +224,14 @@ impl Drop for Agent {
     }
 }
 
-/// Follows the deployment robots' liveliness tokens: when one goes, the control loop forgets
-/// its holder report if it was the holder (a dead deployer's last "full grip" must not let the
-/// Stinger release).
+/// How long a holder's token must stay away before the holder counts as gone: a link that drops
+/// and reconnects (a TLS link under load, docs/security.md "Known issues") is back within a
+/// fraction of a second; a dead deployment robot never is.
+const HOLDER_GONE_AFTER: std::time::Duration = std::time::Duration::from_secs(2);
+
+/// Follows the deployment robots' liveliness tokens: when one goes and stays away for
+/// [`HOLDER_GONE_AFTER`], the control loop forgets its holder report if it was the holder (a
+/// dead deployer's last "full grip" must not let the Stinger release).
 async fn watch_holders(
     session: &zenoh::Session,
     namespace: &str,
@@ -235,13 +240,14 @@ async fn watch_holders(
     let key =
         stinger_proto::fleet::liveliness_of_role(namespace, stinger_proto::fleet::Role::Deployer);
     let prefix = format!("{}/", key.trim_end_matches("/*"));
+    let runtime = tokio::runtime::Handle::current();
+    // Per holder: how many times its token came (a going is final only if none came since).
+    let comings: std::sync::Arc<std::sync::Mutex<std::collections::HashMap<String, u64>>> =
+        Default::default();
     session
         .liveliness()
         .declare_subscriber(key)
         .callback(move |sample: zenoh::sample::Sample| {
-            if sample.kind() != zenoh::sample::SampleKind::Delete {
-                return;
-            }
             let Some(holder_id) = sample.key_expr().as_str().strip_prefix(&prefix) else {
                 return;
             };
@@ -249,8 +255,24 @@ async fn watch_holders(
             if holder_id.contains('/') {
                 return;
             }
-            let _ = requests.send(Request::HolderGone {
-                holder_id: holder_id.to_string(),
+            let holder_id = holder_id.to_string();
+            let Ok(mut c) = comings.lock() else { return };
+            let count = c.entry(holder_id.clone()).or_insert(0);
+            if sample.kind() == zenoh::sample::SampleKind::Put {
+                *count += 1;
+                return;
+            }
+            let seen = *count;
+            let (comings, requests) = (comings.clone(), requests.clone());
+            runtime.spawn(async move {
+                tokio::time::sleep(HOLDER_GONE_AFTER).await;
+                let back = comings
+                    .lock()
+                    .map(|c| c.get(&holder_id).copied() != Some(seen))
+                    .unwrap_or(true);
+                if !back {
+                    let _ = requests.send(Request::HolderGone { holder_id });
+                }
             });
         })
         .await
