@@ -97,6 +97,23 @@ fn fleet_with_campaign(
     (fleet, rt, session, campaign)
 }
 
+/// The first of s1, s2 to drill, and its container.
+fn first_drilling(
+    fleet: &ComposeFleet,
+    rt: &tokio::runtime::Runtime,
+    session: &Fleet,
+) -> (String, String) {
+    let id = rt.block_on(until_phase(
+        session,
+        &["s1", "s2"],
+        Phase::Drilling,
+        Duration::from_secs(240),
+    ));
+    let replica: usize = id[1..].parse().expect("s{k}");
+    let container = fleet.container("stinger", replica).expect("its container");
+    (id, container)
+}
+
 #[test]
 fn a_campaign_in_containers_gives_the_same_sites_as_on_the_host() {
     let Some(_one) = can_run("compose campaign") else {
@@ -188,14 +205,7 @@ fn a_stinger_cut_off_mid_drill_keeps_its_brace_and_loses_no_event() {
     // 10x: slow enough that the hole outlasts the time it takes to cut the network.
     let (fleet, rt, session, campaign) =
         fleet_with_campaign("partition", 10.0, &["--lost-after-s", "60"]);
-    let drilling = rt.block_on(until_phase(
-        &session,
-        &["s1", "s2"],
-        Phase::Drilling,
-        Duration::from_secs(240),
-    ));
-    let replica: usize = drilling[1..].parse().expect("s{k}");
-    let container = fleet.container("stinger", replica).expect("its container");
+    let (drilling, container) = first_drilling(&fleet, &rt, &session);
     let cut = Instant::now();
     docker(&["network", "disconnect", &fleet.network(), &container]).expect("cut");
     std::thread::sleep(Duration::from_secs(10));
@@ -336,14 +346,7 @@ fn a_stinger_container_killed_while_braced_fails_its_site_and_the_rest_finish() 
         fleet_with_campaign("killed", 20.0, &["--lost-after-s", "5"]);
     // Drilling: braced, and no deployer holds it (one holding a Stinger that dies keeps
     // holding it, out of the campaign: that is the deployer test's case).
-    let braced = rt.block_on(until_phase(
-        &session,
-        &["s1", "s2"],
-        Phase::Drilling,
-        Duration::from_secs(240),
-    ));
-    let replica: usize = braced[1..].parse().expect("s{k}");
-    let container = fleet.container("stinger", replica).expect("its container");
+    let (braced, container) = first_drilling(&fleet, &rt, &session);
     docker(&["kill", &container]).expect("kill");
     eprintln!("killed {braced} ({container}) while braced");
     let out = campaign.wait_with_output().expect("the campaign ends");

@@ -13,8 +13,8 @@ use super::tests::{controller, held_at, run, Toy};
 use super::Controller;
 use crate::backend::SensorTraits;
 
-/// A controller braced and handed over on the toy, its holder required and let go.
-fn braced_and_let_go() -> (Controller, Toy) {
+/// A controller bracing on the toy, its holder required and gripping, run until `phase`.
+fn brace_held_until(phase: Phase) -> (Controller, Toy) {
     let mut c = controller();
     c.set_holder_required(true);
     let mut toy = Toy::new();
@@ -27,9 +27,14 @@ fn braced_and_let_go() -> (Controller, Toy) {
         Some(0.05),
         120.0,
         |_, _| {},
-        |c| c.phase() == Phase::Braced
+        |c| c.phase() == phase
     ));
     (c, toy)
+}
+
+/// A controller braced and handed over on the toy, its holder required and let go.
+fn braced_and_let_go() -> (Controller, Toy) {
+    brace_held_until(Phase::Braced)
 }
 
 #[test]
@@ -70,20 +75,7 @@ fn a_full_grip_from_a_holder_that_is_gone_no_longer_lets_it_release() {
 
 #[test]
 fn a_holder_that_goes_while_it_carries_a_brace_under_way_faults_it_where_it_is() {
-    let mut c = controller();
-    c.set_holder_required(true);
-    let mut toy = Toy::new();
-    c.command(0.0, Command::Brace(BraceArgs::default()))
-        .unwrap();
-    assert!(run_held(
-        &mut c,
-        &mut toy,
-        1.0,
-        Some(0.05),
-        120.0,
-        |_, _| {},
-        |c| c.phase() == Phase::HardBracing
-    ));
+    let (mut c, toy) = brace_held_until(Phase::HardBracing);
     c.holder_lost();
     assert_eq!(
         c.phase(),
