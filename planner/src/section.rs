@@ -5,7 +5,8 @@ use stinger_proto::Vec2;
 
 use crate::request::PlanError;
 
-/// A hit within this distance of a polygon vertex counts as a vertex contact (1 mm).
+/// A hit within this distance of a second edge counts as a vertex contact (1 mm): a tip that
+/// close to a spike's other face bears on the point, not on the face.
 pub const VERTEX_TOL_M: f64 = 1e-3;
 
 /// A closed, counter-clockwise cross-section polygon, metres (x across, y up).
@@ -25,8 +26,9 @@ pub struct RayHit {
     pub edge: usize,
     /// Unit normal of that edge, pointing into the tunnel.
     pub normal: Vec2,
-    /// Set when the hit lies within [`VERTEX_TOL_M`] of a vertex: its index and the inward
-    /// normal of the other edge that meets there.
+    /// Set when the hit lies within [`VERTEX_TOL_M`] of another edge (a corner, or a spike's
+    /// far face): the nearest vertex of that edge and, of all such edges, the inward normal
+    /// that is furthest from the ray's push.
     pub vertex: Option<(usize, Vec2)>,
 }
 
@@ -165,19 +167,33 @@ impl Section {
                 best = Some((t, i, s));
             }
         }
-        let (t, i, s) = best?;
-        let (a, b) = self.edge(i);
-        let len = (b - a).norm();
-        let vertex = if s * len <= VERTEX_TOL_M {
-            Some((i, self.inward_normal((i + n - 1) % n)))
-        } else if (1.0 - s) * len <= VERTEX_TOL_M {
-            Some(((i + 1) % n, self.inward_normal((i + 1) % n)))
-        } else {
-            None
-        };
+        let (t, i, _) = best?;
+        let point = origin + dir * t;
+        // Every other edge within the tolerance, not just the two that share the hit edge's
+        // ends: at an acute spike the far face is under 1 mm away well before the vertex.
+        let mut vertex: Option<(usize, Vec2, f64)> = None;
+        for j in (0..n).filter(|&j| j != i) {
+            let (a, b) = self.edge(j);
+            let ab = b - a;
+            let u = ((point - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
+            if (a + ab * u - point).norm() > VERTEX_TOL_M {
+                continue;
+            }
+            let normal = self.inward_normal(j);
+            let off = (-dir).dot(&normal);
+            if vertex.is_none_or(|(_, _, worst)| off < worst) {
+                let nearest = if (point - a).norm() <= (point - b).norm() {
+                    j
+                } else {
+                    (j + 1) % n
+                };
+                vertex = Some((nearest, normal, off));
+            }
+        }
+        let vertex = vertex.map(|(v, normal, _)| (v, normal));
         Some(RayHit {
             distance_m: t,
-            point: origin + dir * t,
+            point,
             edge: i,
             normal: self.inward_normal(i),
             vertex,
@@ -221,6 +237,32 @@ mod tests {
 
     fn square() -> Section {
         Section::from_pairs(&[[-1.0, 0.0], [1.0, 0.0], [1.0, 2.0], [-1.0, 2.0]]).unwrap()
+    }
+
+    #[test]
+    fn a_hit_near_a_spikes_far_face_is_a_vertex_contact() {
+        // A spike 10 mm wide at its base, 200 mm tall, off the right wall at y = 1: a ray that
+        // meets its lower face 5 mm from the point is under 1 mm from the upper face.
+        let s = Section::from_pairs(&[
+            [-1.0, 0.0],
+            [1.0, 0.0],
+            [1.0, 0.995],
+            [0.8, 1.0],
+            [1.0, 1.005],
+            [1.0, 2.0],
+            [-1.0, 2.0],
+        ])
+        .unwrap();
+        let lower = s.inward_normal(2);
+        let upper = s.inward_normal(3);
+        let at = Vec2::new(0.805, 1.0 - 0.005 * 0.005 / 0.2);
+        let dir = Vec2::new(0.3, 1.0).normalize();
+        let h = s.ray(at - dir * 0.5, dir, 5.0).unwrap();
+        assert_eq!(h.edge, 2);
+        assert!((h.point - at).norm() < 1e-9 && (h.point - Vec2::new(0.8, 1.0)).norm() > 4e-3);
+        let (v, other) = h.vertex.expect("the far face is under 1 mm away");
+        assert_eq!(v, 3);
+        assert!((other - upper).norm() < 1e-12 && (other - lower).norm() > 0.1);
     }
 
     #[test]

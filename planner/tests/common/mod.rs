@@ -65,7 +65,8 @@ pub fn violations(req: &PlanRequest, plan: &Plan) -> Vec<String> {
         let mut worst: f64 = 0.0;
         for e in 0..n {
             let (a, b) = (poly[e], poly[(e + 1) % n]);
-            if seg_dist(tip, a, b) < 1.001e-3 {
+            // Inside the planner's own tolerance, so a tip on its boundary is not judged twice.
+            if seg_dist(tip, a, b) < 0.999 * stinger_plan::section::VERTEX_TOL_M {
                 let d = (b - a).normalize();
                 let normal = Vec2::new(-d.y, d.x);
                 worst = worst.max(push.dot(&normal).clamp(-1.0, 1.0).acos());
