@@ -1,7 +1,9 @@
 # The fleet's one image: every program of the fleet on nothing but the shared libraries they
 # link. Built by deploy/build-images from a staged folder (no registry: FROM scratch needs none).
 FROM scratch
-COPY . /
+COPY rootfs/ /
+# Empty, nobody's: secure mode's certificate volume is mounted here (deploy/compose.secure.yml).
+COPY --chown=65534:65534 certs/ /certs/
 ENV PATH=/usr/local/bin
 # Nobody's uid: the programs need no privilege, and write nothing but to stdout/stderr.
 USER 65534:65534

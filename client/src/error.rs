@@ -22,7 +22,7 @@ pub enum ClientError {
     #[error("rejected: {0}")]
     Rejected(Rejected),
     /// Nobody answered a query on this key.
-    #[error("no reply on {key} (is the robot up?)")]
+    #[error("no reply on {key} (is the robot up, and in secure mode may this subject ask it?)")]
     NoReply {
         /// The key asked.
         key: String,

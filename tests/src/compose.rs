@@ -11,8 +11,12 @@ use std::process::{Command, Output, Stdio};
 use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
+use std::collections::BTreeMap;
+
 use stinger_client::{Fleet, Mode, ZenohOptions};
-use stinger_fleet::campaign::CampaignReport;
+use stinger_fleet::campaign::{CampaignReport, SiteOutcome};
+use stinger_tools::campaign::launch::Programs;
+use stinger_tools::campaign::{run_campaign, start_fleet, LaunchOptions, RunOptions};
 
 use crate::python::in_ci;
 
@@ -105,6 +109,7 @@ pub struct ComposeFleet {
     pub project: String,
     compose: Vec<String>,
     env: Vec<(String, String)>,
+    secure: bool,
     /// The host port of the router's Zenoh listener (on 127.0.0.1).
     pub zenoh_port: u16,
     /// The host port of the router's REST plugin (on 127.0.0.1).
@@ -120,6 +125,8 @@ pub struct FleetSpec {
     pub time_scale: f64,
     /// Services to start (`up -d` of these; their dependencies come with them).
     pub services: Vec<&'static str>,
+    /// Secure mode: `deploy/compose.secure.yml` over the plain file.
+    pub secure: bool,
 }
 
 impl Default for FleetSpec {
@@ -128,6 +135,7 @@ impl Default for FleetSpec {
             stingers: 2,
             time_scale: 50.0,
             services: vec!["router", "stinger", "deployer", "support"],
+            secure: false,
         }
     }
 }
@@ -154,6 +162,7 @@ impl ComposeFleet {
             project,
             compose,
             env,
+            secure: spec.secure,
             zenoh_port,
             rest_port,
         };
@@ -171,8 +180,11 @@ impl ComposeFleet {
         let mut c = Command::new(&self.compose[0]);
         c.args(&self.compose[1..])
             .arg("-f")
-            .arg(root().join("deploy/compose.yml"))
-            .args(["-p", &self.project])
+            .arg(root().join("deploy/compose.yml"));
+        if self.secure {
+            c.arg("-f").arg(root().join("deploy/compose.secure.yml"));
+        }
+        c.args(["-p", &self.project])
             .args(args)
             .current_dir(root().join("deploy"))
             .envs(self.env.iter().map(|(k, v)| (k.as_str(), v.as_str())))
@@ -238,11 +250,14 @@ impl ComposeFleet {
                 let h = docker(&[
                     "inspect",
                     "--format",
-                    "{{.Name}} {{if .State.Health}}{{.State.Health.Status}}{{else}}none{{end}} {{.State.Status}}",
+                    "{{.Name}} {{if .State.Health}}{{.State.Health.Status}}{{else}}none{{end}} {{.State.Status}} {{.State.ExitCode}}",
                     id,
                 ])?;
                 let words: Vec<&str> = h.split_whitespace().collect();
-                if words.get(1) != Some(&"healthy") {
+                // A one-shot service without a health check (secure mode's `certs`) is done
+                // when it has exited 0.
+                let done = words.get(1..4) == Some(&["none", "exited", "0"][..]);
+                if words.get(1) != Some(&"healthy") && !done {
                     waiting.push(h.trim().to_string());
                 }
             }
@@ -272,9 +287,19 @@ impl ComposeFleet {
         }
     }
 
-    /// `stingerctl campaign` in the `campaign` service's container (`run --rm`), JSON report
-    /// on stdout, with `args` after it (the file defaults to the sample campaign). Piped.
-    pub fn campaign_command(&self, args: &[&str]) -> Command {
+    /// The Zenoh configuration the campaign service commands with: the plain fleet's, or in
+    /// secure mode the campaign runner's own subject (`mission-campaign`).
+    pub fn mission_config(&self) -> &'static str {
+        if self.secure {
+            "/certs/mission-campaign/zenoh.json5"
+        } else {
+            "/etc/stinger/robot.json5"
+        }
+    }
+
+    /// `stingerctl` with `args` in a container of the `campaign` service (`run --rm`: on the
+    /// fleet's network, with its mounts). Piped.
+    pub fn stingerctl(&self, args: &[&str]) -> Command {
         // `--profile` is a flag of compose itself, before the subcommand.
         let mut full = vec![
             "--profile",
@@ -284,18 +309,27 @@ impl ComposeFleet {
             "-T",
             "campaign",
             "stingerctl",
+        ];
+        full.extend(args);
+        let mut c = self.command(&full);
+        c.stdout(Stdio::piped()).stderr(Stdio::piped());
+        c
+    }
+
+    /// `stingerctl campaign` in the `campaign` service's container (`run --rm`), JSON report
+    /// on stdout, with `args` after it (the file defaults to the sample campaign). Piped.
+    pub fn campaign_command(&self, args: &[&str]) -> Command {
+        let mut full = vec![
             "campaign",
             "--zenoh-config",
-            "/etc/stinger/robot.json5",
+            self.mission_config(),
             "--json",
         ];
         if !args.contains(&"--file") {
             full.extend(["--file", "/fleet/campaigns/koutzi-sample.toml"]);
         }
         full.extend(args);
-        let mut c = self.command(&full);
-        c.stdout(Stdio::piped()).stderr(Stdio::piped());
-        c
+        self.stingerctl(&full)
     }
 
     /// The report a campaign command printed.
@@ -352,6 +386,72 @@ impl Drop for ComposeFleet {
             }
         }
     }
+}
+
+/// The fleet robots' programs beside a test (this crate's `*-under-test` binaries, the same
+/// code as the image's), as `stingerctl fleet`'s launcher takes them. A macro: `env!` of the
+/// binaries' paths is known only to the integration test that expands it.
+#[macro_export]
+macro_rules! programs_under_test {
+    () => {
+        stinger_tools::campaign::launch::Programs {
+            agent: env!("CARGO_BIN_EXE_stinger-agent-under-test").into(),
+            deployer: env!("CARGO_BIN_EXE_deployment-robot-under-test").into(),
+            support: env!("CARGO_BIN_EXE_support-robot-under-test").into(),
+        }
+    };
+}
+
+/// Per site: the outcome's word, and a skipped site's reason.
+pub fn outcomes(r: &CampaignReport) -> BTreeMap<String, (String, Option<String>)> {
+    r.sites
+        .iter()
+        .map(|s| {
+            let reason = match &s.outcome {
+                SiteOutcome::Skipped { reason } => Some(reason.clone()),
+                _ => None,
+            };
+            (s.site.clone(), (s.outcome.word().to_string(), reason))
+        })
+        .collect()
+}
+
+/// A two-worker runtime for a test's async parts.
+pub fn tokio() -> tokio::runtime::Runtime {
+    tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .expect("a tokio runtime")
+}
+
+/// The sample campaign run on the host by `stingerctl fleet`'s launcher and runner, with the
+/// robots' `programs` (a test's `*-under-test` binaries: the same code as the image's).
+pub fn host_campaign(programs: Programs) -> CampaignReport {
+    let file = root().join("fleet/campaigns/koutzi-sample.toml");
+    let (campaign, mine) = stinger_tools::campaign::load(&file).expect("the sample campaign");
+    tokio().block_on(async {
+        let options = LaunchOptions {
+            programs,
+            time_scale: campaign.time_scale,
+            robot_logs: false,
+            agent_args: vec![],
+            secure: None,
+        };
+        let mut local = start_fleet(&campaign, &options)
+            .await
+            .expect("the host fleet starts");
+        let report = run_campaign(
+            &local.fleet,
+            &campaign,
+            mine.depot_station_m,
+            RunOptions::default(),
+        )
+        .await
+        .expect("the host campaign runs");
+        local.procs.stop_all(Duration::from_secs(5));
+        report
+    })
 }
 
 /// Runs `docker` with `args`; its stdout, or an error with its stderr.

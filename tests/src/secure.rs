@@ -33,6 +33,7 @@ impl SecureFleet {
             out: dir.clone(),
             namespace: "fleet".into(),
             stingers: stingers.iter().map(|s| s.to_string()).collect(),
+            stinger_count: None,
             deployers: vec!["d1".into()],
             supports: vec!["p1".into()],
             observers: vec!["viewer".into()],
@@ -43,6 +44,8 @@ impl SecureFleet {
             sans: vec![],
             days: 2,
             force: false,
+            reuse: false,
+            discard_ca_key: false,
         };
         let written = generate(&args)?;
         Ok(Self { dir: written.dir })

@@ -15,37 +15,13 @@
 //! - the deployment robot's container killed while it holds a Stinger: the Stinger stays held
 //!   or braced, nothing lets go.
 
-use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
 use stinger_client::{Fleet, Robot};
-use stinger_fleet::campaign::{CampaignReport, SiteOutcome};
 use stinger_proto::mission::Phase;
-use stinger_tests::compose::{can_run, docker, ComposeFleet, FleetSpec};
-use stinger_tools::campaign::launch::Programs;
-use stinger_tools::campaign::{run_campaign, start_fleet, LaunchOptions, RunOptions};
-
-/// Per site: the outcome's word, and a skipped site's reason.
-fn outcomes(r: &CampaignReport) -> BTreeMap<String, (String, Option<String>)> {
-    r.sites
-        .iter()
-        .map(|s| {
-            let reason = match &s.outcome {
-                SiteOutcome::Skipped { reason } => Some(reason.clone()),
-                _ => None,
-            };
-            (s.site.clone(), (s.outcome.word().to_string(), reason))
-        })
-        .collect()
-}
-
-fn tokio() -> tokio::runtime::Runtime {
-    tokio::runtime::Builder::new_multi_thread()
-        .worker_threads(2)
-        .enable_all()
-        .build()
-        .expect("a tokio runtime")
-}
+use stinger_tests::compose::{
+    can_run, docker, host_campaign, outcomes, tokio, ComposeFleet, FleetSpec,
+};
 
 /// Waits until one of `ids` reports `phase`; that one's id.
 async fn until_phase(fleet: &Fleet, ids: &[&str], phase: Phase, timeout: Duration) -> String {
@@ -151,7 +127,7 @@ fn a_campaign_in_containers_gives_the_same_sites_as_on_the_host() {
     drop(fleet);
 
     // The same campaign file by the host's launcher (the programs beside the test).
-    let host = host_campaign();
+    let host = host_campaign(stinger_tests::programs_under_test!());
     assert_eq!(
         outcomes(&report),
         outcomes(&host),
@@ -162,39 +138,6 @@ fn a_campaign_in_containers_gives_the_same_sites_as_on_the_host() {
         drilled >= 1 && failed == 0,
         "{drilled} drilled, {skipped} skipped, {failed} failed"
     );
-}
-
-/// The sample campaign run on the host by `stingerctl fleet`'s launcher and runner (the
-/// robots' programs beside the test: this crate's `*-under-test` binaries, the same code).
-fn host_campaign() -> CampaignReport {
-    let file = stinger_tests::compose::root().join("fleet/campaigns/koutzi-sample.toml");
-    let (campaign, mine) = stinger_tools::campaign::load(&file).expect("the sample campaign");
-    tokio().block_on(async {
-        let options = LaunchOptions {
-            programs: Programs {
-                agent: env!("CARGO_BIN_EXE_stinger-agent-under-test").into(),
-                deployer: env!("CARGO_BIN_EXE_deployment-robot-under-test").into(),
-                support: env!("CARGO_BIN_EXE_support-robot-under-test").into(),
-            },
-            time_scale: campaign.time_scale,
-            robot_logs: false,
-            agent_args: vec![],
-            secure: None,
-        };
-        let mut local = start_fleet(&campaign, &options)
-            .await
-            .expect("the host fleet starts");
-        let report = run_campaign(
-            &local.fleet,
-            &campaign,
-            mine.depot_station_m,
-            RunOptions::default(),
-        )
-        .await
-        .expect("the host campaign runs");
-        local.procs.stop_all(Duration::from_secs(5));
-        report
-    })
 }
 
 #[test]

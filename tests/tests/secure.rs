@@ -404,6 +404,7 @@ async fn the_certs_command_refuses_bad_subjects_and_keeps_an_existing_ca() {
         out: certs.dir.clone(),
         namespace: "fleet".into(),
         stingers: vec!["s1".into()],
+        stinger_count: None,
         deployers: vec![],
         supports: vec![],
         observers: vec![],
@@ -414,6 +415,8 @@ async fn the_certs_command_refuses_bad_subjects_and_keeps_an_existing_ca() {
         sans: vec![],
         days: 2,
         force: false,
+        reuse: false,
+        discard_ca_key: false,
     };
     let e = stinger_tools::secure::certs_cmd::generate(&args).unwrap_err();
     assert!(e.to_string().contains("--force"), "{e}");

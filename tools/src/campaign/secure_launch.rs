@@ -61,6 +61,7 @@ impl SecureFleetCerts {
             out: out.clone(),
             namespace: campaign.namespace.clone(),
             stingers: robots.stingers.clone(),
+            stinger_count: None,
             deployers: robots.deployers.clone(),
             supports: robots.support.clone(),
             observers: vec!["viewer".into()],
@@ -72,6 +73,8 @@ impl SecureFleetCerts {
             days: 2,
             // A given directory holding a CA is refused: its certificates may be in use.
             force: false,
+            reuse: false,
+            discard_ca_key: false,
         })
         .with_context(|| format!("secure mode: certificates in {}", out.display()))?;
         Ok(Self {

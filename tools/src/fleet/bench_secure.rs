@@ -106,6 +106,7 @@ pub async fn bench(mut args: BenchArgs) -> anyhow::Result<ExitCode> {
         out: dir.clone(),
         namespace: "fleet".into(),
         stingers: vec!["sec".into()],
+        stinger_count: None,
         deployers: vec![],
         supports: vec![],
         observers: vec![],
@@ -116,6 +117,8 @@ pub async fn bench(mut args: BenchArgs) -> anyhow::Result<ExitCode> {
         sans: vec![],
         days: 1,
         force: true,
+        reuse: false,
+        discard_ca_key: false,
     })?;
     let config = |cn: &str| written.dir.join(cn).join("zenoh.json5");
     let spawn = |extra: Vec<String>| {

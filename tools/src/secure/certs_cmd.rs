@@ -6,6 +6,7 @@
 //! DIR/passwords.txt             usrpwd dictionary, for the nodes that listen
 //! DIR/{cn}/cert.pem key.pem     one per subject (cn: stinger-s1, observer-viewer, ...)
 //! DIR/{cn}/zenoh.json5          its --zenoh-config
+//! DIR/request.json              what they were made for (subjects, endpoints), for --reuse
 //! ```
 
 use std::path::{Path, PathBuf};
@@ -32,6 +33,10 @@ pub struct CertsArgs {
     /// A Stinger robot id (repeatable): may publish and answer under {ns}/stinger/{id} only.
     #[arg(long = "stinger", value_name = "ID")]
     pub stingers: Vec<String>,
+    /// Also Stingers s1 to sN: the ids `stinger-agent --id-from-container s` gives the
+    /// replicas of a compose service.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=500))]
+    pub stinger_count: Option<u32>,
     /// A deployment robot id (repeatable): its own keys, a Stinger's cmd/holder, the sim keys.
     #[arg(long = "deployer", value_name = "ID")]
     pub deployers: Vec<String>,
@@ -61,16 +66,26 @@ pub struct CertsArgs {
     #[arg(long, default_value_t = 365)]
     pub days: u32,
     /// Overwrite a directory that holds a CA already.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "reuse")]
     pub force: bool,
+    /// Write no ca.key: nothing can sign a new subject later (a fleet whose every machine
+    /// mounts the directory, as the compose fleet's volume; other subjects need a new CA).
+    #[arg(long)]
+    pub discard_ca_key: bool,
+    /// Keep a directory that holds certificates made for the same subjects, endpoints and
+    /// hosts (a fleet started again); refused if they were made for others.
+    #[arg(long)]
+    pub reuse: bool,
 }
 
 impl CertsArgs {
     /// The subjects, checked (valid names, no duplicates, at least one robot).
     pub fn subjects(&self) -> anyhow::Result<Vec<Subject>> {
         let mut subjects = Vec::new();
+        let mut stingers = self.stingers.clone();
+        stingers.extend((1..=self.stinger_count.unwrap_or(0)).map(|k| format!("s{k}")));
         for (role, names) in [
-            (Role::Stinger, &self.stingers),
+            (Role::Stinger, &stingers),
             (Role::Deployer, &self.deployers),
             (Role::Support, &self.supports),
             (Role::Observer, &self.observers),
@@ -117,6 +132,88 @@ fn write_private(path: &Path, text: &str) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// What a directory's certificates were made for: its subjects, endpoints, hosts and lifetime.
+/// Two runs asking the same can share the certificates (`--reuse`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+struct Request {
+    namespace: String,
+    subjects: Vec<String>,
+    listen: String,
+    connect: String,
+    hosts: Vec<String>,
+    days: u32,
+}
+
+impl Request {
+    /// What differs from `other`, in words.
+    fn differences(&self, other: &Request) -> String {
+        let mut d = Vec::new();
+        if self.namespace != other.namespace {
+            d.push(format!("namespace {} (asked {})", self.namespace, other.namespace));
+        }
+        if self.subjects != other.subjects {
+            d.push(format!(
+                "subjects {} (asked {})",
+                self.subjects.join(","),
+                other.subjects.join(",")
+            ));
+        }
+        for (what, a, b) in [
+            ("listen", &self.listen, &other.listen),
+            ("connect", &self.connect, &other.connect),
+        ] {
+            if a != b {
+                d.push(format!("{what} {a} (asked {b})"));
+            }
+        }
+        if self.hosts != other.hosts {
+            d.push(format!("hosts {} (asked {})", self.hosts.join(","), other.hosts.join(",")));
+        }
+        if self.days != other.days {
+            d.push(format!("{} days (asked {})", self.days, other.days));
+        }
+        d.join("; ")
+    }
+}
+
+/// The configurations a directory made for `request` holds, when `--reuse` may keep it.
+fn reused(dir: &Path, request: &Request) -> anyhow::Result<Written> {
+    let path = dir.join("request.json");
+    let made: Request = std::fs::read_to_string(&path)
+        .ok()
+        .and_then(|t| serde_json::from_str(&t).ok())
+        .ok_or_else(|| {
+            anyhow::anyhow!(
+                "{} holds a CA but no readable request.json (made by an older stingerctl): \
+                 remove the directory, or --force to replace it",
+                dir.display()
+            )
+        })?;
+    if &made != request {
+        anyhow::bail!(
+            "{} holds certificates made for other subjects or endpoints: {}. Remove the \
+             directory (in the compose fleet: `down -v`), or --force to replace them",
+            dir.display(),
+            made.differences(request)
+        );
+    }
+    let mut configs = Vec::new();
+    for cn in &made.subjects {
+        let file = dir.join(cn).join("zenoh.json5");
+        anyhow::ensure!(
+            file.exists(),
+            "{} holds a CA but {} is missing: --force to make them again",
+            dir.display(),
+            file.display()
+        );
+        configs.push((cn.clone(), file));
+    }
+    Ok(Written {
+        dir: dir.to_path_buf(),
+        configs,
+    })
+}
+
 /// Writes the CA, and per subject its certificate, key and configuration; returns where.
 pub fn generate(args: &CertsArgs) -> anyhow::Result<Written> {
     stinger_proto::keys::validate_namespace(&args.namespace)?;
@@ -127,12 +224,6 @@ pub fn generate(args: &CertsArgs) -> anyhow::Result<Written> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let dir = args.out.canonicalize()?;
-    if dir.join("ca.pem").exists() && !args.force {
-        anyhow::bail!(
-            "{} holds a CA already (its certificates would stop working): --force to replace it",
-            dir.display()
-        );
-    }
     let mut hosts: Vec<String> = ["localhost", "127.0.0.1", "::1"]
         .iter()
         .map(|s| s.to_string())
@@ -140,12 +231,40 @@ pub fn generate(args: &CertsArgs) -> anyhow::Result<Written> {
     hosts.extend(args.sans.iter().cloned());
     hosts.sort();
     hosts.dedup();
+    let mut names: Vec<String> = subjects.iter().map(Subject::common_name).collect();
+    names.sort();
+    let request = Request {
+        namespace: args.namespace.clone(),
+        subjects: names,
+        listen: args.listen.clone(),
+        connect: args.connect.clone(),
+        hosts: hosts.clone(),
+        days: args.days,
+    };
+    if dir.join("ca.pem").exists() {
+        if args.reuse {
+            return reused(&dir, &request);
+        }
+        if !args.force {
+            anyhow::bail!(
+                "{} holds a CA already (its certificates would stop working): --force to \
+                 replace it, or --reuse to keep it when made for the same subjects",
+                dir.display()
+            );
+        }
+    }
 
     let ca = Authority::new(&format!("Stinger fleet CA ({})", args.namespace), args.days)?;
     let ca_pem = ca.issued();
     let ca_cert = dir.join("ca.pem");
     std::fs::write(&ca_cert, &ca_pem.cert_pem)?;
-    write_private(&dir.join("ca.key"), &ca_pem.key_pem)?;
+    let ca_key = dir.join("ca.key");
+    if args.discard_ca_key {
+        // A key left by an earlier --force run would still sign for the old CA's name.
+        let _ = std::fs::remove_file(&ca_key);
+    } else {
+        write_private(&ca_key, &ca_pem.key_pem)?;
+    }
 
     let acl = access_control(&args.namespace, &subjects);
     let topology = Topology {
@@ -191,18 +310,89 @@ pub fn generate(args: &CertsArgs) -> anyhow::Result<Written> {
         write_private(&file, &text)?;
         configs.push((cn, file));
     }
+    // Written last: a directory cut short by a failure is not taken for a finished one.
+    std::fs::write(
+        dir.join("request.json"),
+        serde_json::to_string_pretty(&request)?,
+    )?;
     Ok(Written { dir, configs })
 }
 
 /// Runs `certs`.
 pub fn run(args: CertsArgs) -> anyhow::Result<ExitCode> {
     let written = generate(&args)?;
-    println!(
-        "fleet CA: {}/ca.pem (keep ca.key off the robots)",
-        written.dir.display()
-    );
+    if args.discard_ca_key {
+        println!("fleet CA: {}/ca.pem (its key discarded)", written.dir.display());
+    } else {
+        println!(
+            "fleet CA: {}/ca.pem (keep ca.key off the robots)",
+            written.dir.display()
+        );
+    }
     for (cn, file) in &written.configs {
         println!("{cn:<24} --zenoh-config {}", file.display());
     }
     Ok(ExitCode::SUCCESS)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(out: &Path, count: u32) -> CertsArgs {
+        CertsArgs {
+            out: out.to_path_buf(),
+            namespace: stinger_proto::keys::DEFAULT_NAMESPACE.into(),
+            stingers: vec![],
+            stinger_count: Some(count),
+            deployers: vec!["d1".into()],
+            supports: vec![],
+            observers: vec![],
+            missions: vec!["ops".into()],
+            router: Some("hub".into()),
+            listen: "tls/0.0.0.0:7447".into(),
+            connect: "tls/router:7447".into(),
+            sans: vec!["router".into()],
+            days: 2,
+            force: false,
+            reuse: true,
+            discard_ca_key: true,
+        }
+    }
+
+    #[test]
+    fn reuse_keeps_the_same_fleets_certificates_and_refuses_another_fleets() {
+        let dir = std::env::temp_dir().join(format!("stinger-certs-reuse-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let first = generate(&args(&dir, 2)).unwrap();
+        let names: Vec<&str> = first.configs.iter().map(|(cn, _)| cn.as_str()).collect();
+        for cn in ["stinger-s1", "stinger-s2", "deployer-d1", "mission-ops", "router-hub"] {
+            assert!(names.contains(&cn), "{names:?}");
+        }
+        let ca = std::fs::read_to_string(dir.join("ca.pem")).unwrap();
+        let password = std::fs::read_to_string(dir.join("passwords.txt")).unwrap();
+        assert!(!dir.join("ca.key").exists(), "--discard-ca-key wrote the CA's key");
+
+        let again = generate(&args(&dir, 2)).unwrap();
+        assert_eq!(again.configs.len(), first.configs.len());
+        assert_eq!(std::fs::read_to_string(dir.join("ca.pem")).unwrap(), ca);
+        assert_eq!(
+            std::fs::read_to_string(dir.join("passwords.txt")).unwrap(),
+            password
+        );
+
+        // A third Stinger is not in the old policy: refused, saying what differs.
+        let err = generate(&args(&dir, 3)).unwrap_err().to_string();
+        assert!(err.contains("stinger-s3") && err.contains("down -v"), "{err}");
+        assert_eq!(std::fs::read_to_string(dir.join("ca.pem")).unwrap(), ca);
+        assert!(!dir.join("stinger-s3").exists());
+
+        // Without --reuse or --force an existing CA is never replaced.
+        let plain = CertsArgs {
+            reuse: false,
+            ..args(&dir, 2)
+        };
+        assert!(generate(&plain).unwrap_err().to_string().contains("--reuse"));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

@@ -51,9 +51,11 @@ pub fn zenoh_config(
     } else {
         subject.role.is_robot()
     };
+    // Behind a router everyone else is its client: Zenoh's router does not forward between
+    // two peers (peers are meant to reach each other), so a peer robot would hear no other.
     let mode = match subject.role {
         Role::Router => "router",
-        r if r.is_robot() => "peer",
+        r if r.is_robot() && !topology.router => "peer",
         _ => "client",
     };
     let mut usrpwd = json!({"user": subject.common_name(), "password": password});
@@ -140,6 +142,7 @@ mod tests {
             ..topology
         };
         let c = zenoh_config(&robot, "pw", &files, &routed, &acl);
+        assert_eq!(c["mode"], "client");
         assert_eq!(c["connect"]["endpoints"][0], "tls/127.0.0.1:7447");
         assert!(c["listen"]["endpoints"].as_array().unwrap().is_empty());
     }
