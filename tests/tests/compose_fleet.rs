@@ -18,6 +18,7 @@
 use std::time::{Duration, Instant};
 
 use stinger_client::{Fleet, Robot};
+use stinger_fleet::campaign::SiteOutcome;
 use stinger_proto::mission::Phase;
 use stinger_tests::compose::{
     can_run, docker, host_campaign, outcomes, tokio, ComposeFleet, FleetSpec,

@@ -17,10 +17,7 @@ const PLAIN: &str = "/etc/stinger/robot.json5";
 
 /// `stingerctl args` in a container on the fleet's network; its output.
 fn ctl(fleet: &ComposeFleet, args: &[&str]) -> Output {
-    fleet
-        .stingerctl(args)
-        .output()
-        .expect("compose run starts")
+    fleet.stingerctl(args).output().expect("compose run starts")
 }
 
 fn text(out: &Output) -> String {
@@ -36,7 +33,14 @@ fn text(out: &Output) -> String {
 fn phase_of_s1(fleet: &ComposeFleet) -> (String, serde_json::Value) {
     let out = ctl(
         fleet,
-        &["status", "--id", "s1", "--json", "--zenoh-config", fleet.mission_config()],
+        &[
+            "status",
+            "--id",
+            "s1",
+            "--json",
+            "--zenoh-config",
+            fleet.mission_config(),
+        ],
     );
     assert!(out.status.success(), "the mission reads s1: {}", text(&out));
     let status: serde_json::Value =
@@ -61,22 +65,51 @@ fn the_secure_compose_fleet_runs_its_campaign_and_refuses_observers_and_plain_cl
     let fleet = ComposeFleet::up("secure", &spec).expect("the secure fleet comes up");
 
     // An observer reads s1, and its e-stop reaches no queryable: no reply, nothing moves.
-    let out = ctl(&fleet, &["status", "--id", "s1", "--json", "--zenoh-config", OBSERVER]);
+    let out = ctl(
+        &fleet,
+        &["status", "--id", "s1", "--json", "--zenoh-config", OBSERVER],
+    );
     assert!(out.status.success(), "an observer reads: {}", text(&out));
     let before = phase_of_s1(&fleet);
     assert_eq!(before.0, "stowed", "{before:?}");
     let out = ctl(
         &fleet,
-        &["estop", "--id", "s1", "--zenoh-config", OBSERVER, "--timeout-s", "3"],
+        &[
+            "estop",
+            "--id",
+            "s1",
+            "--zenoh-config",
+            OBSERVER,
+            "--timeout-s",
+            "3",
+        ],
     );
-    assert!(!out.status.success(), "an observer's e-stop: {}", text(&out));
-    assert_eq!(phase_of_s1(&fleet), before, "an observer's e-stop changed s1");
+    assert!(
+        !out.status.success(),
+        "an observer's e-stop: {}",
+        text(&out)
+    );
+    assert_eq!(
+        phase_of_s1(&fleet),
+        before,
+        "an observer's e-stop changed s1"
+    );
 
     // A client without TLS (the plain fleet's config) gets no session: the router listens on
     // TLS only.
     let out = ctl(
         &fleet,
-        &["health", "--role", "stinger", "--id", "s1", "--zenoh-config", PLAIN, "--timeout-s", "3"],
+        &[
+            "health",
+            "--role",
+            "stinger",
+            "--id",
+            "s1",
+            "--zenoh-config",
+            PLAIN,
+            "--timeout-s",
+            "3",
+        ],
     );
     assert_eq!(out.status.code(), Some(1), "a plain client: {}", text(&out));
 

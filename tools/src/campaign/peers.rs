@@ -67,33 +67,70 @@ async fn current_goal(peer: &RoleRobot) -> Option<RobotGoal> {
     peer.status::<GoalOnly>().await.ok().and_then(|s| s.goal)
 }
 
-/// Sends `verb`. An empty answer that comes back at once is a reply lost with its link
-/// (docs/security.md, "Known issues"): the robot's status tells whether the command arrived
-/// (a new goal of this verb is the one it accepted); if it did not, it is sent once more.
+/// Sends `verb` to `peer`, with [`send_goal_once_more`]'s care for a lost reply.
 async fn send_goal<A: Serialize>(
     peer: &RoleRobot,
     verb: &str,
     args: &A,
 ) -> Result<Option<GoalId>, ClientError> {
-    let before = current_goal(peer).await.map(|g| g.goal_id);
+    let current = || async {
+        current_goal(peer)
+            .await
+            .filter(|g| g.verb == verb)
+            .map(|g| g.goal_id)
+    };
+    send_goal_once_more(peer.keys().id(), verb, || peer.command(verb, args), current).await
+}
+
+/// How often, and how many times, the status is read for a command whose reply was lost
+/// before it is sent again: the robot's status may show a new goal a tick after it replied.
+const LOST_REPLY_LOOKS: (Duration, usize) = (Duration::from_millis(50), 5);
+
+/// Sends a goal command (`send`). An empty answer that comes back at once is a reply lost with
+/// its link (docs/security.md, "Known issues"), not a silent robot: the robot's status
+/// (`current`: the id of its current goal when that goal is of this verb) tells whether the
+/// command arrived, a new goal being the one it accepted. If it shows none, the command is
+/// sent once more; refused then, the status is read again, since the first may have arrived
+/// after all (a goal of this verb is running).
+pub(crate) async fn send_goal_once_more<S, SF, C, CF>(
+    who: &str,
+    verb: &str,
+    send: S,
+    current: C,
+) -> Result<Option<GoalId>, ClientError>
+where
+    S: Fn() -> SF,
+    SF: std::future::Future<Output = Result<Option<GoalId>, ClientError>>,
+    C: Fn() -> CF,
+    CF: std::future::Future<Output = Option<GoalId>>,
+{
+    let before = current().await;
+    let new_goal = || async {
+        let now = current().await;
+        now.filter(|g| Some(*g) != before)
+    };
     let sent = Instant::now();
-    match peer.command(verb, args).await {
+    match send().await {
         Err(ClientError::NoReply { .. }) if sent.elapsed() < super::runner::LOST_REPLY_WITHIN => {
-            if let Some(g) = current_goal(peer).await {
-                if g.verb == verb && Some(g.goal_id) != before {
-                    tracing::info!(
-                        "{}: {verb}'s reply was lost; accepted as {}",
-                        peer.keys().id(),
-                        g.goal_id
-                    );
-                    return Ok(Some(g.goal_id));
+            let (every, looks) = LOST_REPLY_LOOKS;
+            for _ in 0..looks {
+                if let Some(g) = new_goal().await {
+                    tracing::info!("{who}: {verb}'s reply was lost; accepted as {g}");
+                    return Ok(Some(g));
                 }
+                tokio::time::sleep(every).await;
             }
-            tracing::info!(
-                "{}: {verb} got no reply at once; sent again",
-                peer.keys().id()
-            );
-            peer.command(verb, args).await
+            tracing::info!("{who}: {verb} got no reply at once; sent again");
+            match send().await {
+                Err(ClientError::Rejected(r)) => match new_goal().await {
+                    Some(g) => {
+                        tracing::info!("{who}: {verb} sent again was refused, the first is {g}");
+                        Ok(Some(g))
+                    }
+                    None => Err(ClientError::Rejected(r)),
+                },
+                other => other,
+            }
         }
         other => other,
     }

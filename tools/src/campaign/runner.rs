@@ -25,7 +25,7 @@ use stinger_proto::wire::{GoalState, GoalStatus};
 use tokio::sync::{mpsc, watch};
 
 use super::links::Links;
-use super::peers::{run_goal, Ended};
+use super::peers::{run_goal, send_goal_once_more, Ended};
 
 /// An empty answer to a command within this is a reply lost with its link, not a silent robot
 /// (whose command times out).
@@ -497,39 +497,28 @@ async fn stinger_goal(
     }
 }
 
-/// Sends a Stinger goal command. An empty answer that comes back at once is a reply lost with
-/// its link (docs/security.md, "Known issues"), not a refusal: the robot's status tells whether
-/// the command arrived (a new goal of this verb is the one it accepted); if it did not, the
-/// command is sent once more.
+/// Sends a Stinger goal command, with [`send_goal_once_more`]'s care for a lost reply.
 async fn send_goal(
     robot: &Robot,
     command: stinger_proto::mission::Command,
 ) -> Result<Option<GoalId>, ClientError> {
     let verb = command.verb();
-    let before = robot
-        .status()
-        .await
-        .ok()
-        .and_then(|s| s.goal)
-        .map(|g| g.goal_id);
-    let sent = Instant::now();
-    match robot.command(command).await {
-        Err(ClientError::NoReply { .. }) if sent.elapsed() < LOST_REPLY_WITHIN => {
-            if let Some(g) = robot.status().await.ok().and_then(|s| s.goal) {
-                if g.verb == verb && Some(g.goal_id) != before {
-                    tracing::info!(
-                        "{}: {verb}'s reply was lost; accepted as {}",
-                        robot.id(),
-                        g.goal_id
-                    );
-                    return Ok(Some(g.goal_id));
-                }
-            }
-            tracing::info!("{}: {verb} got no reply at once; sent again", robot.id());
-            robot.command(command).await
-        }
-        other => other,
-    }
+    let current = || async {
+        robot
+            .status()
+            .await
+            .ok()
+            .and_then(|s| s.goal)
+            .filter(|g| g.verb == verb)
+            .map(|g| g.goal_id)
+    };
+    send_goal_once_more(
+        robot.id(),
+        &verb.to_string(),
+        || robot.command(command),
+        current,
+    )
+    .await
 }
 
 fn client_stop(ctx: &Ctx, stinger: &str, what: &str, e: ClientError) -> Stop {

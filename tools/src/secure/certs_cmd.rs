@@ -149,7 +149,10 @@ impl Request {
     fn differences(&self, other: &Request) -> String {
         let mut d = Vec::new();
         if self.namespace != other.namespace {
-            d.push(format!("namespace {} (asked {})", self.namespace, other.namespace));
+            d.push(format!(
+                "namespace {} (asked {})",
+                self.namespace, other.namespace
+            ));
         }
         if self.subjects != other.subjects {
             d.push(format!(
@@ -167,7 +170,11 @@ impl Request {
             }
         }
         if self.hosts != other.hosts {
-            d.push(format!("hosts {} (asked {})", self.hosts.join(","), other.hosts.join(",")));
+            d.push(format!(
+                "hosts {} (asked {})",
+                self.hosts.join(","),
+                other.hosts.join(",")
+            ));
         }
         if self.days != other.days {
             d.push(format!("{} days (asked {})", self.days, other.days));
@@ -322,7 +329,10 @@ pub fn generate(args: &CertsArgs) -> anyhow::Result<Written> {
 pub fn run(args: CertsArgs) -> anyhow::Result<ExitCode> {
     let written = generate(&args)?;
     if args.discard_ca_key {
-        println!("fleet CA: {}/ca.pem (its key discarded)", written.dir.display());
+        println!(
+            "fleet CA: {}/ca.pem (its key discarded)",
+            written.dir.display()
+        );
     } else {
         println!(
             "fleet CA: {}/ca.pem (keep ca.key off the robots)",
@@ -366,12 +376,21 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
         let first = generate(&args(&dir, 2)).unwrap();
         let names: Vec<&str> = first.configs.iter().map(|(cn, _)| cn.as_str()).collect();
-        for cn in ["stinger-s1", "stinger-s2", "deployer-d1", "mission-ops", "router-hub"] {
+        for cn in [
+            "stinger-s1",
+            "stinger-s2",
+            "deployer-d1",
+            "mission-ops",
+            "router-hub",
+        ] {
             assert!(names.contains(&cn), "{names:?}");
         }
         let ca = std::fs::read_to_string(dir.join("ca.pem")).unwrap();
         let password = std::fs::read_to_string(dir.join("passwords.txt")).unwrap();
-        assert!(!dir.join("ca.key").exists(), "--discard-ca-key wrote the CA's key");
+        assert!(
+            !dir.join("ca.key").exists(),
+            "--discard-ca-key wrote the CA's key"
+        );
 
         let again = generate(&args(&dir, 2)).unwrap();
         assert_eq!(again.configs.len(), first.configs.len());
@@ -383,7 +402,10 @@ mod tests {
 
         // A third Stinger is not in the old policy: refused, saying what differs.
         let err = generate(&args(&dir, 3)).unwrap_err().to_string();
-        assert!(err.contains("stinger-s3") && err.contains("down -v"), "{err}");
+        assert!(
+            err.contains("stinger-s3") && err.contains("down -v"),
+            "{err}"
+        );
         assert_eq!(std::fs::read_to_string(dir.join("ca.pem")).unwrap(), ca);
         assert!(!dir.join("stinger-s3").exists());
 
@@ -392,7 +414,10 @@ mod tests {
             reuse: false,
             ..args(&dir, 2)
         };
-        assert!(generate(&plain).unwrap_err().to_string().contains("--reuse"));
+        assert!(generate(&plain)
+            .unwrap_err()
+            .to_string()
+            .contains("--reuse"));
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
