@@ -129,14 +129,19 @@ fn the_secure_compose_fleet_runs_its_campaign_and_refuses_observers_and_plain_cl
     );
 
     // The campaign, as the mission subject, gives the same sites as on the host.
+    let t = std::time::Instant::now();
     let (report, out) = fleet.campaign(&[]).expect("the campaign runs");
+    let took = t.elapsed().as_secs_f64();
     assert!(
         out.status.success(),
         "the secure campaign's exit code says it failed: {}\n{}",
         out.status,
         String::from_utf8_lossy(&out.stderr)
     );
-    eprintln!("secure compose campaign: {:?}", report.counts());
+    eprintln!(
+        "secure compose campaign: {:?} in {took:.1} s",
+        report.counts()
+    );
     drop(fleet);
     let host = host_campaign(stinger_tests::programs_under_test!());
     assert_eq!(

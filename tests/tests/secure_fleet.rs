@@ -18,12 +18,13 @@ use clap::Parser;
 use serde_json::json;
 use stinger_agent::fleet_robot::cli::{serve_deployer, DeployerArgs};
 use stinger_client::{ClientError, Fleet, Mode, ZenohOptions};
-use stinger_fleet::campaign::{Campaign, CampaignReport, SiteOutcome};
+use stinger_fleet::campaign::Campaign;
 use stinger_fleet::deployer::DeployerStatus;
 use stinger_fleet::robot::{RobotEvent, RobotEventMessage, RobotOutcome};
 use stinger_proto::codec::{self, Format};
 use stinger_proto::mission::GoalId;
 use stinger_proto::wire::RejectCode;
+use stinger_tests::compose::outcomes;
 use stinger_tests::{free_port, loopback, raw_get};
 use stinger_tools::campaign::launch::Programs;
 use stinger_tools::campaign::peers::{run_goal, Ended};
@@ -95,20 +96,6 @@ fn options(secure: Option<SecureOptions>) -> LaunchOptions {
     }
 }
 
-/// Per site: its id, the outcome's word, and the planner's reason where it skipped.
-fn outcomes(r: &CampaignReport) -> Vec<(String, &'static str, Option<String>)> {
-    r.sites
-        .iter()
-        .map(|s| {
-            let reason = match &s.outcome {
-                SiteOutcome::Skipped { reason } => Some(reason.clone()),
-                _ => None,
-            };
-            (s.site.clone(), s.outcome.word(), reason)
-        })
-        .collect()
-}
-
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_secure_campaign_gives_the_plain_results_and_only_the_mission_commands_the_deployer() {
     let (c, depot, dir) = campaign();
@@ -122,7 +109,7 @@ async fn a_secure_campaign_gives_the_plain_results_and_only_the_mission_commands
     drop(plain);
     let expected = outcomes(&plain_report);
     assert_eq!(
-        expected.iter().map(|o| o.1).collect::<Vec<_>>(),
+        expected.values().map(|o| o.0.as_str()).collect::<Vec<_>>(),
         ["drilled", "skipped"],
         "{expected:?}"
     );
