@@ -148,7 +148,7 @@ impl Section {
     /// The first rock along a ray from `origin` (inside) in unit direction `dir`, up to `max_m`.
     pub fn ray(&self, origin: Vec2, dir: Vec2, max_m: f64) -> Option<RayHit> {
         let n = self.points.len();
-        let mut best: Option<(f64, usize, f64)> = None;
+        let mut best: Option<(f64, usize)> = None;
         for i in 0..n {
             let (a, b) = (self.points[i], self.points[(i + 1) % n]);
             let e = b - a;
@@ -162,12 +162,12 @@ impl Section {
             if t > 1e-9
                 && t <= max_m
                 && (-1e-12..=1.0 + 1e-12).contains(&s)
-                && best.is_none_or(|(bt, _, _)| t < bt)
+                && best.is_none_or(|(bt, _)| t < bt)
             {
-                best = Some((t, i, s));
+                best = Some((t, i));
             }
         }
-        let (t, i, _) = best?;
+        let (t, i) = best?;
         let point = origin + dir * t;
         // Every other edge within the tolerance, not just the two that share the hit edge's
         // ends: at an acute spike the far face is under 1 mm away well before the vertex.

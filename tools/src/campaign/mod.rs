@@ -4,6 +4,7 @@
 //! - [`runner`]: the campaign runner (one task per Stinger, the deployers as a pool).
 //! - [`links`]: each Stinger's link: outages, the grace before it is lost, events received.
 //! - [`peers`]: the deployment and support robots' goals, followed to their end.
+//! - [`lost_reply`]: a goal command whose reply was lost with its link: arrived, or sent again.
 //! - [`launch`]: the fleet's processes (agents, deployment and support robots) on loopback.
 //! - [`secure_launch`]: the same fleet in secure mode (`stingerctl fleet --secure`).
 //! - [`svg`]: the timeline (robots against campaign time) as SVG.
@@ -12,6 +13,7 @@
 pub mod bench;
 pub mod launch;
 pub mod links;
+pub mod lost_reply;
 pub mod peers;
 pub mod runner;
 pub mod secure_launch;

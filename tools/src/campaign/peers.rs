@@ -9,6 +9,8 @@ use stinger_client::{ClientError, EventStream, RoleRobot};
 use stinger_fleet::robot::{RobotEventMessage, RobotGoal, RobotOutcome};
 use stinger_proto::mission::GoalId;
 
+use super::lost_reply::send_goal_once_more;
+
 /// How often a goal's end is also asked of `status`.
 const GOAL_POLL: Duration = Duration::from_millis(300);
 
@@ -80,60 +82,6 @@ async fn send_goal<A: Serialize>(
             .map(|g| g.goal_id)
     };
     send_goal_once_more(peer.keys().id(), verb, || peer.command(verb, args), current).await
-}
-
-/// How often, and how many times, the status is read for a command whose reply was lost
-/// before it is sent again: the robot's status may show a new goal a tick after it replied.
-const LOST_REPLY_LOOKS: (Duration, usize) = (Duration::from_millis(50), 5);
-
-/// Sends a goal command (`send`). An empty answer that comes back at once is a reply lost with
-/// its link (docs/security.md, "Known issues"), not a silent robot: the robot's status
-/// (`current`: the id of its current goal when that goal is of this verb) tells whether the
-/// command arrived, a new goal being the one it accepted. If it shows none, the command is
-/// sent once more; refused then, the status is read again, since the first may have arrived
-/// after all (a goal of this verb is running).
-pub(crate) async fn send_goal_once_more<S, SF, C, CF>(
-    who: &str,
-    verb: &str,
-    send: S,
-    current: C,
-) -> Result<Option<GoalId>, ClientError>
-where
-    S: Fn() -> SF,
-    SF: std::future::Future<Output = Result<Option<GoalId>, ClientError>>,
-    C: Fn() -> CF,
-    CF: std::future::Future<Output = Option<GoalId>>,
-{
-    let before = current().await;
-    let new_goal = || async {
-        let now = current().await;
-        now.filter(|g| Some(*g) != before)
-    };
-    let sent = Instant::now();
-    match send().await {
-        Err(ClientError::NoReply { .. }) if sent.elapsed() < super::runner::LOST_REPLY_WITHIN => {
-            let (every, looks) = LOST_REPLY_LOOKS;
-            for _ in 0..looks {
-                if let Some(g) = new_goal().await {
-                    tracing::info!("{who}: {verb}'s reply was lost; accepted as {g}");
-                    return Ok(Some(g));
-                }
-                tokio::time::sleep(every).await;
-            }
-            tracing::info!("{who}: {verb} got no reply at once; sent again");
-            match send().await {
-                Err(ClientError::Rejected(r)) => match new_goal().await {
-                    Some(g) => {
-                        tracing::info!("{who}: {verb} sent again was refused, the first is {g}");
-                        Ok(Some(g))
-                    }
-                    None => Err(ClientError::Rejected(r)),
-                },
-                other => other,
-            }
-        }
-        other => other,
-    }
 }
 
 /// Follows `goal_id` of `peer` on `events` (and `status`) until it ends.

@@ -25,11 +25,8 @@ use stinger_proto::wire::{GoalState, GoalStatus};
 use tokio::sync::{mpsc, watch};
 
 use super::links::Links;
-use super::peers::{run_goal, send_goal_once_more, Ended};
-
-/// An empty answer to a command within this is a reply lost with its link, not a silent robot
-/// (whose command times out).
-pub(crate) const LOST_REPLY_WITHIN: Duration = Duration::from_secs(1);
+use super::lost_reply::send_goal_once_more;
+use super::peers::{run_goal, Ended};
 
 /// Campaign time: wall-clock seconds since the start times the fleet's time scale.
 #[derive(Debug, Clone, Copy)]

@@ -145,41 +145,22 @@ struct Request {
 }
 
 impl Request {
-    /// What differs from `other`, in words.
+    /// What differs from `other` (asked), field by field, in words.
     fn differences(&self, other: &Request) -> String {
-        let mut d = Vec::new();
-        if self.namespace != other.namespace {
-            d.push(format!(
-                "namespace {} (asked {})",
-                self.namespace, other.namespace
-            ));
-        }
-        if self.subjects != other.subjects {
-            d.push(format!(
-                "subjects {} (asked {})",
-                self.subjects.join(","),
-                other.subjects.join(",")
-            ));
-        }
-        for (what, a, b) in [
-            ("listen", &self.listen, &other.listen),
-            ("connect", &self.connect, &other.connect),
-        ] {
-            if a != b {
-                d.push(format!("{what} {a} (asked {b})"));
-            }
-        }
-        if self.hosts != other.hosts {
-            d.push(format!(
-                "hosts {} (asked {})",
-                self.hosts.join(","),
-                other.hosts.join(",")
-            ));
-        }
-        if self.days != other.days {
-            d.push(format!("{} days (asked {})", self.days, other.days));
-        }
-        d.join("; ")
+        let fields = |r: &Request| match serde_json::to_value(r) {
+            Ok(serde_json::Value::Object(m)) => m,
+            _ => serde_json::Map::new(),
+        };
+        let asked = fields(other);
+        fields(self)
+            .into_iter()
+            .filter(|(k, v)| asked.get(k) != Some(v))
+            .map(|(k, v)| {
+                let was = asked.get(&k).map(ToString::to_string).unwrap_or_default();
+                format!("{k} {v} (asked {was})")
+            })
+            .collect::<Vec<_>>()
+            .join("; ")
     }
 }
 
@@ -261,6 +242,12 @@ pub fn generate(args: &CertsArgs) -> anyhow::Result<Written> {
         }
     }
 
+    // Gone until this run has written everything: a run cut short (or a --force that fails
+    // half way) leaves no record that --reuse would take for a finished directory.
+    let record = dir.join("request.json");
+    if record.exists() {
+        std::fs::remove_file(&record).with_context(|| format!("removing {}", record.display()))?;
+    }
     let ca = Authority::new(&format!("Stinger fleet CA ({})", args.namespace), args.days)?;
     let ca_pem = ca.issued();
     let ca_cert = dir.join("ca.pem");
@@ -317,28 +304,19 @@ pub fn generate(args: &CertsArgs) -> anyhow::Result<Written> {
         write_private(&file, &text)?;
         configs.push((cn, file));
     }
-    // Written last: a directory cut short by a failure is not taken for a finished one.
-    std::fs::write(
-        dir.join("request.json"),
-        serde_json::to_string_pretty(&request)?,
-    )?;
+    std::fs::write(&record, serde_json::to_string_pretty(&request)?)?;
     Ok(Written { dir, configs })
 }
 
 /// Runs `certs`.
 pub fn run(args: CertsArgs) -> anyhow::Result<ExitCode> {
     let written = generate(&args)?;
-    if args.discard_ca_key {
-        println!(
-            "fleet CA: {}/ca.pem (its key discarded)",
-            written.dir.display()
-        );
+    let key = if args.discard_ca_key {
+        "its key discarded"
     } else {
-        println!(
-            "fleet CA: {}/ca.pem (keep ca.key off the robots)",
-            written.dir.display()
-        );
-    }
+        "keep ca.key off the robots"
+    };
+    println!("fleet CA: {}/ca.pem ({key})", written.dir.display());
     for (cn, file) in &written.configs {
         println!("{cn:<24} --zenoh-config {}", file.display());
     }
@@ -403,9 +381,10 @@ mod tests {
         // A third Stinger is not in the old policy: refused, saying what differs.
         let err = generate(&args(&dir, 3)).unwrap_err().to_string();
         assert!(
-            err.contains("stinger-s3") && err.contains("down -v"),
+            err.contains("subjects") && err.contains("stinger-s3") && err.contains("down -v"),
             "{err}"
         );
+        assert!(!err.contains("namespace"), "only what differs: {err}");
         assert_eq!(std::fs::read_to_string(dir.join("ca.pem")).unwrap(), ca);
         assert!(!dir.join("stinger-s3").exists());
 
