@@ -196,10 +196,18 @@ pub fn zenoh_options(c: &AgentConfig) -> anyhow::Result<ZenohOptions> {
     })
 }
 
+/// A configuration file a flag names, bounded like every input file.
+fn read_config(path: &std::path::Path) -> anyhow::Result<String> {
+    Ok(stinger_sim::input::read_bounded(
+        path,
+        stinger_sim::input::MAX_CONFIG_FILE_BYTES,
+    )?)
+}
+
 /// The robot description of a configuration.
 pub fn robot_spec_for(c: &AgentConfig) -> anyhow::Result<RobotSpec> {
     Ok(match &c.robot_spec {
-        Some(path) => RobotSpec::from_toml_str(&std::fs::read_to_string(path)?)?,
+        Some(path) => RobotSpec::from_toml_str(&read_config(path)?)?,
         None => RobotSpec::default(),
     })
 }
@@ -214,7 +222,7 @@ pub fn controller_for(c: &AgentConfig) -> anyhow::Result<Controller> {
 pub fn controller_placed(c: &AgentConfig, placed: Option<&Placed>) -> anyhow::Result<Controller> {
     let spec = robot_spec_for(c)?;
     let mut config = match &c.controller_config {
-        Some(path) => ControllerConfig::from_toml_str(&std::fs::read_to_string(path)?, &spec)?,
+        Some(path) => ControllerConfig::from_toml_str(&read_config(path)?, &spec)?,
         // The same defaults for every backend: what differs (a quantised, quiet load cell on
         // serial) the backend declares on configure (`SensorTraits`).
         None => ControllerConfig::default(),

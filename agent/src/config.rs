@@ -202,10 +202,12 @@ impl AgentConfig {
     /// Reads and validates a TOML file.
     pub fn from_file(path: &std::path::Path) -> Result<Self, AgentConfigError> {
         let shown = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| AgentConfigError::File {
-            path: shown.clone(),
-            detail: e.to_string(),
-        })?;
+        let text =
+            stinger_sim::input::read_bounded(path, stinger_sim::input::MAX_CONFIG_FILE_BYTES)
+                .map_err(|e| AgentConfigError::File {
+                    path: shown.clone(),
+                    detail: e.to_string(),
+                })?;
         Self::from_toml_str(&text, &shown)
     }
 

@@ -11,7 +11,9 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 use stinger_plan::{DrillTarget, PlanError, PlanOutcome, PlanRequest, Section};
+use stinger_proto::limits::{MAX_MINE_SECTIONS, MAX_SITES};
 use stinger_proto::{RobotSpec, Vec2};
+use stinger_sim::input::{InputFileError, MAX_CONFIG_FILE_BYTES, MAX_SECTIONS_FILE_BYTES};
 
 pub use crate::mine_gen::{generate, GENERATED_DEPTH_M, GENERATED_SECTION_SPACING_M};
 
@@ -29,14 +31,9 @@ pub enum MineError {
         /// What is wrong and what is allowed.
         reason: String,
     },
-    /// A file could not be read.
-    #[error("mine file: cannot read {path}: {reason}")]
-    Io {
-        /// The path.
-        path: String,
-        /// The system's words.
-        reason: String,
-    },
+    /// A file was refused or could not be read (not a regular file, too large, not text).
+    #[error("mine file: {0}")]
+    Input(InputFileError),
 }
 
 fn field(field: impl Into<String>, reason: impl Into<String>) -> MineError {
@@ -203,6 +200,22 @@ fn in_range(name: &str, v: f64, lo: f64, hi: f64) -> Result<(), MineError> {
     }
 }
 
+/// `what` has at most `limit` entries.
+fn at_most(what: &str, n: usize, limit: usize) -> Result<(), MineError> {
+    if n > limit {
+        return Err(field(
+            what,
+            format!("has {n} entries; the limit is {limit}"),
+        ));
+    }
+    Ok(())
+}
+
+/// A file the mine names, bounded ([`stinger_sim::input`]).
+fn read_bounded(path: &Path, limit: u64) -> Result<String, MineError> {
+    stinger_sim::input::read_bounded(path, limit).map_err(MineError::Input)
+}
+
 /// The outline of a named section of a Koutzi-format JSON text.
 fn json_section(
     json: &str,
@@ -215,19 +228,20 @@ fn json_section(
 }
 
 impl Mine {
-    /// Reads and validates a mine file; `file` entries are read relative to it.
+    /// Reads and validates a mine file; `file` entries are read relative to it, each once,
+    /// every file bounded ([`stinger_sim::input`]).
     pub fn load(path: &Path) -> Result<Mine, MineError> {
-        let text = std::fs::read_to_string(path).map_err(|e| MineError::Io {
-            path: path.display().to_string(),
-            reason: e.to_string(),
-        })?;
+        let text = read_bounded(path, MAX_CONFIG_FILE_BYTES)?;
         let dir = path.parent().unwrap_or(Path::new("."));
+        let read: std::cell::RefCell<std::collections::HashMap<String, String>> =
+            Default::default();
         Mine::from_toml_str(&text, &|f| {
-            let p = dir.join(f);
-            std::fs::read_to_string(&p).map_err(|e| MineError::Io {
-                path: p.display().to_string(),
-                reason: e.to_string(),
-            })
+            if let Some(t) = read.borrow().get(f) {
+                return Ok(t.clone());
+            }
+            let t = read_bounded(&dir.join(f), MAX_SECTIONS_FILE_BYTES)?;
+            read.borrow_mut().insert(f.to_string(), t.clone());
+            Ok(t)
         })
     }
 
@@ -257,6 +271,8 @@ impl Mine {
                 "is empty; a mine needs at least one section",
             ));
         }
+        at_most("sections", file.sections.len(), MAX_MINE_SECTIONS)?;
+        at_most("sites", file.sites.len(), MAX_SITES)?;
         let furthest = file
             .sections
             .iter()
@@ -456,9 +472,9 @@ pub const KOUTZI_SAMPLE_TOML: &str = include_str!("../mines/koutzi-sample.toml")
 /// The shipped sample mine, parsed.
 pub fn koutzi_sample() -> Result<Mine, MineError> {
     Mine::from_toml_str(KOUTZI_SAMPLE_TOML, &|f| {
-        Err(MineError::Io {
+        Err(MineError::Input(InputFileError::Io {
             path: f.to_string(),
             reason: "the sample mine reads no files".into(),
-        })
+        }))
     })
 }

@@ -117,9 +117,9 @@ pub fn generate(seed: u64, sites: usize, length_m: f64) -> Result<Mine, MineErro
     };
     // Through the file's own validation, so a generated mine is one a file could give.
     Mine::from_file(mine.to_file(), &|f| {
-        Err(MineError::Io {
+        Err(MineError::Input(stinger_sim::input::InputFileError::Io {
             path: f.to_string(),
             reason: "a generated mine reads no files".into(),
-        })
+        }))
     })
 }

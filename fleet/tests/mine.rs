@@ -1,16 +1,18 @@
 //! The mine file: the shipped sample, the rule between stations, errors that name the field,
 //! generated mines.
 
+use std::path::Path;
+
 use proptest::prelude::*;
 use stinger_fleet::mine::{self, generate, koutzi_sample, Mine, MineError};
 use stinger_plan::PlanOutcome;
 use stinger_proto::RobotSpec;
 
 fn no_files(f: &str) -> Result<String, MineError> {
-    Err(MineError::Io {
+    Err(MineError::Input(stinger_sim::input::InputFileError::Io {
         path: f.into(),
         reason: "no files in this test".into(),
-    })
+    }))
 }
 
 fn parse(text: &str) -> Result<Mine, MineError> {
@@ -141,7 +143,7 @@ fn bad_mine_files_are_refused_naming_the_field() {
     // A file that cannot be read is named.
     let e = parse("name = \"m\"\n[[sections]]\nstation_m = 0\nfile = \"gone.json\"\n").unwrap_err();
     assert!(
-        matches!(e, MineError::Io { ref path, .. } if path == "gone.json"),
+        matches!(e, MineError::Input(stinger_sim::input::InputFileError::Io { ref path, .. }) if path == "gone.json"),
         "{e}"
     );
 }
@@ -165,6 +167,75 @@ fn a_mine_file_loads_from_disk_with_json_sections_beside_it() {
     let e = Mine::load(&dir.join("absent.toml")).unwrap_err();
     assert!(e.to_string().contains("absent.toml"), "{e}");
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_mine_naming_a_device_or_a_huge_file_is_refused_at_once_naming_the_limit() {
+    use stinger_proto::limits::MAX_SECTIONS_FILE_BYTES;
+    let dir = std::env::temp_dir().join(format!("stinger-mine-bounds-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mine = dir.join("m.toml");
+    std::fs::write(
+        &mine,
+        "name = \"zero\"\n[[sections]]\nstation_m = 3\nfile = \"/dev/zero\"\n",
+    )
+    .unwrap();
+    let e = Mine::load(&mine).unwrap_err();
+    assert!(e.to_string().contains("not a regular file"), "{e}");
+    // A sparse file a byte over the limit: refused by its size, never read.
+    let big = dir.join("big.json");
+    let f = std::fs::File::create(&big).unwrap();
+    f.set_len(MAX_SECTIONS_FILE_BYTES + 1).unwrap();
+    std::fs::write(
+        &mine,
+        "name = \"big\"\n[[sections]]\nstation_m = 3\nfile = \"big.json\"\n",
+    )
+    .unwrap();
+    let e = Mine::load(&mine).unwrap_err();
+    assert!(
+        e.to_string().contains(&MAX_SECTIONS_FILE_BYTES.to_string()),
+        "{e}"
+    );
+    // The mine file itself is bounded too.
+    let e = Mine::load(Path::new("/dev/zero")).unwrap_err();
+    assert!(e.to_string().contains("not a regular file"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn too_many_sites_sections_or_points_are_refused_naming_the_field_and_the_limit() {
+    use stinger_proto::limits::{MAX_MINE_SECTIONS, MAX_SECTION_POINTS, MAX_SITES};
+    let site = |i: usize| format!("[[sites]]\nid = \"s{i}\"\nstation_m = 1\n");
+    let sites: String = (0..=MAX_SITES).map(site).collect();
+    let text = format!("name = \"m\"\n[[sections]]\nstation_m = 0\n{SQUARE}\n{sites}");
+    let e = parse(&text).unwrap_err();
+    assert_eq!(field_of(&e), "sites");
+    assert!(e.to_string().contains(&MAX_SITES.to_string()), "{e}");
+    let sections: String = (0..=MAX_MINE_SECTIONS)
+        .map(|i| format!("[[sections]]\nstation_m = {i}\n{SQUARE}\n"))
+        .collect();
+    let e = parse(&format!("name = \"m\"\n{sections}")).unwrap_err();
+    assert_eq!(field_of(&e), "sections");
+    assert!(
+        e.to_string().contains(&MAX_MINE_SECTIONS.to_string()),
+        "{e}"
+    );
+    let points: Vec<String> = (0..=MAX_SECTION_POINTS)
+        .map(|i| {
+            let a = std::f64::consts::TAU * i as f64 / (MAX_SECTION_POINTS + 1) as f64;
+            format!("[{}, {}]", 2.0 * a.cos(), 2.0 + 2.0 * a.sin())
+        })
+        .collect();
+    let text = format!(
+        "name = \"m\"\n[[sections]]\nstation_m = 0\npoints_m = [{}]\n",
+        points.join(", ")
+    );
+    let e = parse(&text).unwrap_err();
+    assert_eq!(field_of(&e), "sections[0].points_m");
+    assert!(
+        e.to_string().contains(&MAX_SECTION_POINTS.to_string()),
+        "{e}"
+    );
 }
 
 #[test]

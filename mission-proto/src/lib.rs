@@ -11,6 +11,7 @@
 //! - [`keys`]: Zenoh key expressions of a robot, id and namespace validation.
 //! - [`fleet`]: keys of the deployment and support robots and of the simulated world, and the
 //!   holding and resupply messages between robots (`docs/fleet.md`).
+//! - [`limits`]: bounds on input files and messages (file sizes, polygon points, site counts).
 //! - [`wire`]: wire contract v1 messages (commands, replies, status, events).
 //! - [`codec`]: MessagePack/JSON encoding and its negotiation.
 //! - [`mission`]: phases, commands, events, fault reasons and rejections (controller and wire).
@@ -37,6 +38,7 @@ pub mod frame;
 pub mod keys;
 pub mod kinematics;
 pub mod leg;
+pub mod limits;
 pub mod mission;
 pub mod serial;
 pub mod spec;

@@ -40,6 +40,13 @@ impl Section {
     /// Validates a polygon: at least three distinct finite points, counter-clockwise, with area;
     /// a repeated closing point is dropped.
     pub fn new(points: &[Vec2]) -> Result<Section, PlanError> {
+        let limit = stinger_proto::limits::MAX_SECTION_POINTS;
+        if points.len() > limit {
+            return Err(PlanError::BadSection(format!(
+                "has {} points; the limit is {limit}",
+                points.len()
+            )));
+        }
         let mut pts: Vec<Vec2> = Vec::with_capacity(points.len());
         for (i, p) in points.iter().enumerate() {
             if !(p.x.is_finite() && p.y.is_finite()) {
@@ -295,6 +302,27 @@ mod tests {
         assert!(matches!(cw, Err(PlanError::BadSection(m)) if m.contains("counter-clockwise")));
         assert!(Section::from_pairs(&[[0.0, 0.0], [1.0, 0.0]]).is_err());
         assert!(Section::from_pairs(&[[0.0, 0.0], [1.0, f64::NAN], [0.0, 1.0]]).is_err());
+    }
+
+    /// A circle of `n` points, radius 2 m, its floor near y = 0.
+    fn circle(n: usize) -> Vec<[f64; 2]> {
+        (0..n)
+            .map(|i| {
+                let a = std::f64::consts::TAU * i as f64 / n as f64 - std::f64::consts::FRAC_PI_2;
+                [2.0 * a.cos(), 2.0 + 2.0 * a.sin()]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_polygon_over_the_point_limit_is_refused_naming_the_limit_and_one_at_it_is_taken() {
+        let limit = stinger_proto::limits::MAX_SECTION_POINTS;
+        assert!(Section::from_pairs(&circle(limit)).is_ok());
+        let e = Section::from_pairs(&circle(limit + 1)).unwrap_err();
+        assert!(
+            matches!(&e, PlanError::BadSection(m) if m.contains(&limit.to_string())),
+            "{e}"
+        );
     }
 
     #[test]

@@ -48,14 +48,9 @@ pub enum ScenarioError {
         /// The built-in names.
         known: String,
     },
-    /// A file could not be read (only from the `load` module).
-    #[error("scenario: cannot read {path}: {reason}")]
-    Io {
-        /// The path that failed.
-        path: String,
-        /// The operating system's reason.
-        reason: String,
-    },
+    /// A file was refused or could not be read (not a regular file, too large, not text).
+    #[error("scenario: {0}")]
+    Input(#[from] crate::input::InputFileError),
 }
 
 /// Why the simulator refused to start or to step.

@@ -19,8 +19,9 @@
 //! - [`builtin`]: the built-in scenarios (`paper`, shapes, Koutzi sections) and
 //!   [`random_scenario`].
 //! - [`fault`]: [`FaultKind`], [`ScheduledFault`].
-//! - [`load`]: the only file I/O: [`load_scenario`], and [`resolve_scenario`] (file, else
+//! - [`load`]: reading scenarios: [`load_scenario`], and [`resolve_scenario`] (file, else
 //!   built-in name) for every program's `--scenario`.
+//! - [`input`]: the only file I/O: [`input::read_bounded`], a regular file under a stated size.
 //! - [`error`]: [`ScenarioError`], [`SimError`].
 
 mod actuator;
@@ -28,6 +29,7 @@ pub mod builtin;
 mod contact;
 pub mod error;
 pub mod fault;
+pub mod input;
 pub mod load;
 pub mod placement;
 pub mod scenario;

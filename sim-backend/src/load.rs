@@ -1,29 +1,28 @@
-//! The crate's only file I/O: reading a scenario file and the tunnel JSON it names (relative to
-//! the scenario file), and [`resolve_scenario`], the one lookup of a scenario every program's
+//! Reading a scenario file and the tunnel JSON it names (relative to the scenario file; both
+//! bounded by [`crate::input`]), and [`resolve_scenario`], the one lookup of a scenario every program's
 //! `--scenario` goes through. The stepping core never touches files.
 
 use std::path::Path;
 
 use crate::error::ScenarioError;
+use crate::input::{MAX_CONFIG_FILE_BYTES, MAX_SECTIONS_FILE_BYTES};
 use crate::scenario::Scenario;
 
-fn read(path: &Path) -> Result<String, ScenarioError> {
-    std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
-        path: path.display().to_string(),
-        reason: e.to_string(),
-    })
+/// A scenario file or the section file it names, bounded by [`crate::input`].
+fn read(path: &Path, limit: u64) -> Result<String, ScenarioError> {
+    Ok(crate::input::read_bounded(path, limit)?)
 }
 
 /// Reads a scenario TOML file; a `tunnel.file` in it is read relative to the file's folder.
 pub fn load_scenario(path: &Path) -> Result<Scenario, ScenarioError> {
-    let text = read(path)?;
+    let text = read(path, MAX_CONFIG_FILE_BYTES)?;
     let dir = path.parent().unwrap_or(Path::new("."));
-    Scenario::from_toml_with(&text, &|f| read(&dir.join(f)))
+    Scenario::from_toml_with(&text, &|f| read(&dir.join(f), MAX_SECTIONS_FILE_BYTES))
 }
 
 /// Reads one section of a cross-section JSON file (the first when `section` is `None`).
 pub fn load_tunnel(path: &Path, section: Option<&str>) -> Result<crate::Tunnel, ScenarioError> {
-    crate::shapes::from_sections_json(&read(path)?, section)
+    crate::shapes::from_sections_json(&read(path, MAX_SECTIONS_FILE_BYTES)?, section)
 }
 
 /// The built-in scenario a program runs when none is named.

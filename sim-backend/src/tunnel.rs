@@ -7,6 +7,7 @@
 use parry2d_f64::math::{Point, Vector};
 use parry2d_f64::query::{Ray, RayCast};
 use parry2d_f64::shape::{Polyline, Segment};
+use stinger_proto::limits::MAX_SECTION_POINTS;
 use stinger_proto::Vec2;
 
 use crate::error::ScenarioError;
@@ -64,6 +65,12 @@ impl Tunnel {
             return Err(ScenarioError::BadTunnel {
                 field: "points_m".into(),
                 reason: format!("{} points; a polygon needs at least 3", pts.len()),
+            });
+        }
+        if pts.len() > MAX_SECTION_POINTS {
+            return Err(ScenarioError::BadTunnel {
+                field: "points_m".into(),
+                reason: format!("{} points; the limit is {MAX_SECTION_POINTS}", pts.len()),
             });
         }
         for (i, p) in pts.iter().enumerate() {
@@ -350,5 +357,17 @@ mod tests {
         let e = Tunnel::from_points("dup", &[[0.0, 0.0], [1.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
             .unwrap_err();
         assert!(e.to_string().contains("points_m[1]"), "{e}");
+        let many: Vec<[f64; 2]> = (0..=MAX_SECTION_POINTS)
+            .map(|i| {
+                let a = std::f64::consts::TAU * i as f64 / (MAX_SECTION_POINTS + 1) as f64;
+                [2.0 * a.cos(), 2.0 + 2.0 * a.sin()]
+            })
+            .collect();
+        let e = Tunnel::from_points("many", &many).unwrap_err();
+        assert!(
+            e.to_string().contains(&MAX_SECTION_POINTS.to_string()),
+            "{e}"
+        );
+        assert!(Tunnel::from_points("enough", &many[..MAX_SECTION_POINTS]).is_ok());
     }
 }

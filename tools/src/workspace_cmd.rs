@@ -79,8 +79,8 @@ fn load_spec(path: &Option<PathBuf>) -> Result<RobotSpec> {
     match path {
         None => Ok(RobotSpec::default()),
         Some(p) => {
-            let text = std::fs::read_to_string(p)
-                .with_context(|| format!("reading robot spec {}", p.display()))?;
+            let text =
+                stinger_sim::input::read_bounded(p, stinger_sim::input::MAX_CONFIG_FILE_BYTES)?;
             Ok(RobotSpec::from_toml_str(&text).with_context(|| format!("in {}", p.display()))?)
         }
     }

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 use stinger_proto::keys::{validate_id, validate_namespace};
+use stinger_proto::limits::{MAX_ROBOTS_PER_ROLE, MAX_SITES};
 
 /// Why a campaign file was refused (nothing was run).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -208,13 +209,15 @@ impl CampaignFile {
         })
     }
 
-    /// Reads and parses a file.
+    /// Reads (a regular file, at most `MAX_CONFIG_FILE_BYTES`) and parses a file.
     pub fn from_file(path: &Path) -> Result<Self, CampaignError> {
         let shown = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| CampaignError::File {
-            path: shown.clone(),
-            detail: e.to_string(),
-        })?;
+        let text =
+            stinger_sim::input::read_bounded(path, stinger_sim::input::MAX_CONFIG_FILE_BYTES)
+                .map_err(|e| CampaignError::File {
+                    path: shown.clone(),
+                    detail: e.to_string(),
+                })?;
         Self::from_toml_str(&text, &shown)
     }
 
@@ -248,6 +251,13 @@ impl CampaignFile {
             ("robots.deployers", &r.deployers),
             ("robots.support", &r.support),
         ] {
+            if ids.len() > MAX_ROBOTS_PER_ROLE {
+                return Err(invalid(
+                    field,
+                    format!("{} ids", ids.len()),
+                    format!("at most {MAX_ROBOTS_PER_ROLE}"),
+                ));
+            }
             for id in ids {
                 validate_id(id).map_err(|e| invalid(field, id, e.to_string()))?;
                 if !seen.insert((field, id.clone())) {
@@ -305,6 +315,13 @@ impl CampaignFile {
             }
             SiteSelection::Word(w) => {
                 return Err(invalid("sites", w, "\"all\" or a list of site ids"))
+            }
+            SiteSelection::List(ids) if ids.len() > MAX_SITES => {
+                return Err(invalid(
+                    "sites",
+                    format!("{} ids", ids.len()),
+                    format!("at most {MAX_SITES}"),
+                ))
             }
             SiteSelection::List(ids) => {
                 let mut out = Vec::new();
@@ -468,6 +485,31 @@ support = ["u1"]
                 .to_string();
             assert!(e.contains(words), "{rule}: {e}");
         }
+    }
+
+    #[test]
+    fn a_device_a_huge_site_list_or_too_many_robots_are_refused_naming_the_limit() {
+        let e = CampaignFile::from_file(Path::new("/dev/zero")).unwrap_err();
+        assert!(e.to_string().contains("not a regular file"), "{e}");
+        let ids: Vec<String> = (0..=MAX_SITES).map(|i| format!("\"s{i}\"")).collect();
+        let e = resolve(&format!("sites = [{}]", ids.join(","))).unwrap_err();
+        assert!(
+            matches!(&e, CampaignError::Invalid { field, .. } if field == "sites"),
+            "{e}"
+        );
+        assert!(e.to_string().contains(&MAX_SITES.to_string()), "{e}");
+        let ids: Vec<String> = (0..=MAX_ROBOTS_PER_ROLE)
+            .map(|i| format!("\"s{i}\""))
+            .collect();
+        let text = format!(
+            "mine = \"m.toml\"\n[robots]\nstingers = [{}]\ndeployers = [\"d1\"]",
+            ids.join(",")
+        );
+        let e = CampaignFile::from_toml_str(&text, "c.toml")
+            .unwrap()
+            .resolve(Path::new("c.toml"), &mine())
+            .unwrap_err();
+        assert!(e.to_string().contains("robots.stingers"), "{e}");
     }
 
     #[test]

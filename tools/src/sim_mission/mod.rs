@@ -110,8 +110,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let scenario = &placed.scenario;
     let config = match &args.config {
         Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("reading {}", path.display()))?;
+            let text =
+                stinger_sim::input::read_bounded(path, stinger_sim::input::MAX_CONFIG_FILE_BYTES)?;
             ControllerConfig::from_toml_str(&text, &scenario.robot)?
         }
         None => ControllerConfig::default(),
