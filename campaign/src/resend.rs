@@ -10,10 +10,15 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 use stinger_client::ClientError;
 use stinger_proto::mission::GoalId;
 
-/// How many times a command that got no reply is sent again.
-pub const RESENDS: usize = 3;
-/// The pause before sending again (a dropped TLS link reconnects within a few hundred ms).
+/// How long a command that gets no reply is sent again: longer than a router's restart (3 to 7 s
+/// measured in the compose fleet's test, the robots' sessions back within a second of it) with
+/// room, and far shorter than any goal.
+pub const RESEND_WINDOW: Duration = Duration::from_secs(20);
+/// The first pause before sending again (a dropped TLS link reconnects within a few hundred ms);
+/// it doubles up to [`RESEND_PAUSE_MAX`].
 const RESEND_AFTER: Duration = Duration::from_millis(200);
+/// The longest pause between two sendings.
+const RESEND_PAUSE_MAX: Duration = Duration::from_secs(2);
 
 /// Request ids of one campaign run: `{run}-{n}`, `run` new for every run of the program, so a
 /// campaign run again against the same fleet never meets a robot's memory of the last run.
@@ -50,7 +55,8 @@ pub fn request_ids() -> &'static RequestIds {
 }
 
 /// Sends a command (`send(id)`) under one request id until it is answered: a lost reply (no
-/// reply at all) is sent again, up to [`RESENDS`] times, with the same id.
+/// reply at all: a dropped link, a router restarting) is sent again with the same id for up to
+/// [`RESEND_WINDOW`].
 pub async fn send_goal<S, SF>(
     who: &str,
     verb: &str,
@@ -61,13 +67,41 @@ where
     S: Fn(String) -> SF,
     SF: Future<Output = Result<Option<GoalId>, ClientError>>,
 {
+    let what = format!("{verb} ({id})");
+    until_answered(who, &what, RESEND_WINDOW, || send(id.to_string())).await
+}
+
+/// A question that changes nothing (a status), asked again while it gets no reply, for up to
+/// [`RESEND_WINDOW`].
+pub async fn ask<T, Q, QF>(who: &str, what: &str, query: Q) -> Result<T, ClientError>
+where
+    Q: Fn() -> QF,
+    QF: Future<Output = Result<T, ClientError>>,
+{
+    until_answered(who, what, RESEND_WINDOW, query).await
+}
+
+/// `send()` again, pausing longer each time, while it gets no reply and `window` lasts.
+async fn until_answered<T, S, SF>(
+    who: &str,
+    what: &str,
+    window: Duration,
+    send: S,
+) -> Result<T, ClientError>
+where
+    S: Fn() -> SF,
+    SF: Future<Output = Result<T, ClientError>>,
+{
+    let started = tokio::time::Instant::now();
+    let mut pause = RESEND_AFTER;
     let mut tries = 0;
     loop {
-        match send(id.to_string()).await {
-            Err(ClientError::NoReply { key }) if tries < RESENDS => {
+        match send().await {
+            Err(ClientError::NoReply { key }) if started.elapsed() + pause < window => {
                 tries += 1;
-                tracing::info!("{who}: {verb} ({id}) got no reply on {key}; sent again ({tries})");
-                tokio::time::sleep(RESEND_AFTER).await;
+                tracing::info!("{who}: {what} got no reply on {key}; sent again ({tries})");
+                tokio::time::sleep(pause).await;
+                pause = (pause * 2).min(RESEND_PAUSE_MAX);
             }
             other => return other,
         }
@@ -86,15 +120,30 @@ mod tests {
         }
     }
 
-    /// The robot as the closure sees it: its answer to each sending, and the ids it was sent.
+    /// The robot's answer to each sending, in turn (no reply once they run out).
+    fn robot(
+        answers: Vec<Result<Option<GoalId>, ClientError>>,
+    ) -> impl Fn() -> Result<Option<GoalId>, ClientError> {
+        let answers = RefCell::new(answers);
+        move || {
+            let mut a = answers.borrow_mut();
+            if a.is_empty() {
+                Err(lost())
+            } else {
+                a.remove(0)
+            }
+        }
+    }
+
+    /// `send_goal` to that robot: what it got, and the ids it was sent.
     async fn run(
         answers: Vec<Result<Option<GoalId>, ClientError>>,
     ) -> (Result<Option<GoalId>, ClientError>, Vec<String>) {
-        let answers = RefCell::new(answers);
+        let answer = robot(answers);
         let ids = RefCell::new(Vec::new());
         let got = send_goal("s1", "drill", "r-1", |id| {
             ids.borrow_mut().push(id);
-            let a = answers.borrow_mut().remove(0);
+            let a = answer();
             async move { a }
         })
         .await;
@@ -120,10 +169,33 @@ mod tests {
     }
 
     #[tokio::test]
-    async fn a_robot_that_never_answers_is_given_up_after_the_resends() {
-        let (got, ids) = run((0..=RESENDS).map(|_| Err(lost())).collect()).await;
+    async fn a_robot_silent_for_a_while_is_sent_again_until_it_answers() {
+        // Five lost replies: 0.2 + 0.4 + 0.8 + 1.6 + 2 s of pauses, within the window (a router
+        // restart's outage).
+        let mut answers: Vec<_> = (0..5).map(|_| Err(lost())).collect();
+        answers.push(Ok(Some(GoalId(9))));
+        let (got, ids) = run(answers).await;
+        assert_eq!(got.unwrap(), Some(GoalId(9)));
+        assert_eq!(ids.len(), 6);
+        assert!(ids.iter().all(|i| i == "r-1"));
+    }
+
+    #[tokio::test]
+    async fn a_robot_that_never_answers_is_given_up_at_the_end_of_the_window() {
+        let window = Duration::from_millis(700);
+        let t = tokio::time::Instant::now();
+        let answer = robot(vec![]);
+        let sent = std::cell::Cell::new(0);
+        let got = until_answered("s1", "status", window, || {
+            sent.set(sent.get() + 1);
+            let a = answer();
+            async move { a }
+        })
+        .await;
         assert!(matches!(got, Err(ClientError::NoReply { .. })));
-        assert_eq!(ids.len(), RESENDS + 1);
+        // 0.2 and 0.4 s of pauses fit; the next (0.8 s) would pass the window.
+        assert_eq!(sent.get(), 3);
+        assert!(t.elapsed() < window, "{:?}", t.elapsed());
     }
 
     #[test]

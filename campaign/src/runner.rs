@@ -619,7 +619,10 @@ async fn pick_up(
         ActivityKind::Grip,
     )
     .await?;
-    let phase = robot.status().await.map(|s| s.phase).ok();
+    let phase = resend::ask(id, "status", || robot.status())
+        .await
+        .map(|s| s.phase)
+        .ok();
     if state.braced || !matches!(phase, Some(Phase::Stowed) | None) {
         let t = ctx.clock.now_s();
         ctx.say(id, "release (held)");
@@ -721,7 +724,7 @@ async fn run_site(
     if let Some(c) = state.held_by.take() {
         ctx.give_back(c.d);
     }
-    if let Ok(s) = robot.status().await {
+    if let Ok(s) = resend::ask(id, "status", || robot.status()).await {
         ctx.with_result(id, |r| r.brace_forces_n = Some(s.forces.leg_force_n));
     }
     // 4. Drill, the thrust held under what the brace takes.
@@ -781,7 +784,9 @@ async fn recover(
         ctx.record(id, ActivityKind::Recover, Some(&site.id), t, false);
         why
     };
-    let status = robot.status().await.map_err(|e| failed(e.to_string()))?;
+    let status = resend::ask(id, "status", || robot.status())
+        .await
+        .map_err(|e| failed(e.to_string()))?;
     if matches!(status.phase, Phase::Fault | Phase::EStop) {
         robot
             .reset()
@@ -794,7 +799,8 @@ async fn recover(
             .await
             .map_err(|e| failed(format!("reset: {e}")))?;
     }
-    if matches!(robot.status().await.map(|s| s.phase), Ok(Phase::Stowed)) {
+    let phase = resend::ask(id, "status", || robot.status()).await;
+    if matches!(phase.map(|s| s.phase), Ok(Phase::Stowed)) {
         // Nothing out: it stays as it is (on its deployer, if one carries it).
         state.braced = false;
         ctx.record(id, ActivityKind::Recover, Some(&site.id), t, true);
@@ -857,7 +863,7 @@ async fn free_deployer(ctx: &Ctx, d: RoleRobot) {
     let empty = stinger_proto::wire::NoArgs {};
     let _ = d.command("abort", &empty).await;
     let _ = d.command("reset", &empty).await;
-    match d.status::<DeployerStatus>().await {
+    match resend::ask(d.keys().id(), "status", || d.status::<DeployerStatus>()).await {
         Ok(s) if s.holding.is_some() => {
             let held = s.holding.map(|h| h.stinger).unwrap_or_default();
             ctx.retire_deployer(
