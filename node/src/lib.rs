@@ -14,6 +14,7 @@
 //!   (the same id again is the same request).
 //! - [`shell`]: [`shell::RoleRobot`], a fleet robot's node over a pure model stepped on a task.
 //! - [`container`]: a robot's id from its compose container's replica number.
+//! - [`stats`]: [`stats::percentile`], the one rule for timing percentiles.
 
 pub mod container;
 pub mod lifecycle;
@@ -22,6 +23,7 @@ pub mod publish;
 pub mod query;
 pub mod requests;
 pub mod shell;
+pub mod stats;
 
 pub use lifecycle::Declared;
 

@@ -35,10 +35,7 @@ pub const TIME_SCALE: f64 = 40.0;
 
 /// A TCP port free on 127.0.0.1 right now.
 pub fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .and_then(|l| l.local_addr())
-        .map(|a| a.port())
-        .unwrap_or(0)
+    stinger_campaign::free_port().unwrap_or(0)
 }
 
 /// The loopback endpoint of `port`.

@@ -8,10 +8,7 @@ use stinger_agent::config::AgentConfig;
 const CTL: &str = env!("CARGO_BIN_EXE_stingerctl");
 
 fn free_port() -> u16 {
-    std::net::TcpListener::bind("127.0.0.1:0")
-        .and_then(|l| l.local_addr())
-        .map(|a| a.port())
-        .unwrap_or(0)
+    stinger_campaign::free_port().unwrap_or(0)
 }
 
 /// Runs stingerctl with the network flags of the test; (exit code, stdout as JSON).

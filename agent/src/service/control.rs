@@ -390,9 +390,8 @@ impl ControlLoop {
         }
         self.periods_s.push_back(period_s);
         if self.step.is_multiple_of(100) || self.periods_s.len() < 100 {
-            let mut sorted: Vec<f64> = self.periods_s.iter().copied().collect();
-            sorted.sort_by(f64::total_cmp);
-            let at = |q: f64| sorted[((sorted.len() - 1) as f64 * q).round() as usize];
+            let sorted = stinger_node::stats::sorted(self.periods_s.iter().copied().collect());
+            let at = |q: f64| stinger_node::stats::percentile(&sorted, q);
             self.period_stats = (at(0.5), at(0.99), at(1.0));
         }
     }

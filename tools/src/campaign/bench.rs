@@ -254,22 +254,13 @@ async fn campaign_speed(args: &BenchFleetArgs, programs: &Programs) -> Result<Ca
     })
 }
 
-fn percentile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    sorted[((sorted.len() - 1) as f64 * q).round() as usize]
-}
-
 async fn agents_row(
     n: usize,
     args: &BenchFleetArgs,
     programs: &Programs,
     baseline_p50_us: Option<f64>,
 ) -> Result<AgentsRow> {
-    let port = std::net::TcpListener::bind("127.0.0.1:0")?
-        .local_addr()?
-        .port();
+    let port = stinger_campaign::free_port()?;
     let endpoint = format!("tcp/127.0.0.1:{port}");
     let session = stinger_client::ZenohOptions {
         mode: stinger_client::Mode::Router,
@@ -430,7 +421,7 @@ async fn agents_row(
     events_lost = events_lost.max(events_expected.saturating_sub(events_received));
     procs.stop_all(Duration::from_secs(5));
     rtt.sort_by(f64::total_cmp);
-    let p50 = percentile(&rtt, 0.5);
+    let p50 = stinger_node::stats::percentile(&rtt, 0.5);
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
     Ok(AgentsRow {
         agents: n,
@@ -443,7 +434,7 @@ async fn agents_row(
         events_lost,
         failed_queries,
         status_rtt_p50_us: p50,
-        status_rtt_p99_us: percentile(&rtt, 0.99),
+        status_rtt_p99_us: stinger_node::stats::percentile(&rtt, 0.99),
         rtt_ratio: baseline_p50_us.map_or(1.0, |b| p50 / b),
     })
 }

@@ -83,9 +83,9 @@ pub struct Latency {
     pub mean_us: f64,
 }
 
-pub(crate) fn latency(mut samples: Vec<f64>) -> Latency {
-    samples.sort_by(f64::total_cmp);
-    let at = |q: f64| samples[((samples.len() - 1) as f64 * q).round() as usize] * 1e6;
+pub(crate) fn latency(samples: Vec<f64>) -> Latency {
+    let samples = stinger_node::stats::sorted(samples);
+    let at = |q: f64| stinger_node::stats::percentile(&samples, q) * 1e6;
     Latency {
         p50_us: at(0.5),
         p99_us: at(0.99),
@@ -149,9 +149,7 @@ impl Drop for Child_ {
 }
 
 pub(crate) fn free_port() -> anyhow::Result<u16> {
-    Ok(std::net::TcpListener::bind("127.0.0.1:0")?
-        .local_addr()?
-        .port())
+    Ok(stinger_campaign::free_port()?)
 }
 
 /// CPU seconds (user + system) of a process, from /proc.

@@ -37,9 +37,9 @@ struct Figures {
 }
 
 impl Figures {
-    fn of(mut s: Vec<f64>) -> Self {
-        s.sort_by(f64::total_cmp);
-        let at = |q: f64| s[((s.len() - 1) as f64 * q).round() as usize] * 1e3;
+    fn of(s: Vec<f64>) -> Self {
+        let s = stinger_node::stats::sorted(s);
+        let at = |q: f64| stinger_node::stats::percentile(&s, q) * 1e3;
         Self {
             p50_ms: at(0.5),
             p99_ms: at(0.99),
