@@ -42,9 +42,9 @@ pub struct Args {
     /// The fleet namespace.
     #[arg(long, default_value_t = defaults().namespace)]
     pub namespace: String,
-    /// `sim` or `serial`.
-    #[arg(long, default_value_t = defaults().backend.name().to_string())]
-    pub backend: String,
+    /// Which robot: the simulator or the Arduino over serial.
+    #[arg(long, value_enum, default_value_t = defaults().backend)]
+    pub backend: BackendKind,
     /// The simulator's scenario: a TOML file, or a built-in name.
     #[arg(long, default_value = stinger_sim::DEFAULT_SCENARIO)]
     pub scenario: String,
@@ -82,8 +82,8 @@ pub struct Args {
     /// simulated world's grip follows the controller by itself); `remote`, a deployment robot
     /// over `cmd/holder` (the fleet; the world's grip then changes only on `sim/.../grip`,
     /// and `release` needs a reported full grip).
-    #[arg(long, default_value_t = defaults().holder.name().to_string())]
-    pub holder: String,
+    #[arg(long, value_enum, default_value_t = defaults().holder)]
+    pub holder: HolderMode,
     /// The ids of the flags given on the command line.
     #[arg(skip)]
     given: Vec<String>,
@@ -139,23 +139,13 @@ impl Args {
             }
         }
         if self.given("backend") {
-            c.backend = match self.backend.as_str() {
-                "sim" => BackendKind::Sim,
-                "serial" => BackendKind::Serial,
-                other => anyhow::bail!("--backend {other:?} is not a backend; allowed sim, serial"),
-            };
+            c.backend = self.backend;
         }
         if self.given("scenario") {
             c.scenario = Some(self.scenario.clone());
         }
         if self.given("holder") {
-            c.holder = match self.holder.as_str() {
-                "world" => HolderMode::World,
-                "remote" => HolderMode::Remote,
-                other => {
-                    anyhow::bail!("--holder {other:?} is not a holder mode; allowed world, remote")
-                }
-            };
+            c.holder = self.holder;
         }
         if self.port.is_some() {
             c.port = self.port.clone();

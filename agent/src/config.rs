@@ -47,7 +47,7 @@ pub enum AgentConfigError {
 pub const MAX_TICK_HZ: f64 = 250.0;
 
 /// Which robot the agent drives.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum BackendKind {
     /// The internal dynamics simulator.
@@ -68,7 +68,7 @@ impl BackendKind {
 }
 
 /// Who reports the robot's holder (the deployment robot's grip) to the controller.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum HolderMode {
     /// The backend's own: on the simulator, the simulated world's grip follows the
