@@ -425,8 +425,10 @@ mod tests {
         let controller = controller_for(&given).unwrap();
         assert_eq!(controller.config().handover.holder_timeout_s, 7.0);
         std::fs::remove_dir_all(&dir).ok();
-        let e = parse(&["--holder", "arm"]).resolve().unwrap_err();
+        let e = Args::from_command_line(["stinger-agent", "--holder", "arm"]).unwrap_err();
         assert!(e.to_string().contains("world, remote"), "{e}");
+        let e = Args::from_command_line(["stinger-agent", "--backend", "ros"]).unwrap_err();
+        assert!(e.to_string().contains("sim, serial"), "{e}");
     }
 
     #[test]
