@@ -9,6 +9,8 @@
 //!   act on (place, grip, refill).
 //! - [`remote_holder`]: [`remote_holder::RemoteHolder`], a backend whose holder reports over
 //!   the fleet interface.
+//! - [`holder_bind`]: [`holder_bind::HolderBinding`], the robot's one holder (bound on its
+//!   first grip, refused to any other id, stale when it falls silent).
 //! - [`stepper`]: the one read-step-write cycle every driver uses, the time rule and pacing.
 //! - [`placement`]: the body's placement resolved in one place (fixed, or by the planner).
 //! - [`runner`]: the headless lockstep mission runner.
@@ -17,6 +19,7 @@
 pub mod backend;
 pub mod controller;
 pub mod derive;
+pub mod holder_bind;
 pub mod placement;
 pub mod remote_holder;
 pub mod runner;

@@ -169,7 +169,18 @@ impl SimKeys {
 /// The acts of a simulated world, as its keys name them.
 pub const SIM_ACTS: [&str; 3] = ["place", "grip", "refill"];
 
-/// Arguments of a Stinger's `cmd/holder`: its holder (the deployment robot) says how much of the
+/// How often a deployment robot repeats its holder report while it holds a Stinger, wall-clock
+/// seconds: the report says what its grip carries *now*, so it must keep saying it.
+pub const HOLDER_REPORT_PERIOD_S: f64 = 0.5;
+
+/// A holder report older than this (wall-clock seconds) is stale and counts as no grip: four
+/// report periods, so a report lost or held up for up to three periods (a link that drops and
+/// reconnects is back in a fraction of a second) still keeps the grip, and a silent holder is
+/// taken for none within two seconds. Wall time, not mission time: network delays do not
+/// scale with the simulator's time scale.
+pub const HOLDER_STALE_AFTER_S: f64 = 4.0 * HOLDER_REPORT_PERIOD_S;
+
+/// Arguments of a Stinger's `cmd/holder/{holder_id}`: its holder (the deployment robot) says how much of the
 /// robot's weight it carries and how far it felt the body move. The Stinger's controller reads
 /// this as its holder report (`HolderReport`): `load_fraction` 1 is a full grip, 0 let go.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

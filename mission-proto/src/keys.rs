@@ -148,11 +148,33 @@ impl RobotKeys {
         self.key("cmd/**")
     }
 
-    /// The verb named by a command key of this robot, or the unknown leaf as an error.
+    /// The verb named by a command key of this robot, or the unknown leaf as an error. A holder
+    /// report's key carries its holder's id (`cmd/holder/{holder_id}`, see [`Self::holder`]).
     pub fn verb_of(&self, key: &str) -> Result<Verb, String> {
         let prefix = self.key("cmd/");
         let leaf = key.strip_prefix(&prefix).unwrap_or(key);
-        parse_verb(leaf).map_err(|_| leaf.to_string())
+        let verb = match leaf.split_once('/') {
+            Some((verb, _)) if verb == Verb::Holder.name() => verb,
+            _ => leaf,
+        };
+        parse_verb(verb).map_err(|_| leaf.to_string())
+    }
+
+    /// Where holder `holder_id` reports its grip: `cmd/holder/{holder_id}`. The id is in the
+    /// key so that secure mode's access control can let each deployment robot's certificate
+    /// report only in its own name (docs/security.md).
+    pub fn holder(&self, holder_id: &str) -> String {
+        self.key(&format!("cmd/{}/{holder_id}", Verb::Holder.name()))
+    }
+
+    /// The holder id a holder report's key names (`cmd/holder/{holder_id}`); `None` for the
+    /// bare `cmd/holder` or another key.
+    pub fn holder_of<'k>(&self, key: &'k str) -> Option<&'k str> {
+        let id = key
+            .strip_prefix(&self.key("cmd/"))?
+            .strip_prefix(Verb::Holder.name())?
+            .strip_prefix('/')?;
+        validate_id(id).ok().map(|()| id)
     }
 
     /// Active configuration queryable.
@@ -187,6 +209,23 @@ impl RobotKeys {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_holder_report_key_names_its_holder() {
+        let k = RobotKeys::new("fleet", "s1").unwrap();
+        let key = k.holder("d1");
+        assert_eq!(key, "fleet/stinger/s1/cmd/holder/d1");
+        assert_eq!(k.verb_of(&key), Ok(Verb::Holder));
+        assert_eq!(k.holder_of(&key), Some("d1"));
+        // The bare key is still the verb (refused for want of an id), but names no holder.
+        assert_eq!(k.verb_of("fleet/stinger/s1/cmd/holder"), Ok(Verb::Holder));
+        assert_eq!(k.holder_of("fleet/stinger/s1/cmd/holder"), None);
+        assert_eq!(k.holder_of("fleet/stinger/s1/cmd/holder/d1/x"), None);
+        assert_eq!(k.holder_of("fleet/stinger/s2/cmd/holder/d1"), None);
+        assert_eq!(k.holder_of("fleet/stinger/s1/cmd/holderd1"), None);
+        // Only `holder` takes a chunk after the verb.
+        assert!(k.verb_of("fleet/stinger/s1/cmd/brace/d1").is_err());
+    }
 
     #[test]
     fn keys_follow_the_interface_table() {

@@ -67,6 +67,12 @@ pub enum RejectCode {
     /// A `request_id` this robot already took for another command (another verb or other
     /// arguments): a new request needs a new id.
     RequestIdReused,
+    /// A holder report or a deployment robot's `grip` for a Stinger that another live holder
+    /// holds (a Stinger has one holder): the reason names the holder.
+    HeldByOther,
+    /// A holder report from a deployment robot whose session token (`{ns}/deployer/{id}/session/*`)
+    /// is not on the network: only a live deployment robot may say it grips.
+    HolderOffline,
 }
 
 impl RejectCode {
@@ -86,6 +92,8 @@ impl RejectCode {
             RejectCode::NotHeld => "not_held",
             RejectCode::StingerLoaded => "stinger_loaded",
             RejectCode::RequestIdReused => "request_id_reused",
+            RejectCode::HeldByOther => "held_by_other",
+            RejectCode::HolderOffline => "holder_offline",
         }
     }
 }
@@ -344,8 +352,12 @@ pub struct HolderStatus {
     pub moved_m: f64,
     /// Mission time (`time_s`) the report was received.
     pub received_s: f64,
-    /// Mission time since then, seconds.
+    /// Wall-clock seconds since then (a link's freshness is wall time, whatever the time scale).
     pub age_s: f64,
+    /// Older than [`crate::fleet::HOLDER_STALE_AFTER_S`]: it counts as no grip (`release` is
+    /// refused `not_held`, a hand-over waiting on it faults).
+    #[serde(default)]
+    pub stale: bool,
 }
 
 /// The holder id status reports where the simulated world's grip is the holder.
@@ -399,6 +411,23 @@ pub enum AgentEvent {
     HolderLost {
         /// Who.
         holder_id: String,
+    },
+    /// A holder report refused because another holder is bound (a Stinger has one holder).
+    HolderRefused {
+        /// Who reported.
+        holder_id: String,
+        /// The holder bound to the robot.
+        bound_id: String,
+        /// The share it said it carries.
+        load_fraction: f64,
+    },
+    /// The bound holder's last report is older than [`crate::fleet::HOLDER_STALE_AFTER_S`]:
+    /// it counts as no grip until a fresh one comes.
+    HolderStale {
+        /// Who.
+        holder_id: String,
+        /// Wall-clock seconds since its last report.
+        age_s: f64,
     },
     /// A support robot announced a refill or swap over `cmd/resupply`.
     Resupplied {

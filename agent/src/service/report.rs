@@ -75,6 +75,17 @@ pub fn describe_agent(event: &AgentEvent) -> String {
         AgentEvent::HolderLost { holder_id } => {
             format!("holder {holder_id} is gone: its last report no longer counts")
         }
+        AgentEvent::HolderRefused {
+            holder_id,
+            bound_id,
+            load_fraction,
+        } => format!(
+            "holder report from {holder_id} ({:.0} %) refused: {bound_id} holds this robot",
+            load_fraction * 100.0
+        ),
+        AgentEvent::HolderStale { holder_id, age_s } => format!(
+            "holder {holder_id}'s last report is {age_s:.1} s old: it counts as no grip"
+        ),
         AgentEvent::Resupplied { by, supplies } => {
             let names: Vec<&str> = supplies.iter().map(|s| s.name()).collect();
             format!("{by} resupplied {}", names.join(", "))

@@ -50,7 +50,7 @@ pub fn check_phase(c: &Controller, verb: Verb) -> Result<(), Rejection> {
 }
 
 /// Whether a leg is out (longer than stowed) or loaded (pressing on rock) in the latest frame.
-fn leg_out_or_loaded(c: &Controller) -> bool {
+pub(super) fn leg_out_or_loaded(c: &Controller) -> bool {
     let Some(f) = c.last_frame.as_ref() else {
         return false;
     };

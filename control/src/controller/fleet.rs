@@ -3,7 +3,7 @@
 //! resupply, and the needs it serves.
 
 use stinger_proto::fleet::{Need, ResupplyArgs};
-use stinger_proto::mission::{Rejection, Verb};
+use stinger_proto::mission::{FaultReason, Phase, Rejection, Verb};
 use stinger_proto::wire::AgentEvent;
 
 use super::{commands, Controller};
@@ -18,6 +18,30 @@ impl Controller {
     /// Whether `release` needs a holder's full grip.
     pub fn holder_required(&self) -> bool {
         self.holder_required
+    }
+
+    /// A second holder reported while the bound one carries the body (the agent refused that
+    /// report): during bracing or the hand-over nobody's word can verify the brace any more, so
+    /// the brace faults with the bound holder asked to grip fully again (it must not let go).
+    /// Elsewhere the refusal is all there is to it.
+    pub fn holder_changed(&mut self) {
+        let carrying = self.holder.reported.is_some_and(|f| f > 0.0);
+        let bracing = matches!(
+            self.phase,
+            Phase::InitialBracing | Phase::HardBracing | Phase::HandingOver
+        );
+        if !(carrying && bracing) {
+            return;
+        }
+        let asked = self.holder.requested.map_or(1.0, |(f, _)| f);
+        let phase = self.phase;
+        self.handover = None;
+        super::handover::request(self, 1.0);
+        // Not a verified brace: after a reset the robot rests `Open` and may only be released.
+        for leg in self.legs.iter_mut() {
+            leg.hard_braced = false;
+        }
+        self.go_fault(FaultReason::HolderChanged { asked, phase });
     }
 
     /// Consumables below their thresholds now.

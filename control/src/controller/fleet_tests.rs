@@ -102,6 +102,64 @@ fn a_holder_that_goes_while_it_carries_a_brace_under_way_faults_it_where_it_is()
 }
 
 #[test]
+fn a_second_holder_during_the_hand_over_faults_it_with_the_bound_holder_asked_to_grip() {
+    let (mut c, toy) = brace_held_until(Phase::HandingOver);
+    let asked = c.holder_request().expect("the hand-over asks the holder");
+    assert!(asked < 1.0, "the grip eases during the hand-over: {asked}");
+    c.drain_logged();
+    c.holder_changed();
+    assert_eq!(c.phase(), Phase::Fault);
+    assert_eq!(c.fault().map(|f| f.name()), Some("holder_changed"));
+    // The bound holder must not let go: it is asked for its full grip again.
+    assert_eq!(c.holder_request(), Some(1.0));
+    let logged = c.drain_logged();
+    assert!(
+        logged.iter().any(|l| matches!(l, Logged::Controller(e)
+            if matches!(e.kind, EventKind::HolderRequested { load_fraction } if load_fraction == 1.0))),
+        "{logged:?}"
+    );
+    // No brace verified: nothing to drill on.
+    assert!(c
+        .command(
+            toy.t,
+            Command::Drill(stinger_proto::mission::DrillArgs {
+                depth_m: 0.01,
+                thrust_n: 200.0,
+                align_rad: None,
+            })
+        )
+        .is_err());
+}
+
+#[test]
+fn a_second_holder_outside_bracing_changes_nothing() {
+    let (mut c, _) = braced_and_let_go();
+    c.holder_changed();
+    assert_eq!((c.phase(), c.fault()), (Phase::Braced, None));
+}
+
+#[test]
+fn a_required_holder_that_falls_silent_mid_release_stops_the_legs_until_it_faults() {
+    let (mut c, mut toy) = braced_and_let_go();
+    c.holder_reported(held_at(1.0));
+    c.command(toy.t, Command::Release).unwrap();
+    // The holder's report goes stale (or its token goes): no grip any more.
+    c.holder_lost();
+    let before = toy.frame.leg_length_m;
+    assert!(run(&mut c, &mut toy, 10.0, |c| c.phase() == Phase::Fault));
+    assert_eq!(c.fault().map(|f| f.name()), Some("holder_silent"));
+    let after = toy.frame.leg_length_m;
+    for i in 0..3 {
+        assert!(
+            after[i] >= before[i] - 1e-3,
+            "leg {i} retracted without a grip: {} -> {}",
+            before[i],
+            after[i]
+        );
+    }
+}
+
+#[test]
 fn release_without_a_required_holder_keeps_todays_behaviour() {
     let (mut c, toy) = braced_and_let_go();
     c.set_holder_required(false);

@@ -381,9 +381,12 @@ fn rebrace(c: &mut Controller, frame: &SensorFrame) -> Result<Setpoints, FaultRe
 }
 
 /// Before `Releasing` retracts a leg, the holder must grip fully again (the body would fall);
-/// `true` once it does (or when no holder speaks to this robot).
+/// `true` once it does (or when no holder speaks to this robot and none is required). Where a
+/// holder is required, one that fell silent or left mid-release stops the legs until it is
+/// heard again or the holder time-out faults.
 pub(super) fn held_for_release(c: &mut Controller) -> bool {
-    if c.holder.reported.is_none() {
+    if c.holder.reported.is_none() && !(c.holder_required && super::commands::leg_out_or_loaded(c))
+    {
         return true;
     }
     request(c, 1.0);

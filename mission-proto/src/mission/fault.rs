@@ -312,6 +312,15 @@ pub enum FaultReason {
         /// The phase the controller was in.
         phase: Phase,
     },
+    /// A second holder reported while the bound holder carried the body during bracing or the
+    /// hand-over (the ids are in the `holder_refused` event beside it): the brace is not
+    /// verified and the bound holder is asked to grip fully (it must not let go).
+    HolderChanged {
+        /// The share of the grip the bound holder was asked for.
+        asked: f64,
+        /// The phase the controller was in.
+        phase: Phase,
+    },
     /// A leg force passed the safety limit outside drilling (where it only halts the drill).
     Overload {
         /// The leg.
@@ -349,6 +358,7 @@ impl FaultReason {
             FaultReason::HandOverRefused { .. } => "hand_over_refused",
             FaultReason::HolderSilent { .. } => "holder_silent",
             FaultReason::HolderLost { .. } => "holder_lost",
+            FaultReason::HolderChanged { .. } => "holder_changed",
             FaultReason::Firmware { .. } => "firmware",
         }
     }
@@ -448,6 +458,13 @@ impl std::fmt::Display for FaultReason {
                 f,
                 "the holder carrying the body went away during {phase}, before the hand-over \
                  verified the brace without it; the legs hold as they are"
+            ),
+            FaultReason::HolderChanged { asked, phase } => write!(
+                f,
+                "a second holder reported during {phase} while the bound holder was asked for \
+                 {:.0} % of its grip (the holder_refused event names both): the brace is not \
+                 verified, the bound holder grips fully again, the legs hold as they are",
+                asked * 100.0
             ),
             FaultReason::HandOverRefused {
                 load_fraction,
