@@ -162,10 +162,11 @@ impl Robot {
 
     /// Sends `payload` on `cmd/{verb}` and reads the command reply.
     async fn send_verb(&self, verb: Verb, payload: Vec<u8>) -> Result<Option<GoalId>, ClientError> {
-        let reply: CommandReply = self
-            .ask(self.keys.cmd(verb), Some(payload))
-            .await?
-            .decode()?;
+        self.send_on(self.keys.cmd(verb), payload).await
+    }
+
+    async fn send_on(&self, key: String, payload: Vec<u8>) -> Result<Option<GoalId>, ClientError> {
+        let reply: CommandReply = self.ask(key, Some(payload)).await?.decode()?;
         match reply {
             CommandReply::Accepted { goal_id, .. } => Ok(goal_id),
             CommandReply::Rejected { code, reason } => {
@@ -226,10 +227,13 @@ impl Robot {
 
     /// `holder`: as the robot's holder (the deployment robot), say how much of its load it
     /// carries; acts at once. Refused `unavailable` by an agent whose holder is the simulated
-    /// world, `out_of_range` naming the field.
+    /// world, `out_of_range` naming the field, `held_by_other` naming the holder while another
+    /// is bound, `holder_offline` unless `args.holder_id`'s session token is on the network. Sent
+    /// on `cmd/holder/{holder_id}` (in secure mode only that holder's certificate may).
     pub async fn holder(&self, args: &HolderArgs) -> Result<(), ClientError> {
         let payload = codec::encode(args, Format::MsgPack)?;
-        self.send_verb(Verb::Holder, payload).await.map(drop)
+        let key = self.keys.holder(&args.holder_id);
+        self.send_on(key, payload).await.map(drop)
     }
 
     /// `resupply`: as a support robot, announce a refill or swap; acts at once. Refused

@@ -10,7 +10,7 @@
 //! | --- | --- |
 //! | everyone | subscriptions, liveliness queries and subscriptions in `{ns}`; queries on the read keys (`status`, `telemetry`, `events` and its history, `config`, `workspace`) of every robot; an events subscriber's detection token |
 //! | `mission-*` | also queries on every robot's `cmd/**` |
-//! | `deployer-{id}` | also queries on `{ns}/stinger/*/cmd/holder` and `{ns}/sim/stinger/*/**`; publications, queryables, replies and tokens under `{ns}/deployer/{id}` |
+//! | `deployer-{id}` | also queries on `{ns}/stinger/*/cmd/holder/{id}` (its own name only) and `{ns}/sim/stinger/*/**`; publications, queryables, replies and tokens under `{ns}/deployer/{id}` |
 //! | `support-{id}` | also queries on `{ns}/stinger/*/cmd/resupply` and `{ns}/sim/stinger/*/refill`; the same under `{ns}/support/{id}` |
 //! | `stinger-{id}` | publications, queryables, replies and tokens under `{ns}/stinger/{id}` and `{ns}/sim/stinger/{id}` |
 //! | `router-*` | everything (it enforced the policy on the links it forwards from) |
@@ -77,12 +77,28 @@ fn own_rule_id(s: &Subject) -> String {
     format!("own-{}", s.common_name())
 }
 
+/// The rule id of what deployment robot `s` may ask of the Stinger it holds.
+fn hand_over_rule_id(s: &Subject) -> String {
+    format!("hand-over-{}", s.common_name())
+}
+
+/// What deployment robot `id` may ask of a Stinger: its holder reports in its own name only
+/// (`cmd/holder/{id}`, so one deployer's certificate cannot answer a hand-over in another's
+/// name), and the simulated world's acts (simulation only: a real arm is its own).
+fn hand_over_keys(ns: &str, id: &str) -> Vec<String> {
+    vec![
+        format!("{ns}/stinger/*/cmd/holder/{id}"),
+        format!("{ns}/sim/stinger/*/**"),
+    ]
+}
+
 /// The rules (each with its id) that a subject of `role` named `name` gets.
 fn rules_of(s: &Subject) -> Vec<&'static str> {
     let mut ids = vec!["receive", "read", "read-query", "events-subscriber"];
     match s.role {
         Role::Mission => ids.push("command"),
-        Role::Deployer => ids.push("hand-over"),
+        // Its own `hand-over-{cn}` rule (added with its keys): a holder reports in its own name.
+        Role::Deployer => {}
         Role::Support => ids.push("resupply"),
         Role::Router => return vec!["router"],
         Role::Stinger | Role::Observer => {}
@@ -139,15 +155,6 @@ pub fn access_control(ns: &str, subjects: &[Subject]) -> Value {
                 .collect(),
         ),
         rule(
-            "hand-over",
-            &["query"],
-            &["ingress"],
-            vec![
-                format!("{ns}/stinger/*/cmd/holder"),
-                format!("{ns}/sim/stinger/*/**"),
-            ],
-        ),
-        rule(
             "resupply",
             &["query"],
             &["ingress"],
@@ -176,6 +183,15 @@ pub fn access_control(ns: &str, subjects: &[Subject]) -> Value {
             }
             rules.push(rule(&own_rule_id(s), &OWNER_MESSAGES, &["ingress"], keys));
             ids.push(own_rule_id(s));
+        }
+        if s.role == Role::Deployer {
+            rules.push(rule(
+                &hand_over_rule_id(s),
+                &["query"],
+                &["ingress"],
+                hand_over_keys(ns, &s.name),
+            ));
+            ids.push(hand_over_rule_id(s));
         }
         subject_list.push(if matches!(s.role, Role::Observer | Role::Mission) {
             json!({"id": cn, "cert_common_names": [cn], "usernames": [cn]})
@@ -241,12 +257,58 @@ mod tests {
             serde_json::from_value(p["rules"].clone()).unwrap()
         };
         assert!(!policy("observer-viewer").contains(&"command".to_string()));
-        assert!(policy("deployer-d1").contains(&"hand-over".to_string()));
+        assert!(policy("deployer-d1").contains(&"hand-over-deployer-d1".to_string()));
         assert!(!policy("deployer-d1").contains(&"command".to_string()));
         // Nobody but a mission subject may query commands beyond the hand-over verbs.
         assert!(rule_keys(&acl, "read-query")
             .iter()
             .all(|k| !k.contains("cmd")));
+    }
+
+    #[test]
+    fn a_deployer_reports_a_grip_in_its_own_name_only() {
+        let mut all = subjects();
+        all.push(Subject::new(Role::Deployer, "d2").unwrap());
+        let acl = access_control("fleet", &all);
+        let d1 = rule_keys(&acl, "hand-over-deployer-d1");
+        assert!(
+            d1.contains(&"fleet/stinger/*/cmd/holder/d1".to_string()),
+            "{d1:?}"
+        );
+        let d2 = rule_keys(&acl, "hand-over-deployer-d2");
+        assert!(
+            d2.contains(&"fleet/stinger/*/cmd/holder/d2".to_string()),
+            "{d2:?}"
+        );
+        // No key any deployer may send a holder report on in another's name, nor the bare one.
+        let holder_keys: Vec<String> = acl["rules"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|r| serde_json::from_value::<Vec<String>>(r["key_exprs"].clone()).unwrap())
+            .filter(|k| k.starts_with("fleet/stinger/") && k.contains("/cmd/"))
+            .collect();
+        for k in &holder_keys {
+            assert!(
+                k.ends_with("/holder/d1")
+                    || k.ends_with("/holder/d2")
+                    || k == "fleet/stinger/*/cmd/**",
+                "{k}"
+            );
+        }
+        // The mission's `cmd/**` is a mission subject's, never a deployer's.
+        let policy = |cn: &str| -> Vec<String> {
+            let p = acl["policies"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|p| p["subjects"][0] == cn)
+                .unwrap();
+            serde_json::from_value(p["rules"].clone()).unwrap()
+        };
+        let d2_rules = policy("deployer-d2");
+        assert!(!d2_rules.contains(&"hand-over-deployer-d1".to_string()));
+        assert!(!d2_rules.contains(&"command".to_string()));
     }
 
     #[test]

@@ -39,7 +39,7 @@ pub struct CertsArgs {
     /// replicas of a compose service.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=500))]
     pub stinger_count: Option<u32>,
-    /// A deployment robot id (repeatable): its own keys, a Stinger's cmd/holder, the sim keys.
+    /// A deployment robot id (repeatable): its own keys, a Stinger's cmd/holder/{id}, the sim keys.
     #[arg(long = "deployer", value_name = "ID")]
     pub deployers: Vec<String>,
     /// A support robot id (repeatable): its own keys, a Stinger's cmd/resupply, sim refill.

@@ -22,7 +22,7 @@ pub enum Role {
     /// A Stinger agent: publishes, answers and declares liveliness under
     /// `{ns}/stinger/{id}/**` (and its simulated world's `{ns}/sim/stinger/{id}/**`) only.
     Stinger,
-    /// A deployment robot: its own `{ns}/deployer/{id}/**`; may call a Stinger's `cmd/holder`
+    /// A deployment robot: its own `{ns}/deployer/{id}/**`; may call a Stinger's `cmd/holder/{id}`
     /// and the simulated world's keys.
     Deployer,
     /// A support robot: its own `{ns}/support/{id}/**`; may call a Stinger's `cmd/resupply`

@@ -13,13 +13,16 @@ use stinger_proto::fleet::{
 };
 use stinger_proto::mission::{Command, GoalId, Phase, Rejection};
 use stinger_proto::wire::{
-    AgentEvent, EventMessage, HolderStatus, LinkHealth, RejectCode, Rejected, StatusReport,
-    TelemetrySample, WORLD_HOLDER_ID,
+    AgentEvent, EventMessage, LinkHealth, RejectCode, Rejected, StatusReport, TelemetrySample,
 };
-use stinger_proto::{HolderReport, SensorFrame};
+use stinger_proto::SensorFrame;
 use tokio::sync::{mpsc, oneshot, watch};
 
 use super::report;
+use stinger_control::holder_bind::HolderBinding;
+use stinger_proto::fleet::HOLDER_STALE_AFTER_S;
+
+mod holder;
 use stinger_control::backend::{Backend, LinkHealth as BackendLink};
 use stinger_control::controller::{Controller, Logged};
 use stinger_control::{Pacing, Stepper};
@@ -92,14 +95,6 @@ pub enum WorldAnswer {
     Grip(SimGripReport),
 }
 
-/// The holder the loop last heard from over `cmd/holder`.
-#[derive(Debug, Clone, PartialEq)]
-struct HeardHolder {
-    holder_id: String,
-    report: HolderReport,
-    received_s: f64,
-}
-
 /// Where the loop's results go.
 pub struct Outputs {
     /// The latest status.
@@ -121,6 +116,8 @@ pub struct LoopParams {
     pub pacing: Pacing,
     /// Nominal control period (time advances by it per step without a frame).
     pub nominal_dt_s: f64,
+    /// The holder reports over `cmd/holder/{id}` (`--holder remote`), not the backend.
+    pub holder_remote: bool,
 }
 
 /// The control loop's state, owned by its thread.
@@ -139,8 +136,12 @@ pub struct ControlLoop {
     connected: bool,
     periods_s: VecDeque<f64>,
     period_stats: (f64, f64, f64),
-    /// The latest `cmd/holder` report.
-    heard: Option<HeardHolder>,
+    /// The robot's one holder over `cmd/holder/{id}` (`--holder remote`).
+    holders: HolderBinding,
+    /// Mission time of the bound holder's last report (status `received_s`).
+    holder_heard_s: f64,
+    /// The loop's wall clock, for the holder reports' freshness.
+    started: Instant,
     /// Where the holder last said it placed the robot.
     station_m: Option<f64>,
 }
@@ -169,7 +170,9 @@ impl ControlLoop {
             connected: false,
             periods_s: VecDeque::with_capacity(PERIOD_WINDOW),
             period_stats: (0.0, 0.0, 0.0),
-            heard: None,
+            holders: HolderBinding::new(HOLDER_STALE_AFTER_S),
+            holder_heard_s: 0.0,
+            started: Instant::now(),
             station_m: None,
         }
     }
@@ -274,82 +277,6 @@ impl ControlLoop {
         self.out.status.send_replace(status);
     }
 
-    /// The holder as status reports it: the latest `cmd/holder` report, else the backend's own
-    /// holder (the simulated world's grip) as the controller last heard it.
-    fn holder_status(&self) -> Option<HolderStatus> {
-        let now = self.stepper.time_s();
-        if let Some(h) = &self.heard {
-            return Some(HolderStatus {
-                holder_id: h.holder_id.clone(),
-                load_fraction: h.report.load_fraction,
-                moved_m: h.report.moved_m,
-                received_s: h.received_s,
-                age_s: (now - h.received_s).max(0.0),
-            });
-        }
-        let link = self.controller.holder();
-        link.reported.map(|load_fraction| HolderStatus {
-            holder_id: WORLD_HOLDER_ID.to_string(),
-            load_fraction,
-            moved_m: link.moved_m,
-            received_s: now,
-            age_s: 0.0,
-        })
-    }
-
-    /// A holder's report over `cmd/holder`: the controller's holder report from now on (an
-    /// event when the holder or its load fraction changes). Refused where the backend's own
-    /// holder reports (`--holder world`).
-    fn holder_report(&mut self, args: HolderArgs) -> Result<(), Rejected> {
-        let report = HolderReport {
-            load_fraction: args.load_fraction,
-            moved_m: args.moved_m,
-        };
-        if !self.backend.take_holder_report(report) {
-            return Err(Rejected {
-                code: RejectCode::Unavailable,
-                reason: "this agent's holder is its backend's own (--holder world: the simulated \
-                         world's grip follows the controller); start it with --holder remote to \
-                         take cmd/holder"
-                    .into(),
-            });
-        }
-        // At once, so a `release` right after this report sees it.
-        self.controller.holder_reported(report);
-        let changed = self.heard.as_ref().is_none_or(|h| {
-            h.holder_id != args.holder_id || h.report.load_fraction != args.load_fraction
-        });
-        if args.station_m.is_some() {
-            self.station_m = args.station_m;
-        }
-        self.heard = Some(HeardHolder {
-            holder_id: args.holder_id.clone(),
-            report,
-            received_s: self.stepper.time_s(),
-        });
-        if changed {
-            self.note(AgentEvent::HolderReported {
-                holder_id: args.holder_id,
-                load_fraction: args.load_fraction,
-                moved_m: args.moved_m,
-            });
-        }
-        Ok(())
-    }
-
-    /// The holder last heard is gone from the network: forget its report.
-    fn holder_gone(&mut self, holder_id: String) {
-        if self.heard.as_ref().is_none_or(|h| h.holder_id != holder_id) {
-            return;
-        }
-        if self.backend.forget_holder() {
-            self.controller.holder_lost();
-        }
-        self.heard = None;
-        tracing::warn!("holder {holder_id} is gone: its last report no longer counts");
-        self.note(AgentEvent::HolderLost { holder_id });
-    }
-
     fn resupply(&mut self, args: &ResupplyArgs) -> Result<(), Rejection> {
         let result = self.controller.resupply(self.stepper.time_s(), args);
         self.step_events.extend(self.controller.drain_logged());
@@ -420,6 +347,7 @@ impl ControlLoop {
             for _ in 0..steps as u64 {
                 self.step_once();
             }
+            self.holder_tick();
             self.publish();
             let now = Instant::now();
             self.record_period((now - last_tick).as_secs_f64());

@@ -115,6 +115,7 @@ impl Agent {
                 None => None,
             },
             taken: Default::default(),
+            holders: (config.holder == crate::config::HolderMode::Remote).then(|| session.clone()),
         };
         let queryables = queries::start(&session, shared).await?;
 
@@ -123,6 +124,7 @@ impl Agent {
             backend_name: config.backend.name().into(),
             pacing: config.pacing(),
             nominal_dt_s: 1.0 / config.loop_hz,
+            holder_remote: config.holder == crate::config::HolderMode::Remote,
         };
         let outputs = Outputs {
             status: status_tx,

@@ -7,7 +7,7 @@
 use std::sync::mpsc as std_mpsc;
 
 use stinger_proto::codec::{self, Format, VerbRequest};
-use stinger_proto::fleet::{SimGrip, SimKeys, SimPlace, SimRefill, SIM_ACTS};
+use stinger_proto::fleet::{Role, RoleKeys, SimGrip, SimKeys, SimPlace, SimRefill, SIM_ACTS};
 use stinger_proto::keys::RobotKeys;
 use stinger_proto::mission::{Command, Verb};
 use stinger_proto::wire::{
@@ -47,6 +47,9 @@ pub struct Shared {
     pub sim: Option<SimKeys>,
     /// The commands taken, by their `request_id`.
     pub taken: std::sync::Arc<Requests<CommandReply>>,
+    /// Where a holder report's sender must be live (its session token on this session's
+    /// network), with `--holder remote`; `None`: the backend's own holder (reports refused).
+    pub holders: Option<zenoh::Session>,
 }
 
 /// Declares every queryable and starts its task.
@@ -243,7 +246,11 @@ async fn checked_command(
             Ok(accepted(await_loop(rx).await?.map_err(Rejected::from)?))
         }
         VerbRequest::Holder(args) => {
+            check_holder_key(&s.keys, key.as_str(), &args.holder_id)?;
             args.check()?;
+            if let Some(session) = &s.holders {
+                check_holder_live(session, s.keys.namespace(), &args.holder_id).await?;
+            }
             let (tx, rx) = oneshot::channel();
             s.requests
                 .send(Request::Holder { args, reply: tx })
@@ -261,4 +268,67 @@ async fn checked_command(
             Ok(accepted(None))
         }
     }
+}
+
+/// A holder report goes to `cmd/holder/{holder_id}` and names the same holder in its payload:
+/// the key is what secure mode's access control lets only that holder's certificate send on.
+fn check_holder_key(keys: &RobotKeys, key: &str, holder_id: &str) -> Result<(), Rejected> {
+    match keys.holder_of(key) {
+        Some(keyed) if keyed == holder_id => Ok(()),
+        Some(keyed) => Err(Rejected {
+            code: RejectCode::OutOfRange,
+            reason: format!(
+                "holder_id = {holder_id:?} is not the holder of the key ({keyed:?}): a holder \
+                 reports in its own name only, on {}",
+                keys.holder(keyed)
+            ),
+        }),
+        None => Err(Rejected {
+            code: RejectCode::OutOfRange,
+            reason: format!(
+                "a holder report goes to {} (the holder's id as the key's last chunk), not {key}",
+                keys.holder("{holder_id}")
+            ),
+        }),
+    }
+}
+
+/// How long the holder's session token is looked for: a liveliness query on the fleet's
+/// network answers in milliseconds; a holder not found by then is not there.
+const HOLDER_LIVE_WAIT: std::time::Duration = std::time::Duration::from_secs(2);
+
+/// Only a live deployment robot may say it grips: its session token
+/// (`{ns}/deployer/{id}/session/*`, declared by its service; in secure mode only its own
+/// certificate may declare it) must be on the network now.
+async fn check_holder_live(
+    session: &zenoh::Session,
+    namespace: &str,
+    holder_id: &str,
+) -> Result<(), Rejected> {
+    let keys = RoleKeys::new(namespace, Role::Deployer, holder_id).map_err(|e| Rejected {
+        code: RejectCode::OutOfRange,
+        reason: format!("holder_id: {e}"),
+    })?;
+    let sessions = format!("{}/session/*", keys.liveliness());
+    let replies = session
+        .liveliness()
+        .get(&sessions)
+        .timeout(HOLDER_LIVE_WAIT)
+        .await
+        .map_err(|e| Rejected {
+            code: RejectCode::Unavailable,
+            reason: format!("cannot look for holder {holder_id}'s session token: {e}"),
+        })?;
+    while let Ok(reply) = replies.recv_async().await {
+        if reply.result().is_ok() {
+            return Ok(());
+        }
+    }
+    Err(Rejected {
+        code: RejectCode::HolderOffline,
+        reason: format!(
+            "deployment robot {holder_id} is not on the network (no session token {sessions}): \
+             only a live deployment robot may report a grip"
+        ),
+    })
 }

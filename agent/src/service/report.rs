@@ -83,9 +83,9 @@ pub fn describe_agent(event: &AgentEvent) -> String {
             "holder report from {holder_id} ({:.0} %) refused: {bound_id} holds this robot",
             load_fraction * 100.0
         ),
-        AgentEvent::HolderStale { holder_id, age_s } => format!(
-            "holder {holder_id}'s last report is {age_s:.1} s old: it counts as no grip"
-        ),
+        AgentEvent::HolderStale { holder_id, age_s } => {
+            format!("holder {holder_id}'s last report is {age_s:.1} s old: it counts as no grip")
+        }
         AgentEvent::Resupplied { by, supplies } => {
             let names: Vec<&str> = supplies.iter().map(|s| s.name()).collect();
             format!("{by} resupplied {}", names.join(", "))
