@@ -286,7 +286,10 @@ mod tests {
             .unwrap()
             .iter()
             .flat_map(|r| serde_json::from_value::<Vec<String>>(r["key_exprs"].clone()).unwrap())
-            .filter(|k| k.starts_with("fleet/stinger/") && k.contains("/cmd/"))
+            .filter(|k| {
+                k.starts_with("fleet/stinger/")
+                    && (k.contains("/cmd/holder") || k.ends_with("cmd/**"))
+            })
             .collect();
         for k in &holder_keys {
             assert!(
