@@ -21,6 +21,7 @@ fn view(phase: Phase, force: f64, spinning: bool) -> StingerView {
         max_leg_force_n: force,
         drill_spinning: spinning,
         station_m: None,
+        held_by: None,
     }
 }
 
@@ -392,7 +393,19 @@ fn bad_commands_are_refused_by_name_and_change_nothing() {
     kinds(&mut d);
     let before = d.status();
     let stowed = view(Phase::Stowed, 0.0, false);
+    let held_by_d2 = StingerView {
+        held_by: Some("d2".into()),
+        ..view(Phase::Braced, 200.0, false)
+    };
     let cases: Vec<(DeployerCommand, Option<&StingerView>, RejectCode, &str)> = vec![
+        (
+            DeployerCommand::Grip(GripArgs {
+                stinger: "s1".into(),
+            }),
+            Some(&held_by_d2),
+            RejectCode::HeldByOther,
+            "s1 is held by d2",
+        ),
         (
             DeployerCommand::Goto(GotoArgs { station_m: -1.0 }),
             None,

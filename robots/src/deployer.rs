@@ -1,7 +1,7 @@
 //! The deployment robot's shell: its model ([`stinger_fleet::deployer::Deployer`]) and what
 //! its actions do on the network. The grip and placement are the simulated world's
 //! (`SimWorld`: `sim/stinger/{id}/...`); what it says to the Stinger goes on the Stinger's
-//! interface (`cmd/holder`); while it holds a Stinger it follows that Stinger's events for the
+//! interface (`cmd/holder/{id}`, in order and repeated while it grips: `holder_line`); while it holds a Stinger it follows that Stinger's events for the
 //! hand-over's requests (`holder_requested`, `brace_verified`).
 
 use std::collections::HashSet;
@@ -84,6 +84,7 @@ impl Model for DeployerModel {
 pub struct DeployerRole {
     fleet: Fleet,
     following: Arc<Mutex<HashSet<String>>>,
+    holder_lines: crate::holder_line::HolderLines,
 }
 
 impl DeployerRole {
@@ -92,6 +93,7 @@ impl DeployerRole {
         Self {
             fleet,
             following: Arc::new(Mutex::new(HashSet::new())),
+            holder_lines: Default::default(),
         }
     }
 
@@ -203,14 +205,10 @@ impl Role for DeployerRole {
                 stinger,
                 args,
             } => {
-                let robot = self.robot(&stinger);
-                tokio::spawn(async move {
-                    let r = match robot {
-                        Ok(r) => again_on_no_reply(|| r.holder(&args)).await,
-                        Err(e) => Err(e),
-                    };
-                    done(token, done_or_failed(r));
-                });
+                // In order, and repeated while it grips (`holder_line`).
+                let robot = || self.robot(&stinger).ok();
+                let answer = Box::new(move |result| done(token, result));
+                self.holder_lines.send(&stinger, robot, args, answer);
             }
         }
     }
@@ -224,7 +222,7 @@ impl Role for DeployerRole {
 const AGAIN_FOR: std::time::Duration = std::time::Duration::from_secs(10);
 
 /// `act()`, asked again while it gets no reply at all, for up to [`AGAIN_FOR`].
-async fn again_on_no_reply<T, F, Fut>(mut act: F) -> Result<T, ClientError>
+pub(crate) async fn again_on_no_reply<T, F, Fut>(mut act: F) -> Result<T, ClientError>
 where
     F: FnMut() -> Fut,
     Fut: std::future::Future<Output = Result<T, ClientError>>,
@@ -244,7 +242,7 @@ where
     }
 }
 
-fn done_or_failed(r: Result<(), ClientError>) -> ActionResult {
+pub(crate) fn done_or_failed(r: Result<(), ClientError>) -> ActionResult {
     match r {
         Ok(()) => ActionResult::Done,
         Err(e) => ActionResult::Failed(e.to_string()),

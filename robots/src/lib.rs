@@ -4,11 +4,13 @@
 //!
 //! Module map:
 //! - [`deployer`]: the deployment robot's actions (the simulated world's grip and placement,
-//!   `cmd/holder` to the Stinger, following its hand-over events).
+//!   `cmd/holder/{id}` to the Stinger, following its hand-over events).
+//! - [`holder_line`]: its holder reports to each Stinger, in order, repeated while it grips.
 //! - [`support`]: the support robot's actions (watching every Stinger's status, `cmd/resupply`,
 //!   the world's refill).
 //! - [`cli`]: both command lines.
 
 pub mod cli;
 pub mod deployer;
+pub mod holder_line;
 pub mod support;

@@ -13,12 +13,15 @@
 //! - [`conformance`]: the protocol conformance suite's two targets (emulator, firmware in
 //!   simavr) and the agent's side of a session.
 //! - [`python`]: the Python interpreter of the Python script tests (CI fails, people skip).
+//! - [`holder`]: [`holder::HandHolder`], a deployment robot played by hand (its tokens, its
+//!   holder reports repeated while it grips).
 //! - [`secure`]: secure mode: a fleet's certificates and configurations, secure agents and
 //!   client sessions.
 
 pub mod compose;
 pub mod conformance;
 pub mod emulator;
+pub mod holder;
 pub mod python;
 pub mod secure;
 pub use emulator::Emulator;

@@ -21,8 +21,8 @@ pub struct SecureFleet {
 }
 
 impl SecureFleet {
-    /// Certificates for Stingers `stingers`, an observer `viewer`, a mission `ops`, a deployer
-    /// `d1` and a support robot `p1`, in a fresh directory named after `tag`.
+    /// Certificates for Stingers `stingers`, an observer `viewer`, a mission `ops`, deployers
+    /// `d1` and `d2` and a support robot `p1`, in a fresh directory named after `tag`.
     pub fn generate(tag: &str, stingers: &[&str]) -> anyhow::Result<Self> {
         let dir = std::env::temp_dir().join(format!(
             "stinger-secure-{tag}-{}-{}",
@@ -34,7 +34,7 @@ impl SecureFleet {
             namespace: "fleet".into(),
             stingers: stingers.iter().map(|s| s.to_string()).collect(),
             stinger_count: None,
-            deployers: vec!["d1".into()],
+            deployers: vec!["d1".into(), "d2".into()],
             supports: vec!["p1".into()],
             observers: vec!["viewer".into()],
             missions: vec!["ops".into()],

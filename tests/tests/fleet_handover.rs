@@ -10,6 +10,7 @@ use stinger_client::{ClientError, Robot, SimWorld};
 use stinger_proto::fleet::{HolderArgs, ResupplyArgs, SimGrip, SimPlace, Supply};
 use stinger_proto::mission::{BraceArgs, DrillArgs, EventKind, GoalId, Phase};
 use stinger_proto::wire::{EventBody, EventMessage, GoalState, RejectCode};
+use stinger_tests::holder::HandHolder;
 use stinger_tests::{agent_config, event_kind as kind, fleet, free_port, start_agent};
 
 /// The shipped planned section (Koutzi x+061.0, real gravity): the agent starts there.
@@ -55,6 +56,7 @@ fn holder(load_fraction: f64, moved_m: f64) -> HolderArgs {
 /// a request to the robot receiving the holder's answer).
 async fn follow_as_deployer(
     robot: &Robot,
+    hand: &HandHolder,
     world: &SimWorld,
     events: &mut stinger_client::EventStream,
     goal: GoalId,
@@ -75,8 +77,7 @@ async fn follow_as_deployer(
                     (report.load_fraction - load_fraction).abs() < 1e-9,
                     "{report:?}"
                 );
-                robot
-                    .holder(&holder(report.load_fraction, report.moved_m))
+                hand.report(report.load_fraction, report.moved_m, Some(STATION_M))
                     .await
                     .expect("holder report");
                 let heard = robot
@@ -125,6 +126,9 @@ async fn a_deployment_robot_played_by_hand_places_hands_over_and_takes_back_the_
         .await
         .unwrap();
     let world = SimWorld::new(fleet.session().clone(), "fleet", "s1").unwrap();
+    let hand = HandHolder::declare(fleet.session(), "fleet", DEPLOYER, robot.clone())
+        .await
+        .unwrap();
     let mut events = robot.events().await.unwrap();
 
     // Nobody holds it yet: no holder in status.
@@ -142,7 +146,7 @@ async fn a_deployment_robot_played_by_hand_places_hands_over_and_takes_back_the_
     };
     let placed_report = world.place(&site).await.unwrap();
     assert_eq!(placed_report.grip.load_fraction, 1.0);
-    robot.holder(&holder(1.0, 0.0)).await.unwrap();
+    hand.report(1.0, 0.0, Some(STATION_M)).await.unwrap();
     let s = robot.status().await.unwrap();
     let h = s.holder.expect("holder in status");
     assert_eq!((h.holder_id.as_str(), h.load_fraction), (DEPLOYER, 1.0));
@@ -160,7 +164,7 @@ async fn a_deployment_robot_played_by_hand_places_hands_over_and_takes_back_the_
         refused_code(world.place(&site).await),
         RejectCode::WrongPhase
     );
-    let (seen, round_trip_s) = follow_as_deployer(&robot, &world, &mut events, goal).await;
+    let (seen, round_trip_s) = follow_as_deployer(&robot, &hand, &world, &mut events, goal).await;
     let (_, outcome) = seen.last().and_then(|e| e.finished_goal()).unwrap();
     assert_eq!(
         outcome,
@@ -188,9 +192,14 @@ async fn a_deployment_robot_played_by_hand_places_hands_over_and_takes_back_the_
     assert!(round_trip_s > 0.0 && round_trip_s < 0.5 * timeout_s);
     assert!(position(&seen, "holder_requested") < position(&seen, "brace_verified"));
     assert!(position(&seen, "holder_reported") < position(&seen, "brace_verified"));
-    let s = robot.status().await.unwrap();
+    // Let go outside a hand-over: the holder is unbound (the next may grip it).
+    let s = robot
+        .wait_status("the holder unbound", Duration::from_secs(5), |s| {
+            s.holder.is_none()
+        })
+        .await
+        .unwrap();
     assert_eq!(s.phase, Phase::Braced);
-    assert_eq!(s.holder.map(|h| h.load_fraction), Some(0.0));
     assert_eq!(
         world.grip(SimGrip::Report).await.unwrap().load_fraction,
         0.0
@@ -220,16 +229,16 @@ async fn a_deployment_robot_played_by_hand_places_hands_over_and_takes_back_the_
         refused_code(robot.resupply(&resupply).await),
         RejectCode::WrongPhase
     );
-    let (drilled, _) = follow_as_deployer(&robot, &world, &mut events, goal).await;
+    let (drilled, _) = follow_as_deployer(&robot, &hand, &world, &mut events, goal).await;
     let (_, outcome) = drilled.last().and_then(|e| e.finished_goal()).unwrap();
     assert_eq!(outcome, stinger_proto::mission::GoalOutcome::Succeeded);
     assert!(robot.status().await.unwrap().drill_depth_m >= 0.019);
 
     // Take it back: grip, say so, release, stowed.
     world.grip(SimGrip::Grip).await.unwrap();
-    robot.holder(&holder(1.0, 0.0)).await.unwrap();
+    hand.report(1.0, 0.0, Some(STATION_M)).await.unwrap();
     let goal = robot.release().await.unwrap();
-    let (released, _) = follow_as_deployer(&robot, &world, &mut events, goal).await;
+    let (released, _) = follow_as_deployer(&robot, &hand, &world, &mut events, goal).await;
     let (_, outcome) = released.last().and_then(|e| e.finished_goal()).unwrap();
     assert_eq!(outcome, stinger_proto::mission::GoalOutcome::Succeeded);
     let s = robot.status().await.unwrap();
@@ -293,7 +302,10 @@ async fn release_is_refused_not_held_while_no_holder_has_reported() {
         }
         other => panic!("holder 1.2: {other:?}"),
     }
-    robot.holder(&holder(1.0, 0.0)).await.unwrap();
+    let hand = HandHolder::declare(fleet.session(), "fleet", DEPLOYER, robot.clone())
+        .await
+        .unwrap();
+    hand.report(1.0, 0.0, Some(STATION_M)).await.unwrap();
     let g = robot.release().await.unwrap();
     let r = robot.wait_goal(g, Duration::from_secs(60)).await.unwrap();
     assert_eq!(r.state, GoalState::Succeeded, "{r:?}");

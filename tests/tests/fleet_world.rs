@@ -163,10 +163,22 @@ async fn bad_world_requests_are_refused_by_name_and_a_world_holder_takes_no_repo
         (sim("teleport"), "{}", "unknown_verb", "place, grip, refill"),
         (sim("*"), "{}", "wildcard_key", "wildcard"),
         (
-            "fleet/stinger/s1/cmd/holder".into(),
+            "fleet/stinger/s1/cmd/holder/d1".into(),
             r#"{"holder_id": "d1", "load_fraction": 1}"#,
             "unavailable",
             "--holder remote",
+        ),
+        (
+            "fleet/stinger/s1/cmd/holder".into(),
+            r#"{"holder_id": "d1", "load_fraction": 1}"#,
+            "out_of_range",
+            "cmd/holder/{holder_id}",
+        ),
+        (
+            "fleet/stinger/s1/cmd/holder/d2".into(),
+            r#"{"holder_id": "d1", "load_fraction": 1}"#,
+            "out_of_range",
+            "holder_id",
         ),
         (
             "fleet/stinger/s1/cmd/resupply".into(),

@@ -122,6 +122,17 @@ impl Deployer {
                         format!("no status from Stinger {}: is it up?", a.stinger),
                     )
                 })?;
+                // A Stinger has one holder: never grip one another robot holds (the Stinger
+                // itself refuses a second holder's report too).
+                if let Some(other) = view.held_by.as_ref().filter(|h| **h != self.id) {
+                    return Err(refuse(
+                        RejectCode::HeldByOther,
+                        format!(
+                            "grip refused: {} is held by {other}; a Stinger has one holder",
+                            a.stinger
+                        ),
+                    ));
+                }
                 let station_m = view.station_m.unwrap_or(self.mine.depot_station_m);
                 check_range("stinger station_m", station_m, 0.0, self.mine.length_m)?;
                 self.drive.go_to(station_m);

@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 use stinger_proto::codec::{self, Format};
 use stinger_proto::mission::{CancelArgs, GoalId, Phase};
-use stinger_proto::wire::{NoArgs, RejectCode, Rejected, StatusReport};
+use stinger_proto::wire::{NoArgs, RejectCode, Rejected, StatusReport, WORLD_HOLDER_ID};
 
 use crate::robot::{args, parse_verb, refuse, PlacedPlan, RobotGoal};
 
@@ -206,6 +206,10 @@ pub struct StingerView {
     pub drill_spinning: bool,
     /// Where it stands along the tunnel, if a holder placed it (`status.station_m`).
     pub station_m: Option<f64>,
+    /// The deployment robot that holds it now, if one does (`status.holder`: bound, gripping,
+    /// its report fresh).
+    #[serde(default)]
+    pub held_by: Option<String>,
 }
 
 impl StingerView {
@@ -222,6 +226,11 @@ impl StingerView {
                 .fold(0.0, f64::max),
             drill_spinning: status.drill_spinning,
             station_m,
+            held_by: status
+                .holder
+                .as_ref()
+                .filter(|h| h.holder_id != WORLD_HOLDER_ID && !h.stale && h.load_fraction > 0.0)
+                .map(|h| h.holder_id.clone()),
         }
     }
 
