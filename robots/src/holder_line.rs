@@ -61,6 +61,27 @@ impl HolderLines {
     }
 }
 
+/// How long a report refused `holder_offline` is sent again: the Stinger missed this robot's
+/// own session token, which a link that drops and reconnects takes away for a moment
+/// (docs/security.md, "Known issues").
+const OFFLINE_AGAIN_FOR: Duration = Duration::from_secs(5);
+
+/// One report, asked again while nobody answers or the Stinger has not seen this robot's token.
+async fn send(robot: &Robot, args: &HolderArgs) -> Result<(), ClientError> {
+    let deadline = std::time::Instant::now() + OFFLINE_AGAIN_FOR;
+    loop {
+        match again_on_no_reply(|| robot.holder(args)).await {
+            Err(ClientError::Rejected(r))
+                if r.code == RejectCode::HolderOffline && std::time::Instant::now() < deadline =>
+            {
+                tracing::info!("holder report refused ({r}); asking again");
+                tokio::time::sleep(Duration::from_millis(250)).await;
+            }
+            other => return other,
+        }
+    }
+}
+
 /// Sends each report in turn, and repeats the last while it says the grip carries something.
 async fn line(robot: Robot, mut reports: mpsc::UnboundedReceiver<Report>) {
     let period = Duration::from_secs_f64(HOLDER_REPORT_PERIOD_S);
@@ -72,7 +93,7 @@ async fn line(robot: Robot, mut reports: mpsc::UnboundedReceiver<Report>) {
         };
         match next {
             Ok(Some(Report { args, done })) => {
-                let r = again_on_no_reply(|| robot.holder(&args)).await;
+                let r = send(&robot, &args).await;
                 last = (r.is_ok() && args.load_fraction > 0.0).then(|| args.clone());
                 done(done_or_failed(r));
             }
