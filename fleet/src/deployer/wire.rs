@@ -206,8 +206,9 @@ pub struct StingerView {
     pub drill_spinning: bool,
     /// Where it stands along the tunnel, if a holder placed it (`status.station_m`).
     pub station_m: Option<f64>,
-    /// The deployment robot that holds it now, if one does (`status.holder`: bound, gripping,
-    /// its report fresh).
+    /// The deployment robot that holds it now, if one does (`status.holder`: the holder the
+    /// Stinger is bound to, which alone may report its grip, even at load 0 mid-hand-over or
+    /// stale, until it lets go or leaves the network).
     #[serde(default)]
     pub held_by: Option<String>,
 }
@@ -229,7 +230,7 @@ impl StingerView {
             held_by: status
                 .holder
                 .as_ref()
-                .filter(|h| h.holder_id != WORLD_HOLDER_ID && !h.stale && h.load_fraction > 0.0)
+                .filter(|h| h.holder_id != WORLD_HOLDER_ID)
                 .map(|h| h.holder_id.clone()),
         }
     }
