@@ -1,6 +1,7 @@
 //! The Zenoh shell around the control loop: thin, and never in the loop's way.
 //!
-//! - [`control`]: the control loop on its own thread at a fixed rate.
+//! - [`control`]: the control loop on its own thread at a fixed rate; its `holder` part binds
+//!   the robot's one holder (`cmd/holder/{id}`, stale after `HOLDER_STALE_AFTER_S`).
 //! - [`queries`]: status, config, workspace, events and command queryables.
 //! - [`report`]: controller view to wire messages (pure).
 //!
