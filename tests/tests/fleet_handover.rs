@@ -80,13 +80,11 @@ async fn follow_as_deployer(
                 hand.report(report.load_fraction, report.moved_m, Some(STATION_M))
                     .await
                     .expect("holder report");
-                let heard = robot
-                    .status()
-                    .await
-                    .expect("status")
-                    .holder
-                    .expect("holder");
-                round_trip_s = round_trip_s.max(heard.received_s - e.time_s);
+                // After the last step (load 0) the brace may already be verified and the holder
+                // unbound: nothing bound, nothing to time.
+                if let Some(heard) = robot.status().await.expect("status").holder {
+                    round_trip_s = round_trip_s.max(heard.received_s - e.time_s);
+                }
             }
             let done = e.finished_goal().is_some_and(|(g, _)| g == goal);
             seen.push(e);
