@@ -140,6 +140,8 @@ pub struct ControlLoop {
     holders: HolderBinding,
     /// Mission time of the bound holder's last report (status `received_s`).
     holder_heard_s: f64,
+    /// The last refused (holder, bound holder) pair, said once as an event.
+    holder_refused: Option<(String, String)>,
     /// The loop's wall clock, for the holder reports' freshness.
     started: Instant,
     /// Where the holder last said it placed the robot.
@@ -172,6 +174,7 @@ impl ControlLoop {
             period_stats: (0.0, 0.0, 0.0),
             holders: HolderBinding::new(HOLDER_STALE_AFTER_S),
             holder_heard_s: 0.0,
+            holder_refused: None,
             started: Instant::now(),
             station_m: None,
         }

@@ -93,11 +93,17 @@ impl ControlLoop {
             "holder report from {} refused: {bound_id} holds this robot",
             args.holder_id
         );
-        self.note(AgentEvent::HolderRefused {
-            holder_id: args.holder_id.clone(),
-            bound_id: bound_id.clone(),
-            load_fraction: args.load_fraction,
-        });
+        // One event per intruder and holder: a peer that repeats its report (or floods) must
+        // not flood the events, which are never dropped.
+        let pair = (args.holder_id.clone(), bound_id.clone());
+        if self.holder_refused.as_ref() != Some(&pair) {
+            self.holder_refused = Some(pair);
+            self.note(AgentEvent::HolderRefused {
+                holder_id: args.holder_id.clone(),
+                bound_id: bound_id.clone(),
+                load_fraction: args.load_fraction,
+            });
+        }
         self.controller.holder_changed();
         self.step_events.extend(self.controller.drain_logged());
         self.forward_events();
