@@ -1,6 +1,7 @@
 //! The Zenoh shell around the control loop: thin, and never in the loop's way.
 //!
-//! - [`control`]: the control loop on its own thread at a fixed rate.
+//! - [`control`]: the control loop on its own thread at a fixed rate; its `holder` part binds
+//!   the robot's one holder (`cmd/holder/{id}`, stale after `HOLDER_STALE_AFTER_S`).
 //! - [`queries`]: status, config, workspace, events and command queryables.
 //! - [`report`]: controller view to wire messages (pure).
 //!
@@ -115,6 +116,7 @@ impl Agent {
                 None => None,
             },
             taken: Default::default(),
+            holders: (config.holder == crate::config::HolderMode::Remote).then(|| session.clone()),
         };
         let queryables = queries::start(&session, shared).await?;
 
@@ -123,6 +125,7 @@ impl Agent {
             backend_name: config.backend.name().into(),
             pacing: config.pacing(),
             nominal_dt_s: 1.0 / config.loop_hz,
+            holder_remote: config.holder == crate::config::HolderMode::Remote,
         };
         let outputs = Outputs {
             status: status_tx,
