@@ -55,6 +55,11 @@ struct Worst {
     spin_off_rock_s: f64,
     /// A fault came with the holder let go before the hand-over completed.
     fault_unheld: bool,
+    /// The most any leg re-extended in the hand-over, as a share of what the controller allows
+    /// it (the compliance model times its margin).
+    rebrace_share: f64,
+    /// Slip (ground truth: a tip sliding on the rock) after the hand-over completed, metres.
+    slip_after_m: f64,
 }
 
 fn scenario_from_polygon(name: &str, points: &[[f64; 2]]) -> Scenario {
@@ -120,6 +125,9 @@ fn run_placed(placed: &stinger_control::placement::Placed, depth_m: f64) -> (Ver
     let mut faulted = false;
     let mut worst = Worst::default();
     let mut off_rock_since_s: Option<f64> = None;
+    let mut handover_ref: Option<([f64; 3], [f64; 3])> = None;
+    let mut slip_ref: Option<[f64; 3]> = None;
+    let handover_cfg = runner.controller().config().handover.clone();
     loop {
         let done = runner.step().cloned();
         let t = runner.time_s();
@@ -141,7 +149,28 @@ fn run_placed(placed: &stinger_control::placement::Placed, depth_m: f64) -> (Ver
         } else {
             off_rock_since_s = None;
         }
+        if phase == Phase::HandingOver {
+            let (start, allowed) = *handover_ref.get_or_insert_with(|| {
+                let allowed = stinger_control::controller::compliance::allowed_rebrace_m(
+                    &handover_cfg,
+                    &placed.scenario.robot,
+                    truth.side_angle_rad,
+                );
+                (truth.leg_length_m, allowed)
+            });
+            for i in 0..3 {
+                let share = (truth.leg_length_m[i] - start[i]) / allowed[i];
+                worst.rebrace_share = worst.rebrace_share.max(share);
+            }
+        }
         handed_over |= phase.is_braced_family();
+        if handed_over {
+            let slip = truth.legs.map(|l| l.slip_total_m);
+            let base = *slip_ref.get_or_insert(slip);
+            for i in 0..3 {
+                worst.slip_after_m = worst.slip_after_m.max(slip[i] - base[i]);
+            }
+        }
         if phase == Phase::Fault && !faulted {
             faulted = true;
             worst.fault_unheld = !(sim.holder_load_fraction() > 0.0 || handed_over);
@@ -175,10 +204,13 @@ fn check_all(runs: &[(String, Verdict, Worst)]) -> [usize; 4] {
     let mut reasons = std::collections::BTreeSet::new();
     for (name, v, w) in runs {
         eprintln!(
-            "{name}: {v:?}; worst: moved {:.1} mm, leg {:.0} N, spin off rock {:.0} ms",
+            "{name}: {v:?}; worst: moved {:.1} mm, leg {:.0} N, spin off rock {:.0} ms, \
+             re-extension {:.0} % of allowed, slip after hand-over {:.2} mm",
             1000.0 * w.motion_m,
             w.leg_force_n,
-            1000.0 * w.spin_off_rock_s
+            1000.0 * w.spin_off_rock_s,
+            100.0 * w.rebrace_share,
+            1000.0 * w.slip_after_m
         );
         let (k, reason) = match v {
             Verdict::Drilled => (0, None),

@@ -40,10 +40,15 @@ pub struct HandOverConfig {
     /// A leg force falling faster than the slip rate for longer than this is a sliding tip, not
     /// the load settling after an easing step.
     pub falling_s: f64,
-    /// The most a leg may re-extend over the whole hand-over to keep its force: the legs' and the
-    /// rock's compliance under the body's weight take far less (under a millimetre for the
-    /// paper's robot), so more means the body is moving.
-    pub max_rebrace_m: f64,
+    /// The rock's compliance along a tip's push (m/N), in series with the leg's own.
+    pub rock_normal_compliance_m_per_n: f64,
+    /// The compliance of a stuck tip along the rock (m/N): the leg's bending and the rock's
+    /// shear. The softest the project models by default (the paper's scenario, 2e4 N/m).
+    pub rock_tangential_compliance_m_per_n: f64,
+    /// A leg may re-extend over the whole hand-over this many times what the compliance model
+    /// explains (`compliance`: the load it takes on times the tip's compliance) before it counts
+    /// as chasing a tip that is moving.
+    pub rebrace_margin: f64,
     /// The most the holder may feel the body move during the hand-over.
     pub max_body_motion_m: f64,
 }
@@ -57,7 +62,9 @@ impl Default for HandOverConfig {
             holder_timeout_s: 3.0,
             tilt_limit_rad: 0.03,
             falling_s: 0.05,
-            max_rebrace_m: 0.004,
+            rock_normal_compliance_m_per_n: 1.0e-6,
+            rock_tangential_compliance_m_per_n: 5.0e-5,
+            rebrace_margin: 1.5,
             max_body_motion_m: 0.003,
         }
     }
@@ -120,12 +127,27 @@ impl HandOverConfig {
             "> 0 and <= 10 s",
         )?;
         range(
-            "handover.max_rebrace_m",
-            self.max_rebrace_m,
+            "handover.rock_normal_compliance_m_per_n",
+            self.rock_normal_compliance_m_per_n,
             0.0,
-            0.1,
-            "> 0 and <= 0.1 m",
+            1.0e-3,
+            "> 0 and <= 1e-3 m/N",
         )?;
+        range(
+            "handover.rock_tangential_compliance_m_per_n",
+            self.rock_tangential_compliance_m_per_n,
+            0.0,
+            1.0e-3,
+            "> 0 and <= 1e-3 m/N",
+        )?;
+        if !(self.rebrace_margin >= 1.1 && self.rebrace_margin <= 10.0) {
+            return Err(ConfigError::OutOfRange {
+                field: "handover.rebrace_margin",
+                value: self.rebrace_margin,
+                allowed: ">= 1.1 and <= 10 (a threshold at the model's own figure is no margin)"
+                    .into(),
+            });
+        }
         range(
             "handover.max_body_motion_m",
             self.max_body_motion_m,
@@ -154,6 +176,8 @@ pub(super) struct HandOver {
     ref_force_n: [f64; 3],
     /// Leg lengths when it began: the reference for the re-extension check.
     ref_length_m: [f64; 3],
+    /// How far each leg may re-extend, from the compliance model at the legs' angles.
+    allowed_rebrace_m: [f64; 3],
     /// Body attitude when it began, where an IMU is fitted.
     ref_attitude_rad: Option<f64>,
     /// When the holder reported the current step.
@@ -173,6 +197,11 @@ pub(super) fn start(c: &mut Controller, frame: &SensorFrame) {
     c.handover = Some(HandOver {
         ref_force_n: c.legs.map(|l| l.force_n),
         ref_length_m: frame.leg_length_m,
+        allowed_rebrace_m: super::compliance::allowed_rebrace_m(
+            &c.config.handover,
+            &c.spec,
+            frame.side_angle_rad,
+        ),
         ref_attitude_rad: frame.imu.map(|i| i.attitude_rad),
         confirmed_s: None,
         falling_since_s: [None; 3],
@@ -246,11 +275,12 @@ fn check(c: &Controller, h: &mut HandOver, frame: &SensorFrame) -> Option<HandOv
             });
         }
         let extended_m = frame.leg_length_m[leg.index()] - h.ref_length_m[leg.index()];
-        if extended_m > cfg.max_rebrace_m {
+        let limit_m = h.allowed_rebrace_m[leg.index()];
+        if extended_m > limit_m {
             return Some(HandOverCause::LegChased {
                 leg,
                 extended_m,
-                limit_m: cfg.max_rebrace_m,
+                limit_m,
             });
         }
         let falling = &mut h.falling_since_s[leg.index()];

@@ -22,7 +22,9 @@
 //! the notes of the shell that drives it ([`Controller::note`]). A shell publishes these and keeps
 //! no copy.
 //! - [`handover`]: the load-transfer check while the deployment robot eases its grip.
+//! - [`compliance`]: how far a leg may re-extend in a hand-over, from the compliance model.
 
+pub mod compliance;
 pub mod config;
 pub mod events;
 pub mod faults;
