@@ -7,7 +7,7 @@ use stinger_proto::mission::{
 use stinger_proto::{Leg, Setpoints};
 
 use super::tests::{controller, held_at, phases_seen, Toy, DT};
-use super::{Controller, Input};
+use super::{Controller, ControllerConfig, Input};
 
 /// Step controller and toy with a holder that takes `lag_s` to do what it is asked (never, for
 /// `None`), until `until` holds or `max_s` passes. `on_step` may change the toy (the rock).
@@ -217,4 +217,64 @@ fn a_body_that_turns_while_the_holder_eases_refuses_the_hand_over() {
         c.fault()
     );
     assert_eq!(c.holder_request(), Some(1.0));
+}
+
+#[test]
+fn a_tip_that_keeps_sliding_is_caught_by_the_compliance_limit_and_a_still_one_passes() {
+    // A stiff rock (the tangential compliance of a hard face, 1e-6 m/N) and a slow holder (2 s
+    // a step): the allowance is the model's figure times the margin, a few millimetres.
+    let cfg = ControllerConfig {
+        handover: super::HandOverConfig {
+            rock_tangential_compliance_m_per_n: 1e-6,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let spec = stinger_proto::RobotSpec::default();
+    let open = cfg.open_angle_rad;
+    let allowed = super::compliance::allowed_rebrace_m(&cfg.handover, &spec, open);
+    let brace = |slide_mps: f64| {
+        let mut c = Controller::new(cfg.clone(), spec.clone()).unwrap();
+        let mut toy = Toy::new();
+        c.command(0.0, Command::Brace(BraceArgs::default()))
+            .unwrap();
+        let ended = run_held(
+            &mut c,
+            &mut toy,
+            1.0,
+            Some(2.0),
+            200.0,
+            |c, toy| {
+                // The left tip slides away along its axis slower than the leg re-extends, so its
+                // force never falls far nor fast: only the re-extension tells.
+                if c.phase() == Phase::HandingOver {
+                    toy.wall_m[1] += slide_mps * DT;
+                }
+            },
+            |c| matches!(c.phase(), Phase::Fault | Phase::Braced),
+        );
+        assert!(ended);
+        (c, toy)
+    };
+    let (still, _) = brace(0.0);
+    assert_eq!(still.phase(), Phase::Braced, "{:?}", still.fault());
+    let (sliding, _) = brace(1.0e-3);
+    match sliding.fault() {
+        Some(FaultReason::HandOverRefused {
+            cause:
+                stinger_proto::mission::HandOverCause::LegChased {
+                    leg: Leg::Left,
+                    extended_m,
+                    limit_m,
+                },
+            ..
+        }) => {
+            // The limit is the model's at the angles the legs stand at (within the controller's
+            // angle tolerance of the targets).
+            assert!((limit_m / allowed[1] - 1.0).abs() < 0.1, "{limit_m} {allowed:?}");
+            assert!(extended_m > limit_m);
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(sliding.holder_request(), Some(1.0), "the holder grips again");
 }
