@@ -16,6 +16,8 @@ use super::Controller;
 const STALL_ADVANCE_M: f64 = 0.5e-3;
 /// How long the thrust may stay capped by the brace with no advance before the drill halts.
 const STALL_WINDOW_S: f64 = 30.0;
+/// A depth reading within this of the last hole's has not moved (a depth sensor's resolution).
+const STALE_DEPTH_M: f64 = 1e-4;
 /// Gain from a side leg's shortfall below `drill_side_min_n` to the thrust taken off.
 const SIDE_BACKOFF_N_PER_N: f64 = 5.0;
 
@@ -40,15 +42,38 @@ pub struct DrillState {
     pub shown_cap_n: Option<f64>,
     /// When the drill began to take its thrust off the rock after a hole, and the bit force then.
     pub unload_from: Option<(f64, f64)>,
+    /// The depth reading when the goal started, while it has not changed: the last hole's
+    /// (the simulator's depth is "in this hole" and resets only once the bit collars a new
+    /// one), so it is not this hole's until the bit cuts (a new hole reads from 0, the same hole
+    /// deepened reads on from it).
+    pub stale_depth_m: Option<f64>,
 }
 
 /// A drill goal starts: remember the brace it starts from.
 pub(super) fn start(c: &mut Controller) {
+    let stale = c
+        .last_frame
+        .map(|f| f.drill.depth_m)
+        .filter(|d| *d > 0.0);
+    let preload = *c.brace_preload_n.get_or_insert(c.legs.map(|l| l.force_n));
     c.drill = DrillState {
-        preload_n: Some(c.legs.map(|l| l.force_n)),
+        preload_n: Some(preload),
+        stale_depth_m: stale,
         ..DrillState::default()
     };
     c.halt = None;
+}
+
+/// This hole's depth from the frame: 0 while the reading is still the last hole's.
+fn hole_depth_m(c: &mut Controller, frame: &SensorFrame) -> f64 {
+    let d = frame.drill.depth_m;
+    if let Some(stale) = c.drill.stale_depth_m {
+        if (d - stale).abs() < STALE_DEPTH_M {
+            return 0.0;
+        }
+        c.drill.stale_depth_m = None;
+    }
+    d
 }
 
 /// The highest force the regulator lets any leg reach.
@@ -147,7 +172,8 @@ pub(super) fn step(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
         c.set_phase(Phase::DrillRetracting);
         return Setpoints::STOP;
     };
-    c.drill.depth_m = c.drill.depth_m.max(frame.drill.depth_m);
+    let depth_m = hole_depth_m(c, frame);
+    c.drill.depth_m = c.drill.depth_m.max(depth_m);
     let align = args.align_rad.unwrap_or(0.0);
     let mut sp = Setpoints {
         drill_align_target_rad: Some(align),
@@ -201,10 +227,9 @@ fn step_cutting(
     args: stinger_proto::mission::DrillArgs,
     mut sp: Setpoints,
 ) -> Setpoints {
-    if frame.drill.depth_m >= args.depth_m {
-        c.emit(EventKind::DrillDepthReached {
-            depth_m: frame.drill.depth_m,
-        });
+    let depth_m = hole_depth_m(c, frame);
+    if depth_m >= args.depth_m {
+        c.emit(EventKind::DrillDepthReached { depth_m });
         c.set_phase(Phase::DrillRetracting);
         return sp;
     }
@@ -266,9 +291,9 @@ fn step_cutting(
     let (depth0, since) = *c
         .drill
         .progress
-        .get_or_insert((frame.drill.depth_m, c.time_s));
-    if frame.drill.depth_m - depth0 >= STALL_ADVANCE_M || allowed >= args.thrust_n {
-        c.drill.progress = Some((frame.drill.depth_m, c.time_s));
+        .get_or_insert((depth_m, c.time_s));
+    if depth_m - depth0 >= STALL_ADVANCE_M || allowed >= args.thrust_n {
+        c.drill.progress = Some((depth_m, c.time_s));
     } else if c.time_s - since > STALL_WINDOW_S {
         halt(
             c,
@@ -350,7 +375,8 @@ fn unload(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
 
 /// One step of `DrillRetracting` (then the preload comes back) or `Aborting`.
 pub(super) fn step_retract(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
-    c.drill.depth_m = c.drill.depth_m.max(frame.drill.depth_m);
+    let depth_m = hole_depth_m(c, frame);
+    c.drill.depth_m = c.drill.depth_m.max(depth_m);
     if frame.drill.extension_m > c.config.drill_home_m {
         // After a hole the thrust comes off as gently as it went on, the body lowered back as it
         // rises (see `unload`); after an overload, or when aborting, the drill backs off at once.

@@ -168,6 +168,9 @@ pub struct Controller {
     /// The capacity set for the agent's run (a planned scenario); a brace without its own
     /// capacity falls back to it.
     planned_thrust_capacity_n: Option<f64>,
+    /// The brace's preload: the legs' forces when its first hole started (after the hand-over);
+    /// every hole ends back at it, so the next starts from the same brace.
+    brace_preload_n: Option<[f64; 3]>,
     /// `release` needs a holder's full grip while a leg is out or loaded (the holder reports
     /// over the fleet interface: nothing guarantees one holds the robot).
     holder_required: bool,
@@ -224,6 +227,7 @@ impl Controller {
             drill: drilling::DrillState::default(),
             thrust_capacity_n: None,
             planned_thrust_capacity_n: None,
+            brace_preload_n: None,
             holder_required: false,
             full_consumables: None,
             needs: Vec::new(),

@@ -17,6 +17,8 @@ pub(super) fn start_bracing(c: &mut Controller) {
         };
     }
     c.all_contact_s = None;
+    // A new brace: its first hole sets the preload the holes come back to.
+    c.brace_preload_n = None;
     c.set_phase(Phase::InitialBracing);
 }
 

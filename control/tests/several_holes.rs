@@ -1,0 +1,135 @@
+//! Several holes from one brace (issue 19): a Koutzi section placed by the planner, braced and
+//! handed over once, then a pattern of holes at different alignment angles. Between holes the
+//! brace comes back to its preload (each hole starts from the forces the first started from,
+//! within the preload tolerance); each hole is drilled to its own depth (the depth reading of
+//! the last hole is not this one's); no fault follows the hand-over, the body stays put.
+//!
+//! The pattern keeps within +-0.04 rad of the up axis: the plan's thrust capacity is the up
+//! axis's, and at 0.12 rad the right tip of this section slides under the thrust's sideways
+//! part ("right leg lost contact during drilling (force 3.6 N)"): a hole off the axis needs its
+//! own load path from the planner, which is not done (docs/bracing.md, Drilling).
+
+use stinger_control::placement::resolve_for_depth;
+use stinger_control::runner::{Outcome, RunOptions, Runner};
+use stinger_control::sim_backend::SimBackend;
+use stinger_control::{Controller, ControllerConfig};
+use stinger_proto::mission::{Command, DrillArgs, EventKind, GoalOutcome, Phase, Verb};
+use stinger_sim::{PlacementMode, Scenario};
+
+/// Depth of each hole of the pattern.
+const HOLE_M: f64 = 0.03;
+/// The pattern: alignment angles from the up axis, within the drill's range (30 deg).
+const PATTERN_RAD: [f64; 3] = [0.0, 0.04, -0.04];
+/// Largest body motion from the planned pose that is not a fall.
+const FALL_M: f64 = 0.02;
+
+#[test]
+fn a_pattern_of_holes_is_drilled_from_one_brace_back_at_its_preload_between_holes() {
+    let mut s = Scenario::builtin("koutzi-x+061.0").unwrap();
+    s.placement_mode = PlacementMode::Plan;
+    let placed = resolve_for_depth(&s, HOLE_M).unwrap();
+    let plan = placed.plan.clone().unwrap();
+    let config = ControllerConfig::default();
+    let tolerance = config.preload_tolerance;
+    let mut controller = Controller::new(config, placed.scenario.robot.clone()).unwrap();
+    controller
+        .set_thrust_capacity_n(placed.thrust_capacity_n())
+        .unwrap();
+    let mut commands = vec![Command::Brace(placed.brace_args())];
+    for a in PATTERN_RAD {
+        commands.push(Command::Drill(DrillArgs {
+            depth_m: HOLE_M,
+            thrust_n: 1200.0,
+            align_rad: Some(a),
+        }));
+    }
+    let backend = SimBackend::new(&placed.scenario, 1e-3).unwrap();
+    let options = RunOptions {
+        max_time_s: 1500.0,
+        sample_every: 0,
+        ..Default::default()
+    };
+    let mut runner = Runner::new(backend, controller, commands, options).unwrap();
+    let pose = placed.scenario.placement;
+    // Leg forces (filtered, as the controller holds them) when each drill goal starts.
+    let mut at_start: Vec<[f64; 3]> = Vec::new();
+    let mut last_phase = runner.controller().phase();
+    let mut last_goal = None;
+    let mut bit_max_n = 0.0f64;
+    let mut thrusts = Vec::new();
+    let outcome = loop {
+        let done = runner.step().cloned();
+        let phase = runner.controller().phase();
+        let truth = runner.backend().simulator().truth();
+        let moved = (truth.pose.x_m - pose.x_m).hypot(truth.pose.y_m - pose.y_m);
+        assert!(moved < FALL_M, "body moved {:.1} mm in {phase}", moved * 1e3);
+        let status = runner.controller().status();
+        let goal = status.goal.filter(|g| g.verb == Verb::Drill).map(|g| g.id);
+        if goal.is_some() && goal != last_goal {
+            at_start.push(status.leg_force_n);
+        }
+        last_goal = goal.or(last_goal);
+        if phase == Phase::Drilling {
+            bit_max_n = bit_max_n.max(runner.controller().status().bit_force_n);
+        }
+        if phase != Phase::DrillRetracting && last_phase == Phase::DrillRetracting {
+            thrusts.push(bit_max_n);
+            bit_max_n = 0.0;
+        }
+        last_phase = phase;
+        if let Some(o) = done {
+            break o;
+        }
+    };
+    assert!(
+        matches!(outcome, Outcome::Done { phase: Phase::Braced }),
+        "{outcome:?}"
+    );
+    let report = runner.into_report();
+    let depths: Vec<f64> = report
+        .events
+        .iter()
+        .filter_map(|e| match e.kind {
+            EventKind::DrillDepthReached { depth_m } => Some(depth_m),
+            _ => None,
+        })
+        .collect();
+    let drilled = report
+        .events
+        .iter()
+        .filter(|e| {
+            matches!(
+                e.kind,
+                EventKind::GoalFinished {
+                    verb: Verb::Drill,
+                    outcome: GoalOutcome::Succeeded,
+                    ..
+                }
+            )
+        })
+        .count();
+    for (i, (d, t)) in depths.iter().zip(&thrusts).enumerate() {
+        eprintln!(
+            "hole {i} at {:+.2} rad: {:.1} mm at up to {t:.0} N, started from {:.0?} N",
+            PATTERN_RAD[i],
+            d * 1e3,
+            at_start[i]
+        );
+    }
+    assert_eq!(drilled, PATTERN_RAD.len(), "every hole succeeded");
+    assert_eq!(depths.len(), PATTERN_RAD.len());
+    assert!(depths.iter().all(|d| *d >= HOLE_M - 1e-4), "{depths:?}");
+    // Each hole starts from the brace the first started from (the planner's own preload is not
+    // what the controller braces to: see docs/bracing.md, Drilling, several holes).
+    eprintln!("the plan's preload: {:.0?} N", plan.preload_n);
+    for start in &at_start[1..] {
+        for leg in 0..3 {
+            let first = at_start[0][leg];
+            assert!(
+                (start[leg] / first - 1.0).abs() <= tolerance,
+                "leg {leg}: {start:?} against {:?}",
+                at_start[0]
+            );
+        }
+    }
+}
