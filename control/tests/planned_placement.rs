@@ -226,7 +226,10 @@ fn check_all(runs: &[(String, Verdict, Worst)]) -> [usize; 4] {
         // the whole margin to spare.
         let margin = config.handover.rebrace_margin;
         if w.rebrace_share > 1.0 / margin {
-            unsafe_runs.push(format!("{name}: re-extension at {:.0} %", 100.0 * w.rebrace_share));
+            unsafe_runs.push(format!(
+                "{name}: re-extension at {:.0} %",
+                100.0 * w.rebrace_share
+            ));
         }
         if w.motion_m > FALL_M
             || w.leg_force_n > limit_n
@@ -274,7 +277,11 @@ fn generated_sections_placed_by_the_planner_are_refused_or_safe() {
         for seed in 0..SEEDS_PER_FAMILY {
             let points: Vec<[f64; 2]> = generate(family, seed).iter().map(|p| [p.x, p.y]).collect();
             let name = format!("{family:?}-{seed}");
-            let hole_m = std::env::var("HOLE_M").ok().and_then(|v| v.parse().ok()).unwrap_or(SHORT_HOLE_M);
+            // `PLANNED_HOLE_M=0.1` runs the families with the campaign's 100 mm holes (5 min).
+            let hole_m = std::env::var("PLANNED_HOLE_M")
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(SHORT_HOLE_M);
             let (v, w) = run(&scenario_from_polygon(&name, &points), hole_m);
             runs.push((name, v, w));
         }

@@ -62,7 +62,11 @@ fn a_pattern_of_holes_is_drilled_from_one_brace_back_at_its_preload_between_hole
         let phase = runner.controller().phase();
         let truth = runner.backend().simulator().truth();
         let moved = (truth.pose.x_m - pose.x_m).hypot(truth.pose.y_m - pose.y_m);
-        assert!(moved < FALL_M, "body moved {:.1} mm in {phase}", moved * 1e3);
+        assert!(
+            moved < FALL_M,
+            "body moved {:.1} mm in {phase}",
+            moved * 1e3
+        );
         let status = runner.controller().status();
         let goal = status.goal.filter(|g| g.verb == Verb::Drill).map(|g| g.id);
         if goal.is_some() && goal != last_goal {
@@ -82,7 +86,12 @@ fn a_pattern_of_holes_is_drilled_from_one_brace_back_at_its_preload_between_hole
         }
     };
     assert!(
-        matches!(outcome, Outcome::Done { phase: Phase::Braced }),
+        matches!(
+            outcome,
+            Outcome::Done {
+                phase: Phase::Braced
+            }
+        ),
         "{outcome:?}"
     );
     let report = runner.into_report();
@@ -119,6 +128,10 @@ fn a_pattern_of_holes_is_drilled_from_one_brace_back_at_its_preload_between_hole
     assert_eq!(drilled, PATTERN_RAD.len(), "every hole succeeded");
     assert_eq!(depths.len(), PATTERN_RAD.len());
     assert!(depths.iter().all(|d| *d >= HOLE_M - 1e-4), "{depths:?}");
+    // Each hole was cut: its bit pressed above the rock's cutting threshold (a hole ended by
+    // the last one's depth reading ends at bit contact, near 10 N).
+    let cuts_above = placed.scenario.rock.drill_threshold_n;
+    assert!(thrusts.iter().all(|t| *t > cuts_above), "{thrusts:?}");
     // Each hole starts from the brace the first started from (the planner's own preload is not
     // what the controller braces to: see docs/bracing.md, Drilling, several holes).
     eprintln!("the plan's preload: {:.0?} N", plan.preload_n);

@@ -51,10 +51,7 @@ pub struct DrillState {
 
 /// A drill goal starts: remember the brace it starts from.
 pub(super) fn start(c: &mut Controller) {
-    let stale = c
-        .last_frame
-        .map(|f| f.drill.depth_m)
-        .filter(|d| *d > 0.0);
+    let stale = c.last_frame.map(|f| f.drill.depth_m).filter(|d| *d > 0.0);
     let preload = *c.brace_preload_n.get_or_insert(c.legs.map(|l| l.force_n));
     c.drill = DrillState {
         preload_n: Some(preload),
@@ -288,10 +285,7 @@ fn step_cutting(
     sp.drill_velocity_mps = v.clamp(0.0, c.config.drill_feed_max_mps);
     sp.drill_spin = c.phase.is_braced_family();
     // A brace that allows too little thrust to cut this rock ends the hole with a reason.
-    let (depth0, since) = *c
-        .drill
-        .progress
-        .get_or_insert((depth_m, c.time_s));
+    let (depth0, since) = *c.drill.progress.get_or_insert((depth_m, c.time_s));
     if depth_m - depth0 >= STALL_ADVANCE_M || allowed >= args.thrust_n {
         c.drill.progress = Some((depth_m, c.time_s));
     } else if c.time_s - since > STALL_WINDOW_S {

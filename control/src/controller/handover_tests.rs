@@ -271,10 +271,17 @@ fn a_tip_that_keeps_sliding_is_caught_by_the_compliance_limit_and_a_still_one_pa
         }) => {
             // The limit is the model's at the angles the legs stand at (within the controller's
             // angle tolerance of the targets).
-            assert!((limit_m / allowed[1] - 1.0).abs() < 0.1, "{limit_m} {allowed:?}");
+            assert!(
+                (limit_m / allowed[1] - 1.0).abs() < 0.1,
+                "{limit_m} {allowed:?}"
+            );
             assert!(extended_m > limit_m);
         }
         other => panic!("{other:?}"),
     }
-    assert_eq!(sliding.holder_request(), Some(1.0), "the holder grips again");
+    assert_eq!(
+        sliding.holder_request(),
+        Some(1.0),
+        "the holder grips again"
+    );
 }
