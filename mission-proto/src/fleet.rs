@@ -187,7 +187,8 @@ pub struct HolderArgs {
     pub station_m: Option<f64>,
 }
 
-/// A consumable a support robot brings.
+/// What a Stinger may need from the fleet: a consumable a support robot brings, or a hold (a
+/// deployment robot's grip).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Supply {
@@ -197,11 +198,15 @@ pub enum Supply {
     Fluid,
     /// A new drill bit.
     Bit,
+    /// A deployment robot's grip: raised when a slip starts while nobody holds the body (the
+    /// robot has stopped, its brace kept); met when a holder reports a full grip. Not a
+    /// consumable: no support robot brings it, and `resupply` refuses it.
+    Hold,
 }
 
 impl Supply {
-    /// Every supply.
-    pub const ALL: [Supply; 3] = [Supply::Battery, Supply::Fluid, Supply::Bit];
+    /// The consumables a support robot brings (every supply but `Hold`).
+    pub const CONSUMABLES: [Supply; 3] = [Supply::Battery, Supply::Fluid, Supply::Bit];
 
     /// The wire name.
     pub const fn name(self) -> &'static str {
@@ -209,7 +214,13 @@ impl Supply {
             Supply::Battery => "battery",
             Supply::Fluid => "fluid",
             Supply::Bit => "bit",
+            Supply::Hold => "hold",
         }
+    }
+
+    /// Whether a support robot brings it (a battery, fluid or a bit; not a hold).
+    pub const fn is_consumable(self) -> bool {
+        !matches!(self, Supply::Hold)
     }
 }
 
@@ -224,12 +235,14 @@ pub struct ResupplyArgs {
     pub supplies: Vec<Supply>,
 }
 
-/// A consumable running low on a Stinger: in its `status.needs` and as a `need_raised` event.
+/// What a Stinger lacks: in its `status.needs` and as a `need_raised` event. A consumable
+/// running low, or a `hold` (level: the share of a full grip a holder reports, 0 when none;
+/// threshold 1: met by a full grip).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Need {
     /// What is low.
     pub supply: Supply,
-    /// Its level, as a share of full (bit: of life left).
+    /// Its level, as a share of full (bit: of life left; hold: of a full grip).
     pub level: f64,
     /// The share below which the robot asks for it.
     pub threshold: f64,

@@ -6,6 +6,7 @@ use stinger_proto::mission::{
 };
 
 use super::{Controller, FaultReason};
+use stinger_proto::fleet::Supply;
 
 /// The phases in which `verb` is accepted (for `reset`, the cause of a fault must also be gone).
 pub fn valid_phases(verb: Verb) -> &'static [Phase] {
@@ -185,6 +186,14 @@ fn check_drill(c: &Controller, args: &DrillArgs) -> Result<(), Rejection> {
 
 /// Whether the cause of `reason` is still present in the latest frame.
 fn fault_persists(c: &Controller, reason: &FaultReason) -> Option<String> {
+    // Nothing moves after a slip until someone holds the body again.
+    if c.needs.iter().any(|n| n.supply == Supply::Hold) {
+        return Some(
+            "a slip began while nobody held the body: a deployment robot must grip it fully \
+             first (need hold)"
+                .into(),
+        );
+    }
     let frame = c.last_frame.as_ref()?;
     let stale = c.link_down || c.time_s - c.last_fresh_s > c.config.link_timeout_s;
     match reason {

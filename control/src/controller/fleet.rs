@@ -3,7 +3,7 @@
 //! resupply, and the needs it serves.
 
 use stinger_proto::fleet::{Need, ResupplyArgs};
-use stinger_proto::mission::{Rejection, Verb};
+use stinger_proto::mission::{Rejection, RejectionCode, Verb};
 use stinger_proto::wire::AgentEvent;
 
 use super::{commands, Controller};
@@ -30,6 +30,17 @@ impl Controller {
     /// are met by the levels the next frames report, not by the announcement.
     pub fn resupply(&mut self, time_s: f64, args: &ResupplyArgs) -> Result<(), Rejection> {
         commands::check_phase(self, Verb::Resupply)?;
+        if let Some(s) = args.supplies.iter().find(|s| !s.is_consumable()) {
+            return Err(Rejection {
+                code: RejectionCode::InvalidArgument,
+                phase: self.phase,
+                reason: format!(
+                    "supplies: {} is not a consumable (a deployment robot's grip meets it); \
+                     allowed: battery, fluid, bit",
+                    s.name()
+                ),
+            });
+        }
         self.time_s = self.time_s.max(time_s);
         self.note(AgentEvent::Resupplied {
             by: args.by.clone(),

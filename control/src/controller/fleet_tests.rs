@@ -246,3 +246,70 @@ fn a_low_consumable_is_a_need_raised_once_and_met_when_refilled() {
     assert_eq!(c.needs().len(), 1);
     assert_eq!(c.status().needs, c.needs());
 }
+
+#[test]
+fn a_slip_while_unheld_raises_a_hold_and_nothing_moves_until_a_full_grip() {
+    let (mut c, mut toy) = braced_and_let_go();
+    assert_eq!(c.holder().reported, Some(0.0));
+    c.drain_logged();
+    // The left tip's rock crumbles away: contact lost, braced, nobody holding.
+    toy.wall_m[1] += 0.01;
+    assert!(run(&mut c, &mut toy, 0.1, |c| c.phase() == Phase::Fault));
+    let hold = c.needs().iter().find(|n| n.supply == Supply::Hold).copied();
+    assert!(matches!(hold, Some(n) if n.level == 0.0), "{hold:?}");
+    assert_eq!(c.holder_request(), Some(1.0), "the holder is asked to grip");
+    assert!(c.last_setpoints().is_stopped());
+    let raised = c.drain_logged().into_iter().any(|l| {
+        matches!(
+            l,
+            Logged::Controller(e) if matches!(e.kind, EventKind::NeedRaised { supply: Supply::Hold, .. })
+        )
+    });
+    assert!(raised);
+    // A support robot cannot bring a hold.
+    let e = c
+        .resupply(
+            toy.t,
+            &ResupplyArgs {
+                by: "p1".into(),
+                supplies: vec![Supply::Hold],
+            },
+        )
+        .unwrap_err();
+    assert_eq!(e.code, RejectionCode::InvalidArgument);
+    assert!(
+        e.reason.contains("supplies") && e.reason.contains("battery"),
+        "{}",
+        e.reason
+    );
+    // Half a grip is no hold: still nothing moves.
+    c.holder_reported(held_at(0.5));
+    assert!(!run(&mut c, &mut toy, 0.5, |c| c.phase() != Phase::Fault
+        || !c.last_setpoints().is_stopped()));
+    let e = c.command(toy.t, Command::Reset).unwrap_err();
+    assert_eq!(e.code, RejectionCode::FaultPersists);
+    assert!(e.reason.contains("need hold"), "{}", e.reason);
+    assert_eq!(c.needs()[0].level, 0.5);
+    // A full grip meets it; reset leaves the brace unverified: open, to be released.
+    c.holder_reported(held_at(1.0));
+    assert!(c.needs().is_empty());
+    let met = c.drain_logged().into_iter().any(|l| {
+        matches!(
+            l,
+            Logged::Controller(e) if matches!(e.kind, EventKind::NeedMet { supply: Supply::Hold })
+        )
+    });
+    assert!(met);
+    c.command(toy.t, Command::Reset).unwrap();
+    assert_eq!(c.phase(), Phase::Open);
+    c.command(toy.t, Command::Release).unwrap();
+}
+
+#[test]
+fn a_slip_while_the_holder_grips_raises_no_hold() {
+    // In hard bracing the holder still grips: a lost contact faults without a hold need.
+    let (mut c, mut toy) = brace_held_until(Phase::HandingOver);
+    toy.wall_m[1] += 0.01;
+    assert!(run(&mut c, &mut toy, 0.1, |c| c.phase() == Phase::Fault));
+    assert!(c.needs().is_empty(), "{:?}", c.needs());
+}

@@ -318,6 +318,7 @@ impl Controller {
         }
         self.holder.reported = Some(report.load_fraction.clamp(0.0, 1.0));
         self.holder.moved_m = report.moved_m.max(0.0);
+        needs::update_hold(self);
     }
 
     /// The holder is gone (its last report no longer counts): as if none had reported. A
@@ -327,6 +328,7 @@ impl Controller {
         let carrying = self.holder.reported.is_some_and(|f| f > 0.0);
         self.holder.reported = None;
         self.holder.moved_m = 0.0;
+        needs::update_hold(self);
         // Gone before the hand-over proved the brace holds without it: no bracing on as if
         // nobody had held the body (which would skip the hand-over), no drilling on it.
         let bracing = matches!(
@@ -530,10 +532,33 @@ impl Controller {
         if self.phase == Phase::Fault {
             return;
         }
+        let slip = matches!(
+            reason,
+            FaultReason::LegSlipping { .. } | FaultReason::ContactLost { .. }
+        );
+        if slip && self.rests_on_its_brace() {
+            // A slip while nobody holds the body: the motors stop (the bit too), the gears keep
+            // the brace, and the robot asks for a hold. The brace is no longer verified: after
+            // the grip and a reset it rests `open`, to be braced (handed over) again or released.
+            needs::raise_hold(self);
+            for leg in self.legs.iter_mut() {
+                leg.hard_braced = false;
+            }
+        }
         self.fault = Some(reason);
         self.emit(EventKind::Fault { reason });
         self.finish_goal(GoalOutcome::Failed { fault: reason });
         self.set_phase(Phase::Fault);
+    }
+
+    /// Whether the body rests on its brace alone: braced or drilling, with no holder gripping.
+    fn rests_on_its_brace(&self) -> bool {
+        let braced = self.phase.is_braced_family();
+        braced
+            && self
+                .holder
+                .reported
+                .is_none_or(|f| f < needs::HOLD_THRESHOLD - 1e-9)
     }
 
     /// Where the robot settles when a goal stops early or a stop is cleared.

@@ -1,6 +1,9 @@
 //! Needs: a consumable (battery energy, drilling fluid, bit life) below its threshold is a need,
 //! raised once as `NeedRaised` and listed in [`super::Controller::needs`] until it is met
 //! (`NeedMet`: the level is back above the threshold plus a hysteresis, after a refill or swap).
+//! A `hold` is the other kind: raised when a slip starts while nobody holds the body (the robot
+//! faults, motors and bit stopped, its gears keeping the brace; the holder is asked to grip),
+//! met when a holder reports a full grip; until then `reset` is refused, so nothing moves.
 //!
 //! Levels are shares of full: battery energy and fluid of the backend's full levels
 //! ([`crate::backend::SensorTraits::full_consumables`]: the simulator's `PowerSpec`), the bit of
@@ -18,6 +21,9 @@ use super::Controller;
 /// A need is met once its level is this much (share of full) above its threshold, so a level
 /// that wobbles around the threshold raises it once.
 pub const NEED_HYSTERESIS: f64 = 0.02;
+
+/// The share of a full grip that meets a `hold` need.
+pub const HOLD_THRESHOLD: f64 = 1.0;
 
 /// The thresholds below which the robot asks for a consumable, as shares of full.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -66,6 +72,8 @@ impl NeedsConfig {
             Supply::Battery => self.battery_below,
             Supply::Fluid => self.fluid_below,
             Supply::Bit => self.bit_life_below,
+            // A hold is met by a full grip, nothing less.
+            Supply::Hold => HOLD_THRESHOLD,
         }
     }
 }
@@ -77,6 +85,44 @@ pub fn level(supply: Supply, now: &Consumables, full: &Consumables) -> Option<f6
         Supply::Battery => share(now.battery_energy_j, full.battery_energy_j),
         Supply::Fluid => share(now.drilling_fluid_l, full.drilling_fluid_l),
         Supply::Bit => Some((1.0 - now.bit_wear).clamp(0.0, 1.0)),
+        // Not a consumable: the holder's report tells it.
+        Supply::Hold => None,
+    }
+}
+
+/// A slip started while nobody holds the body: ask for a hold (once).
+pub(super) fn raise_hold(c: &mut Controller) {
+    if c.needs.iter().any(|n| n.supply == Supply::Hold) {
+        return;
+    }
+    let level = c.holder.reported.unwrap_or(0.0);
+    c.needs.push(Need {
+        supply: Supply::Hold,
+        level,
+        threshold: HOLD_THRESHOLD,
+    });
+    c.emit(EventKind::NeedRaised {
+        supply: Supply::Hold,
+        level,
+        threshold: HOLD_THRESHOLD,
+    });
+    // The holder, where one speaks to this robot, is asked to grip fully again.
+    super::handover::request(c, 1.0);
+}
+
+/// A holder reported: a full grip meets an open `hold` need.
+pub(super) fn update_hold(c: &mut Controller) {
+    let Some(i) = c.needs.iter().position(|n| n.supply == Supply::Hold) else {
+        return;
+    };
+    let level = c.holder.reported.unwrap_or(0.0);
+    if level >= HOLD_THRESHOLD - 1e-9 {
+        c.needs.remove(i);
+        c.emit(EventKind::NeedMet {
+            supply: Supply::Hold,
+        });
+    } else {
+        c.needs[i].level = level;
     }
 }
 
@@ -85,7 +131,7 @@ pub(super) fn update(c: &mut Controller, now: Option<Consumables>) {
     let (Some(now), Some(full)) = (now, c.full_consumables) else {
         return;
     };
-    for supply in Supply::ALL {
+    for supply in Supply::CONSUMABLES {
         let Some(level) = level(supply, &now, &full) else {
             continue;
         };

@@ -244,7 +244,8 @@ impl Support {
         if !self.config.auto_serve || self.e_stopped {
             return;
         }
-        for need in seen.needs {
+        // A hold is a deployment robot's to meet, not a support robot's.
+        for need in seen.needs.into_iter().filter(|n| n.supply.is_consumable()) {
             let key = (stinger.clone(), need.supply);
             let planned = self.served_pending.contains(&key)
                 || self

@@ -144,6 +144,8 @@ impl Stock {
             Supply::Battery => self.battery,
             Supply::Fluid => self.fluid,
             Supply::Bit => self.bit,
+            // Not carried: a deployment robot's grip.
+            Supply::Hold => 0,
         }
     }
 
@@ -153,6 +155,7 @@ impl Stock {
             Supply::Battery => &mut self.battery,
             Supply::Fluid => &mut self.fluid,
             Supply::Bit => &mut self.bit,
+            Supply::Hold => return false,
         };
         if *n == 0 {
             return false;

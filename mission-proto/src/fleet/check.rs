@@ -44,6 +44,16 @@ fn check_supplies(supplies: &[Supply]) -> Result<(), Rejected> {
             reason: "supplies is empty: allowed one or more of battery, fluid, bit".into(),
         });
     }
+    if let Some(s) = supplies.iter().find(|s| !s.is_consumable()) {
+        return Err(Rejected {
+            code: RejectCode::OutOfRange,
+            reason: format!(
+                "supplies: {} is not a consumable (a deployment robot's grip meets it): \
+                 allowed one or more of battery, fluid, bit",
+                s.name()
+            ),
+        });
+    }
     Ok(())
 }
 

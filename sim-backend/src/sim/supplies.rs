@@ -30,6 +30,8 @@ impl SimState {
             Supply::Battery => self.battery_swapped_at_j = self.energy_j,
             Supply::Fluid => self.fluid_l = m.power.drilling_fluid_l,
             Supply::Bit => self.wear = 0.0,
+            // A grip is not refilled (the protocol refuses it before it gets here).
+            Supply::Hold => {}
         }
         let now = self.consumables(m);
         self.truth.battery_energy_j = now.battery_energy_j;
