@@ -782,6 +782,51 @@ async fn recover(
         why
     };
     let status = robot.status().await.map_err(|e| failed(e.to_string()))?;
+    // A slip while nobody held it: a deployer grips it before anything else moves (its reset
+    // is refused until then).
+    let hold = status
+        .needs
+        .iter()
+        .any(|n| n.supply == stinger_proto::fleet::Supply::Hold);
+    if hold {
+        ctx.say(id, "slipped while unheld: a deployment robot grips it first");
+        let d = match state.held_by.take() {
+            Some(c) => c.d,
+            None => {
+                let d = ctx
+                    .take_deployer()
+                    .await
+                    .ok_or_else(|| failed("it needs a hold: no deployment robot left".into()))?;
+                let grip = deployer_goal(
+                    ctx,
+                    &d,
+                    id,
+                    "grip",
+                    &GripArgs {
+                        stinger: id.to_string(),
+                    },
+                    Some(&site.id),
+                    ActivityKind::Grip,
+                )
+                .await;
+                if let Err(e) = grip {
+                    free_deployer(ctx, d).await;
+                    return Err(failed(format!("hold: {}", stop_words(e))));
+                }
+                d
+            }
+        };
+        // Gripping now: the release below goes into this grip.
+        state.held_by = Some(Carrier { d, lifted: false });
+        robot
+            .wait_status("the hold to be met", Duration::from_secs(5), |s| {
+                !s.needs
+                    .iter()
+                    .any(|n| n.supply == stinger_proto::fleet::Supply::Hold)
+            })
+            .await
+            .map_err(|e| failed(format!("hold: {e}")))?;
+    }
     if matches!(status.phase, Phase::Fault | Phase::EStop) {
         robot
             .reset()

@@ -1,15 +1,13 @@
 //! Several holes from one brace (issue 19): a Koutzi section placed by the planner, braced and
-//! handed over once, then a pattern of holes at different alignment angles. Between holes the
+//! handed over once, then a pattern of holes at different alignment angles, each checked by the
+//! planner from that brace (`placement::plan_hole`: the drill meeting its face inside the
+//! friction cone, the statics and the load path along the hole's line) and drilled at its own
+//! capacity; a hole the brace cannot take is refused with the planner's reason. Between holes the
 //! brace comes back to its preload (each hole starts from the forces the first started from,
-//! within the preload tolerance); each hole is drilled to its own depth (the depth reading of
-//! the last hole is not this one's); no fault follows the hand-over, the body stays put.
-//!
-//! The pattern keeps within +-0.04 rad of the up axis: the plan's thrust capacity is the up
-//! axis's, and at 0.12 rad the right tip of this section slides under the thrust's sideways
-//! part ("right leg lost contact during drilling (force 3.6 N)"): a hole off the axis needs its
-//! own load path from the planner, which is not done (docs/bracing.md, Drilling).
+//! within the preload tolerance); each hole is cut to its own depth (the depth reading of the last
+//! hole is not this one's); no fault follows the hand-over, the body stays put. About 3 s.
 
-use stinger_control::placement::resolve_for_depth;
+use stinger_control::placement::{plan_hole, resolve_for_depth, HoleError};
 use stinger_control::runner::{Outcome, RunOptions, Runner};
 use stinger_control::sim_backend::SimBackend;
 use stinger_control::{Controller, ControllerConfig};
@@ -19,7 +17,7 @@ use stinger_sim::{PlacementMode, Scenario};
 /// Depth of each hole of the pattern.
 const HOLE_M: f64 = 0.03;
 /// The pattern: alignment angles from the up axis, within the drill's range (30 deg).
-const PATTERN_RAD: [f64; 3] = [0.0, 0.04, -0.04];
+const PATTERN_RAD: [f64; 3] = [0.0, 0.05, -0.05];
 /// Largest body motion from the planned pose that is not a fall.
 const FALL_M: f64 = 0.02;
 
@@ -35,11 +33,26 @@ fn a_pattern_of_holes_is_drilled_from_one_brace_back_at_its_preload_between_hole
     controller
         .set_thrust_capacity_n(placed.thrust_capacity_n())
         .unwrap();
+    // A hole the brace cannot take is refused before anything moves, with the planner's reason:
+    // at 0.12 rad this section's roof meets the drill 71 deg off its normal (drilled anyway,
+    // with the up axis's capacity, the bit skidded and the right tip slid off: "right leg lost
+    // contact during drilling (force 3.6 N)").
+    match plan_hole(&placed, HOLE_M, 0.12) {
+        Err(HoleError::Refused { reasons, .. }) => assert!(reasons.contains("skid"), "{reasons}"),
+        other => panic!("{other:?}"),
+    }
     let mut commands = vec![Command::Brace(placed.brace_args())];
     for a in PATTERN_RAD {
+        // Each hole's own capacity (its line's statics and load path from this brace), as the
+        // thrust asked: the up axis's capacity is not an off-axis hole's.
+        let hole = plan_hole(&placed, HOLE_M, a).unwrap();
+        eprintln!(
+            "hole at {a:+.2} rad: capacity {:.0} N ({:?})",
+            hole.thrust_capacity_n, hole.thrust_limited_by
+        );
         commands.push(Command::Drill(DrillArgs {
             depth_m: HOLE_M,
-            thrust_n: 1200.0,
+            thrust_n: hole.thrust_capacity_n.min(1200.0),
             align_rad: Some(a),
         }));
     }
