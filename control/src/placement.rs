@@ -151,30 +151,16 @@ pub enum HoleError {
         #[source]
         source: Box<PlacementError>,
     },
-    /// The drill's line at that alignment meets no rock within the planner's reach.
-    #[error("hole at {align_rad:.3} rad: the drill's line meets no rock")]
-    NoRock {
-        /// The hole's alignment.
-        align_rad: f64,
-    },
-    /// The planner's checks refuse the brace for this hole (its reasons).
-    #[error("hole at {align_rad:.3} rad: {reasons}")]
-    Refused {
-        /// The hole's alignment.
-        align_rad: f64,
-        /// The planner's reasons, joined.
-        reasons: String,
-    },
+    /// The planner refuses the hole from this brace.
+    #[error(transparent)]
+    Refused(#[from] stinger_plan::HoleRefused),
 }
 
-/// The placed brace checked for one more hole, at `align_rad` from the up axis (positive
-/// towards the left, as the drill's alignment joint) and `depth_m` deep: the planner's checks
-/// (drill reach, the drill meeting its face inside the friction cone, the statics and the whole
-/// load path) along that hole's line, from the same pose and side angles. The plan it returns
-/// carries the hole's own thrust capacity: a hole off the up axis loads the brace sideways, so
-/// the up axis's capacity is not this hole's.
+/// The placed brace checked for one more hole, at `align_rad` from the up axis and `depth_m`
+/// deep ([`stinger_plan::check_hole`]): the plan it returns carries the hole's own thrust
+/// capacity (a hole off the up axis loads the brace sideways, so the up axis's capacity is not
+/// this hole's).
 pub fn plan_hole(placed: &Placed, depth_m: f64, align_rad: f64) -> Result<Plan, HoleError> {
-    use stinger_plan::evaluate::{evaluate, Candidate, Evaluation, Limits};
     let plan = placed
         .plan
         .as_ref()
@@ -184,32 +170,5 @@ pub fn plan_hole(placed: &Placed, depth_m: f64, align_rad: f64) -> Result<Plan, 
         source: Box::new(e),
     })?;
     req.depth_m = depth_m;
-    let pose = plan.pose;
-    let spec = &placed.scenario.robot;
-    let origin = pose.to_world(spec.hip_offsets_m.of(stinger_proto::Leg::Central));
-    let axis = pose.rotate(Vec2::new(-align_rad.sin(), align_rad.cos()));
-    let reach = spec.drill.base_reach_m + spec.drill.stroke_m + 1.0;
-    let hit = req
-        .section
-        .ray(origin, axis, reach)
-        .ok_or(HoleError::NoRock { align_rad })?;
-    req.drill = stinger_plan::DrillTarget::RockPoint {
-        point_m: [hit.point.x, hit.point.y],
-    };
-    let lim = Limits::of(&req);
-    let candidate = Candidate {
-        pose,
-        side_angles_rad: plan.side_angles_rad,
-    };
-    match evaluate(&req, &lim, &candidate) {
-        Evaluation::Feasible(p) => Ok(*p),
-        Evaluation::Infeasible { failures, .. } => Err(HoleError::Refused {
-            align_rad,
-            reasons: failures
-                .iter()
-                .map(|f| f.reason.to_string())
-                .collect::<Vec<_>>()
-                .join("; "),
-        }),
-    }
+    Ok(stinger_plan::check_hole(&req, plan, align_rad)?)
 }

@@ -11,6 +11,7 @@ use stinger_control::placement::{plan_hole, resolve_for_depth, HoleError};
 use stinger_control::runner::{Outcome, RunOptions, Runner};
 use stinger_control::sim_backend::SimBackend;
 use stinger_control::{Controller, ControllerConfig};
+use stinger_plan::HoleRefused;
 use stinger_proto::mission::{Command, DrillArgs, EventKind, GoalOutcome, Phase, Verb};
 use stinger_sim::{PlacementMode, Scenario};
 
@@ -38,7 +39,9 @@ fn a_pattern_of_holes_is_drilled_from_one_brace_back_at_its_preload_between_hole
     // with the up axis's capacity, the bit skidded and the right tip slid off: "right leg lost
     // contact during drilling (force 3.6 N)").
     match plan_hole(&placed, HOLE_M, 0.12) {
-        Err(HoleError::Refused { reasons, .. }) => assert!(reasons.contains("skid"), "{reasons}"),
+        Err(HoleError::Refused(HoleRefused::Checks { reasons, .. })) => {
+            assert!(reasons.contains("skid"), "{reasons}")
+        }
         other => panic!("{other:?}"),
     }
     let mut commands = vec![Command::Brace(placed.brace_args())];

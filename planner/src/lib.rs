@@ -10,6 +10,7 @@
 //! - [`statics`]: the brace's statics as small linear programs (`clarabel`): thrust capacity,
 //!   preload, lateral hold.
 //! - [`evaluate`]: one candidate brace against every constraint.
+//! - [`hole`]: one more hole from a planned brace (a pattern of holes per site).
 //! - [`reach`]: [`DeployerArm`], the deployment robot's arm, and the region it can hold.
 //! - `screen`: the search's screens (up-axis line windows, side sweeps, interval statics).
 //! - [`search`]: the levels, the full checks, the refinement, the alternatives ([`SearchGrid`]).
@@ -24,6 +25,7 @@
 
 mod closest;
 pub mod evaluate;
+pub mod hole;
 pub mod nearest;
 pub mod outcome;
 pub mod reach;
@@ -34,6 +36,7 @@ pub mod section;
 pub mod sections;
 pub mod statics;
 
+pub use hole::{check_hole, HoleRefused};
 pub use nearest::{Change, Nearest};
 pub use outcome::{
     Contact, DrillLine, Feasible, Infeasible, Plan, PlanMargins, PlanOutcome, Reason,
