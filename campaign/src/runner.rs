@@ -16,7 +16,8 @@ use std::time::{Duration, Instant};
 use anyhow::Result;
 use stinger_client::{ClientError, Fleet, Robot, RoleRobot};
 use stinger_fleet::campaign::{
-    ActivityKind, Campaign, CampaignReport, Schedule, SiteOutcome, SiteRef, SiteResult, Timeline,
+    ActivityKind, Campaign, CampaignReport, HoleResult, Schedule, SiteOutcome, SiteRef, SiteResult,
+    Timeline,
 };
 use stinger_fleet::deployer::wire::{GripArgs, PlaceArgs};
 use stinger_fleet::deployer::DeployerStatus;
@@ -441,6 +442,7 @@ async fn park(ctx: &Ctx, robot: &Robot, state: &mut StingerState) -> Result<(), 
             site: site.id.clone(),
             depth_m: Some(site.depth_m),
             thrust_n: Some(site.thrust_n),
+            holes_rad: Vec::new(),
         },
         None,
         ActivityKind::Place,
@@ -687,6 +689,7 @@ async fn run_site(
             site: site.id.clone(),
             depth_m: Some(site.depth_m),
             thrust_n: Some(site.thrust_n),
+            holes_rad: site.holes_rad.clone(),
         },
         Some(&site.id),
         ActivityKind::Place,
@@ -724,13 +727,104 @@ async fn run_site(
     if let Ok(s) = robot.status().await {
         ctx.with_result(id, |r| r.brace_forces_n = Some(s.forces.leg_force_n));
     }
-    // 4. Drill, the thrust held under what the brace takes.
-    let thrust = site.thrust_n.min(plan.thrust_capacity_n);
+    // 4. Drill each hole, the thrust held under what the brace takes for that hole.
+    drill_holes(ctx, robot, site, &plan).await
+}
+
+/// The site's holes from one brace (the controller gives the preload back after each): each
+/// hole the planner accepted, at `min(thrust, its capacity)`; a hole it refused is not drilled.
+/// `Ok` with the first halt's reason, if a hole halted short; a hole that fails ends the site.
+async fn drill_holes(
+    ctx: &Ctx,
+    robot: &Robot,
+    site: &SiteRef,
+    plan: &PlacedPlan,
+) -> Result<Option<String>, Stop> {
+    let id = robot.id();
+    let holes: Vec<(Option<f64>, Result<f64, String>)> = if plan.holes.is_empty() {
+        vec![(None, Ok(plan.thrust_capacity_n))]
+    } else {
+        plan.holes
+            .iter()
+            .map(|h| {
+                let cap = h.thrust_capacity_n.ok_or_else(|| {
+                    h.refused
+                        .clone()
+                        .unwrap_or_else(|| "no capacity for it".into())
+                });
+                (Some(h.align_rad), cap)
+            })
+            .collect()
+    };
+    let mut first_halt = None;
+    let mut drilled_any = false;
+    for (align_rad, capacity) in holes {
+        let mut hole = HoleResult {
+            align_rad: align_rad.unwrap_or(0.0),
+            depth_m: 0.0,
+            thrust_n: None,
+            outcome: String::new(),
+        };
+        let capacity = match capacity {
+            Ok(c) => c,
+            Err(why) => {
+                ctx.say(id, &format!("hole refused: {why}"));
+                hole.outcome = format!("refused: {why}");
+                ctx.with_result(id, |r| r.holes.push(hole));
+                continue;
+            }
+        };
+        let result = drill_one(ctx, robot, site, align_rad, capacity).await;
+        let (depth, thrust, r) = match result {
+            Ok((depth, thrust, halted)) => (depth, Some(thrust), Ok(halted)),
+            Err(e) => (0.0, None, Err(e)),
+        };
+        hole.depth_m = depth;
+        hole.thrust_n = thrust;
+        hole.outcome = match &r {
+            Ok(None) => "drilled".into(),
+            Ok(Some(h)) => format!("halted: {h}"),
+            Err(Stop::Skipped(e) | Stop::Failed(e) | Stop::Lost(e)) => format!("failed: {e}"),
+        };
+        ctx.with_result(id, |r| {
+            r.holes.push(hole);
+            r.depth_m = r.depth_m.max(depth);
+        });
+        match r {
+            Ok(halted) => {
+                drilled_any = true;
+                first_halt = first_halt.or(halted);
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    if !drilled_any {
+        return Err(Stop::Failed(
+            "the planner refused every hole of the pattern from this brace".into(),
+        ));
+    }
+    Ok(first_halt)
+}
+
+/// One hole: `Ok` with its depth, the thrust asked and the halt reason, if it halted short.
+async fn drill_one(
+    ctx: &Ctx,
+    robot: &Robot,
+    site: &SiteRef,
+    align_rad: Option<f64>,
+    capacity_n: f64,
+) -> Result<(f64, f64, Option<String>), Stop> {
+    let id = robot.id();
+    let thrust = site.thrust_n.min(capacity_n);
     ctx.with_result(id, |r| r.thrust_n = Some(thrust));
     let t = ctx.clock.now_s();
     ctx.say(
         id,
-        &format!("drill {:.0} mm at {thrust:.0} N", site.depth_m * 1000.0),
+        &format!(
+            "drill {:.0} mm at {thrust:.0} N{}",
+            site.depth_m * 1000.0,
+            align_rad.map_or_else(String::new, |a| format!(", {:+.1} deg", a.to_degrees()))
+        ),
     );
     let drill = stinger_goal(
         ctx,
@@ -738,7 +832,7 @@ async fn run_site(
         stinger_proto::mission::Command::Drill(DrillArgs {
             depth_m: site.depth_m,
             thrust_n: thrust,
-            align_rad: None,
+            align_rad,
         }),
     )
     .await;
@@ -753,10 +847,9 @@ async fn run_site(
             .map(|s| s.drill_depth_m)
             .unwrap_or(site.depth_m),
     };
-    ctx.with_result(id, |r| r.depth_m = depth);
     match drill.state {
-        GoalState::Succeeded => Ok(None),
-        GoalState::Halted => Ok(Some(goal_words(&drill))),
+        GoalState::Succeeded => Ok((depth, thrust, None)),
+        GoalState::Halted => Ok((depth, thrust, Some(goal_words(&drill)))),
         _ => Err(Stop::Failed(format!("drill: {}", goal_words(&drill)))),
     }
 }
@@ -789,7 +882,10 @@ async fn recover(
         .iter()
         .any(|n| n.supply == stinger_proto::fleet::Supply::Hold);
     if hold {
-        ctx.say(id, "slipped while unheld: a deployment robot grips it first");
+        ctx.say(
+            id,
+            "slipped while unheld: a deployment robot grips it first",
+        );
         let d = match state.held_by.take() {
             Some(c) => c.d,
             None => {

@@ -33,6 +33,42 @@ pub struct PlacedPlan {
     pub depth_m: f64,
     /// The site's drill thrust, newtons.
     pub thrust_n: f64,
+    /// The pattern's holes (`place`'s `holes_rad`), each checked by the planner from this brace;
+    /// empty: the one hole on the up axis, at `thrust_capacity_n`.
+    #[serde(default)]
+    pub holes: Vec<HolePlan>,
+}
+
+/// One hole of a site's pattern as the planner judged it from the placed brace.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HolePlan {
+    /// Alignment from the body's up axis, radians.
+    pub align_rad: f64,
+    /// The thrust the brace takes for this hole (its own line's statics and load path).
+    pub thrust_capacity_n: Option<f64>,
+    /// Why the planner refuses it (then it is not drilled).
+    pub refused: Option<String>,
+}
+
+impl HolePlan {
+    /// A hole judged by `stinger_plan::check_hole`.
+    pub fn judged(
+        align_rad: f64,
+        r: Result<stinger_plan::Plan, stinger_plan::HoleRefused>,
+    ) -> Self {
+        match r {
+            Ok(p) => HolePlan {
+                align_rad,
+                thrust_capacity_n: Some(p.thrust_capacity_n),
+                refused: None,
+            },
+            Err(e) => HolePlan {
+                align_rad,
+                thrust_capacity_n: None,
+                refused: Some(e.to_string()),
+            },
+        }
+    }
 }
 
 /// How a robot's goal ended.

@@ -335,9 +335,11 @@ fn the_planner_judges_the_hole_place_asks_for() {
     let spec = stinger_proto::RobotSpec::default();
     for depth_m in [0.03, 0.3] {
         let (mut d, mut w) = carrying();
+        // A pattern: the up axis, and a hole past the drill's 30 deg alignment range.
         let asked = PlaceArgs {
             depth_m: Some(depth_m),
             thrust_n: Some(300.0),
+            holes_rad: vec![0.0, 0.6],
             ..PlaceArgs::at("x005-high-roof")
         };
         let g = d
@@ -359,6 +361,19 @@ fn the_planner_judges_the_hole_place_asks_for() {
                     panic!("placed where the planner refuses {depth_m} m");
                 };
                 assert!(f.plan.drill.gap_m + depth_m <= spec.drill.stroke_m, "{f:?}");
+                // Each hole judged from the brace: the up axis has the plan's own capacity.
+                let [up, far] = &p.holes[..] else {
+                    panic!("{:?}", p.holes)
+                };
+                let cap = up
+                    .thrust_capacity_n
+                    .expect("the up axis is the plan's hole");
+                assert!((cap / p.thrust_capacity_n - 1.0).abs() < 0.02, "{up:?}");
+                let why = far.refused.as_deref().unwrap_or_default();
+                assert!(
+                    far.thrust_capacity_n.is_none() && why.contains("align_rad"),
+                    "{far:?}"
+                );
             }
             RobotOutcome::Failed {
                 reason,

@@ -95,7 +95,7 @@ pub struct Rules {
 }
 
 /// The hole drilled at every site, where the campaign overrides the mine's own figures.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DrillSpec {
     /// Hole depth, millimetres (0 < depth <= 300); absent: each site's own.
@@ -103,7 +103,18 @@ pub struct DrillSpec {
     /// Axial thrust asked, newtons (0 < thrust <= 5000); absent: each site's own. The campaign
     /// holds it under the plan's thrust capacity.
     pub thrust_n: Option<f64>,
+    /// A pattern of holes drilled at every site from one brace: each hole's alignment from the
+    /// body's up axis, degrees, positive towards the left (1 to [`MAX_HOLES`] holes, each within
+    /// +-[`MAX_HOLE_ALIGN_DEG`]); absent: one hole on the up axis. The planner checks each from
+    /// the brace it planned; a hole it refuses is not drilled (the report says why).
+    pub holes_deg: Option<Vec<f64>>,
 }
+
+/// Most holes a site's pattern may ask for.
+pub use crate::deployer::wire::MAX_HOLES;
+/// Largest hole alignment a campaign may ask, degrees: the paper's drill's range (each
+/// Stinger's planner checks its own).
+pub const MAX_HOLE_ALIGN_DEG: f64 = 30.0;
 
 /// The campaign file as written.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -161,6 +172,10 @@ pub struct SiteRef {
     pub depth_m: f64,
     /// Drill thrust, newtons (the mine's, or the campaign's override).
     pub thrust_n: f64,
+    /// The pattern's holes, their alignments in radians (the campaign's `drill.holes_deg`);
+    /// empty: one hole on the up axis.
+    #[serde(default)]
+    pub holes_rad: Vec<f64>,
 }
 
 /// How the sites are shared out, validated.
@@ -275,6 +290,24 @@ impl CampaignFile {
                 ));
             }
         }
+        if let Some(holes) = &self.drill.holes_deg {
+            if holes.is_empty() || holes.len() > MAX_HOLES {
+                return Err(invalid(
+                    "drill.holes_deg",
+                    format!("{} holes", holes.len()),
+                    format!("allowed 1 to {MAX_HOLES} holes"),
+                ));
+            }
+            for (i, a) in holes.iter().enumerate() {
+                if !(a.is_finite() && a.abs() <= MAX_HOLE_ALIGN_DEG) {
+                    return Err(invalid(
+                        &format!("drill.holes_deg[{i}]"),
+                        a.to_string(),
+                        format!("allowed -{MAX_HOLE_ALIGN_DEG} ..= {MAX_HOLE_ALIGN_DEG}"),
+                    ));
+                }
+            }
+        }
         let known: Vec<&str> = mine_sites.iter().map(|s| s.id.as_str()).collect();
         let find = |field: &str, id: &str| -> Result<SiteRef, CampaignError> {
             mine_sites
@@ -289,8 +322,15 @@ impl CampaignFile {
                     )
                 })
         };
-        let drill = self.drill;
+        let drill = self.drill.clone();
+        let holes_rad: Vec<f64> = drill
+            .holes_deg
+            .iter()
+            .flatten()
+            .map(|d| d.to_radians())
+            .collect();
         let with_drill = |mut s: SiteRef| {
+            s.holes_rad = holes_rad.clone();
             if let Some(d) = drill.depth_mm {
                 s.depth_m = d / 1000.0;
             }
@@ -375,7 +415,7 @@ impl CampaignFile {
             sites,
             robots: r.clone(),
             assignment,
-            drill: self.drill,
+            drill: self.drill.clone(),
             time_scale: self.time_scale,
             site_timeout_s: self.site_timeout_s,
             mine_digest: None,
@@ -396,6 +436,7 @@ mod tests {
                 station_m: 10.0 * i as f64,
                 depth_m: 0.1,
                 thrust_n: 300.0,
+                holes_rad: Vec::new(),
             })
             .collect()
     }
@@ -483,6 +524,18 @@ support = ["u1"]
         }
         let e = resolve("[drill]\ndepth_mm = 900").unwrap_err().to_string();
         assert!(e.contains("drill.depth_mm") && e.contains("300"), "{e}");
+        let c = resolve("[drill]\nholes_deg = [0, 4, -4]").unwrap();
+        let rad: Vec<f64> = [0.0f64, 4.0, -4.0].iter().map(|d| d.to_radians()).collect();
+        assert!(c.sites.iter().all(|s| s.holes_rad == rad), "{:?}", c.sites);
+        for (bad, field) in [
+            ("holes_deg = []", "drill.holes_deg"),
+            ("holes_deg = [0, 0, 0, 0, 0, 0, 0, 0, 0]", "drill.holes_deg"),
+            ("holes_deg = [0, 45]", "drill.holes_deg[1]"),
+            ("holes_deg = [nan]", "drill.holes_deg[0]"),
+        ] {
+            let e = resolve(&format!("[drill]\n{bad}")).unwrap_err().to_string();
+            assert!(e.contains(field), "{bad}: {e}");
+        }
         let e = CampaignFile::from_toml_str("mine = \"m\"\ntypo = 1\n[robots]\n", "c.toml")
             .unwrap_err()
             .to_string();

@@ -16,6 +16,6 @@ pub mod timeline;
 
 pub use file::{Assignment, Campaign, CampaignError, CampaignFile, SiteRef};
 pub use links::LinkTally;
-pub use report::{CampaignReport, Outage, SiteOutcome, SiteResult, StingerLink};
+pub use report::{CampaignReport, HoleResult, Outage, SiteOutcome, SiteResult, StingerLink};
 pub use schedule::{Schedule, SiteState};
 pub use timeline::{Activity, ActivityKind, Timeline};

@@ -11,6 +11,7 @@ pub fn sites_of(mine: &crate::mine::Mine) -> Vec<SiteRef> {
             station_m: s.station_m,
             depth_m: s.depth_m,
             thrust_n: s.thrust_n,
+            holes_rad: Vec::new(),
         })
         .collect()
 }

@@ -89,8 +89,25 @@ pub struct SiteResult {
     pub end_s: f64,
     /// Supplies brought to the Stinger while it was on the site.
     pub resupplies: Vec<Supply>,
+    /// Each hole of the site's pattern, in order (one on the up axis without a pattern).
+    #[serde(default)]
+    pub holes: Vec<HoleResult>,
     /// How it ended.
     pub outcome: SiteOutcome,
+}
+
+/// One hole of a site: where it pointed, how deep it went, at what thrust, how it ended.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HoleResult {
+    /// Alignment from the body's up axis, radians.
+    pub align_rad: f64,
+    /// Depth drilled, metres (0 when not drilled).
+    pub depth_m: f64,
+    /// The thrust asked (the campaign's, held under this hole's capacity), newtons; `None`
+    /// when the hole was not drilled.
+    pub thrust_n: Option<f64>,
+    /// `drilled`, `halted: ...`, `refused: ...` (the planner's reason) or `failed: ...`.
+    pub outcome: String,
 }
 
 impl SiteResult {
@@ -110,6 +127,7 @@ impl SiteResult {
             start_s,
             end_s: start_s,
             resupplies: Vec::new(),
+            holes: Vec::new(),
             outcome: SiteOutcome::Failed {
                 reason: "not finished".into(),
             },
@@ -242,6 +260,15 @@ impl CampaignReport {
                 supplies,
                 s.outcome.words()
             ));
+            for (i, h) in s.holes.iter().enumerate().filter(|_| s.holes.len() > 1) {
+                let thrust = h.thrust_n.map_or_else(dash, |t| format!("{t:.0} N"));
+                out.push_str(&format!(
+                    "  hole {i} {:+5.1}deg {:>4.0}mm at {thrust}: {}\n",
+                    h.align_rad.to_degrees(),
+                    h.depth_m * 1000.0,
+                    h.outcome
+                ));
+            }
         }
         let (d, k, f) = self.counts();
         out.push_str(&format!(

@@ -186,6 +186,7 @@ mod tests {
                     station_m: *st,
                     depth_m: 0.05,
                     thrust_n: 300.0,
+                    holes_rad: Vec::new(),
                 })
                 .collect(),
             robots: RobotIds {

@@ -9,7 +9,9 @@ use stinger_proto::wire::{RejectCode, Rejected};
 use stinger_proto::RobotSpec;
 
 use super::*;
-use crate::robot::{check_range, refuse, wrong_state, PlacedPlan, RobotEvent, RobotOutcome};
+use crate::robot::{
+    check_range, refuse, wrong_state, HolePlan, PlacedPlan, RobotEvent, RobotOutcome,
+};
 
 impl Deployer {
     /// Takes a command: `Ok(Some(goal))` for a goal, `Ok(None)` for a verb that acts at once,
@@ -184,15 +186,21 @@ impl Deployer {
     /// At the site: plan, then set the Stinger down, or fail with the planner's reason.
     pub(super) fn plan_placement(&mut self, set_down_s: f64) {
         let Some(Goal {
-            task: Task::Place {
-                site, hole, spec, ..
-            },
+            task:
+                Task::Place {
+                    site,
+                    hole,
+                    spec,
+                    holes_rad,
+                    ..
+                },
             ..
         }) = self.goal.as_ref()
         else {
             return;
         };
-        let (site_id, spec, hole) = (site.clone(), spec.clone(), *hole);
+        let (site_id, spec, hole, holes_rad) =
+            (site.clone(), spec.clone(), *hole, holes_rad.clone());
         let Some(mut site) = self.mine.site(&site_id).cloned() else {
             return self.fail(format!("site {site_id} is gone from the mine"));
         };
@@ -218,6 +226,16 @@ impl Deployer {
                 });
             }
             PlanOutcome::Feasible(f) => {
+                // Each hole of the pattern judged from this brace along its own line.
+                let holes = match self.mine.plan_request(&site, &spec) {
+                    Ok(req) => holes_rad
+                        .iter()
+                        .map(|&a| HolePlan::judged(a, stinger_plan::check_hole(&req, &f.plan, a)))
+                        .collect(),
+                    Err(e) => {
+                        return self.fail(format!("site {site_id}: plan request refused: {e}"))
+                    }
+                };
                 let placed = PlacedPlan {
                     site: site_id,
                     station_m: site.station_m,
@@ -227,6 +245,7 @@ impl Deployer {
                     thrust_capacity_n: f.plan.thrust_capacity_n,
                     depth_m: site.depth_m,
                     thrust_n: site.thrust_n,
+                    holes,
                 };
                 let place = SimPlace {
                     section_m: section.points_m.clone(),
@@ -299,6 +318,7 @@ impl Deployer {
         Ok(Task::Place {
             site: a.site,
             hole: (a.depth_m, a.thrust_n),
+            holes_rad: a.holes_rad.clone(),
             spec: Box::new(spec.cloned().unwrap_or_default()),
             plan: None,
             place: None,

@@ -149,6 +149,8 @@ enum Task {
         site: String,
         /// The hole asked (depth, thrust), where it overrides the site's.
         hole: (Option<f64>, Option<f64>),
+        /// The pattern's alignments (empty: one hole on the up axis).
+        holes_rad: Vec<f64>,
         spec: Box<RobotSpec>,
         plan: Option<PlacedPlan>,
         place: Option<SimPlace>,

@@ -92,7 +92,15 @@ pub struct PlaceArgs {
     /// The thrust to plan for, newtons (0 < thrust <= [`MAX_HOLE_THRUST_N`]); absent: the site's.
     #[serde(default)]
     pub thrust_n: Option<f64>,
+    /// A pattern of holes drilled from the one brace: each hole's alignment from the body's up
+    /// axis, radians, positive towards the left (at most [`MAX_HOLES`]); empty: one hole on the
+    /// up axis. The planner checks each from the planned brace (`PlacedPlan::holes`).
+    #[serde(default)]
+    pub holes_rad: Vec<f64>,
 }
+
+/// Most holes a site's pattern may ask for (the campaign file's limit).
+pub const MAX_HOLES: usize = 8;
 
 /// Deepest hole a `place` may ask for, metres (the campaign file's limit).
 pub const MAX_HOLE_DEPTH_M: f64 = 0.3;
@@ -106,6 +114,7 @@ impl PlaceArgs {
             site: site.to_string(),
             depth_m: None,
             thrust_n: None,
+            holes_rad: Vec::new(),
         }
     }
 
@@ -119,7 +128,29 @@ impl PlaceArgs {
             _ => Ok(()),
         };
         open_above_zero("depth_m", self.depth_m, MAX_HOLE_DEPTH_M)?;
-        open_above_zero("thrust_n", self.thrust_n, MAX_HOLE_THRUST_N)
+        open_above_zero("thrust_n", self.thrust_n, MAX_HOLE_THRUST_N)?;
+        if self.holes_rad.len() > MAX_HOLES {
+            return Err(refuse(
+                RejectCode::OutOfRange,
+                format!(
+                    "holes_rad has {} holes; allowed at most {MAX_HOLES}",
+                    self.holes_rad.len()
+                ),
+            ));
+        }
+        let half_turn = std::f64::consts::FRAC_PI_2;
+        for (i, a) in self.holes_rad.iter().enumerate() {
+            if !(a.is_finite() && a.abs() <= half_turn) {
+                return Err(refuse(
+                    RejectCode::OutOfRange,
+                    format!(
+                        "holes_rad[{i}] = {a} is out of range; allowed -{half_turn:.4} ..= \
+                         {half_turn:.4} (the Stinger's own alignment range is checked by the planner)"
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 }
 

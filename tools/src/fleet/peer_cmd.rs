@@ -162,6 +162,7 @@ pub fn deployer(cmd: DeployerCmd) -> anyhow::Result<ExitCode> {
                 site,
                 depth_m: depth_mm.map(|d| d / 1000.0),
                 thrust_n,
+                holes_rad: Vec::new(),
             };
             send(Role::Deployer, "place", &args, flags)
         }
