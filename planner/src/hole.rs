@@ -41,7 +41,7 @@ pub enum HoleRefused {
 /// returns is that hole's (its drill line, capacity and load path).
 pub fn check_hole(req: &PlanRequest, plan: &Plan, align_rad: f64) -> Result<Plan, HoleRefused> {
     let max_rad = req.spec.drill.max_align_rad;
-    if !(align_rad.abs() <= max_rad) {
+    if align_rad.is_nan() || align_rad.abs() > max_rad {
         return Err(HoleRefused::OutOfRange { align_rad, max_rad });
     }
     let pose = plan.pose;

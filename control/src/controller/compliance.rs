@@ -43,7 +43,7 @@ pub fn leg_load_n(spec: &RobotSpec, side_angles_rad: [f64; 2]) -> [f64; 3] {
         syy += d.y * d.y;
     }
     let det = sxx * syy - sxy * sxy;
-    if !(det.abs() > 1e-9) {
+    if det.is_nan() || det.abs() <= 1e-9 {
         // Legs all along one line carry nothing across it: every leg may take the whole
         // weight times the worst amplification a brace of the spec's angles shows.
         return [weight_n * 10.0; 3];

@@ -301,7 +301,7 @@ impl CampaignFile {
             for (i, a) in holes.iter().enumerate() {
                 if !(a.is_finite() && a.abs() <= MAX_HOLE_ALIGN_DEG) {
                     return Err(invalid(
-                        &format!("drill.holes_deg[{i}]"),
+                        format!("drill.holes_deg[{i}]"),
                         a.to_string(),
                         format!("allowed -{MAX_HOLE_ALIGN_DEG} ..= {MAX_HOLE_ALIGN_DEG}"),
                     ));
