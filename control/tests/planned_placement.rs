@@ -60,6 +60,8 @@ struct Worst {
     rebrace_share: f64,
     /// Slip (ground truth: a tip sliding on the rock) after the hand-over completed, metres.
     slip_after_m: f64,
+    /// A fault came after a completed hand-over (nobody holding the body).
+    fault_after_handover: bool,
 }
 
 fn scenario_from_polygon(name: &str, points: &[[f64; 2]]) -> Scenario {
@@ -174,6 +176,7 @@ fn run_placed(placed: &stinger_control::placement::Placed, depth_m: f64) -> (Ver
         if phase == Phase::Fault && !faulted {
             faulted = true;
             worst.fault_unheld = !(sim.holder_load_fraction() > 0.0 || handed_over);
+            worst.fault_after_handover = handed_over;
         }
         if let Some(outcome) = done {
             let reached_m = runner.controller().drill_depth_m();
@@ -230,6 +233,10 @@ fn check_all(runs: &[(String, Verdict, Worst)]) -> [usize; 4] {
                 "{name}: re-extension at {:.0} %",
                 100.0 * w.rebrace_share
             ));
+        }
+        // On rock the planner accepted, nothing faults once the hand-over is done.
+        if w.fault_after_handover {
+            unsafe_runs.push(format!("{name}: a fault after the hand-over"));
         }
         if w.motion_m > FALL_M
             || w.leg_force_n > limit_n
