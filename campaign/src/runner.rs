@@ -16,15 +16,16 @@ use std::time::{Duration, Instant};
 use anyhow::Result;
 use stinger_client::{ClientError, Fleet, Robot, RoleRobot};
 use stinger_fleet::campaign::{
-    ActivityKind, Campaign, CampaignReport, HoleResult, Schedule, SiteOutcome, SiteRef, SiteResult,
-    Timeline,
+    ActivityKind, Campaign, CampaignReport, Schedule, SiteOutcome, SiteRef, SiteResult, Timeline,
 };
 use stinger_fleet::deployer::wire::{GripArgs, PlaceArgs};
 use stinger_fleet::deployer::DeployerStatus;
 use stinger_fleet::robot::{PlacedPlan, RobotEvent, RobotEventMessage, RobotOutcome};
-use stinger_proto::mission::{BraceArgs, DrillArgs, GoalId, GoalOutcome, Phase};
+use stinger_proto::mission::{BraceArgs, GoalId, Phase};
 use stinger_proto::wire::{GoalState, GoalStatus};
 use tokio::sync::{mpsc, watch};
+
+mod holes;
 
 use crate::links::Links;
 use crate::peers::{run_goal, Ended};
@@ -728,130 +729,7 @@ async fn run_site(
         ctx.with_result(id, |r| r.brace_forces_n = Some(s.forces.leg_force_n));
     }
     // 4. Drill each hole, the thrust held under what the brace takes for that hole.
-    drill_holes(ctx, robot, site, &plan).await
-}
-
-/// The site's holes from one brace (the controller gives the preload back after each): each
-/// hole the planner accepted, at `min(thrust, its capacity)`; a hole it refused is not drilled.
-/// `Ok` with the first halt's reason, if a hole halted short; a hole that fails ends the site.
-async fn drill_holes(
-    ctx: &Ctx,
-    robot: &Robot,
-    site: &SiteRef,
-    plan: &PlacedPlan,
-) -> Result<Option<String>, Stop> {
-    let id = robot.id();
-    let holes: Vec<(Option<f64>, Result<f64, String>)> = if plan.holes.is_empty() {
-        vec![(None, Ok(plan.thrust_capacity_n))]
-    } else {
-        plan.holes
-            .iter()
-            .map(|h| {
-                let cap = h.thrust_capacity_n.ok_or_else(|| {
-                    h.refused
-                        .clone()
-                        .unwrap_or_else(|| "no capacity for it".into())
-                });
-                (Some(h.align_rad), cap)
-            })
-            .collect()
-    };
-    let mut first_halt = None;
-    let mut drilled_any = false;
-    for (align_rad, capacity) in holes {
-        let mut hole = HoleResult {
-            align_rad: align_rad.unwrap_or(0.0),
-            depth_m: 0.0,
-            thrust_n: None,
-            outcome: String::new(),
-        };
-        let capacity = match capacity {
-            Ok(c) => c,
-            Err(why) => {
-                ctx.say(id, &format!("hole refused: {why}"));
-                hole.outcome = format!("refused: {why}");
-                ctx.with_result(id, |r| r.holes.push(hole));
-                continue;
-            }
-        };
-        let result = drill_one(ctx, robot, site, align_rad, capacity).await;
-        let (depth, thrust, r) = match result {
-            Ok((depth, thrust, halted)) => (depth, Some(thrust), Ok(halted)),
-            Err(e) => (0.0, None, Err(e)),
-        };
-        hole.depth_m = depth;
-        hole.thrust_n = thrust;
-        hole.outcome = match &r {
-            Ok(None) => "drilled".into(),
-            Ok(Some(h)) => format!("halted: {h}"),
-            Err(Stop::Skipped(e) | Stop::Failed(e) | Stop::Lost(e)) => format!("failed: {e}"),
-        };
-        ctx.with_result(id, |r| {
-            r.holes.push(hole);
-            r.depth_m = r.depth_m.max(depth);
-        });
-        match r {
-            Ok(halted) => {
-                drilled_any = true;
-                first_halt = first_halt.or(halted);
-            }
-            Err(e) => return Err(e),
-        }
-    }
-    if !drilled_any {
-        return Err(Stop::Failed(
-            "the planner refused every hole of the pattern from this brace".into(),
-        ));
-    }
-    Ok(first_halt)
-}
-
-/// One hole: `Ok` with its depth, the thrust asked and the halt reason, if it halted short.
-async fn drill_one(
-    ctx: &Ctx,
-    robot: &Robot,
-    site: &SiteRef,
-    align_rad: Option<f64>,
-    capacity_n: f64,
-) -> Result<(f64, f64, Option<String>), Stop> {
-    let id = robot.id();
-    let thrust = site.thrust_n.min(capacity_n);
-    ctx.with_result(id, |r| r.thrust_n = Some(thrust));
-    let t = ctx.clock.now_s();
-    ctx.say(
-        id,
-        &format!(
-            "drill {:.0} mm at {thrust:.0} N{}",
-            site.depth_m * 1000.0,
-            align_rad.map_or_else(String::new, |a| format!(", {:+.1} deg", a.to_degrees()))
-        ),
-    );
-    let drill = stinger_goal(
-        ctx,
-        robot,
-        stinger_proto::mission::Command::Drill(DrillArgs {
-            depth_m: site.depth_m,
-            thrust_n: thrust,
-            align_rad,
-        }),
-    )
-    .await;
-    let ok = matches!(&drill, Ok(g) if matches!(g.state, GoalState::Succeeded | GoalState::Halted));
-    ctx.record(id, ActivityKind::Drill, Some(&site.id), t, ok);
-    let drill = drill?;
-    let depth = match drill.outcome {
-        Some(GoalOutcome::Halted { depth_m, .. }) => depth_m,
-        _ => robot
-            .status()
-            .await
-            .map(|s| s.drill_depth_m)
-            .unwrap_or(site.depth_m),
-    };
-    match drill.state {
-        GoalState::Succeeded => Ok((depth, thrust, None)),
-        GoalState::Halted => Ok((depth, thrust, Some(goal_words(&drill)))),
-        _ => Err(Stop::Failed(format!("drill: {}", goal_words(&drill)))),
-    }
+    holes::drill_holes(ctx, robot, site, &plan).await
 }
 
 /// Recovers a Stinger whose site failed: reset (if it faulted; a fault whose cause persists

@@ -532,33 +532,11 @@ impl Controller {
         if self.phase == Phase::Fault {
             return;
         }
-        let slip = matches!(
-            reason,
-            FaultReason::LegSlipping { .. } | FaultReason::ContactLost { .. }
-        );
-        if slip && self.rests_on_its_brace() {
-            // A slip while nobody holds the body: the motors stop (the bit too), the gears keep
-            // the brace, and the robot asks for a hold. The brace is no longer verified: after
-            // the grip and a reset it rests `open`, to be braced (handed over) again or released.
-            needs::raise_hold(self);
-            for leg in self.legs.iter_mut() {
-                leg.hard_braced = false;
-            }
-        }
+        needs::on_fault(self, &reason);
         self.fault = Some(reason);
         self.emit(EventKind::Fault { reason });
         self.finish_goal(GoalOutcome::Failed { fault: reason });
         self.set_phase(Phase::Fault);
-    }
-
-    /// Whether the body rests on its brace alone: braced or drilling, with no holder gripping.
-    fn rests_on_its_brace(&self) -> bool {
-        let braced = self.phase.is_braced_family();
-        braced
-            && self
-                .holder
-                .reported
-                .is_none_or(|f| f < needs::HOLD_THRESHOLD - 1e-9)
     }
 
     /// Where the robot settles when a goal stops early or a stop is cleared.

@@ -12,7 +12,7 @@
 
 use serde::{Deserialize, Serialize};
 use stinger_proto::fleet::{Need, Supply};
-use stinger_proto::mission::EventKind;
+use stinger_proto::mission::{EventKind, FaultReason};
 use stinger_proto::Consumables;
 
 use super::config::ConfigError;
@@ -90,8 +90,26 @@ pub fn level(supply: Supply, now: &Consumables, full: &Consumables) -> Option<f6
     }
 }
 
+/// A fault about to be entered: a slip while the body rests on its brace alone (braced or
+/// drilling, no holder gripping fully) asks for a hold. The motors stop (the bit too) as for
+/// any fault and the gears keep the brace; the brace is no longer verified, so after the grip
+/// and a reset it rests `open`, to be braced (handed over) again or released.
+pub(super) fn on_fault(c: &mut Controller, reason: &FaultReason) {
+    let slip = matches!(
+        reason,
+        FaultReason::LegSlipping { .. } | FaultReason::ContactLost { .. }
+    );
+    let unheld = c.holder.reported.is_none_or(|f| f < HOLD_THRESHOLD - 1e-9);
+    if slip && unheld && c.phase.is_braced_family() {
+        raise_hold(c);
+        for leg in c.legs.iter_mut() {
+            leg.hard_braced = false;
+        }
+    }
+}
+
 /// A slip started while nobody holds the body: ask for a hold (once).
-pub(super) fn raise_hold(c: &mut Controller) {
+fn raise_hold(c: &mut Controller) {
     if c.needs.iter().any(|n| n.supply == Supply::Hold) {
         return;
     }
