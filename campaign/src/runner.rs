@@ -21,9 +21,11 @@ use stinger_fleet::campaign::{
 use stinger_fleet::deployer::wire::{GripArgs, PlaceArgs};
 use stinger_fleet::deployer::DeployerStatus;
 use stinger_fleet::robot::{PlacedPlan, RobotEvent, RobotEventMessage, RobotOutcome};
-use stinger_proto::mission::{BraceArgs, DrillArgs, GoalId, GoalOutcome, Phase};
+use stinger_proto::mission::{BraceArgs, GoalId, Phase};
 use stinger_proto::wire::{GoalState, GoalStatus};
 use tokio::sync::{mpsc, watch};
+
+mod holes;
 
 use crate::links::Links;
 use crate::peers::{run_goal, Ended};
@@ -441,6 +443,7 @@ async fn park(ctx: &Ctx, robot: &Robot, state: &mut StingerState) -> Result<(), 
             site: site.id.clone(),
             depth_m: Some(site.depth_m),
             thrust_n: Some(site.thrust_n),
+            holes_rad: Vec::new(),
         },
         None,
         ActivityKind::Place,
@@ -690,6 +693,7 @@ async fn run_site(
             site: site.id.clone(),
             depth_m: Some(site.depth_m),
             thrust_n: Some(site.thrust_n),
+            holes_rad: site.holes_rad.clone(),
         },
         Some(&site.id),
         ActivityKind::Place,
@@ -727,41 +731,8 @@ async fn run_site(
     if let Ok(s) = resend::ask(id, "status", || robot.status()).await {
         ctx.with_result(id, |r| r.brace_forces_n = Some(s.forces.leg_force_n));
     }
-    // 4. Drill, the thrust held under what the brace takes.
-    let thrust = site.thrust_n.min(plan.thrust_capacity_n);
-    ctx.with_result(id, |r| r.thrust_n = Some(thrust));
-    let t = ctx.clock.now_s();
-    ctx.say(
-        id,
-        &format!("drill {:.0} mm at {thrust:.0} N", site.depth_m * 1000.0),
-    );
-    let drill = stinger_goal(
-        ctx,
-        robot,
-        stinger_proto::mission::Command::Drill(DrillArgs {
-            depth_m: site.depth_m,
-            thrust_n: thrust,
-            align_rad: None,
-        }),
-    )
-    .await;
-    let ok = matches!(&drill, Ok(g) if matches!(g.state, GoalState::Succeeded | GoalState::Halted));
-    ctx.record(id, ActivityKind::Drill, Some(&site.id), t, ok);
-    let drill = drill?;
-    let depth = match drill.outcome {
-        Some(GoalOutcome::Halted { depth_m, .. }) => depth_m,
-        _ => robot
-            .status()
-            .await
-            .map(|s| s.drill_depth_m)
-            .unwrap_or(site.depth_m),
-    };
-    ctx.with_result(id, |r| r.depth_m = depth);
-    match drill.state {
-        GoalState::Succeeded => Ok(None),
-        GoalState::Halted => Ok(Some(goal_words(&drill))),
-        _ => Err(Stop::Failed(format!("drill: {}", goal_words(&drill)))),
-    }
+    // 4. Drill each hole, the thrust held under what the brace takes for that hole.
+    holes::drill_holes(ctx, robot, site, &plan).await
 }
 
 /// Recovers a Stinger whose site failed: reset (if it faulted; a fault whose cause persists
@@ -787,6 +758,54 @@ async fn recover(
     let status = resend::ask(id, "status", || robot.status())
         .await
         .map_err(|e| failed(e.to_string()))?;
+    // A slip while nobody held it: a deployer grips it before anything else moves (its reset
+    // is refused until then).
+    let hold = status
+        .needs
+        .iter()
+        .any(|n| n.supply == stinger_proto::fleet::Supply::Hold);
+    if hold {
+        ctx.say(
+            id,
+            "slipped while unheld: a deployment robot grips it first",
+        );
+        let d = match state.held_by.take() {
+            Some(c) => c.d,
+            None => {
+                let d = ctx
+                    .take_deployer()
+                    .await
+                    .ok_or_else(|| failed("it needs a hold: no deployment robot left".into()))?;
+                let grip = deployer_goal(
+                    ctx,
+                    &d,
+                    id,
+                    "grip",
+                    &GripArgs {
+                        stinger: id.to_string(),
+                    },
+                    Some(&site.id),
+                    ActivityKind::Grip,
+                )
+                .await;
+                if let Err(e) = grip {
+                    free_deployer(ctx, d).await;
+                    return Err(failed(format!("hold: {}", stop_words(e))));
+                }
+                d
+            }
+        };
+        // Gripping now: the release below goes into this grip.
+        state.held_by = Some(Carrier { d, lifted: false });
+        robot
+            .wait_status("the hold to be met", Duration::from_secs(5), |s| {
+                !s.needs
+                    .iter()
+                    .any(|n| n.supply == stinger_proto::fleet::Supply::Hold)
+            })
+            .await
+            .map_err(|e| failed(format!("hold: {e}")))?;
+    }
     if matches!(status.phase, Phase::Fault | Phase::EStop) {
         robot
             .reset()

@@ -132,3 +132,43 @@ pub fn resolve_for_depth(scenario: &Scenario, depth_m: f64) -> Result<Placed, Pl
 pub fn resolve(scenario: &Scenario) -> Result<Placed, PlacementError> {
     resolve_for_depth(scenario, stinger_plan::request::DEFAULT_DEPTH_M)
 }
+
+/// Why a hole of a pattern cannot be drilled from a placed brace.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum HoleError {
+    /// The placement has no plan (a fixed placement): nothing to check the hole against.
+    #[error("hole at {align_rad:.3} rad: the placement has no plan to check it against")]
+    NoPlan {
+        /// The hole's alignment.
+        align_rad: f64,
+    },
+    /// The planner's request for the section could not be built.
+    #[error("hole at {align_rad:.3} rad: {source}")]
+    Request {
+        /// The hole's alignment.
+        align_rad: f64,
+        /// Why.
+        #[source]
+        source: Box<PlacementError>,
+    },
+    /// The planner refuses the hole from this brace.
+    #[error(transparent)]
+    Refused(#[from] stinger_plan::HoleRefused),
+}
+
+/// The placed brace checked for one more hole, at `align_rad` from the up axis and `depth_m`
+/// deep ([`stinger_plan::check_hole`]): the plan it returns carries the hole's own thrust
+/// capacity (a hole off the up axis loads the brace sideways, so the up axis's capacity is not
+/// this hole's).
+pub fn plan_hole(placed: &Placed, depth_m: f64, align_rad: f64) -> Result<Plan, HoleError> {
+    let plan = placed
+        .plan
+        .as_ref()
+        .ok_or(HoleError::NoPlan { align_rad })?;
+    let mut req = request_for(&placed.scenario).map_err(|e| HoleError::Request {
+        align_rad,
+        source: Box::new(e),
+    })?;
+    req.depth_m = depth_m;
+    Ok(stinger_plan::check_hole(&req, plan, align_rad)?)
+}

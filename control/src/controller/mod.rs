@@ -22,7 +22,9 @@
 //! the notes of the shell that drives it ([`Controller::note`]). A shell publishes these and keeps
 //! no copy.
 //! - [`handover`]: the load-transfer check while the deployment robot eases its grip.
+//! - [`compliance`]: how far a leg may re-extend in a hand-over, from the compliance model.
 
+pub mod compliance;
 pub mod config;
 pub mod events;
 pub mod faults;
@@ -166,6 +168,9 @@ pub struct Controller {
     /// The capacity set for the agent's run (a planned scenario); a brace without its own
     /// capacity falls back to it.
     planned_thrust_capacity_n: Option<f64>,
+    /// The brace's preload: the legs' forces when its first hole started (after the hand-over);
+    /// every hole ends back at it, so the next starts from the same brace.
+    brace_preload_n: Option<[f64; 3]>,
     /// `release` needs a holder's full grip while a leg is out or loaded (the holder reports
     /// over the fleet interface: nothing guarantees one holds the robot).
     holder_required: bool,
@@ -222,6 +227,7 @@ impl Controller {
             drill: drilling::DrillState::default(),
             thrust_capacity_n: None,
             planned_thrust_capacity_n: None,
+            brace_preload_n: None,
             holder_required: false,
             full_consumables: None,
             needs: Vec::new(),
@@ -312,6 +318,7 @@ impl Controller {
         }
         self.holder.reported = Some(report.load_fraction.clamp(0.0, 1.0));
         self.holder.moved_m = report.moved_m.max(0.0);
+        needs::update_hold(self);
     }
 
     /// The holder is gone (its last report no longer counts): as if none had reported. A
@@ -321,6 +328,7 @@ impl Controller {
         let carrying = self.holder.reported.is_some_and(|f| f > 0.0);
         self.holder.reported = None;
         self.holder.moved_m = 0.0;
+        needs::update_hold(self);
         // Gone before the hand-over proved the brace holds without it: no bracing on as if
         // nobody had held the body (which would skip the hand-over), no drilling on it.
         let bracing = matches!(
@@ -524,6 +532,7 @@ impl Controller {
         if self.phase == Phase::Fault {
             return;
         }
+        needs::on_fault(self, &reason);
         self.fault = Some(reason);
         self.emit(EventKind::Fault { reason });
         self.finish_goal(GoalOutcome::Failed { fault: reason });
