@@ -45,6 +45,9 @@ pub struct SensorTraits {
     /// The robot measures the drilled depth itself; otherwise the stepper derives it from the
     /// drill's extension since bit contact ([`crate::derive::DepthFromContact`]).
     pub measures_drill_depth: bool,
+    /// How late a force reading reaches the controller, s (sample period, reporting and link;
+    /// 0: current). A lagging reading stops a leg late, so force targets are approached slowly.
+    pub force_lag_s: f64,
     /// The consumables' full levels (a charged battery, a full tank; wear 0), where the robot
     /// reports consumables: the controller's needs are shares of these. `None`: no needs.
     pub full_consumables: Option<Consumables>,
@@ -56,6 +59,7 @@ impl Default for SensorTraits {
             force_resolution_n: 0.0,
             force_noisy: true,
             measures_drill_depth: true,
+            force_lag_s: 0.0,
             full_consumables: None,
         }
     }

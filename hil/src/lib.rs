@@ -5,6 +5,7 @@
 //!   rings fed on XON, HX711 cells, quadrature encoders, switches, motor outputs.
 //! - [`wiring`]: the pure mapping between the simulator's SI world and the board's signals.
 //! - [`rig`]: firmware and simulator closed in a loop, one millisecond of AVR time a step.
+//! - [`link`]: the agent's protocol spoken straight to a rig in AVR time (a controller backend).
 //! - [`bridge`]: the rig on a pseudo-terminal, paced to wall time.
 //! - [`cli`]: the `stinger-hil` program.
 //! - [`elf`]: building and finding the firmware; the skip-or-fail rule for tests.
@@ -13,6 +14,7 @@ pub mod board;
 pub mod bridge;
 pub mod cli;
 pub mod elf;
+pub mod link;
 pub mod rig;
 pub mod wiring;
 

@@ -362,11 +362,13 @@ impl Backend for SerialBackend {
     fn configure(&mut self) -> Result<SensorTraits, BackendError> {
         self.connect()?;
         // Telemetry carries forces in 0.1 N steps: a quiet load cell repeats a reading exactly.
-        // The firmware has no depth sensor: the stepper derives it.
+        // The firmware has no depth sensor: the stepper derives it. Its load cells sample at
+        // 80 Hz: a force reaches the controller up to FORCE_LAG_S late.
         Ok(SensorTraits {
             force_resolution_n: 0.1,
             force_noisy: false,
             measures_drill_depth: false,
+            force_lag_s: stinger_proto::serial::FORCE_LAG_S,
             full_consumables: None,
         })
     }

@@ -38,6 +38,9 @@ pub struct ControllerConfig {
     pub angle_tolerance_rad: f64,
     /// Filtered leg force that counts as contact (initial bracing stops each leg here).
     pub contact_threshold_n: f64,
+    /// Fraction above the contact threshold a touched leg may press with: where the force
+    /// readings lag, a leg stopped late eases back into this band before the body settles.
+    pub contact_band: f64,
     /// Filtered leg force each leg must hold in hard bracing.
     pub hard_threshold_n: f64,
     /// Leg force at which drilling halts (and, outside drilling, a fault).
@@ -134,6 +137,7 @@ impl Default for ControllerConfig {
             limit_margin_rad: 0.05,
             angle_tolerance_rad: 0.02,
             contact_threshold_n: 10.0,
+            contact_band: 0.05,
             hard_threshold_n: 140.0,
             safety_limit_n: 1000.0,
             hard_sustain_s: 0.5,
@@ -349,6 +353,7 @@ impl ControllerConfig {
         }
         positive("drill_align_speed_rad_s", self.drill_align_speed_rad_s)?;
         check("preload_tolerance", self.preload_tolerance, 0.01, 0.5)?;
+        check("contact_band", self.contact_band, 0.01, 0.5)?;
         positive("preload_restore_max_s", self.preload_restore_max_s)?;
         timeouts::validate(self, spec)?;
         Ok(())

@@ -108,6 +108,8 @@ pub struct LegState {
     pub in_contact_s: Option<f64>,
     /// Since when the force has held the contact (cleared once it falls to `contact_lost_n`).
     pub contact_since_s: Option<f64>,
+    /// A paced creep (lagging force readings) rests until then before its next move.
+    pub creep_rest_until_s: Option<f64>,
 }
 
 /// A read-only view of the controller, for status reports.
@@ -171,6 +173,9 @@ pub struct Controller {
     holder_required: bool,
     /// Full levels of the consumables, from the backend (`None`: no needs).
     full_consumables: Option<Consumables>,
+    /// How late the force readings arrive (the backend's `force_lag_s`; 0: current): touched
+    /// legs then ease into the contact band in paced steps.
+    force_lag_s: f64,
     /// Consumables below their thresholds now.
     needs: Vec<Need>,
     monitor: SensorMonitor,
@@ -224,6 +229,7 @@ impl Controller {
             planned_thrust_capacity_n: None,
             holder_required: false,
             full_consumables: None,
+            force_lag_s: 0.0,
             needs: Vec::new(),
             opening_best_err_rad: [None; 2],
             monitor,
@@ -416,6 +422,7 @@ impl Controller {
         self.monitor
             .set_force_noise_expected(self.config.force_noise_expected && traits.force_noisy);
         self.full_consumables = traits.full_consumables;
+        self.force_lag_s = traits.force_lag_s.max(0.0);
     }
 
     fn step_no_frame(&mut self) -> Setpoints {

@@ -137,6 +137,9 @@ fn step_initial_bracing(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
     let mut sp = Setpoints::STOP;
     let max_len = c.spec.legs.max_length_m;
     let settling = c.all_contact_s.is_some();
+    let lags = c.force_lag_s > 0.0;
+    // Whether a leg still wants to move (paced creeps rest between moves).
+    let mut moving = false;
     for leg in Leg::ALL {
         let i = leg.index();
         let force_n = c.legs[i].force_n;
@@ -145,8 +148,18 @@ fn step_initial_bracing(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
             c.legs[i].contact = true;
             c.emit(EventKind::LegContact { leg, force_n });
         }
+        // A lagging force reading stops a leg late, past the contact band: until every leg
+        // touched (each leg's force is then its own), a touched leg above the band eases back.
+        let band_n = c.config.contact_threshold_n * (1.0 + c.config.contact_band);
+
+        if lags && !settling && c.legs[i].contact && force_n > band_n {
+            moving = true;
+            sp.leg_velocity_mps[i] = lag_paced(c, i, -c.config.rebrace_speed_mps);
+            continue;
+        }
         // Before every leg touches, a leg that touched stays stopped. While the body settles,
-        // a leg whose force relaxed below the threshold creeps on at the hard-bracing speed.
+        // a leg whose force relaxed below the threshold creeps on at the hard-bracing speed
+        // (in paced steps when the readings lag).
         let extend = if settling { !above } else { !c.legs[i].contact };
         if !extend {
             continue;
@@ -158,14 +171,23 @@ fn step_initial_bracing(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
             });
             return Setpoints::STOP;
         }
-        sp.leg_velocity_mps[i] = if settling {
-            c.config.hard_speed_mps
-        } else {
-            c.config.contact_speed_mps
+        moving = true;
+        sp.leg_velocity_mps[i] = match (settling, lags) {
+            // Off the rock a step may be larger: one step's force stays far below the band.
+            (true, true) if force_n < c.config.contact_lost_n => {
+                lag_paced(c, i, c.config.hard_speed_mps)
+            }
+            (true, true) => lag_paced(c, i, c.config.rebrace_speed_mps),
+            (true, false) => c.config.hard_speed_mps,
+            (false, _) => c.config.contact_speed_mps,
         };
     }
     if c.legs.iter().all(|l| l.contact) {
-        if !sp.is_stopped() {
+        if moving && !settling && lags {
+            // The last leg to touch still eases back: the body settles once it is in the band.
+            return sp;
+        }
+        if moving {
             // A leg still moves: the settle dwell restarts once all are still.
             c.all_contact_s = Some(c.time_s);
         }
@@ -176,6 +198,19 @@ fn step_initial_bracing(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
         }
     }
     sp
+}
+
+/// A force-seeking creep on a lagging sensor: one control step of motion, then a rest as long
+/// as the lag, so each decision sees the force the last move made (the overshoot is then one
+/// step's worth, whatever the rock's stiffness).
+fn lag_paced(c: &mut Controller, i: usize, velocity_mps: f64) -> f64 {
+    match c.legs[i].creep_rest_until_s {
+        Some(t) if c.time_s < t => 0.0,
+        _ => {
+            c.legs[i].creep_rest_until_s = Some(c.time_s + c.force_lag_s);
+            velocity_mps
+        }
+    }
 }
 
 fn step_hard_bracing(c: &mut Controller, frame: &SensorFrame) -> Setpoints {

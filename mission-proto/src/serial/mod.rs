@@ -17,6 +17,11 @@ pub use message::{AckResult, Message, WireSetpoints, WireTelemetry};
 /// Protocol version carried in every frame's header.
 pub const PROTOCOL_VERSION: u8 = 1;
 
+/// How old a telemetry force can be when the agent decodes it, s: the firmware's HX711 cells
+/// convert at 80 Hz (a reading up to 12.5 ms old), telemetry leaves every 5 ms and takes 4 ms
+/// on the wire (docs/firmware.md). The serial backend declares it as its force lag.
+pub const FORCE_LAG_S: f64 = 0.0215;
+
 /// Default baud rate (8N1).
 pub const DEFAULT_BAUD: u32 = 115_200;
 
