@@ -23,6 +23,12 @@ $(BUILD)/stinger.elf: $(SRC) $(wildcard src/*.h) Makefile
 	@mkdir -p $(BUILD)
 	$(CC) $(CFLAGS) $(LDFLAGS) -o $@ $(SRC)
 
+# The HIL's watchdog test build: the same firmware with a hook that hangs the main loop on a
+# pin (STINGER_HANG_HOOK, docs/firmware.md). Never flashed; `make` does not build it.
+$(BUILD)/stinger-hang.elf: $(SRC) $(wildcard src/*.h) Makefile
+	@mkdir -p $(BUILD)
+	$(CC) $(CFLAGS) -DSTINGER_HANG_HOOK $(LDFLAGS) -o $@ $(SRC)
+
 $(BUILD)/stinger.hex: $(BUILD)/stinger.elf
 	$(OBJCOPY) -O ihex -R .eeprom $< $@
 

@@ -39,6 +39,16 @@ size_t fw_boot(struct fw *fw, uint8_t *frame)
     return hello(fw, frame);
 }
 
+size_t fw_reset_report(struct fw *fw, uint8_t reset_flags, uint8_t *frame)
+{
+    if (!(reset_flags & RESET_FLAG_WATCHDOG))
+        return 0;
+    uint8_t p[3];
+    p[0] = ERROR_WATCHDOG_RESET;
+    wire_put_u16(p + 1, reset_flags);
+    return emit(fw, MSG_ERROR, p, sizeof p, frame);
+}
+
 static void take_setpoints(struct fw *fw, const uint8_t *p)
 {
     /* A latched e-stop ignores setpoints: nothing stored moves once it is cleared. */
@@ -270,7 +280,7 @@ size_t fw_due_frame(struct fw *fw, uint32_t now_ms, uint8_t *frame, size_t room)
         if (room < FW_FRAME_MAX)
             return 0;
         uint8_t p[3];
-        p[0] = fw->unknown_type ? 2 : 1;
+        p[0] = fw->unknown_type ? ERROR_UNKNOWN_MESSAGE : ERROR_BAD_FRAMES;
         wire_put_u16(p + 1, fw->bad_frames);
         fw->reported_bad_frames = fw->bad_frames;
         fw->unknown_type = 0;

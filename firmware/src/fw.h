@@ -86,6 +86,16 @@ struct fw {
 /* A firmware that has just booted; writes its boot Hello into frame, returns its length. */
 size_t fw_boot(struct fw *fw, uint8_t *frame);
 
+/* Error codes (docs/serial-protocol.md): bad frames, an unknown message, a watchdog reset. */
+#define ERROR_BAD_FRAMES 1u
+#define ERROR_UNKNOWN_MESSAGE 2u
+#define ERROR_WATCHDOG_RESET 3u
+/* MCUSR's watchdog reset flag (WDRF). */
+#define RESET_FLAG_WATCHDOG 0x08u
+/* The Error frame that says the hardware watchdog reset the chip (code 3, detail the reset
+ * flags), written into frame; 0 when the last reset was not the watchdog's. */
+size_t fw_reset_report(struct fw *fw, uint8_t reset_flags, uint8_t *frame);
+
 /* One byte from the agent at now_ms; writes a reply frame (Hello, Ack) into reply and returns
  * its length, 0 when there is none. */
 size_t fw_receive(struct fw *fw, uint8_t byte, uint32_t now_ms, uint8_t *reply);

@@ -29,5 +29,11 @@ void hal_loop_pin(uint8_t high);
 void hal_idle(uint32_t last_tick);
 /* Feeds the AVR's hardware watchdog. */
 void hal_kick_watchdog(void);
+/* MCUSR as it was at the last reset (bit 3 WDRF: the hardware watchdog reset the chip). */
+uint8_t hal_reset_flags(void);
+#ifdef STINGER_HANG_HOOK
+/* Test build only: whether the HIL asks the main loop to hang (PF7 high). */
+uint8_t hal_hang_requested(void);
+#endif
 
 #endif

@@ -27,14 +27,26 @@ static int16_t force[HX711_COUNT];
 static uint32_t force_ms[HX711_COUNT];
 static uint16_t supply_mv;
 
+/* Why the chip last reset (MCUSR), kept from before the C runtime clears RAM. */
+static uint8_t reset_flags __attribute__((section(".noinit")));
+
 /* A stuck loop must not hold the board: disable the watchdog left on by a reset it caused,
  * before anything else runs; main enables it again. */
 void early_wdt_off(void) __attribute__((naked, used, section(".init3")));
 void early_wdt_off(void)
 {
+    reset_flags = MCUSR;
     MCUSR = 0;
     wdt_disable();
 }
+
+uint8_t hal_reset_flags(void) { return reset_flags; }
+
+#ifdef STINGER_HANG_HOOK
+/* Test build only (build/stinger-hang.elf, never flashed): PF7 (A7) high asks the main loop to
+ * hang, so the HIL can show the hardware watchdog resetting it. */
+uint8_t hal_hang_requested(void) { return (PINF & _BV(PF7)) != 0; }
+#endif
 
 ISR(USART0_RX_vect)
 {

@@ -10,9 +10,19 @@ int main(void)
 {
     hal_init();
     hal_uart_write(frame, fw_boot(&fw, frame));
+    /* A reset by the hardware watchdog (a hung loop) says so after the boot Hello. */
+    size_t why = fw_reset_report(&fw, hal_reset_flags(), frame);
+    if (why)
+        hal_uart_write(frame, why);
     uint32_t last_tick = hal_millis();
     for (;;) {
         hal_kick_watchdog();
+#ifdef STINGER_HANG_HOOK
+        /* Test build only: a hung loop, with an agent connected; interrupts run on. */
+        if (fw.streaming && hal_hang_requested())
+            for (;;) {
+            }
+#endif
         uint8_t b;
         while (hal_uart_pop(&b)) {
             size_t n = fw_receive(&fw, b, hal_millis(), frame);

@@ -208,8 +208,22 @@ static void test_limits_and_ramps(void)
     CHECK(fw.out.duty[ACT_JOINT_L] < 0);
 }
 
+static void test_watchdog_reset_is_reported(void)
+{
+    struct wire_frame f;
+    boot();
+    /* Power-on (PORF) or external reset (EXTRF): nothing to say. */
+    CHECK(fw_reset_report(&fw, 0x01, reply) == 0);
+    CHECK(fw_reset_report(&fw, 0x02, reply) == 0);
+    size_t n = fw_reset_report(&fw, RESET_FLAG_WATCHDOG, reply);
+    CHECK(reply_type(n, &f) == MSG_ERROR);
+    CHECK(f.len == 3 && f.payload[0] == ERROR_WATCHDOG_RESET);
+    CHECK(wire_get_u16(f.payload + 1) == RESET_FLAG_WATCHDOG);
+}
+
 int main(void)
 {
+    test_watchdog_reset_is_reported();
     test_crc_and_cobs();
     test_handshake_and_bad_frames();
     test_watchdog_stops_within_200ms();

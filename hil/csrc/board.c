@@ -70,6 +70,10 @@ typedef struct board {
     /* Pins the board drives, per port letter: which, and their levels. */
     uint8_t ext_mask[26], ext_value[26];
     avr_irq_t *pin_irq[26][8];
+    /* The chip reset (its watchdog): the board's parts are put back after the reset. */
+    void (*mcu_reset)(struct avr_t *avr);
+    uint8_t reset_pending;
+    uint32_t resets;
 } board_t;
 
 /* The board the UDR0 read hook belongs to (one board per process at a time uses it). */
@@ -237,6 +241,45 @@ static void no_wall_sleep(struct avr_t *avr, avr_cycle_count_t how_long)
     (void)how_long;
 }
 
+/* A reset clears simavr's cycle timers and every I/O register (the pins' input levels too);
+ * this runs inside it, the board's own repair after it (board_run_until). */
+static void on_mcu_reset(struct avr_t *avr)
+{
+    board_t *b = avr->custom.data;
+    if (b->mcu_reset)
+        b->mcu_reset(avr);
+    b->reset_pending = 1;
+}
+
+/* After a reset: the board's timers again, no repetitive level polling (simavr's reset turns
+ * it back on), and every pin the board drives at its level again. */
+static void after_reset(board_t *b)
+{
+    avr_t *avr = b->avr;
+    b->reset_pending = 0;
+    b->resets++;
+    for (uint8_t i = 0; i < 8; i++)
+        avr_extint_set_strict_lvl_trig(avr, i, 0);
+    avr_cycle_timer_register(avr, HX711_PERIOD_CYCLES, hx711_convert, b);
+    avr_cycle_timer_register(avr, ENC_STEP_CYCLES, encoder_step, b);
+    for (int i = 0; i < CELLS; i++) {
+        b->cell[i].ready = 0;
+        b->cell[i].pulses = 0;
+        pin(b, 'K', CELL_PIN[i], 1);
+    }
+    for (int p = 0; p < 26; p++) {
+        for (int bit = 0; bit < 8; bit++) {
+            avr_irq_t *irq = b->pin_irq[p][bit];
+            if (!irq || !(b->ext_mask[p] & (1u << bit)))
+                continue;
+            uint32_t level = (b->ext_value[p] >> bit) & 1u;
+            /* The irq remembers the old level: make it differ so the port hears it again. */
+            irq->value = !level;
+            avr_raise_irq(irq, level);
+        }
+    }
+}
+
 board_t *board_new(const char *elf_path, uint32_t frequency)
 {
     elf_firmware_t fw;
@@ -264,6 +307,9 @@ board_t *board_new(const char *elf_path, uint32_t frequency)
     }
     board_t *b = calloc(1, sizeof *b);
     b->avr = avr;
+    b->mcu_reset = avr->reset;
+    avr->custom.data = b;
+    avr->reset = on_mcu_reset;
     b->in = malloc(IN_RING);
     b->out = malloc(OUT_RING);
     uint32_t f = 0;
@@ -309,6 +355,8 @@ int board_run_until(board_t *b, uint64_t cycle)
     int state = b->avr->state;
     while (b->avr->cycle < cycle) {
         state = avr_run(b->avr);
+        if (b->reset_pending)
+            after_reset(b);
         if (state == cpu_Done || state == cpu_Crashed)
             break;
     }
@@ -317,6 +365,9 @@ int board_run_until(board_t *b, uint64_t cycle)
 }
 
 uint64_t board_cycle(const board_t *b) { return b->avr->cycle; }
+
+/* Resets of the chip since the board was made (the watchdog's; power-on not counted). */
+uint32_t board_resets(const board_t *b) { return b->resets; }
 
 /* Queues bytes for the firmware's UART; returns how many fitted. */
 uint32_t board_uart_push(board_t *b, const uint8_t *bytes, uint32_t n)

@@ -57,6 +57,7 @@ mod ffi {
         pub fn board_free(b: *mut c_void);
         pub fn board_run_until(b: *mut c_void, cycle: u64) -> c_int;
         pub fn board_cycle(b: *const c_void) -> u64;
+        pub fn board_resets(b: *const c_void) -> u32;
         pub fn board_uart_push(b: *mut c_void, bytes: *const u8, n: u32) -> u32;
         pub fn board_uart_pending(b: *const c_void) -> u32;
         pub fn board_uart_take(b: *mut c_void, out: *mut u8, cap: u32) -> u32;
@@ -128,6 +129,11 @@ impl Board {
     /// AVR cycles since reset.
     pub fn cycle(&self) -> u64 {
         unsafe { ffi::board_cycle(self.raw) }
+    }
+
+    /// Resets of the chip since the board was made (its watchdog's; power-on not counted).
+    pub fn resets(&self) -> u32 {
+        unsafe { ffi::board_resets(self.raw) }
     }
 
     /// Queues bytes for UART0's receiver (fed as the UART raises XON); returns how many fitted.

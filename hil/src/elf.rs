@@ -34,9 +34,25 @@ pub fn unavailable() -> Option<String> {
     None
 }
 
+/// Where `make -C firmware build/stinger-hang.elf` puts the watchdog test build.
+pub fn hang_elf_path() -> PathBuf {
+    firmware_dir().join("build/stinger-hang.elf")
+}
+
 /// Builds the firmware if its ELF is missing or older than its sources (make decides); returns
 /// the ELF's path.
 pub fn build() -> anyhow::Result<PathBuf> {
+    make("build/stinger.elf")?;
+    Ok(elf_path())
+}
+
+/// Builds the watchdog test build (the firmware with its hang hook, never flashed).
+pub fn build_hang() -> anyhow::Result<PathBuf> {
+    make("build/stinger-hang.elf")?;
+    Ok(hang_elf_path())
+}
+
+fn make(target: &str) -> anyhow::Result<()> {
     if let Some(why) = unavailable() {
         anyhow::bail!("cannot build the firmware: {why}");
     }
@@ -44,7 +60,7 @@ pub fn build() -> anyhow::Result<PathBuf> {
     let out = Command::new("make")
         .arg("-C")
         .arg(&dir)
-        .arg("build/stinger.elf")
+        .arg(target)
         .output()
         .map_err(|e| anyhow::anyhow!("cannot run make -C {}: {e}", dir.display()))?;
     if !out.status.success() {
@@ -55,7 +71,7 @@ pub fn build() -> anyhow::Result<PathBuf> {
             String::from_utf8_lossy(&out.stderr)
         );
     }
-    Ok(elf_path())
+    Ok(())
 }
 
 /// For tests: the built ELF, or `None` after printing why it cannot run here. Under CI (env `CI`
@@ -63,7 +79,20 @@ pub fn build() -> anyhow::Result<PathBuf> {
 pub fn for_test() -> Option<PathBuf> {
     // Built once per test process: tests run in parallel and make must not race itself.
     static BUILT: std::sync::OnceLock<Result<PathBuf, String>> = std::sync::OnceLock::new();
-    let reason = match BUILT.get_or_init(|| build().map_err(|e| e.to_string())) {
+    test_build(&BUILT, build)
+}
+
+/// For tests: the watchdog test build, as [`for_test`].
+pub fn hang_for_test() -> Option<PathBuf> {
+    static BUILT: std::sync::OnceLock<Result<PathBuf, String>> = std::sync::OnceLock::new();
+    test_build(&BUILT, build_hang)
+}
+
+fn test_build(
+    built: &std::sync::OnceLock<Result<PathBuf, String>>,
+    build: fn() -> anyhow::Result<PathBuf>,
+) -> Option<PathBuf> {
+    let reason = match built.get_or_init(|| build().map_err(|e| e.to_string())) {
         Ok(p) => return Some(p.clone()),
         Err(e) => e.clone(),
     };

@@ -203,6 +203,17 @@ impl Rig {
         self.apply_inputs();
     }
 
+    /// Drives the test build's hang pin (PF7, `build/stinger-hang.elf` only: high hangs the
+    /// firmware's main loop while an agent is connected; the flashing build ignores it).
+    pub fn request_hang(&mut self, hang: bool) {
+        self.board.set_pin('F', 7, hang);
+    }
+
+    /// Resets of the chip since boot (its hardware watchdog's).
+    pub fn resets(&self) -> u32 {
+        self.board.resets()
+    }
+
     /// Makes load cell `i` stop answering (or answer again).
     pub fn set_cell_alive(&mut self, i: usize, alive: bool) {
         if let Some(c) = self.cells_alive.get_mut(i) {
