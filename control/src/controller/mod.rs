@@ -42,6 +42,8 @@ mod fleet_tests;
 mod goal_tests;
 #[cfg(test)]
 mod handover_tests;
+#[cfg(test)]
+mod lag_tests;
 mod phases;
 mod start;
 #[cfg(test)]
