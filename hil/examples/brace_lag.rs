@@ -15,7 +15,13 @@ fn main() -> anyhow::Result<()> {
         let sim = stinger_control::sim_backend::SimBackend::new(&scenario, 1e-3)
             .map_err(|e| anyhow::anyhow!("{e}"))?;
         let controller = Controller::new(ControllerConfig::default(), scenario.robot.clone())?;
-        let r = Runner::new(sim, controller, vec![Command::Brace(Default::default())], RunOptions::default())?.run();
+        let r = Runner::new(
+            sim,
+            controller,
+            vec![Command::Brace(Default::default())],
+            RunOptions::default(),
+        )?
+        .run();
         for p in &r.phases {
             println!("sim: end of {:?}: {:.1?} N", p.phase, p.leg_force_n);
         }
@@ -30,7 +36,12 @@ fn main() -> anyhow::Result<()> {
         max_time_s: 120.0,
         ..RunOptions::default()
     };
-    let mut runner = Runner::new(link, controller, vec![Command::Brace(Default::default())], options)?;
+    let mut runner = Runner::new(
+        link,
+        controller,
+        vec![Command::Brace(Default::default())],
+        options,
+    )?;
     let t = std::time::Instant::now();
     while runner.step().is_none() {}
     let wall = t.elapsed().as_secs_f64();
@@ -48,24 +59,37 @@ fn main() -> anyhow::Result<()> {
             }
             let now = truth.iter().position(|(ms, _)| *ms == s.at_ms);
             let Some(now) = now else { continue };
-            if truth[now].1[leg] - r < 0.3 {
+            // Only while the force rises fast (a first contact), where a reading's age shows.
+            if now < 20 || truth[now].1[leg] - truth[now - 20].1[leg] < 2.0 {
                 continue;
             }
             if let Some(back) = (0..now).rev().find(|i| truth[*i].1[leg] <= r) {
-                ages.push((leg, s.at_ms, (s.at_ms - truth[back].0) as f64, r, truth[now].1[leg]));
+                ages.push((
+                    leg,
+                    s.at_ms,
+                    (s.at_ms - truth[back].0) as f64,
+                    r,
+                    truth[now].1[leg],
+                ));
             }
         }
     }
     if std::env::args().any(|a| a == "--series") {
-        for s in trace.iter().filter(|s| (16000..32000).contains(&s.at_ms) && s.at_ms % 50 < 5) {
-            println!("{} ms reported {:.1?} truth {:.1?}", s.at_ms, s.reported_n, s.truth_n);
+        for s in trace
+            .iter()
+            .filter(|s| (16000..32000).contains(&s.at_ms) && s.at_ms % 50 < 5)
+        {
+            println!(
+                "{} ms reported {:.1?} truth {:.1?}",
+                s.at_ms, s.reported_n, s.truth_n
+            );
         }
     }
-    for a in ages.iter().take(0) {
-        println!("leg {} at {} ms: reading {:.1} N is {:.0} ms old (truth now {:.1} N)", a.0, a.1, a.3, a.2, a.4);
-    }
     let mean = ages.iter().map(|a| a.2).sum::<f64>() / ages.len().max(1) as f64;
-    println!("mean age of a rising reading {mean:.1} ms over {} readings", ages.len());
+    println!(
+        "mean age of a rising reading {mean:.1} ms over {} readings",
+        ages.len()
+    );
     let report = runner.into_report();
     for p in &report.phases {
         if matches!(p.phase, Phase::InitialBracing | Phase::HardBracing) {

@@ -6,8 +6,8 @@
 //! sensor traits are the serial backend's too, so the controller meets the same robot.
 
 use stinger_control::backend::{Backend, BackendError, LinkCounters, LinkHealth, SensorTraits};
-use stinger_proto::serial::message::status_bits;
 use stinger_proto::serial::convert::{setpoints_to_wire, telemetry_to_frame};
+use stinger_proto::serial::message::status_bits;
 use stinger_proto::serial::{encode_frame, FrameDecoder, Message, WireTelemetry};
 use stinger_proto::{SensorFrame, Setpoints};
 

@@ -51,6 +51,12 @@ fn the_paper_brace_on_the_firmware_holds_the_papers_forces() {
     let initial = end_of(Phase::InitialBracing);
     let hard = end_of(Phase::HardBracing);
     eprintln!("after initial bracing {initial:.1?} N, after hard bracing {hard:.1?} N");
-    assert!(within(initial, [20.0, 10.0, 10.0]), "initial bracing {initial:.1?} N");
-    assert!(within(hard, [280.0, 140.0, 140.0]), "hard bracing {hard:.1?} N");
+    assert!(
+        within(initial, [20.0, 10.0, 10.0]),
+        "initial bracing {initial:.1?} N"
+    );
+    assert!(
+        within(hard, [280.0, 140.0, 140.0]),
+        "hard bracing {hard:.1?} N"
+    );
 }

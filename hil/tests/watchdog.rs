@@ -77,7 +77,10 @@ fn the_hardware_watchdog_resets_a_hung_loop_with_every_output_off() {
     let after = reset_at - hung_at;
     // WDTO_120MS: 16384 cycles of the 128 kHz watchdog oscillator, 128 ms nominal.
     eprintln!("hung at {hung_at} ms, reset {after} ms later");
-    assert!((100..=140).contains(&after), "reset {after} ms after the hang");
+    assert!(
+        (100..=140).contains(&after),
+        "reset {after} ms after the hang"
+    );
     assert!(rig.outputs().all_off(), "every output off at the reset");
     assert!(!rig.outputs().drivers_on, "the drivers asleep");
 
@@ -114,6 +117,10 @@ fn the_hardware_watchdog_resets_a_hung_loop_with_every_output_off() {
         .collect();
     assert!(telemetry.len() >= 18, "200 Hz again: {}", telemetry.len());
     let last = telemetry.last().expect("telemetry");
-    assert_eq!(last.faults & 0x01, 0, "every load cell answers after the reset");
+    assert_eq!(
+        last.faults & 0x01,
+        0,
+        "every load cell answers after the reset"
+    );
     assert_eq!(last.status & 0x40, 0, "motors disabled until Enable");
 }
