@@ -263,7 +263,14 @@ fn session(
                     tracing::debug!("firmware ack {request_id}: {result:?}");
                 }
                 Message::Error { code, detail } => {
-                    tracing::warn!("firmware error {code} ({detail})");
+                    if code == 3 {
+                        // Sent after the boot Hello: the previous session ended in a hung loop.
+                        tracing::warn!(
+                            "the firmware's hardware watchdog reset the board (MCUSR {detail:#04x})"
+                        );
+                    } else {
+                        tracing::warn!("firmware error {code} ({detail})");
+                    }
                 }
                 _ => {}
             }

@@ -148,9 +148,10 @@ pub enum Message {
     },
     /// 0x84 firmware: something went wrong on the firmware side.
     Error {
-        /// Error code (1 bad frame received, 2 unknown message).
+        /// Error code (1 bad frame received, 2 unknown message, 3 the hardware watchdog reset
+        /// the board).
         code: u8,
-        /// Detail (e.g. the count of bad frames).
+        /// Detail (the count of bad frames; for 3 the reset flags, MCUSR).
         detail: u16,
     },
 }
