@@ -30,7 +30,26 @@ fn main() -> anyhow::Result<()> {
         }
         return Ok(());
     }
-    let link = RigLink::new(Rig::new(&elf, &scenario)?).record_trace();
+    // `--offset-ms N`: boot N ms before the agent connects (another sampling phase).
+    let args: Vec<String> = std::env::args().collect();
+    let offset: u64 = args
+        .iter()
+        .position(|a| a == "--offset-ms")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0);
+    let mut rig = Rig::new(&elf, &scenario)?;
+    rig.run_ms(offset)?;
+    // `--lag-s S`: declare another force lag than the serial backend's.
+    let lag: Option<f64> = args
+        .iter()
+        .position(|a| a == "--lag-s")
+        .and_then(|i| args.get(i + 1))
+        .and_then(|v| v.parse().ok());
+    let mut link = RigLink::new(rig).record_trace();
+    if let Some(lag) = lag {
+        link = link.declare_force_lag(lag);
+    }
     let controller = Controller::new(ControllerConfig::default(), scenario.robot.clone())?;
     let options = RunOptions {
         max_time_s: 120.0,

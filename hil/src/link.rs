@@ -29,6 +29,8 @@ pub struct RigLink {
     trace: Option<Vec<TraceSample>>,
     /// The simulated leg forces every AVR millisecond, while tracing.
     truth: Vec<(u64, [f64; 3])>,
+    /// The force lag declared to the controller.
+    force_lag_s: f64,
 }
 
 /// One telemetry frame beside the simulator's truth when the agent got it.
@@ -57,7 +59,14 @@ impl RigLink {
             health: LinkHealth::Disconnected,
             trace: None,
             truth: Vec::new(),
+            force_lag_s: stinger_proto::serial::FORCE_LAG_S,
         }
+    }
+
+    /// Declare another force lag than the serial backend's (measurements of the lag rule).
+    pub fn declare_force_lag(mut self, lag_s: f64) -> Self {
+        self.force_lag_s = lag_s;
+        self
     }
 
     /// Keep every telemetry frame beside the simulated truth (see [`Self::trace`]).
@@ -170,7 +179,7 @@ impl Backend for RigLink {
             force_resolution_n: 0.1,
             force_noisy: false,
             measures_drill_depth: false,
-            force_lag_s: stinger_proto::serial::FORCE_LAG_S,
+            force_lag_s: self.force_lag_s,
             full_consumables: None,
         })
     }

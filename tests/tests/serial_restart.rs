@@ -33,7 +33,15 @@ fn serial_agent_args(id: &str, port: u16, tty: &str) -> Vec<String> {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn killed_during_hard_bracing_the_restarted_agent_holds_and_releases() {
-    restart_holds_and_releases(Emulator::spawn(EMULATOR, &[])).await;
+    // Real time, as the firmware's case beside it (same wall time, in parallel): the agent's
+    // loop runs on wall time, and at 5x the emulator's 200 ms watchdog was 40 ms of wall time,
+    // which a loaded machine's scheduler can withhold from the agent (seen once in 20 runs at
+    // load average 32).
+    let emu = Emulator::spawn_with(
+        EMULATOR,
+        &["--scenario", "paper", "--time-scale", "1", "--no-pace"],
+    );
+    restart_holds_and_releases(emu).await;
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -17,10 +17,11 @@ pub use message::{AckResult, Message, WireSetpoints, WireTelemetry};
 /// Protocol version carried in every frame's header.
 pub const PROTOCOL_VERSION: u8 = 1;
 
-/// How old a telemetry force can be when the agent decodes it, s: the firmware's HX711 cells
-/// convert at 80 Hz (a reading up to 12.5 ms old), telemetry leaves every 5 ms and takes 4 ms
-/// on the wire (docs/firmware.md). The serial backend declares it as its force lag.
-pub const FORCE_LAG_S: f64 = 0.0215;
+/// How late a telemetry force can be for the controller, s: the firmware's HX711 cells convert
+/// at 80 Hz (a reading up to 12.5 ms old), telemetry leaves every 5 ms and takes 4 ms on the
+/// wire, setpoints take 2 ms back, and the host adds its 1 kHz poll and scheduling (a few ms):
+/// about 30 ms (docs/firmware.md, "Force lag"). The serial backend declares it as its force lag.
+pub const FORCE_LAG_S: f64 = 0.03;
 
 /// Default baud rate (8N1).
 pub const DEFAULT_BAUD: u32 = 115_200;
