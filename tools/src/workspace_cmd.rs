@@ -80,7 +80,8 @@ fn load_spec(path: &Option<PathBuf>) -> Result<RobotSpec> {
         None => Ok(RobotSpec::default()),
         Some(p) => {
             let text =
-                stinger_sim::input::read_bounded(p, stinger_sim::input::MAX_CONFIG_FILE_BYTES)?;
+                stinger_sim::input::read_bounded(p, stinger_sim::input::MAX_CONFIG_FILE_BYTES)
+                    .with_context(|| format!("reading robot spec {}", p.display()))?;
             Ok(RobotSpec::from_toml_str(&text).with_context(|| format!("in {}", p.display()))?)
         }
     }

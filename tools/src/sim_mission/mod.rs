@@ -111,7 +111,8 @@ pub fn run(args: Args) -> Result<ExitCode> {
     let config = match &args.config {
         Some(path) => {
             let text =
-                stinger_sim::input::read_bounded(path, stinger_sim::input::MAX_CONFIG_FILE_BYTES)?;
+                stinger_sim::input::read_bounded(path, stinger_sim::input::MAX_CONFIG_FILE_BYTES)
+                    .with_context(|| format!("reading controller config {}", path.display()))?;
             ControllerConfig::from_toml_str(&text, &scenario.robot)?
         }
         None => ControllerConfig::default(),
