@@ -176,7 +176,8 @@ def run_site(fleet, deployer, stinger, site, held):
     row["depth_mm"] = fleet.status("stinger", stinger)["drill_depth_m"] * 1000.0
     if g["state"] not in ("succeeded", "halted"):
         raise Failed(f"drill: {g['message']}")
-    row["outcome"] = "drilled"
+    # The goal's own word: succeeded (drilled to depth) or halted (stopped safely short).
+    row["outcome"] = g["state"]
     row["reason"] = "" if g["state"] == "succeeded" else g["message"]
     row["time_s"] = time.time() - start
     return row
@@ -255,7 +256,7 @@ def main():
                 recover(fleet, deployer, stinger, held)
             except Failed as why:
                 row["reason"] += f"; not recovered: {why}"
-        if row["outcome"] == "drilled":
+        if row["outcome"] in ("succeeded", "halted"):
             braced_at[stinger] = site["id"]
         print(f"site {row['site']}: {row['outcome']} {row['reason']}".rstrip(), flush=True)
         rows.append(row)
@@ -267,7 +268,7 @@ def main():
         for r in rows:
             why = f": {r['reason']}" if r["reason"] else ""
             print(f"{r['site']:<16} {r['stinger']:<8} {r['depth_mm']:>6.1f}mm  {r['outcome']}{why}")
-    ok = all(r["outcome"] == "drilled" or (r["outcome"] == "skipped" and r["reason"]) for r in rows)
+    ok = all(r["outcome"] == "succeeded" or (r["outcome"] in ("halted", "skipped") and r["reason"]) for r in rows)
     print(f"campaign: {'succeeded' if ok else 'a site failed'}", flush=True)
     session.close()
     return 0 if ok else 1

@@ -164,6 +164,12 @@ pub async fn start_fleet(campaign: &Campaign, options: &LaunchOptions) -> Result
         for id in ids {
             let mut args: Vec<String> =
                 vec!["--id".into(), id.clone(), "--mine".into(), mine.clone()];
+            if role == "deployer" {
+                // Each deployer plans with the arm the campaign file gives it.
+                args.extend(stinger_fleet::deployer::arm_flags(
+                    &campaign.robots.arm_of(id),
+                ));
+            }
             args.extend(subject_net(&format!("{role}-{id}")));
             procs.procs.push(launch::Proc::spawn(
                 &format!("{role}/{id}"),

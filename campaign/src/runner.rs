@@ -16,6 +16,7 @@ use std::time::{Duration, Instant};
 use anyhow::Result;
 use stinger_client::{ClientError, Fleet, Robot, RoleRobot};
 use stinger_fleet::campaign::{
+    judge,
     ActivityKind, Campaign, CampaignReport, Schedule, SiteOutcome, SiteRef, SiteResult, Timeline,
 };
 use stinger_fleet::deployer::wire::{GripArgs, PlaceArgs};
@@ -234,7 +235,8 @@ pub async fn run_campaign(
         supports.push(s);
     }
     // Campaign time is the Stingers' simulated time: their time scale.
-    let scale = stingers[0].config().await?.time_scale.max(1e-3);
+    let config = stingers[0].config().await?;
+    let scale = config.time_scale.max(1e-3);
     let clock = Clock::new(scale);
 
     let mut schedule = Schedule::new(campaign, depot_station_m);
@@ -313,6 +315,24 @@ pub async fn run_campaign(
             }
         }
     }
+    // Sites left undone that the planner refuses are skipped with its reason, whatever ended
+    // the campaign early (the mine the deployers were checked against, their arms).
+    let arms: Vec<_> = campaign
+        .robots
+        .deployers
+        .iter()
+        .map(|d| campaign.robots.arm_of(d))
+        .collect();
+    match stinger_fleet::mine::Mine::load(&campaign.mine) {
+        Ok(mine) if campaign.mine_digest.as_ref().is_none_or(|d| *d == mine.digest()) => {
+            judge::skip_refused(&mut results, |id| {
+                let site = campaign.sites.iter().find(|s| s.id == id)?;
+                judge::refusal(&mine, site, &config.spec, &arms)
+            });
+        }
+        Ok(_) => tracing::warn!("the mine file changed during the campaign: sites not judged"),
+        Err(e) => tracing::warn!("sites left undone not judged: {e}"),
+    }
     Ok(CampaignReport {
         name: campaign.name.clone(),
         sites: results,
@@ -346,7 +366,7 @@ async fn stinger_task(ctx: Arc<Ctx>, robot: Robot) {
         );
         let stop = run_site(&ctx, &robot, &site, &mut state).await;
         let (outcome, moved, lost) = match stop {
-            Ok(halted) => (SiteOutcome::Drilled { halted }, true, None),
+            Ok(halted) => (SiteOutcome::drilled(halted), true, None),
             Err(Stop::Skipped(reason)) => (SiteOutcome::Skipped { reason }, false, None),
             Err(Stop::Failed(reason)) => {
                 let recovered = recover(&ctx, &robot, &site, &mut state).await;
@@ -574,12 +594,23 @@ async fn deployer_goal<A: serde::Serialize>(
 }
 
 /// Refuses to start against a deployer that plans in another mine than the campaign's (its
-/// sites' sections and holes would not be the ones the campaign was checked against).
+/// sites' sections and holes would not be the ones the campaign was checked against), or
+/// with another arm than the campaign file gives it (its reach decides which sites brace).
 async fn check_mine(d: &RoleRobot, campaign: &Campaign) -> Result<()> {
+    let theirs: DeployerStatus = d.status().await?;
+    let arm = campaign.robots.arm_of(d.keys().id());
+    anyhow::ensure!(
+        theirs.arm == arm,
+        "deployer {} plans with arm {:?}, not the {:?} this campaign gives it: start it with \
+         the campaign's arm (deployment-robot {})",
+        d.keys().id(),
+        theirs.arm,
+        arm,
+        stinger_fleet::deployer::arm_flags(&arm).join(" ")
+    );
     let Some(ours) = &campaign.mine_digest else {
         return Ok(());
     };
-    let theirs: DeployerStatus = d.status().await?;
     anyhow::ensure!(
         &theirs.mine_digest == ours,
         "deployer {} works in mine {:?} (digest {}), not this campaign's {} (digest {ours}): \

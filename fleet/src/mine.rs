@@ -10,7 +10,7 @@
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
-use stinger_plan::{DrillTarget, PlanError, PlanOutcome, PlanRequest, Section};
+use stinger_plan::{DeployerArm, DrillTarget, PlanError, PlanOutcome, PlanRequest, Section};
 use stinger_proto::{RobotSpec, Vec2};
 
 pub use crate::mine_gen::{generate, GENERATED_DEPTH_M, GENERATED_SECTION_SPACING_M};
@@ -399,9 +399,21 @@ impl Mine {
         Ok(req)
     }
 
-    /// Plans a site with the planner's default grid.
+    /// Plans a site with the planner's default grid and the default deployer arm.
     pub fn plan_site(&self, site: &DrillSite, spec: &RobotSpec) -> Result<PlanOutcome, PlanError> {
-        stinger_plan::plan(&self.plan_request(site, spec)?)
+        self.plan_site_with(site, spec, &DeployerArm::default())
+    }
+
+    /// Plans a site with the planner's default grid, held by `arm`.
+    pub fn plan_site_with(
+        &self,
+        site: &DrillSite,
+        spec: &RobotSpec,
+        arm: &DeployerArm,
+    ) -> Result<PlanOutcome, PlanError> {
+        let mut req = self.plan_request(site, spec)?;
+        req.set_arm(*arm);
+        stinger_plan::plan(&req)
     }
 
     /// A digest of the mine's contents (its file written back, sections inline, as JSON:

@@ -5,7 +5,7 @@
 //! refusals as [`Rejected`] with the Stinger's codes.
 
 use serde::{Deserialize, Serialize};
-use stinger_plan::Reason;
+use stinger_plan::{DeployerArm, Reason};
 use stinger_proto::fleet::{Need, Supply};
 use stinger_proto::mission::GoalId;
 use stinger_proto::wire::{GoalState, RejectCode, Rejected};
@@ -33,6 +33,13 @@ pub struct PlacedPlan {
     pub depth_m: f64,
     /// The site's drill thrust, newtons.
     pub thrust_n: f64,
+    /// The arm the plan was made for (absent from an older robot).
+    #[serde(default)]
+    pub arm: Option<DeployerArm>,
+    /// How far that arm reaches to hold the body at the pose, shoulder to body point, metres
+    /// (at most its reach less the planner's `margins.arm_reach_m`).
+    #[serde(default)]
+    pub arm_reach_used_m: Option<f64>,
 }
 
 /// How a robot's goal ended.

@@ -127,14 +127,17 @@ impl Limits {
             cone_use: cone - m.cone_rad,
             force_use: req.spec.legs.max_force_n * m.force_fraction,
             weight: req.gravity_mps2 * req.mass_kg,
-            arm: req.arm.map(|a| a.region(&req.section)),
+            arm: req.arm.map(|a| a.region(&req.section, &req.margins)),
         }
     }
 
     /// True when the deployer can hold the body at `pose` (the box, and the arm's reach).
     pub fn holdable(&self, hold: &HoldRegion, pose: &BodyPose) -> bool {
         hold.contains(pose.x_m, pose.y_m, pose.yaw_rad)
-            && self.arm.is_none_or(|a| a.holds(pose.position()))
+            && self.arm.is_none_or(|a| {
+                a.holds(pose.position())
+                    && (a.bounds.yaw_rad[0]..=a.bounds.yaw_rad[1]).contains(&pose.yaw_rad)
+            })
     }
 
     fn ray_reach(&self) -> f64 {

@@ -100,7 +100,7 @@ pub fn nearest(req: &PlanRequest, reason: &Reason, grid: &SearchGrid) -> Option<
             req.hold.yaw_rad[1].max(FREE_YAW_RAD),
         ],
     });
-    let region = req.arm.map(|a| a.region(&req.section));
+    let region = req.arm.map(|a| a.region(&req.section, &req.margins));
     let lever = req.spec.legs.max_length_m;
     let key = |p: &BodyPose| beyond(&req.hold, region.as_ref(), p, lever);
     if let Some(plan) = nearest_brace(&free, grid, &key) {
@@ -110,11 +110,11 @@ pub fn nearest(req: &PlanRequest, reason: &Reason, grid: &SearchGrid) -> Option<
             beyond_m: key(&plan.pose),
         });
         if let Some(arm) = &req.arm {
-            let r = arm.region(&req.section);
-            let reach = (r.distance_m(p).powi(2) + arm.standoff_m.powi(2)).sqrt();
-            if reach > arm.reach_m {
+            // The reach that pose needs with the reach margin kept inside it.
+            let needed = arm.reach_to_m(&req.section, p) + req.margins.arm_reach_m;
+            if needed > arm.reach_m {
                 changes.push(Change::ArmReach {
-                    reach_m: reach + 0.01,
+                    reach_m: needed + 0.001,
                 });
             }
         }

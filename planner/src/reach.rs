@@ -12,7 +12,7 @@
 use serde::{Deserialize, Serialize};
 use stinger_proto::Vec2;
 
-use crate::request::{range, HoldRegion, PlanError};
+use crate::request::{range, HoldRegion, Margins, PlanError};
 use crate::section::Section;
 
 /// The deployment robot's arm as the planner needs it (metres, radians, kilograms).
@@ -113,11 +113,22 @@ impl DeployerArm {
         Ok(())
     }
 
-    /// Reach in the section's plane, from the shoulder's line.
+    /// Reach in the section's plane, from the shoulder's line, at the rated reach.
     pub fn plane_radius_m(&self) -> f64 {
-        (self.reach_m.powi(2) - self.standoff_m.powi(2))
-            .max(0.0)
-            .sqrt()
+        self.plane_radius_within_m(0.0)
+    }
+
+    /// Reach in the section's plane with `margin_m` kept inside the rated reach.
+    pub fn plane_radius_within_m(&self, margin_m: f64) -> f64 {
+        let reach = (self.reach_m - margin_m).max(0.0);
+        (reach.powi(2) - self.standoff_m.powi(2)).max(0.0).sqrt()
+    }
+
+    /// Reach from the shoulder's track to the body point at `p` in `section` (3D: the
+    /// standoff included).
+    pub fn reach_to_m(&self, section: &Section, p: Vec2) -> f64 {
+        let r = self.region(section, &Margins::default());
+        (r.distance_m(p).powi(2) + self.standoff_m.powi(2)).sqrt()
     }
 
     /// Mass the arm would carry holding a body of `body_kg`.
@@ -125,9 +136,11 @@ impl DeployerArm {
         body_kg + self.gripper_kg
     }
 
-    /// The region of body poses this arm can hold in `section`: the capsule around the
-    /// shoulder's track, its bounding box clipped to the section, the wrist's yaw range.
-    pub fn region(&self, section: &Section) -> ArmRegion {
+    /// The region of body poses this arm can hold in `section` with the margins' room kept
+    /// inside its limits: the capsule around the shoulder's track (the reach less
+    /// `margins.arm_reach_m`), its bounding box clipped to the section, the wrist's yaw range
+    /// less `margins.wrist_yaw_rad` at each end.
+    pub fn region(&self, section: &Section, margins: &Margins) -> ArmRegion {
         let (x0, x1) = section.x_range();
         let (y0, y1) = section.y_range();
         let xc = 0.5 * (x0 + x1);
@@ -137,14 +150,16 @@ impl DeployerArm {
             Vec2::new(x, floor + self.base_height_m)
         };
         let (a, b) = (shoulder(self.base_x_m[0]), shoulder(self.base_x_m[1]));
-        let r = self.plane_radius_m();
+        let r = self.plane_radius_within_m(margins.arm_reach_m);
+        let yaw = self.wrist_yaw_rad;
+        let keep = margins.wrist_yaw_rad.min(0.5 * (yaw[1] - yaw[0]).max(0.0));
         let bounds = HoldRegion {
             x_m: [(a.x - r).max(x0), (b.x + r).min(x1).max((a.x - r).max(x0))],
             y_m: [
                 (a.y.min(b.y) - r).max(y0),
                 (a.y.max(b.y) + r).min(y1).max((a.y.min(b.y) - r).max(y0)),
             ],
-            yaw_rad: self.wrist_yaw_rad,
+            yaw_rad: [yaw[0] + keep, yaw[1] - keep],
         };
         ArmRegion {
             a,
@@ -167,9 +182,18 @@ mod tests {
         // kilograms to spare.
         assert!(arm.payload_kg - arm.load_kg(30.0) >= 1.0);
         let s = Section::from_pairs(&[[-0.9, 0.0], [0.9, 0.0], [0.9, 2.3], [-0.9, 2.3]]).unwrap();
-        let reg = arm.region(&s);
+        let m = Margins::default();
+        let reg = arm.region(&s, &m);
         assert!(reg.holds(Vec2::new(0.0, 1.7)), "{reg:?}");
         assert!(!reg.holds(Vec2::new(0.0, 0.6 + arm.plane_radius_m() + 0.01)));
+        // The margins are kept inside the arm's limits, not at them.
+        let top = 0.6 + arm.plane_radius_within_m(m.arm_reach_m);
+        assert!(!reg.holds(Vec2::new(0.0, top + 1e-3)) && reg.holds(Vec2::new(0.0, top - 1e-3)));
+        assert!((arm.reach_to_m(&s, Vec2::new(0.0, top)) - (arm.reach_m - m.arm_reach_m)).abs() < 1e-9);
+        assert_eq!(
+            reg.bounds.yaw_rad,
+            [arm.wrist_yaw_rad[0] + m.wrist_yaw_rad, arm.wrist_yaw_rad[1] - m.wrist_yaw_rad]
+        );
         assert!(reg.bounds.y_m[1] <= 2.3 && reg.bounds.x_m[0] >= -0.9);
     }
 

@@ -44,7 +44,9 @@ impl HoldRegion {
     /// The default region for a section: the default deployer arm's bounding box
     /// ([`DeployerArm::default`]); the arm's own reach also bounds the plan (`PlanRequest::arm`).
     pub fn default_for(section: &Section) -> HoldRegion {
-        DeployerArm::default().region(section).bounds
+        DeployerArm::default()
+            .region(section, &Margins::default())
+            .bounds
     }
 
     /// True when the pose lies in the box.
@@ -96,6 +98,23 @@ pub struct Margins {
     /// controller's `preload_tolerance`).
     #[serde(default = "default_sag")]
     pub sag_fraction: f64,
+    /// Reach kept inside the deployer arm's, shoulder to body point (30 mm): the tracked base
+    /// stops within about 2 cm of where it is sent and the arm sags under the held body, so a
+    /// pose at the rated reach may not be reached.
+    #[serde(default = "default_arm_reach")]
+    pub arm_reach_m: f64,
+    /// Yaw kept inside each end of the wrist's range (2 deg, the brute-force oracle's yaw step
+    /// and twice the planner's): the body settles a little as the legs take it.
+    #[serde(default = "default_wrist_yaw")]
+    pub wrist_yaw_rad: f64,
+}
+
+fn default_arm_reach() -> f64 {
+    0.03
+}
+
+fn default_wrist_yaw() -> f64 {
+    2f64.to_radians()
 }
 
 fn default_retract_pull() -> f64 {
@@ -119,6 +138,8 @@ impl Default for Margins {
             lateral_disturbance_n: 30.0,
             retract_pull_fraction: default_retract_pull(),
             sag_fraction: default_sag(),
+            arm_reach_m: default_arm_reach(),
+            wrist_yaw_rad: default_wrist_yaw(),
         }
     }
 }
@@ -177,7 +198,8 @@ impl PlanRequest {
     /// the drill on the up axis, a 100 mm hole at 300 N.
     pub fn new(spec: RobotSpec, section: Section) -> PlanRequest {
         let arm = DeployerArm::default();
-        let hold = arm.region(&section).bounds;
+        let margins = Margins::default();
+        let hold = arm.region(&section, &margins).bounds;
         PlanRequest {
             arm: Some(arm),
             mass_kg: spec.body.mass_kg,
@@ -190,14 +212,15 @@ impl PlanRequest {
             depth_m: DEFAULT_DEPTH_M,
             thrust_n: DEFAULT_THRUST_N,
             preload_n: DEFAULT_PRELOAD_N,
-            margins: Margins::default(),
+            margins,
             neighbours: Vec::new(),
         }
     }
 
-    /// Holds the body with `arm`: its reach's box and its reach.
+    /// Holds the body with `arm`: its reach's box and its reach, each kept inside its limit
+    /// by the margins (`Margins::arm_reach_m`, `Margins::wrist_yaw_rad`); set the margins first.
     pub fn set_arm(&mut self, arm: DeployerArm) {
-        self.hold = arm.region(&self.section).bounds;
+        self.hold = arm.region(&self.section, &self.margins).bounds;
         self.arm = Some(arm);
     }
 
@@ -212,7 +235,10 @@ impl PlanRequest {
         self.hold.contains(x_m, y_m, yaw_rad)
             && self
                 .arm
-                .is_none_or(|a| a.region(&self.section).holds(Vec2::new(x_m, y_m)))
+                .is_none_or(|a| {
+                    let r = a.region(&self.section, &self.margins);
+                    r.holds(Vec2::new(x_m, y_m)) && r.bounds.contains(x_m, y_m, yaw_rad)
+                })
     }
 
     /// Checks every field; the error names the field and its allowed range.
@@ -273,6 +299,23 @@ impl PlanRequest {
             1.0,
         )?;
         range("margins.sag_fraction", m.sag_fraction, 0.0, 0.9)?;
+        range("margins.arm_reach_m", m.arm_reach_m, 0.0, 0.2)?;
+        range("margins.wrist_yaw_rad", m.wrist_yaw_rad, 0.0, 0.2)?;
+        if let Some(arm) = &self.arm {
+            // What is left of the arm inside its margins must still hold something.
+            range(
+                "margins.arm_reach_m",
+                m.arm_reach_m,
+                0.0,
+                arm.reach_m - arm.standoff_m - 0.05,
+            )?;
+            range(
+                "margins.wrist_yaw_rad",
+                m.wrist_yaw_rad,
+                0.0,
+                0.5 * (arm.wrist_yaw_rad[1] - arm.wrist_yaw_rad[0]),
+            )?;
+        }
         Ok(())
     }
 }

@@ -10,6 +10,7 @@ use stinger_client::{Fleet, ZenohFlags};
 use stinger_fleet::deployer::{Deployer, DeployerConfig};
 use stinger_fleet::drive::DriveSpec;
 use stinger_fleet::mine::{koutzi_sample, Mine};
+use stinger_plan::DeployerArm;
 use stinger_fleet::support::{Stock, Support, SupportConfig};
 use stinger_proto::fleet::{Role as FleetRole, RoleKeys};
 
@@ -127,9 +128,70 @@ pub struct DeployerArgs {
     /// Setting a Stinger down at a site, seconds.
     #[arg(long, default_value_t = DeployerConfig::default().set_down_s)]
     pub set_down_s: f64,
+    /// Its arm, which every placement is planned with.
+    #[command(flatten)]
+    pub arm: ArmArgs,
     /// Flags every fleet robot takes.
     #[command(flatten)]
     pub common: CommonArgs,
+}
+
+/// The deployment robot's arm (`stinger_plan::DeployerArm`; docs/bracing.md "The deployer's
+/// reach" argues the defaults).
+#[derive(Args, Debug, Clone)]
+pub struct ArmArgs {
+    /// Height of the arm's shoulder above the floor, metres.
+    #[arg(long, default_value_t = DeployerArm::default().base_height_m)]
+    pub arm_base_height_m: f64,
+    /// Where across the drift its shoulder can stand, from the middle: MIN,MAX metres.
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true,
+          default_values_t = DeployerArm::default().base_x_m)]
+    pub arm_base_x_m: Vec<f64>,
+    /// Distance along the tunnel from its shoulder to the section's plane, metres.
+    #[arg(long, default_value_t = DeployerArm::default().standoff_m)]
+    pub arm_standoff_m: f64,
+    /// Reach from its shoulder to the held body point, metres.
+    #[arg(long, default_value_t = DeployerArm::default().reach_m)]
+    pub arm_reach_m: f64,
+    /// Rated payload, kilograms.
+    #[arg(long, default_value_t = DeployerArm::default().payload_kg)]
+    pub arm_payload_kg: f64,
+    /// Mass of its gripper, kilograms.
+    #[arg(long, default_value_t = DeployerArm::default().gripper_kg)]
+    pub arm_gripper_kg: f64,
+    /// Yaw of the body its wrist can hold: MIN,MAX radians.
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true,
+          default_values_t = DeployerArm::default().wrist_yaw_rad)]
+    pub arm_wrist_yaw_rad: Vec<f64>,
+}
+
+impl ArmArgs {
+    /// The arm, validated: a refusal names the flag and the allowed range.
+    pub fn arm(&self) -> anyhow::Result<DeployerArm> {
+        let pair = |flag: &str, v: &[f64]| -> anyhow::Result<[f64; 2]> {
+            match v {
+                [a, b] => Ok([*a, *b]),
+                _ => anyhow::bail!("{flag} takes two numbers MIN,MAX; got {} values", v.len()),
+            }
+        };
+        let arm = DeployerArm {
+            base_height_m: self.arm_base_height_m,
+            base_x_m: pair("--arm-base-x-m", &self.arm_base_x_m)?,
+            standoff_m: self.arm_standoff_m,
+            reach_m: self.arm_reach_m,
+            payload_kg: self.arm_payload_kg,
+            gripper_kg: self.arm_gripper_kg,
+            wrist_yaw_rad: pair("--arm-wrist-yaw-rad", &self.arm_wrist_yaw_rad)?,
+        };
+        arm.validate().map_err(|e| match &e {
+            stinger_plan::PlanError::OutOfRange { field, .. } => {
+                let flag = field.split('[').next().unwrap_or(field).replace(['.', '_'], "-");
+                anyhow::anyhow!("--{flag}: {e}")
+            }
+            _ => anyhow::anyhow!("{e}"),
+        })?;
+        Ok(arm)
+    }
 }
 
 /// The support robot: serves the needs Stingers raise in their status (battery, drilling
@@ -173,6 +235,7 @@ impl DeployerArgs {
             grip_s: seconds("--grip-s", self.grip_s)?,
             lift_s: seconds("--lift-s", self.lift_s)?,
             set_down_s: seconds("--set-down-s", self.set_down_s)?,
+            arm: self.arm.arm()?,
             ..DeployerConfig::default()
         })
     }
@@ -247,11 +310,14 @@ pub fn deployment_main() -> ExitCode {
     stinger_node::program::run_program(|| async {
         let args = DeployerArgs::parse();
         let robot = serve_deployer(&args).await?;
+        let arm = args.arm.arm()?;
         eprintln!(
-            "deployment-robot {} serving {} (time scale {})",
+            "deployment-robot {} serving {} (time scale {}; arm reach {} m, shoulder {} m up)",
             args.id,
             robot.keys().liveliness(),
-            args.common.time_scale
+            args.common.time_scale,
+            arm.reach_m,
+            arm.base_height_m
         );
         let why = stinger_node::program::signalled().await;
         eprintln!("deployment-robot {}: {why}, shutting down", args.id);

@@ -85,8 +85,8 @@ async fn python_campaign_drills_and_skips_with_the_planners_reason() {
             })
             .unwrap()
     };
-    assert_eq!(outcome("x061").0, "drilled", "{stdout}");
-    assert_eq!(outcome("x023").0, "drilled", "{stdout}");
+    assert_eq!(outcome("x061").0, "succeeded", "{stdout}");
+    assert_eq!(outcome("x023").0, "succeeded", "{stdout}");
     // The high roof: skipped with the planner's reason where it refuses the campaign's hole
     // there, else drilled (the planner's answer, not a fixed expectation).
     let (word, reason) = outcome("x050-high-roof");
@@ -101,7 +101,7 @@ async fn python_campaign_drills_and_skips_with_the_planners_reason() {
                 "{reason}"
             );
         }
-        stinger_plan::PlanOutcome::Feasible(_) => assert_eq!(word, "drilled", "{stdout}"),
+        stinger_plan::PlanOutcome::Feasible(_) => assert_eq!(word, "succeeded", "{stdout}"),
     }
     assert!(stdout.contains("campaign: succeeded"), "{stdout}");
 }

@@ -109,7 +109,7 @@ async fn a_secure_campaign_gives_the_plain_results_and_only_the_mission_commands
     let expected = outcomes(&plain_report);
     assert_eq!(
         expected.values().map(|o| o.0.as_str()).collect::<Vec<_>>(),
-        ["drilled", "skipped"],
+        ["succeeded", "skipped"],
         "{expected:?}"
     );
 

@@ -25,7 +25,7 @@ fn paper_mission_json_csv_and_plot() {
         String::from_utf8_lossy(&out.stderr)
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(v["outcome"], "done");
+    assert_eq!(v["outcome"], "succeeded");
     let phases = v["phases"].as_array().unwrap();
     let hard = phases
         .iter()

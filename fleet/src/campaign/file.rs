@@ -5,6 +5,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
+use stinger_plan::{DeployerArm, PlanError};
 use stinger_proto::keys::{validate_id, validate_namespace};
 
 /// Why a campaign file was refused (nothing was run).
@@ -75,7 +76,7 @@ impl Default for AssignRule {
 }
 
 /// The robots the campaign drives, by id.
-#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RobotIds {
     /// Stinger agents (at least one).
@@ -84,6 +85,19 @@ pub struct RobotIds {
     pub deployers: Vec<String>,
     /// Support robots (none or more; they serve needs on their own).
     pub support: Vec<String>,
+    /// The arm of a deployment robot, by its id (`[robots.arms.d1]`, the fields of
+    /// `stinger_plan::DeployerArm`, each absent one the default's); a deployer not named has
+    /// the default arm. A simulated fleet starts each deployer with its arm; a campaign
+    /// against a running fleet refuses a deployer whose status reports another.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub arms: BTreeMap<String, DeployerArm>,
+}
+
+impl RobotIds {
+    /// The arm deployer `id` plans with in this campaign.
+    pub fn arm_of(&self, id: &str) -> DeployerArm {
+        self.arms.get(id).copied().unwrap_or_default()
+    }
 }
 
 /// The campaign's rules.
@@ -254,6 +268,27 @@ impl CampaignFile {
                     return Err(invalid(field, id, "each id once"));
                 }
             }
+        }
+        for (id, arm) in &r.arms {
+            if !r.deployers.contains(id) {
+                return Err(invalid(
+                    format!("robots.arms.{id}"),
+                    id,
+                    format!("a deployer of robots.deployers: {}", r.deployers.join(", ")),
+                ));
+            }
+            arm.validate().map_err(|e| match e {
+                PlanError::OutOfRange {
+                    field,
+                    value,
+                    allowed,
+                } => invalid(
+                    format!("robots.arms.{id}.{}", field.trim_start_matches("arm.")),
+                    value.to_string(),
+                    format!("allowed {allowed}"),
+                ),
+                other => invalid(format!("robots.arms.{id}"), "", other.to_string()),
+            })?;
         }
         let overrides = [
             ("drill.depth_mm", self.drill.depth_mm, 0.0, 300.0),
@@ -468,6 +503,26 @@ support = ["u1"]
                 .to_string();
             assert!(e.contains(words), "{rule}: {e}");
         }
+    }
+
+    #[test]
+    fn each_deployer_has_its_arm_and_a_bad_one_is_named() {
+        let c = resolve("[robots.arms.d1]\nreach_m = 1.6\nbase_x_m = [-0.3, 0.3]").unwrap();
+        let arm = c.robots.arm_of("d1");
+        assert_eq!((arm.reach_m, arm.base_x_m), (1.6, [-0.3, 0.3]));
+        assert_eq!(arm.base_height_m, DeployerArm::default().base_height_m);
+        assert_eq!(c.robots.arm_of("d9"), DeployerArm::default());
+        for (table, words) in [
+            ("[robots.arms.d1]\nreach_m = 0.5", "robots.arms.d1.reach_m = 0.5"),
+            ("[robots.arms.d1]\nwrist_yaw_rad = [0.3, -0.3]", "robots.arms.d1.wrist_yaw_rad[1]"),
+            ("[robots.arms.d1]\npayload_kg = -1", "robots.arms.d1.payload_kg"),
+            ("[robots.arms.d2]\nreach_m = 1.6", "a deployer of robots.deployers: d1"),
+        ] {
+            let e = resolve(table).unwrap_err().to_string();
+            assert!(e.contains(words) && e.contains("allowed"), "{table}: {e}");
+        }
+        let e = resolve("[robots.arms.d1]\nreach = 1.6").unwrap_err().to_string();
+        assert!(e.contains("unknown field `reach`"), "an unknown arm field is refused: {e}");
     }
 
     #[test]

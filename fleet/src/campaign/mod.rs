@@ -2,12 +2,14 @@
 //!
 //! - [`file`]: the campaign file (TOML) and its validation against the mine ([`Campaign`]).
 //! - [`of_mine`]: the mine's sites as the campaign sees them.
+//! - [`judge`]: the planner's answer for sites a campaign left undone (`skipped` if refused).
 //! - [`schedule`]: which Stinger drills which site next ([`Schedule`]).
 //! - [`report`]: per-site results, the table, the verdict ([`CampaignReport`]).
 //! - [`links`]: each Stinger's outages and events as received ([`LinkTally`]).
 //! - [`timeline`]: what each robot did when ([`Activity`]), for the SVG.
 
 pub mod file;
+pub mod judge;
 pub mod links;
 pub mod of_mine;
 pub mod report;

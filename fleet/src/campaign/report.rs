@@ -8,15 +8,17 @@ use stinger_proto::kinematics::BodyPose;
 
 use super::timeline::Activity;
 
-/// How a site ended.
+/// How a site ended. The words are the goals' own (`docs/zenoh-interface.md`): `succeeded`
+/// for a hole drilled to its depth, `halted` for a drill stopped safely short of it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", tag = "outcome")]
 pub enum SiteOutcome {
-    /// The hole was drilled (to depth, or halted safely short of it: `halted` says why).
-    Drilled {
-        /// Why the drill stopped short, when it did.
-        #[serde(default)]
-        halted: Option<String>,
+    /// The hole was drilled to its depth.
+    Succeeded,
+    /// The drill halted safely short of the depth.
+    Halted {
+        /// Why it stopped short.
+        reason: String,
     },
     /// The planner refused the site: nowhere to brace.
     Skipped {
@@ -31,20 +33,37 @@ pub enum SiteOutcome {
 }
 
 impl SiteOutcome {
-    /// One word: drilled, skipped, failed.
+    /// The outcome of a hole drilled: `succeeded`, or `halted` with the reason it stopped short.
+    pub fn drilled(halted: Option<String>) -> SiteOutcome {
+        match halted {
+            None => SiteOutcome::Succeeded,
+            Some(reason) => SiteOutcome::Halted { reason },
+        }
+    }
+
+    /// One word: succeeded, halted, skipped, failed.
     pub fn word(&self) -> &'static str {
         match self {
-            SiteOutcome::Drilled { .. } => "drilled",
+            SiteOutcome::Succeeded => "succeeded",
+            SiteOutcome::Halted { .. } => "halted",
             SiteOutcome::Skipped { .. } => "skipped",
             SiteOutcome::Failed { .. } => "failed",
         }
     }
 
-    /// True for an outcome the campaign accepts: drilled, or skipped with a reason.
+    /// True when the drill ran at the site (to depth or halted short of it).
+    pub fn was_drilled(&self) -> bool {
+        matches!(self, SiteOutcome::Succeeded | SiteOutcome::Halted { .. })
+    }
+
+    /// True for an outcome the campaign accepts: drilled (to depth, or halted safely short
+    /// with a reason), or skipped with a reason.
     pub fn is_acceptable(&self) -> bool {
         match self {
-            SiteOutcome::Drilled { .. } => true,
-            SiteOutcome::Skipped { reason } => !reason.trim().is_empty(),
+            SiteOutcome::Succeeded => true,
+            SiteOutcome::Halted { reason } | SiteOutcome::Skipped { reason } => {
+                !reason.trim().is_empty()
+            }
             SiteOutcome::Failed { .. } => false,
         }
     }
@@ -52,8 +71,8 @@ impl SiteOutcome {
     /// The outcome in words, with its reason.
     pub fn words(&self) -> String {
         match self {
-            SiteOutcome::Drilled { halted: None } => "drilled".into(),
-            SiteOutcome::Drilled { halted: Some(h) } => format!("drilled, halted: {h}"),
+            SiteOutcome::Succeeded => "succeeded".into(),
+            SiteOutcome::Halted { reason } => format!("halted: {reason}"),
             SiteOutcome::Skipped { reason } => format!("skipped: {reason}"),
             SiteOutcome::Failed { reason } => format!("failed: {reason}"),
         }
@@ -181,10 +200,18 @@ impl CampaignReport {
         !self.sites.is_empty() && self.sites.iter().all(|s| s.outcome.is_acceptable())
     }
 
-    /// Sites per outcome word: (drilled, skipped, failed).
+    /// Sites per outcome: (drilled: succeeded or halted, skipped, failed).
     pub fn counts(&self) -> (usize, usize, usize) {
         let n = |w: &str| self.sites.iter().filter(|s| s.outcome.word() == w).count();
-        (n("drilled"), n("skipped"), n("failed"))
+        (n("succeeded") + n("halted"), n("skipped"), n("failed"))
+    }
+
+    /// Sites whose hole was drilled to its depth.
+    pub fn succeeded_count(&self) -> usize {
+        self.sites
+            .iter()
+            .filter(|s| s.outcome == SiteOutcome::Succeeded)
+            .count()
     }
 
     /// Campaign seconds per wall second, as achieved.
@@ -244,8 +271,10 @@ impl CampaignReport {
             ));
         }
         let (d, k, f) = self.counts();
+        let ok = self.succeeded_count();
+        let halted = d - ok;
         out.push_str(&format!(
-            "campaign {}: {d} drilled, {k} skipped, {f} failed; {:.0} s of campaign time in {:.1} s of wall clock ({:.0}x real time)\n",
+            "campaign {}: {ok} succeeded, {halted} halted, {k} skipped, {f} failed; {:.0} s of campaign time in {:.1} s of wall clock ({:.0}x real time)\n",
             self.name,
             self.campaign_s,
             self.wall_s,
@@ -280,7 +309,9 @@ mod tests {
 
     #[test]
     fn the_verdict_accepts_drilled_and_reasoned_skips_only() {
-        let drilled = site(SiteOutcome::Drilled { halted: None });
+        let drilled = site(SiteOutcome::Succeeded);
+        let halted = site(SiteOutcome::drilled(Some("bit worn".into())));
+        assert!(report(vec![drilled.clone(), halted]).succeeded());
         let skipped = site(SiteOutcome::Skipped {
             reason: "too wide: 3.1 m".into(),
         });
@@ -296,7 +327,7 @@ mod tests {
 
     #[test]
     fn the_table_has_a_row_per_site_with_its_reason_and_the_totals() {
-        let mut a = site(SiteOutcome::Drilled { halted: None });
+        let mut a = site(SiteOutcome::Succeeded);
         a.brace_forces_n = Some([281.0, 140.0, 141.0]);
         a.depth_m = 0.05;
         a.resupplies = vec![Supply::Battery];
@@ -310,11 +341,13 @@ mod tests {
         assert!(t.contains("281/140/141") && t.contains("battery"), "{t}");
         assert!(t.contains("skipped: too wide"), "{t}");
         assert!(
-            t.contains("1 drilled, 1 skipped, 0 failed") && t.contains("50x"),
+            t.contains("1 succeeded, 0 halted, 1 skipped, 0 failed") && t.contains("50x"),
             "{t}"
         );
         let back: CampaignReport =
             serde_json::from_str(&serde_json::to_string(&r).unwrap()).unwrap();
         assert_eq!(back, r);
+        let json = serde_json::to_value(&r).unwrap();
+        assert_eq!(json["sites"][0]["outcome"]["outcome"], "succeeded", "{json}");
     }
 }

@@ -192,6 +192,7 @@ mod tests {
                 stingers: vec!["s1".into(), "s2".into()],
                 deployers: vec!["d1".into()],
                 support: vec![],
+                arms: Default::default(),
             },
             assignment,
             drill: DrillSpec::default(),

@@ -2,7 +2,7 @@
 //! changes nothing), then started as a goal; and a placement planned at the site with the
 //! bracing planner for the hole asked.
 
-use stinger_plan::PlanOutcome;
+use stinger_plan::{PlanOutcome, Section};
 use stinger_proto::fleet::SimPlace;
 use stinger_proto::mission::GoalId;
 use stinger_proto::wire::{RejectCode, Rejected};
@@ -200,7 +200,7 @@ impl Deployer {
         site.depth_m = hole.0.unwrap_or(site.depth_m);
         site.thrust_n = hole.1.unwrap_or(site.thrust_n);
         let section = self.mine.section_at(site.station_m).clone();
-        let outcome = match self.mine.plan_site(&site, &spec) {
+        let outcome = match self.mine.plan_site_with(&site, &spec, &self.config.arm) {
             Ok(o) => o,
             Err(e) => return self.fail(format!("site {site_id}: plan request refused: {e}")),
         };
@@ -227,6 +227,10 @@ impl Deployer {
                     thrust_capacity_n: f.plan.thrust_capacity_n,
                     depth_m: site.depth_m,
                     thrust_n: site.thrust_n,
+                    arm: Some(self.config.arm),
+                    arm_reach_used_m: Section::from_pairs(&section.points_m)
+                        .ok()
+                        .map(|s| self.config.arm.reach_to_m(&s, f.plan.pose.position())),
                 };
                 let place = SimPlace {
                     section_m: section.points_m.clone(),

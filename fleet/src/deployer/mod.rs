@@ -13,6 +13,7 @@ pub mod wire;
 
 use std::collections::VecDeque;
 
+use stinger_plan::DeployerArm;
 use stinger_proto::fleet::{HolderArgs, SimGrip, SimGripReport, SimPlace};
 use stinger_proto::wire::WIRE_VERSION;
 use stinger_proto::RobotSpec;
@@ -25,12 +26,16 @@ pub use wire::{
     StingerView,
 };
 
-/// The deployment robot's timings and drive.
+/// The deployment robot's timings, drive and arm.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DeployerConfig {
     /// Drive and battery.
     pub drive: DriveSpec,
+    /// Its arm: the region it can hold a body in, which its placements are planned with
+    /// (docs/bracing.md, "The deployer's reach").
+    #[serde(default)]
+    pub arm: DeployerArm,
     /// Closing the gripper on a Stinger, seconds.
     pub grip_s: f64,
     /// Lifting a Stinger onto the robot, seconds.
@@ -41,10 +46,36 @@ pub struct DeployerConfig {
     pub hold_drain_wh_per_s: f64,
 }
 
+/// The `deployment-robot` flags that give it `arm` (what a launcher passes it).
+pub fn arm_flags(arm: &DeployerArm) -> Vec<String> {
+    let pair = |v: [f64; 2]| format!("{},{}", v[0], v[1]);
+    [
+        ("--arm-base-height-m", arm.base_height_m.to_string()),
+        ("--arm-base-x-m", pair(arm.base_x_m)),
+        ("--arm-standoff-m", arm.standoff_m.to_string()),
+        ("--arm-reach-m", arm.reach_m.to_string()),
+        ("--arm-payload-kg", arm.payload_kg.to_string()),
+        ("--arm-gripper-kg", arm.gripper_kg.to_string()),
+        ("--arm-wrist-yaw-rad", pair(arm.wrist_yaw_rad)),
+    ]
+    .into_iter()
+    .flat_map(|(f, v)| [f.to_string(), v])
+    .collect()
+}
+
+impl DeployerConfig {
+    /// Checks the arm (the timings and drive are the shell's to check); the error names the
+    /// field (`arm.reach_m`) and its allowed range.
+    pub fn validate(&self) -> Result<(), stinger_plan::PlanError> {
+        self.arm.validate()
+    }
+}
+
 impl Default for DeployerConfig {
     fn default() -> Self {
         DeployerConfig {
             drive: DriveSpec::default(),
+            arm: DeployerArm::default(),
             grip_s: 2.0,
             lift_s: 3.0,
             set_down_s: 3.0,
@@ -227,6 +258,11 @@ impl Deployer {
             },
         );
         d
+    }
+
+    /// Its configuration (the arm it plans with).
+    pub fn config(&self) -> &DeployerConfig {
+        &self.config
     }
 
     /// Its mine.
@@ -518,6 +554,7 @@ impl Deployer {
             goal: self.journal.goal().cloned(),
             mine: self.mine.name.clone(),
             mine_digest: self.mine_digest.clone(),
+            arm: self.config.arm,
             station_m: self.drive.station_m,
             speed_mps: self.drive.speed_mps,
             target_station_m: self.drive.target_m,

@@ -281,6 +281,9 @@ pub struct DeployerStatus {
     /// to start against a deployer whose mine differs from its own.
     #[serde(default)]
     pub mine_digest: String,
+    /// The arm it plans its placements with (absent from an older robot: the default arm).
+    #[serde(default)]
+    pub arm: stinger_plan::DeployerArm,
     /// Position along the tunnel, metres.
     pub station_m: f64,
     /// Signed speed, m/s.

@@ -112,17 +112,18 @@ pub fn violations(req: &PlanRequest, plan: &Plan) -> Vec<String> {
             .map(|k| (a + (b - a) * (k as f64 / 200.0) - p).norm())
             .fold(f64::MAX, f64::min);
         let reach3d = (near.powi(2) + arm.standoff_m.powi(2)).sqrt();
-        if reach3d > arm.reach_m + 1e-6 {
+        // The grid of 200 points along the track overestimates the distance by under 0.5 mm.
+        if reach3d > arm.reach_m - m.arm_reach_m + 5e-4 {
             v.push(format!(
-                "body {p:?} is {reach3d} m from the shoulder, the arm reaches {}",
-                arm.reach_m
+                "body {p:?} is {reach3d} m from the shoulder, the arm reaches {} less a {} m margin",
+                arm.reach_m, m.arm_reach_m
             ));
         }
-        if plan.pose.yaw_rad < arm.wrist_yaw_rad[0] - 1e-9
-            || plan.pose.yaw_rad > arm.wrist_yaw_rad[1] + 1e-9
+        if plan.pose.yaw_rad < arm.wrist_yaw_rad[0] + m.wrist_yaw_rad - 1e-9
+            || plan.pose.yaw_rad > arm.wrist_yaw_rad[1] - m.wrist_yaw_rad + 1e-9
         {
             v.push(format!(
-                "yaw {} outside the wrist's range",
+                "yaw {} outside the wrist's range less its margin",
                 plan.pose.yaw_rad
             ));
         }

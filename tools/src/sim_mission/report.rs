@@ -90,7 +90,7 @@ impl DrillSummary {
 fn outcome_words(o: &Outcome, drill: &DrillSummary) -> (String, Option<String>) {
     match o {
         Outcome::Done { .. } if !drill.drilled() => ("halted".into(), drill.halt_reason.clone()),
-        Outcome::Done { .. } => ("done".into(), None),
+        Outcome::Done { .. } => ("succeeded".into(), None),
         Outcome::Fault { reason, text } => (reason.name().into(), Some(text.clone())),
         Outcome::Rejected { rejection } => ("rejected".into(), Some(rejection.to_string())),
         Outcome::EStopped => ("estop".into(), None),
