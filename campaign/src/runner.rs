@@ -16,8 +16,8 @@ use std::time::{Duration, Instant};
 use anyhow::Result;
 use stinger_client::{ClientError, Fleet, Robot, RoleRobot};
 use stinger_fleet::campaign::{
-    judge,
-    ActivityKind, Campaign, CampaignReport, Schedule, SiteOutcome, SiteRef, SiteResult, Timeline,
+    judge, ActivityKind, Campaign, CampaignReport, Schedule, SiteOutcome, SiteRef, SiteResult,
+    Timeline,
 };
 use stinger_fleet::deployer::wire::{GripArgs, PlaceArgs};
 use stinger_fleet::deployer::DeployerStatus;
@@ -324,7 +324,12 @@ pub async fn run_campaign(
         .map(|d| campaign.robots.arm_of(d))
         .collect();
     match stinger_fleet::mine::Mine::load(&campaign.mine) {
-        Ok(mine) if campaign.mine_digest.as_ref().is_none_or(|d| *d == mine.digest()) => {
+        Ok(mine)
+            if campaign
+                .mine_digest
+                .as_ref()
+                .is_none_or(|d| *d == mine.digest()) =>
+        {
             judge::skip_refused(&mut results, |id| {
                 let site = campaign.sites.iter().find(|s| s.id == id)?;
                 judge::refusal(&mine, site, &config.spec, &arms)

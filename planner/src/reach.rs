@@ -189,10 +189,15 @@ mod tests {
         // The margins are kept inside the arm's limits, not at them.
         let top = 0.6 + arm.plane_radius_within_m(m.arm_reach_m);
         assert!(!reg.holds(Vec2::new(0.0, top + 1e-3)) && reg.holds(Vec2::new(0.0, top - 1e-3)));
-        assert!((arm.reach_to_m(&s, Vec2::new(0.0, top)) - (arm.reach_m - m.arm_reach_m)).abs() < 1e-9);
+        assert!(
+            (arm.reach_to_m(&s, Vec2::new(0.0, top)) - (arm.reach_m - m.arm_reach_m)).abs() < 1e-9
+        );
         assert_eq!(
             reg.bounds.yaw_rad,
-            [arm.wrist_yaw_rad[0] + m.wrist_yaw_rad, arm.wrist_yaw_rad[1] - m.wrist_yaw_rad]
+            [
+                arm.wrist_yaw_rad[0] + m.wrist_yaw_rad,
+                arm.wrist_yaw_rad[1] - m.wrist_yaw_rad
+            ]
         );
         assert!(reg.bounds.y_m[1] <= 2.3 && reg.bounds.x_m[0] >= -0.9);
     }

@@ -233,12 +233,10 @@ impl PlanRequest {
     /// True when the deployer can hold the body at this pose (box, and the arm's reach).
     pub fn holdable(&self, x_m: f64, y_m: f64, yaw_rad: f64) -> bool {
         self.hold.contains(x_m, y_m, yaw_rad)
-            && self
-                .arm
-                .is_none_or(|a| {
-                    let r = a.region(&self.section, &self.margins);
-                    r.holds(Vec2::new(x_m, y_m)) && r.bounds.contains(x_m, y_m, yaw_rad)
-                })
+            && self.arm.is_none_or(|a| {
+                let r = a.region(&self.section, &self.margins);
+                r.holds(Vec2::new(x_m, y_m)) && r.bounds.contains(x_m, y_m, yaw_rad)
+            })
     }
 
     /// Checks every field; the error names the field and its allowed range.

@@ -364,21 +364,20 @@ fn with_workspace(req: &PlanRequest, mut p: Plan) -> Plan {
     p
 }
 
-/// Phrases the best infeasible candidate's binding failure (a side leg with no rock in reach
-/// in a section wider than both legs is "too wide").
+/// Phrases the best infeasible candidate's binding failure (a leg with no rock in reach in a
+/// section wider than both side legs is "too wide": no pose in it would do, whichever leg the
+/// closest candidate happened to miss with).
 fn reason_of(req: &PlanRequest, lim: &Limits, failure: &Failure) -> Reason {
-    if let Reason::LegTooLong { leg, .. } = failure.reason {
-        if leg != Leg::Central {
-            let h = &req.hold;
-            let (x, y) = (0.5 * (h.x_m[0] + h.x_m[1]), 0.5 * (h.y_m[0] + h.y_m[1]));
-            if let Some(width) = req.section.width_at(x, y) {
-                let reach = 2.0 * lim.lmax_use;
-                if width > reach {
-                    return Reason::TooWide {
-                        width_m: width,
-                        reach_m: reach,
-                    };
-                }
+    if let Reason::LegTooLong { .. } = failure.reason {
+        let h = &req.hold;
+        let (x, y) = (0.5 * (h.x_m[0] + h.x_m[1]), 0.5 * (h.y_m[0] + h.y_m[1]));
+        if let Some(width) = req.section.width_at(x, y) {
+            let reach = 2.0 * lim.lmax_use;
+            if width > reach {
+                return Reason::TooWide {
+                    width_m: width,
+                    reach_m: reach,
+                };
             }
         }
     }

@@ -10,7 +10,7 @@
 mod common;
 
 use stinger_plan::sections::{generate, Family};
-use stinger_plan::{plan, HoldRegion, PlanOutcome, PlanRequest, Section};
+use stinger_plan::{plan, DeployerArm, HoldRegion, Margins, PlanOutcome, PlanRequest, Section};
 use stinger_proto::RobotSpec;
 
 fn koutzi() -> Vec<(String, Section)> {
@@ -168,4 +168,76 @@ fn where_the_brute_force_braces_the_planner_does() {
         "the sample must have brace-able sections: {t:?}"
     );
     assert!(t.percent() >= 90.0, "{t:?}");
+}
+
+/// No plan sits at the arm's limits. In these sections a plan with no arm margins lands at the
+/// arm's reach (a 2.1-2.15 m roof and a short arm) or at the end of the wrist's yaw range (a
+/// sloped section and a narrow wrist); with the default margins (`Margins::arm_reach_m`,
+/// `Margins::wrist_yaw_rad`) every plan keeps them inside each limit, or the site is refused.
+#[test]
+fn plans_keep_a_margin_inside_the_arms_reach_and_wrist_yaw() {
+    let rect = |h: f64| {
+        Section::from_pairs(&[[-0.8, 0.0], [0.8, 0.0], [0.8, h], [-0.8, h]]).expect("a rectangle")
+    };
+    let reach = |r: f64| DeployerArm {
+        reach_m: r,
+        ..DeployerArm::default()
+    };
+    let wrist = |deg: f64| DeployerArm {
+        wrist_yaw_rad: [-deg.to_radians(), deg.to_radians()],
+        ..DeployerArm::default()
+    };
+    let sloped = Section::new(&generate(Family::Sloped, 0)).expect("a valid section");
+    let cases = [
+        ("2.10 m roof, reach 0.84 m", rect(2.1), reach(0.84)),
+        ("2.15 m roof, reach 0.86 m", rect(2.15), reach(0.86)),
+        ("Sloped-0, wrist +-6 deg", sloped.clone(), wrist(6.0)),
+        ("Sloped-0, wrist +-10 deg", sloped, wrist(10.0)),
+    ];
+    for (name, section, arm) in cases {
+        let with = |margins: bool| {
+            let mut req = PlanRequest::new(RobotSpec::default(), section.clone());
+            if !margins {
+                req.margins.arm_reach_m = 0.0;
+                req.margins.wrist_yaw_rad = 0.0;
+            }
+            req.set_arm(arm);
+            let out = plan(&req).expect("a valid request");
+            (req, out)
+        };
+        let m = Margins::default();
+        let inside = |req: &PlanRequest, p: &stinger_plan::Plan| {
+            let r = arm.reach_to_m(&req.section, p.pose.position());
+            let y = p.pose.yaw_rad;
+            (
+                r,
+                y,
+                r > arm.reach_m - m.arm_reach_m || y.abs() > arm.wrist_yaw_rad[1] - m.wrist_yaw_rad,
+            )
+        };
+        // Without margins the limit binds: the plan sits in the band the margins keep free.
+        let (req, out) = with(false);
+        let PlanOutcome::Feasible(f) = out else {
+            panic!("{name}: braces without margins");
+        };
+        let (r, y, in_band) = inside(&req, &f.plan);
+        assert!(
+            in_band,
+            "{name}: without margins at reach {r:.4} m, yaw {:.2} deg",
+            y.to_degrees()
+        );
+        // With them, the plan keeps each margin (or the site is refused).
+        let (req, out) = with(true);
+        if let PlanOutcome::Feasible(f) = out {
+            let (r, y, in_band) = inside(&req, &f.plan);
+            assert!(
+                !in_band,
+                "{name}: at reach {r:.4} m of {} m, yaw {:.2} deg",
+                arm.reach_m,
+                y.to_degrees()
+            );
+            let v = common::violations(&req, &f.plan);
+            assert!(v.is_empty(), "{name}: {v:?}");
+        }
+    }
 }

@@ -10,8 +10,8 @@ use stinger_client::{Fleet, ZenohFlags};
 use stinger_fleet::deployer::{Deployer, DeployerConfig};
 use stinger_fleet::drive::DriveSpec;
 use stinger_fleet::mine::{koutzi_sample, Mine};
-use stinger_plan::DeployerArm;
 use stinger_fleet::support::{Stock, Support, SupportConfig};
+use stinger_plan::DeployerArm;
 use stinger_proto::fleet::{Role as FleetRole, RoleKeys};
 
 use crate::deployer::{DeployerModel, DeployerRole};
@@ -185,7 +185,11 @@ impl ArmArgs {
         };
         arm.validate().map_err(|e| match &e {
             stinger_plan::PlanError::OutOfRange { field, .. } => {
-                let flag = field.split('[').next().unwrap_or(field).replace(['.', '_'], "-");
+                let flag = field
+                    .split('[')
+                    .next()
+                    .unwrap_or(field)
+                    .replace(['.', '_'], "-");
                 anyhow::anyhow!("--{flag}: {e}")
             }
             _ => anyhow::anyhow!("{e}"),

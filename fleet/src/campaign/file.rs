@@ -513,16 +513,33 @@ support = ["u1"]
         assert_eq!(arm.base_height_m, DeployerArm::default().base_height_m);
         assert_eq!(c.robots.arm_of("d9"), DeployerArm::default());
         for (table, words) in [
-            ("[robots.arms.d1]\nreach_m = 0.5", "robots.arms.d1.reach_m = 0.5"),
-            ("[robots.arms.d1]\nwrist_yaw_rad = [0.3, -0.3]", "robots.arms.d1.wrist_yaw_rad[1]"),
-            ("[robots.arms.d1]\npayload_kg = -1", "robots.arms.d1.payload_kg"),
-            ("[robots.arms.d2]\nreach_m = 1.6", "a deployer of robots.deployers: d1"),
+            (
+                "[robots.arms.d1]\nreach_m = 0.5",
+                "robots.arms.d1.reach_m = 0.5",
+            ),
+            (
+                "[robots.arms.d1]\nwrist_yaw_rad = [0.3, -0.3]",
+                "robots.arms.d1.wrist_yaw_rad[1]",
+            ),
+            (
+                "[robots.arms.d1]\npayload_kg = -1",
+                "robots.arms.d1.payload_kg",
+            ),
+            (
+                "[robots.arms.d2]\nreach_m = 1.6",
+                "a deployer of robots.deployers: d1",
+            ),
         ] {
             let e = resolve(table).unwrap_err().to_string();
             assert!(e.contains(words) && e.contains("allowed"), "{table}: {e}");
         }
-        let e = resolve("[robots.arms.d1]\nreach = 1.6").unwrap_err().to_string();
-        assert!(e.contains("unknown field `reach`"), "an unknown arm field is refused: {e}");
+        let e = resolve("[robots.arms.d1]\nreach = 1.6")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("unknown field `reach`"),
+            "an unknown arm field is refused: {e}"
+        );
     }
 
     #[test]

@@ -348,6 +348,9 @@ mod tests {
             serde_json::from_str(&serde_json::to_string(&r).unwrap()).unwrap();
         assert_eq!(back, r);
         let json = serde_json::to_value(&r).unwrap();
-        assert_eq!(json["sites"][0]["outcome"]["outcome"], "succeeded", "{json}");
+        assert_eq!(
+            json["sites"][0]["outcome"]["outcome"], "succeeded",
+            "{json}"
+        );
     }
 }
