@@ -144,7 +144,7 @@ pub struct ArmArgs {
     #[arg(long, default_value_t = DeployerArm::default().base_height_m)]
     pub arm_base_height_m: f64,
     /// Where across the drift its shoulder can stand, from the middle: MIN,MAX metres.
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true,
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true,
           default_values_t = DeployerArm::default().base_x_m)]
     pub arm_base_x_m: Vec<f64>,
     /// Distance along the tunnel from its shoulder to the section's plane, metres.
@@ -160,7 +160,7 @@ pub struct ArmArgs {
     #[arg(long, default_value_t = DeployerArm::default().gripper_kg)]
     pub arm_gripper_kg: f64,
     /// Yaw of the body its wrist can hold: MIN,MAX radians.
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true,
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true,
           default_values_t = DeployerArm::default().wrist_yaw_rad)]
     pub arm_wrist_yaw_rad: Vec<f64>,
 }

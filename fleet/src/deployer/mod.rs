@@ -59,7 +59,8 @@ pub fn arm_flags(arm: &DeployerArm) -> Vec<String> {
         ("--arm-wrist-yaw-rad", pair(arm.wrist_yaw_rad)),
     ]
     .into_iter()
-    .flat_map(|(f, v)| [f.to_string(), v])
+    // `--flag=value`: a value that starts with a minus is never taken for a flag.
+    .map(|(f, v)| format!("{f}={v}"))
     .collect()
 }
 
