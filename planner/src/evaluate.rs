@@ -224,6 +224,41 @@ pub fn leg_contact(
     Some((hit, contact))
 }
 
+/// A leg whose tip lands next to an edge it could slip past: the rays parallel to it
+/// `margins.edge_m` to either side must meet rock within the leg's whole stroke (what a few
+/// millimetres of settling and the joint's accuracy may turn the contact into).
+pub fn near_edge(req: &PlanRequest, lim: &Limits, leg: Leg, hip: Vec2, dir: Vec2) -> Option<Failure> {
+    let e = req.margins.edge_m;
+    if e <= 0.0 {
+        return None;
+    }
+    let aside = Vec2::new(-dir.y, dir.x) * e;
+    for from in [hip + aside, hip - aside] {
+        let d = req.section.ray(from, dir, lim.ray_reach()).map(|h| h.distance_m);
+        match d {
+            Some(d) if (lim.lmin..=lim.lmax).contains(&d) => {}
+            other => {
+                let off = other.map_or(lim.lmax, |d| {
+                    if d > lim.lmax {
+                        d - lim.lmax
+                    } else {
+                        lim.lmin - d
+                    }
+                });
+                return Some(Failure {
+                    reason: Reason::NearEdge {
+                        leg,
+                        aside_m: e,
+                        length_m: other,
+                    },
+                    severity: 0.2 + off / (lim.lmax - lim.lmin),
+                });
+            }
+        }
+    }
+    None
+}
+
 /// First angle (from the lower joint limit towards `to_rad`) where a folded side leg's tip at
 /// its shortest length would meet the rock.
 pub fn swing_blocked_at(req: &PlanRequest, lim: &Limits, c: &Candidate, side: Side) -> Option<f64> {
@@ -399,9 +434,14 @@ pub fn evaluate(req: &PlanRequest, lim: &Limits, c: &Candidate) -> Evaluation {
         let (hip, dir) = leg_ray(req, c, leg);
         dirs[leg.index()] = dir;
         let hit = req.section.ray(hip, dir, lim.ray_reach());
+        let before = failures.len();
         if let Some((hit, contact)) = leg_contact(lim, leg, hit, dir, &mut failures) {
             lengths[leg.index()] = hit.distance_m;
             contacts.push(contact);
+            // Only a contact that passes on its own is looked at aside.
+            if failures.len() == before {
+                failures.extend(near_edge(req, lim, leg, hip, dir));
+            }
         }
     }
     let jm = req.margins.joint_rad;

@@ -161,6 +161,16 @@ pub enum Reason {
         /// The cone's half-angle, atan(mu), less the margin.
         cone_deg: f64,
     },
+    /// A leg's tip lands next to a rock edge it could slip past: the rock a little aside of
+    /// it is out of the leg's stroke (a ledge, a corner).
+    NearEdge {
+        /// Which leg.
+        leg: Leg,
+        /// How far aside the rock was looked at (`Margins::edge_m`).
+        aside_m: f64,
+        /// Distance to the rock there (`None`: none within reach).
+        length_m: Option<f64>,
+    },
     /// The retracted bit already touches (or is in) the rock.
     DrillTooClose {
         /// Distance from the retracted bit to the rock (negative: inside).
@@ -230,6 +240,20 @@ pub enum Reason {
 impl std::fmt::Display for Reason {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
+            Reason::NearEdge {
+                leg,
+                aside_m,
+                length_m,
+            } => {
+                let there = length_m.map_or("no rock in reach".to_string(), |l| {
+                    format!("rock {l:.2} m away")
+                });
+                write!(
+                    f,
+                    "best {leg} contact is at a rock edge: {:.0} mm aside, {there}, out of the leg's stroke",
+                    aside_m * 1000.0
+                )
+            }
             Reason::TooWide { width_m, reach_m } => write!(
                 f,
                 "tunnel {width_m:.2} m across, the legs reach {reach_m:.2} m"

@@ -107,6 +107,16 @@ pub struct Margins {
     /// and twice the planner's): the body settles a little as the legs take it.
     #[serde(default = "default_wrist_yaw")]
     pub wrist_yaw_rad: f64,
+    /// How far aside of each leg's tip the rock must also lie within the leg's stroke (15 mm):
+    /// the body settles a few millimetres in the grip as the legs take it and a side joint
+    /// holds its angle to 0.02 rad (2 cm at a leg's length), so a tip next to a ledge's edge
+    /// would slip past it (koutzi-x+050.5 faulted so: the right leg missed a ledge 1 cm away).
+    #[serde(default = "default_edge")]
+    pub edge_m: f64,
+}
+
+fn default_edge() -> f64 {
+    0.015
 }
 
 fn default_arm_reach() -> f64 {
@@ -140,6 +150,7 @@ impl Default for Margins {
             sag_fraction: default_sag(),
             arm_reach_m: default_arm_reach(),
             wrist_yaw_rad: default_wrist_yaw(),
+            edge_m: default_edge(),
         }
     }
 }
@@ -299,6 +310,7 @@ impl PlanRequest {
         range("margins.sag_fraction", m.sag_fraction, 0.0, 0.9)?;
         range("margins.arm_reach_m", m.arm_reach_m, 0.0, 0.2)?;
         range("margins.wrist_yaw_rad", m.wrist_yaw_rad, 0.0, 0.2)?;
+        range("margins.edge_m", m.edge_m, 0.0, 0.1)?;
         if let Some(arm) = &self.arm {
             // What is left of the arm inside its margins must still hold something.
             range(

@@ -368,7 +368,7 @@ fn with_workspace(req: &PlanRequest, mut p: Plan) -> Plan {
 /// section wider than both side legs is "too wide": no pose in it would do, whichever leg the
 /// closest candidate happened to miss with).
 fn reason_of(req: &PlanRequest, lim: &Limits, failure: &Failure) -> Reason {
-    if let Reason::LegTooLong { .. } = failure.reason {
+    if let Reason::LegTooLong { .. } | Reason::NearEdge { .. } = failure.reason {
         let h = &req.hold;
         let (x, y) = (0.5 * (h.x_m[0] + h.x_m[1]), 0.5 * (h.y_m[0] + h.y_m[1]));
         if let Some(width) = req.section.width_at(x, y) {
