@@ -227,14 +227,23 @@ pub fn leg_contact(
 /// A leg whose tip lands next to an edge it could slip past: the rays parallel to it
 /// `margins.edge_m` to either side must meet rock within the leg's whole stroke (what a few
 /// millimetres of settling and the joint's accuracy may turn the contact into).
-pub fn near_edge(req: &PlanRequest, lim: &Limits, leg: Leg, hip: Vec2, dir: Vec2) -> Option<Failure> {
+pub fn near_edge(
+    req: &PlanRequest,
+    lim: &Limits,
+    leg: Leg,
+    hip: Vec2,
+    dir: Vec2,
+) -> Option<Failure> {
     let e = req.margins.edge_m;
     if e <= 0.0 {
         return None;
     }
     let aside = Vec2::new(-dir.y, dir.x) * e;
     for from in [hip + aside, hip - aside] {
-        let d = req.section.ray(from, dir, lim.ray_reach()).map(|h| h.distance_m);
+        let d = req
+            .section
+            .ray(from, dir, lim.ray_reach())
+            .map(|h| h.distance_m);
         match d {
             Some(d) if (lim.lmin..=lim.lmax).contains(&d) => {}
             other => {
@@ -274,10 +283,14 @@ pub fn swing_blocked_at(req: &PlanRequest, lim: &Limits, c: &Candidate, side: Si
             side_angles_rad: angles,
         };
         let (hip, dir) = leg_ray(req, &probe, side.leg());
-        let clear = req
-            .section
-            .ray(hip, dir, need)
-            .is_none_or(|h| h.distance_m >= need);
+        // Along the leg and `margins.edge_m` to either side of it: a spike's corner beside the
+        // swinging tip blocks it as surely as one ahead of it.
+        let aside = Vec2::new(-dir.y, dir.x) * req.margins.edge_m;
+        let clear = [hip, hip + aside, hip - aside].iter().all(|&from| {
+            req.section
+                .ray(from, dir, need)
+                .is_none_or(|h| h.distance_m >= need)
+        });
         if !clear {
             return Some(phi);
         }

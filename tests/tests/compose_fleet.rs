@@ -184,7 +184,10 @@ fn a_stinger_cut_off_mid_drill_keeps_its_brace_and_loses_no_event() {
         .find(|s| s.start_s <= link.outages[0].gone_s)
         .expect("the site it drilled when cut");
     assert!(
-        matches!(site.outcome, SiteOutcome::Succeeded | SiteOutcome::Halted { .. }),
+        matches!(
+            site.outcome,
+            SiteOutcome::Succeeded | SiteOutcome::Halted { .. }
+        ),
         "{drilling}'s hole when cut: {:?}",
         site.outcome
     );

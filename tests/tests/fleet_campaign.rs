@@ -140,7 +140,12 @@ async fn watch(fleet: &Fleet, stingers: &[&str], log: Log) -> Vec<tokio::task::J
 fn drilled(r: &CampaignReport) -> Vec<&str> {
     r.sites
         .iter()
-        .filter(|s| matches!(s.outcome, SiteOutcome::Succeeded | SiteOutcome::Halted { .. }))
+        .filter(|s| {
+            matches!(
+                s.outcome,
+                SiteOutcome::Succeeded | SiteOutcome::Halted { .. }
+            )
+        })
         .map(|s| s.site.as_str())
         .collect()
 }
@@ -260,7 +265,10 @@ async fn a_site_the_planner_refuses_is_skipped_with_its_reason() {
     assert!(refused.planned_pose.is_none());
     // The campaign went on: the Stinger still carried was placed at the next site.
     assert!(
-        matches!(report.sites[1].outcome, SiteOutcome::Succeeded | SiteOutcome::Halted { .. }),
+        matches!(
+            report.sites[1].outcome,
+            SiteOutcome::Succeeded | SiteOutcome::Halted { .. }
+        ),
         "{}",
         report.table()
     );

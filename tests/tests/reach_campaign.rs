@@ -83,7 +83,10 @@ fn mine_toml(cuts: &[Cut]) -> String {
     }
     for i in 0..cuts.len() {
         let station = SPACING_M * (i + 1) as f64;
-        let _ = write!(t, "[[sites]]\nid = \"site-{i:02}\"\nstation_m = {station}\n");
+        let _ = write!(
+            t,
+            "[[sites]]\nid = \"site-{i:02}\"\nstation_m = {station}\n"
+        );
     }
     t
 }
@@ -261,7 +264,10 @@ async fn the_big_campaign_drills_nine_in_ten_of_what_the_brute_force_braces() {
         }
     }
     let mut failed = Vec::new();
-    for (label, arm) in [("default-arm", DeployerArm::default()), ("given-arm", given_arm())] {
+    for (label, arm) in [
+        ("default-arm", DeployerArm::default()),
+        ("given-arm", given_arm()),
+    ] {
         let t = measure(label, &cuts, arm, depth_mm).await;
         if t.percent() < 90.0 || !t.faults.is_empty() {
             failed.push((label, t));
