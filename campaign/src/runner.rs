@@ -316,27 +316,9 @@ pub async fn run_campaign(
         }
     }
     // Sites left undone that the planner refuses are skipped with its reason, whatever ended
-    // the campaign early (the mine the deployers were checked against, their arms).
-    let arms: Vec<_> = campaign
-        .robots
-        .deployers
-        .iter()
-        .map(|d| campaign.robots.arm_of(d))
-        .collect();
-    match stinger_fleet::mine::Mine::load(&campaign.mine) {
-        Ok(mine)
-            if campaign
-                .mine_digest
-                .as_ref()
-                .is_none_or(|d| *d == mine.digest()) =>
-        {
-            judge::skip_refused(&mut results, |id| {
-                let site = campaign.sites.iter().find(|s| s.id == id)?;
-                judge::refusal(&mine, site, &config.spec, &arms)
-            });
-        }
-        Ok(_) => tracing::warn!("the mine file changed during the campaign: sites not judged"),
-        Err(e) => tracing::warn!("sites left undone not judged: {e}"),
+    // the campaign early.
+    if let Err(why) = judge::judge_undone(&mut results, campaign, &config.spec) {
+        tracing::warn!("sites left undone not judged: {why}");
     }
     Ok(CampaignReport {
         name: campaign.name.clone(),

@@ -7,8 +7,8 @@
 //! the hand-over).
 //!
 //! The default run is lean (three sites, 10 mm holes). The big run is the ignored test:
-//! `STINGER_REACH_SEEDS=4 STINGER_REACH_DEPTH_MM=100 cargo test -p stinger-tests --test
-//! reach_campaign -- --ignored --nocapture` (every Koutzi section and 7 families x seeds, with
+//! `STINGER_REACH_SEEDS=2 STINGER_REACH_DEPTH_MM=100 cargo test -p stinger-tests --test
+//! reach_campaign -- --ignored --nocapture` (`STINGER_REACH_SITE_TIMEOUT_S`, default 7200) (every Koutzi section and 7 families x seeds, with
 //! the default arm and with a given one); it prints each site's oracle, plan and outcome, and
 //! writes the reports under `out/reach-campaign/`.
 
@@ -132,7 +132,13 @@ impl Tally {
 
 /// Runs the campaign over `cuts` with both deployers holding with `arm`, judges every site
 /// with the oracle in that arm's region, and tallies.
-async fn measure(label: &str, cuts: &[Cut], arm: DeployerArm, depth_mm: f64) -> Tally {
+async fn measure(
+    label: &str,
+    cuts: &[Cut],
+    arm: DeployerArm,
+    depth_mm: f64,
+    site_timeout_s: f64,
+) -> Tally {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../out/reach-campaign")
         .join(format!("{label}-{}", std::process::id()));
@@ -140,6 +146,7 @@ async fn measure(label: &str, cuts: &[Cut], arm: DeployerArm, depth_mm: f64) -> 
     std::fs::write(dir.join("mine.toml"), mine_toml(cuts)).expect("mine written");
     let campaign_toml = format!(
         "name = \"{label}\"\nmine = \"mine.toml\"\ntime_scale = {TIME_SCALE}\n\
+         site_timeout_s = {site_timeout_s}\n\
          [robots]\nstingers = [\"s1\", \"s2\", \"s3\"]\ndeployers = [\"d1\", \"d2\"]\n\
          support = [\"u1\"]\n{}{}[drill]\ndepth_mm = {depth_mm}\n",
         arm_toml("d1", &arm),
@@ -229,7 +236,7 @@ fn tally(mine: &Mine, report: &CampaignReport, arm: &DeployerArm, depth_m: f64) 
 async fn a_campaign_drills_what_the_brute_force_braces_in_the_deployers_reach() {
     let mut cuts = koutzi(&["koutzi-x+023.5", "koutzi-x+050.5"]);
     cuts.push(generated(Family::Sloped, 3));
-    let t = measure("lean", &cuts, DeployerArm::default(), 10.0).await;
+    let t = measure("lean", &cuts, DeployerArm::default(), 10.0, 1800.0).await;
     assert!(t.oracle >= 2, "the mine must have brace-able sites: {t:?}");
     assert!(t.faults.is_empty(), "{t:?}");
     assert!(t.percent() >= 90.0, "{t:?}");
@@ -257,6 +264,9 @@ fn env_number(name: &str, default: f64) -> f64 {
 async fn the_big_campaign_drills_nine_in_ten_of_what_the_brute_force_braces() {
     let seeds = env_number("STINGER_REACH_SEEDS", 2.0) as u64;
     let depth_mm = env_number("STINGER_REACH_DEPTH_MM", 100.0);
+    // A 100 mm hole takes about 1500 s of campaign time; the campaign's time-outs are wall
+    // seconds at the nominal time scale, which a loaded machine does not keep up with.
+    let site_timeout_s = env_number("STINGER_REACH_SITE_TIMEOUT_S", 7200.0);
     let mut cuts = koutzi(&[]);
     for family in Family::ALL {
         for seed in 0..seeds {
@@ -268,7 +278,7 @@ async fn the_big_campaign_drills_nine_in_ten_of_what_the_brute_force_braces() {
         ("default-arm", DeployerArm::default()),
         ("given-arm", given_arm()),
     ] {
-        let t = measure(label, &cuts, arm, depth_mm).await;
+        let t = measure(label, &cuts, arm, depth_mm, site_timeout_s).await;
         if t.percent() < 90.0 || !t.faults.is_empty() {
             failed.push((label, t));
         }

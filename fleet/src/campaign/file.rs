@@ -5,7 +5,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
-use stinger_plan::{DeployerArm, PlanError};
+use stinger_plan::DeployerArm;
 use stinger_proto::keys::{validate_id, validate_namespace};
 
 /// Why a campaign file was refused (nothing was run).
@@ -31,7 +31,7 @@ pub enum CampaignError {
     },
 }
 
-fn invalid(
+pub(super) fn invalid(
     field: impl Into<String>,
     value: impl Into<String>,
     allowed: impl Into<String>,
@@ -269,27 +269,7 @@ impl CampaignFile {
                 }
             }
         }
-        for (id, arm) in &r.arms {
-            if !r.deployers.contains(id) {
-                return Err(invalid(
-                    format!("robots.arms.{id}"),
-                    id,
-                    format!("a deployer of robots.deployers: {}", r.deployers.join(", ")),
-                ));
-            }
-            arm.validate().map_err(|e| match e {
-                PlanError::OutOfRange {
-                    field,
-                    value,
-                    allowed,
-                } => invalid(
-                    format!("robots.arms.{id}.{}", field.trim_start_matches("arm.")),
-                    value.to_string(),
-                    format!("allowed {allowed}"),
-                ),
-                other => invalid(format!("robots.arms.{id}"), "", other.to_string()),
-            })?;
-        }
+        super::arms::check(r)?;
         let overrides = [
             ("drill.depth_mm", self.drill.depth_mm, 0.0, 300.0),
             ("drill.thrust_n", self.drill.thrust_n, 0.0, 5000.0),
@@ -419,7 +399,7 @@ impl CampaignFile {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     fn mine() -> Vec<SiteRef> {
@@ -443,7 +423,7 @@ deployers = ["d1"]
 support = ["u1"]
 "#;
 
-    fn resolve(extra: &str) -> Result<Campaign, CampaignError> {
+    pub(crate) fn resolve(extra: &str) -> Result<Campaign, CampaignError> {
         // Top-level keys before the tables, tables after them.
         let text = if extra.starts_with('[') {
             format!("{BASE}\n{extra}")
@@ -503,43 +483,6 @@ support = ["u1"]
                 .to_string();
             assert!(e.contains(words), "{rule}: {e}");
         }
-    }
-
-    #[test]
-    fn each_deployer_has_its_arm_and_a_bad_one_is_named() {
-        let c = resolve("[robots.arms.d1]\nreach_m = 1.6\nbase_x_m = [-0.3, 0.3]").unwrap();
-        let arm = c.robots.arm_of("d1");
-        assert_eq!((arm.reach_m, arm.base_x_m), (1.6, [-0.3, 0.3]));
-        assert_eq!(arm.base_height_m, DeployerArm::default().base_height_m);
-        assert_eq!(c.robots.arm_of("d9"), DeployerArm::default());
-        for (table, words) in [
-            (
-                "[robots.arms.d1]\nreach_m = 0.5",
-                "robots.arms.d1.reach_m = 0.5",
-            ),
-            (
-                "[robots.arms.d1]\nwrist_yaw_rad = [0.3, -0.3]",
-                "robots.arms.d1.wrist_yaw_rad[1]",
-            ),
-            (
-                "[robots.arms.d1]\npayload_kg = -1",
-                "robots.arms.d1.payload_kg",
-            ),
-            (
-                "[robots.arms.d2]\nreach_m = 1.6",
-                "a deployer of robots.deployers: d1",
-            ),
-        ] {
-            let e = resolve(table).unwrap_err().to_string();
-            assert!(e.contains(words) && e.contains("allowed"), "{table}: {e}");
-        }
-        let e = resolve("[robots.arms.d1]\nreach = 1.6")
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("unknown field `reach`"),
-            "an unknown arm field is refused: {e}"
-        );
     }
 
     #[test]

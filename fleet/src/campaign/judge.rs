@@ -5,7 +5,7 @@
 use stinger_plan::{DeployerArm, PlanOutcome};
 use stinger_proto::RobotSpec;
 
-use super::file::SiteRef;
+use super::file::{Campaign, SiteRef};
 use super::report::{SiteOutcome, SiteResult};
 use crate::mine::Mine;
 
@@ -49,6 +49,31 @@ pub fn skip_refused(results: &mut [SiteResult], refused: impl Fn(&str) -> Option
             };
         }
     }
+}
+
+/// Judges the sites of `campaign` left failed and never placed, with its mine (read again from
+/// its file, and only when it is still the mine the deployers were checked against), `spec`
+/// and every deployer's arm ([`skip_refused`]); the error says why nothing was judged.
+pub fn judge_undone(
+    results: &mut [SiteResult],
+    campaign: &Campaign,
+    spec: &RobotSpec,
+) -> Result<(), String> {
+    let mine = Mine::load(&campaign.mine).map_err(|e| e.to_string())?;
+    if campaign.mine_digest.as_ref().is_some_and(|d| *d != mine.digest()) {
+        return Err("the mine file changed during the campaign".into());
+    }
+    let arms: Vec<DeployerArm> = campaign
+        .robots
+        .deployers
+        .iter()
+        .map(|d| campaign.robots.arm_of(d))
+        .collect();
+    skip_refused(results, |id| {
+        let site = campaign.sites.iter().find(|s| s.id == id)?;
+        refusal(&mine, site, spec, &arms)
+    });
+    Ok(())
 }
 
 #[cfg(test)]

@@ -8,6 +8,7 @@
 //! - [`links`]: each Stinger's outages and events as received ([`LinkTally`]).
 //! - [`timeline`]: what each robot did when ([`Activity`]), for the SVG.
 
+mod arms;
 pub mod file;
 pub mod judge;
 pub mod links;
