@@ -3,8 +3,8 @@
 //! support robot, each its own process on loopback, the deployers planning with their own arm
 //! (`[robots.arms]`). Of the sites a brute-force search (`planner/tests/common/brute.rs`, 2.5 cm
 //! and 2 deg steps) can brace in the deployer's region, at least 90 % must be drilled to depth
-//! (`succeeded`), and no site the deployer placed may fail (no fall, no overload, no fault after
-//! the hand-over).
+//! (`succeeded`), and no site may fail (no fall, no overload, no fault after a hand-over nor
+//! while a Stinger is released from its last brace).
 //!
 //! The default run is lean (three sites, 10 mm holes). The big run is the ignored test:
 //! `STINGER_REACH_SEEDS=2 STINGER_REACH_DEPTH_MM=100 cargo test -p stinger-tests --test
@@ -116,7 +116,7 @@ struct Tally {
     planner_only: usize,
     /// Sites the oracle braces that were not drilled to depth: (site, section, outcome).
     short: Vec<(String, String, String)>,
-    /// Sites placed by a deployer that then failed (a fault after the hand-over).
+    /// Sites that failed: (site, section, outcome).
     faults: Vec<(String, String, String)>,
 }
 
@@ -210,7 +210,9 @@ fn tally(mine: &Mine, report: &CampaignReport, arm: &DeployerArm, depth_m: f64) 
             "{} {:<28} oracle {:<5} planner {:<5} {}",
             row.0, row.1, oracle, planned, row.2
         );
-        if r.planned_pose.is_some() && matches!(r.outcome, SiteOutcome::Failed { .. }) {
+        // Any failure is a fault here: at the site after its hand-over, or before the site
+        // while its Stinger was released from the brace of the site before.
+        if matches!(r.outcome, SiteOutcome::Failed { .. }) {
             t.faults.push(row.clone());
         }
         if oracle && !ok {
@@ -219,7 +221,7 @@ fn tally(mine: &Mine, report: &CampaignReport, arm: &DeployerArm, depth_m: f64) 
     }
     eprintln!(
         "{} sites, the oracle braces {}, drilled to depth {} of them ({:.0} %), {} braced by the \
-         planner alone; not drilled: {:?}; faults after a hand-over: {:?}",
+         planner alone; not drilled: {:?}; failed: {:?}",
         t.sites,
         t.oracle,
         t.succeeded_of_oracle,

@@ -251,7 +251,7 @@ impl Deployer {
                     ..
                 }) = self.goal.as_mut()
                 {
-                    *plan = Some(placed);
+                    *plan = Some(Box::new(placed));
                     *p = Some(place);
                     *step = PlaceStep::SettingDown { until_s };
                 }

@@ -124,7 +124,7 @@ enum Task {
         /// The hole asked (depth, thrust), where it overrides the site's.
         hole: (Option<f64>, Option<f64>),
         spec: Box<RobotSpec>,
-        plan: Option<PlacedPlan>,
+        plan: Option<Box<PlacedPlan>>,
         place: Option<SimPlace>,
         step: PlaceStep,
     },
@@ -467,12 +467,12 @@ impl Deployer {
                     h.load_fraction = 1.0;
                     h.station_m = plan.station_m;
                     let stinger = h.stinger.clone();
-                    self.plan = Some(plan.clone());
+                    self.plan = Some((*plan).clone());
                     self.log(RobotEvent::Placed {
                         stinger,
-                        plan: plan.clone(),
+                        plan: (*plan).clone(),
                     });
-                    self.finish(RobotOutcome::Succeeded { plan: Some(plan) });
+                    self.finish(RobotOutcome::Succeeded { plan: Some(*plan) });
                 }
                 (PlaceStep::World { token: t } | PlaceStep::Report { token: t }, r)
                     if t == token =>
