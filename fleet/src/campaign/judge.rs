@@ -60,7 +60,11 @@ pub fn judge_undone(
     spec: &RobotSpec,
 ) -> Result<(), String> {
     let mine = Mine::load(&campaign.mine).map_err(|e| e.to_string())?;
-    if campaign.mine_digest.as_ref().is_some_and(|d| *d != mine.digest()) {
+    if campaign
+        .mine_digest
+        .as_ref()
+        .is_some_and(|d| *d != mine.digest())
+    {
         return Err("the mine file changed during the campaign".into());
     }
     let arms: Vec<DeployerArm> = campaign
