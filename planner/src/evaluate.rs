@@ -224,26 +224,26 @@ pub fn leg_contact(
     Some((hit, contact))
 }
 
-/// A leg whose tip lands next to an edge it could slip past: the rays parallel to it
-/// `margins.edge_m` to either side must meet rock within the leg's whole stroke (what a few
-/// millimetres of settling and the joint's accuracy may turn the contact into).
-pub fn near_edge(
-    req: &PlanRequest,
-    lim: &Limits,
-    leg: Leg,
-    hip: Vec2,
-    dir: Vec2,
-) -> Option<Failure> {
+/// A leg whose tip lands next to an edge it could slip past: the leg shifted `margins.edge_m`
+/// to either side (the body settling in the grip) and, for a side leg, turned the same way by
+/// its joint's `encoder_accuracy_rad` (the angle it may really stand at) must still meet rock
+/// within its whole stroke.
+pub fn near_edge(req: &PlanRequest, lim: &Limits, leg: Leg, hip: Vec2, dir: Vec2) -> Option<Failure> {
     let e = req.margins.edge_m;
-    if e <= 0.0 {
+    let turn = if leg == Leg::Central {
+        0.0
+    } else {
+        req.spec.side_joints.encoder_accuracy_rad
+    };
+    if e <= 0.0 && turn <= 0.0 {
         return None;
     }
-    let aside = Vec2::new(-dir.y, dir.x) * e;
-    for from in [hip + aside, hip - aside] {
-        let d = req
-            .section
-            .ray(from, dir, lim.ray_reach())
-            .map(|h| h.distance_m);
+    let aside = Vec2::new(-dir.y, dir.x);
+    for sign in [1.0, -1.0] {
+        let (sin, cos) = (sign * turn).sin_cos();
+        let turned = Vec2::new(cos * dir.x - sin * dir.y, sin * dir.x + cos * dir.y);
+        let from = hip + aside * (sign * e);
+        let d = req.section.ray(from, turned, lim.ray_reach()).map(|h| h.distance_m);
         match d {
             Some(d) if (lim.lmin..=lim.lmax).contains(&d) => {}
             other => {
@@ -257,7 +257,7 @@ pub fn near_edge(
                 return Some(Failure {
                     reason: Reason::NearEdge {
                         leg,
-                        aside_m: e,
+                        aside_m: e + turn * lim.lmax,
                         length_m: other,
                     },
                     severity: 0.2 + off / (lim.lmax - lim.lmin),
