@@ -228,7 +228,13 @@ pub fn leg_contact(
 /// to either side (the body settling in the grip) and, for a side leg, turned the same way by
 /// its joint's `encoder_accuracy_rad` (the angle it may really stand at) must still meet rock
 /// within its whole stroke.
-pub fn near_edge(req: &PlanRequest, lim: &Limits, leg: Leg, hip: Vec2, dir: Vec2) -> Option<Failure> {
+pub fn near_edge(
+    req: &PlanRequest,
+    lim: &Limits,
+    leg: Leg,
+    hip: Vec2,
+    dir: Vec2,
+) -> Option<Failure> {
     let e = req.margins.edge_m;
     let turn = if leg == Leg::Central {
         0.0
@@ -243,7 +249,10 @@ pub fn near_edge(req: &PlanRequest, lim: &Limits, leg: Leg, hip: Vec2, dir: Vec2
         let (sin, cos) = (sign * turn).sin_cos();
         let turned = Vec2::new(cos * dir.x - sin * dir.y, sin * dir.x + cos * dir.y);
         let from = hip + aside * (sign * e);
-        let d = req.section.ray(from, turned, lim.ray_reach()).map(|h| h.distance_m);
+        let d = req
+            .section
+            .ray(from, turned, lim.ray_reach())
+            .map(|h| h.distance_m);
         match d {
             Some(d) if (lim.lmin..=lim.lmax).contains(&d) => {}
             other => {
