@@ -10,6 +10,7 @@
 //! - [`statics`]: the brace's statics as small linear programs (`clarabel`): thrust capacity,
 //!   preload, lateral hold.
 //! - [`evaluate`]: one candidate brace against every constraint.
+//! - `contact`: one leg's contact on its own (stroke, cone, the rock aside of it, the swing).
 //! - [`reach`]: [`DeployerArm`], the deployment robot's arm, and the region it can hold.
 //! - `screen`: the search's screens (up-axis line windows, side sweeps, interval statics).
 //! - [`search`]: the levels, the full checks, the refinement, the alternatives ([`SearchGrid`]).
@@ -23,6 +24,7 @@
 //! `(-sin yaw, cos yaw)`, side angles from the outward horizontal, positive up).
 
 mod closest;
+mod contact;
 pub mod evaluate;
 pub mod nearest;
 pub mod outcome;
