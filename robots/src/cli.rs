@@ -350,3 +350,34 @@ pub fn support_main() -> ExitCode {
         running.shutdown(why).await
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_deployers_arm_comes_from_its_flags_and_a_bad_one_names_the_flag() {
+        let args = DeployerArgs::parse_from([
+            "deployment-robot",
+            "--arm-reach-m",
+            "1.6",
+            "--arm-base-x-m=-0.3,0.3",
+        ]);
+        let arm = args.config().unwrap().arm;
+        assert_eq!((arm.reach_m, arm.base_x_m), (1.6, [-0.3, 0.3]));
+        // What a launcher passes gives the same arm back.
+        let mut line = vec!["deployment-robot".to_string()];
+        line.extend(stinger_fleet::deployer::arm_flags(&arm));
+        assert_eq!(DeployerArgs::parse_from(line).config().unwrap().arm, arm);
+        for (flag, value) in [
+            ("--arm-reach-m", "0.5"),
+            ("--arm-payload-kg", "-1"),
+            ("--arm-wrist-yaw-rad", "0.3,-0.3"),
+            ("--arm-base-x-m", "0.1"),
+        ] {
+            let args = DeployerArgs::parse_from(["deployment-robot", &format!("{flag}={value}")]);
+            let e = args.config().unwrap_err().to_string();
+            assert!(e.contains(flag), "{flag}: {e}");
+        }
+    }
+}
