@@ -10,7 +10,7 @@
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
-use stinger_plan::{DrillTarget, PlanError, PlanOutcome, PlanRequest, Section};
+use stinger_plan::{DeployerArm, DrillTarget, PlanError, PlanOutcome, PlanRequest, Section};
 use stinger_proto::limits::{MAX_MINE_SECTIONS, MAX_SITES};
 use stinger_proto::{RobotSpec, Vec2};
 use stinger_sim::input::{InputFileError, MAX_CONFIG_FILE_BYTES, MAX_SECTIONS_FILE_BYTES};
@@ -415,9 +415,21 @@ impl Mine {
         Ok(req)
     }
 
-    /// Plans a site with the planner's default grid.
+    /// Plans a site with the planner's default grid and the default deployer arm.
     pub fn plan_site(&self, site: &DrillSite, spec: &RobotSpec) -> Result<PlanOutcome, PlanError> {
-        stinger_plan::plan(&self.plan_request(site, spec)?)
+        self.plan_site_with(site, spec, &DeployerArm::default())
+    }
+
+    /// Plans a site with the planner's default grid, held by `arm`.
+    pub fn plan_site_with(
+        &self,
+        site: &DrillSite,
+        spec: &RobotSpec,
+        arm: &DeployerArm,
+    ) -> Result<PlanOutcome, PlanError> {
+        let mut req = self.plan_request(site, spec)?;
+        req.set_arm(*arm);
+        stinger_plan::plan(&req)
     }
 
     /// A digest of the mine's contents (its file written back, sections inline, as JSON:

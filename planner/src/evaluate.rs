@@ -5,17 +5,18 @@
 use stinger_proto::kinematics::leg_direction_body;
 use stinger_proto::{BodyPose, Leg, Side, Vec2};
 
-use crate::outcome::{Contact, DrillLine, Plan, PlanMargins, Reason};
+use crate::outcome::{DrillLine, Plan, PlanMargins, Reason};
 use crate::reach::ArmRegion;
 use crate::request::{DrillTarget, HoldRegion, PlanRequest};
-use crate::section::RayHit;
 use crate::statics::{self, Brace};
+
+pub use crate::contact::{leg_contact, near_edge, off_normal, swing_blocked_at};
 
 /// Longest step between checked angles of a folded side leg's swing (3 deg).
 pub const SWING_STEP_RAD: f64 = 0.0524;
 
 /// How far out rays look for rock, in leg lengths: far enough to say how far the rock is.
-const RAY_REACH_FACTOR: f64 = 4.0;
+pub(crate) const RAY_REACH_FACTOR: f64 = 4.0;
 
 /// Largest distance between a rock point target and where the drill's line meets the rock.
 const TARGET_TOL_M: f64 = 0.005;
@@ -127,17 +128,20 @@ impl Limits {
             cone_use: cone - m.cone_rad,
             force_use: req.spec.legs.max_force_n * m.force_fraction,
             weight: req.gravity_mps2 * req.mass_kg,
-            arm: req.arm.map(|a| a.region(&req.section)),
+            arm: req.arm.map(|a| a.region(&req.section, &req.margins)),
         }
     }
 
     /// True when the deployer can hold the body at `pose` (the box, and the arm's reach).
     pub fn holdable(&self, hold: &HoldRegion, pose: &BodyPose) -> bool {
         hold.contains(pose.x_m, pose.y_m, pose.yaw_rad)
-            && self.arm.is_none_or(|a| a.holds(pose.position()))
+            && self.arm.is_none_or(|a| {
+                a.holds(pose.position())
+                    && (a.bounds.yaw_rad[0]..=a.bounds.yaw_rad[1]).contains(&pose.yaw_rad)
+            })
     }
 
-    fn ray_reach(&self) -> f64 {
+    pub(crate) fn ray_reach(&self) -> f64 {
         RAY_REACH_FACTOR * self.lmax
     }
 }
@@ -147,104 +151,6 @@ pub fn leg_ray(req: &PlanRequest, c: &Candidate, leg: Leg) -> (Vec2, Vec2) {
     let hip = c.pose.to_world(req.spec.hip_offsets_m.of(leg));
     let dir = c.pose.rotate(leg_direction_body(leg, c.side_angles_rad));
     (hip, dir)
-}
-
-/// Angle between a leg's push on the rock (along `dir`) and the normal; at a vertex, the worse.
-pub fn off_normal(hit: &RayHit, dir: Vec2) -> (f64, Vec2) {
-    let angle = |n: Vec2| (-dir).dot(&n).clamp(-1.0, 1.0).acos();
-    let a = angle(hit.normal);
-    match hit.vertex {
-        Some((_, other)) if angle(other) > a => (angle(other), other),
-        _ => (a, hit.normal),
-    }
-}
-
-/// The geometric checks of one leg's contact: the hit, or what fails.
-pub fn leg_contact(
-    lim: &Limits,
-    leg: Leg,
-    hit: Option<RayHit>,
-    dir: Vec2,
-    failures: &mut Vec<Failure>,
-) -> Option<(RayHit, Contact)> {
-    let span = lim.lmax - lim.lmin;
-    let Some(hit) = hit else {
-        failures.push(Failure {
-            reason: Reason::LegTooLong {
-                leg,
-                length_m: None,
-                max_m: lim.lmax_use,
-            },
-            severity: RAY_REACH_FACTOR,
-        });
-        return None;
-    };
-    let d = hit.distance_m;
-    if d > lim.lmax_use {
-        failures.push(Failure {
-            reason: Reason::LegTooLong {
-                leg,
-                length_m: Some(d),
-                max_m: lim.lmax_use,
-            },
-            severity: (d - lim.lmax_use) / span,
-        });
-    } else if d < lim.lmin_use {
-        failures.push(Failure {
-            reason: Reason::LegTooShort {
-                leg,
-                length_m: d,
-                min_m: lim.lmin_use,
-            },
-            severity: (lim.lmin_use - d) / span,
-        });
-    }
-    let (off, normal) = off_normal(&hit, dir);
-    if off > lim.cone_use {
-        failures.push(Failure {
-            reason: Reason::OutsideCone {
-                leg,
-                off_normal_deg: off.to_degrees(),
-                cone_deg: lim.cone_use.to_degrees(),
-            },
-            severity: (off - lim.cone_use) / lim.cone.max(1e-3),
-        });
-    }
-    let contact = Contact {
-        point_m: [hit.point.x, hit.point.y],
-        normal: [normal.x, normal.y],
-        edge: hit.edge,
-        vertex: hit.vertex.map(|(v, _)| v),
-        off_normal_rad: off,
-        cone_margin_rad: lim.cone - off,
-    };
-    Some((hit, contact))
-}
-
-/// First angle (from the lower joint limit towards `to_rad`) where a folded side leg's tip at
-/// its shortest length would meet the rock.
-pub fn swing_blocked_at(req: &PlanRequest, lim: &Limits, c: &Candidate, side: Side) -> Option<f64> {
-    let to = c.side_angles_rad[side.index()];
-    let steps = (((to - lim.amin) / SWING_STEP_RAD).ceil() as usize).max(1);
-    let need = lim.lmin + req.margins.swing_clearance_m;
-    for k in 0..=steps {
-        let phi = lim.amin + (to - lim.amin) * k as f64 / steps as f64;
-        let mut angles = c.side_angles_rad;
-        angles[side.index()] = phi;
-        let probe = Candidate {
-            pose: c.pose,
-            side_angles_rad: angles,
-        };
-        let (hip, dir) = leg_ray(req, &probe, side.leg());
-        let clear = req
-            .section
-            .ray(hip, dir, need)
-            .is_none_or(|h| h.distance_m >= need);
-        if !clear {
-            return Some(phi);
-        }
-    }
-    None
 }
 
 /// The drill's unit axis at a candidate (towards the rock): the up axis, or towards the rock
@@ -396,9 +302,14 @@ pub fn evaluate(req: &PlanRequest, lim: &Limits, c: &Candidate) -> Evaluation {
         let (hip, dir) = leg_ray(req, c, leg);
         dirs[leg.index()] = dir;
         let hit = req.section.ray(hip, dir, lim.ray_reach());
+        let before = failures.len();
         if let Some((hit, contact)) = leg_contact(lim, leg, hit, dir, &mut failures) {
             lengths[leg.index()] = hit.distance_m;
             contacts.push(contact);
+            // Only a contact that passes on its own is looked at aside.
+            if failures.len() == before {
+                failures.extend(near_edge(req, lim, leg, hip, dir));
+            }
         }
     }
     let jm = req.margins.joint_rad;

@@ -11,6 +11,7 @@
 //!   preload, lateral hold.
 //! - [`evaluate`]: one candidate brace against every constraint.
 //! - [`hole`]: one more hole from a planned brace (a pattern of holes per site).
+//! - `contact`: one leg's contact on its own (stroke, cone, the rock aside of it, the swing).
 //! - [`reach`]: [`DeployerArm`], the deployment robot's arm, and the region it can hold.
 //! - `screen`: the search's screens (up-axis line windows, side sweeps, interval statics).
 //! - [`search`]: the levels, the full checks, the refinement, the alternatives ([`SearchGrid`]).
@@ -24,6 +25,7 @@
 //! `(-sin yaw, cos yaw)`, side angles from the outward horizontal, positive up).
 
 mod closest;
+mod contact;
 pub mod evaluate;
 pub mod hole;
 pub mod nearest;

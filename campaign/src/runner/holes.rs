@@ -61,7 +61,7 @@ pub(super) async fn drill_holes(
         hole.depth_m = depth;
         hole.thrust_n = thrust;
         hole.outcome = match &r {
-            Ok(None) => "drilled".into(),
+            Ok(None) => "succeeded".into(),
             Ok(Some(h)) => format!("halted: {h}"),
             Err(Stop::Skipped(e) | Stop::Failed(e) | Stop::Lost(e)) => format!("failed: {e}"),
         };

@@ -5,6 +5,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
+use stinger_plan::DeployerArm;
 use stinger_proto::keys::{validate_id, validate_namespace};
 use stinger_proto::limits::{MAX_ROBOTS_PER_ROLE, MAX_SITES};
 
@@ -31,7 +32,7 @@ pub enum CampaignError {
     },
 }
 
-fn invalid(
+pub(super) fn invalid(
     field: impl Into<String>,
     value: impl Into<String>,
     allowed: impl Into<String>,
@@ -76,7 +77,7 @@ impl Default for AssignRule {
 }
 
 /// The robots the campaign drives, by id.
-#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RobotIds {
     /// Stinger agents (at least one).
@@ -85,6 +86,19 @@ pub struct RobotIds {
     pub deployers: Vec<String>,
     /// Support robots (none or more; they serve needs on their own).
     pub support: Vec<String>,
+    /// The arm of a deployment robot, by its id (`[robots.arms.d1]`, the fields of
+    /// `stinger_plan::DeployerArm`, each absent one the default's); a deployer not named has
+    /// the default arm. A simulated fleet starts each deployer with its arm; a campaign
+    /// against a running fleet refuses a deployer whose status reports another.
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub arms: BTreeMap<String, DeployerArm>,
+}
+
+impl RobotIds {
+    /// The arm deployer `id` plans with in this campaign.
+    pub fn arm_of(&self, id: &str) -> DeployerArm {
+        self.arms.get(id).copied().unwrap_or_default()
+    }
 }
 
 /// The campaign's rules.
@@ -280,6 +294,7 @@ impl CampaignFile {
                 }
             }
         }
+        super::arms::check(r)?;
         let overrides = [
             ("drill.depth_mm", self.drill.depth_mm, 0.0, 300.0),
             ("drill.thrust_n", self.drill.thrust_n, 0.0, 5000.0),
@@ -441,7 +456,7 @@ impl CampaignFile {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     fn mine() -> Vec<SiteRef> {
@@ -466,7 +481,7 @@ deployers = ["d1"]
 support = ["u1"]
 "#;
 
-    fn resolve(extra: &str) -> Result<Campaign, CampaignError> {
+    pub(crate) fn resolve(extra: &str) -> Result<Campaign, CampaignError> {
         // Top-level keys before the tables, tables after them.
         let text = if extra.starts_with('[') {
             format!("{BASE}\n{extra}")

@@ -8,6 +8,7 @@
 //! [`Action`]s with tokens, and their answers come back through [`Deployer::done`].
 
 mod commands;
+mod config;
 mod handover;
 pub mod wire;
 
@@ -17,41 +18,14 @@ use stinger_proto::fleet::{HolderArgs, SimGrip, SimGripReport, SimPlace};
 use stinger_proto::wire::WIRE_VERSION;
 use stinger_proto::RobotSpec;
 
-use crate::drive::{Drive, DriveSpec, DriveStep};
+use crate::drive::{Drive, DriveStep};
 use crate::mine::Mine;
 use crate::robot::{Journal, PlacedPlan, RobotEvent, RobotEventMessage, RobotOutcome, Running};
+pub use config::{arm_flags, DeployerConfig};
 pub use wire::{
     DeployerCommand, DeployerStatus, DeployerVerb, GotoArgs, GripArgs, Holding, PlaceArgs,
     StingerView,
 };
-
-/// The deployment robot's timings and drive.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct DeployerConfig {
-    /// Drive and battery.
-    pub drive: DriveSpec,
-    /// Closing the gripper on a Stinger, seconds.
-    pub grip_s: f64,
-    /// Lifting a Stinger onto the robot, seconds.
-    pub lift_s: f64,
-    /// Setting a Stinger down at a site, seconds.
-    pub set_down_s: f64,
-    /// Extra drain while gripping a Stinger, Wh per second.
-    pub hold_drain_wh_per_s: f64,
-}
-
-impl Default for DeployerConfig {
-    fn default() -> Self {
-        DeployerConfig {
-            drive: DriveSpec::default(),
-            grip_s: 2.0,
-            lift_s: 3.0,
-            set_down_s: 3.0,
-            hold_drain_wh_per_s: 0.01,
-        }
-    }
-}
 
 /// Something the shell must do for the model; its answer comes back with the same token.
 #[derive(Debug, Clone, PartialEq)]
@@ -152,7 +126,7 @@ enum Task {
         /// The pattern's alignments (empty: one hole on the up axis).
         holes_rad: Vec<f64>,
         spec: Box<RobotSpec>,
-        plan: Option<PlacedPlan>,
+        plan: Option<Box<PlacedPlan>>,
         place: Option<SimPlace>,
         step: PlaceStep,
     },
@@ -229,6 +203,11 @@ impl Deployer {
             },
         );
         d
+    }
+
+    /// Its configuration (the arm it plans with).
+    pub fn config(&self) -> &DeployerConfig {
+        &self.config
     }
 
     /// Its mine.
@@ -490,12 +469,12 @@ impl Deployer {
                     h.load_fraction = 1.0;
                     h.station_m = plan.station_m;
                     let stinger = h.stinger.clone();
-                    self.plan = Some(plan.clone());
+                    self.plan = Some((*plan).clone());
                     self.log(RobotEvent::Placed {
                         stinger,
-                        plan: plan.clone(),
+                        plan: (*plan).clone(),
                     });
-                    self.finish(RobotOutcome::Succeeded { plan: Some(plan) });
+                    self.finish(RobotOutcome::Succeeded { plan: Some(*plan) });
                 }
                 (PlaceStep::World { token: t } | PlaceStep::Report { token: t }, r)
                     if t == token =>
@@ -520,6 +499,7 @@ impl Deployer {
             goal: self.journal.goal().cloned(),
             mine: self.mine.name.clone(),
             mine_digest: self.mine_digest.clone(),
+            arm: self.config.arm,
             station_m: self.drive.station_m,
             speed_mps: self.drive.speed_mps,
             target_station_m: self.drive.target_m,
