@@ -124,7 +124,7 @@ fn default_arm_reach() -> f64 {
 }
 
 fn default_wrist_yaw() -> f64 {
-    2f64.to_radians()
+    0.0
 }
 
 fn default_retract_pull() -> f64 {

@@ -174,6 +174,9 @@ fn where_the_brute_force_braces_the_planner_does() {
 /// arm's reach (a 2.1-2.15 m roof and a short arm) or at the end of the wrist's yaw range (a
 /// sloped section and a narrow wrist); with the default margins (`Margins::arm_reach_m`,
 /// `Margins::wrist_yaw_rad`) every plan keeps them inside each limit, or the site is refused.
+/// A wrist margin a request gives.
+const WRIST_MARGIN_RAD: f64 = 0.035;
+
 #[test]
 fn plans_keep_a_margin_inside_the_arms_reach_and_wrist_yaw() {
     let rect = |h: f64| {
@@ -197,7 +200,11 @@ fn plans_keep_a_margin_inside_the_arms_reach_and_wrist_yaw() {
     for (name, section, arm) in cases {
         let with = |margins: bool| {
             let mut req = PlanRequest::new(RobotSpec::default(), section.clone());
-            if !margins {
+            if margins {
+                // The wrist's margin is 0 by default (docs/bracing.md, "Limits": a yaw grid
+                // shifted by it picked a brace whose side tip slips); given here, it is kept.
+                req.margins.wrist_yaw_rad = WRIST_MARGIN_RAD;
+            } else {
                 req.margins.arm_reach_m = 0.0;
                 req.margins.wrist_yaw_rad = 0.0;
             }
@@ -205,7 +212,10 @@ fn plans_keep_a_margin_inside_the_arms_reach_and_wrist_yaw() {
             let out = plan(&req).expect("a valid request");
             (req, out)
         };
-        let m = Margins::default();
+        let m = Margins {
+            wrist_yaw_rad: WRIST_MARGIN_RAD,
+            ..Margins::default()
+        };
         let inside = |req: &PlanRequest, p: &stinger_plan::Plan| {
             let r = arm.reach_to_m(&req.section, p.pose.position());
             let y = p.pose.yaw_rad;
