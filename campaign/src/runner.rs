@@ -757,6 +757,31 @@ async fn run_site(
 /// leaves it where it is, no deployer tied to it), then a deployer grips it (one still holding
 /// it after a refused hand-over has gripped again by itself) and it is released into the grip;
 /// it stays on the deployer for its next site.
+/// A free deployer, gripping Stinger `id` for its recovery; freed again if the grip fails.
+async fn recovery_grip(ctx: &Ctx, id: &str, site: &SiteRef) -> Result<RoleRobot, String> {
+    let d = ctx
+        .take_deployer()
+        .await
+        .ok_or("no deployment robot left")?;
+    let grip = deployer_goal(
+        ctx,
+        &d,
+        id,
+        "grip",
+        &GripArgs {
+            stinger: id.to_string(),
+        },
+        Some(&site.id),
+        ActivityKind::Grip,
+    )
+    .await;
+    if let Err(e) = grip {
+        free_deployer(ctx, d).await;
+        return Err(stop_words(e));
+    }
+    Ok(d)
+}
+
 async fn recover(
     ctx: &Ctx,
     robot: &Robot,
@@ -789,29 +814,9 @@ async fn recover(
         );
         let d = match state.held_by.take() {
             Some(c) => c.d,
-            None => {
-                let d = ctx
-                    .take_deployer()
-                    .await
-                    .ok_or_else(|| failed("it needs a hold: no deployment robot left".into()))?;
-                let grip = deployer_goal(
-                    ctx,
-                    &d,
-                    id,
-                    "grip",
-                    &GripArgs {
-                        stinger: id.to_string(),
-                    },
-                    Some(&site.id),
-                    ActivityKind::Grip,
-                )
-                .await;
-                if let Err(e) = grip {
-                    free_deployer(ctx, d).await;
-                    return Err(failed(format!("hold: {}", stop_words(e))));
-                }
-                d
-            }
+            None => recovery_grip(ctx, id, site)
+                .await
+                .map_err(|e| failed(format!("hold: {e}")))?,
         };
         // Gripping now: the release below goes into this grip.
         state.held_by = Some(Carrier { d, lifted: false });
@@ -843,33 +848,10 @@ async fn recover(
         ctx.record(id, ActivityKind::Recover, Some(&site.id), t, true);
         return Ok(());
     }
-    let (d, already) = match state.held_by.take() {
-        Some(c) => (c.d, true),
-        None => (
-            ctx.take_deployer()
-                .await
-                .ok_or("no deployment robot left")?,
-            false,
-        ),
+    let d = match state.held_by.take() {
+        Some(c) => c.d,
+        None => recovery_grip(ctx, id, site).await.map_err(failed)?,
     };
-    if !already {
-        let grip = deployer_goal(
-            ctx,
-            &d,
-            id,
-            "grip",
-            &GripArgs {
-                stinger: id.to_string(),
-            },
-            Some(&site.id),
-            ActivityKind::Grip,
-        )
-        .await;
-        if let Err(e) = grip {
-            free_deployer(ctx, d).await;
-            return Err(failed(stop_words(e)));
-        }
-    }
     match stinger_goal(ctx, robot, stinger_proto::mission::Command::Release).await {
         Ok(g) if g.state == GoalState::Succeeded => {}
         Ok(g) => {
