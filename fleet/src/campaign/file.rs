@@ -258,11 +258,9 @@ impl CampaignFile {
         }
     }
 
-    /// Checks the file against the mine's sites (`mine_sites`, in the mine's order) and resolves
-    /// the mine's path against `file`'s folder.
-    pub fn resolve(&self, file: &Path, mine_sites: &[SiteRef]) -> Result<Campaign, CampaignError> {
-        validate_namespace(&self.namespace)
-            .map_err(|e| invalid("namespace", &self.namespace, e.to_string()))?;
+    /// The robots' ids: at least one Stinger and one deployer, each id valid and once, at most
+    /// `MAX_ROBOTS_PER_ROLE` a role, and the deployers' arms.
+    fn check_robots(&self) -> Result<(), CampaignError> {
         let r = &self.robots;
         if r.stingers.is_empty() {
             return Err(invalid("robots.stingers", "[]", "at least one Stinger id"));
@@ -295,6 +293,11 @@ impl CampaignFile {
             }
         }
         super::arms::check(r)?;
+        Ok(())
+    }
+
+    /// The numbers: the drill's overrides, the time scale and time-out, the holes' pattern.
+    fn check_numbers(&self) -> Result<(), CampaignError> {
         let overrides = [
             ("drill.depth_mm", self.drill.depth_mm, 0.0, 300.0),
             ("drill.thrust_n", self.drill.thrust_n, 0.0, 5000.0),
@@ -333,6 +336,11 @@ impl CampaignFile {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// The sites chosen, in order, each with the campaign's hole.
+    fn chosen_sites(&self, mine_sites: &[SiteRef]) -> Result<Vec<SiteRef>, CampaignError> {
         let known: Vec<&str> = mine_sites.iter().map(|s| s.id.as_str()).collect();
         let find = |field: &str, id: &str| -> Result<SiteRef, CampaignError> {
             mine_sites
@@ -392,7 +400,13 @@ impl CampaignFile {
         if sites.is_empty() {
             return Err(invalid("sites", "[]", "at least one site"));
         }
-        let assignment = match &self.rules.assign {
+        Ok(sites)
+    }
+
+    /// Which Stinger drills which of `sites`.
+    fn assignment(&self, sites: &[SiteRef]) -> Result<Assignment, CampaignError> {
+        let r = &self.robots;
+        Ok(match &self.rules.assign {
             AssignRule::Word(w) if w == "auto" => Assignment::Auto,
             AssignRule::Word(w) => {
                 return Err(invalid(
@@ -439,7 +453,19 @@ impl CampaignFile {
                 }
                 Assignment::Explicit(table.clone())
             }
-        };
+        })
+    }
+
+    /// Checks the file against the mine's sites (`mine_sites`, in the mine's order) and resolves
+    /// the mine's path against `file`'s folder.
+    pub fn resolve(&self, file: &Path, mine_sites: &[SiteRef]) -> Result<Campaign, CampaignError> {
+        validate_namespace(&self.namespace)
+            .map_err(|e| invalid("namespace", &self.namespace, e.to_string()))?;
+        self.check_robots()?;
+        self.check_numbers()?;
+        let sites = self.chosen_sites(mine_sites)?;
+        let assignment = self.assignment(&sites)?;
+        let r = &self.robots;
         Ok(Campaign {
             name: self.name.clone(),
             mine: self.mine_path(file),
