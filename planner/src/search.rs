@@ -364,11 +364,13 @@ fn with_workspace(req: &PlanRequest, mut p: Plan) -> Plan {
     p
 }
 
-/// Phrases the best infeasible candidate's binding failure (a leg with no rock in reach in a
-/// section wider than both side legs is "too wide": no pose in it would do, whichever leg the
-/// closest candidate happened to miss with).
+/// Phrases the best infeasible candidate's binding failure (a leg with no rock in reach, or
+/// only rock it would skid on, in a section wider than both side legs is "too wide": no pose
+/// in it would do, whichever leg the closest candidate happened to miss with).
 fn reason_of(req: &PlanRequest, lim: &Limits, failure: &Failure) -> Reason {
-    if let Reason::LegTooLong { .. } | Reason::NearEdge { .. } = failure.reason {
+    if let Reason::LegTooLong { .. } | Reason::NearEdge { .. } | Reason::OutsideCone { .. } =
+        failure.reason
+    {
         let h = &req.hold;
         let (x, y) = (0.5 * (h.x_m[0] + h.x_m[1]), 0.5 * (h.y_m[0] + h.y_m[1]));
         if let Some(width) = req.section.width_at(x, y) {
