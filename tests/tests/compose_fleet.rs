@@ -104,9 +104,15 @@ fn a_campaign_in_containers_gives_the_same_sites_as_on_the_host() {
         report.counts(),
         t.elapsed().as_secs_f64()
     );
+    let failed: Vec<String> = report
+        .sites
+        .iter()
+        .filter(|s| s.outcome.word() == "failed")
+        .map(|s| format!("{}: {}", s.site, s.outcome.words()))
+        .collect();
     assert!(
         out.status.success(),
-        "the campaign container's exit code says it failed: {}\n{}",
+        "the campaign container's exit code says it failed: {}\n{failed:#?}\n{}",
         out.status,
         String::from_utf8_lossy(&out.stderr)
     );
