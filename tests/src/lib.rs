@@ -219,3 +219,20 @@ pub async fn raw_get(
     }
     Ok(out)
 }
+
+/// Sends a goal command under a request id of its own, sent again with it while the reply is
+/// lost (a TLS link of secure mode dropping under load, docs/security.md "Known issues"), as
+/// the campaign does: the robot takes the repeated id as the same request.
+pub async fn goal_as(
+    robot: &stinger_client::Robot,
+    command: stinger_proto::mission::Command,
+    request_id: &str,
+) -> Result<stinger_proto::mission::GoalId, stinger_client::ClientError> {
+    let verb = command.verb().name();
+    let goal = stinger_campaign::resend::send_goal(robot.id(), verb, request_id, |id| {
+        let command = command.clone();
+        async move { robot.command_as(command, &id).await }
+    })
+    .await?;
+    goal.ok_or_else(|| stinger_client::ClientError::Protocol(format!("{verb} started no goal")))
+}

@@ -17,7 +17,7 @@ use stinger_client::{ClientError, EventStream, Fleet, Robot, SimWorld, ZenohOpti
 use stinger_fleet::deployer::DeployerStatus;
 use stinger_proto::codec::{self, Format};
 use stinger_proto::fleet::{HolderArgs, SimGrip, HOLDER_STALE_AFTER_S};
-use stinger_proto::mission::{BraceArgs, EventKind, Phase};
+use stinger_proto::mission::{BraceArgs, Command, EventKind, Phase};
 use stinger_proto::wire::{AgentEvent, EventBody, GoalState, RejectCode};
 use stinger_tests::holder::HandHolder;
 use stinger_tests::secure::{tls_loopback, SecureFleet};
@@ -163,7 +163,9 @@ where
 {
     let mut events = robot.events().await.unwrap();
     d1.report(1.0, 0.0, None).await.unwrap();
-    let goal = robot.brace(BraceArgs::default()).await.unwrap();
+    let goal = stinger_tests::goal_as(robot, Command::Brace(BraceArgs::default()), "attack-brace")
+        .await
+        .unwrap();
     let first = next_request(&mut events).await;
     assert!(first < 1.0, "the hand-over eases first: {first}");
     let eased = world
