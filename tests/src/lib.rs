@@ -229,9 +229,8 @@ pub async fn goal_as(
     request_id: &str,
 ) -> Result<stinger_proto::mission::GoalId, stinger_client::ClientError> {
     let verb = command.verb().name();
-    let goal = stinger_campaign::resend::send_goal(robot.id(), verb, request_id, |id| {
-        let command = command.clone();
-        async move { robot.command_as(command, &id).await }
+    let goal = stinger_campaign::resend::send_goal(robot.id(), verb, request_id, |id| async move {
+        robot.command_as(command, &id).await
     })
     .await?;
     goal.ok_or_else(|| stinger_client::ClientError::Protocol(format!("{verb} started no goal")))
