@@ -31,6 +31,39 @@ pub struct RigLink {
     truth: Vec<(u64, [f64; 3])>,
     /// The force lag declared to the controller.
     force_lag_s: f64,
+    /// The host's latency, when modelled: what the agent sends waits in `outbox`.
+    host: Option<HostDelay>,
+    /// Frames the agent sent, each with the AVR ms it reaches the firmware's UART.
+    outbox: std::collections::VecDeque<(u64, Vec<u8>)>,
+}
+
+/// A host between the firmware and the agent's controller, as over the pseudo-terminal: every
+/// frame the agent sends reaches the firmware `min_ms..=max_ms` AVR milliseconds later (a
+/// seeded sequence, in order), and the firmware's bytes reach the agent in `chunk_ms` batches
+/// (the bridge steps the firmware in 5 ms runs between looks at the terminal).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct HostDelay {
+    /// Shortest delay of a frame to the firmware, AVR ms.
+    pub min_ms: u64,
+    /// Longest delay, AVR ms.
+    pub max_ms: u64,
+    /// The firmware's output reaches the agent every this many AVR ms (1: at once).
+    pub chunk_ms: u64,
+    /// The delays' seed.
+    pub seed: u64,
+}
+
+impl HostDelay {
+    /// The next delay: a splitmix64 step mapped onto `min_ms..=max_ms`.
+    fn next_ms(&mut self) -> u64 {
+        self.seed = self.seed.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.seed;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        let span = self.max_ms.saturating_sub(self.min_ms) + 1;
+        self.min_ms + z % span
+    }
 }
 
 /// One telemetry frame beside the simulator's truth when the agent got it.
@@ -60,7 +93,15 @@ impl RigLink {
             trace: None,
             truth: Vec::new(),
             force_lag_s: stinger_proto::serial::FORCE_LAG_S,
+            host: None,
+            outbox: std::collections::VecDeque::new(),
         }
+    }
+
+    /// Put a host with this latency between the agent and the firmware (see [`HostDelay`]).
+    pub fn with_host_delay(mut self, delay: HostDelay) -> Self {
+        self.host = Some(delay);
+        self
     }
 
     /// Declare another force lag than the serial backend's (measurements of the lag rule).
@@ -98,8 +139,19 @@ impl RigLink {
     fn send(&mut self, m: &Message) {
         let bytes = encode_frame(self.tx_seq, m);
         self.tx_seq = self.tx_seq.wrapping_add(1);
+        if let Some(host) = self.host.as_mut() {
+            // In order: a frame never overtakes the one before it.
+            let after = self.outbox.back().map_or(0, |(at, _)| *at);
+            let at = (self.rig.time_ms() + host.next_ms()).max(after);
+            self.outbox.push_back((at, bytes));
+            return;
+        }
+        self.deliver(&bytes);
+    }
+
+    fn deliver(&mut self, bytes: &[u8]) {
         // The board's input ring holds 64 KB; the agent sends well under the wire's rate.
-        let took = self.rig.send(&bytes);
+        let took = self.rig.send(bytes);
         if took < bytes.len() {
             tracing::warn!("rig link: the board's input ring is full");
         }
@@ -107,12 +159,26 @@ impl RigLink {
 
     /// One millisecond of AVR time; decodes what the firmware sent in it.
     fn tick(&mut self) -> Result<(), BackendError> {
+        while self
+            .outbox
+            .front()
+            .is_some_and(|(at, _)| *at <= self.rig.time_ms())
+        {
+            if let Some((_, bytes)) = self.outbox.pop_front() {
+                self.deliver(&bytes);
+            }
+        }
         self.rig
             .step_ms()
             .map_err(|e| BackendError::LinkLost(format!("the firmware stopped: {e}")))?;
         if self.trace.is_some() {
             self.truth
                 .push((self.rig.time_ms(), self.rig.frame().leg_force_n));
+        }
+        let chunk_ms = self.host.map_or(1, |h| h.chunk_ms.max(1));
+        if self.rig.time_ms() % chunk_ms != 0 {
+            // The firmware's bytes wait in the bridge until its run of steps ends.
+            return Ok(());
         }
         let bytes = self.rig.take();
         let mut telemetry = Vec::new();

@@ -6,7 +6,7 @@
 
 use stinger_control::controller::{Controller, ControllerConfig};
 use stinger_control::runner::{Outcome, RunOptions, Runner};
-use stinger_hil::link::RigLink;
+use stinger_hil::link::{HostDelay, RigLink};
 use stinger_hil::{elf, Rig};
 use stinger_proto::mission::{Command, Phase};
 
@@ -22,6 +22,28 @@ fn the_paper_brace_on_the_firmware_holds_the_papers_forces() {
     let Some(elf) = elf::for_test() else { return };
     let scenario = stinger_sim::resolve_scenario("paper").expect("paper scenario");
     let link = RigLink::new(Rig::new(&elf, &scenario).expect("the firmware boots"));
+    brace_within_the_papers_forces(link, &scenario);
+}
+
+/// As over the pseudo-terminal on a busy host: each frame to the firmware 1-15 ms late, the
+/// firmware's bytes reaching the agent in 5 ms runs.
+#[test]
+fn the_paper_brace_holds_the_papers_forces_behind_a_slow_host() {
+    let Some(elf) = elf::for_test() else { return };
+    let scenario = stinger_sim::resolve_scenario("paper").expect("paper scenario");
+    for seed in [1, 2] {
+        let link = RigLink::new(Rig::new(&elf, &scenario).expect("the firmware boots"))
+            .with_host_delay(HostDelay {
+                min_ms: 1,
+                max_ms: 15,
+                chunk_ms: 5,
+                seed,
+            });
+        brace_within_the_papers_forces(link, &scenario);
+    }
+}
+
+fn brace_within_the_papers_forces(link: RigLink, scenario: &stinger_sim::scenario::Scenario) {
     let controller =
         Controller::new(ControllerConfig::default(), scenario.robot.clone()).expect("config");
     let options = RunOptions {
