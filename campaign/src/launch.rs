@@ -123,6 +123,27 @@ impl Proc {
         })
     }
 
+    /// Spawns `program` with `args`, its output (stdout and stderr) appended to the file `log`.
+    pub fn spawn_logging(name: &str, program: &Path, args: &[String], log: &Path) -> Result<Proc> {
+        if let Some(dir) = log.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)
+                .with_context(|| format!("creating {} for {name}'s log", dir.display()))?;
+        }
+        let file = std::fs::File::create(log)
+            .with_context(|| format!("creating {name}'s log {}", log.display()))?;
+        let child = Command::new(program)
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(file.try_clone()?)
+            .stderr(file)
+            .spawn()
+            .with_context(|| format!("starting {name} ({})", program.display()))?;
+        Ok(Proc {
+            name: name.to_string(),
+            child,
+        })
+    }
+
     /// The process id.
     pub fn pid(&self) -> u32 {
         self.child.id()

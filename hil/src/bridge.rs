@@ -55,6 +55,9 @@ pub struct BridgeStats {
     pub bytes_lost: u64,
     /// Longest run behind wall time, AVR ms.
     pub max_lag_ms: u64,
+    /// Longest wall time between two looks at the terminal, ms: past the agent's 100 ms link
+    /// time-out, the agent saw silence because the rig stalled, not because the firmware did.
+    pub max_stall_ms: u64,
     /// The firmware's control step.
     pub loop_stats: LoopStats,
 }
@@ -103,7 +106,13 @@ pub fn run(
     let mut stats = BridgeStats::default();
     let mut buf = [0u8; 1024];
     let mut pending_out: Vec<u8> = Vec::new();
+    let mut last_look = Instant::now();
     loop {
+        let look = Instant::now();
+        stats.max_stall_ms = stats
+            .max_stall_ms
+            .max(look.duration_since(last_look).as_millis() as u64);
+        last_look = look;
         match control.try_recv() {
             Ok(Control::EStop(on)) => rig.press_estop(on),
             Ok(Control::Stats) => println!(

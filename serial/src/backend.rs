@@ -413,11 +413,15 @@ impl Backend for SerialBackend {
             if st.health == Some(LinkHealth::Up) {
                 st.health = Some(LinkHealth::Lost);
             }
+            let quiet_ms = st.newest_at.map(|t| t.elapsed().as_millis());
             let why = st
                 .error
                 .clone()
                 .filter(|_| st.health != Some(LinkHealth::Up))
-                .unwrap_or_else(|| format!("no telemetry for {timeout:?}"));
+                .unwrap_or_else(|| match quiet_ms {
+                    Some(ms) => format!("no telemetry for {ms} ms (the link time-out is {timeout:?})"),
+                    None => format!("no telemetry for {timeout:?}"),
+                });
             return Err(BackendError::LinkLost(why));
         }
         // A session that ended and came back between two reads (a rebooted board, a short

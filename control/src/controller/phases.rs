@@ -179,7 +179,10 @@ fn step_initial_bracing(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
             (true, true) if force_n < c.config.contact_lost_n => {
                 lag_paced(c, i, c.config.hard_speed_mps)
             }
-            (true, true) => lag_paced(c, i, c.config.rebrace_speed_mps),
+            (true, true) => {
+                let speed_mps = near_band_speed(c, force_n);
+                lag_paced(c, i, speed_mps)
+            }
             (true, false) => c.config.hard_speed_mps,
             (false, _) => c.config.contact_speed_mps,
         };
@@ -200,6 +203,20 @@ fn step_initial_bracing(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
         }
     }
     sp
+}
+
+/// The settle's creep speed on a lagging sensor for a leg at `force_n` below the contact
+/// threshold: the re-brace speed from `contact_lost_n` up, slowing in proportion to what is
+/// left to the threshold within four bands' widths of it, to half (a slower step is lost in a
+/// firmware's duty resolution: 0.25 mm/s is 4 of the Mega's 799 duty steps). One paced step's
+/// force is then a fraction of the band where it lands, so the partner legs' push on the body
+/// (which adds to each step) does not carry a side leg past the band.
+fn near_band_speed(c: &Controller, force_n: f64) -> f64 {
+    let threshold = c.config.contact_threshold_n;
+    let band_n = threshold * c.config.contact_band;
+    let left_n = (threshold - force_n).max(0.0);
+    let share = (left_n / (4.0 * band_n)).clamp(0.5, 1.0);
+    c.config.rebrace_speed_mps * share
 }
 
 /// A force-seeking creep on a lagging sensor: one control step of motion, then a rest as long

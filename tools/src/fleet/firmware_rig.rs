@@ -84,11 +84,12 @@ impl Drop for FirmwareRig {
 /// Prints what the firmware run measured.
 pub fn print_stats(s: &BridgeStats) {
     println!(
-        "firmware: {:.1} s of AVR time in {:.1} s of wall time ({:.2}x, at most {} ms behind); control step {:.0} cycles mean, {} max (of 16000 a tick); {} bytes to the firmware, {} from it, {} lost",
+        "firmware: {:.1} s of AVR time in {:.1} s of wall time ({:.2}x, at most {} ms behind, longest stall {} ms); control step {:.0} cycles mean, {} max (of 16000 a tick); {} bytes to the firmware, {} from it, {} lost",
         s.avr_s,
         s.wall_s,
         s.speed,
         s.max_lag_ms,
+        s.max_stall_ms,
         s.loop_stats.mean_cycles,
         s.loop_stats.max_cycles,
         s.bytes_to_firmware,

@@ -5,7 +5,7 @@
 //! mission ended: each goal's outcome as the robot reported it (succeeded, halted with the reason,
 //! failed, cancelled). The exit code is 0 only when every goal succeeded.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
@@ -17,6 +17,9 @@ use stinger_proto::mission::{BraceArgs, Event, EventKind, GoalOutcome, OpenArgs,
 use stinger_proto::wire::{EventBody, GoalState, GoalStatus, TelemetrySample};
 
 use super::net::{block_on, exit_for, EXIT_REJECTED};
+
+/// Where the mission's agent writes its log (under `out/`, ignored by git).
+const AGENT_LOG: &str = "out/mission-agent.log";
 
 /// `stingerctl mission`.
 #[derive(clap::Args, Debug)]
@@ -210,14 +213,14 @@ async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
         ]);
     }
     let mut agent =
-        stinger_campaign::launch::Proc::spawn("stinger/s1", &program, &agent_args, true)?;
+        stinger_campaign::launch::Proc::spawn_logging("stinger/s1", &program, &agent_args, Path::new(AGENT_LOG))?;
     match &firmware {
         Some(f) => println!(
-            "agent s1 on the firmware over {} ({} scenario), listening on {endpoint}",
+            "agent s1 on the firmware over {} ({} scenario), listening on {endpoint}; its log: {AGENT_LOG}",
             f.path, args.scenario
         ),
         None => println!(
-            "agent s1 on the simulator ({} scenario, {}x real time), listening on {endpoint}",
+            "agent s1 on the simulator ({} scenario, {}x real time), listening on {endpoint}; its log: {AGENT_LOG}",
             args.scenario, args.time_scale
         ),
     }
