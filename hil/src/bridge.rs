@@ -85,6 +85,17 @@ pub fn raise_priority() -> bool {
     granted
 }
 
+/// Asks the real-time round-robin policy for the calling thread (the rig's), where allowed:
+/// at nice -10 a busy 2-core machine (load 11) still left the rig 100 ms without the CPU and
+/// at half of wall speed, and the agent then declares the link lost. The kernel's real-time
+/// throttling (95 % by default) keeps the rest of the machine alive while the rig catches up.
+/// Returns whether it was granted.
+pub fn run_in_real_time() -> bool {
+    let param = libc::sched_param { sched_priority: 10 };
+    // SAFETY: a plain system call on the calling thread (pid 0) with a valid parameter.
+    unsafe { libc::sched_setscheduler(0, libc::SCHED_RR, &param) == 0 }
+}
+
 /// Runs the rig on a new pseudo-terminal until `Quit` or the control channel closes;
 /// `on_ready` gets the path the agent should open.
 pub fn run(
@@ -93,8 +104,8 @@ pub fn run(
     control: Receiver<Control>,
     on_ready: impl FnOnce(&str),
 ) -> Result<BridgeStats> {
-    if !raise_priority() {
-        tracing::debug!("running at normal priority (setpriority refused)");
+    if !run_in_real_time() && !raise_priority() {
+        tracing::debug!("running at normal priority (sched_setscheduler and setpriority refused)");
     }
     let (mut master, slave) = TTYPort::pair().context("creating a pseudo-terminal")?;
     // The bridge keeps the slave end open so the terminal survives the agent closing it.

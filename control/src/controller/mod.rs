@@ -97,6 +97,8 @@ pub struct LegState {
     pub force_rate_n_per_s: f64,
     /// Touched rock in initial bracing (and stopped).
     pub contact: bool,
+    /// When the leg first touched rock in this initial bracing.
+    pub touched_at_s: Option<f64>,
     /// Held the hard threshold for the sustain time in hard bracing (and stopped).
     pub hard_braced: bool,
     /// When the force last rose above the hard threshold in hard bracing.

@@ -148,6 +148,7 @@ fn step_initial_bracing(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
         let above = force_n > c.config.contact_threshold_n;
         if !c.legs[i].contact && above {
             c.legs[i].contact = true;
+            c.legs[i].touched_at_s = Some(c.time_s);
             c.emit(EventKind::LegContact { leg, force_n });
         }
         // A lagging force reading stops a leg late, past the contact band: until every leg
@@ -164,6 +165,11 @@ fn step_initial_bracing(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
         // (in paced steps when the readings lag).
         let extend = if settling { !above } else { !c.legs[i].contact };
         if !extend {
+            continue;
+        }
+        if settling && lags && !earlier_touches_hold(c, i) {
+            // Waits its turn (see `earlier_touches_hold`).
+            moving = true;
             continue;
         }
         if frame.leg_length_m[i] >= max_len - 1e-3 {
@@ -203,6 +209,22 @@ fn step_initial_bracing(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
         }
     }
     sp
+}
+
+/// On lagging readings the legs' contacts are restored in the order they first touched: leg
+/// `i` creeps only once every leg that touched before it is back at the contact force. A leg
+/// that settles later then loads the earlier ones through the body, as when they first
+/// touched one after another (the paper's 20/10/10 N: the central leg touches first, and the
+/// side legs' contact doubles its force); legs creeping together would share that load by
+/// whichever reached its threshold first.
+fn earlier_touches_hold(c: &Controller, i: usize) -> bool {
+    let Some(mine) = c.legs[i].touched_at_s else {
+        return true;
+    };
+    c.legs.iter().all(|l| match l.touched_at_s {
+        Some(t) if t < mine => l.force_n > c.config.contact_threshold_n,
+        _ => true,
+    })
 }
 
 /// The settle's creep speed on a lagging sensor for a leg at `force_n` below the contact
