@@ -57,6 +57,10 @@ pub struct Args {
     /// Baud rate of the serial port.
     #[arg(long, default_value_t = defaults().baud)]
     pub baud: u32,
+    /// With `--backend serial`: the link counts as lost after this many ms without telemetry
+    /// (the motors then stop and the controller faults `link_lost`).
+    #[arg(long, default_value_t = defaults().link_timeout_ms)]
+    pub link_timeout_ms: u32,
     /// How to join the Zenoh network.
     #[command(flatten)]
     pub zenoh: ZenohFlags,
@@ -126,6 +130,7 @@ impl Args {
             namespace,
             seed,
             baud,
+            link_timeout_ms,
             loop_hz,
             time_scale,
             status_hz,
@@ -254,6 +259,7 @@ fn bare_backend_for(c: &AgentConfig) -> anyhow::Result<Box<dyn Backend + Send>> 
             let port = c.port.clone().unwrap_or_default();
             let config = stinger_serial::backend::SerialConfig {
                 baud: c.baud,
+                link_timeout: std::time::Duration::from_millis(u64::from(c.link_timeout_ms)),
                 ..stinger_serial::backend::SerialConfig::new(port)
             };
             Ok(Box::new(stinger_serial::backend::SerialBackend::new(
@@ -441,6 +447,7 @@ mod tests {
             ("--status-hz", d.status_hz.to_string()),
             ("--event-history", d.event_history.to_string()),
             ("--baud", d.baud.to_string()),
+            ("--link-timeout-ms", d.link_timeout_ms.to_string()),
             ("--namespace", d.namespace.clone()),
             ("--backend", d.backend.name().to_string()),
             ("--mode", d.mode.clone()),

@@ -114,6 +114,9 @@ pub struct AgentConfig {
     pub port: Option<String>,
     /// The serial backend's baud rate (8N1).
     pub baud: u32,
+    /// The serial backend declares the link lost after this long without telemetry, ms (the
+    /// robot sends 200 Hz; a firmware simulated on a shared machine may stall longer).
+    pub link_timeout_ms: u32,
     /// Seed of the simulator's noise.
     pub seed: u64,
     /// Zenoh mode: `peer`, `client` or `router`.
@@ -153,6 +156,7 @@ impl Default for AgentConfig {
             scenario: None,
             port: None,
             baud: stinger_proto::serial::DEFAULT_BAUD,
+            link_timeout_ms: 100,
             seed: 1,
             mode: "peer".into(),
             listen: Vec::new(),
@@ -232,6 +236,13 @@ impl AgentConfig {
             1200.0,
             4_000_000.0,
             "[1200, 4000000]",
+        )?;
+        range(
+            "link_timeout_ms",
+            f64::from(self.link_timeout_ms),
+            20.0,
+            5000.0,
+            "[20, 5000]",
         )?;
         if self.backend == BackendKind::Serial {
             if self.port.as_deref().is_none_or(str::is_empty) {

@@ -18,6 +18,9 @@ use stinger_proto::wire::{EventBody, GoalState, GoalStatus, TelemetrySample};
 
 use super::net::{block_on, exit_for, EXIT_REJECTED};
 
+/// The agent's serial link time-out on the firmware in simavr, ms (a real robot's: 100).
+const HIL_LINK_TIMEOUT_MS: u32 = 500;
+
 /// Where the mission's agent writes its log (under `out/`, ignored by git).
 const AGENT_LOG: &str = "out/mission-agent.log";
 
@@ -210,6 +213,11 @@ async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
             "serial".into(),
             "--port".into(),
             f.path.clone(),
+            // The simulated firmware shares this machine: a busy one stalled the rig's thread
+            // 100 ms (never the firmware's clock, which stalls with it). The firmware's own
+            // 200 ms watchdog, in AVR time, still stops every motor if the agent goes quiet.
+            "--link-timeout-ms".into(),
+            HIL_LINK_TIMEOUT_MS.to_string(),
         ]);
     }
     let mut agent =
