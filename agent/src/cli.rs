@@ -15,6 +15,7 @@ use crate::service::Agent;
 use stinger_control::backend::Backend;
 use stinger_control::controller::{Controller, ControllerConfig, HandOverConfig};
 use stinger_control::placement::Placed;
+use stinger_control::sim_backend::SimBackend;
 
 /// The defaults every flag shows and falls back to: the configuration's own.
 fn defaults() -> AgentConfig {
@@ -267,13 +268,25 @@ fn bare_backend_for(c: &AgentConfig) -> anyhow::Result<Box<dyn Backend + Send>> 
 /// Starts an agent for a resolved configuration (the library entry point tests and tools use
 /// to run an agent in-process).
 pub async fn serve(c: &AgentConfig) -> anyhow::Result<Agent> {
+    serve_with(c, None).await
+}
+
+/// What a program may put around the simulator backend before the agent drives it: the
+/// end-to-end tests' own agent program (`stinger-tests`' `stinger-agent-under-test`) wraps it
+/// to inject a fault into the simulated world; `stinger-agent` passes none.
+pub type SimHook = Box<dyn FnOnce(SimBackend) -> Box<dyn Backend + Send> + Send>;
+
+/// [`serve`], the simulator backend passed through `hook` first (ignored on serial).
+pub async fn serve_with(c: &AgentConfig, hook: Option<SimHook>) -> anyhow::Result<Agent> {
     let (controller, backend) = match c.backend {
         BackendKind::Sim => {
             let placed = placed_for(c)?;
-            (
-                controller_placed(c, Some(&placed))?,
-                with_holder(c, sim_backend(c, &placed)?),
-            )
+            let sim = sim_backend(c, &placed)?;
+            let sim: Box<dyn Backend + Send> = match hook {
+                Some(wrap) => wrap(sim),
+                None => Box::new(sim),
+            };
+            (controller_placed(c, Some(&placed))?, with_holder(c, sim))
         }
         BackendKind::Serial => (controller_for(c)?, backend_for(c)?),
     };
@@ -286,9 +299,9 @@ pub async fn open_session(c: &AgentConfig) -> anyhow::Result<zenoh::Session> {
     open_robot_session(&zenoh_options(c)?, &c.id).await
 }
 
-async fn run_async(args: Args) -> anyhow::Result<()> {
+async fn run_async(args: Args, hook: Option<SimHook>) -> anyhow::Result<()> {
     let config = args.resolve()?;
-    let agent = serve(&config).await?;
+    let agent = serve_with(&config, hook).await?;
     eprintln!(
         "stinger-agent {} serving {} (time scale {}, loop {} Hz)",
         config.id,
@@ -308,12 +321,18 @@ async fn run_async(args: Args) -> anyhow::Result<()> {
 
 /// The whole program: parse, run until a signal, shut down; exit 0 on a clean stop.
 pub fn main() -> ExitCode {
-    run_program(|| async {
-        let args = match Args::from_command_line(std::env::args_os()) {
+    main_with(std::env::args_os().collect(), None)
+}
+
+/// [`main`] over a given command line (the program's name first), the simulator backend passed
+/// through `hook` ([`serve_with`]).
+pub fn main_with(command_line: Vec<std::ffi::OsString>, hook: Option<SimHook>) -> ExitCode {
+    run_program(|| async move {
+        let args = match Args::from_command_line(command_line) {
             Ok(a) => a,
             Err(e) => e.exit(),
         };
-        run_async(args).await
+        run_async(args, hook).await
     })
 }
 
@@ -333,13 +352,12 @@ pub fn placed_for(c: &AgentConfig) -> anyhow::Result<Placed> {
     Ok(stinger_control::placement::resolve(&scenario_for(c)?)?)
 }
 
-fn sim_backend(c: &AgentConfig, placed: &Placed) -> anyhow::Result<Box<dyn Backend + Send>> {
-    let backend = stinger_control::sim_backend::SimBackend::new(&placed.scenario, 1.0 / c.loop_hz)?;
-    Ok(Box::new(backend))
+fn sim_backend(c: &AgentConfig, placed: &Placed) -> anyhow::Result<SimBackend> {
+    Ok(SimBackend::new(&placed.scenario, 1.0 / c.loop_hz)?)
 }
 
 fn sim_backend_for(c: &AgentConfig) -> anyhow::Result<Box<dyn Backend + Send>> {
-    sim_backend(c, &placed_for(c)?)
+    Ok(Box::new(sim_backend(c, &placed_for(c)?)?))
 }
 
 #[cfg(test)]

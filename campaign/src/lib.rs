@@ -7,6 +7,8 @@
 //! - [`runner`]: the campaign runner (one task per Stinger, the deployers as a pool).
 //! - [`links`]: each Stinger's link: outages, the grace before it is lost, events received.
 //! - [`peers`]: the deployment and support robots' goals, followed to their end.
+//! - [`deadline`]: a goal's time-out on the robot's own clock (a slow machine is not a failure,
+//!   a clock that stands still is).
 //! - [`resend`]: every goal command under its own request id, sent again with it when its
 //!   reply is lost with its link.
 //! - [`launch`]: the fleet's processes (agents, deployment and support robots) on loopback.
@@ -15,6 +17,7 @@
 //!   machine.
 //! - [`svg`]: the timeline (robots against campaign time) as SVG.
 
+pub mod deadline;
 pub mod launch;
 pub mod links;
 pub mod local;

@@ -18,6 +18,9 @@ use tokio::task::JoinHandle;
 
 use crate::runner::Clock;
 
+/// A watch per Stinger, by id.
+pub type Watches = HashMap<String, watch::Receiver<bool>>;
+
 /// The tallies and the tasks that keep them.
 pub struct Links {
     tallies: Arc<Mutex<HashMap<String, LinkTally>>>,
@@ -36,13 +39,14 @@ async fn wait_while(raw: &mut watch::Receiver<bool>, want: bool) -> bool {
 
 impl Links {
     /// Follows `stingers` on `fleet`: returns the links and, per Stinger, a watch that turns
-    /// false once it has been gone for `lost_after` (and stays false).
+    /// false once it has been gone for `lost_after` (and stays false), and one that is its
+    /// liveliness token's presence now.
     pub async fn follow(
         fleet: &Fleet,
         stingers: &[Robot],
         clock: Clock,
         lost_after: Duration,
-    ) -> Result<(Links, HashMap<String, watch::Receiver<bool>>), ClientError> {
+    ) -> Result<(Links, Watches, Watches), ClientError> {
         let tallies: Arc<Mutex<HashMap<String, LinkTally>>> = Arc::new(Mutex::new(
             stingers
                 .iter()
@@ -52,10 +56,12 @@ impl Links {
         let mut tasks = Vec::new();
         let mut raw_tx = HashMap::new();
         let mut alive = HashMap::new();
+        let mut present = HashMap::new();
         for robot in stingers {
             let id = robot.id().to_string();
             let (raw, mut raw_rx) = watch::channel(true);
             let (out, out_rx) = watch::channel(true);
+            present.insert(id.clone(), raw.subscribe());
             raw_tx.insert(id.clone(), raw);
             alive.insert(id.clone(), out_rx);
             let t = tallies.clone();
@@ -116,7 +122,7 @@ impl Links {
                 let _ = raw.send(p.alive);
             }
         }));
-        Ok((Links { tallies, tasks }, alive))
+        Ok((Links { tallies, tasks }, alive, present))
     }
 
     /// Stops following; the links as they stand, in the Stingers' order of the campaign.

@@ -37,7 +37,7 @@ use recovery::{free_deployer, park, recover};
 use site::{check_mine, run_site};
 
 use crate::links::Links;
-use crate::peers::{run_goal, Ended};
+use crate::peers::{run_goal_within, Ended, GoalLimit};
 use crate::resend::{self, request_ids};
 
 /// Campaign time: wall-clock seconds since the start times the fleet's time scale.
@@ -65,11 +65,6 @@ impl Clock {
     pub fn wall_s(&self) -> f64 {
         self.start.elapsed().as_secs_f64()
     }
-
-    /// Wall-clock time of `campaign_s` campaign seconds (at least `floor`).
-    pub fn wall_of(&self, campaign_s: f64, floor: Duration) -> Duration {
-        Duration::from_secs_f64((campaign_s / self.scale).max(floor.as_secs_f64()))
-    }
 }
 
 /// How the runner talks while it runs, and how long it waits for a Stinger that went away.
@@ -96,6 +91,12 @@ impl Default for RunOptions {
 /// is failed within the minute.
 pub const DEFAULT_LOST_AFTER: Duration = Duration::from_secs(20);
 
+/// How long a robot's clock may stand still (or its status not answer) on the network before
+/// the goal it runs is given up: a running robot's clock moves with every status (10 Hz), and
+/// even a machine so loaded that it ran the simulators at a twentieth of their time scale
+/// (docs/BENCHMARKS.md) moved them every tick; a minute without is a stuck robot.
+pub const STALL_AFTER: Duration = Duration::from_secs(60);
+
 /// What every task shares.
 struct Shared {
     schedule: Schedule,
@@ -113,11 +114,13 @@ struct Ctx {
     pool_rx: tokio::sync::Mutex<mpsc::UnboundedReceiver<RoleRobot>>,
     /// Deployment robots still in the campaign (one left holding a lost Stinger is not).
     deployers_left: watch::Sender<usize>,
-    /// Per Stinger: false once its liveliness token is gone.
+    /// Per Stinger: false once its liveliness token has been gone for `lost_after`.
     alive: HashMap<String, watch::Receiver<bool>>,
+    /// Per Stinger: its liveliness token is on the network now.
+    present: HashMap<String, watch::Receiver<bool>>,
     options: RunOptions,
-    /// How long one goal may take, wall clock.
-    goal_timeout: Duration,
+    /// How long one goal may take on the robot's own clock (the campaign's `site_timeout_s`).
+    goal_limit_s: f64,
 }
 
 impl Ctx {
@@ -176,6 +179,18 @@ impl Ctx {
 
     fn is_alive(&self, stinger: &str) -> bool {
         self.alive.get(stinger).is_none_or(|rx| *rx.borrow())
+    }
+
+    /// How long one goal may take: the site's time-out on the robot's own clock.
+    fn goal_limit(&self) -> GoalLimit {
+        GoalLimit::RobotTime {
+            limit_s: self.goal_limit_s,
+            stall: STALL_AFTER,
+        }
+    }
+
+    fn is_present(&self, stinger: &str) -> bool {
+        self.present.get(stinger).is_none_or(|rx| *rx.borrow())
     }
 
     /// Resolves when `stinger`'s token goes.
@@ -255,7 +270,8 @@ pub async fn run_campaign(
             schedule.set_station(s.id(), st);
         }
     }
-    let (links, alive) = Links::follow(fleet, &stingers, clock, options.lost_after).await?;
+    let (links, alive, present) =
+        Links::follow(fleet, &stingers, clock, options.lost_after).await?;
 
     let (pool_tx, pool_rx) = mpsc::unbounded_channel();
     let (deployers_left, _) = watch::channel(deployers.len());
@@ -279,8 +295,9 @@ pub async fn run_campaign(
         pool_rx: tokio::sync::Mutex::new(pool_rx),
         deployers_left,
         alive,
+        present,
         options,
-        goal_timeout: clock.wall_of(campaign.site_timeout_s, Duration::from_secs(30)),
+        goal_limit_s: campaign.site_timeout_s,
     });
 
     let support_tasks: Vec<_> = supports

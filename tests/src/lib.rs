@@ -13,6 +13,8 @@
 //! - [`conformance`]: the protocol conformance suite's two targets (emulator, firmware in
 //!   simavr) and the agent's side of a session.
 //! - [`python`]: the Python interpreter of the Python script tests (CI fails, people skip).
+//! - [`fault_injection`]: the test agent program's own fault injection (a tip that slips at a
+//!   depth), which the shipped agent does not have.
 //! - [`holder`]: [`holder::HandHolder`], a deployment robot played by hand (its tokens, its
 //!   holder reports repeated while it grips).
 //! - [`secure`]: secure mode: a fleet's certificates and configurations, secure agents and
@@ -21,6 +23,7 @@
 pub mod compose;
 pub mod conformance;
 pub mod emulator;
+pub mod fault_injection;
 pub mod holder;
 pub mod python;
 pub mod secure;

@@ -8,6 +8,10 @@ use stinger_proto::mission::{BraceArgs, GoalId};
 use stinger_proto::wire::GoalStatus;
 
 use super::*;
+use crate::deadline::{Overrun, RobotDeadline, Seen};
+
+/// How often a goal's end and the robot's clock are asked of its status.
+const GOAL_POLL: Duration = Duration::from_millis(300);
 
 pub(super) fn brace_command(plan: &PlacedPlan) -> stinger_proto::mission::Command {
     stinger_proto::mission::Command::Brace(BraceArgs {
@@ -24,21 +28,104 @@ pub(super) fn goal_words(g: &GoalStatus) -> String {
     }
 }
 
-/// Runs a Stinger goal to its end, unless the Stinger disappears first.
+/// Runs a Stinger goal to its end, unless the Stinger disappears first. Its time is judged on
+/// the Stinger's own clock ([`Ctx::goal_limit`]); a goal given up is aborted on the Stinger, so
+/// its recovery finds it still (not retracting its drill, say).
 pub(super) async fn stinger_goal(
     ctx: &Ctx,
     robot: &Robot,
     command: stinger_proto::mission::Command,
 ) -> Result<GoalStatus, Stop> {
     let verb = command.verb();
+    // Subscribed before the command goes: a short goal's end is not missed.
+    let events = robot
+        .events()
+        .await
+        .map_err(|e| client_stop(ctx, robot.id(), &format!("{verb}"), e))?;
     let goal = match send_goal(robot, command).await {
         Ok(Some(g)) => g,
         Ok(None) => return Err(Stop::Failed(format!("{verb} accepted without a goal"))),
         Err(e) => return Err(client_stop(ctx, robot.id(), &format!("{verb}"), e)),
     };
-    tokio::select! {
-        r = robot.wait_goal(goal, ctx.goal_timeout) => r.map_err(|e| client_stop(ctx, robot.id(), &format!("{verb}"), e)),
-        _ = ctx.lost(robot.id()) => Err(Stop::Lost(format!("{} lost during {verb} (its liveliness token went away)", robot.id()))),
+    let ended = tokio::select! {
+        r = wait_stinger_goal(ctx, robot, events, goal) => r,
+        _ = ctx.lost(robot.id()) => return Err(Stop::Lost(format!("{} lost during {verb} (its liveliness token went away)", robot.id()))),
+    };
+    match ended {
+        Ok(Ok(g)) => Ok(g),
+        Ok(Err(overrun)) => {
+            ctx.say(robot.id(), &format!("{verb} given up: {overrun}; abort"));
+            let stopped = abort_and_settle(ctx, robot).await;
+            Err(Stop::Failed(format!("{verb} {overrun}; {stopped}")))
+        }
+        Err(e) => Err(client_stop(ctx, robot.id(), &format!("{verb}"), e)),
+    }
+}
+
+/// Follows a Stinger's goal on its events and status until it ends (`Ok(Ok)`), or its time on
+/// the Stinger's clock is up or that clock stands still (`Ok(Err)`).
+async fn wait_stinger_goal(
+    ctx: &Ctx,
+    robot: &Robot,
+    mut events: stinger_client::EventStream,
+    goal_id: GoalId,
+) -> Result<Result<GoalStatus, Overrun>, ClientError> {
+    let stall_s = STALL_AFTER.as_secs_f64();
+    let mut judge = RobotDeadline::new(ctx.goal_limit_s, stall_s, ctx.clock.wall_s());
+    let mut poll = tokio::time::interval(GOAL_POLL);
+    loop {
+        tokio::select! {
+            e = events.next() => match e {
+                Ok(e) => {
+                    if let Some(g) = e.finished_goal_status().filter(|g| g.goal_id == goal_id) {
+                        return Ok(Ok(g));
+                    }
+                }
+                // Lost for good: the status poll still tells how the goal ended.
+                Err(ClientError::EventsMissed { .. }) => {}
+                Err(e) => return Err(e),
+            },
+            _ = poll.tick() => {
+                let seen = if !ctx.is_present(robot.id()) {
+                    Seen::Away
+                } else {
+                    match robot.status().await {
+                        Ok(s) => {
+                            if let Some(g) = s.goal.filter(|g| g.goal_id == goal_id && g.state.is_final()) {
+                                return Ok(Ok(g));
+                            }
+                            Seen::Clock(s.time_s)
+                        }
+                        Err(_) => Seen::Unheard,
+                    }
+                };
+                if let Err(o) = judge.observe(ctx.clock.wall_s(), seen) {
+                    return Ok(Err(o));
+                }
+            }
+        }
+    }
+}
+
+/// Aborts what a Stinger does and waits (on its clock) for it to stand still: what happened,
+/// in words.
+async fn abort_and_settle(ctx: &Ctx, robot: &Robot) -> String {
+    if let Err(e) = robot.abort().await {
+        return format!("abort refused: {e}");
+    }
+    // The abort retracts the drill: its own time-out bounds it on the robot.
+    let stall_s = STALL_AFTER.as_secs_f64();
+    let mut judge = RobotDeadline::new(f64::INFINITY, stall_s, ctx.clock.wall_s());
+    loop {
+        let seen = match robot.status().await {
+            Ok(s) if !s.phase.is_moving() => return format!("aborted, it rests in {}", s.phase),
+            Ok(s) => Seen::Clock(s.time_s),
+            Err(_) => Seen::Unheard,
+        };
+        if let Err(o) = judge.observe(ctx.clock.wall_s(), seen) {
+            return format!("aborted, but it did not come to rest: {o}");
+        }
+        tokio::time::sleep(GOAL_POLL).await;
     }
 }
 
@@ -79,7 +166,7 @@ pub(super) async fn deployer_goal<A: serde::Serialize>(
     let t = ctx.clock.now_s();
     ctx.say(d.keys().id(), &format!("{verb} ({stinger})"));
     let ended = tokio::select! {
-        r = run_goal(d, verb, args, ctx.goal_timeout) => r,
+        r = run_goal_within(d, verb, args, ctx.goal_limit()) => r,
         _ = ctx.lost(stinger) => {
             ctx.record(d.keys().id(), kind, site, t, false);
             return Err(Stop::Lost(format!("{stinger} lost while {} did {verb}", d.keys().id())));
