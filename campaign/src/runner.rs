@@ -385,7 +385,8 @@ async fn stinger_task(ctx: Arc<Ctx>, robot: Robot) {
             Err(Stop::Failed(reason)) => {
                 let recovered = recover(&ctx, &robot, &site, &mut state).await;
                 let reason = match &recovered {
-                    Ok(()) => reason,
+                    Ok(None) => reason,
+                    Ok(Some(note)) => format!("{reason}; {note}"),
                     Err(why) => format!("{reason}; not recovered: {why}"),
                 };
                 (SiteOutcome::Failed { reason }, true, recovered.err())

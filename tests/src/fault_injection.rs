@@ -2,7 +2,8 @@
 //! while nobody holds the body, in a real campaign).
 //!
 //! **Only the end-to-end tests' agent program has it**: `stinger-agent-under-test` (this crate's
-//! binary) takes `--test-fault-slip LEG@DEPTH_MM` and wraps its simulator backend in a
+//! binary) takes `--test-fault-slip ID:LEG@DEPTH_MM` and, if its `--id` is `ID` (a campaign's
+//! launcher gives every Stinger the same extra flags), wraps its simulator backend in a
 //! [`SlipAtDepth`] (through `stinger_agent::cli::main_with`'s hook). The shipped `stinger-agent`
 //! has no such flag, key or code path, so no configuration, campaign or network message can
 //! reach it in production; the test program also refuses it with `--zenoh-config` (secure
@@ -36,9 +37,11 @@ const FULL_GRIP: f64 = 0.99;
 /// How often the log is written while nobody holds the body, simulated seconds.
 const LOG_EVERY_S: f64 = 0.5;
 
-/// Which tip slips, and at what depth of the hole.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Which Stinger's tip slips, and at what depth of the hole.
+#[derive(Debug, Clone, PartialEq)]
 pub struct SlipSpec {
+    /// The Stinger (its `--id`).
+    pub stinger: String,
     /// The leg whose rock crumbles.
     pub leg: Leg,
     /// The hole's depth at which it does, metres.
@@ -46,11 +49,15 @@ pub struct SlipSpec {
 }
 
 impl SlipSpec {
-    /// Parses `LEG@DEPTH_MM` (`right@5`): a leg name and a depth in (0, 300] mm.
+    /// Parses `ID:LEG@DEPTH_MM` (`s1:right@5`): a Stinger, a leg name and a depth in (0, 300]
+    /// mm.
     pub fn parse(text: &str) -> Result<Self, String> {
-        let (leg, mm) = text
-            .split_once('@')
-            .ok_or_else(|| format!("{SLIP_FLAG} {text:?}: expected LEG@DEPTH_MM, e.g. right@5"))?;
+        let expected = || format!("{SLIP_FLAG} {text:?}: expected ID:LEG@DEPTH_MM, e.g. s1:right@5");
+        let (stinger, rest) = text.split_once(':').ok_or_else(expected)?;
+        let (leg, mm) = rest.split_once('@').ok_or_else(expected)?;
+        if stinger.is_empty() {
+            return Err(expected());
+        }
         let leg = Leg::ALL
             .into_iter()
             .find(|l| l.name() == leg)
@@ -62,6 +69,7 @@ impl SlipSpec {
             return Err(format!("{SLIP_FLAG}: depth {mm} mm is out of range; allowed (0, 300]"));
         }
         Ok(Self {
+            stinger: stinger.to_string(),
             leg,
             at_depth_m: mm / 1000.0,
         })
@@ -239,8 +247,9 @@ impl Backend for SlipAtDepth {
 }
 
 /// The test agent's command line split: the agent's own flags, and the slip and its log if
-/// asked. Refused (the reason): a slip in secure mode (`--zenoh-config`), with a `--config`
-/// file (which could name one), or on another backend than the simulator.
+/// asked for this agent's `--id`. Refused (the reason): a slip in secure mode
+/// (`--zenoh-config`), with a `--config` file (which could name one), or on another backend
+/// than the simulator.
 pub fn split_command_line(
     args: Vec<std::ffi::OsString>,
 ) -> Result<(Vec<std::ffi::OsString>, Option<(SlipSpec, Option<PathBuf>)>), String> {
@@ -295,6 +304,14 @@ pub fn split_command_line(
     {
         return Err(format!("{SLIP_FLAG} needs the simulator backend"));
     }
+    let id = text
+        .windows(2)
+        .find(|w| w[0] == "--id")
+        .map(|w| w[1].clone())
+        .or_else(|| text.iter().find_map(|a| a.strip_prefix("--id=").map(str::to_string)));
+    if id.as_deref() != Some(slip.stinger.as_str()) {
+        return Ok((rest, None));
+    }
     Ok((rest, Some((slip, log))))
 }
 
@@ -313,7 +330,7 @@ mod tests {
             "--id",
             "s1",
             "--test-fault-slip",
-            "right@5",
+            "s1:right@5",
             "--test-fault-log=/tmp/x.json",
         ]))
         .unwrap();
@@ -324,18 +341,24 @@ mod tests {
         assert_eq!(log, Some(PathBuf::from("/tmp/x.json")));
         let (rest, slip) = split_command_line(os(&["agent", "--id", "s1"])).unwrap();
         assert_eq!((rest.len(), slip), (3, None));
+        // Another Stinger's slip: taken out, not armed here.
+        let (rest, slip) =
+            split_command_line(os(&["agent", "--id=s2", "--test-fault-slip", "s1:left@3"]))
+                .unwrap();
+        assert_eq!((rest, slip), (os(&["agent", "--id=s2"]), None));
         for (bad, words) in [
-            (&["a", "--test-fault-slip", "knee@5"][..], "allowed central"),
-            (&["a", "--test-fault-slip", "right@0"], "out of range"),
-            (&["a", "--test-fault-slip", "right"], "LEG@DEPTH_MM"),
+            (&["a", "--test-fault-slip", "s1:knee@5"][..], "allowed central"),
+            (&["a", "--test-fault-slip", "s1:right@0"], "out of range"),
+            (&["a", "--test-fault-slip", "s1:right"], "ID:LEG@DEPTH_MM"),
+            (&["a", "--test-fault-slip", "right@5"], "ID:LEG@DEPTH_MM"),
             (&["a", "--test-fault-slip"], "needs a value"),
             (&["a", "--test-fault-log", "f"], "without"),
             (
-                &["a", "--zenoh-config", "z.json5", "--test-fault-slip", "left@3"],
+                &["a", "--zenoh-config", "z.json5", "--test-fault-slip", "s1:left@3"],
                 "secure mode",
             ),
-            (&["a", "--config", "c.toml", "--test-fault-slip", "left@3"], "--config"),
-            (&["a", "--backend", "serial", "--test-fault-slip", "left@3"], "simulator"),
+            (&["a", "--config", "c.toml", "--test-fault-slip", "s1:left@3"], "--config"),
+            (&["a", "--backend", "serial", "--test-fault-slip", "s1:left@3"], "simulator"),
         ] {
             let e = split_command_line(os(bad)).unwrap_err();
             assert!(e.contains(words), "{bad:?}: {e}");

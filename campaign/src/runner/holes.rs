@@ -42,6 +42,9 @@ pub(super) async fn drill_holes(
             align_rad: align_rad.unwrap_or(0.0),
             depth_m: 0.0,
             thrust_n: None,
+            thrust_capacity_n: capacity.as_ref().ok().copied(),
+            forces_before_n: None,
+            forces_after_n: None,
             outcome: String::new(),
         };
         let capacity = match capacity {
@@ -53,7 +56,11 @@ pub(super) async fn drill_holes(
                 continue;
             }
         };
+        hole.forces_before_n = leg_forces(robot).await;
         let result = drill_one(ctx, robot, site, align_rad, capacity).await;
+        if !matches!(result, Err(Stop::Lost(_))) {
+            hole.forces_after_n = leg_forces(robot).await;
+        }
         let (depth, thrust, r) = match result {
             Ok((depth, thrust, halted)) => (depth, Some(thrust), Ok(halted)),
             Err(e) => (0.0, None, Err(e)),
@@ -83,6 +90,14 @@ pub(super) async fn drill_holes(
         ));
     }
     Ok(first_halt)
+}
+
+/// The legs' forces now, by the Stinger's status (`None` if it does not answer).
+async fn leg_forces(robot: &Robot) -> Option<[f64; 3]> {
+    crate::resend::ask(robot.id(), "status", || robot.status())
+        .await
+        .ok()
+        .map(|s| s.forces.leg_force_n)
 }
 
 /// One hole: `Ok` with its depth, the thrust asked and the halt reason, if it halted short.

@@ -106,13 +106,14 @@ pub(super) async fn recovery_grip(
 /// Recovers a Stinger whose site failed: reset (if it faulted; a fault whose cause persists
 /// leaves it where it is, no deployer tied to it), then a deployer grips it (one still holding
 /// it after a refused hand-over has gripped again by itself) and it is released into the grip;
-/// it stays on the deployer for its next site.
+/// it stays on the deployer for its next site. `Ok` with what the report should add to the
+/// site's reason (a hold after a slip), if anything.
 pub(super) async fn recover(
     ctx: &Ctx,
     robot: &Robot,
     site: &SiteRef,
     state: &mut StingerState,
-) -> Result<(), String> {
+) -> Result<Option<String>, String> {
     let id = robot.id();
     if !ctx.is_alive(id) {
         return Err(format!("{id} is gone"));
@@ -132,6 +133,7 @@ pub(super) async fn recover(
         .needs
         .iter()
         .any(|n| n.supply == stinger_proto::fleet::Supply::Hold);
+    let mut note = None;
     if hold {
         ctx.say(
             id,
@@ -143,6 +145,10 @@ pub(super) async fn recover(
                 .await
                 .map_err(|e| failed(format!("hold: {e}")))?,
         };
+        note = Some(format!(
+            "it slipped while nobody held it: {} gripped it before anything moved",
+            d.keys().id()
+        ));
         // Gripping now: the release below goes into this grip.
         state.held_by = Some(Carrier { d, lifted: false });
         robot
@@ -171,7 +177,7 @@ pub(super) async fn recover(
         // Nothing out: it stays as it is (on its deployer, if one carries it).
         state.braced = false;
         ctx.record(id, ActivityKind::Recover, Some(&site.id), t, true);
-        return Ok(());
+        return Ok(note);
     }
     let d = match state.held_by.take() {
         Some(c) => c.d,
@@ -191,7 +197,7 @@ pub(super) async fn recover(
     state.braced = false;
     state.held_by = Some(Carrier { d, lifted: false });
     ctx.record(id, ActivityKind::Recover, Some(&site.id), t, true);
-    Ok(())
+    Ok(note.map(|n| format!("{n}, then reset and released into the grip")))
 }
 
 /// A deployer whose Stinger is gone or stuck: abort what it does, reset it, back to the pool;

@@ -125,7 +125,17 @@ pub struct HoleResult {
     /// The thrust asked (the campaign's, held under this hole's capacity), newtons; `None`
     /// when the hole was not drilled.
     pub thrust_n: Option<f64>,
-    /// `drilled`, `halted: ...`, `refused: ...` (the planner's reason) or `failed: ...`.
+    /// This hole's thrust capacity from the brace (the planner's), newtons; `None` when the
+    /// planner refused it.
+    #[serde(default)]
+    pub thrust_capacity_n: Option<f64>,
+    /// The legs' forces (central, left, right) when the hole's drill goal was sent, newtons.
+    #[serde(default)]
+    pub forces_before_n: Option<[f64; 3]>,
+    /// The legs' forces once it ended (the controller has given the brace its preload back).
+    #[serde(default)]
+    pub forces_after_n: Option<[f64; 3]>,
+    /// `succeeded`, `halted: ...`, `refused: ...` (the planner's reason) or `failed: ...`.
     pub outcome: String,
 }
 
@@ -289,10 +299,15 @@ impl CampaignReport {
             ));
             for (i, h) in s.holes.iter().enumerate().filter(|_| s.holes.len() > 1) {
                 let thrust = h.thrust_n.map_or_else(dash, |t| format!("{t:.0} N"));
+                let legs = |f: Option<[f64; 3]>| {
+                    f.map_or_else(dash, |f| format!("{:.0}/{:.0}/{:.0}", f[0], f[1], f[2]))
+                };
                 out.push_str(&format!(
-                    "  hole {i} {:+5.1}deg {:>4.0}mm at {thrust}: {}\n",
+                    "  hole {i} {:+5.1}deg {:>4.0}mm at {thrust}, legs {} -> {} N: {}\n",
                     h.align_rad.to_degrees(),
                     h.depth_m * 1000.0,
+                    legs(h.forces_before_n),
+                    legs(h.forces_after_n),
                     h.outcome
                 ));
             }
