@@ -186,7 +186,10 @@ mod tests {
                 if limit_s == 1800.0 && elapsed_s > 1800.0 && elapsed_s < 1801.0),
             "{why:?}"
         );
-        assert!(why.to_string().contains("1800 s of the robot's own time"), "{why}");
+        assert!(
+            why.to_string().contains("1800 s of the robot's own time"),
+            "{why}"
+        );
     }
 
     #[test]

@@ -16,8 +16,10 @@ use crate::resend::{self, request_ids};
 /// How often a goal's end is also asked of `status`.
 const GOAL_POLL: Duration = Duration::from_millis(300);
 
-/// A robot's goal ended, or the command was refused.
+/// A robot's goal ended, the command was refused, or the campaign gave the goal up.
 #[derive(Debug, Clone)]
+// One per goal followed, returned once: the size of the outcome costs nothing worth a box.
+#[allow(clippy::large_enum_variant)]
 pub enum Ended {
     /// The goal ended with this outcome.
     Outcome(RobotOutcome),
@@ -121,9 +123,10 @@ pub async fn wait_goal(
     let start = Instant::now();
     let (wall_limit, mut judge) = match limit {
         GoalLimit::Wall(t) => (Some(t), None),
-        GoalLimit::RobotTime { limit_s, stall } => {
-            (None, Some(RobotDeadline::new(limit_s, stall.as_secs_f64(), 0.0)))
-        }
+        GoalLimit::RobotTime { limit_s, stall } => (
+            None,
+            Some(RobotDeadline::new(limit_s, stall.as_secs_f64(), 0.0)),
+        ),
     };
     let mut poll = tokio::time::interval(GOAL_POLL);
     loop {

@@ -52,7 +52,8 @@ impl SlipSpec {
     /// Parses `ID:LEG@DEPTH_MM` (`s1:right@5`): a Stinger, a leg name and a depth in (0, 300]
     /// mm.
     pub fn parse(text: &str) -> Result<Self, String> {
-        let expected = || format!("{SLIP_FLAG} {text:?}: expected ID:LEG@DEPTH_MM, e.g. s1:right@5");
+        let expected =
+            || format!("{SLIP_FLAG} {text:?}: expected ID:LEG@DEPTH_MM, e.g. s1:right@5");
         let (stinger, rest) = text.split_once(':').ok_or_else(expected)?;
         let (leg, mm) = rest.split_once('@').ok_or_else(expected)?;
         if stinger.is_empty() {
@@ -66,7 +67,9 @@ impl SlipSpec {
             .parse()
             .map_err(|_| format!("{SLIP_FLAG}: depth {mm:?} is not a number of millimetres"))?;
         if !(mm > 0.0 && mm <= 300.0) {
-            return Err(format!("{SLIP_FLAG}: depth {mm} mm is out of range; allowed (0, 300]"));
+            return Err(format!(
+                "{SLIP_FLAG}: depth {mm} mm is out of range; allowed (0, 300]"
+            ));
         }
         Ok(Self {
             stinger: stinger.to_string(),
@@ -141,7 +144,7 @@ impl SlipAtDepth {
     /// After each step: fire the slip when due, then follow the body until a holder grips.
     fn watch(&mut self) {
         let sim = self.inner.simulator();
-        let truth = sim.truth().clone();
+        let truth = *sim.truth();
         let held = sim.holder_load_fraction() >= FULL_GRIP;
         let Some(log) = &mut self.log else {
             if truth.drill_spinning && truth.drill_depth_m >= self.spec.at_depth_m && !held {
@@ -246,13 +249,14 @@ impl Backend for SlipAtDepth {
     }
 }
 
+/// The agent's own command line, and the slip armed for it with its log file, if any.
+pub type Split = (Vec<std::ffi::OsString>, Option<(SlipSpec, Option<PathBuf>)>);
+
 /// The test agent's command line split: the agent's own flags, and the slip and its log if
 /// asked for this agent's `--id`. Refused (the reason): a slip in secure mode
 /// (`--zenoh-config`), with a `--config` file (which could name one), or on another backend
 /// than the simulator.
-pub fn split_command_line(
-    args: Vec<std::ffi::OsString>,
-) -> Result<(Vec<std::ffi::OsString>, Option<(SlipSpec, Option<PathBuf>)>), String> {
+pub fn split_command_line(args: Vec<std::ffi::OsString>) -> Result<Split, String> {
     let mut rest = Vec::new();
     let (mut slip, mut log) = (None, None);
     let mut it = args.into_iter();
@@ -285,7 +289,10 @@ pub fn split_command_line(
         }
         return Ok((rest, None));
     };
-    let text: Vec<String> = rest.iter().map(|a| a.to_string_lossy().to_string()).collect();
+    let text: Vec<String> = rest
+        .iter()
+        .map(|a| a.to_string_lossy().to_string())
+        .collect();
     let has = |flag: &str| {
         text.iter()
             .any(|a| a == flag || a.starts_with(&format!("{flag}=")))
@@ -297,10 +304,16 @@ pub fn split_command_line(
         ));
     }
     if has("--config") {
-        return Err(format!("{SLIP_FLAG} is refused with --config: give the flags"));
+        return Err(format!(
+            "{SLIP_FLAG} is refused with --config: give the flags"
+        ));
     }
-    if text.windows(2).any(|w| w[0] == "--backend" && w[1] != "sim")
-        || text.iter().any(|a| a.starts_with("--backend=") && a != "--backend=sim")
+    if text
+        .windows(2)
+        .any(|w| w[0] == "--backend" && w[1] != "sim")
+        || text
+            .iter()
+            .any(|a| a.starts_with("--backend=") && a != "--backend=sim")
     {
         return Err(format!("{SLIP_FLAG} needs the simulator backend"));
     }
@@ -308,7 +321,10 @@ pub fn split_command_line(
         .windows(2)
         .find(|w| w[0] == "--id")
         .map(|w| w[1].clone())
-        .or_else(|| text.iter().find_map(|a| a.strip_prefix("--id=").map(str::to_string)));
+        .or_else(|| {
+            text.iter()
+                .find_map(|a| a.strip_prefix("--id=").map(str::to_string))
+        });
     if id.as_deref() != Some(slip.stinger.as_str()) {
         return Ok((rest, None));
     }
@@ -347,18 +363,33 @@ mod tests {
                 .unwrap();
         assert_eq!((rest, slip), (os(&["agent", "--id=s2"]), None));
         for (bad, words) in [
-            (&["a", "--test-fault-slip", "s1:knee@5"][..], "allowed central"),
+            (
+                &["a", "--test-fault-slip", "s1:knee@5"][..],
+                "allowed central",
+            ),
             (&["a", "--test-fault-slip", "s1:right@0"], "out of range"),
             (&["a", "--test-fault-slip", "s1:right"], "ID:LEG@DEPTH_MM"),
             (&["a", "--test-fault-slip", "right@5"], "ID:LEG@DEPTH_MM"),
             (&["a", "--test-fault-slip"], "needs a value"),
             (&["a", "--test-fault-log", "f"], "without"),
             (
-                &["a", "--zenoh-config", "z.json5", "--test-fault-slip", "s1:left@3"],
+                &[
+                    "a",
+                    "--zenoh-config",
+                    "z.json5",
+                    "--test-fault-slip",
+                    "s1:left@3",
+                ],
                 "secure mode",
             ),
-            (&["a", "--config", "c.toml", "--test-fault-slip", "s1:left@3"], "--config"),
-            (&["a", "--backend", "serial", "--test-fault-slip", "s1:left@3"], "simulator"),
+            (
+                &["a", "--config", "c.toml", "--test-fault-slip", "s1:left@3"],
+                "--config",
+            ),
+            (
+                &["a", "--backend", "serial", "--test-fault-slip", "s1:left@3"],
+                "simulator",
+            ),
         ] {
             let e = split_command_line(os(bad)).unwrap_err();
             assert!(e.contains(words), "{bad:?}: {e}");

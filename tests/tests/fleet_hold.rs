@@ -128,7 +128,9 @@ async fn watch(
             let step = match m.event {
                 RobotEvent::Gripped { stinger, .. } => format!("gripped {stinger}"),
                 RobotEvent::LetGo { stinger, .. } => format!("let go {stinger}"),
-                RobotEvent::Placed { stinger, plan } => format!("placed {stinger} at {}", plan.site),
+                RobotEvent::Placed { stinger, plan } => {
+                    format!("placed {stinger} at {}", plan.site)
+                }
                 _ => continue,
             };
             push(&log, "d1", step);
@@ -216,16 +218,23 @@ async fn a_slip_while_unheld_is_held_by_a_deployer_before_anything_moves_and_the
         reason.contains("slipped while nobody held it: d1 gripped it"),
         "the hold is in the reason: {reason}"
     );
-    assert!(
-        !reason.contains("not recovered"),
-        "recovered: {reason}"
+    assert!(!reason.contains("not recovered"), "recovered: {reason}");
+    assert_eq!(
+        site("a").outcome,
+        SiteOutcome::Succeeded,
+        "{}",
+        report.table()
     );
-    assert_eq!(site("a").outcome, SiteOutcome::Succeeded, "{}", report.table());
     assert!(site("a").depth_m >= HOLE_MM / 1000.0 - 1e-4);
-    let recovered = report.timeline.iter().any(|a| {
-        a.kind == ActivityKind::Recover && a.site.as_deref() == Some("c") && a.ok
-    });
-    assert!(recovered, "a recovery on the timeline: {:?}", report.timeline);
+    let recovered = report
+        .timeline
+        .iter()
+        .any(|a| a.kind == ActivityKind::Recover && a.site.as_deref() == Some("c") && a.ok);
+    assert!(
+        recovered,
+        "a recovery on the timeline: {:?}",
+        report.timeline
+    );
 
     // The events, in order (each robot's own stream in its order; between the two, only what
     // one robot's step waits for): after the hand-over (d1 let go), the slip's fault while
@@ -261,14 +270,18 @@ async fn a_slip_while_unheld_is_held_by_a_deployer_before_anything_moves_and_the
     );
 
     // The Stinger's own word just after the fault: the bit stopped, the brace kept.
-    let status = after_fault.lock().unwrap().clone().expect("a status after the fault");
+    let status = after_fault
+        .lock()
+        .unwrap()
+        .clone()
+        .expect("a status after the fault");
     assert_eq!(status.phase, Phase::Fault);
     assert!(!status.drill_spinning, "the bit stopped");
     assert!(
-        status
-            .faults
-            .iter()
-            .any(|f| matches!(f, FaultReason::ContactLost { .. } | FaultReason::LegSlipping { .. })),
+        status.faults.iter().any(|f| matches!(
+            f,
+            FaultReason::ContactLost { .. } | FaultReason::LegSlipping { .. }
+        )),
         "{:?}",
         status.faults
     );

@@ -103,9 +103,21 @@ async fn each_hole_of_a_pattern_is_drilled_to_depth_at_its_thrust_and_the_brace_
     assert!(report.succeeded(), "{}", report.table());
     for site in &report.sites {
         assert_eq!(site.outcome, SiteOutcome::Succeeded, "{}", report.table());
-        assert_eq!(site.holes.len(), PATTERN_DEG.len(), "{}: {:?}", site.site, site.holes);
-        let preload = site.holes[0].forces_before_n.expect("forces before the first hole");
-        assert!(preload.iter().all(|f| *f > 50.0), "{}: braced {preload:?}", site.site);
+        assert_eq!(
+            site.holes.len(),
+            PATTERN_DEG.len(),
+            "{}: {:?}",
+            site.site,
+            site.holes
+        );
+        let preload = site.holes[0]
+            .forces_before_n
+            .expect("forces before the first hole");
+        assert!(
+            preload.iter().all(|f| *f > 50.0),
+            "{}: braced {preload:?}",
+            site.site
+        );
         for (i, (hole, deg)) in site.holes.iter().zip(PATTERN_DEG).enumerate() {
             let what = format!("{} hole {i} ({deg:+} deg): {hole:?}", site.site);
             assert!((hole.align_rad - deg.to_radians()).abs() < 1e-9, "{what}");

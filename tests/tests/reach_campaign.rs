@@ -8,7 +8,7 @@
 //!
 //! The default run is lean (three sites, 10 mm holes). The big run is the ignored test:
 //! `STINGER_REACH_SEEDS=2 STINGER_REACH_DEPTH_MM=100 cargo test -p stinger-tests --test
-//! reach_campaign -- --ignored --nocapture` (`STINGER_REACH_SITE_TIMEOUT_S`, default 7200) (every Koutzi section and 7 families x seeds, with
+//! reach_campaign -- --ignored --nocapture` (`STINGER_REACH_SITE_TIMEOUT_S`, default 1800 s of robot time) (every Koutzi section and 7 families x seeds, with
 //! the default arm and with a given one); it prints each site's oracle, plan and outcome, and
 //! writes the reports under `out/reach-campaign/`.
 
@@ -266,9 +266,9 @@ fn env_number(name: &str, default: f64) -> f64 {
 async fn the_big_campaign_drills_nine_in_ten_of_what_the_brute_force_braces() {
     let seeds = env_number("STINGER_REACH_SEEDS", 2.0) as u64;
     let depth_mm = env_number("STINGER_REACH_DEPTH_MM", 100.0);
-    // A 100 mm hole takes about 1500 s of campaign time; the campaign's time-outs are wall
-    // seconds at the nominal time scale, which a loaded machine does not keep up with.
-    let site_timeout_s = env_number("STINGER_REACH_SITE_TIMEOUT_S", 7200.0);
+    // The campaign's time-outs are the robots' own time (`stinger_campaign::deadline`), so a
+    // loaded machine running the simulators slower than their scale needs no longer one.
+    let site_timeout_s = env_number("STINGER_REACH_SITE_TIMEOUT_S", 1800.0);
     let mut cuts = koutzi(&[]);
     for family in Family::ALL {
         for seed in 0..seeds {
