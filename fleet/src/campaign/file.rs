@@ -158,7 +158,8 @@ pub struct CampaignFile {
     /// campaign against a running fleet takes the fleet's own). 0.01 to 1000.
     #[serde(default = "default_time_scale")]
     pub time_scale: f64,
-    /// Campaign seconds (simulated) one site may take before it is failed as timed out.
+    /// Seconds of the robot's own clock (its status' `time_s`) one goal of a site may take
+    /// before the site is failed as timed out (`stinger_campaign::deadline`).
     #[serde(default = "default_site_timeout_s")]
     pub site_timeout_s: f64,
 }
@@ -222,7 +223,7 @@ pub struct Campaign {
     pub drill: DrillSpec,
     /// The time scale of a simulated fleet.
     pub time_scale: f64,
-    /// The longest a site may take, campaign seconds.
+    /// The longest one goal of a site may take, seconds of the robot's own clock.
     pub site_timeout_s: f64,
     /// The digest of the mine it was checked against ([`crate::mine::Mine::digest`]), where
     /// it was: the campaign refuses a deployer whose mine has another.
