@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use std::time::Duration;
 
 use serde::Serialize;
-use stinger_campaign::peers::{send_goal, wait_goal};
+use stinger_campaign::peers::{send_goal, wait_goal, Ended, GoalLimit};
 use stinger_client::{ClientError, RoleRobot};
 use stinger_fleet::deployer::wire::{GotoArgs, GripArgs, PlaceArgs};
 use stinger_fleet::robot::{RobotEventMessage, RobotOutcome};
@@ -252,8 +252,19 @@ fn send<A: Serialize + Sync>(
             return Ok(ExitCode::SUCCESS);
         };
         let timeout = Duration::from_secs_f64(flags.wait_timeout_s.clamp(0.1, 86_400.0));
-        match wait_goal(&peer, &mut events, goal_id, timeout).await {
-            Ok(outcome) => {
+        match wait_goal(&peer, &mut events, goal_id, GoalLimit::Wall(timeout)).await {
+            Ok(Ended::Refused(why)) => {
+                eprintln!("{goal_id} {verb} refused: {why}");
+                Ok(ExitCode::from(EXIT_FAILED))
+            }
+            Ok(Ended::Overran(_)) | Err(ClientError::Timeout { .. }) => {
+                eprintln!(
+                    "{goal_id} still running after {:.0} s",
+                    timeout.as_secs_f64()
+                );
+                Ok(ExitCode::from(EXIT_TIMEOUT))
+            }
+            Ok(Ended::Outcome(outcome)) => {
                 if flags.json {
                     println!("{}", serde_json::to_string(&outcome)?);
                 } else {
@@ -264,13 +275,6 @@ fn send<A: Serialize + Sync>(
                     RobotOutcome::Cancelled { .. } => EXIT_CANCELLED,
                     RobotOutcome::Failed { .. } => EXIT_FAILED,
                 }))
-            }
-            Err(ClientError::Timeout { .. }) => {
-                eprintln!(
-                    "{goal_id} still running after {:.0} s",
-                    timeout.as_secs_f64()
-                );
-                Ok(ExitCode::from(EXIT_TIMEOUT))
             }
             Err(e) => Err(e.into()),
         }
