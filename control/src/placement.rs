@@ -66,8 +66,8 @@ impl Placed {
 }
 
 /// The planner's request for a scenario: its tunnel polygon, gravity, rock friction, robot and
-/// mass, its reach region (else the planner's default for the section), the drill on the up
-/// axis, the planner's default hole.
+/// mass, its rock's and grip's stiffness, its reach region (else the planner's default for the
+/// section), the drill on the up axis, the planner's default hole.
 pub fn request_for(scenario: &Scenario) -> Result<PlanRequest, PlacementError> {
     let request_error = |source| PlacementError::Request {
         scenario: scenario.name.clone(),
@@ -79,6 +79,14 @@ pub fn request_for(scenario: &Scenario) -> Result<PlanRequest, PlacementError> {
     req.gravity_mps2 = Vec2::new(gx, gy);
     req.mass_kg = scenario.robot.body.mass_kg;
     req.mu = scenario.rock.friction_mu;
+    // The compliant brace's check judges the rock and the grip this scenario simulates.
+    req.compliance = stinger_proto::compliance::BraceCompliance {
+        rock_normal_stiffness_n_per_m: scenario.rock.stiffness_n_per_m,
+        rock_tangential_stiffness_n_per_m: scenario.rock.tangential_stiffness_n_per_m,
+        holder_stiffness_n_per_m: scenario.holder.stiffness_n_per_m,
+        holder_stiffness_nm_per_rad: scenario.holder.stiffness_nm_per_rad,
+        ..Default::default()
+    };
     if let Some(r) = &scenario.reach {
         // A given region replaces the default deployer arm's.
         req.set_region(stinger_plan::HoldRegion {

@@ -33,6 +33,7 @@
 //!   [`Side`] (`left, right`).
 
 pub mod codec;
+pub mod compliance;
 pub mod fleet;
 pub mod frame;
 pub mod keys;

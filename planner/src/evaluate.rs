@@ -8,6 +8,7 @@ use stinger_proto::{BodyPose, Leg, Side, Vec2};
 use crate::outcome::{DrillLine, Plan, PlanMargins, Reason};
 use crate::reach::ArmRegion;
 use crate::request::{DrillTarget, HoldRegion, PlanRequest};
+use crate::settle;
 use crate::statics::{self, Brace};
 
 pub use crate::contact::{leg_contact, near_edge, off_normal, swing_blocked_at};
@@ -461,9 +462,28 @@ pub fn evaluate(req: &PlanRequest, lim: &Limits, c: &Candidate) -> Evaluation {
             }
         }
     }
+    // The compliant brace (statics (5)): the controller's hard brace, the hand-over's settle
+    // and the drilling loads, each tip inside its friction cone with a margin.
+    let settled = settle::check(
+        req,
+        settle::tips_of(c, dirs, &contacts),
+        &brace,
+        c.side_angles_rad,
+    )
+    .and_then(|k| k.fails_at(req.thrust_n).map_or(Ok(k), Err));
+    let settled = match settled {
+        Ok(k) => k,
+        Err(f) => {
+            failures.push(f);
+            return Evaluation::Infeasible {
+                failures,
+                geometric: false,
+            };
+        }
+    };
     // The controller drills at up to the plan's capacity (less its own margin) when asked more
     // than the request's thrust: the capacity handed to it is the largest thrust whose whole
-    // load path holds too (bisection; the path holds at the thrust asked).
+    // load path and compliant brace hold too (bisection; both hold at the thrust asked).
     let (capacity, limited_by, forces) = {
         let path_at = |t: f64| {
             statics::load_path(
@@ -474,7 +494,7 @@ pub fn evaluate(req: &PlanRequest, lim: &Limits, c: &Candidate) -> Evaluation {
                 m.sag_fraction,
             )
         };
-        let at = |t: f64| path_at(t).is_some_and(|p| path_ok(&p));
+        let at = |t: f64| path_at(t).is_some_and(|p| path_ok(&p)) && settled.fails_at(t).is_none();
         if at(capacity) {
             (capacity, limited_by, forces)
         } else {
@@ -502,6 +522,7 @@ pub fn evaluate(req: &PlanRequest, lim: &Limits, c: &Candidate) -> Evaluation {
         drill_reach_left_m: reach_left,
         thrust_left_n: capacity - req.thrust_n,
         load_path_floor_left_n: floor_left,
+        tip_friction_used: settled.worst_share(capacity).map(|w| w / req.mu.max(1e-9)),
     };
     let plan = Plan {
         pose: c.pose,
@@ -514,6 +535,7 @@ pub fn evaluate(req: &PlanRequest, lim: &Limits, c: &Candidate) -> Evaluation {
         thrust_limited_by: limited_by,
         capacity_forces_n: forces,
         preload_n: preload,
+        brace_preload_n: settled.preload_n(),
         load_path: Some(path),
         workspace: None,
         workspace_area_m2: None,

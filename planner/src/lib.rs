@@ -36,6 +36,7 @@ mod screen;
 pub mod search;
 pub mod section;
 pub mod sections;
+pub mod settle;
 pub mod statics;
 
 pub use hole::{check_hole, HoleRefused};

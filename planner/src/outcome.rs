@@ -39,6 +39,10 @@ pub struct PlanMargins {
     /// Least force over the drilling load path's states above the contact floor, by `Leg`.
     #[serde(default)]
     pub load_path_floor_left_n: [f64; 3],
+    /// The largest share of its friction (tangential over normal force, over `mu`) each tip
+    /// uses in the compliant brace's states (statics (5)), by `Leg`.
+    #[serde(default)]
+    pub tip_friction_used: [f64; 3],
 }
 
 /// The drill's line to the rock.
@@ -75,6 +79,10 @@ pub struct Plan {
     pub capacity_forces_n: [f64; 3],
     /// The planned preload (least-total balance meeting the requested least forces), by `Leg`.
     pub preload_n: [f64; 3],
+    /// The leg forces the controller's hard brace leaves after the hand-over (the compliant
+    /// model, statics (5)): what the drill starts from, by `Leg`.
+    #[serde(default)]
+    pub brace_preload_n: [f64; 3],
     /// The drilling load path from that preload (locked legs, one re-brace), see `statics`.
     pub load_path: Option<crate::statics::LoadPath>,
     /// The workspace at these anchors (paper Fig. 2), where the analysis applies.
@@ -226,6 +234,22 @@ pub enum Reason {
         /// The usable limit.
         limit_n: f64,
     },
+    /// In a state of the compliant brace (statics (5): the hand-over's settle, the drilling
+    /// thrust, the retract), a tip would slide along the rock or leave it.
+    TipLoad {
+        /// Which state.
+        state: crate::settle::SettleState,
+        /// Which leg.
+        leg: Leg,
+        /// Its normal force then.
+        normal_n: f64,
+        /// Its force along the rock then (magnitude).
+        tangential_n: f64,
+        /// The least normal force (the contact floor).
+        floor_n: f64,
+        /// The share of the normal force friction may carry: mu times the friction margin.
+        share_allowed: f64,
+    },
     /// The brace holds less thrust than asked.
     ThrustTooLow {
         /// What it holds.
@@ -351,6 +375,27 @@ impl std::fmt::Display for Reason {
                 f,
                 "the {leg} leg would carry {force_n:.0} N {state}, outside [{floor_n:.0}, {limit_n:.0}] N"
             ),
+            Reason::TipLoad {
+                state,
+                leg,
+                normal_n,
+                tangential_n,
+                floor_n,
+                share_allowed,
+            } => {
+                if *normal_n < *floor_n {
+                    write!(
+                        f,
+                        "the {leg} tip would press the rock with {normal_n:.0} N {state}, under the {floor_n:.0} N floor"
+                    )
+                } else {
+                    write!(
+                        f,
+                        "the {leg} tip would carry {:.2} of its {normal_n:.0} N normal force along the rock {state} (the brace's compliance loads it), friction allows {share_allowed:.2}: it would slip",
+                        tangential_n / normal_n.max(1e-9)
+                    )
+                }
+            }
             Reason::ThrustTooLow {
                 capacity_n,
                 asked_n,

@@ -2,6 +2,7 @@
 //! drill target, hole) with documented defaults, and its validation into [`PlanError`].
 
 use serde::{Deserialize, Serialize};
+use stinger_proto::compliance::BraceCompliance;
 use stinger_proto::{RobotSpec, Vec2};
 
 use crate::reach::DeployerArm;
@@ -113,6 +114,15 @@ pub struct Margins {
     /// would slip past it (koutzi-x+050.5 faulted so: the right leg missed a ledge 1 cm away).
     #[serde(default = "default_edge")]
     pub edge_m: f64,
+    /// Share of a tip's friction (`mu`) the compliant brace may use in any state of the
+    /// hand-over and drilling (0.8; statics (5)): the linear model leaves out the legs' dynamics,
+    /// the soft-bracing forces and the grip's easing steps, so a fifth of the friction is kept.
+    #[serde(default = "default_tip_friction")]
+    pub tip_friction_fraction: f64,
+}
+
+fn default_tip_friction() -> f64 {
+    0.8
 }
 
 fn default_edge() -> f64 {
@@ -124,7 +134,7 @@ fn default_arm_reach() -> f64 {
 }
 
 fn default_wrist_yaw() -> f64 {
-    0.0
+    2f64.to_radians()
 }
 
 fn default_retract_pull() -> f64 {
@@ -151,6 +161,7 @@ impl Default for Margins {
             arm_reach_m: default_arm_reach(),
             wrist_yaw_rad: default_wrist_yaw(),
             edge_m: default_edge(),
+            tip_friction_fraction: default_tip_friction(),
         }
     }
 }
@@ -199,6 +210,9 @@ pub struct PlanRequest {
     pub preload_n: [f64; 3],
     /// Safety margins.
     pub margins: Margins,
+    /// The rock's and the grip's stiffness and the controller's hard-brace force, for the
+    /// compliant brace's check (statics (5)); a scenario's rock and holder, else the defaults.
+    pub compliance: BraceCompliance,
     /// Sections a little along the tunnel (none by default): a refusal says whether one of them
     /// braces.
     pub neighbours: Vec<Neighbour>,
@@ -224,6 +238,7 @@ impl PlanRequest {
             thrust_n: DEFAULT_THRUST_N,
             preload_n: DEFAULT_PRELOAD_N,
             margins,
+            compliance: BraceCompliance::default(),
             neighbours: Vec::new(),
         }
     }
@@ -311,6 +326,38 @@ impl PlanRequest {
         range("margins.arm_reach_m", m.arm_reach_m, 0.0, 0.2)?;
         range("margins.wrist_yaw_rad", m.wrist_yaw_rad, 0.0, 0.2)?;
         range("margins.edge_m", m.edge_m, 0.0, 0.1)?;
+        range(
+            "margins.tip_friction_fraction",
+            m.tip_friction_fraction,
+            0.1,
+            1.0,
+        )?;
+        let k = &self.compliance;
+        range(
+            "compliance.rock_normal_stiffness_n_per_m",
+            k.rock_normal_stiffness_n_per_m,
+            1.0e3,
+            1.0e10,
+        )?;
+        range(
+            "compliance.rock_tangential_stiffness_n_per_m",
+            k.rock_tangential_stiffness_n_per_m,
+            1.0e2,
+            1.0e10,
+        )?;
+        range(
+            "compliance.holder_stiffness_n_per_m",
+            k.holder_stiffness_n_per_m,
+            0.0,
+            1.0e10,
+        )?;
+        range(
+            "compliance.holder_stiffness_nm_per_rad",
+            k.holder_stiffness_nm_per_rad,
+            0.0,
+            1.0e10,
+        )?;
+        range("compliance.hard_threshold_n", k.hard_threshold_n, 1.0, fmax)?;
         if let Some(arm) = &self.arm {
             // What is left of the arm inside its margins must still hold something.
             range(

@@ -44,7 +44,8 @@ pub fn paper_holder() -> HolderSpec {
 /// Lateral stiffness of a stuck tip in the `paper` scenario: a compliant contact, as in the
 /// paper's simulation, so friction at the roof barely loads while the legs push along their axes
 /// (with the default, stiffer lateral contact the hard-bracing split is about 47/26/26).
-pub const PAPER_TANGENTIAL_STIFFNESS_N_PER_M: f64 = 2.0e4;
+pub const PAPER_TANGENTIAL_STIFFNESS_N_PER_M: f64 =
+    stinger_proto::compliance::SOFTEST_ROCK_TANGENTIAL_STIFFNESS_N_PER_M;
 
 fn base(name: &str, source: TunnelSource, placement: BodyPose) -> Result<Scenario, ScenarioError> {
     let tunnel = source.build(&|f| Err(ScenarioError::NeedsFile(f.to_string())))?;

@@ -41,10 +41,11 @@ pub struct RockSpec {
 impl Default for RockSpec {
     fn default() -> Self {
         Self {
-            stiffness_n_per_m: 1.0e6,
+            stiffness_n_per_m: stinger_proto::compliance::ROCK_NORMAL_STIFFNESS_N_PER_M,
             damping_s_per_m: 10.0,
             max_damping_n_s_per_m: 4000.0,
-            tangential_stiffness_n_per_m: 1.0e5,
+            tangential_stiffness_n_per_m:
+                stinger_proto::compliance::ROCK_TANGENTIAL_STIFFNESS_N_PER_M,
             friction_damping_n_s_per_m: 600.0,
             friction_mu: 0.6,
             drill_threshold_n: 100.0,
@@ -120,9 +121,9 @@ impl Default for HolderSpec {
         Self {
             engaged: true,
             release_at_s: None,
-            stiffness_n_per_m: 1.0e5,
+            stiffness_n_per_m: stinger_proto::compliance::HOLDER_STIFFNESS_N_PER_M,
             damping_n_s_per_m: 3000.0,
-            stiffness_nm_per_rad: 1.0e4,
+            stiffness_nm_per_rad: stinger_proto::compliance::HOLDER_STIFFNESS_NM_PER_RAD,
             damping_nm_s_per_rad: 200.0,
             max_force_n: 2000.0,
             max_torque_nm: 500.0,

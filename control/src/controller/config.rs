@@ -138,7 +138,7 @@ impl Default for ControllerConfig {
             angle_tolerance_rad: 0.02,
             contact_threshold_n: 10.0,
             contact_band: 0.05,
-            hard_threshold_n: 140.0,
+            hard_threshold_n: stinger_proto::compliance::HARD_THRESHOLD_N,
             safety_limit_n: 1000.0,
             hard_sustain_s: 0.5,
             settle_s: 0.5,

@@ -18,7 +18,7 @@
 
 use serde::{Deserialize, Serialize};
 use stinger_proto::mission::{EventKind, FaultReason, GoalOutcome, HandOverCause, Phase};
-use stinger_proto::{Leg, SensorFrame, Setpoints};
+use stinger_proto::{compliance, Leg, SensorFrame, Setpoints};
 
 use super::config::ConfigError;
 use super::Controller;
@@ -62,8 +62,9 @@ impl Default for HandOverConfig {
             holder_timeout_s: 3.0,
             tilt_limit_rad: 0.03,
             falling_s: 0.05,
-            rock_normal_compliance_m_per_n: 1.0e-6,
-            rock_tangential_compliance_m_per_n: 5.0e-5,
+            rock_normal_compliance_m_per_n: 1.0 / compliance::ROCK_NORMAL_STIFFNESS_N_PER_M,
+            rock_tangential_compliance_m_per_n: 1.0
+                / compliance::SOFTEST_ROCK_TANGENTIAL_STIFFNESS_N_PER_M,
             rebrace_margin: 1.5,
             max_body_motion_m: 0.003,
         }
@@ -391,7 +392,7 @@ fn rebrace(c: &mut Controller, frame: &SensorFrame) -> Result<Setpoints, FaultRe
     for leg in Leg::ALL {
         let i = leg.index();
         let s = &mut c.legs[i];
-        if s.force_n < 0.9 * hard {
+        if s.force_n < compliance::HANDOVER_REBRACE_FRACTION * hard {
             s.rebracing = true;
         } else if s.force_n >= hard {
             s.rebracing = false;

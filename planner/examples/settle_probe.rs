@@ -1,0 +1,90 @@
+//! The compliant brace's states (statics (5)) of a section's plan, before and after the check:
+//! `cargo run -p stinger-plan --example settle_probe -- TooNarrow 2 [wrist_deg]` or `-- koutzi
+//! x+061.0`. "Before" plans with a near-frictionless stick spring (the check then passes every
+//! tip, as the planner was) and re-judges that plan on the request's rock.
+
+use stinger_plan::sections::{generate, Family};
+use stinger_plan::settle::{of_plan, share, states};
+use stinger_plan::{plan, PlanOutcome, PlanRequest, Section};
+use stinger_proto::RobotSpec;
+
+fn section(args: &[String]) -> Section {
+    if args[1] == "koutzi" {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../sim-backend/data/koutzi-sections.json"
+        );
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(path).expect("sections")).expect("json");
+        let want = format!("koutzi-{}", args[2]);
+        let s = json["sections"]
+            .as_array()
+            .expect("sections")
+            .iter()
+            .find(|s| s["name"] == want.as_str())
+            .expect("that section");
+        let pts: Vec<[f64; 2]> = serde_json::from_value(s["points_m"].clone()).expect("points");
+        return Section::from_pairs(&pts).expect("polygon");
+    }
+    let family = Family::ALL
+        .into_iter()
+        .find(|f| format!("{f:?}") == args[1])
+        .expect("a family");
+    Section::new(&generate(family, args[2].parse().expect("a seed"))).expect("polygon")
+}
+
+fn show(label: &str, req: &PlanRequest, p: &stinger_plan::Plan) {
+    println!(
+        "{label}: pose ({:.3}, {:.3}) yaw {:.2} deg, sides {:.1}/{:.1} deg, capacity {:.0} N, \
+         LP preload {:.0}/{:.0}/{:.0} N, off-normal {:.1}/{:.1}/{:.1} deg",
+        p.pose.x_m,
+        p.pose.y_m,
+        p.pose.yaw_rad.to_degrees(),
+        p.side_angles_rad[0].to_degrees(),
+        p.side_angles_rad[1].to_degrees(),
+        p.thrust_capacity_n,
+        p.preload_n[0],
+        p.preload_n[1],
+        p.preload_n[2],
+        p.contacts[0].off_normal_rad.to_degrees(),
+        p.contacts[1].off_normal_rad.to_degrees(),
+        p.contacts[2].off_normal_rad.to_degrees(),
+    );
+    let (tips, brace) = of_plan(req, p);
+    let thrust = 0.9 * p.thrust_capacity_n;
+    for s in states(req, tips, &brace, p.side_angles_rad, thrust).unwrap_or_default() {
+        let t = s.tips;
+        println!(
+            "  {:<32} axial {:>4.0}/{:>4.0}/{:>4.0} N  normal {:>4.0}/{:>4.0}/{:>4.0} N  share {:.3}/{:.3}/{:.3}",
+            format!("{} ({thrust:.0} N)", s.state),
+            t[0].axial_n, t[1].axial_n, t[2].axial_n,
+            t[0].normal_n, t[1].normal_n, t[2].normal_n,
+            share(&t[0]), share(&t[1]), share(&t[2]),
+        );
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let mut req = PlanRequest::new(RobotSpec::default(), section(&args));
+    if let Some(w) = args.get(3) {
+        req.margins.wrist_yaw_rad = w.parse::<f64>().expect("degrees").to_radians();
+        let arm = req.arm.expect("the default arm");
+        req.set_arm(arm);
+    }
+    let mut soft = req.clone();
+    soft.compliance.rock_tangential_stiffness_n_per_m = 1.0e2;
+    soft.margins.tip_friction_fraction = 1.0;
+    match plan(&soft) {
+        Ok(PlanOutcome::Feasible(f)) => show("before", &req, &f.plan),
+        other => println!("before: {other:?}"),
+    }
+    match plan(&req) {
+        Ok(PlanOutcome::Feasible(f)) => {
+            show("after", &req, &f.plan);
+            println!("  friction used {:?}", f.plan.margins.tip_friction_used);
+        }
+        Ok(PlanOutcome::Infeasible(i)) => println!("after: refused: {}", i.message),
+        Err(e) => println!("after: {e}"),
+    }
+}

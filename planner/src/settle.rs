@@ -1,0 +1,588 @@
+//! The brace as the compliant structure it is (statics (5) of docs/bracing.md): the legs are
+//! not two-force members (the side joints' worm gears and the central leg's mount hold torque),
+//! so a stuck tip is a spring in two directions, and what it carries follows the body's small
+//! displacement, not the leg's axis.
+//!
+//! Each tip is a 2x2 spring: the leg's axial compliance (`legs.stiffness_n_per_m`) along the
+//! leg, in series with the rock's normal and tangential (stick) compliance at the contact
+//! (`BraceCompliance`, the simulator's rock). The body's stiffness is the sum of the tips'
+//! through their lever arms (and the holder's grip while it holds). Through the controller's
+//! sequence, all linear:
+//!
+//! 1. **Hard bracing**, the holder gripping (its grip a spring carrying the weight): every leg
+//!    extends at the same speed, each stopping once it reaches the hard threshold; a stopped leg
+//!    stays stopped while its partners push on (the controller's preload, not a planned one).
+//! 2. **Hand-over**: the holder's load goes onto the brace (the body settles by the brace's
+//!    compliance; `Settled`), then every leg that fell a tenth under the threshold pushes back
+//!    to it (`HandedOver`, the preload the drill starts from).
+//! 3. **Drilling** at a thrust, as the controller does it: the thrust ramps up with the legs
+//!    locked until a side leg sags `sag_fraction` under its pre-drill force (`ThrustOn`); then
+//!    the controller holds it in that band (by the central leg when it points up, by itself
+//!    when down; `HeldLow`, `HeldHigh`); the retract pulls the other way once the thrust is off
+//!    and the preload given back (`Retract`). The thrust gone at once (a halt) is judged by the
+//!    load path (4) only.
+//!
+//! In every state each tip must keep `contact_floor_n` of normal force and a tangential share
+//! within `mu * tip_friction_fraction`.
+
+use nalgebra::{Matrix2, Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+use stinger_proto::compliance::BraceCompliance;
+use stinger_proto::{Leg, Vec2};
+
+use crate::evaluate::Failure;
+use crate::outcome::Reason;
+use crate::request::PlanRequest;
+use crate::statics::Brace;
+
+/// How far under the hard threshold a leg falls before the hand-over pushes it back (the
+/// controller's re-brace trigger: a tenth).
+pub const HANDOVER_REBRACE_FRACTION: f64 = stinger_proto::compliance::HANDOVER_REBRACE_FRACTION;
+
+/// A state of the compliant brace, in the order the controller goes through them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SettleState {
+    /// Hard-braced, the holder still gripping.
+    HardBraced,
+    /// The holder let go, before any leg pushed back.
+    Settled,
+    /// The hand-over done: the legs it unloaded pushed back to the hard threshold.
+    HandedOver,
+    /// The thrust rising with the legs locked, until a side leg is re-braced.
+    ThrustOn,
+    /// The thrust on, each sagging side leg held at the bottom of its band.
+    HeldLow,
+    /// The thrust on, each sagging side leg brought back to its pre-drill force.
+    HeldHigh,
+    /// The retract pulling the bit back, the thrust off and the preload given back.
+    Retract,
+}
+
+impl std::fmt::Display for SettleState {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            SettleState::HardBraced => "hard-braced in the grip",
+            SettleState::Settled => "once the holder lets go",
+            SettleState::HandedOver => "after the hand-over",
+            SettleState::ThrustOn => "as the thrust rises",
+            SettleState::HeldLow => "under the thrust, its side leg sagging",
+            SettleState::HeldHigh => "under the thrust, its side leg re-braced",
+            SettleState::Retract => "while the retract pulls the bit",
+        })
+    }
+}
+
+/// One leg's geometry for the compliant model (world axes, relative to the body point).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TipGeometry {
+    /// The tip relative to the body point.
+    pub tip_rel_m: Vec2,
+    /// Unit leg direction, hip to tip.
+    pub dir: Vec2,
+    /// Unit normal of the rock there, out of the rock.
+    pub normal: Vec2,
+}
+
+/// The brace's compliant model: geometry, stiffness, loads.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SettleModel {
+    tips: [TipGeometry; 3],
+    k_tip: [Matrix2<f64>; 3],
+    k_body: Matrix3<f64>,
+    k_holder: Matrix3<f64>,
+    weight: Vector3<f64>,
+    /// The wrench on the body per newton of thrust.
+    thrust: Vector3<f64>,
+    hard_n: f64,
+    side_up: [bool; 2],
+}
+
+/// The rock's force on one tip, split along the normal and the face.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct TipForce {
+    /// Along the normal (pushing the tip off the rock), N.
+    pub normal_n: f64,
+    /// Along the face, signed (the normal turned +90 deg), N.
+    pub tangential_n: f64,
+    /// Along the leg (its compression, what its sensor reads), N.
+    pub axial_n: f64,
+}
+
+/// A state's tip forces, by `Leg`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StateForces {
+    /// Which state.
+    pub state: SettleState,
+    /// The tips' forces.
+    pub tips: [TipForce; 3],
+}
+
+/// A brace state: the legs' extensions past first contact and the body's displacement.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Pose {
+    ext: [f64; 3],
+    u: Vector3<f64>,
+}
+
+fn perp(v: Vec2) -> Vec2 {
+    Vec2::new(-v.y, v.x)
+}
+
+/// A tip's stiffness: the leg's axial compliance along `dir` in series with the rock's normal
+/// and tangential compliance at the contact.
+fn tip_stiffness(t: &TipGeometry, k_leg: f64, c: &BraceCompliance) -> Option<Matrix2<f64>> {
+    let outer = |v: Vec2| Matrix2::new(v.x * v.x, v.x * v.y, v.y * v.x, v.y * v.y);
+    let tan = perp(t.normal);
+    let compliance = outer(t.dir) / k_leg
+        + outer(t.normal) / c.rock_normal_stiffness_n_per_m
+        + outer(tan) / c.rock_tangential_stiffness_n_per_m;
+    compliance.try_inverse()
+}
+
+/// The 2x3 map from the body's (dx, dy, dyaw) to the tip's displacement.
+fn jac(r: Vec2) -> nalgebra::Matrix2x3<f64> {
+    let p = perp(r);
+    nalgebra::Matrix2x3::new(1.0, 0.0, p.x, 0.0, 1.0, p.y)
+}
+
+impl SettleModel {
+    /// The model of a brace; `None` when a spring is degenerate (a stiffness not positive).
+    pub fn new(
+        tips: [TipGeometry; 3],
+        leg_stiffness_n_per_m: f64,
+        compliance: &BraceCompliance,
+        weight_n: Vec2,
+        drill_axis: Vec2,
+        drill_origin_rel_m: Vec2,
+        side_angles_rad: [f64; 2],
+    ) -> Option<SettleModel> {
+        let mut k_tip = [Matrix2::zeros(); 3];
+        let mut k_body = Matrix3::zeros();
+        for (i, t) in tips.iter().enumerate() {
+            k_tip[i] = tip_stiffness(t, leg_stiffness_n_per_m, compliance)?;
+            let j = jac(t.tip_rel_m);
+            k_body += j.transpose() * k_tip[i] * j;
+        }
+        let push = -drill_axis;
+        let thrust = Vector3::new(
+            push.x,
+            push.y,
+            drill_origin_rel_m.x * push.y - drill_origin_rel_m.y * push.x,
+        );
+        Some(SettleModel {
+            tips,
+            k_tip,
+            k_body,
+            k_holder: Matrix3::from_diagonal(&Vector3::new(
+                compliance.holder_stiffness_n_per_m,
+                compliance.holder_stiffness_n_per_m,
+                compliance.holder_stiffness_nm_per_rad,
+            )),
+            weight: Vector3::new(weight_n.x, weight_n.y, 0.0),
+            thrust,
+            hard_n: compliance.hard_threshold_n,
+            side_up: side_angles_rad.map(|a| a > 0.0),
+        })
+    }
+
+    /// The body's balance for extensions `ext` under `load` (relative to the holder's rest,
+    /// which carries the weight), with or without the grip.
+    fn balance(&self, ext: [f64; 3], load: Vector3<f64>, held: bool) -> Option<Pose> {
+        let mut rhs = load;
+        for i in 0..3 {
+            let j = jac(self.tips[i].tip_rel_m);
+            rhs -= j.transpose() * (self.k_tip[i] * self.tips[i].dir) * ext[i];
+        }
+        let k = if held {
+            self.k_body + self.k_holder
+        } else {
+            self.k_body
+        };
+        let u = k.lu().solve(&rhs)?;
+        Some(Pose { ext, u })
+    }
+
+    fn forces(&self, p: &Pose) -> [TipForce; 3] {
+        std::array::from_fn(|i| {
+            let t = &self.tips[i];
+            let s = jac(t.tip_rel_m) * p.u + t.dir * p.ext[i];
+            let f = -(self.k_tip[i] * s);
+            TipForce {
+                normal_n: f.dot(&t.normal),
+                tangential_n: f.dot(&perp(t.normal)),
+                axial_n: -f.dot(&t.dir),
+            }
+        })
+    }
+
+    /// Extends the legs of `moving` at one speed from `p` (load and grip fixed) until each
+    /// leg `watch[k]` reaches `target[k]`, stopping the mover of a watched leg when it does.
+    /// `None` when a watched leg does not gain force from its mover.
+    fn extend_until(
+        &self,
+        p: Pose,
+        movers: &[(usize, usize, f64)],
+        load: Vector3<f64>,
+        held: bool,
+    ) -> Option<Pose> {
+        let base = self.balance(p.ext, load, held)?;
+        let mut moving: Vec<(usize, usize, f64)> = movers.to_vec();
+        let mut cur = base;
+        // Each pass stops at least one mover.
+        for _ in 0..6 {
+            if moving.is_empty() {
+                break;
+            }
+            let now = self.forces(&cur);
+            let mut step = cur.ext;
+            for &(m, _, _) in &moving {
+                step[m] += 1e-4;
+            }
+            let probe = self.forces(&self.balance(step, load, held)?);
+            let mut best: Option<(f64, usize)> = None;
+            for (k, &(_, w, target)) in moving.iter().enumerate() {
+                let rate = (probe[w].axial_n - now[w].axial_n) / 1e-4;
+                if rate <= 1e-6 {
+                    continue;
+                }
+                let t = ((target - now[w].axial_n) / rate).max(0.0);
+                if best.is_none_or(|(bt, _)| t < bt) {
+                    best = Some((t, k));
+                }
+            }
+            let (t, k) = best?;
+            let mut ext = cur.ext;
+            for &(m, _, _) in &moving {
+                ext[m] += t;
+            }
+            cur = self.balance(ext, load, held)?;
+            moving.remove(k);
+        }
+        Some(cur)
+    }
+
+    /// Hard bracing in the grip, then the hand-over: the states' forces and the brace the drill
+    /// starts from. `None` when a leg could not reach its threshold.
+    pub fn hand_over(&self) -> Option<(Vec<StateForces>, HandedOver)> {
+        let zero = Vector3::zeros();
+        let start = Pose {
+            ext: [0.0; 3],
+            u: zero,
+        };
+        let all: Vec<(usize, usize, f64)> = (0..3).map(|i| (i, i, self.hard_n)).collect();
+        let hard = self.extend_until(start, &all, zero, true)?;
+        // The grip carried the weight at rest and the brace's reaction since: it all moves onto
+        // the brace.
+        let settled = self.balance(hard.ext, self.weight, false)?;
+        let mut out = vec![
+            StateForces {
+                state: SettleState::HardBraced,
+                tips: self.forces(&hard),
+            },
+            StateForces {
+                state: SettleState::Settled,
+                tips: self.forces(&settled),
+            },
+        ];
+        let mut cur = settled;
+        for _ in 0..3 {
+            let f = self.forces(&cur);
+            let low: Vec<(usize, usize, f64)> = (0..3)
+                .filter(|&i| f[i].axial_n < HANDOVER_REBRACE_FRACTION * self.hard_n)
+                .map(|i| (i, i, self.hard_n))
+                .collect();
+            if low.is_empty() {
+                break;
+            }
+            cur = self.extend_until(cur, &low, self.weight, false)?;
+        }
+        let tips = self.forces(&cur);
+        out.push(StateForces {
+            state: SettleState::HandedOver,
+            tips,
+        });
+        Some((
+            out,
+            HandedOver {
+                ext: cur.ext,
+                preload_n: tips.map(|t| t.axial_n),
+            },
+        ))
+    }
+
+    /// The drilling states at `thrust_n` from the handed-over brace, as the controller drills:
+    /// the thrust ramps up with the legs locked until a side leg sags `sag_fraction` under its
+    /// pre-drill force (`ThrustOn`); from there that leg is held in its band, between that and
+    /// its pre-drill force, by the central leg when it points up and by itself when down
+    /// (`Held`, both ends of the band); the retract pulls `pull_n` once the thrust is off and
+    /// the preload given back (`Retract`). The forces are affine in the thrust along each
+    /// stretch and the friction cone is convex, so these ends cover the whole ramp.
+    pub fn drilling(
+        &self,
+        from: &HandedOver,
+        thrust_n: f64,
+        pull_n: f64,
+        sag_fraction: f64,
+    ) -> Option<[StateForces; 4]> {
+        let pre = from.preload_n;
+        let at = |t: f64| -> Option<(Vector3<f64>, Pose)> {
+            let load = self.weight + self.thrust * t;
+            Some((load, self.balance(from.ext, load, false)?))
+        };
+        let (load, on) = at(thrust_n)?;
+        let f_on = self.forces(&on);
+        let sides = [Leg::Left.index(), Leg::Right.index()];
+        let low = |i: usize| (1.0 - sag_fraction) * pre[i];
+        // The thrust at which the first side leg reaches the bottom of its band, locked.
+        let mut t_lock = thrust_n;
+        for i in sides {
+            let drop = pre[i] - f_on[i].axial_n;
+            if f_on[i].axial_n < low(i) && drop > 0.0 {
+                t_lock = t_lock.min(thrust_n * (pre[i] - low(i)) / drop);
+            }
+        }
+        let locked = at(t_lock)?.1;
+        let held = |target: &dyn Fn(usize) -> f64| -> Pose {
+            let mut movers: Vec<(usize, usize, f64)> = sides
+                .into_iter()
+                .filter(|&i| f_on[i].axial_n < low(i))
+                .map(|i| {
+                    let up = self.side_up[i - Leg::Left.index()];
+                    (if up { Leg::Central.index() } else { i }, i, target(i))
+                })
+                .collect();
+            // Both held by the central leg: it stops once the first is back.
+            movers.dedup_by_key(|m| m.0);
+            self.extend_until(on, &movers, load, false).unwrap_or(on)
+        };
+        let bottom = held(&low);
+        let top = held(&|i| pre[i]);
+        let back = self.balance(from.ext, self.weight - self.thrust * pull_n, false)?;
+        Some([
+            StateForces {
+                state: SettleState::ThrustOn,
+                tips: self.forces(&locked),
+            },
+            StateForces {
+                state: SettleState::HeldLow,
+                tips: self.forces(&bottom),
+            },
+            StateForces {
+                state: SettleState::HeldHigh,
+                tips: self.forces(&top),
+            },
+            StateForces {
+                state: SettleState::Retract,
+                tips: self.forces(&back),
+            },
+        ])
+    }
+}
+
+/// The brace after the hand-over: the legs' extensions and their forces (the preload the
+/// controller drills from).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HandedOver {
+    ext: [f64; 3],
+    /// The legs' axial forces, by `Leg`.
+    pub preload_n: [f64; 3],
+}
+
+/// The first tip of a state outside its limits: too little normal force, or a tangential share
+/// above `mu_use`. `None` when every tip holds.
+pub fn first_failure(s: &StateForces, floor_n: f64, mu_use: f64) -> Option<(Leg, TipForce)> {
+    Leg::ALL.into_iter().find_map(|leg| {
+        let t = s.tips[leg.index()];
+        (t.normal_n < floor_n || t.tangential_n.abs() > mu_use * t.normal_n).then_some((leg, t))
+    })
+}
+
+/// The tangential share of a tip's normal force (infinite when it carries none).
+pub fn share(t: &TipForce) -> f64 {
+    if t.normal_n > 0.0 {
+        t.tangential_n.abs() / t.normal_n
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// A candidate's compliant brace through the hand-over, ready to be judged at any thrust.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Checked {
+    model: SettleModel,
+    handed_over: HandedOver,
+    floor_n: f64,
+    mu_use: f64,
+    pull_fraction: f64,
+    sag_fraction: f64,
+    /// The largest tangential share of each tip over the hand-over's states, by `Leg`.
+    pub hand_over_share: [f64; 3],
+}
+
+fn failure(s: &StateForces, leg: Leg, t: TipForce, floor_n: f64, mu_use: f64) -> Failure {
+    let excess = if t.normal_n < floor_n {
+        (floor_n - t.normal_n) / floor_n.max(1.0)
+    } else {
+        share(&t) / mu_use.max(1e-6) - 1.0
+    };
+    Failure {
+        reason: Reason::TipLoad {
+            state: s.state,
+            leg,
+            normal_n: t.normal_n,
+            tangential_n: t.tangential_n.abs(),
+            floor_n,
+            share_allowed: mu_use,
+        },
+        severity: 0.1 + excess.clamp(0.0, 10.0),
+    }
+}
+
+/// The compliant brace of a candidate (statics (5)): its hand-over judged, or the first tip that
+/// fails. `tip_rel_m` and `normals` by `Leg`; `brace` the candidate's statics.
+pub fn check(
+    req: &PlanRequest,
+    tips: [TipGeometry; 3],
+    brace: &Brace,
+    side_angles_rad: [f64; 2],
+) -> Result<Checked, Failure> {
+    let m = &req.margins;
+    let mu_use = req.mu * m.tip_friction_fraction;
+    let degenerate = || Failure {
+        reason: Reason::PreloadUnbalanced {
+            least_n: [req.compliance.hard_threshold_n; 3],
+            limit_n: req.spec.legs.max_force_n * m.force_fraction,
+            weight_n: brace.weight_n.norm(),
+        },
+        severity: 1.0,
+    };
+    let model = SettleModel::new(
+        tips,
+        req.spec.legs.stiffness_n_per_m,
+        &req.compliance,
+        brace.weight_n,
+        brace.drill_axis,
+        brace.drill_origin_rel_m,
+        side_angles_rad,
+    )
+    .ok_or_else(degenerate)?;
+    let (states, handed_over) = model.hand_over().ok_or_else(degenerate)?;
+    let mut hand_over_share = [0.0f64; 3];
+    for s in &states {
+        if let Some((leg, t)) = first_failure(s, m.contact_floor_n, mu_use) {
+            return Err(failure(s, leg, t, m.contact_floor_n, mu_use));
+        }
+        for (w, t) in hand_over_share.iter_mut().zip(&s.tips) {
+            *w = w.max(share(t));
+        }
+    }
+    Ok(Checked {
+        model,
+        handed_over,
+        floor_n: m.contact_floor_n,
+        mu_use,
+        pull_fraction: m.retract_pull_fraction,
+        sag_fraction: m.sag_fraction,
+        hand_over_share,
+    })
+}
+
+impl Checked {
+    /// The drilling states at `thrust_n` (the retract pulling its fraction of it).
+    pub fn drilling(&self, thrust_n: f64) -> Option<[StateForces; 4]> {
+        self.model.drilling(
+            &self.handed_over,
+            thrust_n,
+            self.pull_fraction * thrust_n,
+            self.sag_fraction,
+        )
+    }
+
+    /// The first tip that fails drilling at `thrust_n`, as a planner failure.
+    pub fn fails_at(&self, thrust_n: f64) -> Option<Failure> {
+        let Some(states) = self.drilling(thrust_n) else {
+            return Some(Failure {
+                reason: Reason::DrillTargetUnreachable {
+                    detail: "the compliant brace is degenerate under the thrust".into(),
+                },
+                severity: 1.0,
+            });
+        };
+        states.iter().find_map(|s| {
+            first_failure(s, self.floor_n, self.mu_use)
+                .map(|(leg, t)| failure(s, leg, t, self.floor_n, self.mu_use))
+        })
+    }
+
+    /// The preload the controller drills from (after the hand-over), by `Leg`.
+    pub fn preload_n(&self) -> [f64; 3] {
+        self.handed_over.preload_n
+    }
+
+    /// The largest tangential share of each tip over the hand-over and drilling at `thrust_n`.
+    pub fn worst_share(&self, thrust_n: f64) -> [f64; 3] {
+        let mut w = self.hand_over_share;
+        for s in self.drilling(thrust_n).iter().flatten() {
+            for (w, t) in w.iter_mut().zip(&s.tips) {
+                *w = w.max(share(t));
+            }
+        }
+        w
+    }
+}
+
+/// The compliant model's tip geometry of a candidate: its contacts and leg directions.
+pub fn tips_of(
+    c: &crate::evaluate::Candidate,
+    dirs: [Vec2; 3],
+    contacts: &[crate::outcome::Contact; 3],
+) -> [TipGeometry; 3] {
+    std::array::from_fn(|i| TipGeometry {
+        tip_rel_m: Vec2::new(contacts[i].point_m[0], contacts[i].point_m[1]) - c.pose.position(),
+        dir: dirs[i],
+        normal: Vec2::new(contacts[i].normal[0], contacts[i].normal[1]),
+    })
+}
+
+/// Every state's tip forces of a candidate's compliant brace at `thrust_n`, unjudged (for
+/// reports and tests); `None` for a degenerate brace.
+pub fn states(
+    req: &PlanRequest,
+    tips: [TipGeometry; 3],
+    brace: &Brace,
+    side_angles_rad: [f64; 2],
+    thrust_n: f64,
+) -> Option<Vec<StateForces>> {
+    let model = SettleModel::new(
+        tips,
+        req.spec.legs.stiffness_n_per_m,
+        &req.compliance,
+        brace.weight_n,
+        brace.drill_axis,
+        brace.drill_origin_rel_m,
+        side_angles_rad,
+    )?;
+    let (mut out, handed) = model.hand_over()?;
+    let pull = req.margins.retract_pull_fraction * thrust_n;
+    out.extend(model.drilling(&handed, thrust_n, pull, req.margins.sag_fraction)?);
+    Some(out)
+}
+
+/// The compliant model's inputs for a plan (its pose, angles and contacts), to re-judge it.
+pub fn of_plan(req: &PlanRequest, plan: &crate::Plan) -> ([TipGeometry; 3], Brace) {
+    let c = crate::evaluate::Candidate {
+        pose: plan.pose,
+        side_angles_rad: plan.side_angles_rad,
+    };
+    let dirs = Leg::ALL.map(|l| crate::evaluate::leg_ray(req, &c, l).1);
+    let hips_rel = Leg::ALL.map(|l| c.pose.rotate(req.spec.hip_offsets_m.of(l)));
+    let brace = Brace {
+        leg_dirs: dirs,
+        hips_rel_m: hips_rel,
+        drill_axis: Vec2::new(plan.drill.axis[0], plan.drill.axis[1]),
+        drill_origin_rel_m: hips_rel[Leg::Central.index()],
+        weight_n: req.gravity_mps2 * req.mass_kg,
+    };
+    (tips_of(&c, dirs, &plan.contacts), brace)
+}
