@@ -464,13 +464,10 @@ pub fn evaluate(req: &PlanRequest, lim: &Limits, c: &Candidate) -> Evaluation {
     }
     // The compliant brace (statics (5)): the controller's hard brace, the hand-over's settle
     // and the drilling loads, each tip inside its friction cone with a margin.
-    let settled = settle::check(
-        req,
-        settle::tips_of(c, dirs, &contacts),
-        &brace,
-        c.side_angles_rad,
-    )
-    .and_then(|k| k.fails_at(req.thrust_n).map_or(Ok(k), Err));
+    // Judged at the planned contacts and with each side leg turned by its joint's accuracy.
+    let tips = settle::variants(req, c, settle::tips_of(c, dirs, &contacts), lim.ray_reach());
+    let settled = settle::check(req, &tips, &brace, c.side_angles_rad)
+        .and_then(|k| k.fails_at(req.thrust_n).map_or(Ok(k), Err));
     let settled = match settled {
         Ok(k) => k,
         Err(f) => {

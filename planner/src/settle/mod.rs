@@ -30,11 +30,6 @@ use serde::{Deserialize, Serialize};
 use stinger_proto::compliance::BraceCompliance;
 use stinger_proto::{Leg, Vec2};
 
-use crate::evaluate::Failure;
-use crate::outcome::Reason;
-use crate::request::PlanRequest;
-use crate::statics::Brace;
-
 /// How far under the hard threshold a leg falls before the hand-over pushes it back (the
 /// controller's re-brace trigger: a tenth).
 pub const HANDOVER_REBRACE_FRACTION: f64 = stinger_proto::compliance::HANDOVER_REBRACE_FRACTION;
@@ -129,12 +124,15 @@ fn perp(v: Vec2) -> Vec2 {
     Vec2::new(-v.y, v.x)
 }
 
-/// A tip's stiffness: the leg's axial compliance along `dir` in series with the rock's normal
-/// and tangential compliance at the contact.
+/// A tip's stiffness: the leg's axial compliance in series with the rock's normal compliance,
+/// both along the contact's normal, and the stick spring along the face, as the simulator's
+/// contact law has it. (Taken along the leg's axis instead, the leg's compliance couples the two
+/// directions and gives a smaller tangential share: on `Asymmetric-1` 0.001/0.285 against the
+/// simulator's 0.132/0.445 hard-braced, where this law gives 0.126/0.399.)
 fn tip_stiffness(t: &TipGeometry, k_leg: f64, c: &BraceCompliance) -> Option<Matrix2<f64>> {
     let outer = |v: Vec2| Matrix2::new(v.x * v.x, v.x * v.y, v.y * v.x, v.y * v.y);
     let tan = perp(t.normal);
-    let compliance = outer(t.dir) / k_leg
+    let compliance = outer(t.normal) / k_leg
         + outer(t.normal) / c.rock_normal_stiffness_n_per_m
         + outer(tan) / c.rock_tangential_stiffness_n_per_m;
     compliance.try_inverse()
@@ -407,182 +405,5 @@ pub fn share(t: &TipForce) -> f64 {
     }
 }
 
-/// A candidate's compliant brace through the hand-over, ready to be judged at any thrust.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Checked {
-    model: SettleModel,
-    handed_over: HandedOver,
-    floor_n: f64,
-    mu_use: f64,
-    pull_fraction: f64,
-    sag_fraction: f64,
-    /// The largest tangential share of each tip over the hand-over's states, by `Leg`.
-    pub hand_over_share: [f64; 3],
-}
-
-fn failure(s: &StateForces, leg: Leg, t: TipForce, floor_n: f64, mu_use: f64) -> Failure {
-    let excess = if t.normal_n < floor_n {
-        (floor_n - t.normal_n) / floor_n.max(1.0)
-    } else {
-        share(&t) / mu_use.max(1e-6) - 1.0
-    };
-    Failure {
-        reason: Reason::TipLoad {
-            state: s.state,
-            leg,
-            normal_n: t.normal_n,
-            tangential_n: t.tangential_n.abs(),
-            floor_n,
-            share_allowed: mu_use,
-        },
-        severity: 0.1 + excess.clamp(0.0, 10.0),
-    }
-}
-
-/// The compliant brace of a candidate (statics (5)): its hand-over judged, or the first tip that
-/// fails. `tip_rel_m` and `normals` by `Leg`; `brace` the candidate's statics.
-pub fn check(
-    req: &PlanRequest,
-    tips: [TipGeometry; 3],
-    brace: &Brace,
-    side_angles_rad: [f64; 2],
-) -> Result<Checked, Failure> {
-    let m = &req.margins;
-    let mu_use = req.mu * m.tip_friction_fraction;
-    let degenerate = || Failure {
-        reason: Reason::PreloadUnbalanced {
-            least_n: [req.compliance.hard_threshold_n; 3],
-            limit_n: req.spec.legs.max_force_n * m.force_fraction,
-            weight_n: brace.weight_n.norm(),
-        },
-        severity: 1.0,
-    };
-    let model = SettleModel::new(
-        tips,
-        req.spec.legs.stiffness_n_per_m,
-        &req.compliance,
-        brace.weight_n,
-        brace.drill_axis,
-        brace.drill_origin_rel_m,
-        side_angles_rad,
-    )
-    .ok_or_else(degenerate)?;
-    let (states, handed_over) = model.hand_over().ok_or_else(degenerate)?;
-    let mut hand_over_share = [0.0f64; 3];
-    for s in &states {
-        if let Some((leg, t)) = first_failure(s, m.contact_floor_n, mu_use) {
-            return Err(failure(s, leg, t, m.contact_floor_n, mu_use));
-        }
-        for (w, t) in hand_over_share.iter_mut().zip(&s.tips) {
-            *w = w.max(share(t));
-        }
-    }
-    Ok(Checked {
-        model,
-        handed_over,
-        floor_n: m.contact_floor_n,
-        mu_use,
-        pull_fraction: m.retract_pull_fraction,
-        sag_fraction: m.sag_fraction,
-        hand_over_share,
-    })
-}
-
-impl Checked {
-    /// The drilling states at `thrust_n` (the retract pulling its fraction of it).
-    pub fn drilling(&self, thrust_n: f64) -> Option<[StateForces; 4]> {
-        self.model.drilling(
-            &self.handed_over,
-            thrust_n,
-            self.pull_fraction * thrust_n,
-            self.sag_fraction,
-        )
-    }
-
-    /// The first tip that fails drilling at `thrust_n`, as a planner failure.
-    pub fn fails_at(&self, thrust_n: f64) -> Option<Failure> {
-        let Some(states) = self.drilling(thrust_n) else {
-            return Some(Failure {
-                reason: Reason::DrillTargetUnreachable {
-                    detail: "the compliant brace is degenerate under the thrust".into(),
-                },
-                severity: 1.0,
-            });
-        };
-        states.iter().find_map(|s| {
-            first_failure(s, self.floor_n, self.mu_use)
-                .map(|(leg, t)| failure(s, leg, t, self.floor_n, self.mu_use))
-        })
-    }
-
-    /// The preload the controller drills from (after the hand-over), by `Leg`.
-    pub fn preload_n(&self) -> [f64; 3] {
-        self.handed_over.preload_n
-    }
-
-    /// The largest tangential share of each tip over the hand-over and drilling at `thrust_n`.
-    pub fn worst_share(&self, thrust_n: f64) -> [f64; 3] {
-        let mut w = self.hand_over_share;
-        for s in self.drilling(thrust_n).iter().flatten() {
-            for (w, t) in w.iter_mut().zip(&s.tips) {
-                *w = w.max(share(t));
-            }
-        }
-        w
-    }
-}
-
-/// The compliant model's tip geometry of a candidate: its contacts and leg directions.
-pub fn tips_of(
-    c: &crate::evaluate::Candidate,
-    dirs: [Vec2; 3],
-    contacts: &[crate::outcome::Contact; 3],
-) -> [TipGeometry; 3] {
-    std::array::from_fn(|i| TipGeometry {
-        tip_rel_m: Vec2::new(contacts[i].point_m[0], contacts[i].point_m[1]) - c.pose.position(),
-        dir: dirs[i],
-        normal: Vec2::new(contacts[i].normal[0], contacts[i].normal[1]),
-    })
-}
-
-/// Every state's tip forces of a candidate's compliant brace at `thrust_n`, unjudged (for
-/// reports and tests); `None` for a degenerate brace.
-pub fn states(
-    req: &PlanRequest,
-    tips: [TipGeometry; 3],
-    brace: &Brace,
-    side_angles_rad: [f64; 2],
-    thrust_n: f64,
-) -> Option<Vec<StateForces>> {
-    let model = SettleModel::new(
-        tips,
-        req.spec.legs.stiffness_n_per_m,
-        &req.compliance,
-        brace.weight_n,
-        brace.drill_axis,
-        brace.drill_origin_rel_m,
-        side_angles_rad,
-    )?;
-    let (mut out, handed) = model.hand_over()?;
-    let pull = req.margins.retract_pull_fraction * thrust_n;
-    out.extend(model.drilling(&handed, thrust_n, pull, req.margins.sag_fraction)?);
-    Some(out)
-}
-
-/// The compliant model's inputs for a plan (its pose, angles and contacts), to re-judge it.
-pub fn of_plan(req: &PlanRequest, plan: &crate::Plan) -> ([TipGeometry; 3], Brace) {
-    let c = crate::evaluate::Candidate {
-        pose: plan.pose,
-        side_angles_rad: plan.side_angles_rad,
-    };
-    let dirs = Leg::ALL.map(|l| crate::evaluate::leg_ray(req, &c, l).1);
-    let hips_rel = Leg::ALL.map(|l| c.pose.rotate(req.spec.hip_offsets_m.of(l)));
-    let brace = Brace {
-        leg_dirs: dirs,
-        hips_rel_m: hips_rel,
-        drill_axis: Vec2::new(plan.drill.axis[0], plan.drill.axis[1]),
-        drill_origin_rel_m: hips_rel[Leg::Central.index()],
-        weight_n: req.gravity_mps2 * req.mass_kg,
-    };
-    (tips_of(&c, dirs, &plan.contacts), brace)
-}
+mod check;
+pub use check::{check, of_plan, states, tips_of, variants, Checked};

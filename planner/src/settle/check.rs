@@ -1,0 +1,231 @@
+//! The compliant brace's check of a candidate (statics (5)): its hand-over judged once, then
+//! any drilling thrust, as planner failures with their reasons.
+
+use stinger_proto::{Leg, Vec2};
+
+use super::{first_failure, share, HandedOver, SettleModel, StateForces, TipForce, TipGeometry};
+use crate::evaluate::{leg_ray, Candidate, Failure};
+use crate::outcome::Reason;
+use crate::request::PlanRequest;
+use crate::statics::Brace;
+
+/// A candidate's compliant brace through the hand-over, ready to be judged at any thrust: one
+/// model for the planned contacts and one for each side leg turned by its joint's accuracy
+/// either way (where it may really stand: 2 cm along the rock at a metre, often onto another
+/// face of a rough roof).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Checked {
+    models: Vec<(SettleModel, HandedOver)>,
+    floor_n: f64,
+    mu_use: f64,
+    pull_fraction: f64,
+    sag_fraction: f64,
+    /// The largest tangential share of each tip over the hand-over's states, by `Leg`.
+    pub hand_over_share: [f64; 3],
+}
+
+fn failure(s: &StateForces, leg: Leg, t: TipForce, floor_n: f64, mu_use: f64) -> Failure {
+    let excess = if t.normal_n < floor_n {
+        (floor_n - t.normal_n) / floor_n.max(1.0)
+    } else {
+        share(&t) / mu_use.max(1e-6) - 1.0
+    };
+    Failure {
+        reason: Reason::TipLoad {
+            state: s.state,
+            leg,
+            normal_n: t.normal_n,
+            tangential_n: t.tangential_n.abs(),
+            floor_n,
+            share_allowed: mu_use,
+        },
+        severity: 0.1 + excess.clamp(0.0, 10.0),
+    }
+}
+
+/// The tip geometries to judge: the planned one, and each side leg turned by its joint's
+/// accuracy either way to where that ray meets the rock (a turn that meets no rock is the
+/// ledge check's, `NearEdge`).
+pub fn variants(
+    req: &PlanRequest,
+    c: &Candidate,
+    tips: [TipGeometry; 3],
+    ray_reach_m: f64,
+) -> Vec<[TipGeometry; 3]> {
+    let mut out = vec![tips];
+    let turn = req.spec.side_joints.encoder_accuracy_rad;
+    if turn <= 0.0 {
+        return out;
+    }
+    for leg in [Leg::Left, Leg::Right] {
+        let (hip, dir) = leg_ray(req, c, leg);
+        for sign in [-1.0, 1.0] {
+            let (s, co) = (sign * turn).sin_cos();
+            let d = Vec2::new(co * dir.x - s * dir.y, s * dir.x + co * dir.y);
+            let Some(hit) = req.section.ray(hip, d, ray_reach_m) else {
+                continue;
+            };
+            let normal = hit.vertex.map_or(hit.normal, |(_, n)| n);
+            let mut v = tips;
+            v[leg.index()] = TipGeometry {
+                tip_rel_m: hit.point - c.pose.position(),
+                dir: d,
+                normal,
+            };
+            out.push(v);
+        }
+    }
+    out
+}
+
+/// The compliant brace of a candidate (statics (5)) for each tip geometry of `variants`: its
+/// hand-over judged, or the first tip that fails. `brace` is the candidate's statics.
+pub fn check(
+    req: &PlanRequest,
+    variants: &[[TipGeometry; 3]],
+    brace: &Brace,
+    side_angles_rad: [f64; 2],
+) -> Result<Checked, Failure> {
+    let m = &req.margins;
+    let mu_use = req.mu * m.tip_friction_fraction;
+    let degenerate = || Failure {
+        reason: Reason::PreloadUnbalanced {
+            least_n: [req.compliance.hard_threshold_n; 3],
+            limit_n: req.spec.legs.max_force_n * m.force_fraction,
+            weight_n: brace.weight_n.norm(),
+        },
+        severity: 1.0,
+    };
+    let mut hand_over_share = [0.0f64; 3];
+    let mut models = Vec::with_capacity(variants.len());
+    for tips in variants {
+        let model = SettleModel::new(
+            *tips,
+            req.spec.legs.stiffness_n_per_m,
+            &req.compliance,
+            brace.weight_n,
+            brace.drill_axis,
+            brace.drill_origin_rel_m,
+            side_angles_rad,
+        )
+        .ok_or_else(degenerate)?;
+        let (states, handed_over) = model.hand_over().ok_or_else(degenerate)?;
+        for s in &states {
+            if let Some((leg, t)) = first_failure(s, m.contact_floor_n, mu_use) {
+                return Err(failure(s, leg, t, m.contact_floor_n, mu_use));
+            }
+            for (w, t) in hand_over_share.iter_mut().zip(&s.tips) {
+                *w = w.max(share(t));
+            }
+        }
+        models.push((model, handed_over));
+    }
+    Ok(Checked {
+        models,
+        floor_n: m.contact_floor_n,
+        mu_use,
+        pull_fraction: m.retract_pull_fraction,
+        sag_fraction: m.sag_fraction,
+        hand_over_share,
+    })
+}
+
+impl Checked {
+    /// The first tip that fails drilling at `thrust_n`, as a planner failure.
+    pub fn fails_at(&self, thrust_n: f64) -> Option<Failure> {
+        let pull = self.pull_fraction * thrust_n;
+        self.models.iter().find_map(|(model, from)| {
+            let Some(states) = model.drilling(from, thrust_n, pull, self.sag_fraction) else {
+                return Some(Failure {
+                    reason: Reason::DrillTargetUnreachable {
+                        detail: "the compliant brace is degenerate under the thrust".into(),
+                    },
+                    severity: 1.0,
+                });
+            };
+            states.iter().find_map(|s| {
+                first_failure(s, self.floor_n, self.mu_use)
+                    .map(|(leg, t)| failure(s, leg, t, self.floor_n, self.mu_use))
+            })
+        })
+    }
+
+    /// The preload the controller drills from (after the hand-over, the planned contacts), by
+    /// `Leg`.
+    pub fn preload_n(&self) -> [f64; 3] {
+        self.models.first().map_or([0.0; 3], |(_, h)| h.preload_n)
+    }
+
+    /// The largest tangential share of each tip over the hand-over and drilling at `thrust_n`.
+    pub fn worst_share(&self, thrust_n: f64) -> [f64; 3] {
+        let mut w = self.hand_over_share;
+        let pull = self.pull_fraction * thrust_n;
+        for (model, from) in &self.models {
+            for s in model
+                .drilling(from, thrust_n, pull, self.sag_fraction)
+                .iter()
+                .flatten()
+            {
+                for (w, t) in w.iter_mut().zip(&s.tips) {
+                    *w = w.max(share(t));
+                }
+            }
+        }
+        w
+    }
+}
+
+/// Every state's tip forces of a candidate's compliant brace at `thrust_n`, unjudged (for
+/// reports and tests); `None` for a degenerate brace.
+pub fn states(
+    req: &PlanRequest,
+    tips: [TipGeometry; 3],
+    brace: &Brace,
+    side_angles_rad: [f64; 2],
+    thrust_n: f64,
+) -> Option<Vec<StateForces>> {
+    let model = SettleModel::new(
+        tips,
+        req.spec.legs.stiffness_n_per_m,
+        &req.compliance,
+        brace.weight_n,
+        brace.drill_axis,
+        brace.drill_origin_rel_m,
+        side_angles_rad,
+    )?;
+    let (mut out, handed) = model.hand_over()?;
+    let pull = req.margins.retract_pull_fraction * thrust_n;
+    out.extend(model.drilling(&handed, thrust_n, pull, req.margins.sag_fraction)?);
+    Some(out)
+}
+
+/// The compliant model's inputs for a plan (its pose, angles and contacts), to re-judge it.
+pub fn of_plan(req: &PlanRequest, plan: &crate::Plan) -> ([TipGeometry; 3], Brace) {
+    let c = crate::evaluate::Candidate {
+        pose: plan.pose,
+        side_angles_rad: plan.side_angles_rad,
+    };
+    let dirs = Leg::ALL.map(|l| crate::evaluate::leg_ray(req, &c, l).1);
+    let hips_rel = Leg::ALL.map(|l| c.pose.rotate(req.spec.hip_offsets_m.of(l)));
+    let brace = Brace {
+        leg_dirs: dirs,
+        hips_rel_m: hips_rel,
+        drill_axis: Vec2::new(plan.drill.axis[0], plan.drill.axis[1]),
+        drill_origin_rel_m: hips_rel[Leg::Central.index()],
+        weight_n: req.gravity_mps2 * req.mass_kg,
+    };
+    (tips_of(&c, dirs, &plan.contacts), brace)
+}
+
+/// The compliant model's tip geometry of a candidate: its contacts and leg directions.
+pub fn tips_of(
+    c: &Candidate,
+    dirs: [Vec2; 3],
+    contacts: &[crate::outcome::Contact; 3],
+) -> [TipGeometry; 3] {
+    std::array::from_fn(|i| TipGeometry {
+        tip_rel_m: Vec2::new(contacts[i].point_m[0], contacts[i].point_m[1]) - c.pose.position(),
+        dir: dirs[i],
+        normal: Vec2::new(contacts[i].normal[0], contacts[i].normal[1]),
+    })
+}
