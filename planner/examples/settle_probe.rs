@@ -50,6 +50,12 @@ fn show(label: &str, req: &PlanRequest, p: &stinger_plan::Plan) {
         p.contacts[1].off_normal_rad.to_degrees(),
         p.contacts[2].off_normal_rad.to_degrees(),
     );
+    for (i, c) in p.contacts.iter().enumerate() {
+        println!(
+            "  contact {i}: point ({:.4}, {:.4}) normal ({:.3}, {:.3})",
+            c.point_m[0], c.point_m[1], c.normal[0], c.normal[1]
+        );
+    }
     let (tips, brace) = of_plan(req, p);
     let thrust = 0.9 * p.thrust_capacity_n;
     for s in states(req, tips, &brace, p.side_angles_rad, thrust).unwrap_or_default() {
@@ -64,9 +70,48 @@ fn show(label: &str, req: &PlanRequest, p: &stinger_plan::Plan) {
     }
 }
 
+/// Each judged tip geometry's handed-over shares.
+fn variants(req: &PlanRequest, p: &stinger_plan::Plan) {
+    let (tips, brace) = of_plan(req, p);
+    let c = stinger_plan::evaluate::Candidate {
+        pose: p.pose,
+        side_angles_rad: p.side_angles_rad,
+    };
+    for v in stinger_plan::settle::variants(req, &c, tips, 5.0) {
+        let s = states(req, v, &brace, p.side_angles_rad, 0.9 * p.thrust_capacity_n);
+        let worst = s.iter().flatten().fold([0.0f64; 3], |w, s| {
+            std::array::from_fn(|i| w[i].max(share(&s.tips[i])))
+        });
+        let at = |i: usize| {
+            format!(
+                "({:.3}, {:.3}) n ({:.3}, {:.3})",
+                v[i].tip_rel_m.x + p.pose.x_m,
+                v[i].tip_rel_m.y + p.pose.y_m,
+                v[i].normal.x,
+                v[i].normal.y
+            )
+        };
+        println!(
+            "  variant L {} R {}: worst share {:.3}/{:.3}/{:.3}",
+            at(1),
+            at(2),
+            worst[0],
+            worst[1],
+            worst[2]
+        );
+    }
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let mut req = PlanRequest::new(RobotSpec::default(), section(&args));
+    // `PROBE_DEPTH_M=0.01`: the hole control/tests/settle_property.rs plans for.
+    if let Some(d) = std::env::var("PROBE_DEPTH_M")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        req.depth_m = d;
+    }
     if let Some(w) = args.get(3) {
         req.margins.wrist_yaw_rad = w.parse::<f64>().expect("degrees").to_radians();
         let arm = req.arm.expect("the default arm");
@@ -82,6 +127,7 @@ fn main() {
     match plan(&req) {
         Ok(PlanOutcome::Feasible(f)) => {
             show("after", &req, &f.plan);
+            variants(&req, &f.plan);
             println!("  friction used {:?}", f.plan.margins.tip_friction_used);
         }
         Ok(PlanOutcome::Infeasible(i)) => println!("after: refused: {}", i.message),

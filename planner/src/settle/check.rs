@@ -43,9 +43,11 @@ fn failure(s: &StateForces, leg: Leg, t: TipForce, floor_n: f64, mu_use: f64) ->
     }
 }
 
-/// The tip geometries to judge: the planned one, and each side leg turned by its joint's
-/// accuracy either way to where that ray meets the rock (a turn that meets no rock is the
-/// ledge check's, `NearEdge`).
+/// The tip geometries to judge: the planned one, and each leg where it may really meet the
+/// rock: a side leg turned by its joint's accuracy either way, and every leg on the ledge
+/// check's rays (shifted `edge_m` aside, a side leg also turned the same way: the body settles
+/// a few millimetres in the grip). A rough face may present another face's normal there (a ray
+/// that meets no rock in the stroke is the ledge check's, `NearEdge`).
 pub fn variants(
     req: &PlanRequest,
     c: &Candidate,
@@ -53,26 +55,33 @@ pub fn variants(
     ray_reach_m: f64,
 ) -> Vec<[TipGeometry; 3]> {
     let mut out = vec![tips];
-    let turn = req.spec.side_joints.encoder_accuracy_rad;
-    if turn <= 0.0 {
-        return out;
-    }
-    for leg in [Leg::Left, Leg::Right] {
+    let e = req.margins.edge_m;
+    for leg in Leg::ALL {
         let (hip, dir) = leg_ray(req, c, leg);
+        let turn = match leg {
+            Leg::Central => 0.0,
+            _ => req.spec.side_joints.encoder_accuracy_rad,
+        };
+        let aside = Vec2::new(-dir.y, dir.x);
         for sign in [-1.0, 1.0] {
             let (s, co) = (sign * turn).sin_cos();
             let d = Vec2::new(co * dir.x - s * dir.y, s * dir.x + co * dir.y);
-            let Some(hit) = req.section.ray(hip, d, ray_reach_m) else {
-                continue;
-            };
-            let normal = hit.vertex.map_or(hit.normal, |(_, n)| n);
-            let mut v = tips;
-            v[leg.index()] = TipGeometry {
-                tip_rel_m: hit.point - c.pose.position(),
-                dir: d,
-                normal,
-            };
-            out.push(v);
+            let rays = [(hip, d), (hip + aside * (sign * e), d)];
+            for (k, (from, d)) in rays.into_iter().enumerate() {
+                if (k == 0 && turn <= 0.0) || (k == 1 && e <= 0.0) {
+                    continue;
+                }
+                let Some(hit) = req.section.ray(from, d, ray_reach_m) else {
+                    continue;
+                };
+                let mut v = tips;
+                v[leg.index()] = TipGeometry {
+                    tip_rel_m: hit.point - c.pose.position(),
+                    dir: d,
+                    normal: hit.vertex.map_or(hit.normal, |(_, n)| n),
+                };
+                out.push(v);
+            }
         }
     }
     out
@@ -108,7 +117,8 @@ pub fn check(
             brace.drill_origin_rel_m,
             side_angles_rad,
         )
-        .ok_or_else(degenerate)?;
+        .ok_or_else(degenerate)?
+        .with_landing(req.mu * m.contact_floor_n);
         let (states, handed_over) = model.hand_over().ok_or_else(degenerate)?;
         for s in &states {
             if let Some((leg, t)) = first_failure(s, m.contact_floor_n, mu_use) {
@@ -192,7 +202,8 @@ pub fn states(
         brace.drill_axis,
         brace.drill_origin_rel_m,
         side_angles_rad,
-    )?;
+    )?
+    .with_landing(req.mu * req.margins.contact_floor_n);
     let (mut out, handed) = model.hand_over()?;
     let pull = req.margins.retract_pull_fraction * thrust_n;
     out.extend(model.drilling(&handed, thrust_n, pull, req.margins.sag_fraction)?);

@@ -91,6 +91,7 @@ pub struct SettleModel {
     thrust: Vector3<f64>,
     hard_n: f64,
     side_up: [bool; 2],
+    landing_n: f64,
 }
 
 /// The rock's force on one tip, split along the normal and the face.
@@ -98,7 +99,7 @@ pub struct SettleModel {
 pub struct TipForce {
     /// Along the normal (pushing the tip off the rock), N.
     pub normal_n: f64,
-    /// Along the face, signed (the normal turned +90 deg), N.
+    /// Along the face, signed (the normal turned +90 deg), N; the landing's share included.
     pub tangential_n: f64,
     /// Along the leg (its compression, what its sensor reads), N.
     pub axial_n: f64,
@@ -181,7 +182,17 @@ impl SettleModel {
             thrust,
             hard_n: compliance.hard_threshold_n,
             side_up: side_angles_rad.map(|a| a > 0.0),
+            landing_n: 0.0,
         })
+    }
+
+    /// The same brace with each tip keeping `tangential_n` along the rock from its landing, in
+    /// whichever direction is worse: a tip lands sliding (the legs approach at the contact
+    /// speed and the stick spring's damping drags it), so its spring keeps up to `mu` times the
+    /// soft-bracing force when the leg stops.
+    pub fn with_landing(mut self, tangential_n: f64) -> SettleModel {
+        self.landing_n = tangential_n.max(0.0);
+        self
     }
 
     /// The body's balance for extensions `ext` under `load` (relative to the holder's rest,
@@ -206,9 +217,10 @@ impl SettleModel {
             let t = &self.tips[i];
             let s = jac(t.tip_rel_m) * p.u + t.dir * p.ext[i];
             let f = -(self.k_tip[i] * s);
+            let along = f.dot(&perp(t.normal));
             TipForce {
                 normal_n: f.dot(&t.normal),
-                tangential_n: f.dot(&perp(t.normal)),
+                tangential_n: along + self.landing_n.copysign(along),
                 axial_n: -f.dot(&t.dir),
             }
         })
