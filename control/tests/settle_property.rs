@@ -174,17 +174,24 @@ fn probe_one_section() {
     let Ok(name) = std::env::var("SETTLE_PROBE") else {
         return;
     };
-    let (fam, seed) = name.split_once('-').expect("Family-seed");
-    let family = Family::ALL
-        .into_iter()
-        .find(|f| format!("{f:?}") == fam)
-        .expect("a family");
-    let points: Vec<[f64; 2]> = generate(family, seed.parse().expect("a seed"))
-        .iter()
-        .map(|p| [p.x, p.y])
-        .collect();
-    let s = scenario(&name, &points);
-    let placed = resolve_for_depth(&s, HOLE_M).expect("placed");
+    // A Koutzi section drills the planner's default 100 mm, as planned_placement runs it.
+    let (s, depth_m) = if name.starts_with("koutzi-") {
+        let mut s = Scenario::builtin(&name).expect("a built-in section");
+        s.placement_mode = stinger_sim::PlacementMode::Plan;
+        (s, stinger_plan::request::DEFAULT_DEPTH_M)
+    } else {
+        let (fam, seed) = name.split_once('-').expect("Family-seed");
+        let family = Family::ALL
+            .into_iter()
+            .find(|f| format!("{f:?}") == fam)
+            .expect("a family");
+        let points: Vec<[f64; 2]> = generate(family, seed.parse().expect("a seed"))
+            .iter()
+            .map(|p| [p.x, p.y])
+            .collect();
+        (scenario(&name, &points), HOLE_M)
+    };
+    let placed = resolve_for_depth(&s, depth_m).expect("placed");
     let mut controller =
         Controller::new(ControllerConfig::default(), placed.scenario.robot.clone()).unwrap();
     controller
@@ -194,7 +201,7 @@ fn probe_one_section() {
     let commands = vec![
         Command::Brace(placed.brace_args()),
         Command::Drill(DrillArgs {
-            depth_m: HOLE_M,
+            depth_m,
             thrust_n: 1200.0,
             align_rad: None,
         }),

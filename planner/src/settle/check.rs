@@ -43,11 +43,17 @@ fn failure(s: &StateForces, leg: Leg, t: TipForce, floor_n: f64, mu_use: f64) ->
     }
 }
 
-/// The tip geometries to judge: the planned one, and each leg where it may really meet the
-/// rock: a side leg turned by its joint's accuracy either way, and every leg on the ledge
-/// check's rays (shifted `edge_m` aside, a side leg also turned the same way: the body settles
-/// a few millimetres in the grip). A rough face may present another face's normal there (a ray
-/// that meets no rock in the stroke is the ledge check's, `NearEdge`).
+/// Spacing on the rock of the rays that look for the faces a tip may land on.
+const PATCH_STEP_M: f64 = 0.002;
+
+/// The tip geometries to judge: the planned one, and one for each other face a leg may really
+/// land on. The patch is the ledge check's: the leg shifted up to `edge_m` aside (the body
+/// settles a few millimetres in the grip), a side leg also turned the same way by up to its
+/// joint's accuracy (it stands within that of its target: 2 cm at a metre). Rays every 2 mm
+/// across it find the faces; a rough roof's step may present one whose normal is far from the
+/// planned one (`koutzi-x+061.0`: a tip planned 3 cm from the foot of a 4 cm roof step landed in
+/// its corner and slid). A ray that meets no rock in the stroke is the ledge check's
+/// (`NearEdge`).
 pub fn variants(
     req: &PlanRequest,
     c: &Candidate,
@@ -62,26 +68,36 @@ pub fn variants(
             Leg::Central => 0.0,
             _ => req.spec.side_joints.encoder_accuracy_rad,
         };
+        let reach = tips[leg.index()].tip_rel_m.norm() + e;
+        let half_m = e + turn * reach;
+        if half_m <= 0.0 {
+            continue;
+        }
+        let n = ((half_m / PATCH_STEP_M).ceil() as usize).clamp(2, 64);
         let aside = Vec2::new(-dir.y, dir.x);
-        for sign in [-1.0, 1.0] {
-            let (s, co) = (sign * turn).sin_cos();
+        let mut seen: Vec<usize> = Vec::new();
+        if let Some(hit) = req.section.ray(hip, dir, ray_reach_m) {
+            seen.push(hit.edge);
+        }
+        for k in 0..=2 * n {
+            let f = k as f64 / n as f64 - 1.0;
+            let (s, co) = (f * turn).sin_cos();
             let d = Vec2::new(co * dir.x - s * dir.y, s * dir.x + co * dir.y);
-            let rays = [(hip, d), (hip + aside * (sign * e), d)];
-            for (k, (from, d)) in rays.into_iter().enumerate() {
-                if (k == 0 && turn <= 0.0) || (k == 1 && e <= 0.0) {
-                    continue;
-                }
-                let Some(hit) = req.section.ray(from, d, ray_reach_m) else {
-                    continue;
-                };
-                let mut v = tips;
-                v[leg.index()] = TipGeometry {
-                    tip_rel_m: hit.point - c.pose.position(),
-                    dir: d,
-                    normal: hit.vertex.map_or(hit.normal, |(_, n)| n),
-                };
-                out.push(v);
+            let Some(hit) = req.section.ray(hip + aside * (f * e), d, ray_reach_m) else {
+                continue;
+            };
+            let normal = hit.vertex.map_or(hit.normal, |(_, n)| n);
+            if seen.contains(&hit.edge) && hit.vertex.is_none() {
+                continue;
             }
+            seen.push(hit.edge);
+            let mut v = tips;
+            v[leg.index()] = TipGeometry {
+                tip_rel_m: hit.point - c.pose.position(),
+                dir: d,
+                normal,
+            };
+            out.push(v);
         }
     }
     out
