@@ -360,6 +360,20 @@ pub fn evaluate(req: &PlanRequest, lim: &Limits, c: &Candidate) -> Evaluation {
         weight_n: lim.weight,
     };
     let m = &req.margins;
+    // The compliant brace (statics (5)) through the controller's hard brace and the hand-over,
+    // at the planned contacts and every other face a leg may land on: before the LPs, as it
+    // needs none and refuses many candidates (the drilling states follow the load path).
+    let tips = settle::variants(req, c, settle::tips_of(c, dirs, &contacts), lim.ray_reach());
+    let settled = match settle::check(req, &tips, &brace, c.side_angles_rad) {
+        Ok(k) => k,
+        Err(f) => {
+            failures.push(f);
+            return Evaluation::Infeasible {
+                failures,
+                geometric: false,
+            };
+        }
+    };
     let Some(preload) = statics::preload(&brace, req.preload_n, lim.force_use) else {
         failures.push(Failure {
             reason: Reason::PreloadUnbalanced {
@@ -462,22 +476,14 @@ pub fn evaluate(req: &PlanRequest, lim: &Limits, c: &Candidate) -> Evaluation {
             }
         }
     }
-    // The compliant brace (statics (5)): the controller's hard brace, the hand-over's settle
-    // and the drilling loads, each tip inside its friction cone with a margin.
-    // Judged at the planned contacts and with each side leg turned by its joint's accuracy.
-    let tips = settle::variants(req, c, settle::tips_of(c, dirs, &contacts), lim.ray_reach());
-    let settled = settle::check(req, &tips, &brace, c.side_angles_rad)
-        .and_then(|k| k.fails_at(req.thrust_n).map_or(Ok(k), Err));
-    let settled = match settled {
-        Ok(k) => k,
-        Err(f) => {
-            failures.push(f);
-            return Evaluation::Infeasible {
-                failures,
-                geometric: false,
-            };
-        }
-    };
+    // The compliant brace at the thrust asked (statics (5)).
+    if let Some(f) = settled.fails_at(req.thrust_n) {
+        failures.push(f);
+        return Evaluation::Infeasible {
+            failures,
+            geometric: false,
+        };
+    }
     // The controller drills at up to the plan's capacity (less its own margin) when asked more
     // than the request's thrust: the capacity handed to it is the largest thrust whose whole
     // load path and compliant brace hold too (bisection; both hold at the thrust asked).
@@ -496,7 +502,8 @@ pub fn evaluate(req: &PlanRequest, lim: &Limits, c: &Candidate) -> Evaluation {
             (capacity, limited_by, forces)
         } else {
             let (mut lo, mut hi) = (req.thrust_n, capacity);
-            for _ in 0..30 {
+            // 16 halvings: the capacity to a few hundredths of a newton.
+            for _ in 0..16 {
                 let mid = 0.5 * (lo + hi);
                 if at(mid) {
                     lo = mid;

@@ -43,17 +43,20 @@ fn failure(s: &StateForces, leg: Leg, t: TipForce, floor_n: f64, mu_use: f64) ->
     }
 }
 
-/// Spacing on the rock of the rays that look for the faces a tip may land on.
-const PATCH_STEP_M: f64 = 0.002;
+/// Rays across the patch a tip may land in (its ends, its middle and between).
+const PATCH_RAYS: usize = 5;
+/// Most polygon edges between two rays' faces taken as faces a tip may land on.
+const PATCH_MAX_EDGES: usize = 16;
 
 /// The tip geometries to judge: the planned one, and one for each other face a leg may really
 /// land on. The patch is the ledge check's: the leg shifted up to `edge_m` aside (the body
 /// settles a few millimetres in the grip), a side leg also turned the same way by up to its
-/// joint's accuracy (it stands within that of its target: 2 cm at a metre). Rays every 2 mm
-/// across it find the faces; a rough roof's step may present one whose normal is far from the
-/// planned one (`koutzi-x+061.0`: a tip planned 3 cm from the foot of a 4 cm roof step landed in
-/// its corner and slid). A ray that meets no rock in the stroke is the ledge check's
-/// (`NearEdge`).
+/// joint's accuracy (it stands within that of its target: 2 cm at a metre). Five rays across it
+/// find faces, and every edge of the polygon between two rays' faces (a step's riser no ray hit)
+/// counts too, with the leg's direction of the nearer ray; an edge facing away from the leg is
+/// skipped. A rough roof's step may present a face whose normal is far from the planned one
+/// (`koutzi-x+061.0`: a tip planned 3 cm from the foot of a 4 cm roof step landed in its
+/// corner and slid). A ray that meets no rock in the stroke is the ledge check's (`NearEdge`).
 pub fn variants(
     req: &PlanRequest,
     c: &Candidate,
@@ -62,38 +65,72 @@ pub fn variants(
 ) -> Vec<[TipGeometry; 3]> {
     let mut out = vec![tips];
     let e = req.margins.edge_m;
+    let sec = &req.section;
+    let n_edges = sec.points().len();
     for leg in Leg::ALL {
         let (hip, dir) = leg_ray(req, c, leg);
         let turn = match leg {
             Leg::Central => 0.0,
             _ => req.spec.side_joints.encoder_accuracy_rad,
         };
-        let reach = tips[leg.index()].tip_rel_m.norm() + e;
-        let half_m = e + turn * reach;
-        if half_m <= 0.0 {
+        let half_m = e + turn * (tips[leg.index()].tip_rel_m.norm() + e);
+        if half_m <= 0.0 || n_edges < 3 {
             continue;
         }
-        let n = ((half_m / PATCH_STEP_M).ceil() as usize).clamp(2, 64);
         let aside = Vec2::new(-dir.y, dir.x);
-        let mut seen: Vec<usize> = Vec::new();
-        if let Some(hit) = req.section.ray(hip, dir, ray_reach_m) {
-            seen.push(hit.edge);
+        let hits: Vec<(Vec2, crate::section::RayHit)> = (0..PATCH_RAYS)
+            .filter_map(|k| {
+                let f = 2.0 * k as f64 / (PATCH_RAYS - 1) as f64 - 1.0;
+                let (s, co) = (f * turn).sin_cos();
+                let d = Vec2::new(co * dir.x - s * dir.y, s * dir.x + co * dir.y);
+                sec.ray(hip + aside * (f * e), d, ray_reach_m)
+                    .map(|h| (d, h))
+            })
+            .collect();
+        let nominal = sec.ray(hip, dir, ray_reach_m).map(|h| h.edge);
+        let mut faces: Vec<(usize, Vec2, Vec2, Vec2)> = Vec::new();
+        let mut add = |edge: usize, point: Vec2, d: Vec2, normal: Vec2| {
+            if Some(edge) != nominal && faces.iter().all(|f| f.0 != edge) && normal.dot(&d) < 0.0 {
+                faces.push((edge, point, d, normal));
+            }
+        };
+        for (d, h) in &hits {
+            add(h.edge, h.point, *d, h.vertex.map_or(h.normal, |(_, n)| n));
         }
-        for k in 0..=2 * n {
-            let f = k as f64 / n as f64 - 1.0;
-            let (s, co) = (f * turn).sin_cos();
-            let d = Vec2::new(co * dir.x - s * dir.y, s * dir.x + co * dir.y);
-            let Some(hit) = req.section.ray(hip + aside * (f * e), d, ray_reach_m) else {
-                continue;
-            };
-            let normal = hit.vertex.map_or(hit.normal, |(_, n)| n);
-            if seen.contains(&hit.edge) && hit.vertex.is_none() {
+        for pair in hits.windows(2) {
+            let ((da, a), (db, b)) = (&pair[0], &pair[1]);
+            if a.edge == b.edge || (a.point - b.point).norm() > 2.0 * half_m + 0.01 {
                 continue;
             }
-            seen.push(hit.edge);
+            // The edges strictly between, along the polygon the shorter way round.
+            let fwd = (b.edge + n_edges - a.edge) % n_edges;
+            let (from, steps) = if fwd <= n_edges / 2 {
+                (a.edge, fwd)
+            } else {
+                (b.edge, n_edges - fwd)
+            };
+            if steps > PATCH_MAX_EDGES {
+                continue;
+            }
+            let mid = 0.5 * (a.point + b.point);
+            for k in 1..steps {
+                let j = (from + k) % n_edges;
+                let (p, q) = sec.edge(j);
+                let t =
+                    ((mid - p).dot(&(q - p)) / (q - p).norm_squared().max(1e-12)).clamp(0.0, 1.0);
+                let at = p + (q - p) * t;
+                let d = if (at - a.point).norm() <= (at - b.point).norm() {
+                    *da
+                } else {
+                    *db
+                };
+                add(j, at, d, sec.inward_normal(j));
+            }
+        }
+        for (_, point, d, normal) in faces {
             let mut v = tips;
             v[leg.index()] = TipGeometry {
-                tip_rel_m: hit.point - c.pose.position(),
+                tip_rel_m: point - c.pose.position(),
                 dir: d,
                 normal,
             };
