@@ -9,6 +9,14 @@ use stinger_plan::{plan, PlanOutcome, PlanRequest, Section};
 use stinger_proto::RobotSpec;
 
 fn section(args: &[String]) -> Section {
+    if args[1] == "rect" {
+        let (w, h): (f64, f64) = (
+            args[2].parse().expect("width"),
+            args[3].parse().expect("height"),
+        );
+        let pts = [[-w / 2.0, 0.0], [w / 2.0, 0.0], [w / 2.0, h], [-w / 2.0, h]];
+        return Section::from_pairs(&pts).expect("polygon");
+    }
     if args[1] == "koutzi" {
         let path = concat!(
             env!("CARGO_MANIFEST_DIR"),
@@ -112,10 +120,47 @@ fn main() {
     {
         req.depth_m = d;
     }
-    if let Some(w) = args.get(3) {
+    if args[1] == "rect" {
+        // The paper's rectangle, as planner/tests/koutzi.rs plans it: gravity along the tunnel.
+        req.gravity_mps2 = stinger_proto::Vec2::zeros();
+    } else if let Some(w) = args.get(3) {
         req.margins.wrist_yaw_rad = w.parse::<f64>().expect("degrees").to_radians();
         let arm = req.arm.expect("the default arm");
         req.set_arm(arm);
+    }
+    // `PROBE_CAND=x,y,yaw_deg,left_deg,right_deg`: that candidate's evaluation and states.
+    if let Ok(c) = std::env::var("PROBE_CAND") {
+        let v: Vec<f64> = c.split(',').map(|x| x.parse().expect("a number")).collect();
+        let cand = stinger_plan::evaluate::Candidate {
+            pose: stinger_proto::BodyPose {
+                x_m: v[0],
+                y_m: v[1],
+                yaw_rad: v[2].to_radians(),
+            },
+            side_angles_rad: [v[3].to_radians(), v[4].to_radians()],
+        };
+        let lim = stinger_plan::evaluate::Limits::of(&req);
+        match stinger_plan::evaluate::evaluate(&req, &lim, &cand) {
+            stinger_plan::evaluate::Evaluation::Feasible(p) => show("candidate", &req, &p),
+            stinger_plan::evaluate::Evaluation::Infeasible { failures, .. } => {
+                for f in failures {
+                    println!("candidate fails: {}", f.reason);
+                }
+                let mut soft = req.clone();
+                soft.compliance.rock_tangential_stiffness_n_per_m = 1.0e2;
+                soft.margins.tip_friction_fraction = 1.0;
+                if let stinger_plan::evaluate::Evaluation::Feasible(p) =
+                    stinger_plan::evaluate::evaluate(
+                        &soft,
+                        &stinger_plan::evaluate::Limits::of(&soft),
+                        &cand,
+                    )
+                {
+                    show("candidate (states)", &req, &p);
+                }
+            }
+        }
+        return;
     }
     let mut soft = req.clone();
     soft.compliance.rock_tangential_stiffness_n_per_m = 1.0e2;

@@ -103,7 +103,23 @@ pub fn nearest(req: &PlanRequest, reason: &Reason, grid: &SearchGrid) -> Option<
     let region = req.arm.map(|a| a.region(&req.section, &req.margins));
     let lever = req.spec.legs.max_length_m;
     let key = |p: &BodyPose| beyond(&req.hold, region.as_ref(), p, lever);
-    if let Some(plan) = nearest_brace(&free, grid, &key) {
+    // Kept only when it braces as applied (the region grown to take the pose in): a brace that
+    // the compliant check (statics (5)) leaves in small islands may lie off the applied
+    // search's grid, and a change that does not brace is no change.
+    let braces_there = |pose: &BodyPose| {
+        let mut held = req.clone();
+        held.neighbours.clear();
+        let mut h = req.hold;
+        h.x_m = [h.x_m[0].min(pose.x_m), h.x_m[1].max(pose.x_m)];
+        h.y_m = [h.y_m[0].min(pose.y_m), h.y_m[1].max(pose.y_m)];
+        h.yaw_rad = [
+            h.yaw_rad[0].min(pose.yaw_rad),
+            h.yaw_rad[1].max(pose.yaw_rad),
+        ];
+        held.set_region(h);
+        !plans_found(&held, grid).is_empty()
+    };
+    if let Some(plan) = nearest_brace(&free, grid, &key).filter(|p| braces_there(&p.pose)) {
         let p = plan.pose.position();
         changes.push(Change::Hold {
             pose: plan.pose,

@@ -43,6 +43,11 @@ fn rectangle(w: f64, h: f64) -> Section {
 fn the_papers_rectangle_is_braced_within_every_margin() {
     let mut req = PlanRequest::new(RobotSpec::default(), rectangle(1.4, 1.55));
     req.gravity_mps2 = Vec2::zeros();
+    // The paper's laterally compliant contact (the `paper` scenario's rock): with the default,
+    // stiffer stick spring the roof tips of a Y take part of the load along the roof, which
+    // the compliant brace's check (statics (5)) keeps a fifth of the friction from.
+    req.compliance.rock_tangential_stiffness_n_per_m =
+        stinger_proto::compliance::SOFTEST_ROCK_TANGENTIAL_STIFFNESS_N_PER_M;
     let out = plan(&req).unwrap();
     let PlanOutcome::Feasible(f) = out else {
         panic!("the paper's rectangle must be braced: {}", brief(&out));

@@ -195,14 +195,15 @@ fn plans_keep_a_margin_inside_the_arms_reach_and_wrist_yaw() {
         ("2.10 m roof, reach 0.84 m", rect(2.1), reach(0.84)),
         ("2.15 m roof, reach 0.86 m", rect(2.15), reach(0.86)),
         ("Sloped-0, wrist +-6 deg", sloped.clone(), wrist(6.0)),
-        ("Sloped-0, wrist +-10 deg", sloped, wrist(10.0)),
+        // (At +-10 deg the margin-free plan no longer reaches the wrist's end: the compliant
+        // brace's check, statics (5), refuses the yaws there.)
+        ("Sloped-0, wrist +-4 deg", sloped, wrist(4.0)),
     ];
     for (name, section, arm) in cases {
         let with = |margins: bool| {
             let mut req = PlanRequest::new(RobotSpec::default(), section.clone());
             if margins {
-                // The wrist's margin is 0 by default (docs/bracing.md, "Limits": a yaw grid
-                // shifted by it picked a brace whose side tip slips); given here, it is kept.
+                // A margin a request gives (2 deg, as the default) is kept.
                 req.margins.wrist_yaw_rad = WRIST_MARGIN_RAD;
             } else {
                 req.margins.arm_reach_m = 0.0;

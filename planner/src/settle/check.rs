@@ -3,7 +3,9 @@
 
 use stinger_proto::{Leg, Vec2};
 
-use super::{first_failure, share, HandedOver, SettleModel, StateForces, TipForce, TipGeometry};
+use super::{
+    first_failure, share, HandedOver, SettleModel, SettleState, StateForces, TipForce, TipGeometry,
+};
 use crate::evaluate::{leg_ray, Candidate, Failure};
 use crate::outcome::Reason;
 use crate::request::PlanRequest;
@@ -174,8 +176,15 @@ pub fn check(
         .with_landing(req.mu * m.contact_floor_n);
         let (states, handed_over) = model.hand_over().ok_or_else(degenerate)?;
         for s in &states {
-            if let Some((leg, t)) = first_failure(s, m.contact_floor_n, mu_use) {
-                return Err(failure(s, leg, t, m.contact_floor_n, mu_use));
+            // In the grip a slip is a refused brace, not a fall (the holder carries the body):
+            // the whole cone; once nobody holds it, the margin.
+            let allowed = if s.state == SettleState::HardBraced {
+                req.mu
+            } else {
+                mu_use
+            };
+            if let Some((leg, t)) = first_failure(s, m.contact_floor_n, allowed) {
+                return Err(failure(s, leg, t, m.contact_floor_n, allowed));
             }
             for (w, t) in hand_over_share.iter_mut().zip(&s.tips) {
                 *w = w.max(share(t));

@@ -23,7 +23,8 @@
 //!    load path (4) only.
 //!
 //! In every state each tip must keep `contact_floor_n` of normal force and a tangential share
-//! within `mu * tip_friction_fraction`.
+//! within `mu * tip_friction_fraction` (hard-braced in the grip, within `mu`: a slip while held
+//! refuses the brace but drops nothing).
 
 use nalgebra::{Matrix2, Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
