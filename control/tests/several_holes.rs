@@ -17,8 +17,12 @@ use stinger_sim::{PlacementMode, Scenario};
 
 /// Depth of each hole of the pattern.
 const HOLE_M: f64 = 0.03;
-/// The pattern: alignment angles from the up axis, within the drill's range (30 deg).
-const PATTERN_RAD: [f64; 3] = [0.0, 0.05, -0.05];
+/// The pattern: alignment angles from the up axis, within the drill's range (30 deg). The
+/// planner braces this section with the body turned 18 deg (statics (5) refuses the nearer
+/// yaws, where a roof tip lands by a roof step): on the up axis the drill meets the roof 25 deg
+/// off its normal, from +0.05 rad beyond the cone less its margin, and holes turned the other
+/// way load the left tip past its friction margin (`HOLES_SCAN=1` prints the range).
+const PATTERN_RAD: [f64; 3] = [0.0, 0.015, 0.03];
 /// Largest body motion from the planned pose that is not a fall.
 const FALL_M: f64 = 0.02;
 
@@ -43,6 +47,15 @@ fn a_pattern_of_holes_is_drilled_from_one_brace_back_at_its_preload_between_hole
             assert!(reasons.contains("skid"), "{reasons}")
         }
         other => panic!("{other:?}"),
+    }
+    if std::env::var("HOLES_SCAN").is_ok() {
+        for k in -10..=10 {
+            let a = k as f64 * 0.01;
+            match plan_hole(&placed, HOLE_M, a) {
+                Ok(h) => eprintln!("scan {a:+.2}: {:.0} N", h.thrust_capacity_n),
+                Err(e) => eprintln!("scan {a:+.2}: {e}"),
+            }
+        }
     }
     let mut commands = vec![Command::Brace(placed.brace_args())];
     for a in PATTERN_RAD {
@@ -150,7 +163,11 @@ fn a_pattern_of_holes_is_drilled_from_one_brace_back_at_its_preload_between_hole
     assert!(thrusts.iter().all(|t| *t > cuts_above), "{thrusts:?}");
     // Each hole starts from the brace the first started from (the planner's own preload is not
     // what the controller braces to: see docs/bracing.md, Drilling, several holes).
-    eprintln!("the plan's preload: {:.0?} N", plan.preload_n);
+    eprintln!(
+        "the plan's preload: {:.0?} N (the LP's), {:.0?} N (the controller's hard brace after \
+         the hand-over, statics (5))",
+        plan.preload_n, plan.brace_preload_n
+    );
     for start in &at_start[1..] {
         for leg in 0..3 {
             let first = at_start[0][leg];
