@@ -6,7 +6,7 @@
 //! spring re-anchoring) is a slip. Prints each run's worst tangential share of each tip after
 //! the hand-over beside the planner's model of it.
 //!
-//! `SETTLE_CASES=n` draws more sections (default 14, about 30 s in a debug build).
+//! `SETTLE_CASES=n` draws more sections (default 16, about 20 s in a debug build).
 
 use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
 use stinger_control::placement::{resolve_for_depth, PlacementError};
@@ -117,7 +117,7 @@ fn a_brace_the_planner_accepts_holds_through_hand_over_and_drilling_without_a_sl
     let cases: u32 = std::env::var("SETTLE_CASES")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(14);
+        .unwrap_or(16);
     let config = Config {
         cases,
         failure_persistence: None,
