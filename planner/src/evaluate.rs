@@ -446,12 +446,6 @@ pub fn evaluate(req: &PlanRequest, lim: &Limits, c: &Candidate) -> Evaluation {
             geometric: false,
         };
     };
-    let path_ok = |p: &statics::LoadPath| {
-        p.states().iter().all(|(_, f)| {
-            f.iter()
-                .all(|&v| v >= m.contact_floor_n && v <= lim.force_use)
-        })
-    };
     let mut floor_left = [f64::MAX; 3];
     for (state, f) in path.states() {
         for leg in Leg::ALL {
@@ -484,38 +478,14 @@ pub fn evaluate(req: &PlanRequest, lim: &Limits, c: &Candidate) -> Evaluation {
             geometric: false,
         };
     }
-    // The controller drills at up to the plan's capacity (less its own margin) when asked more
-    // than the request's thrust: the capacity handed to it is the largest thrust whose whole
-    // load path and compliant brace hold too (bisection; both hold at the thrust asked).
-    let (capacity, limited_by, forces) = {
-        let path_at = |t: f64| {
-            statics::load_path(
-                &brace,
-                preload,
-                t,
-                m.retract_pull_fraction * t,
-                m.sag_fraction,
-            )
-        };
-        let at = |t: f64| path_at(t).is_some_and(|p| path_ok(&p)) && settled.fails_at(t).is_none();
-        if at(capacity) {
-            (capacity, limited_by, forces)
-        } else {
-            let (mut lo, mut hi) = (req.thrust_n, capacity);
-            // 16 halvings: the capacity to a few hundredths of a newton.
-            for _ in 0..16 {
-                let mid = 0.5 * (lo + hi);
-                if at(mid) {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-            }
-            // The re-braced state at that thrust is a balance within every bound.
-            let f = path_at(lo).map_or(forces, |p| p.rebraced_n);
-            (lo, statics::ThrustLimit::LoadPath, f)
-        }
-    };
+    let (capacity, limited_by, forces) = crate::capacity::bounded(
+        req,
+        lim,
+        &brace,
+        preload,
+        &settled,
+        (capacity, limited_by, forces),
+    );
     let stroke_left = lengths.map(|l| (l - lim.lmin).min(lim.lmax - l));
     let joint_left = c.side_angles_rad.map(|a| (a - lim.amin).min(lim.amax - a));
     let reach_left = req.spec.drill.stroke_m - drill.gap_m - req.depth_m;

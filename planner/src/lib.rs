@@ -24,6 +24,7 @@
 //! line are in it, with the kinematics convention of `stinger_proto` (up axis
 //! `(-sin yaw, cos yaw)`, side angles from the outward horizontal, positive up).
 
+mod capacity;
 mod closest;
 mod contact;
 pub mod evaluate;

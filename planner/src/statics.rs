@@ -50,6 +50,8 @@ pub enum ThrustLimit {
     },
     /// The drilling load path (locked legs, one re-brace): a state of it at its bound.
     LoadPath,
+    /// A tip's friction in the compliant brace (statics (5)): a state of it at its margin.
+    TipFriction,
 }
 
 impl std::fmt::Display for ThrustLimit {
@@ -61,6 +63,9 @@ impl std::fmt::Display for ThrustLimit {
                 write!(f, "the {leg} leg down to its contact floor")
             }
             ThrustLimit::LoadPath => f.write_str("the drilling load path with the legs locked"),
+            ThrustLimit::TipFriction => {
+                f.write_str("a tip's friction as the brace's compliance loads it")
+            }
         }
     }
 }
