@@ -360,11 +360,13 @@ pub fn evaluate(req: &PlanRequest, lim: &Limits, c: &Candidate) -> Evaluation {
         weight_n: lim.weight,
     };
     let m = &req.margins;
-    // The compliant brace (statics (5)) through the controller's hard brace and the hand-over,
-    // at the planned contacts and every other face a leg may land on: before the LPs, as it
-    // needs none and refuses many candidates (the drilling states follow the load path).
+    // The compliant brace (statics (5)) through the controller's hard brace, the hand-over and
+    // drilling at the thrust asked, at the planned contacts and every other face a leg may land
+    // on: before the LPs, as it needs none and refuses many candidates.
     let tips = settle::variants(req, c, settle::tips_of(c, dirs, &contacts), lim.ray_reach());
-    let settled = match settle::check(req, &tips, &brace, c.side_angles_rad) {
+    let settled = settle::check(req, &tips, &brace, c.side_angles_rad)
+        .and_then(|k| k.fails_at(req.thrust_n).map_or(Ok(k), Err));
+    let settled = match settled {
         Ok(k) => k,
         Err(f) => {
             failures.push(f);
@@ -469,14 +471,6 @@ pub fn evaluate(req: &PlanRequest, lim: &Limits, c: &Candidate) -> Evaluation {
                 };
             }
         }
-    }
-    // The compliant brace at the thrust asked (statics (5)).
-    if let Some(f) = settled.fails_at(req.thrust_n) {
-        failures.push(f);
-        return Evaluation::Infeasible {
-            failures,
-            geometric: false,
-        };
     }
     let (capacity, limited_by, forces) = crate::capacity::bounded(
         req,
