@@ -170,7 +170,9 @@ impl Default for Margins {
 pub const DEFAULT_DEPTH_M: f64 = 0.1;
 /// Default thrust the brace must hold: 300 N, above the default rock's 100 N cutting threshold.
 pub const DEFAULT_THRUST_N: f64 = 300.0;
-/// The controller's hard-bracing forces (central, left, right), the paper's 280/140/140 N.
+/// Least forces of the planned preload, statics (1) (central, left, right): the paper's
+/// 280/140/140 N. The brace the controller really makes (each leg hard-braced to
+/// `compliance.hard_threshold_n`) is the one statics (5) follows (`Plan::brace_preload_n`).
 pub const DEFAULT_PRELOAD_N: [f64; 3] = [280.0, 140.0, 140.0];
 
 /// A section near the site along the tunnel, for a refusal's nearest change.

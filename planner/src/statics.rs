@@ -7,7 +7,8 @@
 //! wedge, two half-planes: exact, no linearised pyramid). The unknowns are the three leg forces
 //! and the drill thrust; the body's balance of forces (and of moments about the body point, when
 //! the hips are offset and the lines of action do not meet there) are equalities, the force
-//! limits are bounds. Gravity acts at the body point.
+//! limits are bounds. Gravity acts at the body point. The compliant brace, whose tips carry
+//! force off their legs' axes, is `crate::settle` (statics (5) of docs/bracing.md).
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{

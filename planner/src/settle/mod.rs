@@ -200,9 +200,8 @@ impl SettleModel {
     /// which carries the weight), with or without the grip.
     fn balance(&self, ext: [f64; 3], load: Vector3<f64>, held: bool) -> Option<Pose> {
         let mut rhs = load;
-        for i in 0..3 {
-            let j = jac(self.tips[i].tip_rel_m);
-            rhs -= j.transpose() * (self.k_tip[i] * self.tips[i].dir) * ext[i];
+        for ((t, k), e) in self.tips.iter().zip(&self.k_tip).zip(ext) {
+            rhs -= jac(t.tip_rel_m).transpose() * (k * t.dir) * e;
         }
         let k = if held {
             self.k_body + self.k_holder
