@@ -18,9 +18,10 @@
 //! 3. **Drilling** at a thrust, as the controller does it: the thrust ramps up with the legs
 //!    locked until a side leg sags `sag_fraction` under its pre-drill force (`ThrustOn`); then
 //!    the controller holds it in that band (by the central leg when it points up, by itself
-//!    when down; `HeldLow`, `HeldHigh`); the retract pulls the other way once the thrust is off
-//!    and the preload given back (`Retract`). The thrust gone at once (a halt) is judged by the
-//!    load path (4) only.
+//!    when down; `HeldLow`, `HeldHigh`); at depth the thrust ramps off from either end of the
+//!    band, the central leg shortening while a down-pointing side leg sags under it
+//!    (`Unloading`, `Unloaded`), and the retract pulls the other way (`Retract`). The thrust
+//!    gone at once (a halt) is judged by the load path (4) only.
 //!
 //! In every state each tip must keep `contact_floor_n` of normal force and a tangential share
 //! within `mu * tip_friction_fraction` (hard-braced in the grip, within `mu`: a slip while held
@@ -51,7 +52,11 @@ pub enum SettleState {
     HeldLow,
     /// The thrust on, each sagging side leg brought back to its pre-drill force.
     HeldHigh,
-    /// The retract pulling the bit back, the thrust off and the preload given back.
+    /// The thrust coming off, a down-pointing side leg at the bottom of its band.
+    Unloading,
+    /// The thrust off, the central leg shortened to keep a down-pointing side leg in its band.
+    Unloaded,
+    /// The retract pulling the bit back, once the thrust is off.
     Retract,
 }
 
@@ -64,6 +69,8 @@ impl std::fmt::Display for SettleState {
             SettleState::ThrustOn => "as the thrust rises",
             SettleState::HeldLow => "under the thrust, its side leg sagging",
             SettleState::HeldHigh => "under the thrust, its side leg re-braced",
+            SettleState::Unloading => "as the thrust comes off",
+            SettleState::Unloaded => "once the thrust is off",
             SettleState::Retract => "while the retract pulls the bit",
         })
     }
@@ -261,7 +268,14 @@ impl SettleModel {
                     best = Some((t, k));
                 }
             }
-            let (t, k) = best?;
+            let (t, k) = best.or_else(|| {
+                // A single mover may run either way: the unloading's central leg shortens.
+                let &[(_, w, target)] = moving.as_slice() else {
+                    return None;
+                };
+                let rate = (probe[w].axial_n - now[w].axial_n) / 1e-4;
+                (rate < -1e-6).then(|| ((target - now[w].axial_n) / rate, 0))
+            })?;
             let mut ext = cur.ext;
             for &(m, _, _) in &moving {
                 ext[m] += t;
@@ -334,7 +348,7 @@ impl SettleModel {
         thrust_n: f64,
         pull_n: f64,
         sag_fraction: f64,
-    ) -> Option<[StateForces; 4]> {
+    ) -> Option<Vec<StateForces>> {
         let pre = from.preload_n;
         let at = |t: f64| -> Option<(Vector3<f64>, Pose)> {
             let load = self.weight + self.thrust * t;
@@ -368,8 +382,7 @@ impl SettleModel {
         };
         let bottom = held(&low);
         let top = held(&|i| pre[i]);
-        let back = self.balance(from.ext, self.weight - self.thrust * pull_n, false)?;
-        Some([
+        let mut out = vec![
             StateForces {
                 state: SettleState::ThrustOn,
                 tips: self.forces(&locked),
@@ -382,11 +395,63 @@ impl SettleModel {
                 state: SettleState::HeldHigh,
                 tips: self.forces(&top),
             },
-            StateForces {
+        ];
+        // The hole done, the thrust ramps off from wherever in the band the side legs stand;
+        // a down-pointing side leg sagging under the band's bottom has the central leg shorten
+        // (the body lowered back) until it holds it again; then the retract pulls.
+        for drilled in [bottom, top] {
+            let (ramp, end) = self.unload(&drilled, thrust_n, &low)?;
+            let back = self.balance(end.ext, self.weight - self.thrust * pull_n, false)?;
+            out.extend(
+                [(SettleState::Unloading, ramp), (SettleState::Unloaded, end)].map(|(state, p)| {
+                    StateForces {
+                        state,
+                        tips: self.forces(&p),
+                    }
+                }),
+            );
+            out.push(StateForces {
                 state: SettleState::Retract,
                 tips: self.forces(&back),
-            },
-        ])
+            });
+        }
+        Some(out)
+    }
+
+    /// The thrust ramped off from `drilled` (at `thrust_n`): the state where the first
+    /// down-pointing side leg reaches the bottom of its band (`low`), and the end (thrust off,
+    /// the central leg shortened to keep that leg there). Both the thrust-off state when none
+    /// sags.
+    fn unload(
+        &self,
+        drilled: &Pose,
+        thrust_n: f64,
+        low: &dyn Fn(usize) -> f64,
+    ) -> Option<(Pose, Pose)> {
+        let off = self.balance(drilled.ext, self.weight, false)?;
+        let (f_on, f_off) = (self.forces(drilled), self.forces(&off));
+        let sagging = [Leg::Left.index(), Leg::Right.index()]
+            .into_iter()
+            .filter(|&i| !self.side_up[i - Leg::Left.index()] && f_off[i].axial_n < low(i))
+            .map(|i| {
+                let span = f_on[i].axial_n - f_off[i].axial_n;
+                let left = if span > 1e-9 {
+                    ((low(i) - f_off[i].axial_n) / span).clamp(0.0, 1.0)
+                } else {
+                    1.0
+                };
+                (i, left * thrust_n)
+            })
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        let Some((i, t)) = sagging else {
+            return Some((off, off));
+        };
+        let ramp = self.balance(drilled.ext, self.weight + self.thrust * t, false)?;
+        let c = Leg::Central.index();
+        let end = self
+            .extend_until(off, &[(c, i, low(i))], self.weight, false)
+            .unwrap_or(off);
+        Some((ramp, end))
     }
 }
 
