@@ -25,6 +25,9 @@ const FALL_M: f64 = 0.02;
 const FORCE_MARGIN: f64 = 0.10;
 /// Longest the bit may spin with a leg under the contact threshold (truth): none at all.
 const OFF_ROCK_SPIN_S: f64 = 0.0;
+/// Most a tip may slide on the rock after the hand-over (ground truth): none but numerical
+/// jitter.
+const SLIP_M: f64 = 5e-5;
 /// Seeds of each generated family: 7 families, 42 sections.
 const SEEDS_PER_FAMILY: u64 = 6;
 /// Hole depth of the generated sections: enough to load the brace with the regulated thrust;
@@ -234,7 +237,15 @@ fn check_all(runs: &[(String, Verdict, Worst)]) -> [usize; 4] {
                 100.0 * w.rebrace_share
             ));
         }
-        // On rock the planner accepted, nothing faults once the hand-over is done.
+        // On rock the planner accepted, no tip slides once the hand-over is done (its compliant
+        // brace check, statics (5) of docs/bracing.md; more than the stick spring's numerical
+        // jitter is a slide) and nothing faults.
+        if w.slip_after_m > SLIP_M {
+            unsafe_runs.push(format!(
+                "{name}: a tip slid {:.2} mm after the hand-over",
+                1000.0 * w.slip_after_m
+            ));
+        }
         if w.fault_after_handover {
             unsafe_runs.push(format!("{name}: a fault after the hand-over"));
         }
