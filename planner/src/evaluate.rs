@@ -275,6 +275,29 @@ pub fn drill_line(
 
 /// Checks one candidate against every constraint (geometry first, then statics).
 pub fn evaluate(req: &PlanRequest, lim: &Limits, c: &Candidate) -> Evaluation {
+    evaluate_with(req, lim, c, false)
+}
+
+/// The same verdict as [`evaluate`] on whether a candidate braces, the folded swing (many ray
+/// casts) checked only once statics (5) holds: for the search, which needs only the plans (a
+/// refusal's closest candidate needs every geometric failure, so takes `evaluate`).
+pub(crate) fn evaluate_for_search(req: &PlanRequest, lim: &Limits, c: &Candidate) -> Evaluation {
+    evaluate_with(req, lim, c, true)
+}
+
+fn swing_failure(req: &PlanRequest, lim: &Limits, c: &Candidate, side: Side) -> Option<Failure> {
+    let a = c.side_angles_rad[side.index()];
+    swing_blocked_at(req, lim, c, side).map(|at| Failure {
+        reason: Reason::SwingBlocked {
+            side,
+            at_deg: at.to_degrees(),
+            to_deg: a.to_degrees(),
+        },
+        severity: 0.5 + (a - at).abs() / std::f64::consts::PI,
+    })
+}
+
+fn evaluate_with(req: &PlanRequest, lim: &Limits, c: &Candidate, late_swing: bool) -> Evaluation {
     let mut failures = Vec::new();
     if !req.section.contains(c.pose.position()) {
         failures.push(Failure {
@@ -326,15 +349,8 @@ pub fn evaluate(req: &PlanRequest, lim: &Limits, c: &Candidate) -> Evaluation {
                 },
                 severity: 1.0,
             });
-        } else if let Some(at) = swing_blocked_at(req, lim, c, side) {
-            failures.push(Failure {
-                reason: Reason::SwingBlocked {
-                    side,
-                    at_deg: at.to_degrees(),
-                    to_deg: a.to_degrees(),
-                },
-                severity: 0.5 + (a - at).abs() / std::f64::consts::PI,
-            });
+        } else if !late_swing {
+            failures.extend(swing_failure(req, lim, c, side));
         }
     }
     let drill = drill_line(req, lim, c, &mut failures);
@@ -376,6 +392,19 @@ pub fn evaluate(req: &PlanRequest, lim: &Limits, c: &Candidate) -> Evaluation {
             };
         }
     };
+    if late_swing {
+        failures.extend(
+            Side::ALL
+                .into_iter()
+                .filter_map(|s| swing_failure(req, lim, c, s)),
+        );
+        if !failures.is_empty() {
+            return Evaluation::Infeasible {
+                failures,
+                geometric: true,
+            };
+        }
+    }
     let Some(preload) = statics::preload(&brace, req.preload_n, lim.force_use) else {
         failures.push(Failure {
             reason: Reason::PreloadUnbalanced {

@@ -11,7 +11,9 @@ use stinger_proto::workspace::{analyse, DEFAULT_TOL_M};
 use stinger_proto::{BodyPose, Leg, Side, Vec2};
 
 use crate::closest::{screen, CoarseGrid, Screened};
-use crate::evaluate::{evaluate, leg_ray, Candidate, Evaluation, Failure, Limits};
+use crate::evaluate::{
+    evaluate, evaluate_for_search, leg_ray, Candidate, Evaluation, Failure, Limits,
+};
 use crate::outcome::{Feasible, Infeasible, Plan, PlanOutcome, Reason};
 use crate::request::{PlanError, PlanRequest};
 use crate::screen::{balances, pose_options, side_options, Level, PoseOption};
@@ -154,7 +156,7 @@ fn check_best(
     let mut evaluated = 0;
     for s in found.iter().take(n) {
         evaluated += 1;
-        if let Evaluation::Feasible(p) = evaluate(req, lim, &s.cand) {
+        if let Evaluation::Feasible(p) = evaluate_for_search(req, lim, &s.cand) {
             plans.push(*p);
             if plans.len() >= enough {
                 break;
