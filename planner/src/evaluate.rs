@@ -8,6 +8,7 @@ use stinger_proto::{BodyPose, Leg, Side, Vec2};
 use crate::outcome::{DrillLine, Plan, PlanMargins, Reason};
 use crate::reach::ArmRegion;
 use crate::request::{DrillTarget, HoldRegion, PlanRequest};
+use crate::settle;
 use crate::statics::{self, Brace};
 
 pub use crate::contact::{leg_contact, near_edge, off_normal, swing_blocked_at};
@@ -274,6 +275,29 @@ pub fn drill_line(
 
 /// Checks one candidate against every constraint (geometry first, then statics).
 pub fn evaluate(req: &PlanRequest, lim: &Limits, c: &Candidate) -> Evaluation {
+    evaluate_with(req, lim, c, false)
+}
+
+/// The same verdict as [`evaluate`] on whether a candidate braces, the folded swing (many ray
+/// casts) checked only once statics (5) holds: for the search, which needs only the plans (a
+/// refusal's closest candidate needs every geometric failure, so takes `evaluate`).
+pub(crate) fn evaluate_for_search(req: &PlanRequest, lim: &Limits, c: &Candidate) -> Evaluation {
+    evaluate_with(req, lim, c, true)
+}
+
+fn swing_failure(req: &PlanRequest, lim: &Limits, c: &Candidate, side: Side) -> Option<Failure> {
+    let a = c.side_angles_rad[side.index()];
+    swing_blocked_at(req, lim, c, side).map(|at| Failure {
+        reason: Reason::SwingBlocked {
+            side,
+            at_deg: at.to_degrees(),
+            to_deg: a.to_degrees(),
+        },
+        severity: 0.5 + (a - at).abs() / std::f64::consts::PI,
+    })
+}
+
+fn evaluate_with(req: &PlanRequest, lim: &Limits, c: &Candidate, late_swing: bool) -> Evaluation {
     let mut failures = Vec::new();
     if !req.section.contains(c.pose.position()) {
         failures.push(Failure {
@@ -325,15 +349,8 @@ pub fn evaluate(req: &PlanRequest, lim: &Limits, c: &Candidate) -> Evaluation {
                 },
                 severity: 1.0,
             });
-        } else if let Some(at) = swing_blocked_at(req, lim, c, side) {
-            failures.push(Failure {
-                reason: Reason::SwingBlocked {
-                    side,
-                    at_deg: at.to_degrees(),
-                    to_deg: a.to_degrees(),
-                },
-                severity: 0.5 + (a - at).abs() / std::f64::consts::PI,
-            });
+        } else if !late_swing {
+            failures.extend(swing_failure(req, lim, c, side));
         }
     }
     let drill = drill_line(req, lim, c, &mut failures);
@@ -359,6 +376,35 @@ pub fn evaluate(req: &PlanRequest, lim: &Limits, c: &Candidate) -> Evaluation {
         weight_n: lim.weight,
     };
     let m = &req.margins;
+    // The compliant brace (statics (5)) through the controller's hard brace, the hand-over and
+    // drilling at the thrust asked, at the planned contacts and every other face a leg may land
+    // on: before the LPs, as it needs none and refuses many candidates.
+    let tips = settle::variants(req, c, settle::tips_of(c, dirs, &contacts), lim.ray_reach());
+    let settled = settle::check(req, &tips, &brace, c.side_angles_rad)
+        .and_then(|k| k.fails_at(req.thrust_n).map_or(Ok(k), Err));
+    let settled = match settled {
+        Ok(k) => k,
+        Err(f) => {
+            failures.push(f);
+            return Evaluation::Infeasible {
+                failures,
+                geometric: false,
+            };
+        }
+    };
+    if late_swing {
+        failures.extend(
+            Side::ALL
+                .into_iter()
+                .filter_map(|s| swing_failure(req, lim, c, s)),
+        );
+        if !failures.is_empty() {
+            return Evaluation::Infeasible {
+                failures,
+                geometric: true,
+            };
+        }
+    }
     let Some(preload) = statics::preload(&brace, req.preload_n, lim.force_use) else {
         failures.push(Failure {
             reason: Reason::PreloadUnbalanced {
@@ -431,12 +477,6 @@ pub fn evaluate(req: &PlanRequest, lim: &Limits, c: &Candidate) -> Evaluation {
             geometric: false,
         };
     };
-    let path_ok = |p: &statics::LoadPath| {
-        p.states().iter().all(|(_, f)| {
-            f.iter()
-                .all(|&v| v >= m.contact_floor_n && v <= lim.force_use)
-        })
-    };
     let mut floor_left = [f64::MAX; 3];
     for (state, f) in path.states() {
         for leg in Leg::ALL {
@@ -461,37 +501,14 @@ pub fn evaluate(req: &PlanRequest, lim: &Limits, c: &Candidate) -> Evaluation {
             }
         }
     }
-    // The controller drills at up to the plan's capacity (less its own margin) when asked more
-    // than the request's thrust: the capacity handed to it is the largest thrust whose whole
-    // load path holds too (bisection; the path holds at the thrust asked).
-    let (capacity, limited_by, forces) = {
-        let path_at = |t: f64| {
-            statics::load_path(
-                &brace,
-                preload,
-                t,
-                m.retract_pull_fraction * t,
-                m.sag_fraction,
-            )
-        };
-        let at = |t: f64| path_at(t).is_some_and(|p| path_ok(&p));
-        if at(capacity) {
-            (capacity, limited_by, forces)
-        } else {
-            let (mut lo, mut hi) = (req.thrust_n, capacity);
-            for _ in 0..30 {
-                let mid = 0.5 * (lo + hi);
-                if at(mid) {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-            }
-            // The re-braced state at that thrust is a balance within every bound.
-            let f = path_at(lo).map_or(forces, |p| p.rebraced_n);
-            (lo, statics::ThrustLimit::LoadPath, f)
-        }
-    };
+    let (capacity, limited_by, forces) = crate::capacity::bounded(
+        req,
+        lim,
+        &brace,
+        preload,
+        &settled,
+        (capacity, limited_by, forces),
+    );
     let stroke_left = lengths.map(|l| (l - lim.lmin).min(lim.lmax - l));
     let joint_left = c.side_angles_rad.map(|a| (a - lim.amin).min(lim.amax - a));
     let reach_left = req.spec.drill.stroke_m - drill.gap_m - req.depth_m;
@@ -502,6 +519,7 @@ pub fn evaluate(req: &PlanRequest, lim: &Limits, c: &Candidate) -> Evaluation {
         drill_reach_left_m: reach_left,
         thrust_left_n: capacity - req.thrust_n,
         load_path_floor_left_n: floor_left,
+        tip_friction_used: settled.worst_share(capacity).map(|w| w / req.mu.max(1e-9)),
     };
     let plan = Plan {
         pose: c.pose,
@@ -514,6 +532,7 @@ pub fn evaluate(req: &PlanRequest, lim: &Limits, c: &Candidate) -> Evaluation {
         thrust_limited_by: limited_by,
         capacity_forces_n: forces,
         preload_n: preload,
+        brace_preload_n: settled.preload_n(),
         load_path: Some(path),
         workspace: None,
         workspace_area_m2: None,

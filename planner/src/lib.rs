@@ -24,6 +24,7 @@
 //! line are in it, with the kinematics convention of `stinger_proto` (up axis
 //! `(-sin yaw, cos yaw)`, side angles from the outward horizontal, positive up).
 
+mod capacity;
 mod closest;
 mod contact;
 pub mod evaluate;
@@ -36,6 +37,7 @@ mod screen;
 pub mod search;
 pub mod section;
 pub mod sections;
+pub mod settle;
 pub mod statics;
 
 pub use hole::{check_hole, HoleRefused};

@@ -7,7 +7,8 @@
 //! wedge, two half-planes: exact, no linearised pyramid). The unknowns are the three leg forces
 //! and the drill thrust; the body's balance of forces (and of moments about the body point, when
 //! the hips are offset and the lines of action do not meet there) are equalities, the force
-//! limits are bounds. Gravity acts at the body point.
+//! limits are bounds. Gravity acts at the body point. The compliant brace, whose tips carry
+//! force off their legs' axes, is `crate::settle` (statics (5) of docs/bracing.md).
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
@@ -50,6 +51,8 @@ pub enum ThrustLimit {
     },
     /// The drilling load path (locked legs, one re-brace): a state of it at its bound.
     LoadPath,
+    /// A tip's friction in the compliant brace (statics (5)): a state of it at its margin.
+    TipFriction,
 }
 
 impl std::fmt::Display for ThrustLimit {
@@ -61,6 +64,9 @@ impl std::fmt::Display for ThrustLimit {
                 write!(f, "the {leg} leg down to its contact floor")
             }
             ThrustLimit::LoadPath => f.write_str("the drilling load path with the legs locked"),
+            ThrustLimit::TipFriction => {
+                f.write_str("a tip's friction as the brace's compliance loads it")
+            }
         }
     }
 }
