@@ -81,6 +81,20 @@ pub trait Backend {
     /// the firmware sent telemetry since the last read. An error means the link is down.
     fn read(&mut self) -> Result<Option<SensorFrame>, BackendError>;
 
+    /// [`Backend::read`] into `slot`: `Ok(true)` when a new frame was written there, `Ok(false)`
+    /// (and `slot` untouched) when there was none. The [`crate::stepper::Stepper`] reads this
+    /// way; a backend that keeps its newest frame (the simulator) overrides it to copy the frame
+    /// once instead of passing 200 bytes by value through each layer.
+    fn read_into(&mut self, slot: &mut SensorFrame) -> Result<bool, BackendError> {
+        Ok(match self.read()? {
+            Some(frame) => {
+                *slot = frame;
+                true
+            }
+            None => false,
+        })
+    }
+
     /// Send the setpoints for the next step.
     fn write(&mut self, setpoints: &Setpoints) -> Result<(), BackendError>;
 
@@ -153,6 +167,9 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn read(&mut self) -> Result<Option<SensorFrame>, BackendError> {
         (**self).read()
+    }
+    fn read_into(&mut self, slot: &mut SensorFrame) -> Result<bool, BackendError> {
+        (**self).read_into(slot)
     }
     fn write(&mut self, setpoints: &Setpoints) -> Result<(), BackendError> {
         (**self).write(setpoints)

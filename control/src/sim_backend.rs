@@ -108,6 +108,14 @@ impl Backend for SimBackend {
         Ok(Some(self.advance(&setpoints, self.dt_s)))
     }
 
+    fn read_into(&mut self, slot: &mut SensorFrame) -> Result<bool, BackendError> {
+        self.check_up()?;
+        // As `read`: refused setpoints (`write` takes any) leave the state and its last frame.
+        let _ = self.sim.advance(&self.setpoints, self.dt_s);
+        *slot = *self.sim.frame();
+        Ok(true)
+    }
+
     fn write(&mut self, setpoints: &Setpoints) -> Result<(), BackendError> {
         self.check_up()?;
         self.setpoints = *setpoints;

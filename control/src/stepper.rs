@@ -77,7 +77,9 @@ pub struct Stepper {
     nominal_dt_s: f64,
     time_s: f64,
     offset_s: f64,
-    last_frame: Option<SensorFrame>,
+    /// The newest frame, read into place (valid once `has_frame`).
+    frame: SensorFrame,
+    has_frame: bool,
     last_written: Option<Setpoints>,
     estop_sent: bool,
     steps: u64,
@@ -91,7 +93,8 @@ impl Stepper {
             nominal_dt_s,
             time_s: 0.0,
             offset_s: 0.0,
-            last_frame: None,
+            frame: SensorFrame::default(),
+            has_frame: false,
             last_written: None,
             estop_sent: false,
             steps: 0,
@@ -125,7 +128,7 @@ impl Stepper {
 
     /// The newest frame seen.
     pub fn last_frame(&self) -> Option<&SensorFrame> {
-        self.last_frame.as_ref()
+        self.has_frame.then_some(&self.frame)
     }
 
     /// Steps taken.
@@ -145,32 +148,35 @@ impl Stepper {
         controller: &mut Controller,
         events: &mut Vec<Logged>,
     ) -> Step {
-        let (mut frame, link_error) = match backend.read() {
-            Ok(f) => (f, None),
-            Err(e) => (None, Some(e)),
+        // The frame is read straight into the stepper's own (it is the newest frame from here
+        // on): the step's hot path copies it once, into the returned `Step`.
+        let (new_frame, link_error) = match backend.read_into(&mut self.frame) {
+            Ok(new_frame) => (new_frame, None),
+            Err(e) => (false, Some(e)),
         };
-        if let (Some(f), Some(depth)) = (frame.as_mut(), self.depth.as_mut()) {
-            depth.derive(f);
-        }
-        match &frame {
-            Some(f) => {
-                if f.time_s + self.offset_s <= self.time_s && self.steps > 0 {
-                    self.offset_s = self.time_s + self.nominal_dt_s - f.time_s;
-                }
-                self.time_s = f.time_s + self.offset_s;
+        if new_frame {
+            self.has_frame = true;
+            if let Some(depth) = self.depth.as_mut() {
+                depth.derive(&mut self.frame);
             }
-            None => self.time_s += self.nominal_dt_s,
+            let f = &self.frame;
+            if f.time_s + self.offset_s <= self.time_s && self.steps > 0 {
+                self.offset_s = self.time_s + self.nominal_dt_s - f.time_s;
+            }
+            self.time_s = f.time_s + self.offset_s;
+        } else {
+            self.time_s += self.nominal_dt_s;
         }
-        let input = match (&frame, &link_error) {
-            (Some(f), _) => Input::Frame(f),
-            (None, Some(_)) => Input::LinkLost,
-            (None, None) => Input::NoFrame,
+        let input = match (new_frame, &link_error) {
+            (true, _) => Input::Frame(&self.frame),
+            (false, Some(_)) => Input::LinkLost,
+            (false, None) => Input::NoFrame,
         };
         let setpoints = controller.step(self.time_s, input);
         // Write on every frame (it also feeds the firmware's watchdog) and whenever the command
         // changes; between frames the robot keeps the last command, so a slow link is not
         // flooded with repeats.
-        if frame.is_some() || link_error.is_some() || self.last_written != Some(setpoints) {
+        if new_frame || link_error.is_some() || self.last_written != Some(setpoints) {
             // A failed write is seen by the next read as a lost link.
             if backend.write(&setpoints).is_ok() {
                 self.last_written = Some(setpoints);
@@ -182,15 +188,12 @@ impl Stepper {
         if let Some(report) = backend.holder(controller.holder_request()) {
             controller.holder_reported(report);
         }
-        if frame.is_some() {
-            self.last_frame = frame;
-        }
         self.steps += 1;
         self.sync_estop(backend, controller);
         events.extend(controller.drain_logged());
         Step {
             time_s: self.time_s,
-            frame,
+            frame: if new_frame { Some(self.frame) } else { None },
             setpoints,
             link_error,
         }

@@ -26,23 +26,26 @@ pub(crate) enum ForceFault {
 }
 
 /// `x.round()` (half away from zero), bit for bit, without a call: on the x86-64 baseline
-/// `f64::round` is a libm call, six of them a step.
+/// `f64::round` is a libm call, six of them a step (and a saturating `as i64` costs several
+/// instructions more than the two additions here).
 fn round(x: f64) -> f64 {
-    // Beyond 2^52 every double is an integer (and NaN and the infinities round to themselves).
-    if x.is_nan() || x.abs() >= 4_503_599_627_370_496.0 {
+    /// 2^52: from here on every double is an integer.
+    const WHOLE: f64 = 4_503_599_627_370_496.0;
+    let a = x.abs();
+    // NaN fails the comparison and comes back as it is, as do the infinities.
+    if !(a < WHOLE) {
         return x;
     }
-    let whole = x as i64; // truncates towards zero
-    let frac = x - whole as f64; // exact
-    let rounded = if frac >= 0.5 {
-        whole + 1
-    } else if frac <= -0.5 {
-        whole - 1
+    // Adding 2^52 rounds `a` to the nearest integer, ties to even (exact below 2^52); a tie
+    // that went down to the even neighbour is half away from zero one more.
+    let nearest = (a + WHOLE) - WHOLE;
+    let rounded = if a - nearest == 0.5 {
+        nearest + 1.0
     } else {
-        whole
+        nearest
     };
     // Keeps the sign of a zero result, as `round` does (-0.3 rounds to -0.0).
-    (rounded as f64).copysign(x)
+    rounded.copysign(x)
 }
 
 /// Sensor state: the noise stream, the faults, the last readings (the imperfections
@@ -109,12 +112,27 @@ impl SensorModel {
     }
 
     /// The frame the robot's sensors report for this truth.
+    #[cfg(test)]
     pub(crate) fn read(
         &mut self,
         spec: &SensorSpec,
         t: &GroundTruth,
         limits: (f64, f64),
     ) -> SensorFrame {
+        let mut frame = SensorFrame::default();
+        self.read_into(spec, t, limits, &mut frame);
+        frame
+    }
+
+    /// The frame the robot's sensors report for this truth, written into `out` (the state's
+    /// own frame: a step builds it in place rather than copying 200 bytes about).
+    pub(crate) fn read_into(
+        &mut self,
+        spec: &SensorSpec,
+        t: &GroundTruth,
+        limits: (f64, f64),
+        out: &mut SensorFrame,
+    ) {
         let mut leg_force_n = [0.0; 3];
         for (i, f) in leg_force_n.iter_mut().enumerate() {
             *f = self.force(spec, i, t.leg_axial_force_n[i]);
@@ -159,7 +177,7 @@ impl SensorModel {
                 rate_rad_per_s: t.yaw_rate_rad_s,
             }
         });
-        SensorFrame {
+        *out = SensorFrame {
             time_s: t.time_s,
             leg_force_n,
             leg_length_m,
@@ -182,7 +200,7 @@ impl SensorModel {
             }),
             imu,
             firmware: Default::default(),
-        }
+        };
     }
 }
 

@@ -90,87 +90,10 @@ impl Deployer {
             );
             return Err(wrong_state(verb, self.state, GOAL_STATES, &why));
         }
-        let held_in_place = self.holding.as_ref().filter(|h| !h.lifted);
         let task = match command {
-            DeployerCommand::Goto(a) => {
-                check_range("station_m", a.station_m, 0.0, self.mine.length_m)?;
-                if let Some(h) = held_in_place {
-                    let why = format!("holding {} in place; lift it first", h.stinger);
-                    return Err(wrong_state(
-                        verb,
-                        self.state,
-                        "idle with the arm empty or a Stinger lifted",
-                        &why,
-                    ));
-                }
-                self.drive.go_to(a.station_m);
-                Task::Goto
-            }
-            DeployerCommand::Grip(a) => {
-                stinger_proto::keys::validate_id(&a.stinger)
-                    .map_err(|e| refuse(RejectCode::OutOfRange, format!("stinger: {e}")))?;
-                if let Some(h) = &self.holding {
-                    let why = format!("already holding {}", h.stinger);
-                    return Err(wrong_state(
-                        verb,
-                        self.state,
-                        "idle with the arm empty",
-                        &why,
-                    ));
-                }
-                let view = view.filter(|v| v.stinger == a.stinger).ok_or_else(|| {
-                    refuse(
-                        RejectCode::Unavailable,
-                        format!("no status from Stinger {}: is it up?", a.stinger),
-                    )
-                })?;
-                // A Stinger has one holder: never grip one another robot holds (the Stinger
-                // itself refuses a second holder's report too).
-                if let Some(other) = view.held_by.as_ref().filter(|h| **h != self.id) {
-                    return Err(refuse(
-                        RejectCode::HeldByOther,
-                        format!(
-                            "grip refused: {} is held by {other}; a Stinger has one holder",
-                            a.stinger
-                        ),
-                    ));
-                }
-                let station_m = view.station_m.unwrap_or(self.mine.depot_station_m);
-                check_range("stinger station_m", station_m, 0.0, self.mine.length_m)?;
-                self.drive.go_to(station_m);
-                self.actions.push(Action::Follow {
-                    stinger: a.stinger.clone(),
-                });
-                Task::Grip {
-                    stinger: a.stinger,
-                    station_m,
-                    step: GripStep::Drive,
-                }
-            }
-            DeployerCommand::Lift => {
-                let Some(h) = held_in_place else {
-                    let why = match &self.holding {
-                        Some(h) => format!("{} is already lifted", h.stinger),
-                        None => "the arm is empty; grip a Stinger first".into(),
-                    };
-                    return Err(wrong_state(verb, self.state, "holding", &why));
-                };
-                let view = view.filter(|v| v.stinger == h.stinger).ok_or_else(|| {
-                    refuse(
-                        RejectCode::Unavailable,
-                        format!("no status from {}: cannot tell it is stowed", h.stinger),
-                    )
-                })?;
-                if let Some(why) = view.loaded() {
-                    return Err(refuse(
-                        RejectCode::StingerLoaded,
-                        format!("lift refused: {why}"),
-                    ));
-                }
-                Task::Lift {
-                    until_s: self.time_s + self.config.lift_s,
-                }
-            }
+            DeployerCommand::Goto(a) => self.start_goto(verb, a)?,
+            DeployerCommand::Grip(a) => self.start_grip(verb, a, view)?,
+            DeployerCommand::Lift => self.start_lift(verb, view)?,
             DeployerCommand::Place(a) => self.start_place(verb, a, spec)?,
             DeployerCommand::Abort
             | DeployerCommand::Estop
@@ -287,6 +210,99 @@ impl Deployer {
                 }
             }
         }
+    }
+
+    /// `goto`: drive to a station in the mine, unless a Stinger is held in place (lift it
+    /// first).
+    fn start_goto(&mut self, verb: &str, a: GotoArgs) -> Result<Task, Rejected> {
+        check_range("station_m", a.station_m, 0.0, self.mine.length_m)?;
+        if let Some(h) = self.holding.as_ref().filter(|h| !h.lifted) {
+            let why = format!("holding {} in place; lift it first", h.stinger);
+            return Err(wrong_state(
+                verb,
+                self.state,
+                "idle with the arm empty or a Stinger lifted",
+                &why,
+            ));
+        }
+        self.drive.go_to(a.station_m);
+        Ok(Task::Goto)
+    }
+
+    /// `grip`: drive to the named Stinger (where its status says it stands) and grip it, with
+    /// the arm empty, the Stinger's status fresh and no other robot holding it.
+    fn start_grip(
+        &mut self,
+        verb: &str,
+        a: GripArgs,
+        view: Option<&StingerView>,
+    ) -> Result<Task, Rejected> {
+        stinger_proto::keys::validate_id(&a.stinger)
+            .map_err(|e| refuse(RejectCode::OutOfRange, format!("stinger: {e}")))?;
+        if let Some(h) = &self.holding {
+            let why = format!("already holding {}", h.stinger);
+            return Err(wrong_state(
+                verb,
+                self.state,
+                "idle with the arm empty",
+                &why,
+            ));
+        }
+        let view = view.filter(|v| v.stinger == a.stinger).ok_or_else(|| {
+            refuse(
+                RejectCode::Unavailable,
+                format!("no status from Stinger {}: is it up?", a.stinger),
+            )
+        })?;
+        // A Stinger has one holder: never grip one another robot holds (the Stinger itself
+        // refuses a second holder's report too).
+        if let Some(other) = view.held_by.as_ref().filter(|h| **h != self.id) {
+            return Err(refuse(
+                RejectCode::HeldByOther,
+                format!(
+                    "grip refused: {} is held by {other}; a Stinger has one holder",
+                    a.stinger
+                ),
+            ));
+        }
+        let station_m = view.station_m.unwrap_or(self.mine.depot_station_m);
+        check_range("stinger station_m", station_m, 0.0, self.mine.length_m)?;
+        self.drive.go_to(station_m);
+        self.actions.push(Action::Follow {
+            stinger: a.stinger.clone(),
+        });
+        Ok(Task::Grip {
+            stinger: a.stinger,
+            station_m,
+            step: GripStep::Drive,
+        })
+    }
+
+    /// `lift`: lift the Stinger held in place, once its fresh status says it is stowed and
+    /// carries no load.
+    fn start_lift(&mut self, verb: &str, view: Option<&StingerView>) -> Result<Task, Rejected> {
+        let Some(h) = self.holding.as_ref().filter(|h| !h.lifted) else {
+            let why = match &self.holding {
+                Some(h) => format!("{} is already lifted", h.stinger),
+                None => "the arm is empty; grip a Stinger first".into(),
+            };
+            return Err(wrong_state(verb, self.state, "holding", &why));
+        };
+        let view = view.filter(|v| v.stinger == h.stinger).ok_or_else(|| {
+            refuse(
+                RejectCode::Unavailable,
+                format!("no status from {}: cannot tell it is stowed", h.stinger),
+            )
+        })?;
+        if let Some(why) = view.loaded() {
+            return Err(refuse(
+                RejectCode::StingerLoaded,
+                format!("lift refused: {why}"),
+            ));
+        }
+        Ok(Task::Lift {
+            until_s: self.time_s + self.config.lift_s,
+        })
     }
 
     /// Checks a `place` (the hole, the site, a lifted Stinger on board) and drives to the site.

@@ -2,7 +2,7 @@
 //! step's loads), the contact, bit, holder and gravity forces at the new joint state, the truth
 //! they leave, the events the scheduled faults wait for, the sensors' reading.
 
-use stinger_proto::{BodyPose, Leg, SensorFrame, Setpoints, Side, Vec2};
+use stinger_proto::{BodyPose, Leg, Setpoints, Side, Vec2};
 
 use super::model::SimModel;
 use super::state::SimState;
@@ -194,9 +194,14 @@ impl SimState {
         self.seen[4] |= !t.holder_engaged;
     }
 
-    pub(super) fn read_sensors(&mut self, m: &SimModel) -> SensorFrame {
+    /// The sensors read the truth into the state's frame.
+    pub(super) fn read_sensors(&mut self, m: &SimModel) {
         let j = &m.spec.side_joints;
-        self.sensors
-            .read(&m.sensors, &self.truth, (j.min_angle_rad, j.max_angle_rad))
+        self.sensors.read_into(
+            &m.sensors,
+            &self.truth,
+            (j.min_angle_rad, j.max_angle_rad),
+            &mut self.frame,
+        );
     }
 }

@@ -102,15 +102,21 @@ impl Simulator {
     /// Bad input (dt outside (0, [`MAX_DT_S`]], a non-finite setpoint) changes nothing and
     /// returns the last frame again; [`Simulator::try_step`] says why.
     pub fn step(&mut self, setpoints: &Setpoints, dt_s: f64) -> SensorFrame {
-        match self.try_step(setpoints, dt_s) {
-            Ok(frame) => frame,
-            Err(_) => self.state.frame,
-        }
+        // Refused input leaves the state, and so its frame, as they were.
+        let _ = self.state.advance(&self.model, setpoints, dt_s);
+        self.state.frame
     }
 
     /// [`Simulator::step`], refusing bad input with a typed error (and no state change).
     pub fn try_step(&mut self, sp: &Setpoints, dt_s: f64) -> Result<SensorFrame, SimError> {
         self.state.step(&self.model, sp, dt_s)
+    }
+
+    /// [`Simulator::try_step`], lending the new frame instead of copying it out (a lockstep
+    /// loop copies it once, where it keeps it).
+    pub fn advance(&mut self, sp: &Setpoints, dt_s: f64) -> Result<&SensorFrame, SimError> {
+        self.state.advance(&self.model, sp, dt_s)?;
+        Ok(&self.state.frame)
     }
 
     /// The deployment robot grips the body where it is now, carrying its full load.
@@ -216,6 +222,20 @@ impl Simulator {
 }
 
 fn check_input(sp: &Setpoints, dt_s: f64) -> Result<(), SimError> {
+    // Every step asks: one sum answers for all the setpoints (`v - v` is 0 for a finite `v`,
+    // NaN for NaN or an infinity, and NaN stays in a sum); the slow path below names the field.
+    let [l0, l1, l2] = sp.leg_velocity_mps;
+    let [s0, s1] = sp.side_angle_target_rad.map(|a| a.unwrap_or(0.0));
+    let align = sp.drill_align_target_rad.unwrap_or(0.0);
+    let sum = (l0 - l0) + (l1 - l1) + (l2 - l2) + (s0 - s0) + (s1 - s1) + (align - align);
+    let sum = sum + (sp.drill_velocity_mps - sp.drill_velocity_mps);
+    if sum == 0.0 && dt_s > 0.0 && dt_s <= MAX_DT_S {
+        return Ok(());
+    }
+    check_input_slowly(sp, dt_s)
+}
+
+fn check_input_slowly(sp: &Setpoints, dt_s: f64) -> Result<(), SimError> {
     if !(dt_s.is_finite() && dt_s > 0.0 && dt_s <= MAX_DT_S) {
         return Err(SimError::OutOfRange {
             field: "dt_s",

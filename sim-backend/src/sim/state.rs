@@ -153,7 +153,7 @@ impl SimState {
         let rest = JointRates::default();
         let (f, moment) = self.forces(m, &rest);
         self.finish_truth(m, f, moment);
-        self.frame = self.read_sensors(m);
+        self.read_sensors(m);
     }
 
     /// Advances by `dt_s` under `setpoints` and the model `m`; returns the new sensor frame.
@@ -165,6 +165,13 @@ impl SimState {
         sp: &Setpoints,
         dt_s: f64,
     ) -> Result<SensorFrame, SimError> {
+        self.advance(m, sp, dt_s)?;
+        Ok(self.frame)
+    }
+
+    /// [`SimState::step`] without handing the frame back: the new frame is [`SimState::frame`]
+    /// (a lockstep loop reads it there instead of copying it out by value).
+    pub fn advance(&mut self, m: &SimModel, sp: &Setpoints, dt_s: f64) -> Result<(), SimError> {
         check_input(sp, dt_s)?;
         self.fire_due_faults();
         if self.holder_engaged && self.holder_release_at_s.is_some_and(|t| self.time_s >= t) {
@@ -183,8 +190,8 @@ impl SimState {
         self.finish_truth(m, force, moment);
         self.truth.drill_spinning = sp.drill_spin;
         self.note_events();
-        self.frame = self.read_sensors(m);
-        Ok(self.frame)
+        self.read_sensors(m);
+        Ok(())
     }
 
     /// The true state after the last step.

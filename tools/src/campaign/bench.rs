@@ -272,6 +272,65 @@ async fn agents_row(
     .open()
     .await?;
     let fleet = Fleet::from_session(session, "bench")?;
+    let (mut procs, handles) = start_idle_agents(n, &endpoint, programs, &fleet).await?;
+    let (status_seen, status_tasks) = count_statuses(&handles).await?;
+    // Each event counter reads until told to stop, then drains what is still on its way (1 s
+    // quiet).
+    let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
+    let event_tasks = count_events(&handles, &stop_rx).await?;
+
+    let pids: Vec<u32> = procs.procs.iter().map(|p| p.pid()).collect();
+    let cpu0: Vec<Option<f64>> = pids.iter().map(|p| cpu_s(*p)).collect();
+    let status0 = status_seen.load(std::sync::atomic::Ordering::Relaxed);
+    let t0 = Instant::now();
+    let (mut rtt, failed_queries) = query_and_command(&handles, args).await;
+    let wall = t0.elapsed().as_secs_f64();
+    let status_total = status_seen.load(std::sync::atomic::Ordering::Relaxed) - status0;
+    for t in &status_tasks {
+        t.abort();
+    }
+    let cpu: Vec<f64> = pids
+        .iter()
+        .zip(&cpu0)
+        .filter_map(|(p, c0)| Some((cpu_s(*p)? - (*c0)?) / wall * 100.0))
+        .collect();
+    let rss: Vec<f64> = pids
+        .iter()
+        .filter_map(|p| rss_mib(*p).map(|r| r.0))
+        .collect();
+    // Let the last events arrive (each task stops 3 s after its last event), then stop
+    // counting status.
+    let _ = stop_tx.send(true);
+    let (events_expected, events_received, events_lost) =
+        tally_events(event_tasks, &handles).await?;
+    procs.stop_all(Duration::from_secs(5));
+    rtt.sort_by(f64::total_cmp);
+    let p50 = stinger_node::stats::percentile(&rtt, 0.5);
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    Ok(AgentsRow {
+        agents: n,
+        cpu_percent_per_agent: mean(&cpu),
+        cpu_percent_total: cpu.iter().sum(),
+        rss_mib_per_agent: mean(&rss),
+        status_hz_per_agent: status_total as f64 / n as f64 / wall,
+        events_expected,
+        events_received,
+        events_lost,
+        failed_queries,
+        status_rtt_p50_us: p50,
+        status_rtt_p99_us: stinger_node::stats::percentile(&rtt, 0.99),
+        rtt_ratio: baseline_p50_us.map_or(1.0, |b| p50 / b),
+    })
+}
+
+/// Spawns `n` idle agents (`a000`, `a001`, ...; status at 10 Hz), clients of the router at
+/// `endpoint`, waits for their tokens and returns their processes and handles.
+async fn start_idle_agents(
+    n: usize,
+    endpoint: &str,
+    programs: &Programs,
+    fleet: &Fleet,
+) -> Result<(Processes, Vec<Robot>)> {
     let mut procs = Processes::default();
     let ids: Vec<String> = (0..n).map(|i| format!("a{i:03}")).collect();
     for id in &ids {
@@ -283,7 +342,7 @@ async fn agents_row(
             "--mode",
             "client",
             "--connect",
-            &endpoint,
+            endpoint,
             "--no-scouting",
             "--status-hz",
             "10",
@@ -316,11 +375,19 @@ async fn agents_row(
                 .map(|r| r.with_timeout(Duration::from_secs(10)))
         })
         .collect::<std::result::Result<_, _>>()?;
+    Ok((procs, handles))
+}
 
-    // Status publications, all agents, counted over the window.
+/// Counts every agent's status publications in one counter, until the tasks are aborted.
+async fn count_statuses(
+    handles: &[Robot],
+) -> Result<(
+    std::sync::Arc<std::sync::atomic::AtomicU64>,
+    Vec<tokio::task::JoinHandle<()>>,
+)> {
     let status_seen = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
     let mut status_tasks = Vec::new();
-    for r in &handles {
+    for r in handles {
         let mut st = r.statuses().await?;
         let seen = status_seen.clone();
         status_tasks.push(tokio::spawn(async move {
@@ -329,15 +396,25 @@ async fn agents_row(
             }
         }));
     }
-    // Events: subscribe to each, then estop/reset pairs.
+    Ok((status_seen, status_tasks))
+}
+
+/// What one agent's event counter saw: events received, events lost (gaps in the sequence
+/// and missed counts), the last sequence number.
+type EventCount = (u64, u64, Option<u64>);
+
+/// Follows every agent's events, counting those received and the gaps, until `stop` turns
+/// true and a second passes without an event.
+async fn count_events(
+    handles: &[Robot],
+    stop_rx: &tokio::sync::watch::Receiver<bool>,
+) -> Result<Vec<tokio::task::JoinHandle<EventCount>>> {
     let mut event_tasks = Vec::new();
-    // Each counter reads until told to stop, then drains what is still on its way (1 s quiet).
-    let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
-    for r in &handles {
+    for r in handles {
         let mut ev = r.events().await?;
         let mut stop = stop_rx.clone();
         event_tasks.push(tokio::spawn(async move {
-            let (mut got, mut lost, mut last): (u64, u64, Option<u64>) = (0, 0, None);
+            let (mut got, mut lost, mut last): EventCount = (0, 0, None);
             loop {
                 let quiet = if *stop.borrow() { 1 } else { 3600 };
                 let next = tokio::select! {
@@ -359,16 +436,19 @@ async fn agents_row(
             (got, lost, last)
         }));
     }
-    let pids: Vec<u32> = procs.procs.iter().map(|p| p.pid()).collect();
-    let cpu0: Vec<Option<f64>> = pids.iter().map(|p| cpu_s(*p)).collect();
-    let status0 = status_seen.load(std::sync::atomic::Ordering::Relaxed);
+    Ok(event_tasks)
+}
+
+/// Over the window: asks every agent's status in turn (round trips in microseconds) and sends
+/// each the estop/reset pairs; returns the round trips and the queries that failed.
+async fn query_and_command(handles: &[Robot], args: &BenchFleetArgs) -> (Vec<f64>, u64) {
     let t0 = Instant::now();
     let mut rtt = Vec::new();
     let window = Duration::from_secs_f64(args.window_s.max(1.0));
     let mut sent_pairs = 0;
     let mut failed_queries = 0u64;
     while t0.elapsed() < window {
-        for r in &handles {
+        for r in handles {
             let t = Instant::now();
             match r.status().await {
                 Ok(_) => rtt.push(t.elapsed().as_secs_f64() * 1e6),
@@ -376,7 +456,7 @@ async fn agents_row(
             }
         }
         if sent_pairs < args.command_pairs {
-            for r in &handles {
+            for r in handles {
                 if r.estop().await.is_err() || r.reset().await.is_err() {
                     failed_queries += 1;
                 }
@@ -385,56 +465,28 @@ async fn agents_row(
         }
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
-    let wall = t0.elapsed().as_secs_f64();
-    let status_total = status_seen.load(std::sync::atomic::Ordering::Relaxed) - status0;
-    for t in &status_tasks {
-        t.abort();
-    }
-    let cpu: Vec<f64> = pids
-        .iter()
-        .zip(&cpu0)
-        .filter_map(|(p, c0)| Some((cpu_s(*p)? - (*c0)?) / wall * 100.0))
-        .collect();
-    let rss: Vec<f64> = pids
-        .iter()
-        .filter_map(|p| rss_mib(*p).map(|r| r.0))
-        .collect();
-    // Let the last events arrive (each task stops 3 s after its last event), then stop
-    // counting status.
-    let _ = stop_tx.send(true);
+    (rtt, failed_queries)
+}
+
+/// Events expected, received and lost over every agent. Every agent numbers `started` (seq 0)
+/// and 4 events per pair (estop: goal-less stop, phase change; reset: cleared, phase change);
+/// expected is what the agents numbered (their last seq + 1), so a tail lost is counted too.
+async fn tally_events(
+    event_tasks: Vec<tokio::task::JoinHandle<EventCount>>,
+    handles: &[Robot],
+) -> Result<(u64, u64, u64)> {
     let mut events_received = 0;
     let mut events_lost = 0;
-    // Every agent: `started` (seq 0) and 4 events per pair (estop: goal-less stop, phase
-    // change; reset: cleared, phase change) as the controller numbers them.
     for t in event_tasks {
-        let (got, lost, last) = t.await?;
+        let (got, lost, _last) = t.await?;
         events_received += got;
         events_lost += lost;
-        let _ = last;
     }
-    // Expected: what the agents numbered (their last seq + 1), so a tail lost is counted too.
     let mut events_expected = 0;
-    for r in &handles {
+    for r in handles {
         let recent = r.recent_events().await.unwrap_or_default();
         events_expected += recent.iter().map(|e| e.seq + 1).max().unwrap_or(0);
     }
-    events_lost = events_lost.max(events_expected.saturating_sub(events_received));
-    procs.stop_all(Duration::from_secs(5));
-    rtt.sort_by(f64::total_cmp);
-    let p50 = stinger_node::stats::percentile(&rtt, 0.5);
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
-    Ok(AgentsRow {
-        agents: n,
-        cpu_percent_per_agent: mean(&cpu),
-        cpu_percent_total: cpu.iter().sum(),
-        rss_mib_per_agent: mean(&rss),
-        status_hz_per_agent: status_total as f64 / n as f64 / wall,
-        events_expected,
-        events_received,
-        events_lost,
-        failed_queries,
-        status_rtt_p50_us: p50,
-        status_rtt_p99_us: stinger_node::stats::percentile(&rtt, 0.99),
-        rtt_ratio: baseline_p50_us.map_or(1.0, |b| p50 / b),
-    })
+    let events_lost = events_lost.max(events_expected.saturating_sub(events_received));
+    Ok((events_expected, events_received, events_lost))
 }

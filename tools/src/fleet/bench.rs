@@ -257,23 +257,7 @@ async fn bench(mut args: BenchArgs) -> anyhow::Result<ExitCode> {
         .await?;
     let status = robot.status().await?;
     let status_bytes = codec::encode(&status, Format::MsgPack)?.len();
-    // The baseline: a bare queryable in its own process, answering a fixed payload of the
-    // status's size.
-    let bare = Process::new(std::env::current_exe()?)
-        .args(["bench", "--bare-server-port", &bare_port.to_string()])
-        .args(["--bare-size", &status_bytes.to_string()])
-        .stdin(Stdio::null())
-        .spawn()?;
-    let _bare = Child_(bare);
-    let bare_key = BARE_KEY;
-    let deadline = Instant::now() + Duration::from_secs(10);
-    while time_gets(fleet.session(), bare_key, 1).await.is_err() {
-        anyhow::ensure!(
-            Instant::now() < deadline,
-            "the bare queryable did not come up"
-        );
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    }
+    let _bare = start_bare_server(&fleet, bare_port, status_bytes).await?;
     let tick_period_ms = 1e3 / robot.config().await?.loop_hz.min(250.0);
 
     // Idle: let a full jitter window (1000 ticks, 4 s at 250 Hz) pass with nothing asked.
@@ -282,46 +266,9 @@ async fn bench(mut args: BenchArgs) -> anyhow::Result<ExitCode> {
     let cpu0 = cpu_s(pid);
     let t0 = Instant::now();
 
-    let session = fleet.session().clone();
-    let mut telemetry = robot.telemetry(100_000).await?;
-    let counter = tokio::spawn(async move {
-        let (mut n, mut bytes) = (0u64, 0u64);
-        let start = Instant::now();
-        while let Ok(s) = telemetry.next().await {
-            n += 1;
-            bytes += codec::encode(&s, Format::MsgPack)
-                .map(|b| b.len() as u64)
-                .unwrap_or(0);
-            if start.elapsed().as_secs_f64() >= args.telemetry_s {
-                break;
-            }
-        }
-        (
-            n as f64 / start.elapsed().as_secs_f64(),
-            bytes as f64 / start.elapsed().as_secs_f64(),
-        )
-    });
-    let status_key = robot.keys().status();
-    // Warm up both paths, then alternate so drift hits both equally.
-    time_gets(&session, &status_key, 50).await?;
-    time_gets(&session, bare_key, 50).await?;
-    let (mut agent_rt, mut bare_rt) = (Vec::new(), Vec::new());
-    for _ in 0..10 {
-        agent_rt.extend(time_gets(&session, &status_key, args.queries / 10).await?);
-        bare_rt.extend(time_gets(&session, bare_key, args.queries / 10).await?);
-    }
-    let mut accepted = Vec::new();
-    for _ in 0..args.commands {
-        for verb_is_estop in [true, false] {
-            let t = Instant::now();
-            if verb_is_estop {
-                robot.estop().await?;
-            } else {
-                robot.reset().await?;
-            }
-            accepted.push(t.elapsed().as_secs_f64());
-        }
-    }
+    let counter = count_telemetry(robot.telemetry(100_000).await?, args.telemetry_s);
+    let (agent_rt, bare_rt) = alternate_queries(fleet.session(), &robot, args.queries).await?;
+    let accepted = time_commands(&robot, args.commands).await?;
     let (telemetry_per_s, telemetry_bytes_per_s) = counter.await?;
     let jitter_loaded = jitter(&robot).await?;
     let wall = t0.elapsed().as_secs_f64();
@@ -355,6 +302,85 @@ async fn bench(mut args: BenchArgs) -> anyhow::Result<ExitCode> {
         print(&report);
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The baseline: a bare queryable in its own process (this program again), answering a fixed
+/// payload of `size` bytes on `port`; returned once it answers (killed when dropped).
+async fn start_bare_server(fleet: &Fleet, port: u16, size: usize) -> anyhow::Result<Child_> {
+    let bare = Process::new(std::env::current_exe()?)
+        .args(["bench", "--bare-server-port", &port.to_string()])
+        .args(["--bare-size", &size.to_string()])
+        .stdin(Stdio::null())
+        .spawn()?;
+    let bare = Child_(bare);
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while time_gets(fleet.session(), BARE_KEY, 1).await.is_err() {
+        anyhow::ensure!(
+            Instant::now() < deadline,
+            "the bare queryable did not come up"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    Ok(bare)
+}
+
+/// Counts the telemetry samples and their bytes for `seconds`; samples and bytes per second.
+fn count_telemetry(
+    mut telemetry: stinger_client::TelemetryStream,
+    seconds: f64,
+) -> tokio::task::JoinHandle<(f64, f64)> {
+    tokio::spawn(async move {
+        let (mut n, mut bytes) = (0u64, 0u64);
+        let start = Instant::now();
+        while let Ok(s) = telemetry.next().await {
+            n += 1;
+            bytes += codec::encode(&s, Format::MsgPack)
+                .map(|b| b.len() as u64)
+                .unwrap_or(0);
+            if start.elapsed().as_secs_f64() >= seconds {
+                break;
+            }
+        }
+        (
+            n as f64 / start.elapsed().as_secs_f64(),
+            bytes as f64 / start.elapsed().as_secs_f64(),
+        )
+    })
+}
+
+/// `queries` status round trips to the agent and as many to the bare queryable, after a
+/// warm-up of both, in ten alternating blocks so drift hits both equally; seconds each.
+async fn alternate_queries(
+    session: &zenoh::Session,
+    robot: &Robot,
+    queries: usize,
+) -> anyhow::Result<(Vec<f64>, Vec<f64>)> {
+    let status_key = robot.keys().status();
+    time_gets(session, &status_key, 50).await?;
+    time_gets(session, BARE_KEY, 50).await?;
+    let (mut agent_rt, mut bare_rt) = (Vec::new(), Vec::new());
+    for _ in 0..10 {
+        agent_rt.extend(time_gets(session, &status_key, queries / 10).await?);
+        bare_rt.extend(time_gets(session, BARE_KEY, queries / 10).await?);
+    }
+    Ok((agent_rt, bare_rt))
+}
+
+/// `pairs` estop/reset pairs; seconds from each command to its accepted reply.
+async fn time_commands(robot: &Robot, pairs: usize) -> anyhow::Result<Vec<f64>> {
+    let mut accepted = Vec::new();
+    for _ in 0..pairs {
+        for verb_is_estop in [true, false] {
+            let t = Instant::now();
+            if verb_is_estop {
+                robot.estop().await?;
+            } else {
+                robot.reset().await?;
+            }
+            accepted.push(t.elapsed().as_secs_f64());
+        }
+    }
+    Ok(accepted)
 }
 
 fn print(r: &BenchReport) {

@@ -102,50 +102,10 @@ pub async fn bench(mut args: BenchArgs) -> anyhow::Result<ExitCode> {
     let (plain_port, secure_port) = (free_port()?, free_port()?);
     let dir = std::env::temp_dir().join(format!("stinger-bench-secure-{}", std::process::id()));
     let tls = format!("tls/127.0.0.1:{secure_port}");
-    let written = generate(&CertsArgs {
-        out: dir.clone(),
-        namespace: "fleet".into(),
-        stingers: vec!["sec".into()],
-        stinger_count: None,
-        deployers: vec![],
-        supports: vec![],
-        observers: vec![],
-        missions: vec!["bench".into()],
-        router: None,
-        listen: tls.clone(),
-        connect: tls.clone(),
-        sans: vec![],
-        days: 1,
-        force: true,
-        reuse: false,
-        discard_ca_key: false,
-    })?;
-    let config = |cn: &str| written.dir.join(cn).join("zenoh.json5");
-    let spawn = |extra: Vec<String>| {
-        Process::new(&agent)
-            .args(extra)
-            .stdin(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-    };
+    let certs = make_certs(&dir, &tls)?;
+    let config = |cn: &str| certs.join(cn).join("zenoh.json5");
     let plain_endpoint = format!("tcp/127.0.0.1:{plain_port}");
-    let _plain = Child_(spawn(
-        [
-            "--id",
-            "plain",
-            "--no-scouting",
-            "--listen",
-            &plain_endpoint,
-        ]
-        .map(String::from)
-        .to_vec(),
-    )?);
-    let _secure = Child_(spawn(vec![
-        "--id".into(),
-        "sec".into(),
-        "--zenoh-config".into(),
-        config("stinger-sec").display().to_string(),
-    ])?);
+    let _agents = start_agents(&agent, &plain_endpoint, &config("stinger-sec"))?;
 
     let (plain_fleet, _) = connect(&ZenohOptions::loopback(
         Mode::Client,
@@ -198,30 +158,87 @@ pub async fn bench(mut args: BenchArgs) -> anyhow::Result<ExitCode> {
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        let lat = |name: &str, l: &Latency| {
-            println!(
-                "{name:<34} p50 {:>8.1} us  p99 {:>8.1} us  mean {:>8.1} us",
-                l.p50_us, l.p99_us, l.mean_us
-            )
-        };
-        lat("status, plain agent (tcp)", &report.plain);
-        lat("status, secure agent (tls, mTLS, ACL)", &report.secure);
-        println!(
-            "{:<34} mean {:.2}  p50 {:.2}  (bound: 1.6 at p50, release)",
-            "ratio secure / plain", report.ratio_mean, report.ratio_p50
-        );
-        println!(
-            "{:<34} {:.1} ms",
-            "secure session opening", report.secure_open_ms
-        );
-        println!(
-            "{:<34} plain {}, secure {}",
-            "unanswered status queries", report.plain_failed, report.secure_failed
-        );
-        println!(
-            "{:<34} plain {}, secure {} (reads caught by one are asked again)",
-            "links dropped during the run", report.plain_links_dropped, report.secure_links_dropped
-        );
+        print(&report);
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The fleet's certificates for the run in `dir` (a Stinger `sec`, a mission client `bench`,
+/// both on `tls`); returns the directory they were written to.
+fn make_certs(dir: &std::path::Path, tls: &str) -> anyhow::Result<std::path::PathBuf> {
+    let written = generate(&CertsArgs {
+        out: dir.to_path_buf(),
+        namespace: "fleet".into(),
+        stingers: vec!["sec".into()],
+        stinger_count: None,
+        deployers: vec![],
+        supports: vec![],
+        observers: vec![],
+        missions: vec!["bench".into()],
+        router: None,
+        listen: tls.to_string(),
+        connect: tls.to_string(),
+        sans: vec![],
+        days: 1,
+        force: true,
+        reuse: false,
+        discard_ca_key: false,
+    })?;
+    Ok(written.dir)
+}
+
+/// Spawns the two agents: `plain` listening on `plain_endpoint`, `sec` with the secure Zenoh
+/// configuration `secure_config`; each is killed when its handle drops.
+fn start_agents(
+    agent: &std::path::Path,
+    plain_endpoint: &str,
+    secure_config: &std::path::Path,
+) -> anyhow::Result<(Child_, Child_)> {
+    let spawn = |extra: Vec<String>| {
+        Process::new(agent)
+            .args(extra)
+            .stdin(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+    };
+    let plain = Child_(spawn(
+        ["--id", "plain", "--no-scouting", "--listen", plain_endpoint]
+            .map(String::from)
+            .to_vec(),
+    )?);
+    let secure = Child_(spawn(vec![
+        "--id".into(),
+        "sec".into(),
+        "--zenoh-config".into(),
+        secure_config.display().to_string(),
+    ])?);
+    Ok((plain, secure))
+}
+
+/// The report as text.
+fn print(report: &SecureBenchReport) {
+    let lat = |name: &str, l: &Latency| {
+        println!(
+            "{name:<34} p50 {:>8.1} us  p99 {:>8.1} us  mean {:>8.1} us",
+            l.p50_us, l.p99_us, l.mean_us
+        )
+    };
+    lat("status, plain agent (tcp)", &report.plain);
+    lat("status, secure agent (tls, mTLS, ACL)", &report.secure);
+    println!(
+        "{:<34} mean {:.2}  p50 {:.2}  (bound: 1.6 at p50, release)",
+        "ratio secure / plain", report.ratio_mean, report.ratio_p50
+    );
+    println!(
+        "{:<34} {:.1} ms",
+        "secure session opening", report.secure_open_ms
+    );
+    println!(
+        "{:<34} plain {}, secure {}",
+        "unanswered status queries", report.plain_failed, report.secure_failed
+    );
+    println!(
+        "{:<34} plain {}, secure {} (reads caught by one are asked again)",
+        "links dropped during the run", report.plain_links_dropped, report.secure_links_dropped
+    );
 }

@@ -180,6 +180,69 @@ async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
             args.firmware_time_scale,
         )?),
     };
+    let agent = start_agent(&args, &endpoint, firmware.as_ref())?;
+    let options = ZenohOptions::loopback(Mode::Peer, vec![], vec![endpoint]);
+    let fleet = stinger_client::Fleet::connect(&options, "fleet").await?;
+    let robot = fleet.wait_for_robot("s1", Duration::from_secs(30)).await?;
+    let printer = print_phases(robot.events().await?);
+    let recorder = record_telemetry(robot.telemetry(4096).await?);
+
+    let steps = run_plan(&robot, mission_plan(&args)).await?;
+    let (outcome, exit) = verdict(&steps);
+    // Let the last events and samples arrive, then stop the agent (its last event ends the
+    // printer).
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    let stopped = tokio::task::spawn_blocking(move || agent.stop(Duration::from_secs(10))).await?;
+    if !stopped {
+        eprintln!("warning: the agent did not stop within 10 s of SIGINT and was killed");
+    }
+    if let Some(f) = firmware {
+        super::firmware_rig::print_stats(&f.stop()?);
+    }
+    let (at_end_of, controller_events) =
+        tokio::time::timeout(Duration::from_secs(5), printer).await??;
+    drop(robot);
+    drop(fleet);
+    let samples = tokio::time::timeout(Duration::from_secs(5), recorder)
+        .await
+        .unwrap_or(Ok(Vec::new()))
+        .unwrap_or_default();
+
+    let rows = force_rows(&at_end_of, &samples);
+    if args.json {
+        let report = serde_json::json!({
+            "outcome": outcome,
+            "succeeded": steps.iter().all(StepResult::succeeded) && !steps.is_empty(),
+            "goals": steps,
+            "forces": rows,
+        });
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print_table(&rows);
+    }
+    write_csv(&args.csv, &samples)?;
+    let report = as_report(&samples, controller_events);
+    crate::sim_mission::plot(&args.plot, "full mission over Zenoh", &report)?;
+    println!(
+        "\nforce series ({} samples) written to {} and plotted in {}; mission took {:.1} s of wall clock",
+        samples.len(),
+        args.csv.display(),
+        args.plot.display(),
+        started.elapsed().as_secs_f64()
+    );
+    if !args.json {
+        println!("mission: {outcome}");
+    }
+    Ok(exit)
+}
+
+/// Starts the `stinger-agent` program as robot `s1`, listening on `endpoint`: on the simulator,
+/// or on the firmware's pseudo-terminal (whose clock then paces it).
+fn start_agent(
+    args: &MissionArgs,
+    endpoint: &str,
+    firmware: Option<&super::firmware_rig::FirmwareRig>,
+) -> anyhow::Result<stinger_campaign::launch::Proc> {
     let program = stinger_campaign::launch::program_built("stinger-agent", "stinger-agent")?;
     // On serial the firmware's clock paces the agent.
     let time_scale = if firmware.is_some() {
@@ -191,7 +254,7 @@ async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
         "--id",
         "s1",
         "--listen",
-        &endpoint,
+        endpoint,
         "--no-scouting",
         "--time-scale",
         &time_scale.to_string(),
@@ -201,7 +264,7 @@ async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
     .iter()
     .map(|s| s.to_string())
     .collect();
-    if let Some(f) = &firmware {
+    if let Some(f) = firmware {
         agent_args.extend([
             "--backend".into(),
             "serial".into(),
@@ -209,9 +272,8 @@ async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
             f.path.clone(),
         ]);
     }
-    let mut agent =
-        stinger_campaign::launch::Proc::spawn("stinger/s1", &program, &agent_args, true)?;
-    match &firmware {
+    let agent = stinger_campaign::launch::Proc::spawn("stinger/s1", &program, &agent_args, true)?;
+    match firmware {
         Some(f) => println!(
             "agent s1 on the firmware over {} ({} scenario), listening on {endpoint}",
             f.path, args.scenario
@@ -221,13 +283,17 @@ async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
             args.scenario, args.time_scale
         ),
     }
-    let options = ZenohOptions::loopback(Mode::Peer, vec![], vec![endpoint]);
-    let fleet = stinger_client::Fleet::connect(&options, "fleet").await?;
-    let robot = fleet.wait_for_robot("s1", Duration::from_secs(30)).await?;
+    Ok(agent)
+}
 
-    // Phases as they happen, and the forces at the end of each bracing phase.
-    let mut events = robot.events().await?;
-    let printer = tokio::spawn(async move {
+/// What the phase printer hands back: the leg forces as each phase ended, and the controller's
+/// events as received.
+type PhaseLog = (Vec<(Phase, [f64; 3])>, Vec<Event>);
+
+/// Prints the phases and the notable events as they happen (until the agent says it stops)
+/// and keeps the forces at the end of each phase.
+fn print_phases(mut events: stinger_client::EventStream) -> tokio::task::JoinHandle<PhaseLog> {
+    tokio::spawn(async move {
         let mut at_end_of = Vec::new();
         let mut controller_events = Vec::new();
         loop {
@@ -267,17 +333,25 @@ async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
             }
         }
         (at_end_of, controller_events)
-    });
-    let mut telemetry = robot.telemetry(4096).await?;
-    let recorder = tokio::spawn(async move {
+    })
+}
+
+/// Keeps every telemetry sample until the stream ends.
+fn record_telemetry(
+    mut telemetry: stinger_client::TelemetryStream,
+) -> tokio::task::JoinHandle<Vec<TelemetrySample>> {
+    tokio::spawn(async move {
         let mut samples: Vec<TelemetrySample> = Vec::new();
         while let Ok(s) = telemetry.next().await {
             samples.push(s);
         }
         samples
-    });
+    })
+}
 
-    let plan = [
+/// The mission's commands in order: open, brace, drill the asked hole, release.
+fn mission_plan(args: &MissionArgs) -> [(&'static str, stinger_proto::mission::Command); 4] {
+    [
         (
             "open",
             stinger_proto::mission::Command::Open(OpenArgs::default()),
@@ -295,7 +369,15 @@ async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
             }),
         ),
         ("release", stinger_proto::mission::Command::Release),
-    ];
+    ]
+}
+
+/// Sends each command and follows its goal to the end, printing how it ended; stops at a
+/// refusal, or at a goal that neither succeeded nor halted.
+async fn run_plan(
+    robot: &stinger_client::Robot,
+    plan: [(&'static str, stinger_proto::mission::Command); 4],
+) -> anyhow::Result<Vec<StepResult>> {
     let mut steps = Vec::new();
     for (name, command) in plan {
         let goal = match robot.command(command).await {
@@ -328,26 +410,12 @@ async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
             break;
         }
     }
-    let (outcome, exit) = verdict(&steps);
-    // Let the last events and samples arrive, then stop the agent (its last event ends the
-    // printer).
-    tokio::time::sleep(Duration::from_millis(200)).await;
-    let stopped = tokio::task::spawn_blocking(move || agent.stop(Duration::from_secs(10))).await?;
-    if !stopped {
-        eprintln!("warning: the agent did not stop within 10 s of SIGINT and was killed");
-    }
-    if let Some(f) = firmware {
-        super::firmware_rig::print_stats(&f.stop()?);
-    }
-    let (at_end_of, controller_events) =
-        tokio::time::timeout(Duration::from_secs(5), printer).await??;
-    drop(robot);
-    drop(fleet);
-    let samples = tokio::time::timeout(Duration::from_secs(5), recorder)
-        .await
-        .unwrap_or(Ok(Vec::new()))
-        .unwrap_or_default();
+    Ok(steps)
+}
 
+/// The measured forces beside the paper's: at the end of initial and of hard bracing, and at
+/// the drilling's peak on the central leg.
+fn force_rows(at_end_of: &[(Phase, [f64; 3])], samples: &[TelemetrySample]) -> Vec<ForceRow> {
     let end_of = |phase: Phase| at_end_of.iter().find(|(p, _)| *p == phase).map(|(_, f)| *f);
     let drilling: Vec<_> = samples
         .iter()
@@ -376,31 +444,7 @@ async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
             });
         }
     }
-    if args.json {
-        let report = serde_json::json!({
-            "outcome": outcome,
-            "succeeded": steps.iter().all(StepResult::succeeded) && !steps.is_empty(),
-            "goals": steps,
-            "forces": rows,
-        });
-        println!("{}", serde_json::to_string_pretty(&report)?);
-    } else {
-        print_table(&rows);
-    }
-    write_csv(&args.csv, &samples)?;
-    let report = as_report(&samples, controller_events);
-    crate::sim_mission::plot(&args.plot, "full mission over Zenoh", &report)?;
-    println!(
-        "\nforce series ({} samples) written to {} and plotted in {}; mission took {:.1} s of wall clock",
-        samples.len(),
-        args.csv.display(),
-        args.plot.display(),
-        started.elapsed().as_secs_f64()
-    );
-    if !args.json {
-        println!("mission: {outcome}");
-    }
-    Ok(exit)
+    rows
 }
 
 /// The telemetry and events received, in the shape of a headless run's report, so the same
