@@ -95,7 +95,8 @@ impl TipContact {
         v: Vec2,
     ) -> ContactResult {
         // The wall cannot come closer than the distance the tip moved since the last query.
-        if self.clearance_m - (p - self.probe_at).norm() > 0.0 {
+        // (A tip in the rock has no clearance to spend: no distance to take then.)
+        if self.clearance_m > 0.0 && self.clearance_m - (p - self.probe_at).norm() > 0.0 {
             self.anchor = None;
             return ContactResult::default();
         }

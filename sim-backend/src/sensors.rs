@@ -32,8 +32,8 @@ fn round(x: f64) -> f64 {
     /// 2^52: from here on every double is an integer.
     const WHOLE: f64 = 4_503_599_627_370_496.0;
     let a = x.abs();
-    // NaN fails the comparison and comes back as it is, as do the infinities.
-    if !(a < WHOLE) {
+    // NaN and the infinities come back as they are.
+    if a >= WHOLE || a.is_nan() {
         return x;
     }
     // Adding 2^52 rounds `a` to the nearest integer, ties to even (exact below 2^52); a tie

@@ -74,6 +74,7 @@ impl SimState {
         self.bit_in_hole = false;
         self.bit_clearance_m = 0.0;
         self.bit_probe_at = Vec2::zeros();
+        self.drill_path = Default::default();
         self.depth_m = 0.0;
         self.engage_holder();
         self.pending.clear();

@@ -5,7 +5,7 @@
 
 use stinger_proto::{SensorFrame, Setpoints, Vec2};
 
-use super::drill::Hole;
+use super::drill::{DrillPath, Hole};
 use super::model::SimModel;
 use super::{check_input, JointRates};
 use crate::contact::TipContact;
@@ -34,6 +34,8 @@ pub struct SimState {
     /// Clearance of the bit at `bit_probe_at`, to skip wall queries while it is far from rock.
     pub(super) bit_clearance_m: f64,
     pub(super) bit_probe_at: Vec2,
+    /// Room around the body point and the bit, to skip the ray cast after a hole.
+    pub(super) drill_path: DrillPath,
     pub(super) depth_m: f64,
     pub(super) wear: f64,
     pub(super) fluid_l: f64,
@@ -120,6 +122,7 @@ impl SimState {
             bit_in_hole: false,
             bit_clearance_m: 0.0,
             bit_probe_at: Vec2::zeros(),
+            drill_path: DrillPath::default(),
             depth_m: 0.0,
             wear: 0.0,
             fluid_l: m.power.drilling_fluid_l,

@@ -180,7 +180,7 @@ async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
             args.firmware_time_scale,
         )?),
     };
-    let agent = start_agent(&args, &endpoint, firmware.as_ref())?;
+    let mut agent = start_agent(&args, &endpoint, firmware.as_ref())?;
     let options = ZenohOptions::loopback(Mode::Peer, vec![], vec![endpoint]);
     let fleet = stinger_client::Fleet::connect(&options, "fleet").await?;
     let robot = fleet.wait_for_robot("s1", Duration::from_secs(30)).await?;
