@@ -306,6 +306,22 @@ impl Scenario {
     /// Checks every field against its allowed range.
     pub fn validate(&self) -> Result<(), ScenarioError> {
         self.robot.validate()?;
+        self.check_placement()?;
+        self.check_rock()?;
+        self.check_sensors()?;
+        for (i, g) in self.gravity_mps2.iter().enumerate() {
+            check_range(&format!("gravity_mps2[{i}]"), *g, -100.0, 100.0)?;
+        }
+        self.check_holder()?;
+        self.check_power()?;
+        for (i, f) in self.faults.iter().enumerate() {
+            crate::fault::check_scheduled(i, f)?;
+        }
+        Ok(())
+    }
+
+    /// The pose (inside the tunnel in fixed mode), the arm's reach, the initial joints.
+    fn check_placement(&self) -> Result<(), ScenarioError> {
         let p = &self.placement;
         check_range("placement.x_m", p.x_m, -1.0e3, 1.0e3)?;
         check_range("placement.y_m", p.y_m, -1.0e3, 1.0e3)?;
@@ -343,6 +359,11 @@ impl Scenario {
                 )?;
             }
         }
+        Ok(())
+    }
+
+    /// The rock's contact and cutting figures.
+    fn check_rock(&self) -> Result<(), ScenarioError> {
         let r = &self.rock;
         check_range("rock.stiffness_n_per_m", r.stiffness_n_per_m, 1.0e3, 1.0e8)?;
         check_range("rock.damping_s_per_m", r.damping_s_per_m, 0.0, 100.0)?;
@@ -374,6 +395,11 @@ impl Scenario {
         )?;
         check_range("rock.drill_max_rate_mps", r.drill_max_rate_mps, 0.0, 1.0)?;
         check_range("rock.bit_wear_per_m", r.bit_wear_per_m, 0.0, 1.0e3)?;
+        Ok(())
+    }
+
+    /// The sensors' noise, bias and resolution.
+    fn check_sensors(&self) -> Result<(), ScenarioError> {
         let s = &self.sensors;
         check_range("sensors.force_noise_n", s.force_noise_n, 0.0, 1.0e3)?;
         for (i, b) in s.force_bias_n.iter().enumerate() {
@@ -394,9 +420,11 @@ impl Scenario {
         )?;
         check_range("sensors.voltage_noise_v", s.voltage_noise_v, 0.0, 10.0)?;
         check_range("sensors.imu_noise_rad", s.imu_noise_rad, 0.0, 0.5)?;
-        for (i, g) in self.gravity_mps2.iter().enumerate() {
-            check_range(&format!("gravity_mps2[{i}]"), *g, -100.0, 100.0)?;
-        }
+        Ok(())
+    }
+
+    /// The deployment robot's grip.
+    fn check_holder(&self) -> Result<(), ScenarioError> {
         let h = &self.holder;
         if let Some(t) = h.release_at_s {
             check_range("holder.release_at_s", t, 0.0, 1.0e6)?;
@@ -417,6 +445,11 @@ impl Scenario {
         )?;
         check_range("holder.max_force_n", h.max_force_n, 0.0, 1.0e5)?;
         check_range("holder.max_torque_nm", h.max_torque_nm, 0.0, 1.0e5)?;
+        Ok(())
+    }
+
+    /// The battery, the drives and the drilling fluid.
+    fn check_power(&self) -> Result<(), ScenarioError> {
         let w = &self.power;
         check_range("power.battery_energy_j", w.battery_energy_j, 0.0, 1.0e9)?;
         check_range("power.nominal_voltage_v", w.nominal_voltage_v, 1.0, 100.0)?;
@@ -431,9 +464,6 @@ impl Scenario {
         check_range("power.drive_efficiency", w.drive_efficiency, 0.01, 1.0)?;
         check_range("power.drilling_fluid_l", w.drilling_fluid_l, 0.0, 1.0e4)?;
         check_range("power.fluid_rate_l_per_s", w.fluid_rate_l_per_s, 0.0, 10.0)?;
-        for (i, f) in self.faults.iter().enumerate() {
-            crate::fault::check_scheduled(i, f)?;
-        }
         Ok(())
     }
 }

@@ -222,14 +222,17 @@ impl Simulator {
 }
 
 fn check_input(sp: &Setpoints, dt_s: f64) -> Result<(), SimError> {
-    // Every step asks: one sum answers for all the setpoints (`v - v` is 0 for a finite `v`,
-    // NaN for NaN or an infinity, and NaN stays in a sum); the slow path below names the field.
+    // Every step asks: one sum answers for all the setpoints (`v * 0.0` is zero for a finite
+    // `v`, NaN for NaN or an infinity, and NaN stays in a sum); the slow path below, which
+    // names the field, runs only when it fails.
     let [l0, l1, l2] = sp.leg_velocity_mps;
     let [s0, s1] = sp.side_angle_target_rad.map(|a| a.unwrap_or(0.0));
     let align = sp.drill_align_target_rad.unwrap_or(0.0);
-    let sum = (l0 - l0) + (l1 - l1) + (l2 - l2) + (s0 - s0) + (s1 - s1) + (align - align);
-    let sum = sum + (sp.drill_velocity_mps - sp.drill_velocity_mps);
-    if sum == 0.0 && dt_s > 0.0 && dt_s <= MAX_DT_S {
+    let zero = [l0, l1, l2, s0, s1, align, sp.drill_velocity_mps]
+        .iter()
+        .fold(0.0, |sum, v| sum + v * 0.0);
+    let finite = zero == 0.0;
+    if finite && dt_s > 0.0 && dt_s <= MAX_DT_S {
         return Ok(());
     }
     check_input_slowly(sp, dt_s)
