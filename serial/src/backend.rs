@@ -419,7 +419,9 @@ impl Backend for SerialBackend {
                 .clone()
                 .filter(|_| st.health != Some(LinkHealth::Up))
                 .unwrap_or_else(|| match quiet_ms {
-                    Some(ms) => format!("no telemetry for {ms} ms (the link time-out is {timeout:?})"),
+                    Some(ms) => {
+                        format!("no telemetry for {ms} ms (the link time-out is {timeout:?})")
+                    }
                     None => format!("no telemetry for {timeout:?}"),
                 });
             return Err(BackendError::LinkLost(why));

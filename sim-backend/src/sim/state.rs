@@ -5,7 +5,7 @@
 
 use stinger_proto::{SensorFrame, Setpoints, Vec2};
 
-use super::drill::Hole;
+use super::drill::{DrillPath, Hole};
 use super::model::SimModel;
 use super::{check_input, JointRates};
 use crate::contact::TipContact;
@@ -34,6 +34,8 @@ pub struct SimState {
     /// Clearance of the bit at `bit_probe_at`, to skip wall queries while it is far from rock.
     pub(super) bit_clearance_m: f64,
     pub(super) bit_probe_at: Vec2,
+    /// Room around the body point and the bit, to skip the ray cast after a hole.
+    pub(super) drill_path: DrillPath,
     pub(super) depth_m: f64,
     pub(super) wear: f64,
     pub(super) fluid_l: f64,
@@ -120,6 +122,7 @@ impl SimState {
             bit_in_hole: false,
             bit_clearance_m: 0.0,
             bit_probe_at: Vec2::zeros(),
+            drill_path: DrillPath::default(),
             depth_m: 0.0,
             wear: 0.0,
             fluid_l: m.power.drilling_fluid_l,
@@ -153,7 +156,7 @@ impl SimState {
         let rest = JointRates::default();
         let (f, moment) = self.forces(m, &rest);
         self.finish_truth(m, f, moment);
-        self.frame = self.read_sensors(m);
+        self.read_sensors(m);
     }
 
     /// Advances by `dt_s` under `setpoints` and the model `m`; returns the new sensor frame.
@@ -165,6 +168,13 @@ impl SimState {
         sp: &Setpoints,
         dt_s: f64,
     ) -> Result<SensorFrame, SimError> {
+        self.advance(m, sp, dt_s)?;
+        Ok(self.frame)
+    }
+
+    /// [`SimState::step`] without handing the frame back: the new frame is [`SimState::frame`]
+    /// (a lockstep loop reads it there instead of copying it out by value).
+    pub fn advance(&mut self, m: &SimModel, sp: &Setpoints, dt_s: f64) -> Result<(), SimError> {
         check_input(sp, dt_s)?;
         self.fire_due_faults();
         if self.holder_engaged && self.holder_release_at_s.is_some_and(|t| self.time_s >= t) {
@@ -183,8 +193,8 @@ impl SimState {
         self.finish_truth(m, force, moment);
         self.truth.drill_spinning = sp.drill_spin;
         self.note_events();
-        self.frame = self.read_sensors(m);
-        Ok(self.frame)
+        self.read_sensors(m);
+        Ok(())
     }
 
     /// The true state after the last step.
