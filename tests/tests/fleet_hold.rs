@@ -287,8 +287,10 @@ async fn a_slip_while_unheld_is_held_by_a_deployer_before_anything_moves_and_the
     );
     assert!(status.needs.iter().any(|n| n.supply == Supply::Hold));
     let forces = status.forces.leg_force_n;
+    // Still pressing on the rock (how much each keeps depends on where the planner braced).
+    let contact_n = stinger_control::controller::ControllerConfig::default().contact_threshold_n;
     assert!(
-        forces[0] > 50.0 && forces[1] > 50.0,
+        forces[0] > contact_n && forces[1] > contact_n,
         "the central and left legs keep the brace: {forces:?}"
     );
 
@@ -305,7 +307,7 @@ async fn a_slip_while_unheld_is_held_by_a_deployer_before_anything_moves_and_the
         world.moved_unheld_m * 1e3
     );
     assert!(
-        world.min_leg_force_unheld_n[0] > 50.0 && world.min_leg_force_unheld_n[1] > 50.0,
+        world.min_leg_force_unheld_n[0] > contact_n && world.min_leg_force_unheld_n[1] > contact_n,
         "the brace kept its force until held: {:?}",
         world.min_leg_force_unheld_n
     );

@@ -25,9 +25,10 @@ const TIME_SCALE: f64 = 40.0;
 const HOLE_MM: f64 = 10.0;
 /// The campaign's thrust: more than some holes' capacity, so each hole's own cap shows.
 const THRUST_N: f64 = 650.0;
-/// The pattern: the up axis and 2 deg either side, well inside the friction cone's limit in
-/// koutzi-x+061.0 (+-0.08 rad, 4.6 deg, is refused there: docs/bracing.md).
-const PATTERN_DEG: [f64; 3] = [0.0, 2.0, -2.0];
+/// The pattern: the up axis and two turns to one side, inside what the compliant brace's check
+/// (statics (5)) lets the planner's braces in these sections take: turned the other way, +0.8
+/// deg put 944 N on a central leg (limit 900 N) at this thrust, and the hole was refused.
+const PATTERN_DEG: [f64; 3] = [0.0, -0.8, -1.6];
 
 /// Two Koutzi sections the planner braces in, one site each.
 const MINE: &str = r#"

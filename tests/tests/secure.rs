@@ -9,7 +9,9 @@ use std::time::{Duration, Instant};
 
 use stinger_client::{ClientError, Fleet, Mode, Robot, ZenohOptions};
 use stinger_proto::codec::{self, Format};
-use stinger_proto::mission::{BraceArgs, EventKind, GoalId, GoalOutcome, OpenArgs, Phase, Verb};
+use stinger_proto::mission::{
+    BraceArgs, Command, EventKind, GoalId, GoalOutcome, OpenArgs, Phase, Verb,
+};
 use stinger_proto::wire::{EventBody, EventMessage, GoalState};
 use stinger_tests::secure::{tls_loopback, SecureFleet};
 use stinger_tests::{agent_config, free_port, loopback, raw_get, start_agent};
@@ -141,7 +143,14 @@ async fn hears_forged(fleet: &Fleet) -> bool {
 async fn brace_is_not_fooled(robot: &Robot) {
     let mut events = robot.events().await.unwrap();
     let mut statuses = robot.statuses().await.unwrap();
-    let goal = robot.brace(BraceArgs::default()).await.unwrap();
+    // Under a request id, sent again on a lost reply (a TLS link under load lost one: NoReply).
+    let goal = stinger_tests::goal_as(
+        robot,
+        Command::Brace(BraceArgs::default()),
+        "not-fooled-brace",
+    )
+    .await
+    .unwrap();
     let started = Instant::now();
     let done = robot
         .wait_goal(goal, Duration::from_secs(40))
