@@ -176,7 +176,7 @@ impl RigLink {
                 .push((self.rig.time_ms(), self.rig.frame().leg_force_n));
         }
         let chunk_ms = self.host.map_or(1, |h| h.chunk_ms.max(1));
-        if self.rig.time_ms() % chunk_ms != 0 {
+        if !self.rig.time_ms().is_multiple_of(chunk_ms) {
             // The firmware's bytes wait in the bridge until its run of steps ends.
             return Ok(());
         }
