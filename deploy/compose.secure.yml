@@ -13,7 +13,7 @@
 # again, it keeps them (`--reuse`); asked for other Stingers, it refuses until `down -v`. The
 # CA's key is not kept: no container can sign a new subject.
 #
-# Every link is TLS with client certificates and a password; the router listens on TLS only
+# Every link is QUIC (TLS 1.3) with client certificates and a password; the router listens on QUIC only
 # and enforces the fleet's access-control policy. Its REST plugin is off: it would answer
 # anyone with the router's own rights (docs/security.md, "The router's REST plugin").
 version: "2.4"
@@ -33,7 +33,7 @@ services:
               "--router", "hub", "--stinger-count", "${STINGER_COUNT:-2}",
               "--deployer", "d1", "--support", "u1",
               "--mission", "campaign", "--observer", "health",
-              "--listen", "tls/0.0.0.0:7447", "--connect", "tls/router:7447", "--san", "router"]
+              "--listen", "quic/0.0.0.0:7447", "--connect", "quic/router:7447", "--san", "router"]
     volumes:
       - certs:/certs
 

@@ -3,7 +3,7 @@
 //! ```text
 //! cargo run -p stinger-client --example mission -- tcp/127.0.0.1:7447 s1
 //! # secure mode (docs/security.md): a mission subject's configuration from `stingerctl certs`
-//! cargo run -p stinger-client --example mission -- tls/127.0.0.1:7447 s1 certs/mission-ops/zenoh.json5
+//! cargo run -p stinger-client --example mission -- quic/127.0.0.1:7447 s1 certs/mission-ops/zenoh.json5
 //! ```
 //! (an agent to talk to: `cargo run -p stinger-agent -- --listen tcp/127.0.0.1:7447 --time-scale 20`)
 

@@ -31,9 +31,18 @@ pub use local::{load, start_fleet, LaunchOptions, LocalFleet};
 pub use runner::{run_campaign, RunOptions};
 pub use secure_launch::{SecureFleetCerts, SecureOptions};
 
-/// A free TCP port on loopback (the OS picks it; the listener is closed at once).
+/// A port free on loopback for both TCP and UDP right now (the OS picks it; the sockets are
+/// closed at once): plain endpoints are TCP, secure ones QUIC, which listens on UDP.
 pub fn free_port() -> std::io::Result<u16> {
-    Ok(std::net::TcpListener::bind("127.0.0.1:0")?
-        .local_addr()?
-        .port())
+    let mut last = None;
+    for _ in 0..64 {
+        let port = std::net::TcpListener::bind("127.0.0.1:0")?
+            .local_addr()?
+            .port();
+        match std::net::UdpSocket::bind(("127.0.0.1", port)) {
+            Ok(_) => return Ok(port),
+            Err(e) => last = Some(e),
+        }
+    }
+    Err(last.unwrap_or_else(|| std::io::Error::other("no free port on loopback")))
 }

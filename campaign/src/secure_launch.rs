@@ -34,7 +34,7 @@ pub struct SecureOptions {
 pub struct SecureFleetCerts {
     /// The directory `stingerctl certs` wrote.
     pub dir: PathBuf,
-    /// The router's TLS endpoint (every configuration connects to it).
+    /// The router's secure (QUIC) endpoint (every configuration connects to it).
     pub endpoint: String,
     /// True when the directory was given, and so stays.
     pub kept: bool,
@@ -44,7 +44,8 @@ impl SecureFleetCerts {
     /// Writes the certificates of `campaign`'s robots, the router, the campaign runner and an
     /// observer, the router listening on a free port of loopback.
     pub fn generate(campaign: &Campaign, options: &SecureOptions) -> Result<Self> {
-        let endpoint = format!("tls/127.0.0.1:{}", crate::free_port()?);
+        let endpoint =
+            stinger_secure::secure_endpoint(&format!("127.0.0.1:{}", crate::free_port()?));
         let (out, kept) = match &options.certs {
             Some(dir) => (dir.clone(), true),
             None => (

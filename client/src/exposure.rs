@@ -60,13 +60,18 @@ pub fn is_loopback(endpoint: &str) -> bool {
         || host.parse::<IpAddr>().is_ok_and(|ip| ip.is_loopback())
 }
 
-/// True when connections on `endpoint` must authenticate: a usrpwd dictionary, or a TLS
-/// endpoint with client certificates required (`enable_mtls`).
+/// True when `endpoint`'s link encrypts: TLS, or QUIC (TLS 1.3 inside, secure mode's link).
+fn encrypts(endpoint: &str) -> bool {
+    endpoint.starts_with("tls/") || endpoint.starts_with("quic/")
+}
+
+/// True when connections on `endpoint` must authenticate: a usrpwd dictionary, or a TLS or
+/// QUIC endpoint with client certificates required (`enable_mtls`, QUIC reads it there too).
 pub fn authenticates(config: &zenoh::Config, endpoint: &str) -> bool {
     let dictionary = json(config, "transport/auth/usrpwd/dictionary_file")
         .is_some_and(|v| v.as_str().is_some_and(|s| !s.is_empty()));
     let mtls = json(config, "transport/link/tls/enable_mtls").is_some_and(|v| v == true);
-    dictionary || (endpoint.starts_with("tls/") && mtls)
+    dictionary || (encrypts(endpoint) && mtls)
 }
 
 /// True when the configuration enforces access-control lists.
@@ -88,10 +93,10 @@ pub fn warnings(config: &zenoh::Config) -> Vec<String> {
                 "listening on {e} beyond loopback without authentication: anyone who reaches it \
                  can command and impersonate the robot (secure mode: docs/security.md)"
             ));
-        } else if !e.starts_with("tls/") {
+        } else if !encrypts(e) {
             out.push(format!(
                 "listening on {e} beyond loopback without encryption: passwords are challenged, \
-                 but traffic can be read and altered on the way (use tls/, docs/security.md)"
+                 but traffic can be read and altered on the way (use quic/, docs/security.md)"
             ));
         }
     }
@@ -173,6 +178,12 @@ mod tests {
             ("access_control/enabled", "true"),
         ]);
         assert!(warnings(&mtls).is_empty(), "{:?}", warnings(&mtls));
+        let quic = config(&[
+            ("listen/endpoints", r#"["quic/0.0.0.0:7447"]"#),
+            ("transport/link/tls/enable_mtls", "true"),
+            ("access_control/enabled", "true"),
+        ]);
+        assert!(warnings(&quic).is_empty(), "{:?}", warnings(&quic));
         // Client certificates do not authenticate a plain TCP listener.
         let mixed = config(&[
             ("listen/endpoints", r#"["tcp/0.0.0.0:7447"]"#),

@@ -342,10 +342,9 @@ impl Speaker {
     /// A read (a query that changes nothing: status, config, events, workspace): as
     /// [`Speaker::ask`], but asked again (up to [`READ_ATTEMPTS`] times) when no reply came and
     /// the query ended well before its time-out. That is a link that went down under the query,
-    /// not a silent robot: Zenoh 1.10's TLS link shares one rustls connection between its
-    /// reading and writing tasks, and a write that meets a read fails and closes the link
-    /// (eclipse-zenoh/zenoh#2557, docs/security.md "Known issues"); the client reconnects at
-    /// once. Commands are never asked again: their effect may have happened.
+    /// not a silent robot (a router restarting, a radio link lost; Zenoh 1.10's `tls/` link,
+    /// which secure mode no longer uses, dropped under load: docs/security.md "Why QUIC"); the
+    /// client reconnects at once. Commands are never asked again: their effect may have happened.
     pub(crate) async fn read(
         &self,
         key: String,

@@ -55,10 +55,10 @@ pub struct CertsArgs {
     #[arg(long, value_name = "NAME")]
     pub router: Option<String>,
     /// What the listening nodes listen on (robots, or the router).
-    #[arg(long, default_value = "tls/127.0.0.1:7447")]
+    #[arg(long, default_value = "quic/127.0.0.1:7447")]
     pub listen: String,
     /// What the other nodes connect to.
-    #[arg(long, default_value = "tls/127.0.0.1:7447")]
+    #[arg(long, default_value = "quic/127.0.0.1:7447")]
     pub connect: String,
     /// A host name or address the certificates are valid for (repeatable; localhost,
     /// 127.0.0.1 and ::1 always are). Connecting checks it against the endpoint's host.
@@ -340,8 +340,8 @@ mod tests {
             observers: vec![],
             missions: vec!["ops".into()],
             router: Some("hub".into()),
-            listen: "tls/0.0.0.0:7447".into(),
-            connect: "tls/router:7447".into(),
+            listen: "quic/0.0.0.0:7447".into(),
+            connect: "quic/router:7447".into(),
             sans: vec!["router".into()],
             days: 2,
             force: false,

@@ -1,4 +1,4 @@
-//! One Zenoh configuration per subject, for `--zenoh-config`: TLS with the fleet CA and the
+//! One Zenoh configuration per subject, for `--zenoh-config`: QUIC (TLS 1.3) with the fleet CA and the
 //! subject's certificate (client certificates required), its usrpwd credentials (and the
 //! dictionary, for the nodes that listen), the fleet's access-control policy, no multicast
 //! scouting or gossip (Zenoh does not enforce access control on multicast), and endpoints:
@@ -26,7 +26,7 @@ pub struct Files<'a> {
 /// How the fleet's nodes reach each other.
 #[derive(Debug, Clone)]
 pub struct Topology {
-    /// What the listening nodes listen on (`tls/127.0.0.1:7447`).
+    /// What the listening nodes listen on (`quic/127.0.0.1:7447`).
     pub listen: String,
     /// What the others connect to.
     pub connect: String,
@@ -82,9 +82,10 @@ pub fn zenoh_config(
         },
         "transport": {
             "link": {
-                // Only TLS links: a plain tcp/ endpoint given by mistake carries no
-                // certificate, so access control would match no subject and deny all.
-                "protocols": ["tls"],
+                // Only the secure link: a plain tcp/ endpoint given by mistake carries no
+                // certificate, so access control would match no subject and deny all. QUIC
+                // takes its certificates from the `tls` settings.
+                "protocols": [super::SECURE_LINK],
                 "tls": {
                     "root_ca_certificate": path(files.ca_cert),
                     "listen_certificate": path(files.cert),
@@ -115,15 +116,15 @@ mod tests {
             passwords: Path::new("/c/passwords.txt"),
         };
         let topology = Topology {
-            listen: "tls/127.0.0.1:7447".into(),
-            connect: "tls/127.0.0.1:7447".into(),
+            listen: "quic/127.0.0.1:7447".into(),
+            connect: "quic/127.0.0.1:7447".into(),
             router: false,
         };
         let acl = json!({"enabled": true});
         let robot = Subject::new(Role::Stinger, "s1").unwrap();
         let c = zenoh_config(&robot, "pw", &files, &topology, &acl);
         assert_eq!(c["mode"], "peer");
-        assert_eq!(c["listen"]["endpoints"][0], "tls/127.0.0.1:7447");
+        assert_eq!(c["listen"]["endpoints"][0], "quic/127.0.0.1:7447");
         assert_eq!(
             c["transport"]["auth"]["usrpwd"]["dictionary_file"],
             "/c/passwords.txt"
@@ -131,7 +132,7 @@ mod tests {
         let person = Subject::new(Role::Observer, "viewer").unwrap();
         let c = zenoh_config(&person, "pw", &files, &topology, &acl);
         assert_eq!(c["mode"], "client");
-        assert_eq!(c["connect"]["endpoints"][0], "tls/127.0.0.1:7447");
+        assert_eq!(c["connect"]["endpoints"][0], "quic/127.0.0.1:7447");
         assert!(c["transport"]["auth"]["usrpwd"]
             .get("dictionary_file")
             .is_none());
@@ -143,7 +144,7 @@ mod tests {
         };
         let c = zenoh_config(&robot, "pw", &files, &routed, &acl);
         assert_eq!(c["mode"], "client");
-        assert_eq!(c["connect"]["endpoints"][0], "tls/127.0.0.1:7447");
+        assert_eq!(c["connect"]["endpoints"][0], "quic/127.0.0.1:7447");
         assert!(c["listen"]["endpoints"].as_array().unwrap().is_empty());
     }
 }

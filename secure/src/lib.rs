@@ -16,6 +16,16 @@ pub mod pki;
 
 use stinger_proto::keys::{self, KeyError};
 
+/// The link secure mode runs on: Zenoh's QUIC link, with the TLS settings (client certificates
+/// required). Zenoh 1.10's TLS link drops under load (eclipse-zenoh/zenoh#2557, docs/security.md
+/// "Why QUIC"); QUIC keeps its sending and receiving streams apart and does not.
+pub const SECURE_LINK: &str = "quic";
+
+/// The secure endpoint of `host_port` (`127.0.0.1:7447` gives `quic/127.0.0.1:7447`).
+pub fn secure_endpoint(host_port: &str) -> String {
+    format!("{SECURE_LINK}/{host_port}")
+}
+
 /// What a subject may do on the fleet's network.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Role {

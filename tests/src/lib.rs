@@ -39,7 +39,7 @@ use stinger_client::{Fleet, Mode, ZenohOptions};
 /// Time scale of the e2e missions: a two-minute mission in a few seconds.
 pub const TIME_SCALE: f64 = 40.0;
 
-/// A TCP port free on 127.0.0.1 right now.
+/// A port free on 127.0.0.1 for TCP and UDP right now.
 pub fn free_port() -> u16 {
     stinger_campaign::free_port().unwrap_or(0)
 }

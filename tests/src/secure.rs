@@ -9,9 +9,9 @@ use stinger_secure::certs::{generate, CertsArgs};
 
 use crate::{agent_config, free_port};
 
-/// The TLS endpoint of `port` on loopback.
-pub fn tls_loopback(port: u16) -> String {
-    format!("tls/127.0.0.1:{port}")
+/// The secure (QUIC) endpoint of `port` on loopback.
+pub fn secure_loopback(port: u16) -> String {
+    stinger_secure::secure_endpoint(&format!("127.0.0.1:{port}"))
 }
 
 /// A fleet's certificates and configurations, removed on drop.
@@ -39,8 +39,8 @@ impl SecureFleet {
             observers: vec!["viewer".into()],
             missions: vec!["ops".into()],
             router: None,
-            listen: "tls/127.0.0.1:7447".into(),
-            connect: "tls/127.0.0.1:7447".into(),
+            listen: "quic/127.0.0.1:7447".into(),
+            connect: "quic/127.0.0.1:7447".into(),
             sans: vec![],
             days: 2,
             force: false,
@@ -59,7 +59,7 @@ impl SecureFleet {
     /// An agent `id` on the simulator, secure, listening on TLS `port`.
     pub fn agent_config(&self, id: &str, port: u16) -> AgentConfig {
         AgentConfig {
-            listen: vec![tls_loopback(port)],
+            listen: vec![secure_loopback(port)],
             zenoh_config: Some(self.config(&format!("stinger-{id}"))),
             ..agent_config(id, port, &[])
         }
@@ -70,7 +70,7 @@ impl SecureFleet {
         ZenohOptions {
             mode: Mode::Client,
             listen: vec![],
-            connect: vec![tls_loopback(port)],
+            connect: vec![secure_loopback(port)],
             config_file: Some(self.config(cn)),
             no_scouting: true,
         }

@@ -20,7 +20,7 @@ use stinger_proto::fleet::{HolderArgs, SimGrip, HOLDER_STALE_AFTER_S};
 use stinger_proto::mission::{BraceArgs, Command, EventKind, Phase};
 use stinger_proto::wire::{AgentEvent, EventBody, GoalState, RejectCode};
 use stinger_tests::holder::HandHolder;
-use stinger_tests::secure::{tls_loopback, SecureFleet};
+use stinger_tests::secure::{secure_loopback, SecureFleet};
 use stinger_tests::{
     agent_config, fleet, fleet_robot_args, free_port, raw_get, start_agent, SpawnedAgent,
 };
@@ -243,7 +243,7 @@ async fn in_secure_mode_a_deployer_cannot_report_in_anothers_name_nor_take_over_
     // session here listens on a free one instead.
     let deployer = |cn: &str| {
         let options = ZenohOptions {
-            listen: vec![tls_loopback(free_port())],
+            listen: vec![secure_loopback(free_port())],
             ..certs.options(cn, port)
         };
         async move { Fleet::connect(&options, "fleet").await.unwrap() }

@@ -13,7 +13,7 @@ use stinger_proto::mission::{
     BraceArgs, Command, EventKind, GoalId, GoalOutcome, OpenArgs, Phase, Verb,
 };
 use stinger_proto::wire::{EventBody, EventMessage, GoalState};
-use stinger_tests::secure::{tls_loopback, SecureFleet};
+use stinger_tests::secure::{secure_loopback, SecureFleet};
 use stinger_tests::{agent_config, free_port, loopback, raw_get, start_agent};
 use zenoh::sample::SourceInfo;
 
@@ -277,7 +277,7 @@ async fn a_wrong_password_an_unknown_certificate_or_none_gets_no_session() {
     no_cert
         .insert_json5("transport/link/tls/connect_private_key", "null")
         .unwrap();
-    // No TLS: plain TCP to the TLS port.
+    // No encryption: plain TCP to the secure port's number (QUIC is UDP; nothing plain listens).
     let mut plain = zenoh::Config::default();
     plain.insert_json5("mode", r#""client""#).unwrap();
     plain
@@ -419,8 +419,8 @@ async fn the_certs_command_refuses_bad_subjects_and_keeps_an_existing_ca() {
         observers: vec![],
         missions: vec![],
         router: None,
-        listen: tls_loopback(7447),
-        connect: tls_loopback(7447),
+        listen: secure_loopback(7447),
+        connect: secure_loopback(7447),
         sans: vec![],
         days: 2,
         force: false,

@@ -117,7 +117,7 @@ async fn a_secure_campaign_gives_the_plain_results_and_only_the_mission_commands
         .await
         .unwrap();
     let certs = secure.certs.as_ref().expect("secure mode's certificates");
-    assert!(secure.endpoint.starts_with("tls/127.0.0.1:"));
+    assert!(secure.endpoint.starts_with("quic/127.0.0.1:"));
     let secure_report = run_campaign(&secure.fleet, &c, depot, RunOptions::default())
         .await
         .unwrap();

@@ -92,7 +92,7 @@ async fn ctl_raw(args: Vec<String>) -> (i32, String, String) {
 async fn secure_mode_from_the_command_line_certs_then_roles() {
     let dir = std::env::temp_dir().join(format!("stinger-cli-certs-{}", std::process::id()));
     let port = free_port();
-    let endpoint = format!("tls/127.0.0.1:{port}");
+    let endpoint = format!("quic/127.0.0.1:{port}");
     let s = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
     let dir_s = dir.display().to_string();
     let (code, out, err) = ctl_raw(s(&[

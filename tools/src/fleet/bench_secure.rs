@@ -101,8 +101,8 @@ pub async fn bench(mut args: BenchArgs) -> anyhow::Result<ExitCode> {
     let agent = agent_bin(&args)?;
     let (plain_port, secure_port) = (free_port()?, free_port()?);
     let dir = std::env::temp_dir().join(format!("stinger-bench-secure-{}", std::process::id()));
-    let tls = format!("tls/127.0.0.1:{secure_port}");
-    let certs = make_certs(&dir, &tls)?;
+    let secure = stinger_secure::secure_endpoint(&format!("127.0.0.1:{secure_port}"));
+    let certs = make_certs(&dir, &secure)?;
     let config = |cn: &str| certs.join(cn).join("zenoh.json5");
     let plain_endpoint = format!("tcp/127.0.0.1:{plain_port}");
     let _agents = start_agents(&agent, &plain_endpoint, &config("stinger-sec"))?;
@@ -119,7 +119,7 @@ pub async fn bench(mut args: BenchArgs) -> anyhow::Result<ExitCode> {
     let secure_options = ZenohOptions {
         mode: Mode::Client,
         listen: vec![],
-        connect: vec![tls],
+        connect: vec![secure],
         config_file: Some(config("mission-bench")),
         no_scouting: true,
     };
@@ -164,8 +164,8 @@ pub async fn bench(mut args: BenchArgs) -> anyhow::Result<ExitCode> {
 }
 
 /// The fleet's certificates for the run in `dir` (a Stinger `sec`, a mission client `bench`,
-/// both on `tls`); returns the directory they were written to.
-fn make_certs(dir: &std::path::Path, tls: &str) -> anyhow::Result<std::path::PathBuf> {
+/// both on `endpoint`); returns the directory they were written to.
+fn make_certs(dir: &std::path::Path, endpoint: &str) -> anyhow::Result<std::path::PathBuf> {
     let written = generate(&CertsArgs {
         out: dir.to_path_buf(),
         namespace: "fleet".into(),
@@ -176,8 +176,8 @@ fn make_certs(dir: &std::path::Path, tls: &str) -> anyhow::Result<std::path::Pat
         observers: vec![],
         missions: vec!["bench".into()],
         router: None,
-        listen: tls.to_string(),
-        connect: tls.to_string(),
+        listen: endpoint.to_string(),
+        connect: endpoint.to_string(),
         sans: vec![],
         days: 1,
         force: true,
@@ -224,7 +224,7 @@ fn print(report: &SecureBenchReport) {
         )
     };
     lat("status, plain agent (tcp)", &report.plain);
-    lat("status, secure agent (tls, mTLS, ACL)", &report.secure);
+    lat("status, secure agent (quic, mTLS, ACL)", &report.secure);
     println!(
         "{:<34} mean {:.2}  p50 {:.2}  (bound: 1.6 at p50, release)",
         "ratio secure / plain", report.ratio_mean, report.ratio_p50
