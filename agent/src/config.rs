@@ -125,7 +125,7 @@ pub struct AgentConfig {
     pub listen: Vec<String>,
     /// Endpoints to connect to.
     pub connect: Vec<String>,
-    /// A Zenoh json5 configuration file (TLS, access control).
+    /// A Zenoh json5 configuration file (secure mode, access control).
     pub zenoh_config: Option<PathBuf>,
     /// Turn off multicast scouting and gossip (explicit endpoints only).
     pub no_scouting: bool,

@@ -19,7 +19,7 @@ pub struct ZenohFlags {
     /// Endpoint to connect to (repeatable), e.g. tcp/10.0.0.2:7447.
     #[arg(long, global = true)]
     pub connect: Vec<String>,
-    /// A Zenoh json5 configuration file: secure mode (TLS with client certificates, password,
+    /// A Zenoh json5 configuration file: secure mode (QUIC with client certificates, password,
     /// access control) is the subject's file from `stingerctl certs` (docs/security.md).
     #[arg(long, global = true)]
     pub zenoh_config: Option<PathBuf>,

@@ -57,7 +57,7 @@ pub struct ZenohOptions {
     pub listen: Vec<String>,
     /// Endpoints to connect to (`tcp/10.0.0.2:7447`).
     pub connect: Vec<String>,
-    /// A Zenoh json5 configuration file (TLS, access control); the fields above override it.
+    /// A Zenoh json5 configuration file (secure mode, access control); the fields above override it.
     pub config_file: Option<PathBuf>,
     /// Turn multicast scouting and gossip off (tests, and networks with explicit endpoints).
     pub no_scouting: bool,

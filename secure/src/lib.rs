@@ -1,12 +1,12 @@
 //! `stinger-secure`: secure mode (`docs/security.md`): the fleet's subjects and roles, the access-control policy
 //! every node enforces, the certificates, and the Zenoh configurations `stingerctl certs`
-//! writes. Only Zenoh's own mechanisms: TLS with client certificates (mTLS), user/password
+//! writes. Only Zenoh's own mechanisms: QUIC links with client certificates (mTLS), user/password
 //! authentication (usrpwd), access-control lists by certificate common name.
 //!
 //! - [`acl`]: the fleet's access-control policy (pure: subjects in, Zenoh's `access_control`
 //!   JSON out).
 //! - [`pki`]: the fleet CA and one certificate per subject (`rcgen`).
-//! - [`configs`]: one Zenoh configuration per subject (TLS, usrpwd, the policy, endpoints).
+//! - [`configs`]: one Zenoh configuration per subject (QUIC with mTLS, usrpwd, the policy, endpoints).
 //! - [`certs`]: `stingerctl certs`, which writes all of it to a directory.
 
 pub mod acl;

@@ -38,7 +38,7 @@ pub struct BenchArgs {
     /// Print the figures as JSON.
     #[arg(long)]
     pub json: bool,
-    /// Measure secure mode's cost instead: the status round trip of a secure agent (TLS,
+    /// Measure secure mode's cost instead: the status round trip of a secure agent (QUIC,
     /// client certificates, usrpwd, access control) against a plain one, in the same run.
     #[arg(long)]
     pub secure: bool,

@@ -1,5 +1,5 @@
 //! `stingerctl bench --secure`: what secure mode costs. One run spawns two agents on the
-//! simulator, a plain one (TCP, no authentication) and a secure one (TLS with client
+//! simulator, a plain one (TCP, no authentication) and a secure one (QUIC with client
 //! certificates, usrpwd, the fleet's access-control policy, from `stingerctl certs` in a
 //! temporary directory), and times `status` through the typed client (both in client mode,
 //! the same trust checks) in alternating blocks, so drift hits both. The figure is the ratio secure / plain.
@@ -28,7 +28,7 @@ pub struct SecureBenchReport {
     pub ratio_mean: f64,
     /// Secure median over plain median.
     pub ratio_p50: f64,
-    /// Session opening (TLS handshake, authentication) of the secure client, milliseconds.
+    /// Session opening (QUIC and TLS 1.3 handshake, authentication) of the secure client, milliseconds.
     pub secure_open_ms: f64,
     /// Status queries of the plain client that got no answer (not timed).
     pub plain_failed: usize,
