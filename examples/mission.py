@@ -27,7 +27,7 @@ MSGPACK = zenoh.Encoding("application/msgpack")
 
 def open_session(args):
     # Secure mode (docs/security.md): the subject's configuration from `stingerctl certs`
-    # (TLS with its certificate, its password, the access-control policy).
+    # (QUIC with its certificate, its password, the access-control policy).
     conf = zenoh.Config.from_file(args.zenoh_config) if args.zenoh_config else zenoh.Config()
     if args.mode or not args.zenoh_config:
         conf.insert_json5("mode", json.dumps(args.mode or "peer"))

@@ -14,6 +14,7 @@
 //!   any other are dropped, with a warning).
 //! - [`exposure`]: what a Zenoh configuration exposes (listening beyond loopback without
 //!   authentication), for the warnings every binary logs.
+//! - [`limits`]: the largest message Zenoh reassembles for a robot's or router's session.
 //! - [`error`]: [`ClientError`], what every call can fail with.
 //!
 //! ```no_run
@@ -32,6 +33,7 @@ pub mod exposure;
 #[cfg(feature = "clap")]
 pub mod flags;
 pub mod fleet;
+pub mod limits;
 pub mod options;
 pub mod robot;
 pub mod role;

@@ -8,7 +8,8 @@ use stinger_client::ZenohOptions;
 /// Opens the session of a robot's program (`who` names it in warnings): listening on
 /// loopback unless the flags or the Zenoh file name endpoints, and warning (log and stderr)
 /// when it listens beyond loopback without authentication, encryption or access control
-/// (`docs/security.md`). Every program that serves a robot's keys (the agent, the deployment
+/// (`docs/security.md`), and reassembling no message past
+/// [`stinger_client::limits::ROBOT_MAX_MESSAGE_BYTES`] unless the file sets its own cap. Every program that serves a robot's keys (the agent, the deployment
 /// and support robots) opens its session here.
 pub async fn open_robot_session(
     options: &ZenohOptions,
@@ -21,6 +22,10 @@ pub async fn open_robot_session(
             stinger_client::exposure::LOOPBACK_LISTEN
         );
     }
+    stinger_client::limits::cap_message_size(
+        &mut config,
+        stinger_client::limits::ROBOT_MAX_MESSAGE_BYTES,
+    )?;
     for warning in stinger_client::exposure::warnings(&config) {
         tracing::warn!("{warning}");
         eprintln!("{who}: warning: {warning}");

@@ -45,6 +45,10 @@ fn config(args: &Args) -> Result<zenoh::Config> {
             .insert_json5("listen/endpoints", &format!("[{DEFAULT_LISTEN:?}]"))
             .map_err(|e| anyhow::anyhow!("listen/endpoints: {e}"))?;
     }
+    stinger_client::limits::cap_message_size(
+        &mut config,
+        stinger_client::limits::ROUTER_MAX_MESSAGE_BYTES,
+    )?;
     let multicast = if args.multicast_scouting {
         "true"
     } else {

@@ -208,3 +208,63 @@ async fn sigterm_while_drilling_stops_the_drill_and_holds_the_brace() {
         "brace held: {last:?}"
     );
 }
+
+/// The agent's memory high-water mark (VmHWM), MiB, from /proc.
+fn high_water_mib(pid: u32) -> f64 {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
+    let kib: f64 = status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.split_whitespace().next()?.parse().ok())
+        .unwrap();
+    kib / 1024.0
+}
+
+/// Query payloads past the robot's reassembly cap (`stinger_client::limits`) are dropped by
+/// Zenoh before the agent holds them: no reply, the agent's memory high-water mark grows by far
+/// less than one payload, and the link stays up (the next status is answered).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn oversize_payloads_are_dropped_before_the_agent_holds_them() {
+    const PAYLOAD_MIB: usize = 32;
+    let port = free_port();
+    let agent = SpawnedAgent::spawn(AGENT, &agent_args("s1", port)).unwrap();
+    let fleet = fleet(&[port]).await.unwrap();
+    let robot = fleet
+        .wait_for_robot("s1", Duration::from_secs(10))
+        .await
+        .unwrap();
+    assert!(PAYLOAD_MIB * 1024 * 1024 > 4 * stinger_client::limits::ROBOT_MAX_MESSAGE_BYTES);
+    robot.status().await.unwrap();
+    let before = high_water_mib(agent.child.id());
+    let big = vec![b' '; PAYLOAD_MIB * 1024 * 1024];
+    let key = "fleet/stinger/s1/cmd/open";
+    // Every reply but Zenoh's own "Timeout" error (the agent's refusal would be a reply).
+    let send = || async {
+        let replies = fleet
+            .session()
+            .get(key)
+            .payload(big.clone())
+            .encoding(zenoh::bytes::Encoding::APPLICATION_JSON)
+            .timeout(Duration::from_secs(5))
+            .await
+            .unwrap();
+        let mut answered = 0;
+        while let Ok(reply) = replies.recv_async().await {
+            let timed_out = reply
+                .result()
+                .err()
+                .is_some_and(|e| e.payload().try_to_string().is_ok_and(|t| t == "Timeout"));
+            answered += usize::from(!timed_out);
+        }
+        answered
+    };
+    let (a, b, c) = tokio::join!(send(), send(), send());
+    assert_eq!((a, b, c), (0, 0, 0), "an oversize payload was answered");
+    let after = high_water_mib(agent.child.id());
+    assert!(
+        after - before < PAYLOAD_MIB as f64 / 2.0,
+        "the agent's high-water mark grew {before:.0} -> {after:.0} MiB for three {PAYLOAD_MIB} MiB \
+         payloads"
+    );
+    assert_eq!(robot.status().await.unwrap().phase, Phase::Stowed);
+}
