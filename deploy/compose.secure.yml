@@ -18,6 +18,14 @@
 # anyone with the router's own rights (docs/security.md, "The router's REST plugin").
 version: "2.4"
 
+# Each health check opens a new QUIC session, and a Zenoh 1.10 router admits one handshake at a
+# time (eclipse-zenoh/zenoh#2719): a check that gave up mid-handshake (its old 2 s deadline on a
+# loaded machine) parked the router's admissions. Checks here wait 8 s, and come every 4 s.
+x-health: &health
+  interval: 4s
+  timeout: 12s
+  retries: 30
+
 x-certs: &certs
   volumes:
     - certs:/certs:ro
@@ -42,7 +50,8 @@ services:
     command: ["stinger-router", "--zenoh-config", "/certs/router-hub/zenoh.json5", "--rest-http-port", "none"]
     healthcheck:
       test: ["CMD", "stingerctl", "health", "--role", "router", "--quiet",
-             "--zenoh-config", "/certs/observer-health/zenoh.json5", "--timeout-s", "2"]
+             "--zenoh-config", "/certs/observer-health/zenoh.json5", "--timeout-s", "8"]
+      <<: *health
 
   stinger:
     <<: *certs
@@ -50,7 +59,8 @@ services:
               "--zenoh-config", "/certs/stinger-{id}/zenoh.json5", "--time-scale", "${STINGER_TIME_SCALE:-50}"]
     healthcheck:
       test: ["CMD", "stingerctl", "health", "--role", "stinger", "--id-from-container", "s", "--quiet",
-             "--zenoh-config", "/certs/observer-health/zenoh.json5", "--timeout-s", "2"]
+             "--zenoh-config", "/certs/observer-health/zenoh.json5", "--timeout-s", "8"]
+      <<: *health
 
   deployer:
     <<: *certs
@@ -58,7 +68,8 @@ services:
               "--zenoh-config", "/certs/deployer-d1/zenoh.json5", "--time-scale", "${STINGER_TIME_SCALE:-50}"]
     healthcheck:
       test: ["CMD", "stingerctl", "health", "--role", "deployer", "--id", "d1", "--quiet",
-             "--zenoh-config", "/certs/observer-health/zenoh.json5", "--timeout-s", "2"]
+             "--zenoh-config", "/certs/observer-health/zenoh.json5", "--timeout-s", "8"]
+      <<: *health
 
   support:
     <<: *certs
@@ -66,7 +77,8 @@ services:
               "--zenoh-config", "/certs/support-u1/zenoh.json5", "--time-scale", "${STINGER_TIME_SCALE:-50}"]
     healthcheck:
       test: ["CMD", "stingerctl", "health", "--role", "support", "--id", "u1", "--quiet",
-             "--zenoh-config", "/certs/observer-health/zenoh.json5", "--timeout-s", "2"]
+             "--zenoh-config", "/certs/observer-health/zenoh.json5", "--timeout-s", "8"]
+      <<: *health
 
   campaign:
     volumes:

@@ -6,11 +6,11 @@
 
 use std::collections::HashMap;
 use std::sync::Mutex;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use stinger_client::{ClientError, Robot};
 use stinger_fleet::deployer::ActionResult;
-use stinger_proto::fleet::{HolderArgs, HOLDER_REPORT_PERIOD_S};
+use stinger_proto::fleet::{HolderArgs, HOLDER_REPORT_PERIOD_S, HOLDER_STALE_AFTER_S};
 use stinger_proto::wire::RejectCode;
 use tokio::sync::mpsc;
 
@@ -66,6 +66,13 @@ impl HolderLines {
 /// (docs/security.md, "Known issues").
 const OFFLINE_AGAIN_FOR: Duration = Duration::from_secs(5);
 
+/// How long a report waits for its answer before it is said again: half the Stinger's stale
+/// age, so a lost reply (the report itself arrived) never leaves the Stinger a grip older than
+/// that. The report sets an absolute state: saying it twice changes nothing.
+fn answer_within() -> Duration {
+    Duration::from_secs_f64(HOLDER_STALE_AFTER_S / 2.0)
+}
+
 /// One report, asked again while nobody answers or the Stinger has not seen this robot's token.
 async fn send(robot: &Robot, args: &HolderArgs) -> Result<(), ClientError> {
     let deadline = std::time::Instant::now() + OFFLINE_AGAIN_FOR;
@@ -82,15 +89,24 @@ async fn send(robot: &Robot, args: &HolderArgs) -> Result<(), ClientError> {
     }
 }
 
-/// Sends each report in turn, and repeats the last while it says the grip carries something.
+/// Sends each report in turn, and repeats the last every period (from when it was last said,
+/// answered or not) while it says the grip carries something.
 async fn line(robot: Robot, mut reports: mpsc::UnboundedReceiver<Report>) {
     let period = Duration::from_secs_f64(HOLDER_REPORT_PERIOD_S);
+    // Before, each repeat waited out the client's 5 s default on a lost reply, and the line
+    // fell silent past the Stinger's stale age: a grip that carried the body counted as none.
+    let robot = robot.with_timeout(answer_within());
     let mut last: Option<HolderArgs> = None;
+    let mut said_at = Instant::now();
     loop {
         let next = match &last {
-            Some(_) => tokio::time::timeout(period, reports.recv()).await,
+            Some(_) => {
+                let wait = period.saturating_sub(said_at.elapsed());
+                tokio::time::timeout(wait, reports.recv()).await
+            }
             None => Ok(reports.recv().await),
         };
+        said_at = Instant::now();
         match next {
             Ok(Some(Report { args, done })) => {
                 let r = send(&robot, &args).await;
