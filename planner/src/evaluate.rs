@@ -180,6 +180,7 @@ pub fn drill_line(
     failures: &mut Vec<Failure>,
 ) -> Option<DrillLine> {
     let d = &req.spec.drill;
+    let failed_before = failures.len();
     let origin = c.pose.to_world(req.spec.hip_offsets_m.of(Leg::Central));
     let up = c.pose.up();
     let axis = match req.drill {
@@ -265,6 +266,25 @@ pub fn drill_line(
             },
             severity: (gap + req.depth_m - usable) / d.stroke_m,
         });
+    }
+    // The drill unit's line from the body to the face keeps clear of every other rock, up to
+    // where the face itself (inclined `off` to the axis) comes within the margin of it. Judged
+    // for a line the drill could use at all, so a refusal names what else is wrong with it.
+    let need = req.margins.drill_clearance_m;
+    let free_m = hit.distance_m - need / off.cos().max(0.5);
+    let drillable = failures.len() == failed_before;
+    if drillable && need > 0.0 && free_m > 0.0 {
+        // The segment's end lies `need` from the face itself: judged with a micrometre's slack.
+        let clearance = req.section.segment_clearance(origin, origin + axis * free_m);
+        if clearance < need - 1e-6 {
+            failures.push(Failure {
+                reason: Reason::DrillLineNearRock {
+                    clearance_m: clearance,
+                    needed_m: need,
+                },
+                severity: (need - clearance) / d.stroke_m,
+            });
+        }
     }
     Some(DrillLine {
         axis: [axis.x, axis.y],

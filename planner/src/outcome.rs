@@ -179,6 +179,14 @@ pub enum Reason {
         /// Distance to the rock there (`None`: none within reach).
         length_m: Option<f64>,
     },
+    /// The drill's line passes other rock on its way to the face closer than the margin
+    /// (`Margins::drill_clearance_m`): a spike or a step beside the drill unit.
+    DrillLineNearRock {
+        /// Least distance from the line to that rock.
+        clearance_m: f64,
+        /// The margin asked.
+        needed_m: f64,
+    },
     /// The retracted bit already touches (or is in) the rock.
     DrillTooClose {
         /// Distance from the retracted bit to the rock (negative: inside).
@@ -334,6 +342,15 @@ impl std::fmt::Display for Reason {
             } => write!(
                 f,
                 "the drill meets the rock {off_normal_deg:.0} deg off its normal, the friction cone is {cone_deg:.0} deg: the bit would skid"
+            ),
+            Reason::DrillLineNearRock {
+                clearance_m,
+                needed_m,
+            } => write!(
+                f,
+                "the drill's line passes {:.0} mm from the rock before its face, it must keep {:.0} mm",
+                clearance_m * 1000.0,
+                needed_m * 1000.0
             ),
             Reason::DrillTooClose { gap_m } => write!(
                 f,

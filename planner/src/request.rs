@@ -119,6 +119,17 @@ pub struct Margins {
     /// the soft-bracing forces and the grip's easing steps, so a fifth of the friction is kept.
     #[serde(default = "default_tip_friction")]
     pub tip_friction_fraction: f64,
+    /// Clearance the drill's line keeps from every rock but its face, from the body point to
+    /// where it meets the face (10 mm): the body moves up to 6 mm in the grip as the legs take
+    /// it and let it go (the simulator's worst), and the drill must stay clear of the rock then
+    /// (koutzi-x+050.5's line passed 1.8 mm from a rock spike: as the legs let go the body sank
+    /// 5.7 mm, the spike crossed the line and pressed the retracted bit with 4 kN).
+    #[serde(default = "default_drill_clearance")]
+    pub drill_clearance_m: f64,
+}
+
+fn default_drill_clearance() -> f64 {
+    0.01
 }
 
 fn default_tip_friction() -> f64 {
@@ -162,6 +173,7 @@ impl Default for Margins {
             wrist_yaw_rad: default_wrist_yaw(),
             edge_m: default_edge(),
             tip_friction_fraction: default_tip_friction(),
+            drill_clearance_m: default_drill_clearance(),
         }
     }
 }
@@ -328,6 +340,7 @@ impl PlanRequest {
         range("margins.arm_reach_m", m.arm_reach_m, 0.0, 0.2)?;
         range("margins.wrist_yaw_rad", m.wrist_yaw_rad, 0.0, 0.2)?;
         range("margins.edge_m", m.edge_m, 0.0, 0.1)?;
+        range("margins.drill_clearance_m", m.drill_clearance_m, 0.0, 0.1)?;
         range(
             "margins.tip_friction_fraction",
             m.tip_friction_fraction,

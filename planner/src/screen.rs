@@ -76,6 +76,37 @@ fn slab(p: f64, d: f64, lo: f64, hi: f64) -> (f64, f64) {
     }
 }
 
+/// The highest point, as `t` along the line `s * across + t * up`, of rock within `clear` of
+/// that line and below `t_max`: a drill on the line from a hip at `t` passes no such rock on its
+/// way to the face only if the hip is above it. A bound no stricter than `evaluate`'s
+/// `DrillLineNearRock` (with `t_max` at most where that check stops short of the face).
+pub(crate) fn drill_line_floor(
+    section: &Section,
+    across: Vec2,
+    up: Vec2,
+    s: f64,
+    clear: f64,
+    t_max: f64,
+) -> Option<f64> {
+    let n = section.points().len();
+    let mut top: Option<f64> = None;
+    for e in 0..n {
+        let (a, b) = section.edge(e);
+        let (la, lb) = (a.dot(&across) - s, b.dot(&across) - s);
+        let (ta, tb) = (a.dot(&up), b.dot(&up));
+        // The part of the edge (a + (b - a) * k, k in [0, 1]) inside the band and below t_max.
+        let (b0, b1) = slab(la, lb - la, -clear, clear);
+        let (c0, c1) = slab(ta, tb - ta, f64::NEG_INFINITY, t_max);
+        let (k0, k1) = (b0.max(c0).max(0.0), b1.min(c1).min(1.0));
+        if k0 > k1 {
+            continue;
+        }
+        let t = (ta + (tb - ta) * k0).max(ta + (tb - ta) * k1);
+        top = Some(top.map_or(t, |x: f64| x.max(t)));
+    }
+    top
+}
+
 /// The interval of `u` for which the body point `p0 + u * d` can be held (box and arm).
 pub(crate) fn hold_interval(
     hold: &HoldRegion,
@@ -232,6 +263,18 @@ pub(crate) fn pose_options(
                     }
                     lo = lo.max(u_hi - d.base_reach_m - usable + req.depth_m);
                     hi = hi.min(u_hi - d.base_reach_m - 1e-4);
+                    // The drill unit passes no rock but its face: the hip above any rock
+                    // near the line short of the face (twice the clearance short: the most
+                    // `evaluate` stops short for a face inside the cone).
+                    let clear = req.margins.drill_clearance_m;
+                    if clear > 0.0 {
+                        let t_max = u_hi - 2.0 * clear;
+                        if let Some(t) =
+                            drill_line_floor(&req.section, across, up, s, clear, t_max)
+                        {
+                            lo = lo.max(t);
+                        }
+                    }
                 }
                 lo = lo.max(hlo);
                 hi = hi.min(hhi);

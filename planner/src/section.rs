@@ -36,6 +36,32 @@ fn cross(a: Vec2, b: Vec2) -> f64 {
     a.x * b.y - a.y * b.x
 }
 
+/// Distance from `p` to the segment `a`-`b`.
+fn point_segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f64 {
+    let ab = b - a;
+    let len2 = ab.norm_squared();
+    let t = if len2 > 0.0 {
+        ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a + ab * t - p).norm()
+}
+
+/// Distance between the segments `a`-`b` and `p`-`q` (0 where they cross): in the plane the
+/// nearest points of two segments that do not cross include an end of one of them.
+fn segment_distance(a: Vec2, b: Vec2, p: Vec2, q: Vec2) -> f64 {
+    let (d1, d2) = (cross(b - a, p - a), cross(b - a, q - a));
+    let (d3, d4) = (cross(q - p, a - p), cross(q - p, b - p));
+    if d1 * d2 < 0.0 && d3 * d4 < 0.0 {
+        return 0.0;
+    }
+    point_segment_distance(a, p, q)
+        .min(point_segment_distance(b, p, q))
+        .min(point_segment_distance(p, a, b))
+        .min(point_segment_distance(q, a, b))
+}
+
 impl Section {
     /// Validates a polygon: at least three distinct finite points, counter-clockwise, with area;
     /// a repeated closing point is dropped.
@@ -141,6 +167,17 @@ impl Section {
                 let ab = b - a;
                 let t = ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0);
                 (a + ab * t - p).norm()
+            })
+            .fold(f64::MAX, f64::min)
+    }
+
+    /// Distance from the segment `a`-`b` to the nearest point of the boundary (0 where it
+    /// crosses it).
+    pub fn segment_clearance(&self, a: Vec2, b: Vec2) -> f64 {
+        (0..self.points.len())
+            .map(|i| {
+                let (p, q) = self.edge(i);
+                segment_distance(a, b, p, q)
             })
             .fold(f64::MAX, f64::min)
     }

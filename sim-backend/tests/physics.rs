@@ -280,3 +280,35 @@ fn the_drill_aligns_at_its_speed_within_its_range() {
         "holds when not driven"
     );
 }
+
+#[test]
+fn a_grip_repeated_on_a_held_body_keeps_where_it_holds_it() {
+    // The stowed body hangs in the grip under its weight: the spring's sag.
+    let mut sim = Simulator::new(&Scenario::builtin("rectangle").unwrap()).unwrap();
+    run(&mut sim, &Setpoints::STOP, 2000);
+    let hung = sim.truth().pose;
+    let weight_n = sim.model().gravity_mps2()[1].abs() * sim.spec().body.mass_kg;
+    let held_n = sim.truth().holder_force_n.y;
+    assert!(
+        (held_n - weight_n).abs() < 0.01 * weight_n,
+        "the grip carries the weight: {held_n} N of {weight_n} N"
+    );
+    // The deployer's `grip` again (the Stinger asks a full grip before `release`): the arm
+    // already grips, so the body stays where it hangs rather than sinking its sag once more.
+    sim.grip();
+    run(&mut sim, &Setpoints::STOP, 2000);
+    let now = sim.truth().pose;
+    let sank_m = hung.y_m - now.y_m;
+    assert!(
+        sank_m.abs() < 1e-4 && (now.x_m - hung.x_m).abs() < 1e-4,
+        "the body moved {:.2} mm down, {:.2} mm across on a repeated grip",
+        sank_m * 1e3,
+        (now.x_m - hung.x_m) * 1e3
+    );
+    assert_eq!(sim.holder_load_fraction(), 1.0);
+    // Let go and gripped again, it is gripped where it is then.
+    sim.release_holder();
+    sim.grip();
+    assert!(sim.holder_engaged());
+    assert_eq!(sim.holder_moved_m(), 0.0);
+}

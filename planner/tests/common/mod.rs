@@ -146,6 +146,25 @@ pub fn violations(req: &PlanRequest, plan: &Plan) -> Vec<String> {
             plan.drill.gap_m, req.depth_m, d.stroke_m
         ));
     }
+    // The drill's line keeps `drill_clearance_m` from every rock short of its face: sampled
+    // every 2 mm, stopping where a face inside the friction cone comes that close.
+    let origin = f.hips[0];
+    let rock = Vec2::new(plan.drill.rock_point_m[0], plan.drill.rock_point_m[1]);
+    let free = (rock - origin).norm() - m.drill_clearance_m * (1.0 + req.mu * req.mu).sqrt();
+    let dir = (rock - origin).normalize();
+    let samples = (free / 0.002).ceil().max(0.0) as usize;
+    for k in 0..=samples {
+        let p = origin + dir * (free * k as f64 / samples.max(1) as f64);
+        let near = (0..n)
+            .map(|e| seg_dist(p, poly[e], poly[(e + 1) % n]))
+            .fold(f64::MAX, f64::min);
+        if near < m.drill_clearance_m - 1e-6 {
+            v.push(format!(
+                "the drill's line passes {near} m from the rock at {p:?}, short of its face"
+            ));
+            break;
+        }
+    }
     // Balance of forces (and moments about the body point), recomputed here.
     let limit = spec.legs.max_force_n * m.force_fraction;
     let weight = req.gravity_mps2 * req.mass_kg;

@@ -10,9 +10,19 @@ use crate::error::SimError;
 use crate::fault::FaultEvent;
 
 impl SimState {
-    /// The deployment robot grips the body where it is now, carrying its full load.
+    /// The deployment robot grips the body with its full grip: where the body is now if it had
+    /// let go; a grip already closed keeps where it holds the body (its anchor) and takes back
+    /// its full load, as `ease(1.0)` does. Re-anchored where the body hangs, a grip that only
+    /// repeats itself would let the body sink its sag again (as the legs let go in `release`,
+    /// the deployer's repeated grip dropped the body 2.8 mm more).
     pub fn grip(&mut self) {
-        self.engage_holder();
+        if self.holder_engaged {
+            self.holder_load_fraction = 1.0;
+            self.holder_ease_base = None;
+            self.holder_release_at_s = None;
+        } else {
+            self.engage_holder();
+        }
     }
 
     /// The deployment robot eases its grip to carry `load_fraction` (0 to 1) of the load (force
