@@ -4,7 +4,7 @@
 //! that acts on each request a little late (as over the network), a 100 mm hole drilled at the
 //! campaign's thrust, then gripped and released. The campaign's `koutzi-x+050.5` site ended so
 //! ("release: failed (bit force sensor out of range during releasing)", booked to the next site
-//! of that Stinger): the drill's line passed 1.8 mm from a rock spike, and as the legs let go
+//! of that Stinger): the drill's line passed 1.7 mm from a rock spike, and as the legs let go
 //! the deployer's repeated grip re-anchored where the body hung, so the body sank its sag twice
 //! and the spike crossed the line, pressing the retracted bit with 4 kN. Now the planner keeps
 //! the drill's line `drill_clearance_m` from other rock and a repeated grip keeps its anchor.
@@ -176,7 +176,10 @@ fn assert_released_clear(name: &str, points: &[[f64; 2]]) {
     assert_eq!(v.fault, None, "{name}");
     assert_eq!(v.release_phase, Some(Phase::Stowed), "{name}");
     // The retracted bit stays clear of the rock while the legs let go: no load on it at all.
-    assert_eq!(v.release_bit_n, 0.0, "{name}: the bit touched rock while releasing");
+    assert_eq!(
+        v.release_bit_n, 0.0,
+        "{name}: the bit touched rock while releasing"
+    );
 }
 
 #[test]

@@ -275,7 +275,9 @@ pub fn drill_line(
     let drillable = failures.len() == failed_before;
     if drillable && need > 0.0 && free_m > 0.0 {
         // The segment's end lies `need` from the face itself: judged with a micrometre's slack.
-        let clearance = req.section.segment_clearance(origin, origin + axis * free_m);
+        let clearance = req
+            .section
+            .segment_clearance(origin, origin + axis * free_m);
         if clearance < need - 1e-6 {
             failures.push(Failure {
                 reason: Reason::DrillLineNearRock {

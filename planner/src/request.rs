@@ -122,7 +122,7 @@ pub struct Margins {
     /// Clearance the drill's line keeps from every rock but its face, from the body point to
     /// where it meets the face (10 mm): the body moves up to 6 mm in the grip as the legs take
     /// it and let it go (the simulator's worst), and the drill must stay clear of the rock then
-    /// (koutzi-x+050.5's line passed 1.8 mm from a rock spike: as the legs let go the body sank
+    /// (koutzi-x+050.5's line passed 1.7 mm from a rock spike: as the legs let go the body sank
     /// 5.7 mm, the spike crossed the line and pressed the retracted bit with 4 kN).
     #[serde(default = "default_drill_clearance")]
     pub drill_clearance_m: f64,

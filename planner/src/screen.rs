@@ -269,8 +269,7 @@ pub(crate) fn pose_options(
                     let clear = req.margins.drill_clearance_m;
                     if clear > 0.0 {
                         let t_max = u_hi - 2.0 * clear;
-                        if let Some(t) =
-                            drill_line_floor(&req.section, across, up, s, clear, t_max)
+                        if let Some(t) = drill_line_floor(&req.section, across, up, s, clear, t_max)
                         {
                             lo = lo.max(t);
                         }
