@@ -263,20 +263,19 @@ pub(crate) fn pose_options(
                     }
                     lo = lo.max(u_hi - d.base_reach_m - usable + req.depth_m);
                     hi = hi.min(u_hi - d.base_reach_m - 1e-4);
-                    // The drill unit passes no rock but its face: the hip above any rock
-                    // near the line short of the face (twice the clearance short: the most
-                    // `evaluate` stops short for a face inside the cone).
-                    let clear = req.margins.drill_clearance_m;
-                    if clear > 0.0 {
-                        let t_max = u_hi - 2.0 * clear;
-                        if let Some(t) = drill_line_floor(&req.section, across, up, s, clear, t_max)
-                        {
-                            lo = lo.max(t);
-                        }
-                    }
                 }
                 lo = lo.max(hlo);
                 hi = hi.min(hhi);
+                // The drill unit passes no rock but its face: the hip above any rock near the
+                // line short of the face (twice the clearance short: the most `evaluate` stops
+                // short for a face inside the cone). Last, as it looks at every edge.
+                let clear = req.margins.drill_clearance_m;
+                if up_axis && clear > 0.0 && lo <= hi {
+                    let t_max = u_hi - 2.0 * clear;
+                    if let Some(t) = drill_line_floor(&req.section, across, up, s, clear, t_max) {
+                        lo = lo.max(t);
+                    }
+                }
                 if lo > hi {
                     continue;
                 }
