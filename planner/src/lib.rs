@@ -14,7 +14,9 @@
 //! - `contact`: one leg's contact on its own (stroke, cone, the rock aside of it, the swing).
 //! - [`reach`]: [`DeployerArm`], the deployment robot's arm, and the region it can hold.
 //! - `screen`: the search's screens (up-axis line windows, side sweeps, interval statics).
-//! - [`search`]: the levels, the full checks, the refinement, the alternatives ([`SearchGrid`]).
+//! - [`search`]: the levels, the compliant screen and the full checks, the alternatives
+//!   ([`SearchGrid`]).
+//! - `refine`: the pattern search from the best plan (or a refusal's closest candidate).
 //! - `closest`: the coarse grid a refusal is phrased from.
 //! - [`nearest`]: the nearest change that would make a refused site feasible.
 //! - [`outcome`]: [`PlanOutcome`], [`Plan`] with its margins, [`Reason`].
@@ -32,6 +34,7 @@ pub mod hole;
 pub mod nearest;
 pub mod outcome;
 pub mod reach;
+mod refine;
 pub mod request;
 mod screen;
 pub mod search;

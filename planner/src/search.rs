@@ -2,9 +2,11 @@
 //! axis (exact windows of body positions, every yaw and line of a fine grid over the hold
 //! region); the poses in them, coarse levels first, get both side legs screened by an angular
 //! sweep and every kept pair of side angles the statics' interval tests; the best screened
-//! candidates get the full check (`evaluate`), the best plan a pattern-search refinement, then
-//! distinct alternatives and workspace areas. A refusal is phrased from the closest candidate of
-//! a coarse grid (`closest`) and carries the nearest change that would brace (`nearest`).
+//! candidates get the compliant screen (statics (5) at their planned contacts, which refuses
+//! only what the full check refuses) and the full check (`evaluate`), the best plan a
+//! pattern-search refinement, then distinct alternatives and workspace areas. A refusal is
+//! phrased from the closest candidate of a coarse grid (`closest`) and carries the nearest
+//! change that would brace (`nearest`).
 
 use serde::{Deserialize, Serialize};
 use stinger_proto::workspace::{analyse, DEFAULT_TOL_M};
@@ -15,12 +17,15 @@ use crate::evaluate::{
     evaluate, evaluate_for_search, leg_ray, Candidate, Evaluation, Failure, Limits,
 };
 use crate::outcome::{Feasible, Infeasible, Plan, PlanOutcome, Reason};
+use crate::refine::refine;
 use crate::request::{PlanError, PlanRequest};
 use crate::screen::{balances, pose_options, side_options, Level, PoseOption};
+use crate::settle;
 
 /// How finely the planner searches (defaults: lines and positions 1.25 cm apart, yaw every
 /// 1 deg, in three levels coarse to fine; 91 side angles a side (2 deg); at most 12 kept per
-/// side and pose; 4000 poses; 48 full checks a level; 2 refinement rounds; 3 alternatives).
+/// side and pose; 4000 poses; 48 full checks a level; 2 refinement rounds; 3 alternatives; the
+/// compliant screen on).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SearchGrid {
     /// Finest spacing of the up-axis lines and of positions along them.
@@ -39,6 +44,15 @@ pub struct SearchGrid {
     pub refine_rounds: usize,
     /// Alternatives reported beside the best plan.
     pub alternatives: usize,
+    /// Screen each candidate's compliant brace at its planned contacts before its full check
+    /// (`settle::planned_contacts_hold`: refuses only what the full check refuses, so the
+    /// plans are the same either way; off only to show that).
+    #[serde(default = "screen_on")]
+    pub compliant_screen: bool,
+}
+
+fn screen_on() -> bool {
+    true
 }
 
 impl Default for SearchGrid {
@@ -52,6 +66,7 @@ impl Default for SearchGrid {
             screened: 48,
             refine_rounds: 2,
             alternatives: 3,
+            compliant_screen: true,
         }
     }
 }
@@ -99,20 +114,25 @@ fn screen_pose(
         return;
     }
     let concurrent = req.spec.hip_offsets_m.all_zero();
-    let m = &req.margins;
+    // Each leg's push depends on its own angle alone (and the pose): worked out once per
+    // option, not per pair (the same numbers, so the same verdicts).
+    let at = |angles: [f64; 2]| Candidate {
+        pose: pose.pose,
+        side_angles_rad: angles,
+    };
+    let push = |leg: Leg, angles: [f64; 2]| -leg_ray(req, &at(angles), leg).1;
+    let central = push(Leg::Central, [0.0; 2]);
+    let lefts: Vec<Vec2> = left.iter().map(|l| push(Leg::Left, [l.angle, 0.0])).collect();
+    let rights: Vec<Vec2> = right.iter().map(|r| push(Leg::Right, [0.0, r.angle])).collect();
+    let loads = PoseLoads::of(req, &at([0.0; 2]));
     let mut found: Vec<Screen> = Vec::new();
-    for l in &left {
-        for r in &right {
-            let cand = Candidate {
-                pose: pose.pose,
-                side_angles_rad: [l.angle, r.angle],
-            };
-            if concurrent && !statics_may_hold(req, lim, &cand) {
+    for (l, &pl) in left.iter().zip(&lefts) {
+        for (r, &pr) in right.iter().zip(&rights) {
+            if concurrent && !statics_may_hold(req, lim, [central, pl, pr], &loads) {
                 continue;
             }
-            let _ = m;
             found.push(Screen {
-                cand,
+                cand: at([l.angle, r.angle]),
                 score: pose.score.min(l.score).min(r.score),
             });
         }
@@ -121,10 +141,25 @@ fn screen_pose(
     out.extend(found.into_iter().take(per_pose));
 }
 
-/// The statics of a concurrent brace as interval tests: the preload, the lateral push both
-/// ways, the thrust asked, and the drilling load path (see `evaluate`).
-fn statics_may_hold(req: &PlanRequest, lim: &Limits, c: &Candidate) -> bool {
-    let pushes = Leg::ALL.map(|leg| -leg_ray(req, c, leg).1);
+/// What the statics' screen loads a pose's brace with, beside the weight: the lateral push
+/// (across the body) and the drill's axis (the thrust pushes back along it).
+struct PoseLoads {
+    across: Vec2,
+    axis: Vec2,
+}
+
+impl PoseLoads {
+    fn of(req: &PlanRequest, c: &Candidate) -> PoseLoads {
+        PoseLoads {
+            across: c.pose.rotate(Vec2::new(1.0, 0.0)) * req.margins.lateral_disturbance_n,
+            axis: crate::evaluate::drill_axis(req, c),
+        }
+    }
+}
+
+/// The statics of a concurrent brace (legs pushing the body by `pushes`, by `Leg`) as
+/// interval tests: the preload, the lateral push both ways, the thrust asked (see `evaluate`).
+fn statics_may_hold(req: &PlanRequest, lim: &Limits, pushes: [Vec2; 3], loads: &PoseLoads) -> bool {
     let m = &req.margins;
     let floor = [m.contact_floor_n; 3];
     let ok =
@@ -132,21 +167,35 @@ fn statics_may_hold(req: &PlanRequest, lim: &Limits, c: &Candidate) -> bool {
     if !ok(lim.weight, req.preload_n) {
         return false;
     }
-    let across = c.pose.rotate(Vec2::new(1.0, 0.0)) * m.lateral_disturbance_n;
+    let across = loads.across;
     if m.lateral_disturbance_n > 0.0
         && !(ok(lim.weight + across, floor) && ok(lim.weight - across, floor))
     {
         return false;
     }
-    let axis = crate::evaluate::drill_axis(req, c);
-    ok(lim.weight - axis * req.thrust_n, floor)
+    ok(lim.weight - loads.axis * req.thrust_n, floor)
+}
+
+/// The plan of a candidate that braces, `None` when it does not: the compliant screen first
+/// (when on), then the search's full check (the same verdict as `evaluate`).
+pub(crate) fn plan_of(req: &PlanRequest, lim: &Limits, grid: &SearchGrid, c: &Candidate) -> Option<Plan> {
+    if grid.compliant_screen && !settle::planned_contacts_hold(req, lim, c) {
+        return None;
+    }
+    match evaluate_for_search(req, lim, c) {
+        Evaluation::Feasible(p) => Some(*p),
+        Evaluation::Infeasible { .. } => None,
+    }
 }
 
 /// Full checks of the screened candidates, best first: at most `n`, stopping at `enough`
-/// feasible plans.
+/// feasible plans. With `grid.compliant_screen` a candidate whose compliant brace fails at its
+/// planned contacts is dropped before its full check (which would refuse it): it still counts
+/// among the `n`, so the same candidates are looked at and the same plans found.
 fn check_best(
     req: &PlanRequest,
     lim: &Limits,
+    grid: &SearchGrid,
     mut found: Vec<Screen>,
     n: usize,
     enough: usize,
@@ -156,8 +205,8 @@ fn check_best(
     let mut evaluated = 0;
     for s in found.iter().take(n) {
         evaluated += 1;
-        if let Evaluation::Feasible(p) = evaluate_for_search(req, lim, &s.cand) {
-            plans.push(*p);
+        if let Some(p) = plan_of(req, lim, grid, &s.cand) {
+            plans.push(p);
             if plans.len() >= enough {
                 break;
             }
@@ -200,7 +249,7 @@ pub(crate) fn nearest_brace(
             budget -= 1;
             let mut found = Vec::new();
             screen_pose(req, &lim, grid, p, 2, &mut found);
-            let (plans, _) = check_best(req, &lim, found, 2, 1);
+            let (plans, _) = check_best(req, &lim, grid, found, 2, 1);
             if let Some(plan) = plans.into_iter().next() {
                 return Some(plan);
             }
@@ -249,7 +298,14 @@ fn search_levels(req: &PlanRequest, lim: &Limits, grid: &SearchGrid) -> (Vec<Pla
             if found.len() >= grid.screened || (last && !found.is_empty()) {
                 candidates += found.len();
                 let (plans, n) =
-                    check_best(req, lim, std::mem::take(&mut found), grid.screened, enough);
+                    check_best(
+                    req,
+                    lim,
+                    grid,
+                    std::mem::take(&mut found),
+                    grid.screened,
+                    enough,
+                );
                 candidates += n;
                 if !plans.is_empty() {
                     return (plans, candidates);
@@ -261,92 +317,6 @@ fn search_levels(req: &PlanRequest, lim: &Limits, grid: &SearchGrid) -> (Vec<Pla
         }
     }
     (Vec::new(), candidates)
-}
-
-/// Pattern search from a candidate: each of x, y, yaw and the two angles in turn, the step
-/// halved each round, within the hold region and the joint ranges. From a feasible plan a move
-/// is kept when the plan stays feasible and scores higher; from an infeasible candidate, when
-/// the violations shrink (a feasible one ends the search: a grid can step over a narrow window).
-fn refine(
-    req: &PlanRequest,
-    lim: &Limits,
-    grid: &SearchGrid,
-    start: Candidate,
-    rounds: usize,
-) -> (Candidate, Evaluation, usize) {
-    let h = &req.hold;
-    let jm = req.margins.joint_rad;
-    let angle_step = (lim.amax - lim.amin) / (grid.n_angles.max(2) - 1) as f64;
-    let mut step = [
-        2.0 * grid.pose_step_m,
-        2.0 * grid.pose_step_m,
-        2.0 * grid.yaw_step_rad,
-        angle_step,
-        angle_step,
-    ];
-    let lo = [
-        h.x_m[0],
-        h.y_m[0],
-        h.yaw_rad[0],
-        lim.amin + jm,
-        lim.amin + jm,
-    ];
-    let hi = [
-        h.x_m[1],
-        h.y_m[1],
-        h.yaw_rad[1],
-        lim.amax - jm,
-        lim.amax - jm,
-    ];
-    // Lower is better: minus the score when feasible, the badness when not.
-    let value = |e: &Evaluation| match e {
-        Evaluation::Feasible(p) => -p.score,
-        e => e.badness(),
-    };
-    let mut best = start;
-    let mut best_eval = evaluate(req, lim, &start);
-    let mut evaluated = 1;
-    let started_feasible = matches!(best_eval, Evaluation::Feasible(_));
-    for _ in 0..rounds {
-        for i in 0..5 {
-            for sign in [1.0, -1.0] {
-                let mut v = [
-                    best.pose.x_m,
-                    best.pose.y_m,
-                    best.pose.yaw_rad,
-                    best.side_angles_rad[0],
-                    best.side_angles_rad[1],
-                ];
-                v[i] = (v[i] + sign * step[i]).clamp(lo[i], hi[i]);
-                let c = Candidate {
-                    pose: BodyPose {
-                        x_m: v[0],
-                        y_m: v[1],
-                        yaw_rad: v[2],
-                    },
-                    side_angles_rad: [v[3], v[4]],
-                };
-                if c == best {
-                    continue;
-                }
-                evaluated += 1;
-                let e = evaluate(req, lim, &c);
-                let feasible = matches!(e, Evaluation::Feasible(_));
-                if started_feasible && !feasible {
-                    continue;
-                }
-                if value(&e) < value(&best_eval) - 1e-9 {
-                    best = c;
-                    best_eval = e;
-                    if feasible && !started_feasible {
-                        return (best, best_eval, evaluated);
-                    }
-                }
-            }
-        }
-        step = step.map(|s| 0.5 * s);
-    }
-    (best, best_eval, evaluated)
 }
 
 fn distinct(a: &Plan, b: &Plan) -> bool {

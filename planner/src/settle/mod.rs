@@ -483,7 +483,9 @@ pub fn share(t: &TipForce) -> f64 {
 }
 
 mod check;
+mod screen;
 pub use check::{check, of_plan, states, tips_of, variants, Checked};
+pub(crate) use screen::planned_contacts_hold;
 
 #[cfg(test)]
 mod tests;
