@@ -286,11 +286,18 @@ pub(crate) fn sweep(
     let pts = section.points();
     let n = pts.len();
     let span = step * (k.max(1) - 1) as f64;
+    // Each vertex's bearing from the hip, once (it ends one edge and starts the next).
+    let bearing: Vec<f64> = pts
+        .iter()
+        .map(|&p| {
+            let v = p - hip;
+            v.y.atan2(v.x)
+        })
+        .collect();
     for e in 0..n {
         let (a, b) = (pts[e], pts[(e + 1) % n]);
-        let (va, vb) = (a - hip, b - hip);
-        let aa = va.y.atan2(va.x);
-        let mut delta = vb.y.atan2(vb.x) - aa;
+        let aa = bearing[e];
+        let mut delta = bearing[(e + 1) % n] - aa;
         if delta > PI {
             delta -= TAU;
         } else if delta < -PI {

@@ -122,8 +122,14 @@ fn screen_pose(
     };
     let push = |leg: Leg, angles: [f64; 2]| -leg_ray(req, &at(angles), leg).1;
     let central = push(Leg::Central, [0.0; 2]);
-    let lefts: Vec<Vec2> = left.iter().map(|l| push(Leg::Left, [l.angle, 0.0])).collect();
-    let rights: Vec<Vec2> = right.iter().map(|r| push(Leg::Right, [0.0, r.angle])).collect();
+    let lefts: Vec<Vec2> = left
+        .iter()
+        .map(|l| push(Leg::Left, [l.angle, 0.0]))
+        .collect();
+    let rights: Vec<Vec2> = right
+        .iter()
+        .map(|r| push(Leg::Right, [0.0, r.angle]))
+        .collect();
     let loads = PoseLoads::of(req, &at([0.0; 2]));
     let mut found: Vec<Screen> = Vec::new();
     for (l, &pl) in left.iter().zip(&lefts) {
@@ -178,7 +184,12 @@ fn statics_may_hold(req: &PlanRequest, lim: &Limits, pushes: [Vec2; 3], loads: &
 
 /// The plan of a candidate that braces, `None` when it does not: the compliant screen first
 /// (when on), then the search's full check (the same verdict as `evaluate`).
-pub(crate) fn plan_of(req: &PlanRequest, lim: &Limits, grid: &SearchGrid, c: &Candidate) -> Option<Plan> {
+pub(crate) fn plan_of(
+    req: &PlanRequest,
+    lim: &Limits,
+    grid: &SearchGrid,
+    c: &Candidate,
+) -> Option<Plan> {
     if grid.compliant_screen && !settle::planned_contacts_hold(req, lim, c) {
         return None;
     }
@@ -297,8 +308,7 @@ fn search_levels(req: &PlanRequest, lim: &Limits, grid: &SearchGrid) -> (Vec<Pla
             let last = budget == 0 || ci + 1 == n_chunks;
             if found.len() >= grid.screened || (last && !found.is_empty()) {
                 candidates += found.len();
-                let (plans, n) =
-                    check_best(
+                let (plans, n) = check_best(
                     req,
                     lim,
                     grid,

@@ -91,8 +91,7 @@ mod tests {
                 Some(0),
             );
             for p in poses.iter().step_by((poses.len() / 60).max(1)) {
-                let [left, right] =
-                    Side::ALL.map(|s| side_options(&req, &lim, &p.pose, s, 91, 4));
+                let [left, right] = Side::ALL.map(|s| side_options(&req, &lim, &p.pose, s, 91, 4));
                 for l in &left {
                     for r in &right {
                         let c = Candidate {
@@ -121,7 +120,10 @@ mod tests {
             "{feasible} feasible; statics (5) refused {tip_load}, the screen {refused} \
              ({caught} of statics (5)'s)"
         );
-        assert!(feasible > 0, "no feasible candidate: the test proves nothing");
+        assert!(
+            feasible > 0,
+            "no feasible candidate: the test proves nothing"
+        );
         assert!(
             2 * caught >= tip_load && tip_load > 0,
             "the screen caught {caught} of statics (5)'s {tip_load} refusals"
