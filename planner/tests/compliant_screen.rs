@@ -92,7 +92,10 @@ fn differences(reqs: &[(String, PlanRequest)]) -> (Vec<String>, usize) {
 fn check(label: &str, reqs: Vec<(String, PlanRequest)>) {
     let n = reqs.len();
     let (differ, plans) = differences(&reqs);
-    println!("{label}: {n} sections, {plans} plans, {} differ", differ.len());
+    println!(
+        "{label}: {n} sections, {plans} plans, {} differ",
+        differ.len()
+    );
     assert!(differ.is_empty(), "{label}: the screen changed {differ:?}");
     assert!(plans * 2 >= n, "{label}: only {plans} of {n} planned");
 }

@@ -124,8 +124,10 @@ mod tests {
             feasible > 0,
             "no feasible candidate: the test proves nothing"
         );
+        // It caught 16,631 of 17,955 when written: the faces aside (the other variants) refuse
+        // the rest.
         assert!(
-            2 * caught >= tip_load && tip_load > 0,
+            4 * caught >= 3 * tip_load && tip_load > 0,
             "the screen caught {caught} of statics (5)'s {tip_load} refusals"
         );
     }
