@@ -1,5 +1,5 @@
-//! A goal command whose reply was lost with its link (docs/security.md, "Known issues": Zenoh
-//! 1.10's TLS links drop under load) is sent again under the same `request_id`: the robot takes
+//! A goal command whose reply was lost with its link (a router restarting, a radio out of
+//! range; Zenoh 1.10's `tls/` link under load: docs/security.md, "Why QUIC") is sent again under the same `request_id`: the robot takes
 //! a repeated id as the same request and answers as it did the first time, so nothing is
 //! guessed from its status and nothing starts twice. One rule for Stingers and fleet robots.
 

@@ -216,7 +216,7 @@ impl Role for DeployerRole {
 
 /// How long an act on a Stinger or its world is asked again when nobody answered: a link down
 /// for a moment (the router restarting, a robot reconnecting, a TLS link dropped under load:
-/// docs/security.md "Known issues") is not a failed grip. Each act sets an absolute state (a
+/// docs/security.md "Why QUIC") is not a failed grip. Each act sets an absolute state (a
 /// grip to a share, a place at a pose, a report of the grip as it is): sending it twice is
 /// harmless.
 const AGAIN_FOR: std::time::Duration = std::time::Duration::from_secs(10);

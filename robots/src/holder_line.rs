@@ -63,7 +63,7 @@ impl HolderLines {
 
 /// How long a report refused `holder_offline` is sent again: the Stinger missed this robot's
 /// own session token, which a link that drops and reconnects takes away for a moment
-/// (docs/security.md, "Known issues").
+/// (docs/security.md, "Why QUIC").
 const OFFLINE_AGAIN_FOR: Duration = Duration::from_secs(5);
 
 /// How long a report waits for its answer before it is said again: half the Stinger's stale

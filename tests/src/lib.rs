@@ -224,7 +224,7 @@ pub async fn raw_get(
 }
 
 /// Sends a goal command under a request id of its own, sent again with it while the reply is
-/// lost (a TLS link of secure mode dropping under load, docs/security.md "Known issues"), as
+/// lost (a TLS link of secure mode dropping under load, docs/security.md "Why QUIC"), as
 /// the campaign does: the robot takes the repeated id as the same request.
 pub async fn goal_as(
     robot: &stinger_client::Robot,

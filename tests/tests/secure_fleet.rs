@@ -343,7 +343,7 @@ async fn on_a_plain_network_a_deployers_handle_takes_only_the_deployers_session(
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_read_answered_empty_at_once_is_asked_again_and_a_command_is_not() {
     // A stand-in robot whose first status query, and every command, ends without a reply at
-    // once: what a link that drops under a query looks like (docs/security.md, "Known issues").
+    // once: what a link that drops under a query looks like (docs/security.md, "Why QUIC").
     let port = free_port();
     let robot = ZenohOptions::loopback(Mode::Peer, vec![loopback(port)], vec![])
         .open()

@@ -207,7 +207,7 @@ impl Drop for Agent {
 }
 
 /// How long a holder's token must stay away before the holder counts as gone: a link that drops
-/// and reconnects (a TLS link under load, docs/security.md "Known issues") is back within a
+/// and reconnects (a TLS link under load, docs/security.md "Why QUIC") is back within a
 /// fraction of a second; a dead deployment robot never is.
 const HOLDER_GONE_AFTER: std::time::Duration = std::time::Duration::from_secs(2);
 

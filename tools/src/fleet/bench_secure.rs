@@ -3,8 +3,9 @@
 //! certificates, usrpwd, the fleet's access-control policy, from `stingerctl certs` in a
 //! temporary directory), and times `status` through the typed client (both in client mode,
 //! the same trust checks) in alternating blocks, so drift hits both. The figure is the ratio secure / plain.
-//! It also counts the transports each client lost during the run: Zenoh 1.10's TLS links drop
-//! under load (docs/security.md, "Known issues"), and a read caught by a drop is asked again.
+//! It also counts the transports each client lost during the run: Zenoh 1.10's `tls/` link
+//! dropped under load, the `quic/` link secure mode now uses does not (docs/security.md, "Why
+//! QUIC"); a read caught by a drop is asked again.
 
 use std::process::{Command as Process, ExitCode, Stdio};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -226,7 +227,7 @@ fn print(report: &SecureBenchReport) {
     lat("status, plain agent (tcp)", &report.plain);
     lat("status, secure agent (quic, mTLS, ACL)", &report.secure);
     println!(
-        "{:<34} mean {:.2}  p50 {:.2}  (bound: 1.6 at p50, release)",
+        "{:<34} mean {:.2}  p50 {:.2}  (bound: 1.8 at p50, release, QUIC)",
         "ratio secure / plain", report.ratio_mean, report.ratio_p50
     );
     println!(
