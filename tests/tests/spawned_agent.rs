@@ -233,7 +233,9 @@ async fn oversize_payloads_are_dropped_before_the_agent_holds_them() {
         .wait_for_robot("s1", Duration::from_secs(10))
         .await
         .unwrap();
-    assert!(PAYLOAD_MIB * 1024 * 1024 > 4 * stinger_client::limits::ROBOT_MAX_MESSAGE_BYTES);
+    // Each payload is well past the cap, so a cap that did not hold shows in the high-water mark.
+    const _: () =
+        assert!(PAYLOAD_MIB * 1024 * 1024 > 4 * stinger_client::limits::ROBOT_MAX_MESSAGE_BYTES);
     robot.status().await.unwrap();
     let before = high_water_mib(agent.child.id());
     let big = vec![b' '; PAYLOAD_MIB * 1024 * 1024];
