@@ -4,29 +4,13 @@
 //! refusal with the same nearest change, with the default arm, the given region, and
 //! the property test's friction and gravity.
 
+mod common;
+
+use common::{given_region, koutzi};
 use stinger_plan::nearest::nearest;
 use stinger_plan::sections::{generate, Family};
-use stinger_plan::{plan_with, HoldRegion, PlanOutcome, PlanRequest, SearchGrid, Section};
+use stinger_plan::{plan_with, PlanOutcome, PlanRequest, SearchGrid, Section};
 use stinger_proto::{RobotSpec, Vec2};
-
-fn koutzi() -> Vec<(String, Section)> {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../sim-backend/data/koutzi-sections.json"
-    );
-    let text = std::fs::read_to_string(path).expect("the shipped Koutzi sections");
-    let json: serde_json::Value = serde_json::from_str(&text).expect("valid JSON");
-    json["sections"]
-        .as_array()
-        .expect("a sections array")
-        .iter()
-        .map(|s| {
-            let pts: Vec<[f64; 2]> = serde_json::from_value(s["points_m"].clone()).expect("points");
-            let name = s["name"].as_str().expect("a name").to_string();
-            (name, Section::from_pairs(&pts).expect("a valid polygon"))
-        })
-        .collect()
-}
 
 /// The sections of the bench and the brute-force parity: Koutzi's six, 12 seeds a family.
 fn sections() -> Vec<(String, Section)> {
@@ -38,18 +22,6 @@ fn sections() -> Vec<(String, Section)> {
         }
     }
     out
-}
-
-/// The given region: +-0.6 m about the middle, 0.6-1.7 m above the floor, +-20 deg.
-fn given(section: &Section) -> HoldRegion {
-    let (x0, x1) = section.x_range();
-    let xc = 0.5 * (x0 + x1);
-    let floor = section.floor_below(xc).unwrap_or(section.y_range().0);
-    HoldRegion {
-        x_m: [xc - 0.6, xc + 0.6],
-        y_m: [floor + 0.6, floor + 1.7],
-        yaw_rad: [-20f64.to_radians(), 20f64.to_radians()],
-    }
 }
 
 /// `stinger_plan::plan` with the compliant screen on or off (the refusal's nearest change too).
@@ -115,7 +87,7 @@ fn the_screen_changes_no_plan_in_the_given_region() {
         .into_iter()
         .map(|(name, s)| {
             let mut req = PlanRequest::new(RobotSpec::default(), s);
-            let region = given(&req.section);
+            let region = given_region(&req.section);
             req.set_region(region);
             (name, req)
         })

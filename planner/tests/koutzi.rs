@@ -2,27 +2,10 @@
 
 mod common;
 
+use common::koutzi;
+
 use stinger_plan::{plan, Change, HoldRegion, PlanOutcome, PlanRequest, Reason, Section};
 use stinger_proto::{RobotSpec, Vec2};
-
-fn koutzi() -> Vec<(String, Section)> {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../sim-backend/data/koutzi-sections.json"
-    );
-    let text = std::fs::read_to_string(path).expect("the shipped Koutzi sections");
-    let json: serde_json::Value = serde_json::from_str(&text).expect("valid JSON");
-    json["sections"]
-        .as_array()
-        .expect("a sections array")
-        .iter()
-        .map(|s| {
-            let pts: Vec<[f64; 2]> = serde_json::from_value(s["points_m"].clone()).expect("points");
-            let name = s["name"].as_str().expect("a name").to_string();
-            (name, Section::from_pairs(&pts).expect("a valid polygon"))
-        })
-        .collect()
-}
 
 /// A short description of an outcome for assertion messages (plans carry long outlines).
 fn brief(out: &PlanOutcome) -> String {

@@ -9,41 +9,10 @@
 
 mod common;
 
+use common::koutzi;
 use stinger_plan::sections::{generate, Family};
-use stinger_plan::{plan, DeployerArm, HoldRegion, Margins, PlanOutcome, PlanRequest, Section};
+use stinger_plan::{plan, DeployerArm, Margins, PlanOutcome, PlanRequest, Section};
 use stinger_proto::RobotSpec;
-
-fn koutzi() -> Vec<(String, Section)> {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../sim-backend/data/koutzi-sections.json"
-    );
-    let text = std::fs::read_to_string(path).expect("the shipped Koutzi sections");
-    let json: serde_json::Value = serde_json::from_str(&text).expect("valid JSON");
-    json["sections"]
-        .as_array()
-        .expect("a sections array")
-        .iter()
-        .map(|s| {
-            let pts: Vec<[f64; 2]> = serde_json::from_value(s["points_m"].clone()).expect("points");
-            let name = s["name"].as_str().expect("a name").to_string();
-            (name, Section::from_pairs(&pts).expect("a valid polygon"))
-        })
-        .collect()
-}
-
-/// The given region of the issue: +-0.6 m about the middle, 0.6-1.7 m above the floor below
-/// it, yaw +-20 deg.
-fn wide(section: &Section) -> HoldRegion {
-    let (x0, x1) = section.x_range();
-    let xc = 0.5 * (x0 + x1);
-    let floor = section.floor_below(xc).unwrap_or(section.y_range().0);
-    HoldRegion {
-        x_m: [xc - 0.6, xc + 0.6],
-        y_m: [floor + 0.6, floor + 1.7],
-        yaw_rad: [-20f64.to_radians(), 20f64.to_radians()],
-    }
-}
 
 #[derive(Default, Debug)]
 struct Tally {
@@ -92,7 +61,7 @@ fn tally(t: &mut Tally, name: &str, req: &PlanRequest) {
 fn requests(section: Section) -> [(&'static str, PlanRequest); 2] {
     let arm = PlanRequest::new(RobotSpec::default(), section.clone());
     let mut given = PlanRequest::new(RobotSpec::default(), section);
-    let region = wide(&given.section);
+    let region = common::given_region(&given.section);
     given.set_region(region);
     [("default arm", arm), ("given region", given)]
 }
