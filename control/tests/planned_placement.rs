@@ -11,12 +11,14 @@
 //! - and, for the Koutzi sections and every generated family, each run is either refused by the
 //!   planner with its reason, or braced, handed over and drilled to the depth asked.
 
+mod common;
+
 use stinger_control::placement::{resolve_for_depth, PlacementError};
-use stinger_control::runner::{Outcome, RunOptions, Runner};
+use stinger_control::runner::Outcome;
 use stinger_control::sim_backend::SimBackend;
-use stinger_control::{Controller, ControllerConfig};
+use stinger_control::ControllerConfig;
 use stinger_plan::sections::{generate, Family};
-use stinger_proto::mission::{Command, DrillArgs, Phase};
+use stinger_proto::mission::Phase;
 use stinger_sim::{PlacementMode, Scenario};
 
 /// Largest body motion from the planned pose that is not a fall.
@@ -105,27 +107,8 @@ fn run(scenario: &Scenario, depth_m: f64) -> (Verdict, Worst) {
 fn run_placed(placed: &stinger_control::placement::Placed, depth_m: f64) -> (Verdict, Worst) {
     let name = &placed.scenario.name;
     let pose = placed.scenario.placement;
-    let config = ControllerConfig::default();
-    let contact_n = config.contact_threshold_n;
-    let mut controller = Controller::new(config, placed.scenario.robot.clone()).unwrap();
-    controller
-        .set_thrust_capacity_n(placed.thrust_capacity_n())
-        .unwrap();
-    let backend = SimBackend::new(&placed.scenario, 1e-3).unwrap();
-    let commands = vec![
-        Command::Brace(placed.brace_args()),
-        Command::Drill(DrillArgs {
-            depth_m,
-            thrust_n: 1200.0,
-            align_rad: None,
-        }),
-    ];
-    let options = RunOptions {
-        max_time_s: 1500.0,
-        sample_every: 0,
-        ..Default::default()
-    };
-    let mut runner = Runner::new(backend, controller, commands, options).unwrap();
+    let contact_n = ControllerConfig::default().contact_threshold_n;
+    let mut runner = common::brace_and_drill(placed, depth_m).unwrap();
     let mut handed_over = false;
     let mut faulted = false;
     let mut worst = Worst::default();

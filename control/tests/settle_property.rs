@@ -8,13 +8,12 @@
 //!
 //! `SETTLE_CASES=n` draws more sections (default 16, about 20 s in a debug build).
 
+mod common;
+
 use proptest::test_runner::{Config, RngAlgorithm, TestCaseError, TestRng, TestRunner};
 use stinger_control::placement::{resolve_for_depth, PlacementError};
-use stinger_control::runner::{Outcome, RunOptions, Runner};
-use stinger_control::sim_backend::SimBackend;
-use stinger_control::{Controller, ControllerConfig};
+use stinger_control::runner::Outcome;
 use stinger_plan::sections::{generate, Family};
-use stinger_proto::mission::{Command, DrillArgs};
 use stinger_sim::Scenario;
 
 /// A short hole: enough to load the brace with the regulated thrust (as planned_placement).
@@ -51,28 +50,7 @@ fn run(s: &Scenario) -> Result<Option<(Run, [f64; 3])>, String> {
         Err(e) => return Err(e.to_string()),
     };
     let plan = placed.plan.clone().ok_or("plan mode gives a plan")?;
-    let mut controller =
-        Controller::new(ControllerConfig::default(), placed.scenario.robot.clone())
-            .map_err(|e| e.to_string())?;
-    controller
-        .set_thrust_capacity_n(placed.thrust_capacity_n())
-        .map_err(|e| e.to_string())?;
-    let backend = SimBackend::new(&placed.scenario, 1e-3).map_err(|e| e.to_string())?;
-    let commands = vec![
-        Command::Brace(placed.brace_args()),
-        Command::Drill(DrillArgs {
-            depth_m: HOLE_M,
-            thrust_n: 1200.0,
-            align_rad: None,
-        }),
-    ];
-    let options = RunOptions {
-        max_time_s: 1500.0,
-        sample_every: 0,
-        ..Default::default()
-    };
-    let mut runner =
-        Runner::new(backend, controller, commands, options).map_err(|e| e.to_string())?;
+    let mut runner = common::brace_and_drill(&placed, HOLE_M)?;
     let mut out = Run {
         slipping_steps: 0,
         worst_share: [0.0; 3],
@@ -192,25 +170,7 @@ fn probe_one_section() {
         (scenario(&name, &points), HOLE_M)
     };
     let placed = resolve_for_depth(&s, depth_m).expect("placed");
-    let mut controller =
-        Controller::new(ControllerConfig::default(), placed.scenario.robot.clone()).unwrap();
-    controller
-        .set_thrust_capacity_n(placed.thrust_capacity_n())
-        .unwrap();
-    let backend = SimBackend::new(&placed.scenario, 1e-3).unwrap();
-    let commands = vec![
-        Command::Brace(placed.brace_args()),
-        Command::Drill(DrillArgs {
-            depth_m,
-            thrust_n: 1200.0,
-            align_rad: None,
-        }),
-    ];
-    let options = RunOptions {
-        max_time_s: 1500.0,
-        sample_every: 0,
-        ..Default::default()
-    };
+    let mut runner = common::brace_and_drill(&placed, depth_m).unwrap();
     let plan = placed.plan.clone().expect("a plan");
     for (i, c) in plan.contacts.iter().enumerate() {
         eprintln!(
@@ -218,7 +178,6 @@ fn probe_one_section() {
             c.point_m[0], c.point_m[1], c.normal[0], c.normal[1], c.vertex
         );
     }
-    let mut runner = Runner::new(backend, controller, commands, options).unwrap();
     let mut phase = runner.controller().phase();
     let mut worst = [0.0f64; 3];
     let mut last = String::new();

@@ -1,9 +1,12 @@
-//! Helpers shared by the headless fault tests.
+//! Helpers shared by the headless tests (not every test uses every helper).
 
+#![allow(dead_code)]
+
+use stinger_control::placement::Placed;
 use stinger_control::runner::{RunOptions, Runner};
 use stinger_control::sim_backend::SimBackend;
 use stinger_control::{Controller, ControllerConfig};
-use stinger_proto::mission::{Command, FaultReason, Phase};
+use stinger_proto::mission::{Command, DrillArgs, FaultReason, Phase};
 use stinger_sim::{FaultKind, Scenario};
 
 /// Inject `fault` now; the fault reason and how long it took to be detected, asserting it came
@@ -33,4 +36,30 @@ pub fn runner(plan: Vec<Command>) -> Runner<SimBackend> {
         ..Default::default()
     };
     Runner::new(backend, controller, plan, options).unwrap()
+}
+
+/// A runner that braces `placed` (its planned brace and thrust capacity) and drills a hole of
+/// `depth_m` at 1200 N, for up to 1500 s, recording no samples.
+pub fn brace_and_drill(placed: &Placed, depth_m: f64) -> Result<Runner<SimBackend>, String> {
+    let mut controller =
+        Controller::new(ControllerConfig::default(), placed.scenario.robot.clone())
+            .map_err(|e| e.to_string())?;
+    controller
+        .set_thrust_capacity_n(placed.thrust_capacity_n())
+        .map_err(|e| e.to_string())?;
+    let backend = SimBackend::new(&placed.scenario, 1e-3).map_err(|e| e.to_string())?;
+    let commands = vec![
+        Command::Brace(placed.brace_args()),
+        Command::Drill(DrillArgs {
+            depth_m,
+            thrust_n: 1200.0,
+            align_rad: None,
+        }),
+    ];
+    let options = RunOptions {
+        max_time_s: 1500.0,
+        sample_every: 0,
+        ..Default::default()
+    };
+    Runner::new(backend, controller, commands, options).map_err(|e| e.to_string())
 }
