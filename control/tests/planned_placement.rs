@@ -69,18 +69,6 @@ struct Worst {
     fault_after_handover: bool,
 }
 
-fn scenario_from_polygon(name: &str, points: &[[f64; 2]]) -> Scenario {
-    let pts: Vec<String> = points
-        .iter()
-        .map(|p| format!("[{:.6}, {:.6}]", p[0], p[1]))
-        .collect();
-    let text = format!(
-        "name = \"{name}\"\nseed = 1\n\n[tunnel]\nshape = \"polygon\"\npoints_m = [{}]\n\n[placement]\nmode = \"plan\"\n",
-        pts.join(", ")
-    );
-    Scenario::from_toml_str(&text).unwrap()
-}
-
 fn run(scenario: &Scenario, depth_m: f64) -> (Verdict, Worst) {
     let name = &scenario.name;
     assert_eq!(scenario.placement_mode, PlacementMode::Plan);
@@ -283,7 +271,7 @@ fn generated_sections_placed_by_the_planner_are_refused_or_safe() {
                 .ok()
                 .and_then(|v| v.parse().ok())
                 .unwrap_or(SHORT_HOLE_M);
-            let (v, w) = run(&scenario_from_polygon(&name, &points), hole_m);
+            let (v, w) = run(&common::plan_scenario(&name, &points), hole_m);
             runs.push((name, v, w));
         }
     }
@@ -326,7 +314,7 @@ fn steep_face() -> Vec<[f64; 2]> {
 #[test]
 fn a_central_tip_on_a_steep_face_is_refused_or_holds_and_never_drops_the_body() {
     // Placed by the planner: refused before anything moves, naming the central leg's cone.
-    let planned = scenario_from_polygon("steep-face", &steep_face());
+    let planned = common::plan_scenario("steep-face", &steep_face());
     let (v, w) = run(&planned, stinger_plan::request::DEFAULT_DEPTH_M);
     match &v {
         Verdict::Refused(r) => assert!(r.contains("central"), "{r}"),

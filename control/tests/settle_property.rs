@@ -19,18 +19,6 @@ use stinger_sim::Scenario;
 /// A short hole: enough to load the brace with the regulated thrust (as planned_placement).
 const HOLE_M: f64 = 0.01;
 
-fn scenario(name: &str, points: &[[f64; 2]]) -> Scenario {
-    let pts: Vec<String> = points
-        .iter()
-        .map(|p| format!("[{:.6}, {:.6}]", p[0], p[1]))
-        .collect();
-    let text = format!(
-        "name = \"{name}\"\nseed = 1\n\n[tunnel]\nshape = \"polygon\"\npoints_m = [{}]\n\n[placement]\nmode = \"plan\"\n",
-        pts.join(", ")
-    );
-    Scenario::from_toml_str(&text).expect("a generated section is a valid scenario")
-}
-
 /// What one accepted plan did in the simulator once the holder let go.
 struct Run {
     /// Steps with a tip's friction at its cap, after the hand-over.
@@ -112,7 +100,9 @@ fn a_brace_the_planner_accepts_holds_through_hand_over_and_drilling_without_a_sl
         let family = Family::ALL[f];
         let name = format!("{family:?}-{seed}");
         let points: Vec<[f64; 2]> = generate(family, seed).iter().map(|p| [p.x, p.y]).collect();
-        let Some((r, model)) = run(&scenario(&name, &points)).map_err(TestCaseError::fail)? else {
+        let Some((r, model)) =
+            run(&common::plan_scenario(&name, &points)).map_err(TestCaseError::fail)?
+        else {
             eprintln!("{name}: refused by the planner");
             return Ok(());
         };
@@ -167,7 +157,7 @@ fn probe_one_section() {
             .iter()
             .map(|p| [p.x, p.y])
             .collect();
-        (scenario(&name, &points), HOLE_M)
+        (common::plan_scenario(&name, &points), HOLE_M)
     };
     let placed = resolve_for_depth(&s, depth_m).expect("placed");
     let mut runner = common::brace_and_drill(&placed, depth_m).unwrap();

@@ -63,3 +63,16 @@ pub fn brace_and_drill(placed: &Placed, depth_m: f64) -> Result<Runner<SimBacken
     };
     Runner::new(backend, controller, commands, options).map_err(|e| e.to_string())
 }
+
+/// A scenario of the tunnel polygon `points` (metres) named `name`, placed in plan mode.
+pub fn plan_scenario(name: &str, points: &[[f64; 2]]) -> Scenario {
+    let pts: Vec<String> = points
+        .iter()
+        .map(|p| format!("[{:.6}, {:.6}]", p[0], p[1]))
+        .collect();
+    let text = format!(
+        "name = \"{name}\"\nseed = 1\n\n[tunnel]\nshape = \"polygon\"\npoints_m = [{}]\n\n[placement]\nmode = \"plan\"\n",
+        pts.join(", ")
+    );
+    Scenario::from_toml_str(&text).expect("a generated section is a valid scenario")
+}
