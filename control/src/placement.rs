@@ -25,8 +25,9 @@ pub enum PlacementError {
     Infeasible {
         /// Scenario name.
         scenario: String,
-        /// The planner's answer, with its reason.
-        infeasible: Infeasible,
+        /// The planner's answer, with its reason (boxed: it carries the refusal's detail, and
+        /// every `Result` of this module would be as large).
+        infeasible: Box<Infeasible>,
     },
     /// The plan's pose is not a valid placement (should not happen: the planner keeps to the
     /// reach region inside the section).
@@ -117,7 +118,7 @@ pub fn resolve_for_depth(scenario: &Scenario, depth_m: f64) -> Result<Placed, Pl
             tracing::info!(scenario = %scenario.name, reason = %infeasible.message, "no brace");
             Err(PlacementError::Infeasible {
                 scenario: scenario.name.clone(),
-                infeasible,
+                infeasible: Box::new(infeasible),
             })
         }
         PlanOutcome::Feasible(f) => {
