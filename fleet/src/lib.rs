@@ -5,8 +5,8 @@
 //!
 //! Module map:
 //! - [`mine`]: [`mine::Mine`], the mine file (sections at stations, the rule between them,
-//!   friction, gravity, drill sites), the shipped sample mine; `mine_gen`: [`mine::generate`],
-//!   seeded mines of any length.
+//!   friction, gravity, drill sites), the shipped sample mine.
+//! - [`mine_gen`]: [`mine_gen::generate`], seeded mines of any length.
 //! - [`drive`]: [`drive::Drive`], the kinematic model both robots move by (speed, acceleration,
 //!   battery).
 //! - [`robot`]: what both robots share on the wire: goals, outcomes, replies, numbered events
@@ -22,6 +22,6 @@ pub mod campaign;
 pub mod deployer;
 pub mod drive;
 pub mod mine;
-mod mine_gen;
+pub mod mine_gen;
 pub mod robot;
 pub mod support;

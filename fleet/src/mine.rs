@@ -1,7 +1,7 @@
 //! [`Mine`]: the mine file (TOML, `docs/fleet.md` "The mine file"): a tunnel given as
 //! cross-sections at stations along its axis (the shared Koutzi format: a shipped Koutzi section
 //! by name, a section of a Koutzi-format JSON file, or points inline), the rule between stations
-//! (`nearest`), rock friction, gravity, and the drill sites. [`generate`] (in `mine_gen`) makes
+//! (`nearest`), rock friction, gravity, and the drill sites. [`crate::mine_gen::generate`] makes
 //! seeded mines of any length.
 //!
 //! Pure: the only I/O is reading the files [`Mine::load`] is given (the mine file and the JSON
@@ -14,8 +14,6 @@ use stinger_plan::{DeployerArm, DrillTarget, PlanError, PlanOutcome, PlanRequest
 use stinger_proto::limits::{MAX_MINE_SECTIONS, MAX_SITES};
 use stinger_proto::{RobotSpec, Vec2};
 use stinger_sim::input::{InputFileError, MAX_CONFIG_FILE_BYTES, MAX_SECTIONS_FILE_BYTES};
-
-pub use crate::mine_gen::{generate, GENERATED_DEPTH_M, GENERATED_SECTION_SPACING_M};
 
 /// Why a mine file was refused; the message names the field.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

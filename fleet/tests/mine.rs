@@ -4,7 +4,8 @@
 use std::path::Path;
 
 use proptest::prelude::*;
-use stinger_fleet::mine::{self, generate, koutzi_sample, Mine, MineError};
+use stinger_fleet::mine::{koutzi_sample, Mine, MineError};
+use stinger_fleet::mine_gen::{self, generate};
 use stinger_plan::PlanOutcome;
 use stinger_proto::RobotSpec;
 
@@ -277,7 +278,7 @@ proptest! {
         }
         let station = at * m.length_m;
         let s = m.section_at(station);
-        prop_assert!((s.station_m - station).abs() <= mine::GENERATED_SECTION_SPACING_M / 2.0 + 1e-9);
+        prop_assert!((s.station_m - station).abs() <= mine_gen::GENERATED_SECTION_SPACING_M / 2.0 + 1e-9);
         // No other section is nearer than the one the rule picks.
         for other in &m.sections {
             prop_assert!((other.station_m - station).abs() + 1e-12 >= (s.station_m - station).abs());

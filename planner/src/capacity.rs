@@ -3,7 +3,7 @@
 //! the largest thrust (up to the re-set brace's, statics (3)) whose whole load path (4) and
 //! compliant brace (5) hold too.
 
-use crate::evaluate::Limits;
+use crate::candidate::Limits;
 use crate::request::PlanRequest;
 use crate::settle::Checked;
 use crate::statics::{self, Brace, ThrustLimit};

@@ -4,7 +4,7 @@
 
 use stinger_proto::{Leg, Side, Vec2};
 
-use crate::evaluate::{leg_ray, Candidate, Failure, Limits, RAY_REACH_FACTOR, SWING_STEP_RAD};
+use crate::candidate::{leg_ray, Candidate, Failure, Limits, RAY_REACH_FACTOR, SWING_STEP_RAD};
 use crate::outcome::{Contact, Reason};
 use crate::request::PlanRequest;
 use crate::section::RayHit;

@@ -4,11 +4,14 @@
 //! or says, with numbers, why none exists. No I/O, no clock, no threads.
 //!
 //! Module map:
-//! - [`request`]: [`PlanRequest`], [`HoldRegion`], [`DrillTarget`], [`Margins`] (documented
-//!   defaults) and [`PlanError`].
+//! - [`request`]: [`PlanRequest`], [`DrillTarget`], the defaults; re-exports [`HoldRegion`],
+//!   [`Margins`] and [`PlanError`].
+//! - `margins`: [`HoldRegion`] and [`Margins`] (documented defaults), a leaf module.
+//! - `error`: [`PlanError`] and the range check, a leaf module.
 //! - [`section`]: [`Section`], the validated polygon, ray casts with contact normals.
 //! - [`statics`]: the brace's statics as small linear programs (`clarabel`): thrust capacity,
 //!   preload, lateral hold.
+//! - `candidate`: a candidate brace, a failed constraint, the request's limits, a leg's ray.
 //! - [`evaluate`]: one candidate brace against every constraint.
 //! - [`hole`]: one more hole from a planned brace (a pattern of holes per site).
 //! - `contact`: one leg's contact on its own (stroke, cone, the rock aside of it, the swing).
@@ -16,9 +19,10 @@
 //! - `screen`: the search's screens (up-axis line windows, side sweeps, interval statics).
 //! - [`search`]: the levels, the compliant screen and the full checks, the alternatives
 //!   ([`SearchGrid`]).
-//! - `refine`: the pattern search from the best plan (or a refusal's closest candidate).
+//! - `search::refine`: the pattern search from the best plan (or a refusal's closest candidate).
 //! - `closest`: the coarse grid a refusal is phrased from.
 //! - [`nearest`]: the nearest change that would make a refused site feasible.
+//! - `change`: [`Change`] and [`Nearest`], the nearest change as data, a leaf module.
 //! - [`outcome`]: [`PlanOutcome`], [`Plan`] with its margins, [`Reason`].
 //! - [`sections`]: seeded families of irregular sections for tests and benchmarks.
 //!
@@ -26,15 +30,18 @@
 //! line are in it, with the kinematics convention of `stinger_proto` (up axis
 //! `(-sin yaw, cos yaw)`, side angles from the outward horizontal, positive up).
 
+mod candidate;
 mod capacity;
+mod change;
 mod closest;
 mod contact;
+mod error;
 pub mod evaluate;
 pub mod hole;
+mod margins;
 pub mod nearest;
 pub mod outcome;
 pub mod reach;
-mod refine;
 pub mod request;
 mod screen;
 pub mod search;

@@ -276,16 +276,7 @@ impl std::fmt::Display for Reason {
                 leg,
                 aside_m,
                 length_m,
-            } => {
-                let there = length_m.map_or("no rock in reach".to_string(), |l| {
-                    format!("rock {l:.2} m away")
-                });
-                write!(
-                    f,
-                    "best {leg} contact is at a rock edge: {:.0} mm aside, {there}, out of the leg's stroke",
-                    aside_m * 1000.0
-                )
-            }
+            } => near_edge_text(f, *leg, *aside_m, *length_m),
             Reason::TooWide { width_m, reach_m } => write!(
                 f,
                 "tunnel {width_m:.2} m across, the legs reach {reach_m:.2} m"
@@ -399,20 +390,7 @@ impl std::fmt::Display for Reason {
                 tangential_n,
                 floor_n,
                 share_allowed,
-            } => {
-                if *normal_n < *floor_n {
-                    write!(
-                        f,
-                        "the {leg} tip would press the rock with {normal_n:.0} N {state}, under the {floor_n:.0} N floor"
-                    )
-                } else {
-                    write!(
-                        f,
-                        "the {leg} tip would carry {:.2} of its {normal_n:.0} N normal force along the rock {state} (the brace's compliance loads it), friction allows {share_allowed:.2}: it would slip",
-                        tangential_n / normal_n.max(1e-9)
-                    )
-                }
-            }
+            } => tip_load_text(f, *state, *leg, [*normal_n, *tangential_n, *floor_n], *share_allowed),
             Reason::ThrustTooLow {
                 capacity_n,
                 asked_n,
@@ -422,12 +400,49 @@ impl std::fmt::Display for Reason {
                     f,
                     "the brace holds {capacity_n:.0} N of drill thrust, {asked_n:.0} N asked"
                 )?;
-                if let Some(l) = limited_by {
-                    write!(f, " ({l})")?;
-                }
-                Ok(())
+                limited_by.map_or(Ok(()), |l| write!(f, " ({l})"))
             }
         }
+    }
+}
+
+/// A leg's contact at a rock edge, with the rock's distance if any is in reach.
+fn near_edge_text(
+    f: &mut std::fmt::Formatter<'_>,
+    leg: Leg,
+    aside_m: f64,
+    length_m: Option<f64>,
+) -> std::fmt::Result {
+    let there = length_m.map_or("no rock in reach".to_string(), |l| {
+        format!("rock {l:.2} m away")
+    });
+    write!(
+        f,
+        "best {leg} contact is at a rock edge: {:.0} mm aside, {there}, out of the leg's stroke",
+        aside_m * 1000.0
+    )
+}
+
+/// A tip's load in a load state: under the floor, or sliding (normal, tangential and floor
+/// forces, N).
+fn tip_load_text(
+    f: &mut std::fmt::Formatter<'_>,
+    state: crate::settle::SettleState,
+    leg: Leg,
+    [normal_n, tangential_n, floor_n]: [f64; 3],
+    share_allowed: f64,
+) -> std::fmt::Result {
+    if normal_n < floor_n {
+        write!(
+            f,
+            "the {leg} tip would press the rock with {normal_n:.0} N {state}, under the {floor_n:.0} N floor"
+        )
+    } else {
+        write!(
+            f,
+            "the {leg} tip would carry {:.2} of its {normal_n:.0} N normal force along the rock {state} (the brace's compliance loads it), friction allows {share_allowed:.2}: it would slip",
+            tangential_n / normal_n.max(1e-9)
+        )
     }
 }
 
@@ -444,7 +459,7 @@ pub struct Infeasible {
     /// The nearest changes found that would make the site feasible, nearest first, with words;
     /// `None` when none was looked for or found.
     #[serde(default)]
-    pub nearest: Option<crate::nearest::Nearest>,
+    pub nearest: Option<crate::change::Nearest>,
 }
 
 /// A brace found: the best plan and up to three ranked alternatives.

@@ -12,7 +12,8 @@
 use serde::{Deserialize, Serialize};
 use stinger_proto::Vec2;
 
-use crate::request::{range, HoldRegion, Margins, PlanError};
+use crate::error::{range, PlanError};
+use crate::margins::{HoldRegion, Margins};
 use crate::section::Section;
 
 /// The deployment robot's arm as the planner needs it (metres, radians, kilograms).
@@ -218,5 +219,15 @@ mod tests {
             let err = arm.validate().unwrap_err().to_string();
             assert!(err.contains(field), "{field}: {err}");
         }
+    }
+}
+
+impl HoldRegion {
+    /// The default region for a section: the default deployer arm's bounding box
+    /// ([`DeployerArm::default`]); the arm's own reach also bounds the plan (`PlanRequest::arm`).
+    pub fn default_for(section: &Section) -> HoldRegion {
+        DeployerArm::default()
+            .region(section, &Margins::default())
+            .bounds
     }
 }

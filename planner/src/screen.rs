@@ -6,7 +6,7 @@
 
 use stinger_proto::{BodyPose, Leg, Side, Vec2};
 
-use crate::evaluate::Limits;
+use crate::candidate::Limits;
 use crate::reach::ArmRegion;
 use crate::request::{DrillTarget, HoldRegion, PlanRequest};
 use crate::section::Section;
@@ -190,9 +190,6 @@ pub(crate) fn pose_options(
     let n_yaw = ((h.yaw_rad[1] - h.yaw_rad[0]) / yaw_step).ceil() as usize + 1;
     let strides = [levels[0].yaw_stride, levels[1].yaw_stride, 1];
     let s_strides = [levels[0].s_stride, levels[1].s_stride, 1];
-    let d = &req.spec.drill;
-    let usable = d.stroke_m - req.margins.reach_m;
-    let up_axis = matches!(req.drill, DrillTarget::UpAxis);
     let mut out = Vec::new();
     for jy in 0..n_yaw {
         let yaw = if n_yaw == 1 {
@@ -240,70 +237,111 @@ pub(crate) fn pose_options(
             let Some((hlo, hhi)) = hold_interval(h, arm, body0, up) else {
                 continue;
             };
+            let line = HipLine {
+                yaw,
+                up,
+                across,
+                s,
+                body0,
+                hold: (hlo, hhi),
+            };
             for w in crossings.chunks_exact(2) {
-                let ((u_lo, e_lo), (u_hi, e_hi)) = (w[0], w[1]);
-                if u_hi - u_lo < 1e-9 {
-                    continue;
-                }
-                let cone = |e: usize, push: Vec2| {
-                    push.dot(&req.section.inward_normal(e))
-                        .clamp(-1.0, 1.0)
-                        .acos()
-                };
-                let central_off = cone(e_lo, up);
-                if central_off > lim.cone_use {
-                    continue;
-                }
-                let mut lo = u_lo + lim.lmin_use;
-                let mut hi = u_lo + lim.lmax_use;
-                let drill_off = cone(e_hi, -up);
-                if up_axis {
-                    if drill_off > lim.cone_use.max(0.0) {
-                        continue;
-                    }
-                    lo = lo.max(u_hi - d.base_reach_m - usable + req.depth_m);
-                    hi = hi.min(u_hi - d.base_reach_m - 1e-4);
-                }
-                lo = lo.max(hlo);
-                hi = hi.min(hhi);
-                // The drill unit passes no rock but its face: the hip above any rock near the
-                // line short of the face (twice the clearance short: the most `evaluate` stops
-                // short for a face inside the cone). Last, as it looks at every edge.
-                let clear = req.margins.drill_clearance_m;
-                if up_axis && clear > 0.0 && lo <= hi {
-                    let t_max = u_hi - 2.0 * clear;
-                    if let Some(t) = drill_line_floor(&req.section, across, up, s, clear, t_max) {
-                        lo = lo.max(t);
-                    }
-                }
-                if lo > hi {
-                    continue;
-                }
-                let step = levels[level].u_step_m;
-                let mid = 0.5 * (lo + hi);
-                let k = ((hi - lo) / (2.0 * step)).floor() as i64;
-                for i in -k..=k {
-                    let u = mid + i as f64 * step;
-                    let pos = body0 + up * u;
-                    let pose = BodyPose {
-                        x_m: pos.x,
-                        y_m: pos.y,
-                        yaw_rad: yaw,
-                    };
-                    let length = u - u_lo;
-                    let half = 0.5 * (lim.lmax - lim.lmin);
-                    let stroke = (length - lim.lmin).min(lim.lmax - length) / half;
-                    let mut score = stroke.min((lim.cone - central_off) / lim.cone.max(1e-3));
-                    if up_axis {
-                        let gap = u_hi - u - d.base_reach_m;
-                        score = score.min((d.stroke_m - gap - req.depth_m) / d.stroke_m);
-                    }
-                    out.push(PoseOption { pose, score });
-                }
+                span_options(
+                    req,
+                    lim,
+                    &line,
+                    (w[0], w[1]),
+                    levels[level].u_step_m,
+                    &mut out,
+                );
             }
         }
     }
     out
+}
+
+/// One hip line of the grid: a yaw, the offset `s` across the up axis, the body point where the
+/// hip is at `s * across`, and the interval of the up coordinate the hold allows.
+struct HipLine {
+    yaw: f64,
+    up: Vec2,
+    across: Vec2,
+    s: f64,
+    body0: Vec2,
+    hold: (f64, f64),
+}
+
+/// The poses along one span of a hip line inside the section (`(u, edge)` where the line enters
+/// the rock below and meets it above), `u_step` apart, whose central leg and drill pass.
+fn span_options(
+    req: &PlanRequest,
+    lim: &Limits,
+    line: &HipLine,
+    ((u_lo, e_lo), (u_hi, e_hi)): ((f64, usize), (f64, usize)),
+    u_step: f64,
+    out: &mut Vec<PoseOption>,
+) {
+    let d = &req.spec.drill;
+    let usable = d.stroke_m - req.margins.reach_m;
+    let up_axis = matches!(req.drill, DrillTarget::UpAxis);
+    let up = line.up;
+    if u_hi - u_lo < 1e-9 {
+        return;
+    }
+    let cone = |e: usize, push: Vec2| {
+        push.dot(&req.section.inward_normal(e))
+            .clamp(-1.0, 1.0)
+            .acos()
+    };
+    let central_off = cone(e_lo, up);
+    if central_off > lim.cone_use {
+        return;
+    }
+    let mut lo = u_lo + lim.lmin_use;
+    let mut hi = u_lo + lim.lmax_use;
+    let drill_off = cone(e_hi, -up);
+    if up_axis {
+        if drill_off > lim.cone_use.max(0.0) {
+            return;
+        }
+        lo = lo.max(u_hi - d.base_reach_m - usable + req.depth_m);
+        hi = hi.min(u_hi - d.base_reach_m - 1e-4);
+    }
+    lo = lo.max(line.hold.0);
+    hi = hi.min(line.hold.1);
+    // The drill unit passes no rock but its face: the hip above any rock near the line short
+    // of the face (twice the clearance short: the most `evaluate` stops short for a face inside
+    // the cone). Last, as it looks at every edge.
+    let clear = req.margins.drill_clearance_m;
+    if up_axis && clear > 0.0 && lo <= hi {
+        let t_max = u_hi - 2.0 * clear;
+        if let Some(t) = drill_line_floor(&req.section, line.across, up, line.s, clear, t_max) {
+            lo = lo.max(t);
+        }
+    }
+    if lo > hi {
+        return;
+    }
+    let mid = 0.5 * (lo + hi);
+    let k = ((hi - lo) / (2.0 * u_step)).floor() as i64;
+    for i in -k..=k {
+        let u = mid + i as f64 * u_step;
+        let pos = line.body0 + up * u;
+        let pose = BodyPose {
+            x_m: pos.x,
+            y_m: pos.y,
+            yaw_rad: line.yaw,
+        };
+        let length = u - u_lo;
+        let half = 0.5 * (lim.lmax - lim.lmin);
+        let stroke = (length - lim.lmin).min(lim.lmax - length) / half;
+        let mut score = stroke.min((lim.cone - central_off) / lim.cone.max(1e-3));
+        if up_axis {
+            let gap = u_hi - u - d.base_reach_m;
+            score = score.min((d.stroke_m - gap - req.depth_m) / d.stroke_m);
+        }
+        out.push(PoseOption { pose, score });
+    }
 }
 
 /// The first rock along each of `k` rays from `hip` at world angles `theta0 + i * step`,

@@ -17,10 +17,12 @@ use crate::evaluate::{
     evaluate, evaluate_for_search, leg_ray, Candidate, Evaluation, Failure, Limits,
 };
 use crate::outcome::{Feasible, Infeasible, Plan, PlanOutcome, Reason};
-use crate::refine::refine;
+mod refine;
+
 use crate::request::{PlanError, PlanRequest};
 use crate::screen::{balances, pose_options, side_options, Level, PoseOption};
 use crate::settle;
+use refine::refine;
 
 /// How finely the planner searches (defaults: lines and positions 1.25 cm apart, yaw every
 /// 1 deg, in three levels coarse to fine; 91 side angles a side (2 deg); at most 12 kept per

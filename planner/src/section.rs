@@ -3,7 +3,7 @@
 
 use stinger_proto::Vec2;
 
-use crate::request::PlanError;
+use crate::error::PlanError;
 
 /// A hit within this distance of a second edge counts as a vertex contact (1 mm): a tip that
 /// close to a spike's other face bears on the point, not on the face.

@@ -13,12 +13,15 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use serialport::SerialPort;
-use stinger_proto::serial::convert::{setpoints_to_wire, telemetry_to_frame};
-use stinger_proto::serial::message::status_bits;
-use stinger_proto::serial::{encode_frame, FrameDecoder, Message, DEFAULT_BAUD};
+use stinger_proto::serial::convert::setpoints_to_wire;
+use stinger_proto::serial::{encode_frame, Message, DEFAULT_BAUD};
 use stinger_proto::{RobotSpec, SensorFrame, Setpoints};
 
 use stinger_control::backend::{Backend, BackendError, LinkCounters, LinkHealth, SensorTraits};
+
+mod session;
+
+use session::session;
 
 /// How long to wait for the firmware to report its motors enabled before asking again.
 const ENABLE_RETRY: Duration = Duration::from_millis(100);
@@ -148,133 +151,6 @@ fn send(state: &mut LinkState, message: &Message) -> std::io::Result<()> {
             std::io::ErrorKind::NotConnected,
             "port closed",
         )),
-    }
-}
-
-/// One session on an open port: handshake, then telemetry until silence or an error.
-fn session(
-    shared: &Shared,
-    config: &SerialConfig,
-    spec: &RobotSpec,
-    mut port: Box<dyn SerialPort>,
-) -> String {
-    let writer = match port.try_clone() {
-        Ok(w) => w,
-        Err(e) => return format!("cannot clone the port: {e}"),
-    };
-    {
-        let mut st = shared.lock();
-        st.writer = Some(writer);
-        st.rx_seq = None;
-    }
-    let mut decoder = FrameDecoder::new();
-    let mut buf = [0u8; 256];
-    let opened = Instant::now();
-    let mut last_connect: Option<Instant> = None;
-    let mut hello = false;
-    let mut streaming = false;
-    let mut last_enable = Instant::now();
-    let mut last_rx = Instant::now();
-    loop {
-        if shared.stop.load(Ordering::Relaxed) {
-            return "backend closed".into();
-        }
-        if !hello {
-            if opened.elapsed() > config.hello_timeout {
-                return format!(
-                    "no Hello from the firmware within {:?}",
-                    config.hello_timeout
-                );
-            }
-            // Ask again every 500 ms, in case the boot Hello was missed.
-            if last_connect.is_none_or(|t| t.elapsed() > Duration::from_millis(500)) {
-                let mut st = shared.lock();
-                if let Err(e) = send(&mut st, &Message::Connect) {
-                    return format!("write failed: {e}");
-                }
-                last_connect = Some(Instant::now());
-            }
-        } else if last_rx.elapsed() > config.link_timeout * 5 {
-            return format!("no telemetry for {:?}", last_rx.elapsed());
-        }
-        let n = match port.read(&mut buf) {
-            Ok(n) => n,
-            Err(e) if e.kind() == std::io::ErrorKind::TimedOut => 0,
-            Err(e) => return format!("read failed: {e}"),
-        };
-        if n == 0 {
-            continue;
-        }
-        let mut frames = Vec::new();
-        let mut bad = 0u64;
-        decoder.push(&buf[..n], |r| match r {
-            Ok(f) => frames.push(f),
-            Err(_) => bad += 1,
-        });
-        let mut st = shared.lock();
-        st.counters.bad_frames += bad;
-        for f in frames {
-            last_rx = Instant::now();
-            if let Some(prev) = st.rx_seq {
-                let gap = f.seq.wrapping_sub(prev).wrapping_sub(1);
-                // A gap larger than half the sequence space is a reordering or restart, not loss.
-                if gap < 0x8000 {
-                    st.counters.seq_gaps += u64::from(gap);
-                }
-            }
-            st.rx_seq = Some(f.seq);
-            st.counters.frames += 1;
-            match f.message {
-                Message::Hello { .. } => {
-                    // A boot Hello may wait in the port's buffer before the one that answers
-                    // Connect; only a Hello after telemetry has flowed means a reboot.
-                    if streaming {
-                        // The board rebooted: its motors are off and it forgot the session.
-                        st.health = Some(LinkHealth::Lost);
-                        return "the firmware restarted".into();
-                    }
-                    hello = true;
-                    if let Err(e) = send(&mut st, &enable_request()) {
-                        return format!("write failed: {e}");
-                    }
-                    last_enable = Instant::now();
-                }
-                Message::Telemetry(t) if hello => {
-                    streaming = true;
-                    // The Enable request (or its Ack) can be lost on a noisy line: ask again
-                    // while the firmware reports its motors disabled.
-                    let disabled = t.status & status_bits::ENABLED == 0;
-                    if disabled && last_enable.elapsed() > ENABLE_RETRY {
-                        if let Err(e) = send(&mut st, &enable_request()) {
-                            return format!("write failed: {e}");
-                        }
-                        last_enable = Instant::now();
-                    }
-                    st.newest = Some(telemetry_to_frame(&t, spec));
-                    st.newest_count += 1;
-                    st.newest_at = Some(Instant::now());
-                    if st.health != Some(LinkHealth::Up) {
-                        tracing::info!("serial link up on {}", config.port);
-                    }
-                    st.health = Some(LinkHealth::Up);
-                    shared.fresh.notify_all();
-                }
-                Message::Ack { request_id, result } => {
-                    tracing::debug!("firmware ack {request_id}: {result:?}");
-                }
-                Message::Error { code, detail } => {
-                    if code == 3 {
-                        // Sent after the boot Hello: the previous session ended in a hung loop.
-                        tracing::warn!(
-                            "the firmware's hardware watchdog reset the board (MCUSR {detail:#04x})"
-                        );
-                    } else {
-                        tracing::warn!("firmware error {code} ({detail})");
-                    }
-                }
-                _ => {}
-            }
-        }
     }
 }
 

@@ -6,7 +6,6 @@ use serde::{Deserialize, Serialize};
 use stinger_proto::BodyPose;
 
 use crate::error::{check_range, ScenarioError};
-use crate::scenario::Scenario;
 use crate::tunnel::Tunnel;
 
 /// Who chooses the body's pose.
@@ -115,17 +114,5 @@ impl PlacementFile {
             y_m,
             yaw_rad: self.yaw_rad,
         })
-    }
-}
-
-impl Scenario {
-    /// The scenario placed at `pose` (the plan's), now fixed: checked like a written pose (inside
-    /// the tunnel, in range). Refused: the error, and nothing is placed.
-    pub fn placed_at(&self, pose: BodyPose) -> Result<Scenario, ScenarioError> {
-        let mut s = self.clone();
-        s.placement = pose;
-        s.placement_mode = PlacementMode::Fixed;
-        s.validate()?;
-        Ok(s)
     }
 }

@@ -468,3 +468,15 @@ impl Scenario {
         Ok(())
     }
 }
+
+impl Scenario {
+    /// The scenario placed at `pose` (the plan's), now fixed: checked like a written pose (inside
+    /// the tunnel, in range). Refused: the error, and nothing is placed.
+    pub fn placed_at(&self, pose: BodyPose) -> Result<Scenario, ScenarioError> {
+        let mut s = self.clone();
+        s.placement = pose;
+        s.placement_mode = PlacementMode::Fixed;
+        s.validate()?;
+        Ok(s)
+    }
+}

@@ -234,6 +234,17 @@ impl ControllerConfig {
 
     /// Check every field against the others and against the robot's limits.
     pub fn validate(&self, spec: &RobotSpec) -> Result<(), ConfigError> {
+        // In the order the fields were always checked, so a config with several bad fields
+        // names the same one first.
+        self.validate_angles(spec)?;
+        self.validate_forces(spec)?;
+        self.validate_speeds(spec)?;
+        self.validate_drill_and_sensors(spec)?;
+        self.validate_rest(spec)
+    }
+
+    /// The side joints' margins and targets.
+    fn validate_angles(&self, spec: &RobotSpec) -> Result<(), ConfigError> {
         check(
             "limit_margin_rad",
             self.limit_margin_rad,
@@ -244,6 +255,11 @@ impl ControllerConfig {
         self.check_side_target("open_angle_rad[1]", self.open_angle_rad[1], spec)?;
         self.check_side_target("stow_angle_rad", self.stow_angle_rad, spec)?;
         positive("angle_tolerance_rad", self.angle_tolerance_rad)?;
+        Ok(())
+    }
+
+    /// The contact, hard and safety thresholds and their times.
+    fn validate_forces(&self, spec: &RobotSpec) -> Result<(), ConfigError> {
         positive("contact_threshold_n", self.contact_threshold_n)?;
         if !(self.hard_threshold_n > self.contact_threshold_n && self.hard_threshold_n.is_finite())
         {
@@ -273,6 +289,11 @@ impl ControllerConfig {
         )?;
         positive("hard_sustain_s", self.hard_sustain_s)?;
         positive("settle_s", self.settle_s)?;
+        Ok(())
+    }
+
+    /// Every speed within its actuator's, and the drill's feed gains.
+    fn validate_speeds(&self, spec: &RobotSpec) -> Result<(), ConfigError> {
         positive("drill_thrust_rate_n_per_s", self.drill_thrust_rate_n_per_s)?;
         let vmax = spec.legs.max_speed_mps;
         for (field, v) in [
@@ -294,6 +315,11 @@ impl ControllerConfig {
             check(field, v, 0.0, dmax)?;
         }
         positive("drill_feed_gain_mps_per_n", self.drill_feed_gain_mps_per_n)?;
+        Ok(())
+    }
+
+    /// The drill's contact and home, the filters and the sensor monitor.
+    fn validate_drill_and_sensors(&self, spec: &RobotSpec) -> Result<(), ConfigError> {
         check(
             "bit_contact_n",
             self.bit_contact_n,
@@ -321,6 +347,11 @@ impl ControllerConfig {
                 allowed: ">= 3".into(),
             });
         }
+        Ok(())
+    }
+
+    /// The hand-over, the needs, slip and collapse, the drilling margins and the time-outs.
+    fn validate_rest(&self, spec: &RobotSpec) -> Result<(), ConfigError> {
         self.handover.validate()?;
         self.needs.validate()?;
         positive("slip_slide_m", self.slip_slide_m)?;

@@ -169,38 +169,17 @@ pub fn run<P: Plant>(
     let mut bytes_sent: f64 = 0.0;
     let mut buf = [0u8; 512];
     let mut watchdog_was = false;
-    let stats = |fw: &Firmware<P>, a: &LinkFaults, f: &LinkFaults| EmulatorStats {
-        to_agent: a.stats,
-        to_firmware: f.stats,
-        firmware_bad_frames: fw.bad_frames,
-        firmware_good_frames: fw.good_frames,
-        time_s: fw.time_ms() as f64 * 1e-3,
-    };
     loop {
-        match control.try_recv() {
-            Ok(Control::Pause(s)) => {
-                println!("EVENT cable_pulled seconds={s}");
-                paused_until = Some(Instant::now() + Duration::from_secs_f64(s));
-            }
-            Ok(Control::Reset) => {
-                println!("EVENT board_reset");
-                queue.clear();
-                outbox = firmware.reboot();
-            }
-            Ok(Control::BitErrorRate(r)) => {
-                to_agent.bit_error_rate = r;
-                to_firmware.bit_error_rate = r;
-            }
-            Ok(Control::DropRate(r)) => {
-                to_agent.drop_rate = r;
-                to_firmware.drop_rate = r;
-            }
-            Ok(Control::Stats) => {
-                let s = stats(&firmware, &to_agent, &to_firmware);
-                println!("STATS {}", serde_json::to_string(&s)?);
-            }
-            Ok(Control::Quit) | Err(TryRecvError::Disconnected) => break,
-            Err(TryRecvError::Empty) => {}
+        let turn = Turn {
+            firmware: &mut firmware,
+            to_agent: &mut to_agent,
+            to_firmware: &mut to_firmware,
+            queue: &mut queue,
+            outbox: &mut outbox,
+            paused_until: &mut paused_until,
+        };
+        if !turn.take_control(&control)? {
+            break;
         }
         let paused = match paused_until {
             Some(t) if Instant::now() < t => true,
@@ -250,14 +229,7 @@ pub fn run<P: Plant>(
             continue;
         }
         let budget = match options.pace_baud {
-            Some(baud) => {
-                let allowed = start.elapsed().as_secs_f64() * f64::from(baud) / 10.0 - bytes_sent;
-                // A wire that was idle does not store up bandwidth.
-                if allowed > 256.0 {
-                    bytes_sent += allowed - 256.0;
-                }
-                allowed.clamp(0.0, 256.0) as usize
-            }
+            Some(baud) => wire_budget(start, baud, &mut bytes_sent),
             None => usize::MAX,
         };
         let chunk = queue.take(budget);
@@ -270,6 +242,71 @@ pub fn run<P: Plant>(
     }
     drop(slave);
     Ok(stats(&firmware, &to_agent, &to_firmware))
+}
+
+/// The emulator's figures so far.
+fn stats<P: Plant>(fw: &Firmware<P>, a: &LinkFaults, f: &LinkFaults) -> EmulatorStats {
+    EmulatorStats {
+        to_agent: a.stats,
+        to_firmware: f.stats,
+        firmware_bad_frames: fw.bad_frames,
+        firmware_good_frames: fw.good_frames,
+        time_s: fw.time_ms() as f64 * 1e-3,
+    }
+}
+
+/// How many bytes the paced wire may carry now: 8N1 is ten bits a byte; `bytes_sent` counts
+/// what it carried (and what an idle wire let go by).
+fn wire_budget(start: Instant, baud: u32, bytes_sent: &mut f64) -> usize {
+    let allowed = start.elapsed().as_secs_f64() * f64::from(baud) / 10.0 - *bytes_sent;
+    // A wire that was idle does not store up bandwidth.
+    if allowed > 256.0 {
+        *bytes_sent += allowed - 256.0;
+    }
+    allowed.clamp(0.0, 256.0) as usize
+}
+
+/// What one turn of the emulator's loop may change when the control channel asks.
+struct Turn<'a, P: Plant> {
+    firmware: &'a mut Firmware<P>,
+    to_agent: &'a mut LinkFaults,
+    to_firmware: &'a mut LinkFaults,
+    queue: &'a mut SendQueue,
+    outbox: &'a mut Vec<u8>,
+    paused_until: &'a mut Option<Instant>,
+}
+
+impl<P: Plant> Turn<'_, P> {
+    /// Carries out the control channel's next request, if any; false once it says quit or
+    /// closes.
+    fn take_control(self, control: &Receiver<Control>) -> Result<bool> {
+        match control.try_recv() {
+            Ok(Control::Pause(s)) => {
+                println!("EVENT cable_pulled seconds={s}");
+                *self.paused_until = Some(Instant::now() + Duration::from_secs_f64(s));
+            }
+            Ok(Control::Reset) => {
+                println!("EVENT board_reset");
+                self.queue.clear();
+                *self.outbox = self.firmware.reboot();
+            }
+            Ok(Control::BitErrorRate(r)) => {
+                self.to_agent.bit_error_rate = r;
+                self.to_firmware.bit_error_rate = r;
+            }
+            Ok(Control::DropRate(r)) => {
+                self.to_agent.drop_rate = r;
+                self.to_firmware.drop_rate = r;
+            }
+            Ok(Control::Stats) => {
+                let s = stats(self.firmware, self.to_agent, self.to_firmware);
+                println!("STATS {}", serde_json::to_string(&s)?);
+            }
+            Ok(Control::Quit) | Err(TryRecvError::Disconnected) => return Ok(false),
+            Err(TryRecvError::Empty) => {}
+        }
+        Ok(true)
+    }
 }
 
 #[cfg(test)]

@@ -195,7 +195,7 @@ async fn campaign_speed(args: &BenchFleetArgs, programs: &Programs) -> Result<Ca
     let dir = std::env::temp_dir().join(format!("stinger-bench-fleet-{}", std::process::id()));
     std::fs::create_dir_all(&dir)?;
     let length_m = (args.sites as f64 * 6.0).max(20.0);
-    let mine = stinger_fleet::mine::generate(7, args.sites, length_m)?;
+    let mine = stinger_fleet::mine_gen::generate(7, args.sites, length_m)?;
     let mine_path = dir.join("mine.toml");
     std::fs::write(&mine_path, toml::to_string(&mine.to_file())?)?;
     let campaign_path = dir.join("campaign.toml");

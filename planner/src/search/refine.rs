@@ -3,9 +3,9 @@
 
 use stinger_proto::BodyPose;
 
+use super::{plan_of, SearchGrid};
 use crate::evaluate::{evaluate, Candidate, Evaluation, Limits};
 use crate::request::PlanRequest;
-use crate::search::{plan_of, SearchGrid};
 
 /// Pattern search from a candidate: each of x, y, yaw and the two angles in turn, the step
 /// halved each round, within the hold region and the joint ranges. From a feasible plan a move
