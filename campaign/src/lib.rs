@@ -13,6 +13,7 @@
 //!   reply is lost with its link.
 //! - [`launch`]: the fleet's processes (agents, deployment and support robots) on loopback.
 //! - [`secure_launch`]: the same fleet in secure mode (`stingerctl fleet --secure`).
+//! - [`mesh`]: the local fleet's routers, meshed (`stingerctl fleet --routers N`).
 //! - [`local`]: a campaign file with its mine, and a whole simulated fleet started on this
 //!   machine.
 //! - [`svg`]: the timeline (robots against campaign time) as SVG.
@@ -21,13 +22,15 @@ pub mod deadline;
 pub mod launch;
 pub mod links;
 pub mod local;
+pub mod mesh;
 pub mod peers;
 pub mod resend;
 pub mod runner;
 pub mod secure_launch;
 pub mod svg;
 
-pub use local::{load, start_fleet, LaunchOptions, LocalFleet};
+pub use local::{load, start_fleet, start_fleet_with_routers, LaunchOptions, LocalFleet};
+pub use mesh::RouterMesh;
 pub use runner::{run_campaign, RunOptions};
 pub use secure_launch::{SecureFleetCerts, SecureOptions};
 

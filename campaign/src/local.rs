@@ -1,17 +1,19 @@
 //! A simulated fleet on this machine (`stingerctl fleet`): the campaign's robots started as
-//! processes on loopback through this process's Zenoh router (secure mode: every process with
-//! its subject's configuration), and a campaign file loaded with its mine.
+//! processes on loopback through this process's Zenoh router, or a mesh of several
+//! (`--routers N`, [`crate::mesh`]; secure mode: one router, every process with its subject's
+//! configuration), and a campaign file loaded with its mine.
 
 use std::path::Path;
 use std::time::Duration;
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use stinger_client::{Fleet, Mode, ZenohOptions};
 use stinger_fleet::campaign::{Campaign, CampaignFile};
 use stinger_fleet::mine::Mine;
 use stinger_proto::fleet::Role;
 
 use crate::launch::{self, Processes, Programs};
+use crate::mesh::RouterMesh;
 use crate::secure_launch::{self, SecureFleetCerts, SecureOptions};
 
 /// A campaign file, its mine, and the campaign checked against it.
@@ -31,8 +33,11 @@ pub struct LocalFleet {
     pub fleet: Fleet,
     /// The robots' processes, by `role/id`.
     pub procs: Processes,
-    /// The router's endpoint.
+    /// The (first) router's endpoint.
     pub endpoint: String,
+    /// Plain mode: the routers, the first of them the campaign's session (one unless
+    /// [`start_fleet_with_routers`] asked for more). Secure mode: none (`router` below).
+    pub mesh: Option<RouterMesh>,
     /// Secure mode: the certificates and configurations (removed on drop unless kept).
     pub certs: Option<SecureFleetCerts>,
     /// Secure mode: the router's session (this process), apart from the campaign's.
@@ -54,43 +59,66 @@ pub struct LaunchOptions {
     pub secure: Option<SecureOptions>,
 }
 
-/// The Zenoh flags of a child on the local fleet: a client of this process's router.
-fn child_net(namespace: &str, endpoint: &str, time_scale: f64) -> Vec<String> {
-    [
-        "--namespace",
-        namespace,
-        "--mode",
-        "client",
-        "--connect",
-        endpoint,
-        "--no-scouting",
-        "--time-scale",
-        &time_scale.to_string(),
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect()
+/// The Zenoh flags of a child on the local fleet: a client of this process's routers (the
+/// first it connects to that answers).
+fn child_net(namespace: &str, endpoints: &[String], time_scale: f64) -> Vec<String> {
+    let mut args: Vec<String> = ["--namespace", namespace, "--mode", "client"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    for e in endpoints {
+        args.extend(["--connect".to_string(), e.clone()]);
+    }
+    args.extend([
+        "--no-scouting".to_string(),
+        "--time-scale".to_string(),
+        time_scale.to_string(),
+    ]);
+    args
 }
 
-/// Starts the campaign's robots on this machine and waits for their liveliness tokens.
+/// Starts the campaign's robots on this machine, through one router, and waits for their
+/// liveliness tokens.
 pub async fn start_fleet(campaign: &Campaign, options: &LaunchOptions) -> Result<LocalFleet> {
+    start_fleet_with_routers(campaign, options, 1).await
+}
+
+/// [`start_fleet`] through `routers` meshed routers ([`RouterMesh`]): the robots spread round
+/// them in start order (Stingers, deployers, support robots), each a client of every router
+/// with its home router first; the campaign on the first. Secure mode takes one router only.
+pub async fn start_fleet_with_routers(
+    campaign: &Campaign,
+    options: &LaunchOptions,
+    routers: usize,
+) -> Result<LocalFleet> {
+    if routers != 1 && options.secure.is_some() {
+        bail!(
+            "--routers {routers}: secure mode runs one router (its certificate, router-hub); \
+             allowed with --secure: 1"
+        );
+    }
     let certs = match &options.secure {
         Some(secure) => Some(SecureFleetCerts::generate(campaign, secure)?),
         None => None,
     };
-    let endpoint = match &certs {
-        Some(c) => c.endpoint.clone(),
-        None => format!("tcp/127.0.0.1:{}", crate::free_port()?),
+    let (session, endpoint, mesh) = match &certs {
+        Some(c) => {
+            let session = ZenohOptions {
+                mode: Mode::Router,
+                listen: vec![c.endpoint.clone()],
+                connect: vec![],
+                config_file: Some(c.config(secure_launch::ROUTER)),
+                no_scouting: true,
+            }
+            .open()
+            .await?;
+            (session, c.endpoint.clone(), None)
+        }
+        None => {
+            let mesh = RouterMesh::open(routers).await?;
+            (mesh.sessions[0].clone(), mesh.endpoints[0].clone(), Some(mesh))
+        }
     };
-    let session = ZenohOptions {
-        mode: Mode::Router,
-        listen: vec![endpoint.clone()],
-        connect: vec![],
-        config_file: certs.as_ref().map(|c| c.config(secure_launch::ROUTER)),
-        no_scouting: true,
-    }
-    .open()
-    .await?;
     let (fleet, router) = match &certs {
         // The campaign is a client of the router with a mission's rights: the router's own
         // session would bypass every check (it may do anything).
@@ -110,10 +138,14 @@ pub async fn start_fleet(campaign: &Campaign, options: &LaunchOptions) -> Result
         ),
         None => (Fleet::from_session(session, &campaign.namespace)?, None),
     };
-    let net = child_net(&campaign.namespace, &endpoint, options.time_scale);
+    // Robot number `index` in start order: its routers, its home first.
+    let robot_routers = |index: usize| match &mesh {
+        Some(m) => m.endpoints_for(index),
+        None => vec![endpoint.clone()],
+    };
     // Secure: each robot's own subject configuration (its certificate, password, the policy).
-    let subject_net = |subject: &str| -> Vec<String> {
-        let mut args = net.clone();
+    let subject_net = |subject: &str, index: usize| -> Vec<String> {
+        let mut args = child_net(&campaign.namespace, &robot_routers(index), options.time_scale);
         if let Some(c) = &certs {
             args.extend([
                 "--zenoh-config".into(),
@@ -138,7 +170,7 @@ pub async fn start_fleet(campaign: &Campaign, options: &LaunchOptions) -> Result
             .map(|s| s.to_string())
             .collect();
         args.extend(["--seed".to_string(), (i + 1).to_string()]);
-        args.extend(subject_net(&format!("stinger-{id}")));
+        args.extend(subject_net(&format!("stinger-{id}"), i));
         args.extend(options.agent_args.iter().cloned());
         procs.procs.push(launch::Proc::spawn(
             &format!("stinger/{id}"),
@@ -160,6 +192,7 @@ pub async fn start_fleet(campaign: &Campaign, options: &LaunchOptions) -> Result
             &campaign.robots.support,
         ),
     ];
+    let mut index = campaign.robots.stingers.len();
     for (role, program, ids) in fleet_robots {
         for id in ids {
             let mut args: Vec<String> =
@@ -170,7 +203,8 @@ pub async fn start_fleet(campaign: &Campaign, options: &LaunchOptions) -> Result
                     &campaign.robots.arm_of(id),
                 ));
             }
-            args.extend(subject_net(&format!("{role}-{id}")));
+            args.extend(subject_net(&format!("{role}-{id}"), index));
+            index += 1;
             procs.procs.push(launch::Proc::spawn(
                 &format!("{role}/{id}"),
                 program,
@@ -213,6 +247,7 @@ pub async fn start_fleet(campaign: &Campaign, options: &LaunchOptions) -> Result
         fleet,
         procs,
         endpoint,
+        mesh,
         certs,
         router,
     })

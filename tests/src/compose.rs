@@ -110,6 +110,7 @@ pub struct ComposeFleet {
     compose: Vec<String>,
     env: Vec<(String, String)>,
     secure: bool,
+    mesh: bool,
     /// The host port of the router's Zenoh listener (on 127.0.0.1).
     pub zenoh_port: u16,
     /// The host port of the router's REST plugin (on 127.0.0.1).
@@ -127,6 +128,8 @@ pub struct FleetSpec {
     pub services: Vec<&'static str>,
     /// Secure mode: `deploy/compose.secure.yml` over the plain file.
     pub secure: bool,
+    /// A mesh of three routers: `deploy/compose.mesh.yml` over the plain file.
+    pub mesh: bool,
 }
 
 impl Default for FleetSpec {
@@ -136,6 +139,7 @@ impl Default for FleetSpec {
             time_scale: 50.0,
             services: vec!["router", "stinger", "deployer", "support"],
             secure: false,
+            mesh: false,
         }
     }
 }
@@ -163,6 +167,7 @@ impl ComposeFleet {
             compose,
             env,
             secure: spec.secure,
+            mesh: spec.mesh,
             zenoh_port,
             rest_port,
         };
@@ -183,6 +188,9 @@ impl ComposeFleet {
             .arg(root().join("deploy/compose.yml"));
         if self.secure {
             c.arg("-f").arg(root().join("deploy/compose.secure.yml"));
+        }
+        if self.mesh {
+            c.arg("-f").arg(root().join("deploy/compose.mesh.yml"));
         }
         c.args(["-p", &self.project])
             .args(args)
@@ -236,6 +244,11 @@ impl ComposeFleet {
         format!("{}_fleet", self.project)
     }
 
+    /// The mesh's cable between its routers (`{project}_backbone`, `deploy/compose.mesh.yml`).
+    pub fn backbone(&self) -> String {
+        format!("{}_backbone", self.project)
+    }
+
     /// Waits until every container of the project reports healthy.
     pub fn wait_healthy(&self, timeout: Duration) -> anyhow::Result<()> {
         let deadline = Instant::now() + timeout;
@@ -287,11 +300,14 @@ impl ComposeFleet {
         }
     }
 
-    /// The Zenoh configuration the campaign service commands with: the plain fleet's, or in
-    /// secure mode the campaign runner's own subject (`mission-campaign`).
+    /// The Zenoh configuration the campaign service commands with: the plain fleet's, the
+    /// mesh's gallery 1 robots' (every router, gallery 1's first), or in secure mode the
+    /// campaign runner's own subject (`mission-campaign`).
     pub fn mission_config(&self) -> &'static str {
         if self.secure {
             "/certs/mission-campaign/zenoh.json5"
+        } else if self.mesh {
+            "/etc/stinger/mesh/gallery-1.json5"
         } else {
             "/etc/stinger/robot.json5"
         }

@@ -14,7 +14,7 @@ use std::time::Duration;
 
 use anyhow::Result;
 use stinger_campaign::launch::Programs;
-use stinger_campaign::local::{load, start_fleet, LaunchOptions};
+use stinger_campaign::local::{load, start_fleet_with_routers, LaunchOptions};
 use stinger_campaign::runner::{self, run_campaign, RunOptions};
 use stinger_campaign::secure_launch::{self, SecureOptions};
 use stinger_campaign::svg;
@@ -101,6 +101,11 @@ pub struct FleetArgs {
     /// watches the fleet while it runs); default: a temporary directory, removed at the end.
     #[arg(long, value_name = "DIR", requires = "secure")]
     pub certs: Option<PathBuf>,
+    /// Zenoh routers in this process, meshed (1 to 16): the robots spread round them, each a
+    /// client of every router with its home router first, the campaign on the first (plain
+    /// mode only; docs/fleet.md, "A mesh of routers").
+    #[arg(long, default_value_t = 1, conflicts_with = "secure")]
+    pub routers: usize,
 }
 
 /// Prints the report (table or JSON), draws the timeline, and says the exit code.
@@ -170,7 +175,7 @@ pub fn fleet(args: FleetArgs) -> Result<ExitCode> {
                 certs: args.certs.clone(),
             }),
         };
-        let mut local = start_fleet(&campaign, &options).await?;
+        let mut local = start_fleet_with_routers(&campaign, &options, args.routers).await?;
         if !args.json {
             if let Some(c) = &local.certs {
                 println!(
@@ -180,9 +185,13 @@ pub fn fleet(args: FleetArgs) -> Result<ExitCode> {
                     c.config(secure_launch::OBSERVER).display()
                 );
             }
+            let on = match &local.mesh {
+                Some(m) if m.len() > 1 => format!("{} meshed routers ({})", m.len(), m.endpoints.join(", ")),
+                _ => local.endpoint.clone(),
+            };
             println!(
                 "fleet up on {}: Stingers {}, deployers {}, support {} at {}x real time",
-                local.endpoint,
+                on,
                 campaign.robots.stingers.join(", "),
                 campaign.robots.deployers.join(", "),
                 if campaign.robots.support.is_empty() {
