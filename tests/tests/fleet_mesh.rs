@@ -17,10 +17,11 @@ use zenoh::query::ConsolidationMode;
 /// says so on its links, and the client tries every router at once.
 const FAILOVER_WITHIN: Duration = Duration::from_secs(3);
 
-/// Per router: its sessions' kinds (`client`, `router`), from its own admin space.
+/// Per router: its sessions' kinds (`client`, `router`), from its own admin space (Zenoh 1.10:
+/// `@/{zid}/session/transport/unicast/{peer}`, `whatami` in each).
 async fn sessions_of(router: &zenoh::Session) -> Vec<String> {
     let replies = router
-        .get(format!("@/{}/router", router.zid()))
+        .get(format!("@/{}/session/transport/unicast/*", router.zid()))
         .consolidation(ConsolidationMode::None)
         .await
         .expect("admin query");
@@ -29,9 +30,7 @@ async fn sessions_of(router: &zenoh::Session) -> Vec<String> {
         let Ok(sample) = reply.result() else { continue };
         let info: serde_json::Value =
             serde_json::from_slice(&sample.payload().to_bytes()).expect("admin JSON");
-        for s in info["sessions"].as_array().cloned().unwrap_or_default() {
-            kinds.push(s["whatami"].as_str().unwrap_or("?").to_string());
-        }
+        kinds.push(info["whatami"].as_str().unwrap_or("?").to_string());
     }
     kinds.sort();
     kinds
