@@ -76,12 +76,16 @@ fn until_phase(rt: &tokio::runtime::Runtime, robot: &Robot, phase: Phase, timeou
     panic!("{} did not reach {phase} within {timeout:?}", robot.id());
 }
 
-/// A Stinger's status read by `stingerctl status` in a container that joins the mesh with
-/// gallery `gallery`'s list (its own gallery's router first).
-fn status_from_gallery(fleet: &ComposeFleet, gallery: u8, id: &str) -> Option<StatusReport> {
+/// A Stinger's status read by `stingerctl status` run in `container` (`docker exec`: no new
+/// container, so it is quick), joining the mesh with gallery `gallery`'s list (its own
+/// gallery's router first).
+fn status_from_gallery(container: &str, gallery: u8, id: &str) -> Option<StatusReport> {
     let config = format!("/etc/stinger/mesh/gallery-{gallery}.json5");
-    let out = fleet
-        .stingerctl(&[
+    let out = std::process::Command::new("docker")
+        .args([
+            "exec",
+            container,
+            "stingerctl",
             "status",
             "--id",
             id,
@@ -92,7 +96,7 @@ fn status_from_gallery(fleet: &ComposeFleet, gallery: u8, id: &str) -> Option<St
             &config,
         ])
         .output()
-        .expect("compose run starts");
+        .expect("docker exec starts");
     if !out.status.success() {
         eprintln!(
             "{id} from gallery {gallery}: {} {}",
@@ -241,6 +245,7 @@ fn a_routers_cable_cut_and_healed_each_side_drills_on_and_the_campaign_reconcile
     let far = robot(&rt, &session, FAR);
     let near = robot(&rt, &session, NEAR);
     until_phase(&rt, &far, Phase::Drilling, Duration::from_secs(240));
+    let at_cut = rt.block_on(far.status()).expect("s2 answers before the cut");
     let router = fleet.container("router-3", 1).expect("gallery 3's router");
     let cut = Instant::now();
     docker(&["network", "disconnect", &fleet.backbone(), &router]).expect("cut the cable");
@@ -257,10 +262,11 @@ fn a_routers_cable_cut_and_healed_each_side_drills_on_and_the_campaign_reconcile
         std::thread::sleep(Duration::from_millis(100));
     };
     let near_before = rt.block_on(near.status()).expect("s1 answers on its side");
-    // Gallery 3's side: s2 through its own router, twice, to see it go on.
-    let first = status_from_gallery(&fleet, 3, FAR).expect("s2 answers on its side");
-    std::thread::sleep(Duration::from_secs(2));
-    let second = status_from_gallery(&fleet, 3, FAR).expect("s2 answers on its side again");
+    // Gallery 3's side: s2 through its own router (a session in that router's container),
+    // twice, to see it go on.
+    let first = status_from_gallery(&router, 3, FAR).expect("s2 answers on its side");
+    std::thread::sleep(Duration::from_secs(1));
+    let second = status_from_gallery(&router, 3, FAR).expect("s2 answers on its side again");
     let near_after = rt.block_on(near.status()).expect("s1 still answers on its side");
     assert!(
         rt.block_on(far.status()).is_err(),
@@ -291,10 +297,14 @@ fn a_routers_cable_cut_and_healed_each_side_drills_on_and_the_campaign_reconcile
     };
     eprintln!(
         "cable of gallery 3 cut for {:.1} s: {FAR} gone at gallery 1 {:.1} s after the cut, back {:.1} s after the heal; \
-         on its side {FAR} {} {:.1} mm at {:.1} s then {} {:.1} mm at {:.1} s; {NEAR} {} at {:.1} s then {} at {:.1} s",
+         {FAR} {} {:.1} mm at {:.1} s when cut, on its side {} {:.1} mm at {:.1} s then {} {:.1} mm at {:.1} s; \
+         {NEAR} {} at {:.1} s then {} at {:.1} s",
         held.as_secs_f64(),
         gone.as_secs_f64(),
         back.as_secs_f64(),
+        at_cut.phase,
+        at_cut.drill_depth_m * 1e3,
+        at_cut.time_s,
         first.phase,
         first.drill_depth_m * 1e3,
         first.time_s,
@@ -306,17 +316,17 @@ fn a_routers_cable_cut_and_healed_each_side_drills_on_and_the_campaign_reconcile
         near_after.phase,
         near_after.time_s,
     );
-    // Each side went on: s2's clock and its hole (or the phase after it) on its side, s1's
-    // clock on the other.
+    // Each side went on: s2's hole deeper on its side than when it was cut off, its clock
+    // running; s1's clock on the other side.
+    assert!(
+        first.drill_depth_m > at_cut.drill_depth_m,
+        "{FAR} drilled no deeper while cut off: {:.4} m when cut, {:.4} m on its side",
+        at_cut.drill_depth_m,
+        first.drill_depth_m
+    );
     assert!(
         second.time_s > first.time_s,
         "{FAR}'s clock stood still on its side"
-    );
-    assert!(
-        second.drill_depth_m > first.drill_depth_m || second.phase != Phase::Drilling,
-        "{FAR} stopped drilling while cut off: {} then {}",
-        first.drill_depth_m,
-        second.drill_depth_m
     );
     assert!(
         near_after.time_s > near_before.time_s,
