@@ -116,7 +116,11 @@ pub async fn start_fleet_with_routers(
         }
         None => {
             let mesh = RouterMesh::open(routers).await?;
-            (mesh.sessions[0].clone(), mesh.endpoints[0].clone(), Some(mesh))
+            (
+                mesh.sessions[0].clone(),
+                mesh.endpoints[0].clone(),
+                Some(mesh),
+            )
         }
     };
     let (fleet, router) = match &certs {
@@ -145,7 +149,11 @@ pub async fn start_fleet_with_routers(
     };
     // Secure: each robot's own subject configuration (its certificate, password, the policy).
     let subject_net = |subject: &str, index: usize| -> Vec<String> {
-        let mut args = child_net(&campaign.namespace, &robot_routers(index), options.time_scale);
+        let mut args = child_net(
+            &campaign.namespace,
+            &robot_routers(index),
+            options.time_scale,
+        );
         if let Some(c) = &certs {
             args.extend([
                 "--zenoh-config".into(),

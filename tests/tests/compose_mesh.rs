@@ -245,7 +245,9 @@ fn a_routers_cable_cut_and_healed_each_side_drills_on_and_the_campaign_reconcile
     let far = robot(&rt, &session, FAR);
     let near = robot(&rt, &session, NEAR);
     until_phase(&rt, &far, Phase::Drilling, Duration::from_secs(240));
-    let at_cut = rt.block_on(far.status()).expect("s2 answers before the cut");
+    let at_cut = rt
+        .block_on(far.status())
+        .expect("s2 answers before the cut");
     let router = fleet.container("router-3", 1).expect("gallery 3's router");
     let cut = Instant::now();
     docker(&["network", "disconnect", &fleet.backbone(), &router]).expect("cut the cable");
@@ -267,7 +269,9 @@ fn a_routers_cable_cut_and_healed_each_side_drills_on_and_the_campaign_reconcile
     let first = status_from_gallery(&router, 3, FAR).expect("s2 answers on its side");
     std::thread::sleep(Duration::from_secs(1));
     let second = status_from_gallery(&router, 3, FAR).expect("s2 answers on its side again");
-    let near_after = rt.block_on(near.status()).expect("s1 still answers on its side");
+    let near_after = rt
+        .block_on(near.status())
+        .expect("s1 still answers on its side");
     assert!(
         rt.block_on(far.status()).is_err(),
         "{FAR} answered at gallery 1 while its router was cut off"
@@ -339,7 +343,12 @@ fn a_routers_cable_cut_and_healed_each_side_drills_on_and_the_campaign_reconcile
         .outages
         .iter()
         .find(|o| o.back_s.is_some())
-        .unwrap_or_else(|| panic!("the campaign saw {FAR} go and come back: {:?}", link.outages));
+        .unwrap_or_else(|| {
+            panic!(
+                "the campaign saw {FAR} go and come back: {:?}",
+                link.outages
+            )
+        });
     link_kept(&report, NEAR);
     let site = site_at(&report, FAR, outage.gone_s);
     assert!(

@@ -72,7 +72,12 @@ fn three_routers_carry_the_fleet_and_one_closed_mid_campaign_loses_nothing() {
         let clients: Vec<usize> = spread.iter().map(|k| count(k, "client")).collect();
         assert_eq!(clients, [2, 1, 1], "the robots round the routers");
         for (k, kinds) in spread.iter().enumerate() {
-            assert_eq!(count(kinds, "router"), 2, "router {} links to both others", k + 1);
+            assert_eq!(
+                count(kinds, "router"),
+                2,
+                "router {} links to both others",
+                k + 1
+            );
         }
 
         let s2 = local

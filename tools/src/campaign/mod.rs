@@ -186,7 +186,9 @@ pub fn fleet(args: FleetArgs) -> Result<ExitCode> {
                 );
             }
             let on = match &local.mesh {
-                Some(m) if m.len() > 1 => format!("{} meshed routers ({})", m.len(), m.endpoints.join(", ")),
+                Some(m) if m.len() > 1 => {
+                    format!("{} meshed routers ({})", m.len(), m.endpoints.join(", "))
+                }
                 _ => local.endpoint.clone(),
             };
             println!(
