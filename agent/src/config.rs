@@ -281,6 +281,13 @@ impl AgentConfig {
         self.loop_hz * self.time_scale / self.tick_hz()
     }
 
+    /// How often the loop wakes while the robot rests (the simulator only, at the status rate:
+    /// the status cell then changes as often as it is published; `None` on hardware, whose
+    /// frames and watchdog want every poll).
+    pub fn rest_hz(&self) -> Option<f64> {
+        (self.backend == BackendKind::Sim).then_some(self.status_hz)
+    }
+
     /// How the live loop paces the stepper: the simulator on the wall clock (scaled), the
     /// hardware once per poll, its frames bringing their own time.
     pub fn pacing(&self) -> stinger_control::Pacing {

@@ -73,6 +73,9 @@ pub enum RejectCode {
     /// A holder report from a deployment robot whose session token (`{ns}/deployer/{id}/session/*`)
     /// is not on the network: only a live deployment robot may say it grips.
     HolderOffline,
+    /// A query (`status`, `config`, `workspace`, `events`) shed under load: more came on its
+    /// key than the robot answers per second (commands are never shed); ask again later.
+    Busy,
 }
 
 impl RejectCode {
@@ -94,6 +97,7 @@ impl RejectCode {
             RejectCode::RequestIdReused => "request_id_reused",
             RejectCode::HeldByOther => "held_by_other",
             RejectCode::HolderOffline => "holder_offline",
+            RejectCode::Busy => "busy",
         }
     }
 }
@@ -280,6 +284,16 @@ pub struct LinkHealth {
     /// What crossed the backend's wire (all zero for the simulator).
     #[serde(default)]
     pub counters: LinkCounters,
+    /// Times the control loop woke to run ticks: every tick at full rate, once per rest
+    /// period at rest (docs/zenoh-interface.md, "At rest").
+    #[serde(default)]
+    pub wakes: u64,
+    /// The loop's last wake found the robot at rest (it wakes at the rest rate).
+    #[serde(default)]
+    pub resting: bool,
+    /// Queries the robot shed under load (answered `busy`), since start.
+    #[serde(default)]
+    pub queries_shed: u64,
 }
 
 /// Counts of what crossed a backend's link (the serial line), for `status`.

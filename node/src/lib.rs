@@ -12,6 +12,8 @@
 //!   command answer.
 //! - [`requests`]: [`requests::Requests`], the requests a robot took by their `request_id`
 //!   (the same id again is the same request).
+//! - [`shed`]: [`shed::Shedder`], the queries a robot answers per second before it sheds them
+//!   (`busy`, counted).
 //! - [`shell`]: [`shell::RoleRobot`], a fleet robot's node over a pure model stepped on a task.
 //! - [`container`]: a robot's id from its compose container's replica number.
 //! - [`stats`]: [`stats::percentile`], the one rule for timing percentiles.
@@ -22,6 +24,7 @@ pub mod program;
 pub mod publish;
 pub mod query;
 pub mod requests;
+pub mod shed;
 pub mod shell;
 pub mod stats;
 

@@ -4,6 +4,8 @@
 //! serves late joiners and the recovery of missed events for advanced subscribers, and the
 //! `events` queryable reads it for plain clients (see `queries`).
 
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Duration;
 
 use serde::Serialize;
@@ -71,11 +73,15 @@ pub async fn status_task<T: Serialize + Send + Sync + 'static>(
     }))
 }
 
-/// Publishes telemetry samples as they come; ends when the loop is gone.
+/// Publishes telemetry samples as they come, each stamped with the agent's clock (Zenoh's
+/// sample timestamp: a receiver measures the rate by the agent's time, not its own); ends when
+/// the loop is gone. `watched` follows whether anyone subscribes (the loop keeps its full
+/// tick for a watcher); it stays true where Zenoh cannot tell.
 pub async fn telemetry_task(
     session: zenoh::Session,
     keys: RobotKeys,
     mut samples: mpsc::Receiver<TelemetrySample>,
+    watched: Arc<AtomicBool>,
 ) -> Result<JoinHandle<()>, ServiceError> {
     let publisher = session
         .declare_publisher(keys.telemetry())
@@ -84,7 +90,20 @@ pub async fn telemetry_task(
         .priority(Priority::DataLow)
         .await
         .map_err(ServiceError::zenoh)?;
+    let flag = watched.clone();
+    let listening = publisher
+        .matching_listener()
+        .callback(move |status| flag.store(status.matching(), Ordering::Relaxed))
+        .await;
+    match (&listening, publisher.matching_status().await) {
+        (Ok(_), Ok(now)) => watched.store(now.matching(), Ordering::Relaxed),
+        _ => {
+            tracing::warn!("telemetry subscribers cannot be followed: the loop keeps its full tick");
+            watched.store(true, Ordering::Relaxed);
+        }
+    }
     Ok(tokio::spawn(async move {
+        let _listening = listening;
         let id = publisher.id();
         let mut sn: u32 = 0;
         while let Some(sample) = samples.recv().await {
@@ -93,6 +112,7 @@ pub async fn telemetry_task(
                 let _ = publisher
                     .put(bytes)
                     .source_info(SourceInfo::new(id, sn))
+                    .timestamp(session.new_timestamp())
                     .await;
             }
         }

@@ -18,6 +18,7 @@ use zenoh::query::{ConsolidationMode, Query, Queryable, ReplyKeyExpr};
 use zenoh::sample::Locality;
 use zenoh::Wait;
 
+use crate::shed::Shedder;
 use crate::ServiceError;
 
 /// How long a command waits for the robot's loop before it is refused as unavailable.
@@ -96,19 +97,24 @@ pub async fn declare(
 /// The `status` queryable of any robot on `key`: answered straight from Zenoh's callback (no
 /// hop to a task, it is the hot path), from a per-format cache so each status (numbered by
 /// `seq`) is encoded once however often it is asked for. Neither the watch read nor the cache
-/// lock waits on the robot's loop for longer than a copy. The task only keeps the queryable
-/// declared until the service aborts it.
+/// lock waits on the robot's loop for longer than a copy. Past `shedder`'s rate a query gets
+/// `busy` at once ([`crate::shed`]). The task only keeps the queryable declared until the
+/// service aborts it.
 pub async fn status_queryable<T: Serialize + Send + Sync + 'static>(
     session: &zenoh::Session,
     key: String,
     status: watch::Receiver<T>,
     seq: fn(&T) -> u64,
+    shedder: Shedder,
 ) -> Result<JoinHandle<()>, ServiceError> {
     let cache: Mutex<Option<(u64, Format, Vec<u8>)>> = Mutex::new(None);
     let reply_key = key.clone();
     let status_q = session
         .declare_queryable(key)
         .callback(move |query| {
+            if !shedder.admit() {
+                return reply_busy_now(&query, &shedder, &reply_key);
+            }
             let format = match asked_format(&query) {
                 Ok(f) => f,
                 Err(r) => {
@@ -153,11 +159,12 @@ pub async fn status_queryable<T: Serialize + Send + Sync + 'static>(
 }
 
 /// The `events` queryable of any robot on `key`: the events publisher's cache as one list,
-/// oldest first (by `seq`).
+/// oldest first (by `seq`); past `shedder`'s rate, `busy`.
 pub async fn events_queryable<T>(
     session: &zenoh::Session,
     key: String,
     seq: fn(&T) -> u64,
+    shedder: Shedder,
 ) -> Result<JoinHandle<()>, ServiceError>
 where
     T: Serialize + serde::de::DeserializeOwned + Send + Sync + 'static,
@@ -166,6 +173,10 @@ where
     let own = session.clone();
     Ok(tokio::spawn(async move {
         while let Ok(query) = q.recv_async().await {
+            if !shedder.admit() {
+                reply_busy(&query, &shedder, &key).await;
+                continue;
+            }
             let events = cached_events::<T>(&own, &key, seq).await;
             match asked_format(&query) {
                 Ok(f) => reply_ok(&query, &key, &events, f).await,
@@ -173,6 +184,24 @@ where
             }
         }
     }))
+}
+
+/// Answers a query shed by `shedder` with `busy`, in the format it asked for (MessagePack
+/// when that cannot be read), from Zenoh's callback.
+pub fn reply_busy_now(query: &Query, shedder: &Shedder, key: &str) {
+    let format = asked_format(query).unwrap_or(Format::MsgPack);
+    if let Ok(bytes) = codec::encode(&shedder.busy(key), format) {
+        let _ = query
+            .reply_err(bytes)
+            .encoding(Encoding::from(format.encoding()))
+            .wait();
+    }
+}
+
+/// [`reply_busy_now`] from a task.
+pub async fn reply_busy(query: &Query, shedder: &Shedder, key: &str) {
+    let format = asked_format(query).unwrap_or(Format::MsgPack);
+    reply_err(query, &shedder.busy(key), format).await
 }
 
 /// The refusal of a robot whose loop cannot answer (`why`: "has stopped", ...).

@@ -19,6 +19,7 @@ use tokio::sync::{mpsc, oneshot, watch};
 use tokio::task::JoinHandle;
 use zenoh::query::Query;
 
+use crate::shed::Shedder;
 use crate::requests::Requests;
 use crate::{publish, query as queries, Declared, ServiceError};
 
@@ -149,9 +150,24 @@ impl<M: Model> RoleRobot<M> {
             )
             .await?,
         ];
+        // A fleet robot sheds a flood as the Stinger does (its status has no counter for it).
+        let shed = Arc::new(std::sync::atomic::AtomicU64::new(0));
         let mut queryables = vec![
-            queries::status_queryable(&session, keys.status(), status_rx.clone(), seq_of).await?,
-            queries::events_queryable::<M::Event>(&session, keys.events(), M::event_seq).await?,
+            queries::status_queryable(
+                &session,
+                keys.status(),
+                status_rx.clone(),
+                seq_of,
+                Shedder::standard(shed.clone()),
+            )
+            .await?,
+            queries::events_queryable::<M::Event>(
+                &session,
+                keys.events(),
+                M::event_seq,
+                Shedder::standard(shed),
+            )
+            .await?,
         ];
         queryables.push(
             commands(

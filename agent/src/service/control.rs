@@ -3,6 +3,12 @@
 //! `time_scale` steps per tick; hardware: one step per poll), then hands the latest status, events and telemetry to the publishers through
 //! channels that never block it: status is a latest-value cell, telemetry a bounded queue that
 //! drops when full, events an unbounded queue (they are few and must not be lost).
+//!
+//! At rest (the simulator only: no motion, no goal, no event pending, nobody subscribed to
+//! telemetry) the thread wakes at the rest rate instead of every tick and runs the ticks that
+//! fell due in one go ([`pace`]): every control step still runs, in order, so the world and
+//! the controller pass through the very states they would at full rate; a request wakes it at
+//! once (the ticks due first, so it lands at the same mission time).
 
 use std::collections::VecDeque;
 use std::sync::mpsc as std_mpsc;
@@ -23,6 +29,13 @@ use stinger_control::holder_bind::HolderBinding;
 use stinger_proto::fleet::HOLDER_STALE_AFTER_S;
 
 mod holder;
+pub mod pace;
+mod serve;
+#[cfg(test)]
+mod tests;
+use pace::{Due, TickClock};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
 use stinger_control::backend::{Backend, LinkHealth as BackendLink};
 use stinger_control::controller::{Controller, Logged};
 use stinger_control::{Pacing, Stepper};
@@ -103,6 +116,11 @@ pub struct Outputs {
     pub events: mpsc::UnboundedSender<EventMessage>,
     /// Telemetry samples; full means dropped.
     pub telemetry: mpsc::Sender<TelemetrySample>,
+    /// True while anyone subscribes to telemetry (the loop then keeps its full tick at rest,
+    /// so a watcher gets every tick's sample).
+    pub telemetry_watched: Arc<AtomicBool>,
+    /// Queries the queryables shed under load (status `link.queries_shed`).
+    pub queries_shed: Arc<AtomicU64>,
 }
 
 /// The loop's fixed parameters.
@@ -118,6 +136,8 @@ pub struct LoopParams {
     pub nominal_dt_s: f64,
     /// The holder reports over `cmd/holder/{id}` (`--holder remote`), not the backend.
     pub holder_remote: bool,
+    /// How often the loop wakes at rest (`None`: every tick, as on hardware).
+    pub rest_hz: Option<f64>,
 }
 
 /// The control loop's state, owned by its thread.
@@ -146,6 +166,12 @@ pub struct ControlLoop {
     started: Instant,
     /// Where the holder last said it placed the robot.
     station_m: Option<f64>,
+    /// The fractional control steps carried from tick to tick.
+    carry: f64,
+    /// Wakes of the loop that ran ticks (status `link.wakes`).
+    wakes: u64,
+    /// Whether the last wake found the robot at rest (status `link.resting`).
+    resting: bool,
 }
 
 impl ControlLoop {
@@ -177,6 +203,9 @@ impl ControlLoop {
             holder_refused: None,
             started: Instant::now(),
             station_m: None,
+            carry: 0.0,
+            wakes: 0,
+            resting: false,
         }
     }
 
@@ -266,6 +295,9 @@ impl ControlLoop {
             period_p99_s: p99,
             period_max_s: max,
             counters: self.backend.link_counters(),
+            wakes: self.wakes,
+            resting: self.resting,
+            queries_shed: self.out.queries_shed.load(Ordering::Relaxed),
         };
         let mut status = report::status_report(
             &self.params.robot_id,
@@ -280,40 +312,6 @@ impl ControlLoop {
         self.out.status.send_replace(status);
     }
 
-    fn resupply(&mut self, args: &ResupplyArgs) -> Result<(), Rejection> {
-        let result = self.controller.resupply(self.stepper.time_s(), args);
-        self.step_events.extend(self.controller.drain_logged());
-        self.forward_events();
-        result
-    }
-
-    /// An act on the simulated world, between steps (the world is this thread's).
-    fn world(&mut self, act: WorldAct) -> Result<WorldAnswer, Rejected> {
-        let phase = self.controller.phase();
-        let Some(world) = self.backend.sim_world() else {
-            return Err(Rejected {
-                code: RejectCode::Unavailable,
-                reason: "this agent's backend has no simulated world".into(),
-            });
-        };
-        match act {
-            WorldAct::Place(place) => {
-                if phase != Phase::Stowed {
-                    return Err(Rejected {
-                        code: RejectCode::WrongPhase,
-                        reason: format!(
-                            "`place` is not valid in phase {phase}; valid in: stowed (the robot \
-                             is moved only with its legs in)"
-                        ),
-                    });
-                }
-                world.place(&place).map(WorldAnswer::World)
-            }
-            WorldAct::Grip(grip) => world.grip(grip).map(WorldAnswer::Grip),
-            WorldAct::Refill(refill) => world.refill(&refill.supplies).map(WorldAnswer::World),
-        }
-    }
-
     fn record_period(&mut self, period_s: f64) {
         if self.periods_s.len() == PERIOD_WINDOW {
             self.periods_s.pop_front();
@@ -323,6 +321,45 @@ impl ControlLoop {
             let sorted = stinger_node::stats::sorted(self.periods_s.iter().copied().collect());
             let at = |q: f64| stinger_node::stats::percentile(&sorted, q);
             self.period_stats = (at(0.5), at(0.99), at(1.0));
+        }
+    }
+
+    /// True where the loop may wake at the rest rate: the simulator (a real robot's frames
+    /// and its watchdog want every poll), nothing moving or running, no event waiting, and
+    /// nobody watching telemetry.
+    fn at_rest(&self) -> bool {
+        self.params.rest_hz.is_some()
+            && !self.controller.phase().is_moving()
+            && self.step_events.is_empty()
+            && !self
+                .controller
+                .goal_status()
+                .is_some_and(|g| g.state == stinger_proto::wire::GoalState::Active)
+            && !self.out.telemetry_watched.load(Ordering::Relaxed)
+    }
+
+    /// Runs the ticks a wake found due, each with its control steps; at full rate each tick
+    /// publishes, at rest the last one only (nobody watches the samples in between).
+    fn run_ticks(&mut self, due: Due, steps_per_tick: f64, resting: bool) {
+        if due.overrun {
+            self.overruns += 1;
+        }
+        if due.ticks == 0 {
+            return;
+        }
+        self.wakes += 1;
+        self.resting = resting;
+        for tick in 0..due.ticks {
+            self.carry += steps_per_tick;
+            let steps = self.carry.floor();
+            self.carry -= steps;
+            for _ in 0..steps as u64 {
+                self.step_once();
+            }
+            if !resting || tick + 1 == due.ticks {
+                self.holder_tick();
+                self.publish();
+            }
         }
     }
 
@@ -339,86 +376,26 @@ impl ControlLoop {
         let tick_hz = self.params.pacing.tick_hz().unwrap_or(1000.0);
         let steps_per_tick = self.params.pacing.steps_per_tick();
         let period = Duration::from_secs_f64(1.0 / tick_hz);
-        let mut carry = 0.0;
-        let mut next = Instant::now();
+        let rest_ticks = TickClock::rest_ticks_for(tick_hz, self.params.rest_hz);
+        let mut clock = TickClock::new(Instant::now(), period, rest_ticks);
         let mut last_tick = Instant::now();
         let reason = loop {
-            carry += steps_per_tick;
-            let steps = carry.floor();
-            carry -= steps;
-            for _ in 0..steps as u64 {
-                self.step_once();
-            }
-            self.holder_tick();
-            self.publish();
+            let resting = self.at_rest();
+            let due = clock.take_due(Instant::now(), resting);
+            self.run_ticks(due, steps_per_tick, resting);
             let now = Instant::now();
-            self.record_period((now - last_tick).as_secs_f64());
-            last_tick = now;
-            next += period;
-            if now > next + period {
-                // More than a whole period late: count it and start afresh instead of bursting.
-                self.overruns += 1;
-                next = now;
+            // The jitter statistics are the full-rate tick's: a rest period is no late tick.
+            if !resting {
+                self.record_period((now - last_tick).as_secs_f64());
             }
-            // Wait for the next tick on the request queue, so a command is applied (and
+            last_tick = now;
+            // Wait for the next wake on the request queue, so a command is applied (and
             // answered) as soon as it comes, between ticks, instead of at the next tick.
-            if let Some(reason) = self.serve_requests_until(next) {
+            if let Some(reason) = self.serve_requests(&mut clock, steps_per_tick) {
                 break reason;
             }
         };
         self.shut_down(reason, period, steps_per_tick);
-    }
-
-    /// Applies requests as they come until `deadline`; `Some(reason)` when asked to stop.
-    fn serve_requests_until(&mut self, deadline: Instant) -> Option<String> {
-        loop {
-            let wait = deadline.saturating_duration_since(Instant::now());
-            let request = if wait.is_zero() {
-                match self.requests.try_recv() {
-                    Ok(r) => r,
-                    Err(std_mpsc::TryRecvError::Empty) => return None,
-                    Err(std_mpsc::TryRecvError::Disconnected) => {
-                        return Some("service gone".into())
-                    }
-                }
-            } else {
-                match self.requests.recv_timeout(wait) {
-                    Ok(r) => r,
-                    Err(std_mpsc::RecvTimeoutError::Timeout) => return None,
-                    Err(std_mpsc::RecvTimeoutError::Disconnected) => {
-                        return Some("service gone".into())
-                    }
-                }
-            };
-            match request {
-                Request::Command { command, reply } => {
-                    let result = self.apply(command);
-                    // The status answers for the new goal before the command's reply goes out.
-                    self.publish_status();
-                    let _ = reply.send(result);
-                }
-                Request::Holder { args, reply } => {
-                    let result = self.holder_report(args);
-                    self.publish_status();
-                    let _ = reply.send(result);
-                }
-                Request::HolderGone { holder_id } => {
-                    self.holder_gone(holder_id);
-                    self.publish_status();
-                }
-                Request::Resupply { args, reply } => {
-                    let result = self.resupply(&args);
-                    self.publish_status();
-                    let _ = reply.send(result);
-                }
-                Request::World { act, reply } => {
-                    let result = self.world(act);
-                    self.publish_status();
-                    let _ = reply.send(result);
-                }
-                Request::Shutdown { reason } => return Some(reason),
-            }
-        }
     }
 
     /// Stop drilling and hold the brace: abort what moves, let the abort settle (at the normal

@@ -83,6 +83,8 @@ impl Agent {
         let (events_tx, events_rx) = mpsc::unbounded_channel();
         let (telemetry_tx, telemetry_rx) = mpsc::channel(TELEMETRY_QUEUE);
         let (requests_tx, requests_rx) = std_mpsc::channel();
+        let telemetry_watched = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true));
+        let queries_shed = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
 
         let publishers = vec![
             publish::events_task(
@@ -99,7 +101,13 @@ impl Agent {
                 status_rx.clone(),
             )
             .await?,
-            publish::telemetry_task(session.clone(), keys.clone(), telemetry_rx).await?,
+            publish::telemetry_task(
+                session.clone(),
+                keys.clone(),
+                telemetry_rx,
+                telemetry_watched.clone(),
+            )
+            .await?,
         ];
         let shared = queries::Shared {
             keys: keys.clone(),
@@ -117,6 +125,7 @@ impl Agent {
             },
             taken: Default::default(),
             holders: (config.holder == crate::config::HolderMode::Remote).then(|| session.clone()),
+            shed: queries_shed.clone(),
         };
         let queryables = queries::start(&session, shared).await?;
 
@@ -126,11 +135,14 @@ impl Agent {
             pacing: config.pacing(),
             nominal_dt_s: 1.0 / config.loop_hz,
             holder_remote: config.holder == crate::config::HolderMode::Remote,
+            rest_hz: config.rest_hz(),
         };
         let outputs = Outputs {
             status: status_tx,
             events: events_tx,
             telemetry: telemetry_tx,
+            telemetry_watched,
+            queries_shed,
         };
         let control = ControlLoop::new(controller, backend, params, requests_rx, outputs)
             .spawn()

@@ -22,8 +22,10 @@ use zenoh::query::Query;
 use super::control::{Request, WorldAct, WorldAnswer};
 use stinger_node::query::{
     answer_command, asked_format, await_loop, command_payload, declare, encoding_of,
-    events_queryable, exact_key, payload_of, reply_err, reply_ok, status_queryable, unavailable,
+    events_queryable, exact_key, payload_of, reply_busy, reply_err, reply_ok, status_queryable,
+    unavailable,
 };
+use stinger_node::shed::Shedder;
 use stinger_node::requests::Requests;
 use stinger_node::ServiceError;
 
@@ -50,6 +52,8 @@ pub struct Shared {
     /// Where a holder report's sender must be live (its session token on this session's
     /// network), with `--holder remote`; `None`: the backend's own holder (reports refused).
     pub holders: Option<zenoh::Session>,
+    /// Queries shed under load, over every queryable (status `link.queries_shed`).
+    pub shed: std::sync::Arc<std::sync::atomic::AtomicU64>,
 }
 
 /// Declares every queryable and starts its task.
@@ -60,12 +64,27 @@ pub async fn start(
     let keys = shared.keys.clone();
     let mut tasks = Vec::new();
 
-    tasks.push(status_queryable(session, keys.status(), shared.status.clone(), |r| r.seq).await?);
+    let shedder = || Shedder::standard(shared.shed.clone());
+    tasks.push(
+        status_queryable(
+            session,
+            keys.status(),
+            shared.status.clone(),
+            |r| r.seq,
+            shedder(),
+        )
+        .await?,
+    );
 
     let q = declare(session, keys.config()).await?;
     let s = shared.clone();
+    let shed = shedder();
     tasks.push(tokio::spawn(async move {
         while let Ok(query) = q.recv_async().await {
+            if !shed.admit() {
+                reply_busy(&query, &shed, &s.keys.config()).await;
+                continue;
+            }
             match asked_format(&query) {
                 Ok(f) => reply_ok(&query, &s.keys.config(), &s.config, f).await,
                 Err(r) => reply_err(&query, &r, Format::MsgPack).await,
@@ -73,12 +92,19 @@ pub async fn start(
         }
     }));
 
-    tasks.push(events_queryable::<EventMessage>(session, keys.events(), |e| e.seq).await?);
+    tasks.push(
+        events_queryable::<EventMessage>(session, keys.events(), |e| e.seq, shedder()).await?,
+    );
 
     let q = declare(session, keys.workspace()).await?;
     let s = shared.clone();
+    let shed = shedder();
     tasks.push(tokio::spawn(async move {
         while let Ok(query) = q.recv_async().await {
+            if !shed.admit() {
+                reply_busy(&query, &shed, &s.keys.workspace()).await;
+                continue;
+            }
             let format = asked_format(&query);
             let f = *format.as_ref().unwrap_or(&Format::MsgPack);
             match format.and_then(|_| workspace_answer(&s, &query)) {

@@ -107,6 +107,11 @@ pub struct AgentsRow {
     pub status_rtt_p99_us: f64,
     /// Median round trip over the one-agent median (the baseline).
     pub rtt_ratio: f64,
+    /// Control-loop wakes per agent and second over the window (status `link.wakes`): 250 at
+    /// full rate, the status rate at rest.
+    pub loop_wakes_hz_per_agent: f64,
+    /// Control steps per agent and second over the window (1000 at real time, rest or not).
+    pub steps_hz_per_agent: f64,
 }
 
 /// Everything `bench-fleet` measures.
@@ -166,7 +171,8 @@ fn print_campaign(c: &CampaignSpeed) {
 fn print_row(r: &AgentsRow) {
     println!(
         "{:>3} agents: CPU {:>5.1} % per agent ({:>5.1} % total), RSS {:>5.1} MiB per agent, status {:>4.1} Hz per agent, \
-         events {}/{} ({} lost), {} queries unanswered, status RTT p50 {:.0} us p99 {:.0} us ({:.2}x the 1-agent baseline)",
+         events {}/{} ({} lost), {} queries unanswered, status RTT p50 {:.0} us p99 {:.0} us ({:.2}x the 1-agent baseline), \
+         loop {:.0} wakes/s and {:.0} steps/s per agent",
         r.agents,
         r.cpu_percent_per_agent,
         r.cpu_percent_total,
@@ -178,7 +184,9 @@ fn print_row(r: &AgentsRow) {
         r.failed_queries,
         r.status_rtt_p50_us,
         r.status_rtt_p99_us,
-        r.rtt_ratio
+        r.rtt_ratio,
+        r.loop_wakes_hz_per_agent,
+        r.steps_hz_per_agent
     );
 }
 
@@ -282,9 +290,11 @@ async fn agents_row(
     let pids: Vec<u32> = procs.procs.iter().map(|p| p.pid()).collect();
     let cpu0: Vec<Option<f64>> = pids.iter().map(|p| cpu_s(*p)).collect();
     let status0 = status_seen.load(std::sync::atomic::Ordering::Relaxed);
+    let loop0 = loop_counts(&handles).await;
     let t0 = Instant::now();
     let (mut rtt, failed_queries) = query_and_command(&handles, args).await;
     let wall = t0.elapsed().as_secs_f64();
+    let loop1 = loop_counts(&handles).await;
     let status_total = status_seen.load(std::sync::atomic::Ordering::Relaxed) - status0;
     for t in &status_tasks {
         t.abort();
@@ -320,7 +330,22 @@ async fn agents_row(
         status_rtt_p50_us: p50,
         status_rtt_p99_us: stinger_node::stats::percentile(&rtt, 0.99),
         rtt_ratio: baseline_p50_us.map_or(1.0, |b| p50 / b),
+        loop_wakes_hz_per_agent: (loop1.0 - loop0.0) as f64 / n as f64 / wall,
+        steps_hz_per_agent: (loop1.1 - loop0.1) as f64 / n as f64 / wall,
     })
+}
+
+/// Every agent's loop wakes and control steps so far, summed (from status; an agent that does
+/// not answer adds nothing).
+async fn loop_counts(handles: &[Robot]) -> (u64, u64) {
+    let mut total = (0, 0);
+    for r in handles {
+        if let Ok(s) = r.status().await {
+            total.0 += s.link.wakes;
+            total.1 += s.link.steps;
+        }
+    }
+    total
 }
 
 /// Spawns `n` idle agents (`a000`, `a001`, ...; status at 10 Hz), clients of the router at
