@@ -19,7 +19,7 @@ use stinger_proto::fleet::{
 };
 use stinger_proto::mission::{Command, GoalId, Phase, Rejection};
 use stinger_proto::wire::{
-    AgentEvent, EventMessage, LinkHealth, RejectCode, Rejected, StatusReport, TelemetrySample,
+    AgentEvent, EventMessage, LinkHealth, Rejected, StatusReport, TelemetrySample,
 };
 use stinger_proto::SensorFrame;
 use tokio::sync::{mpsc, oneshot, watch};
