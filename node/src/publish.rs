@@ -98,7 +98,9 @@ pub async fn telemetry_task(
     match (&listening, publisher.matching_status().await) {
         (Ok(_), Ok(now)) => watched.store(now.matching(), Ordering::Relaxed),
         _ => {
-            tracing::warn!("telemetry subscribers cannot be followed: the loop keeps its full tick");
+            tracing::warn!(
+                "telemetry subscribers cannot be followed: the loop keeps its full tick"
+            );
             watched.store(true, Ordering::Relaxed);
         }
     }

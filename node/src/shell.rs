@@ -19,8 +19,8 @@ use tokio::sync::{mpsc, oneshot, watch};
 use tokio::task::JoinHandle;
 use zenoh::query::Query;
 
-use crate::shed::Shedder;
 use crate::requests::Requests;
+use crate::shed::Shedder;
 use crate::{publish, query as queries, Declared, ServiceError};
 
 /// Wall-clock period of the model loop.

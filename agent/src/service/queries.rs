@@ -25,8 +25,8 @@ use stinger_node::query::{
     events_queryable, exact_key, payload_of, reply_busy, reply_err, reply_ok, status_queryable,
     unavailable,
 };
-use stinger_node::shed::Shedder;
 use stinger_node::requests::Requests;
+use stinger_node::shed::Shedder;
 use stinger_node::ServiceError;
 
 /// Default tolerance of the workspace classification.

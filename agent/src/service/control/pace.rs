@@ -135,7 +135,10 @@ mod tests {
         assert_eq!(full_ticks, 2501);
         assert_eq!(rest_ticks_run, full_ticks);
         assert_eq!(full_wakes, 2500);
-        assert!(rest_wakes <= 10 * 10 + 1, "{rest_wakes} wakes in 10 s at rest");
+        assert!(
+            rest_wakes <= 10 * 10 + 1,
+            "{rest_wakes} wakes in 10 s at rest"
+        );
         assert_eq!(rest.rest_wakes(), rest_wakes + 1);
     }
 

@@ -15,7 +15,11 @@ impl ControlLoop {
     /// Applies requests as they come until the clock's next wake; `Some(reason)` when asked
     /// to stop. Before each request the ticks already due run, so at rest a command lands at
     /// the mission time it would at full rate.
-    pub(super) fn serve_requests(&mut self, clock: &mut TickClock, steps_per_tick: f64) -> Option<String> {
+    pub(super) fn serve_requests(
+        &mut self,
+        clock: &mut TickClock,
+        steps_per_tick: f64,
+    ) -> Option<String> {
         loop {
             let resting = self.at_rest();
             let wait = clock
@@ -114,5 +118,4 @@ impl ControlLoop {
             WorldAct::Refill(refill) => world.refill(&refill.supplies).map(WorldAnswer::World),
         }
     }
-
 }

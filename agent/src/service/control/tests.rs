@@ -14,7 +14,11 @@ use super::*;
 use crate::config::AgentConfig;
 
 /// A loop over the paper scenario's simulator, as the agent builds it, with its channels.
-fn a_loop() -> (ControlLoop, mpsc::Receiver<TelemetrySample>, watch::Receiver<StatusReport>) {
+fn a_loop() -> (
+    ControlLoop,
+    mpsc::Receiver<TelemetrySample>,
+    watch::Receiver<StatusReport>,
+) {
     let config = AgentConfig::default();
     let controller = crate::cli::controller_for(&config).expect("controller");
     let backend = crate::cli::backend_for(&config).expect("backend");
@@ -100,7 +104,10 @@ fn at_rest_the_loop_wakes_a_25th_as_often_and_steps_exactly_as_at_full_rate() {
         rest.run_ticks(ticks(25), spt, true);
     }
     assert_eq!(full.wakes, 2500);
-    assert_eq!(rest.wakes, 100, "the loop's wakes at rest are bounded by the rest rate");
+    assert_eq!(
+        rest.wakes, 100,
+        "the loop's wakes at rest are bounded by the rest rate"
+    );
     assert_eq!(rest.step, full.step, "every control step still runs");
     assert_eq!(rest.step, 10_000);
     assert_eq!(state_of(&rest), state_of(&full));
@@ -123,7 +130,11 @@ fn at_rest_the_loop_wakes_a_25th_as_often_and_steps_exactly_as_at_full_rate() {
         }
     }
     assert_eq!(state_of(&rest), state_of(&full));
-    assert_ne!(rest.controller.phase(), Phase::Stowed, "the brace moved the legs");
+    assert_ne!(
+        rest.controller.phase(),
+        Phase::Stowed,
+        "the brace moved the legs"
+    );
 }
 
 #[test]
@@ -131,7 +142,10 @@ fn the_loop_keeps_its_full_tick_while_anyone_watches_telemetry_or_a_goal_runs() 
     let (mut l, _t, _s) = a_loop();
     assert!(l.at_rest());
     l.out.telemetry_watched.store(true, Ordering::Relaxed);
-    assert!(!l.at_rest(), "a telemetry subscriber gets every tick's sample");
+    assert!(
+        !l.at_rest(),
+        "a telemetry subscriber gets every tick's sample"
+    );
     l.out.telemetry_watched.store(false, Ordering::Relaxed);
     brace(&mut l);
     assert!(!l.at_rest(), "a goal runs");
