@@ -9,6 +9,7 @@ pub const ARRIVE_TOL_M: f64 = 1e-3;
 
 /// The drive's limits and battery.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct DriveSpec {
     /// Top speed, m/s.
@@ -61,6 +62,7 @@ impl DriveSpec {
 
 /// Where the robot is and how it moves.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Drive {
     /// Its limits.
     pub spec: DriveSpec,

@@ -45,6 +45,7 @@ fn field(field: impl Into<String>, reason: impl Into<String>) -> MineError {
 
 /// How the section between two stations is chosen.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Rule {
     /// The section of the nearest station (the lower one on a tie).
@@ -55,6 +56,7 @@ pub enum Rule {
 /// Where a section's outline comes from, as the file writes it: exactly one of `koutzi`,
 /// `file` (with `section`) or `points_m`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct SectionFile {
     /// Station along the tunnel axis, metres from the portal.
@@ -78,6 +80,7 @@ pub struct SectionFile {
 
 /// A drill site as the file writes it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct SiteFile {
     /// The site's id (unique in the mine).
@@ -86,6 +89,8 @@ pub struct SiteFile {
     pub station_m: f64,
     /// Where the drill points (default: along the body's up axis).
     #[serde(default = "up_axis")]
+    // A planner type: its schema is left open (the planner crate derives none).
+    #[cfg_attr(feature = "schema", schemars(with = "serde_json::Value"))]
     pub target: DrillTarget,
     /// Hole depth, metres (default 0.1).
     #[serde(default = "default_depth")]
@@ -113,6 +118,7 @@ fn default_gravity() -> [f64; 2] {
 
 /// The mine file's top level.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct MineFile {
     /// The mine's name.
@@ -141,6 +147,7 @@ pub struct MineFile {
 
 /// One cross-section of the tunnel at a station.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct MineSection {
     /// Station, metres.
     pub station_m: f64,
@@ -152,12 +159,15 @@ pub struct MineSection {
 
 /// A drill site.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct DrillSite {
     /// Its id.
     pub id: String,
     /// Station, metres.
     pub station_m: f64,
     /// Where the drill points.
+    // A planner type: its schema is left open (the planner crate derives none).
+    #[cfg_attr(feature = "schema", schemars(with = "serde_json::Value"))]
     pub target: DrillTarget,
     /// Hole depth, metres.
     pub depth_m: f64,
@@ -167,6 +177,7 @@ pub struct DrillSite {
 
 /// A validated mine: sections sorted by station, sites with unique ids, every value in range.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Mine {
     /// The mine's name.
     pub name: String,

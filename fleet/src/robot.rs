@@ -16,6 +16,7 @@ pub use stinger_proto::fleet::RobotReply;
 /// The plan a deployment robot placed a Stinger with (in `place`'s outcome, its `placed`
 /// event and its status): what the campaign braces and drills with.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct PlacedPlan {
     /// The drill site.
     pub site: String,
@@ -39,6 +40,8 @@ pub struct PlacedPlan {
     pub holes: Vec<HolePlan>,
     /// The arm the plan was made for (absent from an older robot).
     #[serde(default)]
+    // A planner type: its schema is left open (the planner crate derives none).
+    #[cfg_attr(feature = "schema", schemars(with = "serde_json::Value"))]
     pub arm: Option<DeployerArm>,
     /// How far that arm reaches to hold the body at the pose, shoulder to body point, metres
     /// (at most its reach less the planner's `margins.arm_reach_m`).
@@ -48,6 +51,7 @@ pub struct PlacedPlan {
 
 /// One hole of a site's pattern as the planner judged it from the placed brace.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct HolePlan {
     /// Alignment from the body's up axis, radians.
     pub align_rad: f64,
@@ -80,6 +84,7 @@ impl HolePlan {
 
 /// How a robot's goal ended.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case", tag = "outcome")]
 pub enum RobotOutcome {
     /// Done; a `place` carries its plan.
@@ -94,6 +99,8 @@ pub enum RobotOutcome {
         reason: String,
         /// The planner's reason, when a `place` was refused by the planner.
         #[serde(default)]
+        // A planner type: its schema is left open (the planner crate derives none).
+        #[cfg_attr(feature = "schema", schemars(with = "serde_json::Value"))]
         plan_refused: Option<Reason>,
     },
     /// Ended by `cancel`, `abort` or `estop`.
@@ -135,6 +142,7 @@ impl std::fmt::Display for RobotOutcome {
 
 /// A goal and where it stands (`status.goal`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct RobotGoal {
     /// Its id.
     pub goal_id: GoalId,
@@ -150,6 +158,7 @@ pub struct RobotGoal {
 
 /// What happened, tagged by `kind`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum RobotEvent {
     /// The robot came up: the first event (`seq` 0).
@@ -232,6 +241,8 @@ pub enum RobotEvent {
         /// Its station, metres.
         station_m: f64,
         /// The planner's reason.
+        // A planner type: its schema is left open (the planner crate derives none).
+        #[cfg_attr(feature = "schema", schemars(with = "serde_json::Value"))]
         reason: Reason,
         /// The same in words.
         message: String,
@@ -256,6 +267,7 @@ pub enum RobotEvent {
 
 /// One event on a robot's `events`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct RobotEventMessage {
     /// From 0 without gaps in one run.
     pub seq: u64,

@@ -24,6 +24,7 @@ pub const HOLDER_STIFFNESS_NM_PER_RAD: f64 = 1.0e4;
 /// (`RobotSpec::legs`): the rock at the tips, the holder's grip while it holds, and the force
 /// the controller hard-braces each leg to. Defaults are the constants above.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct BraceCompliance {
     /// Rock stiffness along a tip's normal (N/m).

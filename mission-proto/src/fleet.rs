@@ -21,6 +21,7 @@ use crate::Consumables;
 
 /// The kinds of robot in the fleet, as their keys name them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Role {
     /// The drilling robot (`stinger-agent`).
@@ -184,6 +185,7 @@ pub const HOLDER_STALE_AFTER_S: f64 = 4.0 * HOLDER_REPORT_PERIOD_S;
 /// robot's weight it carries and how far it felt the body move. The Stinger's controller reads
 /// this as its holder report (`HolderReport`): `load_fraction` 1 is a full grip, 0 let go.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct HolderArgs {
     /// The holder's robot id.
@@ -201,6 +203,7 @@ pub struct HolderArgs {
 /// What a Stinger may need from the fleet: a consumable a support robot brings, or a hold (a
 /// deployment robot's grip).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Supply {
     /// A charged battery (power unit).
@@ -238,6 +241,7 @@ impl Supply {
 /// Arguments of a Stinger's `cmd/resupply`: a support robot announces that it refills or swaps
 /// these (refused while the robot moves or drills).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct ResupplyArgs {
     /// The support robot's id.
@@ -250,6 +254,7 @@ pub struct ResupplyArgs {
 /// running low, or a `hold` (level: the share of a full grip a holder reports, 0 when none;
 /// threshold 1: met by a full grip).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Need {
     /// What is low.
     pub supply: Supply,
@@ -262,6 +267,7 @@ pub struct Need {
 /// `sim/.../place`: the simulated world puts the body in a new section at a pose, held by the
 /// deployment robot's grip (load fraction 1), legs stowed. Refused unless the Stinger is stowed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct SimPlace {
     /// The section's outline, anticlockwise, metres, in the section's frame (as the shared Koutzi
@@ -340,6 +346,7 @@ impl TryFrom<SimGripFields> for SimGrip {
 
 /// The simulated grip's answer: what it carries now and how far it felt the body move.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct SimGripReport {
     /// Share of the load carried, 0 to 1.
     pub load_fraction: f64,
@@ -349,6 +356,7 @@ pub struct SimGripReport {
 
 /// `sim/.../refill`: the world refills or swaps these consumables.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct SimRefill {
     /// What is refilled or swapped.
@@ -358,6 +366,7 @@ pub struct SimRefill {
 /// The answer of `sim/.../place` and `sim/.../refill`: the world's grip and consumables after
 /// the change.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct SimWorldReport {
     /// The grip now.
     pub grip: SimGripReport,
@@ -419,6 +428,7 @@ mod tests {
 /// The reply to a command: as a Stinger's (`{"result": "accepted", "goal_id", "verb"}`, or an
 /// error reply `{"result": "rejected", "code", "reason"}`), with the robot's own verb names.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(tag = "result", rename_all = "snake_case")]
 pub enum RobotReply {
     /// Accepted; `goal_id` is null for the verbs that act at once.

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 
 /// The drill unit's readings.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct DrillReading {
     /// Alignment joint angle from the up axis (positive towards the left).
     pub align_angle_rad: f64,
@@ -21,6 +22,7 @@ pub struct DrillReading {
 
 /// What the support robot tops up.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Consumables {
     /// Battery energy left.
     pub battery_energy_j: f64,
@@ -33,6 +35,7 @@ pub struct Consumables {
 /// An inertial measurement unit on the body: beyond the paper's hardware, an option a robot may
 /// carry so the hand-over and bracing see the body turn, not only the legs' forces.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct ImuReading {
     /// The body's attitude in the section's plane (its yaw in the kinematics convention).
     pub attitude_rad: f64,
@@ -43,6 +46,7 @@ pub struct ImuReading {
 /// What the holder (the deployment robot's grip) reports about itself: not a sensor of the
 /// Stinger's, but of the robot that holds it (its gripper's load and its arm's encoders).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct HolderReport {
     /// The share of its full grip it carries: 1 grips, 0 has let go, in between eased.
     pub load_fraction: f64,
@@ -52,6 +56,7 @@ pub struct HolderReport {
 
 /// One time-stamped reading of every sensor, as a backend reports it.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct SensorFrame {
     /// Backend time of the reading (simulated or firmware clock).
     pub time_s: f64,
@@ -85,6 +90,7 @@ pub struct SensorFrame {
 
 /// The firmware's own status bits (docs/serial-protocol.md, telemetry `status`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct FirmwareFlags {
     /// The firmware's e-stop latch holds every motor off until `ClearEStop`.
     pub estop_latched: bool,
@@ -99,6 +105,7 @@ pub struct FirmwareFlags {
 /// `Setpoints::default()` is the safe state: every motor stopped, worm gears holding, the drill
 /// still.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Setpoints {
     /// Extension speed of each leg (positive extends), indexed by `Leg`.
     pub leg_velocity_mps: [f64; 3],

@@ -6,6 +6,7 @@ use crate::{Leg, RobotSpec, Side, Vec2};
 
 /// The body's pose in the world frame.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct BodyPose {
     /// Body point, x across the tunnel.
     pub x_m: f64,
@@ -85,6 +86,7 @@ pub fn forward(
 
 /// One limit that an inverse solution breaks.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(tag = "limit", rename_all = "snake_case")]
 pub enum LimitViolation {
     /// A leg would have to be shorter than its minimum.

@@ -4,6 +4,7 @@ use serde::{Deserialize, Serialize};
 
 /// One of the three prismatic legs ("stingers").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Leg {
     /// The leg rigid to the body, on the drill's axis.
@@ -50,6 +51,7 @@ impl std::fmt::Display for Leg {
 
 /// One of the two side legs' revolute joints.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Side {
     /// The left side joint.

@@ -28,6 +28,7 @@ pub enum SpecError {
 
 /// The three prismatic legs (VEVOR linear actuators, paper "Mechatronic Design").
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct LegSpec {
     /// Shortest leg length, hip to tip (actuator fully retracted).
@@ -56,6 +57,7 @@ impl Default for LegSpec {
 
 /// The two side legs' revolute joints: DC motor through a 1:2 spur and a 1:40 worm gear.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct SideJointSpec {
     /// Lower joint limit (limit switch): folded alongside the central leg.
@@ -100,6 +102,7 @@ impl SideJointSpec {
 
 /// Where each leg is mounted on the body, in the body frame (x right, y up), metres.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct HipOffsets {
     /// Central leg's hip.
@@ -129,6 +132,7 @@ impl HipOffsets {
 
 /// The body (with the drill unit mounted) as a rigid body in the cross-section.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct BodySpec {
     /// Mass of the whole robot.
@@ -148,6 +152,7 @@ impl Default for BodySpec {
 
 /// The drill unit: alignment joint, prismatic extension, rotating bit, on the central leg's axis.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct DrillSpec {
     /// Distance from the body point to the bit with the extension retracted, along up.
@@ -178,6 +183,7 @@ impl Default for DrillSpec {
 
 /// The whole robot description. `Default` is the paper's robot.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct RobotSpec {
     /// The three prismatic legs.

@@ -9,6 +9,7 @@ use crate::{RobotSpec, Vec2, WorkspaceKind};
 
 /// Where the deployment robot puts the body, and how the side legs open, at every size.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct SweepLayout {
     /// Side leg angle above horizontal, both sides.
     pub side_angle_rad: f64,
@@ -33,6 +34,7 @@ impl Default for SweepLayout {
 
 /// One tunnel size of the sweep.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct SweepRow {
     /// Tunnel diameter.
     pub diameter_m: f64,

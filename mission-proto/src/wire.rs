@@ -30,11 +30,13 @@ pub fn parse_verb(name: &str) -> Result<Verb, String> {
 
 /// The payload of a verb that takes no arguments: an empty map (or an empty payload).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct NoArgs {}
 
 /// Why a command or query was refused.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum RejectCode {
     /// The payload could not be decoded (syntax, wrong type, missing field).
@@ -100,6 +102,7 @@ impl RejectCode {
 
 /// A refusal: a code for programs and a reason for people.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, thiserror::Error)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[error("{}: {reason}", code.name())]
 pub struct Rejected {
     /// What kind of refusal.
@@ -111,6 +114,7 @@ pub struct Rejected {
 /// The reply to a command: accepted with a goal id (sent as an ok reply), or rejected (sent as
 /// an error reply).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(tag = "result", rename_all = "snake_case")]
 pub enum CommandReply {
     /// The command was accepted; a goal's progress follows on `events` and `status`.
@@ -157,6 +161,7 @@ impl From<Rejected> for CommandReply {
 
 /// Where a goal stands.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum GoalState {
     /// Being carried out.
@@ -201,6 +206,7 @@ impl GoalState {
 
 /// A goal and where it stands.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct GoalStatus {
     /// The goal's id.
     pub goal_id: GoalId,
@@ -240,6 +246,7 @@ impl GoalStatus {
 
 /// Joint positions.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Joints {
     /// Each leg's length, indexed central, left, right.
     pub leg_length_m: [f64; 3],
@@ -253,6 +260,7 @@ pub struct Joints {
 
 /// Forces measured at the tips and the bit.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Forces {
     /// Axial force at each leg tip, compression positive, indexed central, left, right.
     pub leg_force_n: [f64; 3],
@@ -262,6 +270,7 @@ pub struct Forces {
 
 /// Health of the agent's link to its backend and of its control loop.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct LinkHealth {
     /// Backend kind (`sim`, `serial`).
     pub backend: String,
@@ -284,6 +293,7 @@ pub struct LinkHealth {
 
 /// Counts of what crossed a backend's link (the serial line), for `status`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct LinkCounters {
     /// Valid frames received.
     pub frames: u64,
@@ -297,6 +307,7 @@ pub struct LinkCounters {
 
 /// The robot's state as `status` publishes it and answers it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct StatusReport {
     /// Wire contract version.
     pub wire_version: u32,
@@ -342,6 +353,7 @@ pub struct StatusReport {
 
 /// The holder the robot last heard from, in `status.holder`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct HolderStatus {
     /// Who reported: the deployment robot's id, or `world` where the simulated world's grip is
     /// the holder (`--holder world`).
@@ -383,6 +395,7 @@ impl StatusReport {
 
 /// An event of the agent itself (not of the controller).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum AgentEvent {
     /// The agent came up: the first event.
@@ -441,6 +454,7 @@ pub enum AgentEvent {
 /// What an event on `events` reports: a controller event or an agent event; both carry their
 /// `kind` tag, so a reader only looks at `event.kind`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(untagged)]
 pub enum EventBody {
     /// From the controller (phase changes, contacts, goals, faults).
@@ -451,6 +465,7 @@ pub enum EventBody {
 
 /// One event on `events`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct EventMessage {
     /// The event's place in the run, from 0 without gaps (numbered by the controller, the agent's
     /// own events included), so a subscriber sees what it missed.
@@ -493,6 +508,7 @@ impl EventMessage {
 
 /// One telemetry sample: a sensor frame with the robot's id and the phase.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct TelemetrySample {
     /// Control step counter.
     pub step: u64,
@@ -504,6 +520,7 @@ pub struct TelemetrySample {
 
 /// The answer of `config`: who the agent is and which limits are active.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct ConfigReport {
     /// Wire contract version.
     pub wire_version: u32,
@@ -530,6 +547,7 @@ pub struct ConfigReport {
 /// The request of `workspace`: anchors to analyse, or none for the current ones. The answer is
 /// a [`crate::Workspace`].
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct WorkspaceRequest {
     /// Anchor points of the central, left and right legs in the world frame.

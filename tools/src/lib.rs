@@ -10,12 +10,14 @@
 //!   `mission`) over Zenoh.
 //! - [`mission_plan`]: the plan's part of `sim-mission` (JSON, text, a refused mission).
 //! - [`sim_mission`]: `stingerctl sim-mission` (headless mission on the simulator).
+//! - [`record_cmd`]: `stingerctl record`, `stingerctl replay` (MCAP, docs/recording.md).
 //! - [`plan_cmd`]: `stingerctl plan` (the bracing planner on a scenario's section, text, JSON, SVG).
 
 pub mod campaign;
 pub mod fleet;
 pub mod mission_plan;
 pub mod plan_cmd;
+pub mod record_cmd;
 pub mod sim_mission;
 pub mod svg;
 pub mod workspace_cmd;

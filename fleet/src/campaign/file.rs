@@ -46,6 +46,7 @@ pub(super) fn invalid(
 
 /// Which of the mine's sites to drill.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(untagged)]
 pub enum SiteSelection {
     /// `"all"`: every site of the mine, in the mine's order.
@@ -62,6 +63,7 @@ impl Default for SiteSelection {
 
 /// Which Stinger drills which site.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(untagged)]
 pub enum AssignRule {
     /// `"auto"`: a free Stinger takes the nearest undrilled site.
@@ -78,6 +80,7 @@ impl Default for AssignRule {
 
 /// The robots the campaign drives, by id.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct RobotIds {
     /// Stinger agents (at least one).
@@ -91,6 +94,8 @@ pub struct RobotIds {
     /// the default arm. A simulated fleet starts each deployer with its arm; a campaign
     /// against a running fleet refuses a deployer whose status reports another.
     #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    // A planner type: its schema is left open (the planner crate derives none).
+    #[cfg_attr(feature = "schema", schemars(with = "serde_json::Value"))]
     pub arms: BTreeMap<String, DeployerArm>,
 }
 
@@ -103,6 +108,7 @@ impl RobotIds {
 
 /// The campaign's rules.
 #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct Rules {
     /// `"auto"` or an explicit `stinger -> sites` table.
@@ -111,6 +117,7 @@ pub struct Rules {
 
 /// The hole drilled at every site, where the campaign overrides the mine's own figures.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(default, deny_unknown_fields)]
 pub struct DrillSpec {
     /// Hole depth, millimetres (0 < depth <= 300); absent: each site's own.
@@ -133,6 +140,7 @@ pub const MAX_HOLE_ALIGN_DEG: f64 = 30.0;
 
 /// The campaign file as written.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct CampaignFile {
     /// A name for reports.
@@ -179,6 +187,7 @@ fn default_site_timeout_s() -> f64 {
 
 /// A drill site as the campaign needs it from the mine: its id, where it is, the hole.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct SiteRef {
     /// The site's id.
     pub id: String,
@@ -196,6 +205,7 @@ pub struct SiteRef {
 
 /// How the sites are shared out, validated.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case", tag = "mode", content = "sites")]
 pub enum Assignment {
     /// A free Stinger takes the nearest undrilled site.
@@ -206,6 +216,7 @@ pub enum Assignment {
 
 /// A campaign checked against its mine: every name known, every site drilled by one Stinger.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Campaign {
     /// The name.
     pub name: String,

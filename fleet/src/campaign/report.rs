@@ -11,6 +11,7 @@ use super::timeline::Activity;
 /// How a site ended. The words are the goals' own (`docs/zenoh-interface.md`): `succeeded`
 /// for a hole drilled to its depth, `halted` for a drill stopped safely short of it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case", tag = "outcome")]
 pub enum SiteOutcome {
     /// The hole was drilled to its depth.
@@ -81,6 +82,7 @@ impl SiteOutcome {
 
 /// What happened at one site.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct SiteResult {
     /// The site's id.
     pub site: String,
@@ -117,6 +119,7 @@ pub struct SiteResult {
 
 /// One hole of a site: where it pointed, how deep it went, at what thrust, how it ended.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct HoleResult {
     /// Alignment from the body's up axis, radians.
     pub align_rad: f64,
@@ -171,6 +174,7 @@ impl SiteResult {
 
 /// The whole campaign.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct CampaignReport {
     /// The campaign's name.
     pub name: String,
@@ -192,6 +196,7 @@ pub struct CampaignReport {
 /// One Stinger's link over the campaign: when its liveliness token went and came back, and the
 /// events the campaign received from it (numbered from 0 per run of its agent).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct StingerLink {
     /// The Stinger.
     pub stinger: String,
@@ -215,6 +220,7 @@ pub struct StingerLink {
 
 /// A time a Stinger's liveliness token was gone.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Outage {
     /// Campaign seconds when it went.
     pub gone_s: f64,

@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 /// What a robot was doing.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum ActivityKind {
     /// Travelling (a deployer to a Stinger, a support robot to a need).
@@ -55,6 +56,7 @@ impl ActivityKind {
 
 /// One bar: a robot doing something from `start_s` to `end_s` (campaign seconds).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Activity {
     /// The robot's id.
     pub robot: String,

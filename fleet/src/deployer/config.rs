@@ -7,6 +7,7 @@ use crate::drive::DriveSpec;
 
 /// The deployment robot's timings, drive and arm.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct DeployerConfig {
     /// Drive and battery.
@@ -14,6 +15,8 @@ pub struct DeployerConfig {
     /// Its arm: the region it can hold a body in, which its placements are planned with
     /// (docs/bracing.md, "The deployer's reach").
     #[serde(default)]
+    // A planner type: its schema is left open (the planner crate derives none).
+    #[cfg_attr(feature = "schema", schemars(with = "serde_json::Value"))]
     pub arm: DeployerArm,
     /// Closing the gripper on a Stinger, seconds.
     pub grip_s: f64,

@@ -64,6 +64,7 @@ impl DeployerVerb {
 
 /// Arguments of `goto`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct GotoArgs {
     /// Where to, metres along the tunnel (0 to the mine's length).
@@ -72,6 +73,7 @@ pub struct GotoArgs {
 
 /// Arguments of `grip`.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct GripArgs {
     /// The Stinger's id.
@@ -80,6 +82,7 @@ pub struct GripArgs {
 
 /// Arguments of `place`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct PlaceArgs {
     /// The mine's drill site id.
@@ -226,6 +229,7 @@ pub const LOADED_LEG_N: f64 = 10.0;
 
 /// What the deployment robot reads of a Stinger from its status before it grips or lifts it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct StingerView {
     /// Its id.
     pub stinger: String,
@@ -288,6 +292,7 @@ impl StingerView {
 
 /// The Stinger the deployment robot holds.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Holding {
     /// Its id.
     pub stinger: String,
@@ -301,6 +306,7 @@ pub struct Holding {
 
 /// The deployment robot's status (`{ns}/deployer/{id}/status`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct DeployerStatus {
     /// Wire contract version.
     pub wire_version: u32,
@@ -324,6 +330,8 @@ pub struct DeployerStatus {
     pub mine_digest: String,
     /// The arm it plans its placements with (absent from an older robot: the default arm).
     #[serde(default)]
+    // A planner type: its schema is left open (the planner crate derives none).
+    #[cfg_attr(feature = "schema", schemars(with = "serde_json::Value"))]
     pub arm: stinger_plan::DeployerArm,
     /// Position along the tunnel, metres.
     pub station_m: f64,

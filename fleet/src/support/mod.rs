@@ -26,6 +26,7 @@ pub use wire::{Job, ServeArgs, StingerNeeds, Stock, SupportCommand, SupportStatu
 
 /// The support robot's timings, stock and drive.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct SupportConfig {
     /// Drive and battery.

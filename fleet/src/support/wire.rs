@@ -53,6 +53,7 @@ impl SupportVerb {
 
 /// Arguments of `serve`.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct ServeArgs {
     /// The Stinger's id.
@@ -117,6 +118,7 @@ impl SupportCommand {
 
 /// What the support robot carries: whole units of each supply.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct Stock {
     /// Charged batteries.
@@ -167,6 +169,7 @@ impl Stock {
 
 /// A job queued or being served.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Job {
     /// Its goal id.
     pub goal_id: GoalId,
@@ -180,6 +183,7 @@ pub struct Job {
 
 /// What the support robot reads of one Stinger's status.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct StingerNeeds {
     /// Its id.
     pub stinger: String,
@@ -191,6 +195,7 @@ pub struct StingerNeeds {
 
 /// The support robot's status (`{ns}/support/{id}/status`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct SupportStatus {
     /// Wire contract version.
     pub wire_version: u32,

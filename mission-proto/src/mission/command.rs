@@ -6,6 +6,7 @@ use super::{GoalId, Phase};
 
 /// Arguments of `open`: side joint angle targets, or the configured ones when absent.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct OpenArgs {
     /// Target angle of each side joint, indexed by `Side`; `None` uses the configuration.
@@ -16,6 +17,7 @@ pub struct OpenArgs {
 /// Arguments of `brace`: as `open` (used when bracing from `Stowed`, which opens first), and
 /// the drill thrust this brace can take.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct BraceArgs {
     /// Target angle of each side joint, indexed by `Side`; `None` uses the configuration.
@@ -30,6 +32,7 @@ pub struct BraceArgs {
 
 /// Arguments of `drill`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct DrillArgs {
     /// Depth to drill into the rock.
@@ -43,6 +46,7 @@ pub struct DrillArgs {
 
 /// Arguments of `cancel`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct CancelArgs {
     /// The goal to cancel.
@@ -54,6 +58,7 @@ pub struct CancelArgs {
 /// [`crate::fleet::ResupplyArgs`]) are verbs on the wire but not commands of this enum: they
 /// carry names, so they go through their own calls (`codec::VerbRequest`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case", tag = "verb", content = "args")]
 pub enum Command {
     /// Open the side legs to their target angles.
@@ -92,6 +97,7 @@ impl Command {
 
 /// Machine-readable class of a refused command.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum RejectionCode {
     /// The command is not valid in the current phase.
@@ -109,6 +115,7 @@ pub enum RejectionCode {
 
 /// Why a command was refused; nothing changed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Rejection {
     /// Machine-readable class.
     pub code: RejectionCode,
@@ -128,6 +135,7 @@ impl std::error::Error for Rejection {}
 
 /// The verb of a command, as used in key expressions (`cmd/{verb}`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Verb {
     /// `open`.

@@ -8,6 +8,7 @@ use crate::leg::Leg;
 
 /// How a goal ended.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case", tag = "outcome")]
 pub enum GoalOutcome {
     /// Reached its end state.
@@ -44,6 +45,7 @@ impl std::fmt::Display for GoalOutcome {
 
 /// What happened, as the controller reports it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case", tag = "kind")]
 pub enum EventKind {
     /// The phase changed.
@@ -136,6 +138,7 @@ pub enum EventKind {
 
 /// One event with its time stamp and sequence number.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Event {
     /// Controller time of the event (the time passed to `step`).
     pub time_s: f64,

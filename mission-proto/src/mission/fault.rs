@@ -7,6 +7,7 @@ use crate::leg::{Leg, Side};
 
 /// A sensor whose reading can be judged bad.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case", tag = "sensor", content = "which")]
 pub enum Sensor {
     /// A leg tip's force sensor.
@@ -44,6 +45,7 @@ impl std::fmt::Display for Sensor {
 
 /// How a sensor reading was judged bad.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum SensorProblem {
     /// Not a number or infinite.
@@ -72,6 +74,7 @@ impl std::fmt::Display for SensorProblem {
 
 /// Which limit switch of a side joint.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum LimitEnd {
     /// The lower end (folded, -90 deg).
@@ -82,6 +85,7 @@ pub enum LimitEnd {
 
 /// What made the load-transfer check refuse the hand-over.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case", tag = "cause")]
 pub enum HandOverCause {
     /// A leg's force fell below what the check allows while the holder eased.
@@ -178,6 +182,7 @@ impl std::fmt::Display for HandOverCause {
 /// Why the controller went to `Fault`.
 /// A status bit of the robot's firmware that stops motion (docs/serial-protocol.md).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum FirmwareBit {
     /// `ESTOP`: the firmware's e-stop latch holds every motor off.
@@ -199,6 +204,7 @@ impl std::fmt::Display for FirmwareBit {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case", tag = "reason")]
 pub enum FaultReason {
     /// A leg reached full extension without touching rock.
@@ -483,6 +489,7 @@ impl std::fmt::Display for FaultReason {
 
 /// Why a drilling run stopped before its target depth, or why the drill halted.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case", tag = "cause")]
 pub enum SafetyHalt {
     /// A leg force passed the safety limit.

@@ -6,6 +6,7 @@ use super::Verb;
 
 /// The controller's phase: where the robot is in its mission.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Phase {
     /// Idle, side legs folded, legs retracted: the deployment robot may carry it.
@@ -159,6 +160,7 @@ impl std::fmt::Display for Phase {
 
 /// Identifier of an accepted goal (a command that runs over time), unique per agent run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(transparent)]
 pub struct GoalId(pub u64);
 

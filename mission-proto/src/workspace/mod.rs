@@ -30,6 +30,7 @@ pub const POINT_DIAMETER_TOLS: f64 = 10.0;
 
 /// What the reachable set looks like.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum WorkspaceKind {
     /// No body position satisfies every limit: the robot cannot brace on these anchors.
@@ -92,6 +93,7 @@ pub enum WorkspaceError {
 
 /// The reachable set of body positions for three anchors.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Workspace {
     /// Empty, point, curve or area.
     pub kind: WorkspaceKind,

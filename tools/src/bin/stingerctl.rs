@@ -63,6 +63,11 @@ enum Command {
     /// A support robot's commands (serve, abort, estop, reset, cancel).
     #[command(subcommand)]
     Support(stinger_tools::fleet::peer_cmd::SupportCmd),
+    /// Record a whole fleet (status, telemetry, events, the scene) into an MCAP file until
+    /// Ctrl-C or --duration-s (docs/recording.md).
+    Record(stinger_tools::record_cmd::RecordArgs),
+    /// Publish a recording back onto Zenoh under its keys, with its timing.
+    Replay(stinger_tools::record_cmd::ReplayArgs),
     /// Secure mode: a fleet CA, per-robot and per-role certificates and Zenoh configurations
     /// with the access-control policy (docs/security.md).
     Certs(stinger_secure::certs::CertsArgs),
@@ -106,6 +111,8 @@ fn main() -> std::process::ExitCode {
         Command::Cancel(args) => stinger_tools::fleet::command::cancel(args),
         Command::Deployer(cmd) => stinger_tools::fleet::peer_cmd::deployer(cmd),
         Command::Support(cmd) => stinger_tools::fleet::peer_cmd::support(cmd),
+        Command::Record(args) => stinger_tools::record_cmd::record(args),
+        Command::Replay(args) => stinger_tools::record_cmd::replay(args),
         Command::Certs(args) => stinger_secure::certs::run(args),
     };
     match result {

@@ -101,6 +101,10 @@ pub struct FleetArgs {
     /// watches the fleet while it runs); default: a temporary directory, removed at the end.
     #[arg(long, value_name = "DIR", requires = "secure")]
     pub certs: Option<PathBuf>,
+    /// Record the whole fleet (every robot's status, telemetry, events, the scene, and the
+    /// campaign's report at the end) into this MCAP file (docs/recording.md).
+    #[arg(long)]
+    pub mcap: Option<PathBuf>,
 }
 
 /// Prints the report (table or JSON), draws the timeline, and says the exit code.
@@ -171,6 +175,13 @@ pub fn fleet(args: FleetArgs) -> Result<ExitCode> {
             }),
         };
         let mut local = start_fleet(&campaign, &options).await?;
+        let mcap = match &args.mcap {
+            Some(path) => Some(
+                crate::record_cmd::start(local.fleet.session(), local.fleet.namespace(), path)
+                    .await?,
+            ),
+            None => None,
+        };
         if !args.json {
             if let Some(c) = &local.certs {
                 println!(
@@ -204,6 +215,11 @@ pub fn fleet(args: FleetArgs) -> Result<ExitCode> {
         )
         .await;
         local.procs.stop_all(Duration::from_secs(5));
-        finish(&report?, args.json, args.svg.as_deref())
+        let report = report?;
+        if let (Some(recorder), Some(path)) = (mcap, &args.mcap) {
+            recorder.add("campaign/report", serde_json::to_value(&report)?)?;
+            crate::record_cmd::print_summary(path, &recorder.stop().await?);
+        }
+        finish(&report, args.json, args.svg.as_deref())
     })
 }

@@ -56,6 +56,10 @@ pub struct MissionArgs {
     /// With `--backend firmware`: AVR time runs this many times faster than wall time.
     #[arg(long, default_value_t = 1.0)]
     pub firmware_time_scale: f64,
+    /// Record the mission (the robot's status, telemetry, events and scene) into this MCAP
+    /// file (docs/recording.md).
+    #[arg(long)]
+    pub mcap: Option<PathBuf>,
 }
 
 /// What `stingerctl mission` runs the agent on.
@@ -189,6 +193,10 @@ async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
     let mut agent = start_agent(&args, &endpoint, firmware.as_ref())?;
     let options = ZenohOptions::loopback(Mode::Peer, vec![], vec![endpoint]);
     let fleet = stinger_client::Fleet::connect(&options, "fleet").await?;
+    let mcap = match &args.mcap {
+        Some(path) => Some(crate::record_cmd::start(fleet.session(), "fleet", path).await?),
+        None => None,
+    };
     let robot = fleet.wait_for_robot("s1", Duration::from_secs(30)).await?;
     let printer = print_phases(robot.events().await?);
     let recorder = record_telemetry(robot.telemetry(4096).await?);
@@ -204,6 +212,9 @@ async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
     }
     if let Some(f) = firmware {
         super::firmware_rig::print_stats(&f.stop()?);
+    }
+    if let (Some(recorder), Some(path)) = (mcap, &args.mcap) {
+        crate::record_cmd::print_summary(path, &recorder.stop().await?);
     }
     let (at_end_of, controller_events) =
         tokio::time::timeout(Duration::from_secs(5), printer).await??;

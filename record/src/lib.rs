@@ -1,0 +1,27 @@
+//! `stinger-record`: recording, replay and a live view of a Stinger fleet, in the formats of
+//! the Foxglove ecosystem: MCAP files (JSON messages, JSON schemas generated from the Rust
+//! types) and Foxglove's WebSocket protocol. The contract is `docs/recording.md`.
+//!
+//! Module map:
+//! - [`topics`]: what a key carries ([`MessageKind`]) and its schema.
+//! - [`file`]: [`McapFile`], the MCAP file written (channels, schemas, counts).
+//! - [`recorder`]: [`Recorder`], the Zenoh shell that records a namespace.
+//! - [`replay`](mod@replay): [`replay()`], a recording published back onto Zenoh with its timing.
+//! - [`foxglove`]: Foxglove's well-known schemas (`SceneUpdate`, `FrameTransform`, `Log`).
+//! - [`scene`]: [`SceneBuilder`], pure: a robot's status and events to its scene.
+//! - [`error`]: [`RecordError`].
+
+pub mod error;
+pub mod file;
+pub mod foxglove;
+pub mod recorder;
+pub mod replay;
+pub mod scene;
+pub mod topics;
+
+pub use error::RecordError;
+pub use file::{McapFile, RecordSummary};
+pub use recorder::{RecordOptions, Recorder};
+pub use replay::{replay, ReplayOptions, ReplayReport};
+pub use scene::SceneBuilder;
+pub use topics::MessageKind;

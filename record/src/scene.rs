@@ -1,0 +1,397 @@
+//! [`SceneBuilder`]: the robots' scene for Foxglove, from what they publish. Pure: a status
+//! or an event in, Foxglove messages out; no clock, no socket.
+//!
+//! A Stinger is drawn in the tunnel's cross-section (x across, y up; z along the tunnel, the
+//! body at its `station_m`): the body, the three legs from their hips to their tips
+//! (`stinger_proto::kinematics::forward` over the status' joints, with the body's own frame
+//! level: no attitude sensor), each loaded tip's contact with its friction cone and an arrow of
+//! the leg's force, the drill and its hole, and the phase as a label. A deployment robot is a
+//! box at its station, with a line to the Stinger it grips. The tunnel's section outline is not
+//! in any robot's status, so it is not drawn; the loaded tips show where the rock is.
+
+use std::collections::HashMap;
+
+use stinger_fleet::deployer::DeployerStatus;
+use stinger_proto::kinematics::{forward, BodyPose};
+use stinger_proto::wire::{EventBody, EventMessage, StatusReport};
+use stinger_proto::{Leg, RobotSpec};
+
+use crate::file::ChannelSchema;
+use crate::foxglove::{
+    ArrowPrimitive, Color, FrameTransform, LinePrimitive, Log, Pose, Quaternion, SceneEntity,
+    SceneUpdate, SolidPrimitive, TextPrimitive, Time, Vector3,
+};
+use crate::topics::{MessageKind, Topic};
+
+/// The friction coefficient the cones are drawn with: the simulator's default rock's
+/// (`stinger_sim::RockSpec`), since no status says the rock's.
+pub const DRAWN_FRICTION_MU: f64 = 0.6;
+/// A leg force above this is a contact, newtons.
+pub const CONTACT_FORCE_N: f64 = 1.0;
+/// Force arrows: metres per newton.
+pub const ARROW_M_PER_N: f64 = 0.001;
+/// The frame everything is placed in.
+pub const WORLD_FRAME: &str = "tunnel";
+
+/// One Foxglove message to write: its topic, schema and JSON.
+#[derive(Debug, Clone)]
+pub struct SceneOut {
+    /// The topic relative to the namespace (`stinger/{id}/scene`).
+    pub topic: String,
+    /// Its Foxglove schema.
+    pub schema: ChannelSchema,
+    /// The message.
+    pub message: serde_json::Value,
+}
+
+fn schema_of<T: schemars::JsonSchema>(name: &str) -> ChannelSchema {
+    ChannelSchema {
+        name: name.to_string(),
+        schema: Some(schemars::schema_for!(T).to_value()),
+    }
+}
+
+/// The schema of `foxglove.SceneUpdate`.
+pub fn scene_schema() -> ChannelSchema {
+    schema_of::<SceneUpdate>("foxglove.SceneUpdate")
+}
+/// The schema of `foxglove.FrameTransform`.
+pub fn transform_schema() -> ChannelSchema {
+    schema_of::<FrameTransform>("foxglove.FrameTransform")
+}
+/// The schema of `foxglove.Log`.
+pub fn log_schema() -> ChannelSchema {
+    schema_of::<Log>("foxglove.Log")
+}
+
+fn rgba(r: f64, g: f64, b: f64, a: f64) -> Color {
+    Color { r, g, b, a }
+}
+
+fn line(points: Vec<Vector3>, kind: u8, thickness: f64, color: Color) -> LinePrimitive {
+    LinePrimitive {
+        kind,
+        pose: Pose::at(0.0, 0.0, 0.0),
+        thickness,
+        scale_invariant: false,
+        points,
+        color,
+        colors: Vec::new(),
+        indices: Vec::new(),
+    }
+}
+
+fn p(x: f64, y: f64) -> Vector3 {
+    Vector3 { x, y, z: 0.0 }
+}
+
+/// Turns robots' messages into their scene; keeps the schemas made once.
+pub struct SceneBuilder {
+    spec: RobotSpec,
+    scene: ChannelSchema,
+    transform: ChannelSchema,
+    log: ChannelSchema,
+    /// Each Stinger's station, for its holder's grip line.
+    stations: HashMap<String, f64>,
+}
+
+impl Default for SceneBuilder {
+    fn default() -> Self {
+        Self {
+            spec: RobotSpec::default(),
+            scene: scene_schema(),
+            transform: transform_schema(),
+            log: log_schema(),
+            stations: HashMap::new(),
+        }
+    }
+}
+
+impl SceneBuilder {
+    /// The scene messages a robot's message makes (none for most).
+    pub fn take(
+        &mut self,
+        topic: &Topic,
+        value: &serde_json::Value,
+        time_ns: u64,
+    ) -> Vec<SceneOut> {
+        let Some((role, id)) = &topic.robot else {
+            return Vec::new();
+        };
+        let base = topic
+            .relative
+            .rsplit_once('/')
+            .map_or(String::new(), |(b, _)| b.to_string());
+        // Scene topics are relative to the namespace, beside the robot's own keys.
+        let full = |leaf: &str| format!("{base}/{leaf}");
+        let t = Time::from_ns(time_ns);
+        match topic.kind {
+            MessageKind::StingerStatus => {
+                match serde_json::from_value::<StatusReport>(value.clone()) {
+                    Ok(s) => {
+                        let station = s.station_m.unwrap_or(0.0);
+                        self.stations.insert(id.clone(), station);
+                        vec![
+                            self.out(&full("tf"), &self.transform, body_transform(id, station, t)),
+                            self.out(&full("scene"), &self.scene, self.stinger_scene(id, &s, t)),
+                        ]
+                    }
+                    Err(_) => Vec::new(),
+                }
+            }
+            MessageKind::StingerEvents => {
+                match serde_json::from_value::<EventMessage>(value.clone()) {
+                    Ok(e) => vec![self.out(&full("log"), &self.log, event_log(&base, &e, t))],
+                    Err(_) => Vec::new(),
+                }
+            }
+            MessageKind::DeployerStatus => {
+                match serde_json::from_value::<DeployerStatus>(value.clone()) {
+                    Ok(d) => {
+                        vec![self.out(&full("scene"), &self.scene, self.deployer_scene(&d, t))]
+                    }
+                    Err(_) => Vec::new(),
+                }
+            }
+            MessageKind::RobotEvents if role != "stinger" => {
+                let text = value
+                    .get("text")
+                    .and_then(|v| v.as_str())
+                    .unwrap_or_default();
+                let log = Log {
+                    timestamp: t,
+                    level: 2,
+                    message: text.to_string(),
+                    name: base.clone(),
+                    file: String::new(),
+                    line: 0,
+                };
+                vec![self.out(&full("log"), &self.log, log)]
+            }
+            _ => Vec::new(),
+        }
+    }
+
+    fn out<T: serde::Serialize>(&self, topic: &str, schema: &ChannelSchema, msg: T) -> SceneOut {
+        SceneOut {
+            topic: topic.to_string(),
+            schema: schema.clone(),
+            message: serde_json::to_value(msg).unwrap_or_default(),
+        }
+    }
+
+    /// A Stinger's scene in its body frame (`{id}/body`).
+    pub fn stinger_scene(&self, id: &str, s: &StatusReport, t: Time) -> SceneUpdate {
+        let frame = format!("{id}/body");
+        let mut e = SceneEntity::new(id, &frame, t);
+        let level = BodyPose::default();
+        let fk = forward(
+            &self.spec,
+            &level,
+            s.joints.side_angle_rad,
+            s.joints.leg_length_m,
+        );
+        e.cubes.push(SolidPrimitive {
+            pose: Pose::at(0.0, 0.0, 0.0),
+            size: Vector3 {
+                x: 0.30,
+                y: 0.20,
+                z: 0.25,
+            },
+            color: rgba(0.55, 0.55, 0.6, 0.9),
+        });
+        for leg in Leg::ALL {
+            let i = leg.index();
+            let (hip, tip) = (fk.hips[i], fk.tips[i]);
+            let force = s.forces.leg_force_n[i];
+            let loaded = force > CONTACT_FORCE_N;
+            let colour = if loaded {
+                rgba(0.9, 0.5, 0.1, 1.0)
+            } else {
+                rgba(0.3, 0.6, 0.9, 1.0)
+            };
+            e.lines.push(line(
+                vec![p(hip.x, hip.y), p(tip.x, tip.y)],
+                0,
+                0.03,
+                colour,
+            ));
+            if !loaded {
+                continue;
+            }
+            e.spheres.push(SolidPrimitive {
+                pose: Pose::at(tip.x, tip.y, 0.0),
+                size: Vector3 {
+                    x: 0.05,
+                    y: 0.05,
+                    z: 0.05,
+                },
+                color: rgba(0.9, 0.1, 0.1, 1.0),
+            });
+            // The cone opens from the tip back along the leg (the rock's reaction on it).
+            let axis = (hip - tip).normalize();
+            let half = DRAWN_FRICTION_MU.atan();
+            let side = |a: f64| {
+                let (sn, cs) = a.sin_cos();
+                let d = rotate(axis.x, axis.y, sn, cs);
+                p(tip.x + d.0 * 0.25, tip.y + d.1 * 0.25)
+            };
+            e.lines.push(line(
+                vec![side(half), p(tip.x, tip.y), side(-half)],
+                0,
+                0.01,
+                rgba(0.2, 0.8, 0.2, 0.8),
+            ));
+            let length = (force * ARROW_M_PER_N).clamp(0.02, 1.0);
+            e.arrows.push(ArrowPrimitive {
+                pose: Pose {
+                    position: p(tip.x, tip.y),
+                    orientation: Quaternion::x_towards(axis.x, axis.y),
+                },
+                shaft_length: length,
+                shaft_diameter: 0.015,
+                head_length: 0.04,
+                head_diameter: 0.04,
+                color: rgba(0.9, 0.9, 0.1, 1.0),
+            });
+        }
+        self.drill(&mut e, s);
+        e.texts.push(TextPrimitive {
+            pose: Pose::at(0.0, 0.35, 0.0),
+            billboard: true,
+            font_size: 14.0,
+            scale_invariant: true,
+            color: rgba(1.0, 1.0, 1.0, 1.0),
+            text: format!("{id}: {}", phase_name(s)),
+        });
+        SceneUpdate {
+            deletions: Vec::new(),
+            entities: vec![e],
+        }
+    }
+
+    /// The drill along the body's up axis, and the hole drilled beyond its reach.
+    fn drill(&self, e: &mut SceneEntity, s: &StatusReport) {
+        let base = self.spec.drill.base_reach_m;
+        let tip = base + s.joints.drill_extension_m;
+        let (sn, cs) = s.joints.drill_align_rad.sin_cos();
+        let at = |r: f64| p(-sn * r, cs * r);
+        let colour = if s.drill_spinning {
+            rgba(1.0, 0.2, 0.2, 1.0)
+        } else {
+            rgba(0.8, 0.8, 0.8, 1.0)
+        };
+        e.lines.push(line(vec![at(0.1), at(tip)], 0, 0.02, colour));
+        if s.drill_depth_m > 0.0 {
+            let mouth = tip - s.drill_depth_m.min(tip);
+            e.lines.push(line(
+                vec![at(mouth), at(tip)],
+                0,
+                0.04,
+                rgba(0.1, 0.1, 0.1, 1.0),
+            ));
+        }
+    }
+
+    /// A deployment robot at its station (frame `tunnel`), a line to the Stinger it grips.
+    pub fn deployer_scene(&self, d: &DeployerStatus, t: Time) -> SceneUpdate {
+        let mut e = SceneEntity::new(&d.robot_id, WORLD_FRAME, t);
+        e.cubes.push(SolidPrimitive {
+            pose: Pose::at(0.0, -0.6, d.station_m),
+            size: Vector3 {
+                x: 0.8,
+                y: 0.4,
+                z: 1.2,
+            },
+            color: rgba(0.2, 0.4, 0.8, 0.7),
+        });
+        if let Some(h) = &d.holding {
+            let at = self
+                .stations
+                .get(&h.stinger)
+                .copied()
+                .unwrap_or(h.station_m);
+            let strength = h.load_fraction.clamp(0.0, 1.0);
+            e.lines.push(LinePrimitive {
+                pose: Pose::at(0.0, 0.0, 0.0),
+                ..line(
+                    vec![
+                        Vector3 {
+                            x: 0.0,
+                            y: -0.4,
+                            z: d.station_m,
+                        },
+                        Vector3 {
+                            x: 0.0,
+                            y: 0.0,
+                            z: at,
+                        },
+                    ],
+                    0,
+                    0.02 + 0.04 * strength,
+                    rgba(0.2, 0.9, 0.9, 1.0),
+                )
+            });
+        }
+        e.texts.push(TextPrimitive {
+            pose: Pose::at(0.0, -0.2, d.station_m),
+            billboard: true,
+            font_size: 14.0,
+            scale_invariant: true,
+            color: rgba(1.0, 1.0, 1.0, 1.0),
+            text: format!("{}: {}", d.robot_id, d.state),
+        });
+        SceneUpdate {
+            deletions: Vec::new(),
+            entities: vec![e],
+        }
+    }
+}
+
+/// Rotates the unit vector `(x, y)` by the angle of sine `sn` and cosine `cs`.
+fn rotate(x: f64, y: f64, sn: f64, cs: f64) -> (f64, f64) {
+    (cs * x - sn * y, sn * x + cs * y)
+}
+
+fn phase_name(s: &StatusReport) -> String {
+    serde_json::to_value(s.phase)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
+}
+
+/// Where a Stinger's body is in the tunnel: at its station along the tunnel's axis.
+pub fn body_transform(id: &str, station_m: f64, t: Time) -> FrameTransform {
+    FrameTransform {
+        timestamp: t,
+        parent_frame_id: WORLD_FRAME.to_string(),
+        child_frame_id: format!("{id}/body"),
+        translation: Vector3 {
+            x: 0.0,
+            y: 0.0,
+            z: station_m,
+        },
+        rotation: Quaternion::IDENTITY,
+    }
+}
+
+/// A Stinger's event as a log line: faults are errors, halts warnings, the rest information.
+pub fn event_log(name: &str, e: &EventMessage, t: Time) -> Log {
+    let kind = serde_json::to_value(&e.event)
+        .ok()
+        .and_then(|v| v.get("kind").and_then(|k| k.as_str()).map(str::to_string))
+        .unwrap_or_default();
+    let level = match (&e.event, kind.as_str()) {
+        (_, "fault") => 4,
+        (_, "safety_halt" | "holder_lost" | "holder_stale" | "holder_refused") => 3,
+        (EventBody::Agent(_), _) | (EventBody::Controller(_), _) => 2,
+    };
+    Log {
+        timestamp: t,
+        level,
+        message: format!("#{} {}", e.seq, e.text),
+        name: name.to_string(),
+        file: String::new(),
+        line: 0,
+    }
+}

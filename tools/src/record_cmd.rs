@@ -1,0 +1,138 @@
+//! `stingerctl record` and `stingerctl replay`: thin over `stinger-record` (docs/recording.md).
+//! `record` writes a whole namespace (every robot's status, telemetry and events, and the
+//! robots' scene for Foxglove) to an MCAP file until Ctrl-C or `--duration-s`; `replay`
+//! publishes a recording back under its keys with its timing.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Duration;
+
+use stinger_record::{RecordOptions, RecordSummary, Recorder, ReplayOptions};
+
+use crate::fleet::net::{block_on, NetArgs};
+
+/// `stingerctl record`.
+#[derive(clap::Args, Debug)]
+pub struct RecordArgs {
+    /// The MCAP file to write (its folder is made).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Stop after this many seconds (default: at Ctrl-C).
+    #[arg(long)]
+    pub duration_s: Option<f64>,
+    /// Leave out the robots' scene (foxglove.SceneUpdate, FrameTransform, Log).
+    #[arg(long)]
+    pub no_scene: bool,
+    /// The network.
+    #[command(flatten)]
+    pub net: NetArgs,
+}
+
+/// `stingerctl replay`.
+#[derive(clap::Args, Debug)]
+pub struct ReplayArgs {
+    /// The MCAP file (written by `stingerctl record` or `--mcap`).
+    pub file: PathBuf,
+    /// How many times faster than recorded (0 < X <= 1000).
+    #[arg(long, default_value_t = 1.0)]
+    pub speed: f64,
+    /// Publish under this namespace instead of the recorded one.
+    #[arg(long = "as-namespace")]
+    pub as_namespace: Option<String>,
+    /// Seconds between announcing the robots and the first message.
+    #[arg(long, default_value_t = 1.0)]
+    pub lead_s: f64,
+    /// The network.
+    #[command(flatten)]
+    pub net: NetArgs,
+}
+
+/// Prints what a recording holds, one line per topic.
+pub fn print_summary(path: &Path, summary: &RecordSummary) {
+    eprintln!(
+        "recorded {} messages on {} topics into {} ({} bytes)",
+        summary.total(),
+        summary.messages.len(),
+        path.display(),
+        summary.file_bytes
+    );
+    for (topic, n) in &summary.messages {
+        eprintln!("  {n:>8}  {topic}");
+    }
+}
+
+/// Starts a recorder of `namespace` on `session` into `path`, the scene included.
+pub async fn start(
+    session: &zenoh::Session,
+    namespace: &str,
+    path: &Path,
+) -> anyhow::Result<Recorder> {
+    let options = RecordOptions {
+        namespace: namespace.to_string(),
+        scene: true,
+    };
+    Ok(Recorder::start(session, path, &options).await?)
+}
+
+/// `stingerctl record`.
+pub fn record(args: RecordArgs) -> anyhow::Result<ExitCode> {
+    if let Some(d) = args.duration_s {
+        anyhow::ensure!(
+            d.is_finite() && d > 0.0 && d <= 7.0 * 86_400.0,
+            "--duration-s {d} is out of range; allowed (0, 604800]"
+        );
+    }
+    block_on(async move {
+        let fleet = args.net.fleet().await?;
+        let options = RecordOptions {
+            namespace: args.net.namespace.clone(),
+            scene: !args.no_scene,
+        };
+        let recorder = Recorder::start(fleet.session(), &args.out, &options).await?;
+        eprintln!(
+            "recording {}/** into {} (Ctrl-C stops)",
+            args.net.namespace,
+            args.out.display()
+        );
+        match args.duration_s {
+            Some(d) => tokio::select! {
+                _ = tokio::time::sleep(Duration::from_secs_f64(d)) => {}
+                _ = tokio::signal::ctrl_c() => {}
+            },
+            None => {
+                let _ = tokio::signal::ctrl_c().await;
+            }
+        }
+        let summary = recorder.stop().await?;
+        print_summary(&args.out, &summary);
+        Ok(ExitCode::SUCCESS)
+    })
+}
+
+/// `stingerctl replay`.
+pub fn replay(args: ReplayArgs) -> anyhow::Result<ExitCode> {
+    block_on(async move {
+        let fleet = args.net.fleet().await?;
+        let options = ReplayOptions {
+            namespace: args.as_namespace.clone(),
+            speed: args.speed,
+            lead_s: args.lead_s,
+            ..ReplayOptions::default()
+        };
+        let report = stinger_record::replay(fleet.session(), &args.file, &options).await?;
+        eprintln!(
+            "replayed {} messages of {} ({:.2} s recorded in {:.2} s: {:.2}x), robots {}",
+            report.published,
+            args.file.display(),
+            report.recorded_s,
+            report.wall_s,
+            if report.wall_s > 0.0 {
+                report.recorded_s / report.wall_s
+            } else {
+                0.0
+            },
+            report.robots.join(", ")
+        );
+        Ok(ExitCode::SUCCESS)
+    })
+}
