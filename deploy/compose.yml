@@ -3,7 +3,7 @@
 # in containers"; the images come from deploy/build-images (no registry needed).
 #
 #   deploy/build-images
-#   docker-compose -f deploy/compose.yml up -d               # router, 2 Stingers, d1, u1
+#   docker-compose -f deploy/compose.yml up -d               # router, 2 Stingers, d1, u1, recorder
 #   docker-compose -f deploy/compose.yml run --rm campaign   # the sample campaign; exit = outcome
 #   docker-compose -f deploy/compose.yml down
 #
@@ -77,6 +77,18 @@ services:
       timeout: 5s
       retries: 30
 
+  # Records the whole fleet (every robot's status, telemetry, events and the scene) into the
+  # named volume `recordings` (docs/recording.md): /recordings/fleet.mcap, rewritten at each
+  # start. SIGINT on `stop`/`down`, so the file gets its summary. Copy it out with
+  #   docker cp "$(docker-compose -f deploy/compose.yml ps -q recorder)":/recordings/fleet.mcap out/
+  recorder:
+    <<: *robot
+    command: ["stingerctl", "record", "--out", "/recordings/fleet.mcap",
+              "--zenoh-config", "/etc/stinger/robot.json5"]
+    stop_signal: SIGINT
+    volumes:
+      - recordings:/recordings
+
   # Runs a campaign file once and exits with its outcome (0 every site drilled or skipped with a
   # reason, 1 a site failed, 2 could not run). Not started by `up`: `run --rm campaign`.
   campaign:
@@ -99,3 +111,6 @@ services:
 
 networks:
   fleet: {}
+
+volumes:
+  recordings: {}

@@ -5,20 +5,29 @@
 //! Module map:
 //! - [`topics`]: what a key carries ([`MessageKind`]) and its schema.
 //! - [`file`]: [`McapFile`], the MCAP file written (channels, schemas, counts).
+//! - [`listen`](mod@listen): every sample under a namespace, raw (events through the advanced
+//!   subscriber).
+//! - [`digest`]: [`Digest`], pure: a decoded sample to its channel's message and the scene's.
 //! - [`recorder`]: [`Recorder`], the Zenoh shell that records a namespace.
+//! - [`bridge`]: [`Bridge`], a live fleet served to the Foxglove app over its WebSocket protocol.
 //! - [`replay`](mod@replay): [`replay()`], a recording published back onto Zenoh with its timing.
 //! - [`foxglove`]: Foxglove's well-known schemas (`SceneUpdate`, `FrameTransform`, `Log`).
 //! - [`scene`]: [`SceneBuilder`], pure: a robot's status and events to its scene.
 //! - [`error`]: [`RecordError`].
 
+pub mod bridge;
+pub mod digest;
 pub mod error;
 pub mod file;
 pub mod foxglove;
+pub mod listen;
 pub mod recorder;
 pub mod replay;
 pub mod scene;
 pub mod topics;
 
+pub use bridge::{Bridge, BridgeOptions};
+pub use digest::Digest;
 pub use error::RecordError;
 pub use file::{McapFile, RecordSummary};
 pub use recorder::{RecordOptions, Recorder};

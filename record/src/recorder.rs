@@ -1,43 +1,22 @@
-//! [`Recorder`]: subscribes to a whole namespace (every Stinger, deployment and support robot)
-//! and writes what it hears to an MCAP file, on a thread of its own.
-//!
-//! Zenoh's callbacks only copy the payload into an unbounded queue, so no sample is dropped on
-//! the subscriber's side however briefly the file stalls (telemetry comes at 250 Hz a robot;
-//! `docs/BENCHMARKS.md` has the recorder's cost). Events go through zenoh-ext's advanced
-//! subscriber, as `stinger-client`'s do: the publishers' history first (events before the
-//! recorder joined), then live ones, with missed ones asked for again.
+//! [`Recorder`]: records a whole namespace (every Stinger, deployment and support robot) into an
+//! MCAP file. The subscription ([`crate::listen`]) only queues raw samples; a thread of its own
+//! decodes them and writes the file, so a slow disk never drops a sample.
 
 use std::path::Path;
 use std::sync::mpsc;
 use std::thread::JoinHandle;
-use std::time::{SystemTime, UNIX_EPOCH};
 
 use stinger_proto::codec;
-use zenoh::sample::{Sample, SampleKind};
-use zenoh_ext::{AdvancedSubscriber, AdvancedSubscriberBuilderExt, HistoryConfig, RecoveryConfig};
 
-use crate::file::{ChannelSchema, McapFile, RecordSummary, META_NAMESPACE, META_RELATIVE_KEY};
-use crate::scene::SceneBuilder;
-use crate::topics::{MessageKind, Topic};
+use crate::digest::Digest;
+use crate::file::{McapFile, RecordSummary};
+use crate::listen::{listen, now_ns, Listening, RawSample};
 use crate::RecordError;
-
-/// Nanoseconds since the Unix epoch, now.
-pub fn now_ns() -> u64 {
-    SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map(|d| d.as_nanos() as u64)
-        .unwrap_or(0)
-}
 
 /// What the writer thread is handed.
 enum Item {
     /// A sample as Zenoh delivered it.
-    Sample {
-        key: String,
-        encoding: String,
-        bytes: Vec<u8>,
-        time_ns: u64,
-    },
+    Sample(RawSample),
     /// A message the program adds itself (a campaign's report), under a key relative to the
     /// namespace.
     Json {
@@ -53,50 +32,25 @@ enum Item {
 pub struct Recorder {
     tx: mpsc::Sender<Item>,
     writer: JoinHandle<Result<RecordSummary, RecordError>>,
-    _samples: zenoh::pubsub::Subscriber<()>,
-    _events: AdvancedSubscriber<()>,
+    listening: Listening,
 }
 
 /// Turns samples into channels and messages; owns the file.
 struct Writer {
-    ns: String,
+    digest: Digest,
     file: McapFile,
-    scene: Option<SceneBuilder>,
 }
 
 impl Writer {
-    fn key_channel(&mut self, key: &str, topic: &Topic) -> Result<u16, RecordError> {
-        let mut meta = std::collections::BTreeMap::new();
-        meta.insert(META_RELATIVE_KEY.to_string(), topic.relative.clone());
-        meta.insert(META_NAMESPACE.to_string(), self.ns.clone());
-        self.file
-            .channel(key, &ChannelSchema::of_kind(topic.kind), &meta)
-    }
-
     fn message(
         &mut self,
         key: &str,
         value: &serde_json::Value,
         time_ns: u64,
     ) -> Result<(), RecordError> {
-        let Some(topic) = Topic::of(&self.ns, key) else {
-            return Ok(());
-        };
-        let channel = self.key_channel(key, &topic)?;
-        let json = serde_json::to_vec(value).map_err(|e| RecordError::Mcap {
-            path: key.to_string(),
-            detail: e.to_string(),
-        })?;
-        self.file.write(channel, key, time_ns, &json)?;
-        if let Some(scene) = self.scene.as_mut() {
-            for out in scene.take(&topic, value, time_ns) {
-                let topic = format!("{}/{}", self.ns, out.topic);
-                let ch = self
-                    .file
-                    .channel(&topic, &out.schema, &Default::default())?;
-                let json = serde_json::to_vec(&out.message).unwrap_or_default();
-                self.file.write(ch, &topic, time_ns, &json)?;
-            }
+        for out in self.digest.take(key, value, time_ns) {
+            let channel = self.file.channel(&out.topic, &out.schema, &out.metadata)?;
+            self.file.write(channel, &out.topic, time_ns, &out.json)?;
         }
         Ok(())
     }
@@ -104,23 +58,23 @@ impl Writer {
     fn run(mut self, rx: mpsc::Receiver<Item>) -> Result<RecordSummary, RecordError> {
         while let Ok(item) = rx.recv() {
             match item {
-                Item::Sample {
-                    key,
-                    encoding,
-                    bytes,
-                    time_ns,
-                } => match codec::decode::<serde_json::Value>(&bytes, &encoding) {
-                    Ok((value, _)) => self.message(&key, &value, time_ns)?,
-                    Err(e) => {
-                        tracing::warn!("not recorded: a sample on {key} does not decode: {e}")
+                Item::Sample(s) => {
+                    match codec::decode::<serde_json::Value>(&s.bytes, &s.encoding) {
+                        Ok((value, _)) => self.message(&s.key, &value, s.time_ns)?,
+                        Err(e) => {
+                            tracing::warn!(
+                                "not recorded: a sample on {} does not decode: {e}",
+                                s.key
+                            )
+                        }
                     }
-                },
+                }
                 Item::Json {
                     relative,
                     value,
                     time_ns,
                 } => {
-                    let key = format!("{}/{relative}", self.ns);
+                    let key = format!("{}/{relative}", self.digest.namespace());
                     self.message(&key, &value, time_ns)?;
                 }
                 Item::Stop => break,
@@ -154,11 +108,9 @@ impl Recorder {
                 allowed: e.to_string(),
             }
         })?;
-        let ns = options.namespace.clone();
         let writer = Writer {
-            ns: ns.clone(),
+            digest: Digest::new(&options.namespace, options.scene),
             file: McapFile::create(path)?,
-            scene: options.scene.then(SceneBuilder::default),
         };
         let (tx, rx) = mpsc::channel();
         let writer = std::thread::Builder::new()
@@ -168,43 +120,17 @@ impl Recorder {
                 path: path.display().to_string(),
                 source,
             })?;
-        let forward = |tx: mpsc::Sender<Item>, skip_events: bool| {
-            let ns = ns.clone();
-            move |sample: Sample| {
-                if sample.kind() != SampleKind::Put {
-                    return;
-                }
-                let key = sample.key_expr().as_str();
-                let is_events = Topic::of(&ns, key).is_some_and(|t| t.kind.is_events());
-                if skip_events && is_events {
-                    return;
-                }
-                let _ = tx.send(Item::Sample {
-                    key: key.to_string(),
-                    encoding: sample.encoding().to_string(),
-                    bytes: sample.payload().to_bytes().into_owned(),
-                    time_ns: now_ns(),
-                });
+        let sink = {
+            let tx = tx.clone();
+            move |s: RawSample| {
+                let _ = tx.send(Item::Sample(s));
             }
         };
-        let samples = session
-            .declare_subscriber(format!("{ns}/**"))
-            .callback(forward(tx.clone(), true))
-            .await
-            .map_err(RecordError::zenoh)?;
-        let events = session
-            .declare_subscriber(format!("{ns}/*/*/events"))
-            .history(HistoryConfig::default().detect_late_publishers())
-            .recovery(RecoveryConfig::default().heartbeat())
-            .subscriber_detection()
-            .callback(forward(tx.clone(), false))
-            .await
-            .map_err(RecordError::zenoh)?;
+        let listening = listen(session, &options.namespace, sink).await?;
         Ok(Self {
             tx,
             writer,
-            _samples: samples,
-            _events: events,
+            listening,
         })
     }
 
@@ -225,20 +151,13 @@ impl Recorder {
         let Recorder {
             tx,
             writer,
-            _samples,
-            _events,
+            listening,
         } = self;
-        drop(_samples);
-        drop(_events);
+        drop(listening);
         let _ = tx.send(Item::Stop);
         tokio::task::spawn_blocking(move || writer.join())
             .await
             .map_err(|e| RecordError::WriterGone(e.to_string()))?
             .map_err(|_| RecordError::WriterGone("the writer thread panicked".into()))?
     }
-}
-
-/// The kind a recorded key of namespace `ns` carries (for readers of a file).
-pub fn kind_of(ns: &str, key: &str) -> MessageKind {
-    Topic::of(ns, key).map_or(MessageKind::Other, |t| t.kind)
 }

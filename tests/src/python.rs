@@ -1,5 +1,5 @@
 //! The Python interpreter of the Python script tests (`examples/*.py`, eclipse-zenoh + msgpack
-//! from PyPI): `$STINGER_PYTHON` when set (`.ci/run` makes that venv), else a virtual
+//! from PyPI; `mcap`, the independent reader of recordings): `$STINGER_PYTHON` when set (`.ci/run` makes that venv), else a virtual
 //! environment made under the target directory (reused by later runs). In CI (`CI` set) a
 //! missing python3, venv or package index fails the tests with the reason; on a person's machine
 //! they say why and skip.
@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// What the script needs; `.ci/run` installs the same list (keep them together).
-pub const PACKAGES: [&str; 2] = ["eclipse-zenoh==1.10.2", "msgpack"];
+pub const PACKAGES: [&str; 3] = ["eclipse-zenoh==1.10.2", "msgpack", "mcap"];
 /// The interpreter to use, set by `.ci/run`.
 pub const PYTHON_ENV: &str = "STINGER_PYTHON";
 
@@ -20,12 +20,12 @@ pub fn in_ci() -> bool {
 /// Checks that an interpreter can import what the script needs.
 fn can_import(python: &Path) -> Result<PathBuf, String> {
     let out = Command::new(python)
-        .args(["-c", "import zenoh, msgpack"])
+        .args(["-c", "import zenoh, msgpack, mcap"])
         .output()
         .map_err(|e| format!("{} does not run ({e})", python.display()))?;
     if !out.status.success() {
         return Err(format!(
-            "{} cannot import zenoh and msgpack: {}",
+            "{} cannot import zenoh, msgpack and mcap: {}",
             python.display(),
             String::from_utf8_lossy(&out.stderr).trim()
         ));

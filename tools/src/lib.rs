@@ -10,7 +10,8 @@
 //!   `mission`) over Zenoh.
 //! - [`mission_plan`]: the plan's part of `sim-mission` (JSON, text, a refused mission).
 //! - [`sim_mission`]: `stingerctl sim-mission` (headless mission on the simulator).
-//! - [`record_cmd`]: `stingerctl record`, `stingerctl replay` (MCAP, docs/recording.md).
+//! - [`record_cmd`]: `stingerctl record`, `replay`, `foxglove` (MCAP, the live bridge;
+//!   docs/recording.md).
 //! - [`plan_cmd`]: `stingerctl plan` (the bracing planner on a scenario's section, text, JSON, SVG).
 
 pub mod campaign;

@@ -1,7 +1,8 @@
-//! `stingerctl record` and `stingerctl replay`: thin over `stinger-record` (docs/recording.md).
-//! `record` writes a whole namespace (every robot's status, telemetry and events, and the
-//! robots' scene for Foxglove) to an MCAP file until Ctrl-C or `--duration-s`; `replay`
-//! publishes a recording back under its keys with its timing.
+//! `stingerctl record`, `stingerctl replay` and `stingerctl foxglove`: thin over
+//! `stinger-record` (docs/recording.md). `record` writes a whole namespace (every robot's
+//! status, telemetry and events, and the robots' scene for Foxglove) to an MCAP file until
+//! Ctrl-C or `--duration-s`; `replay` publishes a recording back under its keys with its
+//! timing; `foxglove` serves a live fleet to the Foxglove app.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -133,6 +134,56 @@ pub fn replay(args: ReplayArgs) -> anyhow::Result<ExitCode> {
             },
             report.robots.join(", ")
         );
+        Ok(ExitCode::SUCCESS)
+    })
+}
+
+/// `stingerctl foxglove`.
+#[derive(clap::Args, Debug)]
+pub struct FoxgloveArgs {
+    /// Where the Foxglove app connects (ws://ADDR). Loopback by default: anyone who reaches
+    /// the address sees the whole fleet, unauthenticated.
+    #[arg(long, default_value = "127.0.0.1:8765")]
+    pub listen: std::net::SocketAddr,
+    /// Stop after this many seconds (default: at Ctrl-C).
+    #[arg(long)]
+    pub duration_s: Option<f64>,
+    /// The network.
+    #[command(flatten)]
+    pub net: NetArgs,
+}
+
+/// `stingerctl foxglove`: a live fleet in the Foxglove app.
+pub fn foxglove(args: FoxgloveArgs) -> anyhow::Result<ExitCode> {
+    if !args.listen.ip().is_loopback() {
+        eprintln!(
+            "warning: the Foxglove bridge listens on {} beyond loopback without authentication: \
+             anyone who reaches it sees every robot's status, telemetry and events",
+            args.listen
+        );
+    }
+    block_on(async move {
+        let fleet = args.net.fleet().await?;
+        let options = stinger_record::BridgeOptions {
+            namespace: args.net.namespace.clone(),
+            listen: args.listen,
+        };
+        let bridge = stinger_record::Bridge::start(fleet.session(), &options).await?;
+        eprintln!(
+            "foxglove bridge of {}/** on ws://{} (Foxglove: Open connection, Foxglove WebSocket)",
+            args.net.namespace,
+            bridge.local_addr()
+        );
+        match args.duration_s {
+            Some(d) => tokio::select! {
+                _ = tokio::time::sleep(Duration::from_secs_f64(d.clamp(0.0, 604_800.0))) => {}
+                _ = tokio::signal::ctrl_c() => {}
+            },
+            None => {
+                let _ = tokio::signal::ctrl_c().await;
+            }
+        }
+        drop(bridge);
         Ok(ExitCode::SUCCESS)
     })
 }
