@@ -80,6 +80,12 @@ services:
              "--zenoh-config", "/certs/observer-health/zenoh.json5", "--timeout-s", "8"]
       <<: *health
 
+  # The recorder as an observer (it only subscribes; docs/recording.md). Untested in secure mode.
+  recorder:
+    <<: *certs
+    command: ["stingerctl", "record", "--out", "/recordings/fleet.mcap",
+              "--zenoh-config", "/certs/observer-health/zenoh.json5"]
+
   campaign:
     volumes:
       - certs:/certs:ro

@@ -395,3 +395,86 @@ pub fn event_log(name: &str, e: &EventMessage, t: Time) -> Log {
         line: 0,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use stinger_proto::mission::Phase;
+    use stinger_proto::wire::{Forces, Joints, LinkHealth};
+
+    fn status(leg_force_n: [f64; 3], depth_m: f64) -> StatusReport {
+        StatusReport {
+            wire_version: 1,
+            robot_id: "s1".into(),
+            seq: 1,
+            time_s: 10.0,
+            phase: Phase::Braced,
+            phase_since_s: 9.0,
+            goal: None,
+            joints: Joints {
+                leg_length_m: [0.5, 0.6, 0.6],
+                side_angle_rad: [1.2, 1.2],
+                drill_align_rad: 0.0,
+                drill_extension_m: 0.05,
+            },
+            forces: Forces {
+                leg_force_n,
+                bit_force_n: 0.0,
+            },
+            drill_depth_m: depth_m,
+            drill_spinning: depth_m > 0.0,
+            faults: vec![],
+            fault_text: vec![],
+            link: LinkHealth::default(),
+            consumables: None,
+            holder: None,
+            station_m: Some(61.0),
+            needs: vec![],
+        }
+    }
+
+    #[test]
+    fn a_braced_robot_shows_its_contacts_cones_and_forces() {
+        let b = SceneBuilder::default();
+        let scene = b.stinger_scene("s1", &status([280.0, 140.0, 140.0], 0.02), Time::default());
+        let e = &scene.entities[0];
+        assert_eq!(e.frame_id, "s1/body");
+        assert_eq!(e.spheres.len(), 3, "a contact per loaded tip");
+        assert_eq!(e.arrows.len(), 3, "a force arrow per loaded tip");
+        // Three legs, three cones, the drill and its hole.
+        assert_eq!(e.lines.len(), 8);
+        // The central leg points down from its hip by its length.
+        let central = &e.lines[0].points;
+        assert!(
+            (central[0].y - central[1].y - 0.5).abs() < 1e-9,
+            "{central:?}"
+        );
+        // The arrows are longer for the larger force.
+        assert!(e.arrows[0].shaft_length > e.arrows[1].shaft_length);
+        assert!(e.texts[0].text.contains("braced"), "{}", e.texts[0].text);
+    }
+
+    #[test]
+    fn a_free_robot_has_no_contacts_and_no_hole() {
+        let b = SceneBuilder::default();
+        let scene = b.stinger_scene("s1", &status([0.0, 0.0, 0.0], 0.0), Time::default());
+        let e = &scene.entities[0];
+        assert!(e.spheres.is_empty() && e.arrows.is_empty());
+        assert_eq!(e.lines.len(), 4, "three legs and the drill");
+    }
+
+    #[test]
+    fn a_status_makes_a_scene_and_a_transform_at_its_station() {
+        let mut b = SceneBuilder::default();
+        let topic = Topic::of("fleet", "fleet/stinger/s1/status").unwrap();
+        let value = serde_json::to_value(status([0.0; 3], 0.0)).unwrap();
+        let out = b.take(&topic, &value, 1_500_000_000_250_000_000);
+        let topics: Vec<&str> = out.iter().map(|o| o.topic.as_str()).collect();
+        assert_eq!(topics, ["stinger/s1/tf", "stinger/s1/scene"]);
+        assert_eq!(out[0].schema.name, "foxglove.FrameTransform");
+        assert_eq!(out[0].message["translation"]["z"], 61.0);
+        assert_eq!(out[0].message["timestamp"]["nsec"], 250_000_000);
+        // A message that is not a status makes nothing, and says nothing wrong.
+        assert!(b.take(&topic, &serde_json::json!({"x": 1}), 0).is_empty());
+    }
+}

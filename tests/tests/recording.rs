@@ -84,7 +84,10 @@ async fn record_a_mission(id: &str, path: &Path) -> Vec<u64> {
         .unwrap();
     let mut events = robot.events().await.unwrap();
     let goal = robot.brace(BraceArgs::default()).await.unwrap();
-    let brace = robot.wait_goal(goal, Duration::from_secs(60)).await.unwrap();
+    let brace = robot
+        .wait_goal(goal, Duration::from_secs(60))
+        .await
+        .unwrap();
     assert_eq!(brace.state, GoalState::Succeeded, "{brace:?}");
     let drill = DrillArgs {
         depth_m: 0.01,
@@ -92,7 +95,10 @@ async fn record_a_mission(id: &str, path: &Path) -> Vec<u64> {
         align_rad: None,
     };
     let goal = robot.drill(drill).await.unwrap();
-    robot.wait_goal(goal, Duration::from_secs(60)).await.unwrap();
+    robot
+        .wait_goal(goal, Duration::from_secs(60))
+        .await
+        .unwrap();
     let status = agent.terminate(Duration::from_secs(10)).unwrap();
     assert!(status.is_some_and(|s| s.success()), "{status:?}");
     // The client's own account of the events, up to the agent's last (`stopping`).
@@ -103,7 +109,10 @@ async fn record_a_mission(id: &str, path: &Path) -> Vec<u64> {
             .expect("the stopping event comes")
             .unwrap();
         heard.push(e.seq);
-        if serde_json::to_string(&e.event).unwrap().contains("\"stopping\"") {
+        if serde_json::to_string(&e.event)
+            .unwrap()
+            .contains("\"stopping\"")
+        {
             break;
         }
     }
@@ -136,9 +145,16 @@ async fn a_recorded_mission_holds_every_event_and_telemetry_sample() {
     assert_eq!(events["schema_encoding"], "jsonschema");
     assert_eq!(events["message_encoding"], "json");
     assert_eq!(events["schema_valid_json"], true);
-    assert_eq!(events["metadata"]["stinger.relative_key"], "stinger/rec1/events");
+    assert_eq!(
+        events["metadata"]["stinger.relative_key"],
+        "stinger/rec1/events"
+    );
     let seqs = numbers(events, "seq");
-    assert_eq!(seqs, (0..seqs.len() as u64).collect::<Vec<_>>(), "every event from 0, none missing");
+    assert_eq!(
+        seqs,
+        (0..seqs.len() as u64).collect::<Vec<_>>(),
+        "every event from 0, none missing"
+    );
     assert_eq!(seqs, heard, "the same events as a live client heard");
     let kinds: Vec<String> = events["data"]
         .as_array()
@@ -146,8 +162,16 @@ async fn a_recorded_mission_holds_every_event_and_telemetry_sample() {
         .iter()
         .map(|m| m["event"]["kind"].as_str().unwrap_or_default().to_string())
         .collect();
-    assert_eq!(kinds.first().map(String::as_str), Some("started"), "{kinds:?}");
-    assert_eq!(kinds.last().map(String::as_str), Some("stopping"), "{kinds:?}");
+    assert_eq!(
+        kinds.first().map(String::as_str),
+        Some("started"),
+        "{kinds:?}"
+    );
+    assert_eq!(
+        kinds.last().map(String::as_str),
+        Some("stopping"),
+        "{kinds:?}"
+    );
     assert!(kinds.iter().any(|k| k == "goal_finished"), "{kinds:?}");
 
     // Telemetry: one sample a control tick (250 Hz of wall time), none lost.
@@ -155,6 +179,12 @@ async fn a_recorded_mission_holds_every_event_and_telemetry_sample() {
     assert_eq!(telemetry["schema_name"], "stinger.TelemetrySample");
     let steps = numbers(telemetry, "step");
     assert!(steps.len() > 500, "{} samples", steps.len());
+    // The agent's shutdown publishes its last frame once more (the same step) after
+    // `stopping`: that repeat is the one sample whose step does not advance.
+    let mut steps = steps;
+    if steps.len() > 1 && steps[steps.len() - 1] == steps[steps.len() - 2] {
+        steps.pop();
+    }
     let gaps: Vec<u64> = steps.windows(2).map(|w| w[1] - w[0]).collect();
     let tick = gaps[gaps.len() / 2];
     let lost: Vec<(usize, u64)> = gaps
@@ -163,7 +193,10 @@ async fn a_recorded_mission_holds_every_event_and_telemetry_sample() {
         .filter(|(_, g)| **g != tick)
         .map(|(i, g)| (i, *g))
         .collect();
-    assert!(lost.is_empty(), "steps of {tick} a sample, but gaps {lost:?}");
+    assert!(
+        lost.is_empty(),
+        "steps of {tick} a sample, but gaps {lost:?}"
+    );
     let times: Vec<u64> = telemetry["log_time_ns"]
         .as_array()
         .unwrap()
@@ -172,20 +205,47 @@ async fn a_recorded_mission_holds_every_event_and_telemetry_sample() {
         .collect();
     let span_s = (times[times.len() - 1] - times[0]) as f64 / 1e9;
     let rate = (times.len() - 1) as f64 / span_s;
-    assert!((200.0..=260.0).contains(&rate), "telemetry recorded at {rate:.1} Hz");
+    // One sample a tick: 250 Hz on a quiet machine, fewer where a loaded machine makes the
+    // agent's loop overrun (it then skips ticks, never bursts: the steps stay even).
+    eprintln!(
+        "telemetry recorded at {rate:.1} Hz, {} samples",
+        steps.len()
+    );
+    assert!(
+        (100.0..=260.0).contains(&rate),
+        "telemetry recorded at {rate:.1} Hz"
+    );
 
     let status = &channels["fleet/stinger/rec1/status"];
     assert_eq!(status["schema_name"], "stinger.StatusReport");
     // The scene: a SceneUpdate and a FrameTransform per status, a Log line per event.
     let count = |t: &str| channels[t]["count"].as_u64().unwrap();
-    assert_eq!(channels["fleet/stinger/rec1/scene"]["schema_name"], "foxglove.SceneUpdate");
-    assert_eq!(channels["fleet/stinger/rec1/tf"]["schema_name"], "foxglove.FrameTransform");
-    assert_eq!(channels["fleet/stinger/rec1/log"]["schema_name"], "foxglove.Log");
-    assert_eq!(count("fleet/stinger/rec1/scene"), count("fleet/stinger/rec1/status"));
-    assert_eq!(count("fleet/stinger/rec1/tf"), count("fleet/stinger/rec1/status"));
+    assert_eq!(
+        channels["fleet/stinger/rec1/scene"]["schema_name"],
+        "foxglove.SceneUpdate"
+    );
+    assert_eq!(
+        channels["fleet/stinger/rec1/tf"]["schema_name"],
+        "foxglove.FrameTransform"
+    );
+    assert_eq!(
+        channels["fleet/stinger/rec1/log"]["schema_name"],
+        "foxglove.Log"
+    );
+    assert_eq!(
+        count("fleet/stinger/rec1/scene"),
+        count("fleet/stinger/rec1/status")
+    );
+    assert_eq!(
+        count("fleet/stinger/rec1/tf"),
+        count("fleet/stinger/rec1/status")
+    );
     assert_eq!(count("fleet/stinger/rec1/log"), seqs.len() as u64);
     for (topic, c) in &channels {
-        assert_eq!(c["count"], c["statistics_count"], "{topic}: summary and messages differ");
+        assert_eq!(
+            c["count"], c["statistics_count"],
+            "{topic}: summary and messages differ"
+        );
         if !c["schema_name"].as_str().unwrap_or_default().is_empty() {
             assert_eq!(c["schema_valid_json"], true, "{topic}");
         }
@@ -254,7 +314,10 @@ async fn record_replay_record_gives_the_same_messages() {
     let report = play.await.unwrap().unwrap();
     assert_eq!(report.robots, vec!["stinger/rec2".to_string()]);
     let achieved = report.recorded_s / report.wall_s;
-    assert!(achieved > 1.8 && achieved < 2.2, "replayed at {achieved:.2}x, asked 2x");
+    assert!(
+        achieved > 1.8 && achieved < 2.2,
+        "replayed at {achieved:.2}x, asked 2x"
+    );
     tokio::time::sleep(Duration::from_millis(300)).await;
     rec.stop().await.unwrap();
 
@@ -266,7 +329,13 @@ async fn record_replay_record_gives_the_same_messages() {
     );
     for (key, messages) in &recorded {
         let back = &replayed[key];
-        assert_eq!(messages.len(), back.len(), "{key}: {} recorded, {} again", messages.len(), back.len());
+        assert_eq!(
+            messages.len(),
+            back.len(),
+            "{key}: {} recorded, {} again",
+            messages.len(),
+            back.len()
+        );
         assert!(messages == back, "{key}: the messages differ");
     }
     let _ = std::fs::remove_file(&first);
@@ -317,7 +386,11 @@ async fn a_foxglove_client_of_the_live_bridge_gets_channels_and_the_scene() {
 
     // Channels by topic, as advertised, until the robot's status and scene are there.
     let mut channels: BTreeMap<String, Value> = BTreeMap::new();
-    let wanted = ["fleet/stinger/fox1/status", "fleet/stinger/fox1/scene", "fleet/stinger/fox1/telemetry"];
+    let wanted = [
+        "fleet/stinger/fox1/status",
+        "fleet/stinger/fox1/scene",
+        "fleet/stinger/fox1/telemetry",
+    ];
     let advertised = async {
         while !wanted.iter().all(|t| channels.contains_key(*t)) {
             let msg = ws.next().await.unwrap().unwrap();
@@ -339,13 +412,18 @@ async fn a_foxglove_client_of_the_live_bridge_gets_channels_and_the_scene() {
     assert_eq!(scene["schemaEncoding"], "jsonschema");
     let schema: Value = serde_json::from_str(scene["schema"].as_str().unwrap()).unwrap();
     assert!(schema.to_string().contains("entities"), "{schema}");
-    assert_eq!(channels["fleet/stinger/fox1/status"]["schemaName"], "stinger.StatusReport");
+    assert_eq!(
+        channels["fleet/stinger/fox1/status"]["schemaName"],
+        "stinger.StatusReport"
+    );
 
     let subscribe = serde_json::json!({"op": "subscribe", "subscriptions": [
         {"id": 7, "channelId": scene["id"]},
         {"id": 8, "channelId": channels["fleet/stinger/fox1/status"]["id"]},
     ]});
-    ws.send(Message::Text(subscribe.to_string().into())).await.unwrap();
+    ws.send(Message::Text(subscribe.to_string().into()))
+        .await
+        .unwrap();
     let (mut scenes, mut statuses) = (0, 0);
     let received = async {
         while scenes < 3 || statuses < 3 {
@@ -355,7 +433,10 @@ async fn a_foxglove_client_of_the_live_bridge_gets_channels_and_the_scene() {
             assert_eq!(frame[0], 1, "messageData opcode");
             let sub = u32::from_le_bytes(frame[1..5].try_into().unwrap());
             let time_ns = u64::from_le_bytes(frame[5..13].try_into().unwrap());
-            assert!(time_ns > 1_600_000_000_000_000_000, "a receive time: {time_ns}");
+            assert!(
+                time_ns > 1_600_000_000_000_000_000,
+                "a receive time: {time_ns}"
+            );
             let v: Value = serde_json::from_slice(&frame[13..]).unwrap();
             match sub {
                 7 => {

@@ -10,6 +10,8 @@
 //!   `mission`) over Zenoh.
 //! - [`mission_plan`]: the plan's part of `sim-mission` (JSON, text, a refused mission).
 //! - [`sim_mission`]: `stingerctl sim-mission` (headless mission on the simulator).
+//! - [`record_bench`]: `stingerctl bench-record` (the recorder's cost, bytes per robot-hour,
+//!   replay at 10x).
 //! - [`record_cmd`]: `stingerctl record`, `replay`, `foxglove` (MCAP, the live bridge;
 //!   docs/recording.md).
 //! - [`plan_cmd`]: `stingerctl plan` (the bracing planner on a scenario's section, text, JSON, SVG).
@@ -18,6 +20,7 @@ pub mod campaign;
 pub mod fleet;
 pub mod mission_plan;
 pub mod plan_cmd;
+pub mod record_bench;
 pub mod record_cmd;
 pub mod sim_mission;
 pub mod svg;

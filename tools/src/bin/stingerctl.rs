@@ -68,6 +68,9 @@ enum Command {
     Record(stinger_tools::record_cmd::RecordArgs),
     /// Publish a recording back onto Zenoh under its keys, with its timing.
     Replay(stinger_tools::record_cmd::ReplayArgs),
+    /// What recording costs: the recorder's CPU for a played fleet, bytes per robot-hour,
+    /// replay at 10x.
+    BenchRecord(stinger_tools::record_bench::BenchRecordArgs),
     /// A live fleet in the Foxglove app, over Foxglove's WebSocket protocol.
     Foxglove(stinger_tools::record_cmd::FoxgloveArgs),
     /// Secure mode: a fleet CA, per-robot and per-role certificates and Zenoh configurations
@@ -115,6 +118,7 @@ fn main() -> std::process::ExitCode {
         Command::Support(cmd) => stinger_tools::fleet::peer_cmd::support(cmd),
         Command::Record(args) => stinger_tools::record_cmd::record(args),
         Command::Replay(args) => stinger_tools::record_cmd::replay(args),
+        Command::BenchRecord(args) => stinger_tools::record_bench::run(args),
         Command::Foxglove(args) => stinger_tools::record_cmd::foxglove(args),
         Command::Certs(args) => stinger_secure::certs::run(args),
     };
