@@ -13,7 +13,7 @@
 //! - [`replay`](mod@replay): [`replay()`], a recording published back onto Zenoh with its timing.
 //! - [`foxglove`]: Foxglove's well-known schemas (`SceneUpdate`, `FrameTransform`, `Log`).
 //! - [`scene`]: [`SceneBuilder`], pure: a robot's status and events to its scene.
-//! - [`error`]: [`RecordError`].
+//! - [`error`]: [`RecordError`], what every call can fail with.
 
 pub mod bridge;
 pub mod digest;

@@ -115,7 +115,7 @@ async fn phase(
         for (t, s) in &publishers {
             let _ = t.put(payloads.0.clone()).await;
             published += 1;
-            if n % 25 == 0 {
+            if n.is_multiple_of(25) {
                 let _ = s.put(payloads.1.clone()).await;
                 published += 1;
             }
