@@ -155,7 +155,14 @@ async fn a_recorded_mission_holds_every_event_and_telemetry_sample() {
         (0..seqs.len() as u64).collect::<Vec<_>>(),
         "every event from 0, none missing"
     );
-    assert_eq!(seqs, heard, "the same events as a live client heard");
+    // Every event a live client heard is in the recording (a client's advanced subscriber may
+    // miss the first one under load, before it trusts the robot's session: the recorder, which
+    // takes every session's samples, does not), and both end at the same last event.
+    assert!(
+        heard.iter().all(|n| seqs.contains(n)),
+        "{heard:?} not all in {seqs:?}"
+    );
+    assert_eq!(heard.last(), seqs.last(), "the same last event");
     let kinds: Vec<String> = events["data"]
         .as_array()
         .unwrap()
