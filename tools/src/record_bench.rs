@@ -96,13 +96,24 @@ async fn phase(
         .args(["record", "--namespace", "bench", "--out"])
         .arg(file)
         .args(["--connect", &endpoint, "--no-scouting"])
-        .args(["--duration-s", &(args.seconds + 3.0).to_string()])
         .stdin(Stdio::null())
         .stderr(Stdio::null())
         .spawn()?;
-    // Let it connect and subscribe before the measured window.
-    tokio::time::sleep(Duration::from_secs(2)).await;
+    // The measured window starts once the recorder has subscribed (its start takes seconds on
+    // a loaded machine: a fixed wait measured the last second only).
     let pid = child.id();
+    let deadline = std::time::Instant::now() + Duration::from_secs(60);
+    loop {
+        let matching = publishers[0].0.matching_status().await;
+        if matching.is_ok_and(|m| m.matching()) {
+            break;
+        }
+        anyhow::ensure!(
+            std::time::Instant::now() < deadline,
+            "the recorder did not subscribe within 60 s"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
     let cpu0 = cpu_s(pid).unwrap_or(0.0);
     let t0 = std::time::Instant::now();
     let mut tick = tokio::time::interval(Duration::from_millis(4));
@@ -123,6 +134,8 @@ async fn phase(
     }
     let wall = t0.elapsed().as_secs_f64();
     let cpu = cpu_s(pid).unwrap_or(cpu0) - cpu0;
+    // Ctrl-C, as a person stops it: the file gets its summary.
+    Command::new("kill").args(["-INT", &pid.to_string()]).status()?;
     let status = tokio::task::spawn_blocking(move || child.wait()).await??;
     anyhow::ensure!(status.success(), "the recorder exited {status}");
     let bytes = std::fs::metadata(file)?.len();
