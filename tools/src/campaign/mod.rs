@@ -106,6 +106,10 @@ pub struct FleetArgs {
     /// mode only; docs/fleet.md, "A mesh of routers").
     #[arg(long, default_value_t = 1, conflicts_with = "secure")]
     pub routers: usize,
+    /// Record the whole fleet (every robot's status, telemetry, events, the scene, and the
+    /// campaign's report at the end) into this MCAP file (docs/recording.md).
+    #[arg(long)]
+    pub mcap: Option<PathBuf>,
 }
 
 /// Prints the report (table or JSON), draws the timeline, and says the exit code.
@@ -176,6 +180,13 @@ pub fn fleet(args: FleetArgs) -> Result<ExitCode> {
             }),
         };
         let mut local = start_fleet_with_routers(&campaign, &options, args.routers).await?;
+        let mcap = match &args.mcap {
+            Some(path) => Some(
+                crate::record_cmd::start(local.fleet.session(), local.fleet.namespace(), path)
+                    .await?,
+            ),
+            None => None,
+        };
         if !args.json {
             if let Some(c) = &local.certs {
                 println!(
@@ -215,6 +226,11 @@ pub fn fleet(args: FleetArgs) -> Result<ExitCode> {
         )
         .await;
         local.procs.stop_all(Duration::from_secs(5));
-        finish(&report?, args.json, args.svg.as_deref())
+        let report = report?;
+        if let (Some(recorder), Some(path)) = (mcap, &args.mcap) {
+            recorder.add("campaign/report", serde_json::to_value(&report)?)?;
+            crate::record_cmd::print_summary(path, &recorder.stop().await?);
+        }
+        finish(&report, args.json, args.svg.as_deref())
     })
 }

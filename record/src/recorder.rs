@@ -1,0 +1,163 @@
+//! [`Recorder`]: records a whole namespace (every Stinger, deployment and support robot) into an
+//! MCAP file. The subscription ([`crate::listen`]) only queues raw samples; a thread of its own
+//! decodes them and writes the file, so a slow disk never drops a sample.
+
+use std::path::Path;
+use std::sync::mpsc;
+use std::thread::JoinHandle;
+
+use stinger_proto::codec;
+
+use crate::digest::Digest;
+use crate::file::{McapFile, RecordSummary};
+use crate::listen::{listen, now_ns, Listening, RawSample};
+use crate::RecordError;
+
+/// What the writer thread is handed.
+enum Item {
+    /// A sample as Zenoh delivered it.
+    Sample(RawSample),
+    /// A message the program adds itself (a campaign's report), under a key relative to the
+    /// namespace.
+    Json {
+        relative: String,
+        value: serde_json::Value,
+        time_ns: u64,
+    },
+    /// The end: what comes after is not written (Zenoh may still run a callback).
+    Stop,
+}
+
+/// A recording under way.
+pub struct Recorder {
+    tx: mpsc::Sender<Item>,
+    writer: JoinHandle<Result<RecordSummary, RecordError>>,
+    listening: Listening,
+}
+
+/// Turns samples into channels and messages; owns the file.
+struct Writer {
+    digest: Digest,
+    file: McapFile,
+}
+
+impl Writer {
+    fn message(
+        &mut self,
+        key: &str,
+        value: &serde_json::Value,
+        time_ns: u64,
+    ) -> Result<(), RecordError> {
+        for out in self.digest.take(key, value, time_ns) {
+            let channel = self.file.channel(&out.topic, &out.schema, &out.metadata)?;
+            self.file.write(channel, &out.topic, time_ns, &out.json)?;
+        }
+        Ok(())
+    }
+
+    fn run(mut self, rx: mpsc::Receiver<Item>) -> Result<RecordSummary, RecordError> {
+        while let Ok(item) = rx.recv() {
+            match item {
+                Item::Sample(s) => {
+                    match codec::decode::<serde_json::Value>(&s.bytes, &s.encoding) {
+                        Ok((value, _)) => self.message(&s.key, &value, s.time_ns)?,
+                        Err(e) => {
+                            tracing::warn!(
+                                "not recorded: a sample on {} does not decode: {e}",
+                                s.key
+                            )
+                        }
+                    }
+                }
+                Item::Json {
+                    relative,
+                    value,
+                    time_ns,
+                } => {
+                    let key = format!("{}/{relative}", self.digest.namespace());
+                    self.message(&key, &value, time_ns)?;
+                }
+                Item::Stop => break,
+            }
+        }
+        self.file.finish()
+    }
+}
+
+/// How to record.
+#[derive(Debug, Clone)]
+pub struct RecordOptions {
+    /// The namespace recorded (`fleet`).
+    pub namespace: String,
+    /// Write the robots' scene (Foxglove's `SceneUpdate`, `FrameTransform`, `Log`) beside the
+    /// messages.
+    pub scene: bool,
+}
+
+impl Recorder {
+    /// Starts recording namespace `options.namespace` of `session` into `path`.
+    pub async fn start(
+        session: &zenoh::Session,
+        path: &Path,
+        options: &RecordOptions,
+    ) -> Result<Self, RecordError> {
+        stinger_proto::keys::validate_namespace(&options.namespace).map_err(|e| {
+            RecordError::OutOfRange {
+                field: "namespace",
+                value: options.namespace.clone(),
+                allowed: e.to_string(),
+            }
+        })?;
+        let writer = Writer {
+            digest: Digest::new(&options.namespace, options.scene),
+            file: McapFile::create(path)?,
+        };
+        let (tx, rx) = mpsc::channel();
+        let writer = std::thread::Builder::new()
+            .name("mcap-writer".into())
+            .spawn(move || writer.run(rx))
+            .map_err(|source| RecordError::Io {
+                path: path.display().to_string(),
+                source,
+            })?;
+        let sink = {
+            let tx = tx.clone();
+            move |s: RawSample| {
+                let _ = tx.send(Item::Sample(s));
+            }
+        };
+        let listening = listen(session, &options.namespace, sink).await?;
+        Ok(Self {
+            tx,
+            writer,
+            listening,
+        })
+    }
+
+    /// Adds a message of the program's own under `relative` (a key relative to the namespace,
+    /// e.g. `campaign/report`).
+    pub fn add(&self, relative: &str, value: serde_json::Value) -> Result<(), RecordError> {
+        self.tx
+            .send(Item::Json {
+                relative: relative.to_string(),
+                value,
+                time_ns: now_ns(),
+            })
+            .map_err(|_| RecordError::WriterGone("add".into()))
+    }
+
+    /// Stops listening, writes what is queued and the file's summary; what the file holds.
+    pub async fn stop(self) -> Result<RecordSummary, RecordError> {
+        let Recorder {
+            tx,
+            writer,
+            listening,
+        } = self;
+        drop(listening);
+        let _ = tx.send(Item::Stop);
+        tokio::task::spawn_blocking(move || writer.join())
+            .await
+            .map_err(|e| RecordError::WriterGone(e.to_string()))?
+            .map_err(|_| RecordError::WriterGone("the writer thread panicked".into()))?
+    }
+}
