@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// What the script needs; `.ci/run` installs the same list (keep them together).
-pub const PACKAGES: [&str; 3] = ["eclipse-zenoh==1.10.2", "msgpack", "mcap"];
+pub const PACKAGES: [&str; 3] = ["eclipse-zenoh==1.10.2", "msgpack", "mcap==1.6.0"];
 /// The interpreter to use, set by `.ci/run`.
 pub const PYTHON_ENV: &str = "STINGER_PYTHON";
 
