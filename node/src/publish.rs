@@ -105,6 +105,7 @@ pub async fn telemetry_task(
         }
     }
     Ok(tokio::spawn(async move {
+        let _listening = listening;
         let id = publisher.id();
         let mut sn: u32 = 0;
         while let Some(sample) = samples.recv().await {
@@ -116,10 +117,6 @@ pub async fn telemetry_task(
                     .timestamp(session.new_timestamp())
                     .await;
             }
-        }
-        // The listener goes before its publisher (the other order logs an error).
-        if let Ok(listener) = listening {
-            let _ = listener.undeclare().await;
         }
         let _ = publisher.undeclare().await;
     }))
