@@ -432,6 +432,29 @@ pub fn outcomes(r: &CampaignReport) -> BTreeMap<String, (String, Option<String>)
         .collect()
 }
 
+/// A compose fleet up as `spec` says, a host session on it, and a campaign (`stingerctl campaign`
+/// with `args`) running in its container: the fleet, the runtime the session lives on, the
+/// session and the campaign's process.
+pub fn fleet_with_campaign(
+    name: &str,
+    spec: &FleetSpec,
+    args: &[&str],
+) -> (
+    ComposeFleet,
+    tokio::runtime::Runtime,
+    Fleet,
+    std::process::Child,
+) {
+    let fleet = ComposeFleet::up(name, spec).expect("the fleet comes up");
+    let rt = tokio();
+    let session = rt.block_on(fleet.session("fleet")).expect("a host session");
+    let campaign = fleet
+        .campaign_command(args)
+        .spawn()
+        .expect("the campaign starts");
+    (fleet, rt, session, campaign)
+}
+
 /// A two-worker runtime for a test's async parts.
 pub fn tokio() -> tokio::runtime::Runtime {
     tokio::runtime::Builder::new_multi_thread()

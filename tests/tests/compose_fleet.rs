@@ -21,7 +21,7 @@ use stinger_client::{Fleet, Robot};
 use stinger_fleet::campaign::SiteOutcome;
 use stinger_proto::mission::Phase;
 use stinger_tests::compose::{
-    can_run, docker, host_campaign, outcomes, tokio, ComposeFleet, FleetSpec,
+    can_run, docker, fleet_with_campaign, host_campaign, outcomes, ComposeFleet, FleetSpec,
 };
 
 /// Waits until one of `ids` reports `phase`; that one's id.
@@ -50,7 +50,7 @@ async fn until_phase(fleet: &Fleet, ids: &[&str], phase: Phase, timeout: Duratio
 
 /// A compose fleet up at `time_scale`, a host session on it, and a campaign (`stingerctl
 /// campaign` with `args`) running in its container.
-fn fleet_with_campaign(
+fn campaign_at(
     name: &str,
     time_scale: f64,
     args: &[&str],
@@ -64,14 +64,7 @@ fn fleet_with_campaign(
         time_scale,
         ..FleetSpec::default()
     };
-    let fleet = ComposeFleet::up(name, &spec).expect("the fleet comes up");
-    let rt = tokio();
-    let session = rt.block_on(fleet.session("fleet")).expect("a host session");
-    let campaign = fleet
-        .campaign_command(args)
-        .spawn()
-        .expect("the campaign starts");
-    (fleet, rt, session, campaign)
+    fleet_with_campaign(name, &spec, args)
 }
 
 /// The first of s1, s2 to drill, and its container.
@@ -153,8 +146,7 @@ fn a_stinger_cut_off_mid_drill_keeps_its_brace_and_loses_no_event() {
         return;
     };
     // 10x: slow enough that the hole outlasts the time it takes to cut the network.
-    let (fleet, rt, session, campaign) =
-        fleet_with_campaign("partition", 10.0, &["--lost-after-s", "60"]);
+    let (fleet, rt, session, campaign) = campaign_at("partition", 10.0, &["--lost-after-s", "60"]);
     let (drilling, container) = first_drilling(&fleet, &rt, &session);
     let cut = Instant::now();
     docker(&["network", "disconnect", &fleet.network(), &container]).expect("cut");
@@ -226,7 +218,7 @@ fn the_router_restarted_mid_campaign_every_robot_comes_back_and_it_finishes() {
     let Some(_one) = can_run("compose router restart") else {
         return;
     };
-    let (fleet, rt, session, campaign) = fleet_with_campaign("restart", 20.0, &[]);
+    let (fleet, rt, session, campaign) = campaign_at("restart", 20.0, &[]);
     rt.block_on(until_phase(
         &session,
         &["s1", "s2"],
@@ -295,8 +287,7 @@ fn a_stinger_container_killed_while_braced_fails_its_site_and_the_rest_finish() 
     let Some(_one) = can_run("compose killed stinger") else {
         return;
     };
-    let (fleet, rt, session, campaign) =
-        fleet_with_campaign("killed", 20.0, &["--lost-after-s", "5"]);
+    let (fleet, rt, session, campaign) = campaign_at("killed", 20.0, &["--lost-after-s", "5"]);
     // Drilling: braced, and no deployer holds it (one holding a Stinger that dies keeps
     // holding it, out of the campaign: that is the deployer test's case).
     let (braced, container) = first_drilling(&fleet, &rt, &session);
@@ -336,7 +327,7 @@ fn the_deployers_container_killed_while_holding_lets_nothing_go() {
     let Some(_one) = can_run("compose killed deployer") else {
         return;
     };
-    let (fleet, rt, session, mut campaign) = fleet_with_campaign("holding", 10.0, &[]);
+    let (fleet, rt, session, mut campaign) = campaign_at("holding", 10.0, &[]);
     // Held: the deployer has placed the Stinger and holds it while it braces.
     let held = rt.block_on(until_phase(
         &session,

@@ -17,7 +17,7 @@ use stinger_client::{Fleet, Robot};
 use stinger_fleet::campaign::{CampaignReport, SiteOutcome, StingerLink};
 use stinger_proto::mission::Phase;
 use stinger_proto::wire::StatusReport;
-use stinger_tests::compose::{can_run, docker, tokio, ComposeFleet, FleetSpec};
+use stinger_tests::compose::{can_run, docker, fleet_with_campaign, ComposeFleet, FleetSpec};
 
 /// How soon a robot whose router died answers again through another. Its client sees the link
 /// close at once when the router's process dies (within the 3 s lease when a link just goes
@@ -47,14 +47,7 @@ fn mesh_with_campaign(
         mesh: true,
         ..FleetSpec::default()
     };
-    let fleet = ComposeFleet::up(name, &spec).expect("the mesh fleet comes up");
-    let rt = tokio();
-    let session = rt.block_on(fleet.session("fleet")).expect("a host session");
-    let campaign = fleet
-        .campaign_command(args)
-        .spawn()
-        .expect("the campaign starts");
-    (fleet, rt, session, campaign)
+    fleet_with_campaign(name, &spec, args)
 }
 
 /// Robot `id` as seen from the host (gallery 1's router), with a short time-out per query.

@@ -135,7 +135,9 @@ async fn phase(
     let wall = t0.elapsed().as_secs_f64();
     let cpu = cpu_s(pid).unwrap_or(cpu0) - cpu0;
     // Ctrl-C, as a person stops it: the file gets its summary.
-    Command::new("kill").args(["-INT", &pid.to_string()]).status()?;
+    Command::new("kill")
+        .args(["-INT", &pid.to_string()])
+        .status()?;
     let status = tokio::task::spawn_blocking(move || child.wait()).await??;
     anyhow::ensure!(status.success(), "the recorder exited {status}");
     let bytes = std::fs::metadata(file)?.len();
