@@ -171,6 +171,16 @@ impl DeployerArm {
     }
 }
 
+impl HoldRegion {
+    /// The default region for a section: the default deployer arm's bounding box
+    /// ([`DeployerArm::default`]); the arm's own reach also bounds the plan (`PlanRequest::arm`).
+    pub fn default_for(section: &Section) -> HoldRegion {
+        DeployerArm::default()
+            .region(section, &Margins::default())
+            .bounds
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -219,15 +229,5 @@ mod tests {
             let err = arm.validate().unwrap_err().to_string();
             assert!(err.contains(field), "{field}: {err}");
         }
-    }
-}
-
-impl HoldRegion {
-    /// The default region for a section: the default deployer arm's bounding box
-    /// ([`DeployerArm::default`]); the arm's own reach also bounds the plan (`PlanRequest::arm`).
-    pub fn default_for(section: &Section) -> HoldRegion {
-        DeployerArm::default()
-            .region(section, &Margins::default())
-            .bounds
     }
 }
