@@ -432,19 +432,19 @@ pub fn outcomes(r: &CampaignReport) -> BTreeMap<String, (String, Option<String>)
         .collect()
 }
 
-/// A compose fleet up as `spec` says, a host session on it, and a campaign (`stingerctl campaign`
-/// with `args`) running in its container: the fleet, the runtime the session lives on, the
+/// What [`fleet_with_campaign`] gives: the fleet, the runtime its host session lives on, the
 /// session and the campaign's process.
-pub fn fleet_with_campaign(
-    name: &str,
-    spec: &FleetSpec,
-    args: &[&str],
-) -> (
+pub type CampaignInFleet = (
     ComposeFleet,
     tokio::runtime::Runtime,
     Fleet,
     std::process::Child,
-) {
+);
+
+/// A compose fleet up as `spec` says, a host session on it, and a campaign (`stingerctl campaign`
+/// with `args`) running in its container: the fleet, the runtime the session lives on, the
+/// session and the campaign's process.
+pub fn fleet_with_campaign(name: &str, spec: &FleetSpec, args: &[&str]) -> CampaignInFleet {
     let fleet = ComposeFleet::up(name, spec).expect("the fleet comes up");
     let rt = tokio();
     let session = rt.block_on(fleet.session("fleet")).expect("a host session");

@@ -21,7 +21,8 @@ use stinger_client::{Fleet, Robot};
 use stinger_fleet::campaign::SiteOutcome;
 use stinger_proto::mission::Phase;
 use stinger_tests::compose::{
-    can_run, docker, fleet_with_campaign, host_campaign, outcomes, ComposeFleet, FleetSpec,
+    can_run, docker, fleet_with_campaign, host_campaign, outcomes, CampaignInFleet, ComposeFleet,
+    FleetSpec,
 };
 
 /// Waits until one of `ids` reports `phase`; that one's id.
@@ -50,16 +51,7 @@ async fn until_phase(fleet: &Fleet, ids: &[&str], phase: Phase, timeout: Duratio
 
 /// A compose fleet up at `time_scale`, a host session on it, and a campaign (`stingerctl
 /// campaign` with `args`) running in its container.
-fn campaign_at(
-    name: &str,
-    time_scale: f64,
-    args: &[&str],
-) -> (
-    ComposeFleet,
-    tokio::runtime::Runtime,
-    Fleet,
-    std::process::Child,
-) {
+fn campaign_at(name: &str, time_scale: f64, args: &[&str]) -> CampaignInFleet {
     let spec = FleetSpec {
         time_scale,
         ..FleetSpec::default()

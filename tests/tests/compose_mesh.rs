@@ -17,7 +17,9 @@ use stinger_client::{Fleet, Robot};
 use stinger_fleet::campaign::{CampaignReport, SiteOutcome, StingerLink};
 use stinger_proto::mission::Phase;
 use stinger_proto::wire::StatusReport;
-use stinger_tests::compose::{can_run, docker, fleet_with_campaign, ComposeFleet, FleetSpec};
+use stinger_tests::compose::{
+    can_run, docker, fleet_with_campaign, CampaignInFleet, ComposeFleet, FleetSpec,
+};
 
 /// How soon a robot whose router died answers again through another. Its client sees the link
 /// close at once when the router's process dies (within the 3 s lease when a link just goes
@@ -32,16 +34,7 @@ const NEAR: &str = "s1";
 
 /// A mesh fleet up at `time_scale`, a host session on gallery 1's router, and a campaign
 /// (`stingerctl campaign` with `args`) running in its container on gallery 1's router.
-fn mesh_with_campaign(
-    name: &str,
-    time_scale: f64,
-    args: &[&str],
-) -> (
-    ComposeFleet,
-    tokio::runtime::Runtime,
-    Fleet,
-    std::process::Child,
-) {
+fn mesh_with_campaign(name: &str, time_scale: f64, args: &[&str]) -> CampaignInFleet {
     let spec = FleetSpec {
         time_scale,
         mesh: true,
