@@ -15,6 +15,8 @@
 //! - [`placement`]: the body's placement resolved in one place (fixed, or by the planner).
 //! - [`runner`]: the headless lockstep mission runner.
 //! - [`derive`]: what is derived from measured frames (drilled depth), in one place.
+//! - [`report`]: the controller's view as wire messages (status reports, event messages and
+//!   their texts): the one translation the live agent and a headless recording share.
 
 pub mod backend;
 pub mod controller;
@@ -22,6 +24,7 @@ pub mod derive;
 pub mod holder_bind;
 pub mod placement;
 pub mod remote_holder;
+pub mod report;
 pub mod runner;
 pub mod sim_backend;
 pub mod sim_world;

@@ -252,6 +252,16 @@ impl<B: Backend> Runner<B> {
         self.stepper.time_s()
     }
 
+    /// The controller's events so far, in their order.
+    pub fn events(&self) -> &[Event] {
+        &self.events
+    }
+
+    /// Control steps run so far.
+    pub fn steps(&self) -> u64 {
+        self.stepper.steps()
+    }
+
     /// The outcome, once the run has ended.
     pub fn outcome(&self) -> Option<&Outcome> {
         self.outcome.as_ref()

@@ -8,9 +8,9 @@ use std::thread::JoinHandle;
 
 use stinger_proto::codec;
 
-use crate::digest::Digest;
-use crate::file::{McapFile, RecordSummary};
+use crate::file::RecordSummary;
 use crate::listen::{listen, now_ns, Listening, RawSample};
+use crate::writer::RecordingWriter;
 use crate::RecordError;
 
 /// What the writer thread is handed.
@@ -35,53 +35,28 @@ pub struct Recorder {
     listening: Listening,
 }
 
-/// Turns samples into channels and messages; owns the file.
-struct Writer {
-    digest: Digest,
-    file: McapFile,
-}
-
-impl Writer {
-    fn message(
-        &mut self,
-        key: &str,
-        value: &serde_json::Value,
-        time_ns: u64,
-    ) -> Result<(), RecordError> {
-        for out in self.digest.take(key, value, time_ns) {
-            let channel = self.file.channel(&out.topic, &out.schema, &out.metadata)?;
-            self.file.write(channel, &out.topic, time_ns, &out.json)?;
-        }
-        Ok(())
-    }
-
-    fn run(mut self, rx: mpsc::Receiver<Item>) -> Result<RecordSummary, RecordError> {
-        while let Ok(item) = rx.recv() {
-            match item {
-                Item::Sample(s) => {
-                    match codec::decode::<serde_json::Value>(&s.bytes, &s.encoding) {
-                        Ok((value, _)) => self.message(&s.key, &value, s.time_ns)?,
-                        Err(e) => {
-                            tracing::warn!(
-                                "not recorded: a sample on {} does not decode: {e}",
-                                s.key
-                            )
-                        }
-                    }
+/// The writer thread's loop: items in, the file written through [`RecordingWriter`].
+fn write_items(
+    mut writer: RecordingWriter,
+    rx: mpsc::Receiver<Item>,
+) -> Result<RecordSummary, RecordError> {
+    while let Ok(item) = rx.recv() {
+        match item {
+            Item::Sample(s) => match codec::decode::<serde_json::Value>(&s.bytes, &s.encoding) {
+                Ok((value, _)) => writer.write(&s.key, &value, s.time_ns)?,
+                Err(e) => {
+                    tracing::warn!("not recorded: a sample on {} does not decode: {e}", s.key)
                 }
-                Item::Json {
-                    relative,
-                    value,
-                    time_ns,
-                } => {
-                    let key = format!("{}/{relative}", self.digest.namespace());
-                    self.message(&key, &value, time_ns)?;
-                }
-                Item::Stop => break,
-            }
+            },
+            Item::Json {
+                relative,
+                value,
+                time_ns,
+            } => writer.write_relative(&relative, &value, time_ns)?,
+            Item::Stop => break,
         }
-        self.file.finish()
     }
+    writer.finish()
 }
 
 /// How to record.
@@ -101,21 +76,11 @@ impl Recorder {
         path: &Path,
         options: &RecordOptions,
     ) -> Result<Self, RecordError> {
-        stinger_proto::keys::validate_namespace(&options.namespace).map_err(|e| {
-            RecordError::OutOfRange {
-                field: "namespace",
-                value: options.namespace.clone(),
-                allowed: e.to_string(),
-            }
-        })?;
-        let writer = Writer {
-            digest: Digest::new(&options.namespace, options.scene),
-            file: McapFile::create(path)?,
-        };
+        let writer = RecordingWriter::create(path, &options.namespace, options.scene)?;
         let (tx, rx) = mpsc::channel();
         let writer = std::thread::Builder::new()
             .name("mcap-writer".into())
-            .spawn(move || writer.run(rx))
+            .spawn(move || write_items(writer, rx))
             .map_err(|source| RecordError::Io {
                 path: path.display().to_string(),
                 source,

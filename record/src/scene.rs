@@ -6,8 +6,10 @@
 //! (`stinger_proto::kinematics::forward` over the status' joints, with the body's own frame
 //! level: no attitude sensor), each loaded tip's contact with its friction cone and an arrow of
 //! the leg's force, the drill and its hole, and the phase as a label. A deployment robot is a
-//! box at its station, with a line to the Stinger it grips. The tunnel's section outline is not
-//! in any robot's status, so it is not drawn; the loaded tips show where the rock is.
+//! box at its station, with a line to the Stinger it grips. The tunnel's section is in no robot's
+//! status: it is drawn, and the body placed in it, when the recording holds the Stinger's
+//! [`SectionOutline`] (`{ns}/stinger/{id}/section`); without it the body stands at the section's
+//! origin and the loaded tips show where the rock is.
 
 use std::collections::HashMap;
 
@@ -21,6 +23,7 @@ use crate::foxglove::{
     ArrowPrimitive, Color, FrameTransform, LinePrimitive, Log, Pose, Quaternion, SceneEntity,
     SceneUpdate, SolidPrimitive, TextPrimitive, Time, Vector3,
 };
+use crate::section::SectionOutline;
 use crate::topics::{MessageKind, Topic};
 
 /// The friction coefficient the cones are drawn with: the simulator's default rock's
@@ -93,6 +96,8 @@ pub struct SceneBuilder {
     log: ChannelSchema,
     /// Each Stinger's station, for its holder's grip line.
     stations: HashMap<String, f64>,
+    /// Each Stinger's section, where one was recorded.
+    sections: HashMap<String, SectionOutline>,
 }
 
 impl Default for SceneBuilder {
@@ -103,6 +108,7 @@ impl Default for SceneBuilder {
             transform: transform_schema(),
             log: log_schema(),
             stations: HashMap::new(),
+            sections: HashMap::new(),
         }
     }
 }
@@ -131,8 +137,18 @@ impl SceneBuilder {
                     Ok(s) => {
                         let station = s.station_m.unwrap_or(0.0);
                         self.stations.insert(id.clone(), station);
+                        // The section places the body across the tunnel; the status says
+                        // where along it the robot is now.
+                        let tf = match self.sections.get(id) {
+                            Some(section) => {
+                                let mut tf = section.body_transform(id, t);
+                                tf.translation.z = s.station_m.unwrap_or(section.station_m);
+                                tf
+                            }
+                            None => body_transform(id, station, t),
+                        };
                         vec![
-                            self.out(&full("tf"), &self.transform, body_transform(id, station, t)),
+                            self.out(&full("tf"), &self.transform, tf),
                             self.out(&full("scene"), &self.scene, self.stinger_scene(id, &s, t)),
                         ]
                     }
@@ -145,6 +161,17 @@ impl SceneBuilder {
                     Err(_) => Vec::new(),
                 }
             }
+            MessageKind::Section => match serde_json::from_value::<SectionOutline>(value.clone()) {
+                Ok(section) if section.is_drawable() => {
+                    let out = vec![
+                        self.out(&full("tf"), &self.transform, section.body_transform(id, t)),
+                        self.out(&full("wall"), &self.scene, section.scene(id, t)),
+                    ];
+                    self.sections.insert(id.clone(), section);
+                    out
+                }
+                _ => Vec::new(),
+            },
             MessageKind::DeployerStatus => {
                 match serde_json::from_value::<DeployerStatus>(value.clone()) {
                     Ok(d) => {
@@ -476,5 +503,39 @@ mod tests {
         assert_eq!(out[0].message["timestamp"]["nsec"], 250_000_000);
         // A message that is not a status makes nothing, and says nothing wrong.
         assert!(b.take(&topic, &serde_json::json!({"x": 1}), 0).is_empty());
+    }
+
+    #[test]
+    fn a_recorded_section_is_drawn_and_places_the_body_in_it() {
+        let mut b = SceneBuilder::default();
+        let section = SectionOutline {
+            name: "box".into(),
+            station_m: 61.0,
+            outline_m: vec![[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]],
+            body_x_m: 0.2,
+            body_y_m: -0.1,
+            body_yaw_rad: 0.0,
+        };
+        let key = Topic::of("fleet", "fleet/stinger/s1/section").unwrap();
+        assert_eq!(key.kind, MessageKind::Section);
+        let out = b.take(&key, &serde_json::to_value(&section).unwrap(), 0);
+        let topics: Vec<&str> = out.iter().map(|o| o.topic.as_str()).collect();
+        assert_eq!(topics, ["stinger/s1/tf", "stinger/s1/wall"]);
+        assert_eq!(
+            out[1].message["entities"][0]["lines"][0]["points"][3]["x"],
+            -1.0
+        );
+        // The status after it keeps the body where the section placed it.
+        let status_key = Topic::of("fleet", "fleet/stinger/s1/status").unwrap();
+        let value = serde_json::to_value(status([0.0; 3], 0.0)).unwrap();
+        let out = b.take(&status_key, &value, 0);
+        assert_eq!(out[0].message["translation"]["x"], 0.2);
+        assert_eq!(out[0].message["translation"]["y"], -0.1);
+        // An outline that cannot be drawn is not, and leaves the body where it was.
+        let mut bad = section.clone();
+        bad.outline_m.truncate(1);
+        assert!(b
+            .take(&key, &serde_json::to_value(&bad).unwrap(), 0)
+            .is_empty());
     }
 }

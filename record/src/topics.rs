@@ -7,6 +7,8 @@ use stinger_fleet::robot::RobotEventMessage;
 use stinger_fleet::support::SupportStatus;
 use stinger_proto::wire::{EventMessage, StatusReport, TelemetrySample};
 
+use crate::section::SectionOutline;
+
 /// The message a recorded key carries.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum MessageKind {
@@ -24,6 +26,8 @@ pub enum MessageKind {
     RobotEvents,
     /// A campaign's report (written by `stingerctl fleet --mcap`).
     CampaignReport,
+    /// A Stinger's section and its body's place in it (written by the program that knows it).
+    Section,
     /// Anything else published under the namespace: recorded as JSON without a schema.
     Other,
 }
@@ -39,6 +43,7 @@ impl MessageKind {
             MessageKind::SupportStatus => "stinger.SupportStatus",
             MessageKind::RobotEvents => "stinger.RobotEventMessage",
             MessageKind::CampaignReport => "stinger.CampaignReport",
+            MessageKind::Section => "stinger.SectionOutline",
             MessageKind::Other => "",
         }
     }
@@ -53,6 +58,7 @@ impl MessageKind {
             MessageKind::SupportStatus => schemars::schema_for!(SupportStatus),
             MessageKind::RobotEvents => schemars::schema_for!(RobotEventMessage),
             MessageKind::CampaignReport => schemars::schema_for!(CampaignReport),
+            MessageKind::Section => schemars::schema_for!(SectionOutline),
             MessageKind::Other => return None,
         };
         Some(schema.to_value())
@@ -92,6 +98,7 @@ impl Topic {
             ["stinger", _, "status"] => MessageKind::StingerStatus,
             ["stinger", _, "telemetry"] => MessageKind::Telemetry,
             ["stinger", _, "events"] => MessageKind::StingerEvents,
+            ["stinger", _, "section"] => MessageKind::Section,
             ["deployer", _, "status"] => MessageKind::DeployerStatus,
             ["support", _, "status"] => MessageKind::SupportStatus,
             ["deployer" | "support", _, "events"] => MessageKind::RobotEvents,
@@ -139,6 +146,7 @@ mod tests {
             MessageKind::SupportStatus,
             MessageKind::RobotEvents,
             MessageKind::CampaignReport,
+            MessageKind::Section,
         ] {
             assert!(kind.schema().is_some(), "{kind:?}");
         }

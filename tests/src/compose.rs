@@ -268,8 +268,10 @@ impl ComposeFleet {
                 ])?;
                 let words: Vec<&str> = h.split_whitespace().collect();
                 // A one-shot service without a health check (secure mode's `certs`) is done
-                // when it has exited 0.
-                let done = words.get(1..4) == Some(&["none", "exited", "0"][..]);
+                // when it has exited 0; a long-running one without (the `recorder`) when it
+                // runs.
+                let done = words.get(1..4) == Some(&["none", "exited", "0"][..])
+                    || words.get(1..3) == Some(&["none", "running"][..]);
                 if words.get(1) != Some(&"healthy") && !done {
                     waiting.push(h.trim().to_string());
                 }

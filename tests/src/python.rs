@@ -79,3 +79,48 @@ pub fn python() -> Result<PathBuf, String> {
         None => own_venv().and_then(|p| can_import(&p)),
     }
 }
+
+/// What PyPI's `mcap` package (an independent reader of what `stinger-record` writes,
+/// `tests/scripts/read_mcap.py`) reads of `file` with `python`: the channels by topic, each with
+/// its schema, counts and (topics not ending in one of `skip`) every message's log time and
+/// JSON data.
+pub fn read_mcap(
+    python: &Path,
+    file: &Path,
+    skip: &[&str],
+) -> Result<serde_json::Map<String, serde_json::Value>, String> {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/read_mcap.py");
+    let out = Command::new(python)
+        .arg(script)
+        .arg(file)
+        .arg("--data")
+        .arg(format!("--skip={}", skip.join(",")))
+        .output()
+        .map_err(|e| format!("python did not run: {e}"))?;
+    if !out.status.success() {
+        return Err(format!(
+            "read_mcap.py {}: {}",
+            file.display(),
+            String::from_utf8_lossy(&out.stderr)
+        ));
+    }
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout)
+        .map_err(|e| format!("read_mcap.py printed no JSON: {e}"))?;
+    v["channels"]
+        .as_object()
+        .cloned()
+        .ok_or_else(|| "read_mcap.py printed no channels".to_string())
+}
+
+/// The interpreter for a test named `test`: `None` (after saying why) where it cannot run
+/// here; in CI a missing interpreter fails the test instead.
+pub fn python_or_skip(test: &str) -> Option<PathBuf> {
+    match python() {
+        Ok(p) => Some(p),
+        Err(why) if in_ci() => panic!("{test} cannot run in CI: {why}"),
+        Err(why) => {
+            eprintln!("SKIP {test} (not in CI): {why}");
+            None
+        }
+    }
+}

@@ -4,7 +4,8 @@
 //! skip, saying why; in CI they fail instead.
 //!
 //! - a campaign over the compose fleet gives the same per-site results as the same campaign
-//!   run by `stingerctl fleet`'s launcher on the host;
+//!   run by `stingerctl fleet`'s launcher on the host, and the fleet's `recorder` service
+//!   recorded every robot (read back by PyPI's `mcap`);
 //! - a Stinger cut off the network mid-drill (`docker network disconnect`, 10 s) keeps its
 //!   brace, ends its hole, is seen to go and come back, and every event it published while cut
 //!   off reaches the campaign, none twice;
@@ -24,6 +25,7 @@ use stinger_tests::compose::{
     can_run, docker, fleet_with_campaign, host_campaign, outcomes, CampaignInFleet, ComposeFleet,
     FleetSpec,
 };
+use stinger_tests::python::{python_or_skip, read_mcap};
 
 /// Waits until one of `ids` reports `phase`; that one's id.
 async fn until_phase(fleet: &Fleet, ids: &[&str], phase: Phase, timeout: Duration) -> String {
@@ -76,12 +78,68 @@ fn first_drilling(
     (id, container)
 }
 
+/// The compose `recorder` service's file (stopped with SIGINT as `down` stops it, then copied
+/// out of its volume), read by PyPI's `mcap`: every robot of the fleet recorded, each Stinger's
+/// events numbered from 0 with none missing, its telemetry and scene there.
+fn recorded_the_fleet(fleet: &ComposeFleet) {
+    let Some(python) = python_or_skip("compose recorder") else {
+        return;
+    };
+    let container = fleet
+        .container("recorder", 1)
+        .expect("the recorder's container");
+    fleet
+        .run(&["stop", "recorder"])
+        .expect("the recorder stops");
+    let dir = std::env::temp_dir().join(format!("stinger-compose-rec-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("fleet.mcap");
+    docker(&[
+        "cp",
+        &format!("{container}:/recordings/fleet.mcap"),
+        &file.display().to_string(),
+    ])
+    .expect("the recording is copied out");
+    let skip = ["/scene", "/tf", "/log", "/telemetry", "/status"];
+    let channels = read_mcap(&python, &file, &skip).expect("PyPI's mcap reads it");
+    for id in ["s1", "s2"] {
+        let events = &channels[&format!("fleet/stinger/{id}/events")];
+        let seqs: Vec<u64> = events["data"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|e| e["seq"].as_u64().unwrap())
+            .collect();
+        assert!(seqs.len() > 5, "{id}: {seqs:?}");
+        assert_eq!(
+            seqs,
+            (0..seqs.len() as u64).collect::<Vec<_>>(),
+            "{id}: every event from 0, none missing"
+        );
+        let telemetry = &channels[&format!("fleet/stinger/{id}/telemetry")];
+        assert_eq!(telemetry["schema_name"], "stinger.TelemetrySample");
+        assert!(telemetry["count"].as_u64().unwrap() > 100, "{id}");
+        assert!(channels[&format!("fleet/stinger/{id}/scene")]["count"].as_u64() > Some(0));
+    }
+    for (key, schema) in [
+        ("fleet/deployer/d1/status", "stinger.DeployerStatus"),
+        ("fleet/support/u1/status", "stinger.SupportStatus"),
+        ("fleet/deployer/d1/events", "stinger.RobotEventMessage"),
+    ] {
+        assert_eq!(channels[key]["schema_name"], schema, "{key}");
+        assert!(channels[key]["count"].as_u64() > Some(0), "{key}");
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 #[test]
 fn a_campaign_in_containers_gives_the_same_sites_as_on_the_host() {
     let Some(_one) = can_run("compose campaign") else {
         return;
     };
-    let fleet = ComposeFleet::up("campaign", &FleetSpec::default()).expect("the fleet comes up");
+    let mut spec = FleetSpec::default();
+    spec.services.push("recorder");
+    let fleet = ComposeFleet::up("campaign", &spec).expect("the fleet comes up");
     let t = Instant::now();
     let (report, out) = fleet.campaign(&[]).expect("the campaign runs");
     eprintln!(
@@ -116,6 +174,7 @@ fn a_campaign_in_containers_gives_the_same_sites_as_on_the_host() {
         "REST {url}: {} {text}",
         body.status
     );
+    recorded_the_fleet(&fleet);
     drop(fleet);
 
     // The same campaign file by the host's launcher (the programs beside the test).

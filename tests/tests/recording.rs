@@ -9,7 +9,6 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::time::Duration;
 
 use serde_json::Value;
@@ -17,43 +16,19 @@ use stinger_client::{Fleet, Mode, ZenohOptions};
 use stinger_proto::mission::{BraceArgs, DrillArgs};
 use stinger_proto::wire::GoalState;
 use stinger_record::{RecordOptions, Recorder, ReplayOptions};
-use stinger_tests::python::{in_ci, python};
+use stinger_tests::python::{python_or_skip, read_mcap};
 use stinger_tests::{agent_args, fleet, free_port, loopback, SpawnedAgent};
 
 const AGENT: &str = env!("CARGO_BIN_EXE_stinger-agent-under-test");
 
-/// The interpreter, or why there is none (a failure in CI, a skip elsewhere: `None`).
-fn python_or_skip(test: &str) -> Option<PathBuf> {
-    match python() {
-        Ok(p) => Some(p),
-        Err(why) if in_ci() => panic!("{test} cannot run in CI: {why}"),
-        Err(why) => {
-            eprintln!("SKIP {test} (not in CI): {why}");
-            None
-        }
-    }
-}
+/// The scene's channels keep only their counts (their messages are many and large).
+const SCENE: [&str; 3] = ["/scene", "/tf", "/log"];
 
 /// What the Python reader says of `file`: channels by topic, with the messages' data.
 fn read_with_python(python: &Path, file: &Path) -> BTreeMap<String, Value> {
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/read_mcap.py");
-    let out = Command::new(python)
-        .arg(script)
-        .arg(file)
-        .arg("--data")
-        .output()
-        .expect("python runs");
-    assert!(
-        out.status.success(),
-        "read_mcap.py failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: Value = serde_json::from_slice(&out.stdout).expect("the reader prints JSON");
-    v["channels"]
-        .as_object()
-        .expect("channels")
-        .iter()
-        .map(|(k, v)| (k.clone(), v.clone()))
+    read_mcap(python, file, &SCENE)
+        .expect("the Python reader reads the file")
+        .into_iter()
         .collect()
 }
 

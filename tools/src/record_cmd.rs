@@ -62,6 +62,20 @@ pub fn print_summary(path: &Path, summary: &RecordSummary) {
     }
 }
 
+/// A scenario's section with the body where its placement sets it down, for a recording's
+/// scene (`stinger/{id}/section`): a program that starts or runs the scenario knows it.
+pub fn section_of(scenario: &stinger_sim::Scenario) -> stinger_record::SectionOutline {
+    let pose = scenario.placement;
+    stinger_record::SectionOutline {
+        name: scenario.name.clone(),
+        station_m: 0.0,
+        outline_m: scenario.tunnel.points_m().to_vec(),
+        body_x_m: pose.x_m,
+        body_y_m: pose.y_m,
+        body_yaw_rad: pose.yaw_rad,
+    }
+}
+
 /// Starts a recorder of `namespace` on `session` into `path`, the scene included.
 pub async fn start(
     session: &zenoh::Session,

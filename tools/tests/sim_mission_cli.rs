@@ -177,3 +177,97 @@ fn a_planned_mission_reports_its_plan_and_an_infeasible_one_is_refused() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(v["plan"].is_null(), "{}", v["plan"]);
 }
+
+#[test]
+fn a_headless_mission_is_recorded_as_the_agent_publishes_it() {
+    let dir = std::env::temp_dir().join(format!("stinger-sim-mcap-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("paper.mcap");
+    let out = stingerctl()
+        .args([
+            "sim-mission",
+            "--scenario",
+            "paper",
+            "--depth-mm",
+            "5",
+            "--json",
+        ])
+        .arg("--mcap")
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let Some(python) = stinger_tests::python::python_or_skip("sim-mission --mcap") else {
+        return;
+    };
+    let channels = stinger_tests::python::read_mcap(&python, &file, &["/scene", "/tf", "/log"])
+        .expect("PyPI's mcap reads the file");
+    // Telemetry: a sample every 4 steps (the agent's 250 Hz at 1 kHz), by the robot's own
+    // clock 4 ms apart, none missing from the first step to the last.
+    let telemetry = &channels["fleet/stinger/s1/telemetry"];
+    assert_eq!(telemetry["schema_name"], "stinger.TelemetrySample");
+    let samples = telemetry["data"].as_array().unwrap();
+    let steps: Vec<u64> = samples
+        .iter()
+        .map(|s| s["step"].as_u64().unwrap())
+        .collect();
+    assert_eq!(steps[0], 4);
+    assert!(steps.windows(2).all(|w| w[1] - w[0] == 4), "a sample lost");
+    let total_steps = report["steps"].as_u64().unwrap();
+    assert_eq!(steps.len() as u64, total_steps / 4, "{total_steps} steps");
+    let times: Vec<f64> = samples
+        .iter()
+        .map(|s| s["frame"]["time_s"].as_f64().unwrap())
+        .collect();
+    assert!(
+        times
+            .windows(2)
+            .all(|w| ((w[1] - w[0]) - 0.004).abs() < 1e-9),
+        "not 250 Hz of the robot's clock"
+    );
+    // The file's times are the mission's: 4 ms apart too, so replay keeps the pace.
+    let logged = telemetry["log_time_ns"].as_array().unwrap();
+    let span_ns = logged[logged.len() - 1].as_u64().unwrap() - logged[0].as_u64().unwrap();
+    let span_s = times[times.len() - 1] - times[0];
+    assert!(
+        (span_ns as f64 / 1e9 - span_s).abs() < 1e-6,
+        "{span_ns} ns for {span_s} s"
+    );
+    // Every event, numbered from 0 with none missing, the last the mission's last.
+    let events = &channels["fleet/stinger/s1/events"];
+    assert_eq!(events["schema_name"], "stinger.EventMessage");
+    let seqs: Vec<u64> = events["data"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e["seq"].as_u64().unwrap())
+        .collect();
+    assert_eq!(seqs, (0..seqs.len() as u64).collect::<Vec<_>>());
+    assert!(seqs.len() > 10, "{seqs:?}");
+    // The status at 10 Hz, ending braced with the hole drilled.
+    let status = channels["fleet/stinger/s1/status"]["data"]
+        .as_array()
+        .unwrap();
+    assert_eq!(status.len() as u64, total_steps / 100);
+    let last = &status[status.len() - 1];
+    assert!(last["drill_depth_m"].as_f64().unwrap() >= 0.005, "{last}");
+    // The section, with its schema, drawn as a wall in the scene.
+    let section = &channels["fleet/stinger/s1/section"];
+    assert_eq!(section["schema_name"], "stinger.SectionOutline");
+    assert!(section["data"][0]["outline_m"].as_array().unwrap().len() >= 3);
+    assert_eq!(
+        channels["fleet/stinger/s1/wall"]["schema_name"],
+        "foxglove.SceneUpdate"
+    );
+    assert_eq!(channels["fleet/stinger/s1/wall"]["count"], 1);
+    assert_eq!(
+        channels["fleet/stinger/s1/scene"]["count"].as_u64(),
+        Some(status.len() as u64)
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -3,7 +3,7 @@
 //! - [`control`]: the control loop on its own thread at a fixed rate; its `holder` part binds
 //!   the robot's one holder (`cmd/holder/{id}`, stale after `HOLDER_STALE_AFTER_S`).
 //! - [`queries`]: status, config, workspace, events and command queryables.
-//! - [`report`]: controller view to wire messages (pure).
+//! - [`report`]: controller view to wire messages (pure; `stinger_control::report`).
 //!
 //! The publishers, the shared queryables and the lifecycle ([`Declared`]) are `stinger-node`'s,
 //! the same for every robot of the fleet.
@@ -14,7 +14,7 @@
 
 pub mod control;
 pub mod queries;
-pub mod report;
+pub use stinger_control::report;
 
 use std::sync::mpsc as std_mpsc;
 

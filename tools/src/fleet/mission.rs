@@ -194,7 +194,11 @@ async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
     let options = ZenohOptions::loopback(Mode::Peer, vec![], vec![endpoint]);
     let fleet = stinger_client::Fleet::connect(&options, "fleet").await?;
     let mcap = match &args.mcap {
-        Some(path) => Some(crate::record_cmd::start(fleet.session(), "fleet", path).await?),
+        Some(path) => {
+            let recorder = crate::record_cmd::start(fleet.session(), "fleet", path).await?;
+            add_section(&recorder, &args.scenario);
+            Some(recorder)
+        }
         None => None,
     };
     let robot = fleet.wait_for_robot("s1", Duration::from_secs(30)).await?;
@@ -374,6 +378,22 @@ fn record_telemetry(
         }
         samples
     })
+}
+
+/// Adds the agent's section to the recording, placed as the agent places it (the scenario's
+/// placement, or the planner's); a scenario that does not resolve is the agent's to refuse, and
+/// the recording goes on without its section.
+fn add_section(recorder: &stinger_record::Recorder, scenario: &str) {
+    let placed = stinger_sim::resolve_scenario(scenario)
+        .map_err(anyhow::Error::from)
+        .and_then(|s| Ok(stinger_control::placement::resolve(&s)?));
+    let added = placed.and_then(|p| {
+        let section = serde_json::to_value(crate::record_cmd::section_of(&p.scenario))?;
+        Ok(recorder.add("stinger/s1/section", section)?)
+    });
+    if let Err(e) = added {
+        tracing::warn!("the recording has no section: {e}");
+    }
 }
 
 /// The mission's commands in order: open, brace, drill the asked hole, release.

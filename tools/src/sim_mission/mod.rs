@@ -4,9 +4,11 @@
 //! paper's Figure 5 as an SVG (stacked force plots, force ratio, phases as coloured bands).
 //!
 //! One job per file: this one runs the mission; [`report`] says what happened (text and JSON),
-//! [`plot`] writes the time series (CSV) and draws it (SVG).
+//! [`plot`] writes the time series (CSV) and draws it (SVG), [`record`](mod@record) writes the
+//! run as an MCAP recording.
 
 mod plot;
+pub mod record;
 mod report;
 
 pub use plot::plot;
@@ -27,7 +29,7 @@ use stinger_sim::{resolve_scenario, Scenario, DEFAULT_SCENARIO};
 /// Arguments of `stingerctl sim-mission`.
 #[derive(clap::Args, Debug)]
 #[command(
-    after_help = "Examples:\n  stingerctl sim-mission --scenario paper\n  stingerctl sim-mission --scenario paper --json\n  stingerctl sim-mission --scenario koutzi-x+061.0 --csv run.csv --plot fig5.svg\n  stingerctl sim-mission --scenario my-tunnel.toml --release"
+    after_help = "Examples:\n  stingerctl sim-mission --scenario paper\n  stingerctl sim-mission --scenario paper --json\n  stingerctl sim-mission --scenario koutzi-x+061.0 --csv run.csv --plot fig5.svg\n  stingerctl sim-mission --scenario paper --mcap out/paper.mcap\n  stingerctl sim-mission --scenario my-tunnel.toml --release"
 )]
 pub struct Args {
     /// A built-in scenario name (paper, rectangle, circle, horseshoe, rough, koutzi-...) or a
@@ -66,6 +68,10 @@ pub struct Args {
     /// Draw the paper's Figure 5 to this SVG file.
     #[arg(long, value_name = "FILE")]
     pub plot: Option<PathBuf>,
+    /// Write the run as an MCAP recording (the channels of a recorded `stingerctl mission`:
+    /// status, telemetry, events, the scene and the section; docs/recording.md).
+    #[arg(long, value_name = "FILE")]
+    pub mcap: Option<PathBuf>,
 }
 
 fn load(args: &Args) -> Result<Scenario> {
@@ -138,7 +144,16 @@ pub fn run(args: Args) -> Result<ExitCode> {
         max_time_s: args.max_time_s,
         ..Default::default()
     };
-    let report = Runner::new(backend, controller, plan, options)?.run();
+    let runner = Runner::new(backend, controller, plan, options)?;
+    let report = match &args.mcap {
+        Some(path) => {
+            let (report, summary) = record::run_recorded(runner, path, scenario)
+                .with_context(|| format!("recording {}", path.display()))?;
+            crate::record_cmd::print_summary(path, &summary);
+            report
+        }
+        None => runner.run(),
+    };
     let drill = DrillSummary::of(&report, depth_m);
     let text = if args.json {
         let mut v = json_report(scenario, &report, &drill);

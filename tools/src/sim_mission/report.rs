@@ -127,6 +127,7 @@ pub fn json_report(
         "outcome": outcome,
         "reason": reason,
         "end_time_s": r.end_time_s,
+        "steps": r.steps,
         "phases": phases,
         "drill": {
             "depth_asked_m": drill.depth_asked_m,

@@ -7,7 +7,7 @@ use stinger_proto::wire::{
 };
 use stinger_proto::SensorFrame;
 
-use stinger_control::controller::{Logged, Status};
+use crate::controller::{Logged, Status};
 
 /// A controller event in words.
 pub fn describe(kind: &EventKind) -> String {
@@ -152,7 +152,7 @@ pub fn status_report(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use stinger_control::controller::Note;
+    use crate::controller::Note;
     use stinger_proto::mission::{Event, GoalId, GoalOutcome, Verb};
 
     #[test]
