@@ -10,7 +10,6 @@ use std::net::SocketAddr;
 use std::sync::{Arc, Mutex};
 
 use futures_util::{SinkExt, StreamExt};
-use stinger_proto::codec;
 use tokio::net::{TcpListener, TcpStream};
 use tokio::sync::{broadcast, mpsc};
 use tokio::task::JoinHandle;
@@ -139,11 +138,14 @@ async fn digest_loop(
     channels: Arc<Mutex<Channels>>,
 ) {
     while let Some(s) = raw.recv().await {
-        let Ok((value, _)) = codec::decode::<serde_json::Value>(&s.bytes, &s.encoding) else {
-            tracing::warn!("not bridged: a sample on {} does not decode", s.key);
-            continue;
+        let outs = match digest.take_wire(&s.key, &s.bytes, &s.encoding, s.time_ns) {
+            Ok(outs) => outs,
+            Err(e) => {
+                tracing::warn!("not bridged: a sample on {} does not decode: {e}", s.key);
+                continue;
+            }
         };
-        for out in digest.take(&s.key, &value, s.time_ns) {
+        for out in outs {
             let (id, new) = {
                 let mut ch = channels.lock().unwrap_or_else(|e| e.into_inner());
                 let next = ch.by_topic.len() as u32 + 1;

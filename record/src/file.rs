@@ -6,6 +6,7 @@ use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use crate::topics::MessageKind;
 use crate::RecordError;
@@ -16,13 +17,14 @@ pub const META_RELATIVE_KEY: &str = "stinger.relative_key";
 /// The metadata key naming the recorded namespace.
 pub const META_NAMESPACE: &str = "stinger.namespace";
 
-/// A channel's schema: its name and the JSON schema text (`None`: no schema).
+/// A channel's schema: its name and the JSON schema text (`None`: no schema). Shared: a schema
+/// is made once per kind and handed to every message of it.
 #[derive(Debug, Clone)]
 pub struct ChannelSchema {
     /// The schema's name (`stinger.StatusReport`, `foxglove.SceneUpdate`).
     pub name: String,
     /// The JSON schema.
-    pub schema: Option<serde_json::Value>,
+    pub schema: Option<Arc<serde_json::Value>>,
 }
 
 impl ChannelSchema {
@@ -30,7 +32,7 @@ impl ChannelSchema {
     pub fn of_kind(kind: MessageKind) -> Self {
         Self {
             name: kind.schema_name().to_string(),
-            schema: kind.schema(),
+            schema: kind.schema().map(Arc::new),
         }
     }
 }
@@ -107,7 +109,7 @@ impl McapFile {
         }
         let schema_id = match &schema.schema {
             Some(s) => {
-                let text = serde_json::to_vec(s).map_err(|e| mcap_error(&self.path, e))?;
+                let text = serde_json::to_vec(&**s).map_err(|e| mcap_error(&self.path, e))?;
                 self.writer
                     .add_schema(&schema.name, "jsonschema", &text)
                     .map_err(|e| mcap_error(&self.path, e))?

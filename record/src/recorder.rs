@@ -6,11 +6,9 @@ use std::path::Path;
 use std::sync::mpsc;
 use std::thread::JoinHandle;
 
-use stinger_proto::codec;
-
 use crate::file::RecordSummary;
 use crate::listen::{listen, now_ns, Listening, RawSample};
-use crate::writer::RecordingWriter;
+use crate::writer::{NotWritten, RecordingWriter};
 use crate::RecordError;
 
 /// What the writer thread is handed.
@@ -42,11 +40,12 @@ fn write_items(
 ) -> Result<RecordSummary, RecordError> {
     while let Ok(item) = rx.recv() {
         match item {
-            Item::Sample(s) => match codec::decode::<serde_json::Value>(&s.bytes, &s.encoding) {
-                Ok((value, _)) => writer.write(&s.key, &value, s.time_ns)?,
-                Err(e) => {
+            Item::Sample(s) => match writer.write_wire(&s.key, &s.bytes, &s.encoding, s.time_ns) {
+                Ok(()) => {}
+                Err(NotWritten::Decode(e)) => {
                     tracing::warn!("not recorded: a sample on {} does not decode: {e}", s.key)
                 }
+                Err(NotWritten::File(e)) => return Err(e),
             },
             Item::Json {
                 relative,

@@ -50,7 +50,7 @@ pub struct SceneOut {
 fn schema_of<T: schemars::JsonSchema>(name: &str) -> ChannelSchema {
     ChannelSchema {
         name: name.to_string(),
-        schema: Some(schemars::schema_for!(T).to_value()),
+        schema: Some(std::sync::Arc::new(schemars::schema_for!(T).to_value())),
     }
 }
 
@@ -114,6 +114,18 @@ impl Default for SceneBuilder {
 }
 
 impl SceneBuilder {
+    /// Whether messages of `kind` make scene messages (the others need not be decoded for it).
+    pub fn reads(kind: MessageKind) -> bool {
+        matches!(
+            kind,
+            MessageKind::StingerStatus
+                | MessageKind::StingerEvents
+                | MessageKind::DeployerStatus
+                | MessageKind::RobotEvents
+                | MessageKind::Section
+        )
+    }
+
     /// The scene messages a robot's message makes (none for most).
     pub fn take(
         &mut self,

@@ -7,9 +7,20 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::digest::Digest;
+use crate::digest::{Digest, NotDecoded, Outgoing};
 use crate::file::{McapFile, RecordSummary};
 use crate::RecordError;
+
+/// Why a sample off the wire was not written.
+#[derive(Debug, thiserror::Error)]
+pub enum NotWritten {
+    /// Its payload does not decode: it is skipped, the recording goes on.
+    #[error(transparent)]
+    Decode(NotDecoded),
+    /// The file could not be written: the recording ends.
+    #[error(transparent)]
+    File(RecordError),
+}
 
 /// A recording file being written.
 pub struct RecordingWriter {
@@ -44,11 +55,24 @@ impl RecordingWriter {
         value: &serde_json::Value,
         time_ns: u64,
     ) -> Result<(), RecordError> {
-        for out in self.digest.take(key, value, time_ns) {
-            let channel = self.file.channel(&out.topic, &out.schema, &out.metadata)?;
-            self.file.write(channel, &out.topic, time_ns, &out.json)?;
-        }
-        Ok(())
+        let out = self.digest.take(key, value, time_ns);
+        self.put(out, time_ns)
+    }
+
+    /// Writes a sample as it came off the wire (`encoding`: JSON or MessagePack); a payload
+    /// that does not decode is refused, and nothing of it written.
+    pub fn write_wire(
+        &mut self,
+        key: &str,
+        bytes: &[u8],
+        encoding: &str,
+        time_ns: u64,
+    ) -> Result<(), NotWritten> {
+        let out = self
+            .digest
+            .take_wire(key, bytes, encoding, time_ns)
+            .map_err(NotWritten::Decode)?;
+        self.put(out, time_ns).map_err(NotWritten::File)
     }
 
     /// Writes a typed message under `relative` (a key relative to the namespace, such as
@@ -59,12 +83,23 @@ impl RecordingWriter {
         message: &T,
         time_ns: u64,
     ) -> Result<(), RecordError> {
-        let value = serde_json::to_value(message).map_err(|e| RecordError::Mcap {
-            path: relative.to_string(),
-            detail: format!("not encodable as JSON: {e}"),
-        })?;
         let key = format!("{}/{relative}", self.digest.namespace());
-        self.write(&key, &value, time_ns)
+        let out = self
+            .digest
+            .take_message(&key, message, time_ns)
+            .map_err(|e| RecordError::Mcap {
+                path: key.clone(),
+                detail: e.to_string(),
+            })?;
+        self.put(out, time_ns)
+    }
+
+    fn put(&mut self, out: Vec<Outgoing>, time_ns: u64) -> Result<(), RecordError> {
+        for o in out {
+            let channel = self.file.channel(&o.topic, &o.schema, &o.metadata)?;
+            self.file.write(channel, &o.topic, time_ns, &o.json)?;
+        }
+        Ok(())
     }
 
     /// Writes the file's summary and closes it; what it holds.

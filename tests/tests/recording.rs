@@ -179,6 +179,23 @@ async fn a_recorded_mission_holds_every_event_and_telemetry_sample() {
         lost.is_empty(),
         "steps of {tick} a sample, but gaps {lost:?}"
     );
+    // By the robot's own clock the samples are a tick apart (its steps of 1 ms each): the rate
+    // published, whatever the machine's load did to the wall clock's.
+    let robot_s: Vec<f64> = telemetry["data"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .take(steps.len())
+        .map(|m| m["frame"]["time_s"].as_f64().expect("a frame time"))
+        .collect();
+    let tick_s = tick as f64 * 1e-3;
+    let off: Vec<(usize, f64)> = robot_s
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .enumerate()
+        .filter(|(_, d)| (d - tick_s).abs() > 1e-9)
+        .collect();
+    assert!(off.is_empty(), "samples {tick_s} s apart, but {off:?}");
     let times: Vec<u64> = telemetry["log_time_ns"]
         .as_array()
         .unwrap()
