@@ -11,7 +11,7 @@ use std::collections::{BTreeMap, HashMap};
 use std::sync::Arc;
 
 use serde::Serialize;
-use stinger_proto::codec::{payload_format, Format};
+use stinger_proto::codec::payload_format;
 
 use crate::file::{ChannelSchema, META_NAMESPACE, META_RELATIVE_KEY};
 use crate::scene::SceneBuilder;
@@ -147,12 +147,12 @@ impl Digest {
         if self.scene_reads(c.topic.kind) {
             let value = stinger_proto::codec::decode_as::<serde_json::Value>(bytes, format)
                 .map_err(|e| NotDecoded {
-                    format: format_name(format),
+                    format: crate::transcode::format_name(format),
                     detail: e.to_string(),
                 })?;
             return Ok(self.take(key, &value, time_ns));
         }
-        let json = transcode_to_json(bytes, format)?;
+        let json = crate::transcode::to_json(bytes, format)?;
         Ok(vec![Self::key_message(key, &c, json)])
     }
 
@@ -180,45 +180,10 @@ impl Digest {
     }
 }
 
-fn format_name(format: Format) -> &'static str {
-    match format {
-        Format::MsgPack => "msgpack",
-        Format::Json => "json",
-    }
-}
-
-/// A payload as JSON, field for field, without building a value tree.
-fn transcode_to_json(bytes: &[u8], format: Format) -> Result<Vec<u8>, NotDecoded> {
-    let mut json = Vec::with_capacity(bytes.len() * 2);
-    let failed = |detail: String| NotDecoded {
-        format: format_name(format),
-        detail,
-    };
-    match format {
-        Format::MsgPack => {
-            let mut rest: &[u8] = bytes;
-            let mut de = rmp_serde::Deserializer::new(&mut rest);
-            let mut ser = serde_json::Serializer::new(&mut json);
-            serde_transcode::transcode(&mut de, &mut ser).map_err(|e| failed(e.to_string()))?;
-            drop(de);
-            if !rest.is_empty() {
-                return Err(failed(format!("{} bytes after the message", rest.len())));
-            }
-        }
-        Format::Json => {
-            let mut de = serde_json::Deserializer::from_slice(bytes);
-            let mut ser = serde_json::Serializer::new(&mut json);
-            serde_transcode::transcode(&mut de, &mut ser).map_err(|e| failed(e.to_string()))?;
-            de.end().map_err(|e| failed(e.to_string()))?;
-        }
-    }
-    Ok(json)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use stinger_proto::codec::encode;
+    use stinger_proto::codec::{encode, Format};
     use stinger_proto::wire::TelemetrySample;
 
     #[test]

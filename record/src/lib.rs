@@ -16,6 +16,7 @@
 //! - [`foxglove`]: Foxglove's well-known schemas (`SceneUpdate`, `FrameTransform`, `Log`).
 //! - [`scene`]: [`SceneBuilder`], pure: a robot's status and events to its scene.
 //! - [`section`]: [`SectionOutline`], a Stinger's tunnel section and its place in it, drawn.
+//! - [`transcode`]: payloads between MessagePack and JSON without a value tree.
 //! - [`error`]: [`RecordError`], what every call can fail with.
 
 pub mod bridge;
@@ -29,6 +30,7 @@ pub mod replay;
 pub mod scene;
 pub mod section;
 pub mod topics;
+pub mod transcode;
 pub mod writer;
 
 pub use bridge::{Bridge, BridgeOptions};

@@ -12,7 +12,7 @@ use std::collections::{BTreeSet, HashMap};
 use std::path::Path;
 use std::time::Duration;
 
-use stinger_proto::codec::{self, Format};
+use stinger_proto::codec::Format;
 use zenoh::bytes::Encoding;
 use zenoh::liveliness::LivelinessToken;
 use zenoh::sample::SourceInfo;
@@ -161,17 +161,13 @@ pub async fn replay(
         if start.elapsed() < due {
             tokio::time::sleep_until(start + due).await;
         }
-        let value: serde_json::Value = match serde_json::from_slice(&message.data) {
-            Ok(v) => v,
+        let wire = match crate::transcode::json_to_msgpack(&message.data) {
+            Ok(w) => w,
             Err(e) => {
-                tracing::warn!(
-                    "not replayed: a message on {} is not JSON: {e}",
-                    message.channel.topic
-                );
+                tracing::warn!("not replayed: a message on {}: {e}", message.channel.topic);
                 continue;
             }
         };
-        let wire = codec::encode(&value, Format::MsgPack).map_err(|e| mcap_err(path, e))?;
         put(out, wire).await?;
         published += 1;
     }

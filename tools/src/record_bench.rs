@@ -1,8 +1,10 @@
 //! `stingerctl bench-record`: what recording a fleet costs. A publisher in this process plays
 //! `--robots` Stingers (each a copy of one recorded Stinger's telemetry at 250 Hz and status at
-//! 10 Hz, from `--source`, on its own keys); `stingerctl record` runs as a child process and its
-//! CPU is read from /proc. The baseline, in the same run, is the same recorder with one robot.
-//! Then the file's size per robot-hour, and a replay of it at 10x with the rate achieved.
+//! 10 Hz, from `--source`, on its own keys; blocking publishers, so a message is lost only if the
+//! recorder loses it); `stingerctl record` runs as a child process and its CPU is read from
+//! /proc. The baseline, in the same run, is the same recorder with one robot. The messages the
+//! file holds are counted against those published; then the file's size per robot-hour, and a
+//! replay of it at 10x to a counting subscriber, with the rate achieved.
 
 use std::path::PathBuf;
 use std::process::{Command, ExitCode, Stdio};
@@ -62,6 +64,19 @@ fn payloads(source: &std::path::Path) -> anyhow::Result<(Vec<u8>, Vec<u8>)> {
     }
 }
 
+/// The robots' own messages a recording holds (telemetry and status; the scene not counted).
+fn recorded(file: &std::path::Path) -> anyhow::Result<u64> {
+    let bytes = std::fs::read(file)?;
+    let mut n = 0;
+    for m in mcap::MessageStream::new(&bytes)? {
+        let topic = &m?.channel.topic;
+        if topic.ends_with("/telemetry") || topic.ends_with("/status") {
+            n += 1;
+        }
+    }
+    Ok(n)
+}
+
 /// One phase: `robots` played for `seconds` while a `stingerctl record` child records them.
 /// Returns (CPU share of one core, file bytes, messages published).
 async fn phase(
@@ -78,13 +93,16 @@ async fn phase(
     for i in 0..robots {
         let ns = format!("bench/stinger/b{i:03}");
         let enc = || Encoding::from(Format::MsgPack.encoding());
+        let block = zenoh::qos::CongestionControl::Block;
         let t = session
             .declare_publisher(format!("{ns}/telemetry"))
             .encoding(enc())
+            .congestion_control(block)
             .await;
         let s = session
             .declare_publisher(format!("{ns}/status"))
             .encoding(enc())
+            .congestion_control(block)
             .await;
         publishers.push((
             t.map_err(|e| anyhow::anyhow!("{e}"))?,
@@ -133,6 +151,9 @@ async fn phase(
         }
     }
     let wall = t0.elapsed().as_secs_f64();
+    // What is in flight reaches the recorder before it is stopped (a Ctrl-C drops what Zenoh
+    // still holds); its CPU is counted to the end of that, over the publishing window.
+    tokio::time::sleep(Duration::from_secs(2)).await;
     let cpu = cpu_s(pid).unwrap_or(cpu0) - cpu0;
     // Ctrl-C, as a person stops it: the file gets its summary.
     Command::new("kill")
@@ -144,6 +165,40 @@ async fn phase(
     drop(publishers);
     let _ = session.close().await;
     Ok((cpu / wall, bytes, published))
+}
+
+/// Replays `file` at 10x from one session to a subscriber of another (both on loopback):
+/// the replay's report and the samples the subscriber heard.
+async fn replay_counted(
+    file: &std::path::Path,
+) -> anyhow::Result<(stinger_record::ReplayReport, u64)> {
+    let port = stinger_campaign::free_port()?;
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let publisher = ZenohOptions::loopback(Mode::Peer, vec![endpoint.clone()], vec![])
+        .open()
+        .await?;
+    let listener = ZenohOptions::loopback(Mode::Peer, vec![], vec![endpoint])
+        .open()
+        .await?;
+    let heard = std::sync::Arc::new(std::sync::atomic::AtomicU64::new(0));
+    let count = heard.clone();
+    let subscriber = listener
+        .declare_subscriber("bench/**")
+        .callback(move |_| {
+            count.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        })
+        .await
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let options = stinger_record::ReplayOptions {
+        speed: 10.0,
+        lead_s: 1.0,
+        ..Default::default()
+    };
+    let report = stinger_record::replay(&publisher, file, &options).await?;
+    drop(subscriber);
+    let _ = listener.close().await;
+    let _ = publisher.close().await;
+    Ok((report, heard.load(std::sync::atomic::Ordering::Relaxed)))
 }
 
 /// `stingerctl bench-record`.
@@ -163,22 +218,26 @@ pub fn run(args: BenchRecordArgs) -> anyhow::Result<ExitCode> {
         std::fs::create_dir_all(&args.out)?;
         let one = args.out.join("one.mcap");
         let many = args.out.join(format!("{}.mcap", args.robots));
-        let (cpu1, _, _) = phase(&args, 1, &payloads, &one).await?;
+        let (cpu1, _, published1) = phase(&args, 1, &payloads, &one).await?;
+        let recorded1 = recorded(&one)?;
         let (cpu_n, bytes, published) = phase(&args, args.robots, &payloads, &many).await?;
+        let recorded_n = recorded(&many)?;
         // The recorder's window is the phase plus its start and stop; per robot-hour over the
         // publishing window.
         let per_robot_hour = bytes as f64 / (args.robots as f64 * args.seconds) * 3600.0;
         println!(
-            "recorder CPU, 1 robot (baseline): {:.1} % of a core",
+            "recorder CPU, 1 robot (baseline): {:.1} % of a core; {recorded1} of {published1} messages recorded",
             cpu1 * 100.0
         );
         println!(
-            "recorder CPU, {} robots: {:.1} % of a core ({:.1}x the baseline); {} messages published ({:.0}/s)",
+            "recorder CPU, {} robots: {:.1} % of a core ({:.1}x the baseline); {} messages published ({:.0}/s), {} recorded ({:.1} %)",
             args.robots,
             cpu_n * 100.0,
             if cpu1 > 0.0 { cpu_n / cpu1 } else { 0.0 },
             published,
-            published as f64 / args.seconds
+            published as f64 / args.seconds,
+            recorded_n,
+            100.0 * recorded_n as f64 / published.max(1) as f64
         );
         println!(
             "file: {} bytes for {} robots x {:.0} s: {:.1} MB per robot-hour",
@@ -187,21 +246,14 @@ pub fn run(args: BenchRecordArgs) -> anyhow::Result<ExitCode> {
             args.seconds,
             per_robot_hour / 1e6
         );
-        let session = ZenohOptions::loopback(Mode::Peer, vec![], vec![])
-            .open()
-            .await?;
-        let options = stinger_record::ReplayOptions {
-            speed: 10.0,
-            lead_s: 0.0,
-            ..Default::default()
-        };
-        let report = stinger_record::replay(&session, &many, &options).await?;
+        let (report, heard) = replay_counted(&many).await?;
         println!(
-            "replay at 10x: {} messages, {:.1} s recorded in {:.2} s: {:.1}x achieved",
+            "replay at 10x: {} messages, {:.1} s recorded in {:.2} s: {:.1}x achieved; {} received by a subscriber",
             report.published,
             report.recorded_s,
             report.wall_s,
-            report.recorded_s / report.wall_s.max(1e-9)
+            report.recorded_s / report.wall_s.max(1e-9),
+            heard
         );
         Ok(ExitCode::SUCCESS)
     })
