@@ -46,7 +46,7 @@ pub struct MissionArgs {
     /// `sim-mission`'s plotter).
     #[arg(long, default_value = "out/mission-forces.svg")]
     pub plot: PathBuf,
-    /// Print the table as JSON instead.
+    /// Print the table as JSON instead (the progress lines then go to standard error).
     #[arg(long)]
     pub json: bool,
     /// What the agent drives: the simulator, or the firmware (firmware/) in simavr in the loop
@@ -202,10 +202,10 @@ async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
         None => None,
     };
     let robot = fleet.wait_for_robot("s1", Duration::from_secs(30)).await?;
-    let printer = print_phases(robot.events().await?);
+    let printer = print_phases(robot.events().await?, Progress::for_args(&args));
     let recorder = record_telemetry(robot.telemetry(4096).await?);
 
-    let steps = run_plan(&robot, mission_plan(&args)).await?;
+    let steps = run_plan(&robot, mission_plan(&args), Progress::for_args(&args)).await?;
     let (outcome, exit) = verdict(&steps);
     // Let the last events and samples arrive, then stop the agent (its last event ends the
     // printer).
@@ -244,13 +244,13 @@ async fn mission(args: MissionArgs) -> anyhow::Result<ExitCode> {
     write_csv(&args.csv, &samples)?;
     let report = as_report(&samples, controller_events);
     crate::sim_mission::plot(&args.plot, "full mission over Zenoh", &report)?;
-    println!(
+    Progress::for_args(&args).line(format_args!(
         "\nforce series ({} samples) written to {} and plotted in {}; mission took {:.1} s of wall clock",
         samples.len(),
         args.csv.display(),
         args.plot.display(),
         started.elapsed().as_secs_f64()
-    );
+    ));
     if !args.json {
         println!("mission: {outcome}");
     }
@@ -304,17 +304,41 @@ fn start_agent(
         &agent_args,
         Path::new(AGENT_LOG),
     )?;
+    let progress = Progress::for_args(args);
     match firmware {
-        Some(f) => println!(
+        Some(f) => progress.line(format_args!(
             "agent s1 on the firmware over {} ({} scenario), listening on {endpoint}; its log: {AGENT_LOG}",
             f.path, args.scenario
-        ),
-        None => println!(
+        )),
+        None => progress.line(format_args!(
             "agent s1 on the simulator ({} scenario, {}x real time), listening on {endpoint}; its log: {AGENT_LOG}",
             args.scenario, args.time_scale
-        ),
+        )),
     }
     Ok(agent)
+}
+
+/// Where the mission's progress lines go: standard output, or standard error under `--json`
+/// (whose standard output is the one JSON object).
+#[derive(Debug, Clone, Copy)]
+struct Progress {
+    to_stderr: bool,
+}
+
+impl Progress {
+    fn for_args(args: &MissionArgs) -> Self {
+        Self {
+            to_stderr: args.json,
+        }
+    }
+
+    fn line(self, text: std::fmt::Arguments<'_>) {
+        if self.to_stderr {
+            eprintln!("{text}");
+        } else {
+            println!("{text}");
+        }
+    }
 }
 
 /// What the phase printer hands back: the leg forces as each phase ended, and the controller's
@@ -323,7 +347,10 @@ type PhaseLog = (Vec<(Phase, [f64; 3])>, Vec<Event>);
 
 /// Prints the phases and the notable events as they happen (until the agent says it stops)
 /// and keeps the forces at the end of each phase.
-fn print_phases(mut events: stinger_client::EventStream) -> tokio::task::JoinHandle<PhaseLog> {
+fn print_phases(
+    mut events: stinger_client::EventStream,
+    progress: Progress,
+) -> tokio::task::JoinHandle<PhaseLog> {
     tokio::spawn(async move {
         let mut at_end_of = Vec::new();
         let mut controller_events = Vec::new();
@@ -345,7 +372,12 @@ fn print_phases(mut events: stinger_client::EventStream) -> tokio::task::JoinHan
             }
             match e.event {
                 EventBody::Controller(EventKind::PhaseChanged { from, to }) => {
-                    println!("[{:>7.2} s] {:<17} -> {}", e.time_s, from.name(), to.name());
+                    progress.line(format_args!(
+                        "[{:>7.2} s] {:<17} -> {}",
+                        e.time_s,
+                        from.name(),
+                        to.name()
+                    ));
                     at_end_of.push((from, e.leg_force_n));
                 }
                 EventBody::Controller(
@@ -357,7 +389,7 @@ fn print_phases(mut events: stinger_client::EventStream) -> tokio::task::JoinHan
                     | EventKind::Fault { .. }),
                 ) => {
                     let _ = k;
-                    println!("[{:>7.2} s]   {}", e.time_s, e.text);
+                    progress.line(format_args!("[{:>7.2} s]   {}", e.time_s, e.text));
                 }
                 EventBody::Agent(stinger_proto::wire::AgentEvent::Stopping { .. }) => break,
                 _ => {}
@@ -424,6 +456,7 @@ fn mission_plan(args: &MissionArgs) -> [(&'static str, stinger_proto::mission::C
 async fn run_plan(
     robot: &stinger_client::Robot,
     plan: [(&'static str, stinger_proto::mission::Command); 4],
+    progress: Progress,
 ) -> anyhow::Result<Vec<StepResult>> {
     let mut steps = Vec::new();
     for (name, command) in plan {
@@ -445,7 +478,7 @@ async fn run_plan(
             goal: Some(end),
             rejected: None,
         };
-        println!("{name}: {}", step.words());
+        progress.line(format_args!("{name}: {}", step.words()));
         // A halted drill leaves the robot braced and safe: release it still. Anything else
         // (a fault, a cancel) leaves it where it is for a person to look at.
         let go_on = step
