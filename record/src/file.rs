@@ -82,8 +82,13 @@ impl McapFile {
             path: path.display().to_string(),
             source,
         })?;
+        // zstd's fastest level in the writer's own thread: a fleet's telemetry is most of the
+        // file and compresses well even so, and compression threads cost more CPU in
+        // hand-overs than they save (docs/BENCHMARKS.md, "Recording").
         let writer = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
+            .compression_level(1)
+            .compression_threads(0)
             .profile("")
             .library(concat!("stinger-record ", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(file))
@@ -144,7 +149,12 @@ impl McapFile {
         self.writer
             .write_to_known_channel(&header, json)
             .map_err(|e| mcap_error(&self.path, e))?;
-        *self.summary.messages.entry(topic.to_string()).or_insert(0) += 1;
+        match self.summary.messages.get_mut(topic) {
+            Some(n) => *n += 1,
+            None => {
+                self.summary.messages.insert(topic.to_string(), 1);
+            }
+        }
         Ok(())
     }
 

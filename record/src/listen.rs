@@ -35,6 +35,16 @@ pub struct RawSample {
     pub time_ns: u64,
 }
 
+/// Whether `key` is a robot's events key under `ns` (`{ns}/{role}/{id}/events`).
+fn is_robot_events(ns: &str, key: &str) -> bool {
+    let Some(rest) = key.strip_prefix(ns).and_then(|r| r.strip_prefix('/')) else {
+        return false;
+    };
+    rest.ends_with("/events")
+        && rest.bytes().filter(|b| *b == b'/').count() == 2
+        && Topic::of(ns, key).is_some_and(|t| t.kind.is_events())
+}
+
 /// The subscriptions; dropping it undeclares them.
 pub struct Listening {
     _samples: zenoh::pubsub::Subscriber<()>,
@@ -63,9 +73,9 @@ where
                 return;
             }
             let key = sample.key_expr().as_str();
-            let is_events = Topic::of(&ns, key).is_some_and(|t| t.kind.is_events());
-            // Events come through the advanced subscriber only (each once).
-            if skip_events && is_events {
+            // Events come through the advanced subscriber only (each once): its keys are
+            // `{ns}/{role}/{id}/events`. A cheap test, since every telemetry sample passes here.
+            if skip_events && is_robot_events(&ns, key) {
                 return;
             }
             sink(RawSample {
@@ -93,4 +103,20 @@ where
         _samples: samples,
         _events: events,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::is_robot_events;
+
+    #[test]
+    fn only_a_robots_events_key_is_left_to_the_advanced_subscriber() {
+        assert!(is_robot_events("fleet", "fleet/stinger/s1/events"));
+        assert!(is_robot_events("mine/a", "mine/a/deployer/d1/events"));
+        assert!(!is_robot_events("fleet", "fleet/stinger/s1/telemetry"));
+        assert!(!is_robot_events("fleet", "fleet/campaign/events"));
+        assert!(!is_robot_events("fleet", "fleet/stinger/s1/x/events"));
+        assert!(!is_robot_events("fleet", "fleetx/stinger/s1/events"));
+        assert!(!is_robot_events("fleet", "fleet/other/s1/events"));
+    }
 }

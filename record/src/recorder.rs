@@ -38,24 +38,42 @@ fn write_items(
     mut writer: RecordingWriter,
     rx: mpsc::Receiver<Item>,
 ) -> Result<RecordSummary, RecordError> {
-    while let Ok(item) = rx.recv() {
-        match item {
-            Item::Sample(s) => match writer.write_wire(&s.key, &s.bytes, &s.encoding, s.time_ns) {
-                Ok(()) => {}
-                Err(NotWritten::Decode(e)) => {
-                    tracing::warn!("not recorded: a sample on {} does not decode: {e}", s.key)
-                }
-                Err(NotWritten::File(e)) => return Err(e),
-            },
-            Item::Json {
-                relative,
-                value,
-                time_ns,
-            } => writer.write_relative(&relative, &value, time_ns)?,
-            Item::Stop => break,
+    while let Ok(first) = rx.recv() {
+        // Write what is queued, then let more gather: a busy fleet's samples are written in
+        // batches, so the thread wakes about a hundred times a second instead of once a sample.
+        let mut next = Some(first);
+        while let Some(item) = next {
+            if !write_item(&mut writer, item)? {
+                return writer.finish();
+            }
+            next = rx.try_recv().ok();
         }
+        std::thread::sleep(WRITE_BATCH_PAUSE);
     }
     writer.finish()
+}
+
+/// How long the writer lets samples gather after it has written the queue out.
+const WRITE_BATCH_PAUSE: std::time::Duration = std::time::Duration::from_millis(10);
+
+/// Writes one item; false at [`Item::Stop`].
+fn write_item(writer: &mut RecordingWriter, item: Item) -> Result<bool, RecordError> {
+    match item {
+        Item::Sample(s) => match writer.write_wire(&s.key, &s.bytes, &s.encoding, s.time_ns) {
+            Ok(()) => {}
+            Err(NotWritten::Decode(e)) => {
+                tracing::warn!("not recorded: a sample on {} does not decode: {e}", s.key)
+            }
+            Err(NotWritten::File(e)) => return Err(e),
+        },
+        Item::Json {
+            relative,
+            value,
+            time_ns,
+        } => writer.write_relative(&relative, &value, time_ns)?,
+        Item::Stop => return Ok(false),
+    }
+    Ok(true)
 }
 
 /// How to record.

@@ -33,6 +33,9 @@ pub struct BenchRecordArgs {
     /// Where the recordings go.
     #[arg(long, default_value = "out/bench-record")]
     pub out: PathBuf,
+    /// Record without the robots' scene (its share of the recorder's cost).
+    #[arg(long)]
+    pub no_scene: bool,
 }
 
 /// The first telemetry and status payloads of the source, as MessagePack.
@@ -114,6 +117,7 @@ async fn phase(
         .args(["record", "--namespace", "bench", "--out"])
         .arg(file)
         .args(["--connect", &endpoint, "--no-scouting"])
+        .args(args.no_scene.then_some("--no-scene"))
         .stdin(Stdio::null())
         .stderr(Stdio::null())
         .spawn()?;
