@@ -140,6 +140,6 @@ impl Backend for SimBackend {
     }
 
     fn sim_world(&mut self) -> Option<&mut dyn crate::sim_world::SimWorld> {
-        Some(self)
+        Some(&mut self.sim)
     }
 }

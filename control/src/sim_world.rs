@@ -8,8 +8,6 @@ use stinger_proto::fleet::{SimGrip, SimGripReport, SimPlace, SimWorldReport, Sup
 use stinger_proto::wire::{RejectCode, Rejected};
 use stinger_sim::{Simulator, Tunnel};
 
-use crate::sim_backend::SimBackend;
-
 /// A simulated world the fleet acts on.
 pub trait SimWorld {
     /// Place the body in a new section at a pose, gravity and friction: the simulator's model
@@ -47,13 +45,14 @@ fn world_report(sim: &Simulator) -> SimWorldReport {
     }
 }
 
-impl SimWorld for SimBackend {
+// The world is the simulator's own: the backend lends it (`SimBackend::sim_world`).
+impl SimWorld for Simulator {
     fn place(&mut self, place: &SimPlace) -> Result<SimWorldReport, Rejected> {
         place.check()?;
         let name = format!("section at station {} m", place.station_m);
         let tunnel =
             Tunnel::from_points(&name, &place.section_m).map_err(|e| refused("section_m", e))?;
-        let sim = self.simulator_mut();
+        let sim = self;
         let model = sim
             .model()
             .in_section(tunnel, place.gravity_mps2, place.friction_mu)
@@ -67,7 +66,7 @@ impl SimWorld for SimBackend {
 
     fn grip(&mut self, grip: SimGrip) -> Result<SimGripReport, Rejected> {
         grip.check()?;
-        let sim = self.simulator_mut();
+        let sim = self;
         match grip {
             SimGrip::Grip => sim.grip(),
             SimGrip::Ease { load_fraction } => sim
@@ -84,7 +83,7 @@ impl SimWorld for SimBackend {
             supplies: supplies.to_vec(),
         }
         .check()?;
-        let sim = self.simulator_mut();
+        let sim = self;
         for s in supplies {
             sim.refill(*s);
         }
@@ -95,6 +94,8 @@ impl SimWorld for SimBackend {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim_backend::SimBackend;
+    use crate::Backend;
     use stinger_proto::{BodyPose, Setpoints};
     use stinger_sim::Scenario;
 
@@ -124,7 +125,8 @@ mod tests {
             y_m: 0.9,
             yaw_rad: 0.0,
         };
-        let report = SimWorld::place(&mut b, &site(pose)).unwrap();
+        let world = b.sim_world().expect("the simulator has a world");
+        let report = world.place(&site(pose)).unwrap();
         assert_eq!(report.consumables, used);
         assert_eq!(report.grip.load_fraction, 1.0);
         let sim = b.simulator();
@@ -135,7 +137,7 @@ mod tests {
         assert_eq!(sim.rock().friction_mu, 0.5);
         let (model, truth) = (sim.model().clone(), *sim.truth());
         let outside = BodyPose { y_m: 3.0, ..pose };
-        let e = SimWorld::place(&mut b, &site(outside)).unwrap_err();
+        let e = b.sim_world().unwrap().place(&site(outside)).unwrap_err();
         assert!(e.reason.starts_with("pose"), "{e:?}");
         assert_eq!(b.simulator().model(), &model);
         assert_eq!(b.simulator().truth(), &truth);

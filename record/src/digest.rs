@@ -16,6 +16,7 @@ use stinger_proto::codec::payload_format;
 use crate::file::{ChannelSchema, META_NAMESPACE, META_RELATIVE_KEY};
 use crate::scene::SceneBuilder;
 use crate::topics::{MessageKind, Topic};
+pub use crate::transcode::NotDecoded;
 
 /// One message to write or send.
 #[derive(Debug, Clone)]
@@ -45,16 +46,6 @@ pub struct Digest {
     schemas: HashMap<MessageKind, ChannelSchema>,
     keys: HashMap<String, KeyChannel>,
     no_metadata: Arc<BTreeMap<String, String>>,
-}
-
-/// Why a sample was not digested.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("{format} payload does not decode: {detail}")]
-pub struct NotDecoded {
-    /// The payload's format (`msgpack`, `json`).
-    pub format: &'static str,
-    /// What the decoder said.
-    pub detail: String,
 }
 
 impl Digest {

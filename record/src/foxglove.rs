@@ -6,6 +6,9 @@
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
+/// The frame everything is placed in: the tunnel, x across, y up, z along its axis.
+pub const WORLD_FRAME: &str = "tunnel";
+
 /// A time: seconds and nanoseconds since the Unix epoch.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
 pub struct Time {

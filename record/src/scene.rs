@@ -33,8 +33,7 @@ pub const DRAWN_FRICTION_MU: f64 = 0.6;
 pub const CONTACT_FORCE_N: f64 = 1.0;
 /// Force arrows: metres per newton.
 pub const ARROW_M_PER_N: f64 = 0.001;
-/// The frame everything is placed in.
-pub const WORLD_FRAME: &str = "tunnel";
+pub use crate::foxglove::WORLD_FRAME;
 
 /// One Foxglove message to write: its topic, schema and JSON.
 #[derive(Debug, Clone)]

@@ -7,9 +7,9 @@ use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 use crate::foxglove::{
-    Color, FrameTransform, LinePrimitive, Pose, Quaternion, SceneEntity, SceneUpdate, Time, Vector3,
+    Color, FrameTransform, LinePrimitive, Pose, Quaternion, SceneEntity, SceneUpdate, Time,
+    Vector3, WORLD_FRAME,
 };
-use crate::scene::WORLD_FRAME;
 
 /// The most points an outline may have (a shipped Koutzi section has about 200).
 pub const MAX_OUTLINE_POINTS: usize = 4096;

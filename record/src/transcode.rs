@@ -4,7 +4,15 @@
 
 use stinger_proto::codec::Format;
 
-use crate::digest::NotDecoded;
+/// Why a payload was not transcoded (or a sample not digested).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{format} payload does not decode: {detail}")]
+pub struct NotDecoded {
+    /// The payload's format (`msgpack`, `json`).
+    pub format: &'static str,
+    /// What the decoder said.
+    pub detail: String,
+}
 
 /// The format's name in errors (`msgpack`, `json`).
 pub fn format_name(format: Format) -> &'static str {
