@@ -6,6 +6,8 @@
 //! Module map:
 //! - [`mine`]: [`mine::Mine`], the mine file (sections at stations, the rule between them,
 //!   friction, gravity, drill sites), the shipped sample mine.
+//! - [`layout`]: [`layout::Layout`], the drift's passing bays, depot and dead ends (the mine
+//!   file's `[layout]`).
 //! - [`mine_gen`]: [`mine_gen::generate`], seeded mines of any length.
 //! - [`drive`]: [`drive::Drive`], the kinematic model both robots move by (speed, acceleration,
 //!   battery).
@@ -21,6 +23,7 @@
 pub mod campaign;
 pub mod deployer;
 pub mod drive;
+pub mod layout;
 pub mod mine;
 pub mod mine_gen;
 pub mod robot;

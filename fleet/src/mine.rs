@@ -15,6 +15,8 @@ use stinger_proto::limits::{MAX_MINE_SECTIONS, MAX_SITES};
 use stinger_proto::{RobotSpec, Vec2};
 use stinger_sim::input::{InputFileError, MAX_CONFIG_FILE_BYTES, MAX_SECTIONS_FILE_BYTES};
 
+use crate::layout::{Layout, LayoutFile};
+
 /// Why a mine file was refused; the message names the field.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MineError {
@@ -138,6 +140,10 @@ pub struct MineFile {
     pub gravity_mps2: [f64; 2],
     /// The cross-sections, at least one.
     pub sections: Vec<SectionFile>,
+    /// The drift's layout: passing bays, the depot's extent, dead ends (default: the depot
+    /// the only bay, both ends dead ends; [`crate::layout`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub layout: Option<LayoutFile>,
     /// The drill sites.
     #[serde(default)]
     pub sites: Vec<SiteFile>,
@@ -193,6 +199,8 @@ pub struct Mine {
     pub sections: Vec<MineSection>,
     /// The drill sites, in file order.
     pub sites: Vec<DrillSite>,
+    /// The drift's layout (bays, depot, dead ends).
+    pub layout: Layout,
 }
 
 /// The longest tunnel a mine file may describe, metres.
@@ -364,7 +372,12 @@ impl Mine {
                 thrust_n: s.thrust_n,
             });
         }
+        let layout = match &file.layout {
+            Some(l) => Layout::from_file(l, file.depot_station_m, length_m)?,
+            None => Layout::default_for(file.depot_station_m, length_m),
+        };
         Ok(Mine {
+            layout,
             name: file.name,
             length_m,
             depot_station_m: file.depot_station_m,
@@ -452,7 +465,11 @@ impl Mine {
 
     /// The mine written back as a mine file (sections inline), e.g. for a generated mine.
     pub fn to_file(&self) -> MineFile {
+        // The default layout is not written: a mine without one keeps its file and digest.
+        let layout = (self.layout != Layout::default_for(self.depot_station_m, self.length_m))
+            .then(|| self.layout.to_file());
         MineFile {
+            layout,
             name: self.name.clone(),
             length_m: Some(self.length_m),
             depot_station_m: self.depot_station_m,

@@ -7,12 +7,19 @@ use rand_chacha::ChaCha8Rng;
 use stinger_plan::sections::{self, Family};
 use stinger_plan::DrillTarget;
 
+use crate::layout::{BayFile, Layout, LayoutFile, DEFAULT_DEPOT_LENGTH_M};
 use crate::mine::{DrillSite, Mine, MineError, MineSection, Rule};
 
 /// Spacing of the generated sections along the tunnel, metres.
 pub const GENERATED_SECTION_SPACING_M: f64 = 5.0;
 /// The generated depot's station; the first site lies beyond it.
 pub const GENERATED_DEPOT_M: f64 = 0.0;
+/// Length of a generated passing bay, metres.
+pub const GENERATED_BAY_LENGTH_M: f64 = 4.0;
+/// Spacing of generated passing bays, metres (wider on drifts past 25 km, so no mine has
+/// more than [`crate::layout::MAX_BAYS`]); the first at 12.5 m. Bays lie halfway between
+/// sections (12.5 m past a multiple of 25 m), so no generated site is in a bay.
+pub const GENERATED_BAY_SPACING_M: f64 = 25.0;
 /// Hole depth of generated sites (short holes keep tests quick).
 pub const GENERATED_DEPTH_M: f64 = 0.01;
 
@@ -52,9 +59,37 @@ fn draw_family(rng: &mut ChaCha8Rng) -> Family {
     Family::Sloped
 }
 
+/// The generated layout: a bay every [`GENERATED_BAY_SPACING_M`] (or more), the depot's
+/// default extent, both ends dead ends.
+fn generated_bays(length_m: f64) -> LayoutFile {
+    let spacing = GENERATED_BAY_SPACING_M
+        * (length_m / (GENERATED_BAY_SPACING_M * 1000.0))
+            .ceil()
+            .max(1.0);
+    let half = GENERATED_BAY_LENGTH_M / 2.0;
+    let bays = (0..)
+        .map(|k| GENERATED_BAY_SPACING_M / 2.0 + k as f64 * spacing)
+        .take_while(|s| *s + half <= length_m)
+        .map(|station_m| BayFile {
+            station_m,
+            length_m: GENERATED_BAY_LENGTH_M,
+            capacity: 1,
+            name: None,
+        })
+        .collect();
+    LayoutFile {
+        depot_length_m: DEFAULT_DEPOT_LENGTH_M,
+        dead_ends: vec![
+            crate::layout::DriftEnd::Portal,
+            crate::layout::DriftEnd::Face,
+        ],
+        bays,
+    }
+}
+
 /// A mine `length_m` long (at least 10 m) with a section every 5 m (and at its end) and `sites` drill sites at
 /// section stations beyond the depot (spread evenly, each on its own station while there are
-/// stations enough), 10 mm holes at the default thrust.
+/// stations enough), 10 mm holes at the default thrust, a passing bay every 25 m.
 pub fn generate(seed: u64, sites: usize, length_m: f64) -> Result<Mine, MineError> {
     if !(length_m.is_finite() && (10.0..=crate::mine::MAX_LENGTH_M).contains(&length_m)) {
         return Err(MineError::Field {
@@ -105,7 +140,9 @@ pub fn generate(seed: u64, sites: usize, length_m: f64) -> Result<Mine, MineErro
             }
         })
         .collect();
+    let layout = Layout::from_file(&generated_bays(length_m), GENERATED_DEPOT_M, length_m)?;
     let mine = Mine {
+        layout,
         name: format!("generated-{seed}-{length_m}m"),
         length_m,
         depot_station_m: GENERATED_DEPOT_M,
