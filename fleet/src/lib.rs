@@ -17,6 +17,8 @@
 //!   hold and hand over); `deployer::wire` its verbs and status.
 //! - [`support`]: [`support::Support`], the support robot (needs queue, stock, resupply);
 //!   `support::wire` its verbs and status.
+//! - [`traffic`]: the one-lane drift's zones, the reservation table and the move rule, braced
+//!   Stingers that block the lane, and a pure simulation of a campaign under them.
 //! - [`campaign`]: the campaign file (checked against the mine), the schedule of sites, the
 //!   report (table, JSON, verdict) and the timeline.
 
@@ -28,3 +30,4 @@ pub mod mine;
 pub mod mine_gen;
 pub mod robot;
 pub mod support;
+pub mod traffic;
