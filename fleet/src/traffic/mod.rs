@@ -11,8 +11,14 @@
 //!   before moving; never cross a [`rules::Block`]), [`rules::Queue`] (oldest request first).
 //! - [`trip`]: [`trip::Trip`], a drive's timing in closed form (the profile of
 //!   [`crate::drive::Drive`]).
+//! - [`sim`]: [`sim::simulate`], a campaign's deployers, support robots and Stingers under the
+//!   rules, as discrete events: tracks, reservations, waits with their reasons.
+//! - [`check`]: the rules checked from a simulation's output alone (no two robots in a lane,
+//!   nobody passing a braced Stinger).
 
+pub mod check;
 pub mod rules;
+pub mod sim;
 pub mod table;
 pub mod trip;
 pub mod zones;
