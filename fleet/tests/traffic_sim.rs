@@ -9,7 +9,8 @@ use stinger_fleet::mine::koutzi_sample;
 use stinger_fleet::mine_gen::generate;
 use stinger_fleet::traffic::check::{passed_braced, shared_lanes};
 use stinger_fleet::traffic::sim::{
-    simulate, BlockSpan, Mode, SimFleet, SimReport, SimSpec, SiteEnd, TrackPoint,
+    simulate, BlockSpan, Mode, SimError, SimFleet, SimReport, SimSpec, SimTimes, SiteEnd,
+    TrackPoint,
 };
 use stinger_fleet::traffic::zones::Drift;
 
@@ -210,4 +211,123 @@ fn the_checks_see_a_shared_lane_and_a_passed_stinger() {
     let passed = passed_braced(&r);
     assert_eq!(passed.len(), 1, "{passed:?}");
     assert!(passed[0].starts_with("a drove 5.0 to 14.0"), "{passed:?}");
+}
+
+#[test]
+fn the_shipped_campaign_files_simulate_on_their_mines() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("campaigns");
+    for name in ["koutzi-sample.toml", "koutzi-two-arms.toml"] {
+        let path = dir.join(name);
+        let file = stinger_fleet::campaign::CampaignFile::from_file(&path).unwrap();
+        let mine = stinger_fleet::mine::Mine::load(&file.mine_path(&path)).unwrap();
+        let campaign = file.resolve(&path, &sites_of(&mine)).unwrap();
+        let fleet = SimFleet::of_campaign(&campaign);
+        let r = simulate(&mine, &fleet, &SimSpec::default()).unwrap();
+        assert!(r.deadlock.is_empty(), "{name}: {:?}", r.deadlock);
+        assert!(
+            r.sites.iter().all(|s| s.outcome == SiteEnd::Drilled),
+            "{name}: {:?}",
+            r.sites
+        );
+        let drift = Drift::of_mine(&mine);
+        assert!(
+            shared_lanes(&r, &drift).is_empty() && passed_braced(&r).is_empty(),
+            "{name}"
+        );
+    }
+    // The sample's drift as docs/fleet.md draws it.
+    let drift = Drift::of_mine(&koutzi_sample().unwrap());
+    let mut cut: Vec<(String, f64, f64)> = drift
+        .refuges
+        .iter()
+        .map(|r| (r.name.clone(), r.from_m, r.to_m))
+        .collect();
+    cut.extend(
+        drift
+            .zones
+            .iter()
+            .map(|z| (z.name.clone(), z.from_m, z.to_m)),
+    );
+    cut.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let names: Vec<String> = cut
+        .iter()
+        .map(|c| format!("{} {}-{}", c.0, c.1, c.2))
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "depot 0-5",
+            "zone-0 5-12",
+            "bay-15 12-18",
+            "zone-1 18-39",
+            "bay-42 39-45",
+            "zone-2 45-70"
+        ]
+    );
+}
+
+#[test]
+fn a_bad_simulation_input_is_refused_naming_the_field() {
+    let mine = koutzi_sample().unwrap();
+    let fleet = sample_fleet(1, 1, 0);
+    let cases: Vec<(SimSpec, &str)> = vec![
+        (
+            SimSpec {
+                standoff_m: 0.0,
+                ..SimSpec::default()
+            },
+            "standoff_m",
+        ),
+        (
+            SimSpec {
+                spacing_m: f64::NAN,
+                ..SimSpec::default()
+            },
+            "spacing_m",
+        ),
+        (
+            SimSpec {
+                times: SimTimes {
+                    drill_s: -1.0,
+                    ..SimTimes::default()
+                },
+                ..SimSpec::default()
+            },
+            "times.drill_s",
+        ),
+        (
+            SimSpec {
+                drive: stinger_fleet::drive::DriveSpec {
+                    max_speed_mps: 0.0,
+                    ..Default::default()
+                },
+                ..SimSpec::default()
+            },
+            "max_speed_mps",
+        ),
+    ];
+    for (spec, field) in cases {
+        let e = simulate(&mine, &fleet, &spec).unwrap_err();
+        assert!(e.to_string().contains(field), "{e}");
+    }
+    let mut far = fleet.clone();
+    far.sites[0].station_m = 500.0;
+    let e = simulate(&mine, &far, &SimSpec::default()).unwrap_err();
+    assert!(e.to_string().contains("sites[0].station_m"), "{e}");
+    let none = SimFleet {
+        deployers: vec![],
+        ..fleet
+    };
+    assert!(simulate(&mine, &none, &SimSpec::default())
+        .unwrap_err()
+        .to_string()
+        .contains("deployer"));
+    let spec = SimSpec {
+        max_events: 3,
+        ..SimSpec::default()
+    };
+    assert!(matches!(
+        simulate(&mine, &sample_fleet(1, 1, 0), &spec),
+        Err(SimError::TooLong(3))
+    ));
 }

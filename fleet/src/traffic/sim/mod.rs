@@ -285,7 +285,7 @@ pub enum SimError {
     TooLong(usize),
 }
 
-fn check_spec(spec: &SimSpec, fleet: &SimFleet) -> Result<(), SimError> {
+fn check_spec(spec: &SimSpec, fleet: &SimFleet, mine: &Mine) -> Result<(), SimError> {
     let bad = |field: &str, value: String, allowed: &str| SimError::Invalid {
         field: field.into(),
         value,
@@ -318,6 +318,15 @@ fn check_spec(spec: &SimSpec, fleet: &SimFleet) -> Result<(), SimError> {
     if !(spec.spacing_m.is_finite() && (0.0..=100.0).contains(&spec.spacing_m)) {
         return Err(bad("spacing_m", spec.spacing_m.to_string(), "[0, 100] m"));
     }
+    for (i, s) in fleet.sites.iter().enumerate() {
+        if !(s.station_m.is_finite() && (0.0..=mine.length_m).contains(&s.station_m)) {
+            return Err(bad(
+                &format!("sites[{i}].station_m"),
+                s.station_m.to_string(),
+                &format!("[0, {}] m (the drift)", mine.length_m),
+            ));
+        }
+    }
     if fleet.stingers.is_empty() || fleet.deployers.is_empty() {
         return Err(bad(
             "fleet",
@@ -334,7 +343,7 @@ fn check_spec(spec: &SimSpec, fleet: &SimFleet) -> Result<(), SimError> {
 
 /// Runs `fleet`'s campaign in `mine` by `spec`: every robot at the depot at time 0.
 pub fn simulate(mine: &Mine, fleet: &SimFleet, spec: &SimSpec) -> Result<SimReport, SimError> {
-    check_spec(spec, fleet)?;
+    check_spec(spec, fleet, mine)?;
     let mut w = world::World::new(mine, fleet, spec);
     w.run()?;
     Ok(w.into_report())
