@@ -136,9 +136,9 @@ pub fn plan_move(
             continue;
         }
         let back = drift.zones_between(to_m, at);
-        let mut zones = route.clone();
-        zones.extend(back.iter().copied().filter(|z| !route.contains(z)));
+        let mut zones: Vec<usize> = route.iter().chain(&back).copied().collect();
         zones.sort_unstable();
+        zones.dedup();
         match settle(
             Claim {
                 zones,
@@ -201,6 +201,12 @@ impl Queue {
 
     /// Whether `robot` may take `zones` now: the older request that wants one of them, if any.
     pub fn ahead(&self, robot: &str, drift: &Drift, zones: &[usize]) -> Option<WaitReason> {
+        let mut wanted = vec![false; drift.zones.len()];
+        for &z in zones {
+            if let Some(w) = wanted.get_mut(z) {
+                *w = true;
+            }
+        }
         for r in &self.waiting {
             if r.robot == robot {
                 return None;
@@ -208,7 +214,11 @@ impl Queue {
             if r.for_place {
                 continue;
             }
-            if let Some(z) = r.zones.iter().find(|z| zones.contains(z)) {
+            if let Some(z) = r
+                .zones
+                .iter()
+                .find(|z| wanted.get(**z).copied().unwrap_or(false))
+            {
                 return Some(WaitReason::Queued {
                     behind: r.robot.clone(),
                     zone: drift.zones[*z].name.clone(),

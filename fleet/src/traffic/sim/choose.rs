@@ -35,30 +35,12 @@ impl World {
             }
     }
 
-    /// The pending sites a Stinger may take next: with `auto` every pending site (in traffic,
-    /// only the farthest left on each side of the depot); with a table, its next own site.
-    fn sites_for(&self, s: usize) -> Vec<usize> {
+    /// The pending sites a Stinger may take next: with `auto` the farthest left on each side of
+    /// the depot (`auto`, computed once for every Stinger); with a table, its next own site.
+    fn sites_for(&self, s: usize, auto: &[usize]) -> Vec<usize> {
         let pending = |y: usize| self.sites[y].1 == SiteState::Pending;
         match &self.assignment {
-            Assignment::Auto => {
-                let depot = self.drift.depot_m;
-                let far = |right: bool| {
-                    (0..self.sites.len())
-                        .filter(|y| pending(*y) && (self.sites[*y].0.station_m >= depot) == right)
-                        .map(|y| (self.sites[y].0.station_m - depot).abs())
-                        .fold(None, |a: Option<f64>, d| Some(a.map_or(d, |a| a.max(d))))
-                };
-                let (right, left) = (far(true), far(false));
-                (0..self.sites.len())
-                    .filter(|y| pending(*y))
-                    .filter(|y| {
-                        let st = self.sites[*y].0.station_m;
-                        let d = (st - depot).abs();
-                        let best = if st >= depot { right } else { left };
-                        best.is_some_and(|b| d >= b - 1e-9)
-                    })
-                    .collect()
-            }
+            Assignment::Auto => auto.to_vec(),
             Assignment::Explicit(table) => {
                 let id = &self.stingers[s].id;
                 table
@@ -75,6 +57,31 @@ impl World {
                     .collect()
             }
         }
+    }
+
+    /// The farthest pending sites on each side of the depot (what `auto` takes next; ties all).
+    fn farthest_pending(&self) -> Vec<usize> {
+        if matches!(self.assignment, Assignment::Explicit(_)) {
+            return Vec::new();
+        }
+        let depot = self.drift.depot_m;
+        let mut out = Vec::new();
+        for side in 0..2 {
+            let order = &self.far_order[side][self.far_done[side]..];
+            let mut best: Option<f64> = None;
+            for &y in order {
+                let d = (self.sites[y].0.station_m - depot).abs();
+                if best.is_some_and(|b| d < b - 1e-9) {
+                    break;
+                }
+                if self.sites[y].1 == SiteState::Pending {
+                    best.get_or_insert(d);
+                    out.push(y);
+                }
+            }
+        }
+        out.sort_unstable();
+        out
     }
 
     /// Every station a robot other than `me` is at or bound for.
@@ -152,6 +159,43 @@ impl World {
         None
     }
 
+    /// The Stingers deployer `m` may move: the first movable one at the depot (they are all
+    /// alike), and each movable braced one (in traffic, only the nearest braced on either side
+    /// of the deployer: the others are behind it).
+    fn candidates(&self, m: usize) -> Vec<usize> {
+        let here = self.movers[m].pos;
+        let mut out: Vec<usize> = (0..self.stingers.len())
+            .find(|s| self.stingers[*s].state == SState::Depot && self.movable(*s))
+            .into_iter()
+            .collect();
+        let braced = (0..self.stingers.len()).filter_map(|s| match self.stingers[s].state {
+            SState::Braced { station_m, .. } => Some((s, station_m)),
+            _ => None,
+        });
+        if self.spec.mode == Mode::Free {
+            out.extend(braced.filter(|(s, _)| self.movable(*s)).map(|(s, _)| s));
+            return out;
+        }
+        let mut left: Option<(usize, f64)> = None;
+        let mut right = left;
+        for (s, at) in braced {
+            if at <= here && left.is_none_or(|(_, l)| at > l) {
+                left = Some((s, at));
+            }
+            if at > here && right.is_none_or(|(_, r)| at < r) {
+                right = Some((s, at));
+            }
+        }
+        out.extend(
+            [left, right]
+                .into_iter()
+                .flatten()
+                .map(|(s, _)| s)
+                .filter(|s| self.movable(*s)),
+        );
+        out
+    }
+
     /// A deployer's next work: the farthest site it may take, with the nearest Stinger that
     /// can go there.
     pub(super) fn choose_placement(&self, m: usize) -> Option<Job> {
@@ -159,8 +203,13 @@ impl World {
         let here = self.movers[m].pos;
         let depot = self.drift.depot_m;
         let mut best: Option<(f64, f64, usize, usize)> = None;
-        for s in (0..self.stingers.len()).filter(|s| self.movable(*s)) {
-            for y in self.sites_for(s) {
+        let candidates = self.candidates(m);
+        if candidates.is_empty() {
+            return None;
+        }
+        let auto = self.farthest_pending();
+        for s in candidates {
+            for y in self.sites_for(s, &auto) {
                 if self.spec.mode == Mode::Traffic
                     && self.placement_refused(m, s, y, &blocks).is_some()
                 {

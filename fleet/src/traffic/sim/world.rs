@@ -133,6 +133,10 @@ pub(super) struct World {
     pub blocks: Vec<BlockSpan>,
     pub now: f64,
     pub(super) events: usize,
+    /// The sites on each side of the depot (the face's side first), farthest first, and how
+    /// many of each list's head are done (so `auto`'s farthest site left is found at once).
+    pub far_order: [Vec<usize>; 2],
+    pub far_done: [usize; 2],
 }
 
 impl World {
@@ -206,6 +210,8 @@ impl World {
             now: 0.0,
             events: 0,
             spec: spec.clone(),
+            far_order: far_order(&fleet.sites, drift.depot_m),
+            far_done: [0, 0],
             drift,
             movers: Vec::new(),
         };
@@ -350,6 +356,14 @@ impl World {
             *state = SiteState::Done;
             run.drilled_s = Some(now);
             run.outcome = SiteEnd::Drilled;
+            for side in 0..2 {
+                let order = &self.far_order[side];
+                while self.far_done[side] < order.len()
+                    && self.sites[order[self.far_done[side]]].1 == SiteState::Done
+                {
+                    self.far_done[side] += 1;
+                }
+            }
         }
         let every = self.spec.needs_every_sites;
         let supported = self.movers.iter().any(|m| m.kind == Kind::Support);
@@ -403,8 +417,12 @@ impl World {
             self.open_hold(&id, name);
         }
         // What it held and needs no more: its old refuge place, zones off its new claim.
+        let mut claimed = vec![false; self.drift.zones.len()];
+        for &z in &plan.claim.zones {
+            claimed[z] = true;
+        }
         for z in self.table.zones_of(&id) {
-            if !plan.claim.zones.contains(&z) {
+            if !claimed[z] {
                 self.release_zone(&id, z);
             }
         }
@@ -415,12 +433,16 @@ impl World {
         }
         self.movers[m].refuge = plan.refuge;
         self.end_wait(m);
+        let mut kept = vec![false; self.drift.zones.len()];
+        for &z in &plan.keep {
+            kept[z] = true;
+        }
         let passed: Vec<usize> = plan
             .claim
             .zones
             .iter()
             .copied()
-            .filter(|z| !plan.keep.contains(z))
+            .filter(|z| !kept[*z])
             .collect();
         self.drive(m, plan.from_m, plan.to_m, &passed);
         Ok(())
@@ -480,4 +502,23 @@ impl World {
     pub fn in_lane(&self, m: usize) -> bool {
         matches!(self.drift.place_of(self.movers[m].pos), Place::Zone(_))
     }
+}
+
+/// The sites on the face's side of the depot (at it included) and on the portal's side, each
+/// farthest from the depot first (the campaign's order on a tie).
+fn far_order(sites: &[SiteRef], depot_m: f64) -> [Vec<usize>; 2] {
+    let side = |right: bool| {
+        let mut v: Vec<usize> = (0..sites.len())
+            .filter(|y| (sites[*y].station_m >= depot_m) == right)
+            .collect();
+        v.sort_by(|a, b| {
+            let (da, db) = (
+                (sites[*a].station_m - depot_m).abs(),
+                (sites[*b].station_m - depot_m).abs(),
+            );
+            db.total_cmp(&da).then(a.cmp(b))
+        });
+        v
+    };
+    [side(true), side(false)]
 }
