@@ -10,11 +10,13 @@
 //! while another robot is beyond it or a Stinger beyond it waits for its support robot.
 //!
 //! - `world`: the state and the event loop; `acts`: what each act leads to, and the dispatch
-//!   of idle robots; `choose`: which work a free robot takes; `record`: reservations and waits
+//!   of idle robots; `choose`: which work a free robot takes; `moves`: a drive granted and
+//!   tracked; `record`: reservations and waits
 //!   as held, and the report.
 
 mod acts;
 mod choose;
+mod moves;
 mod record;
 mod world;
 
