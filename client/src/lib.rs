@@ -15,6 +15,8 @@
 //! - [`exposure`]: what a Zenoh configuration exposes (listening beyond loopback without
 //!   authentication), for the warnings every binary logs.
 //! - [`limits`]: the largest message Zenoh reassembles for a robot's or router's session.
+//! - [`zone`]: [`Fleet::zone`], a zone stop or clear sent to every robot, the answers weighed
+//!   by who gave them.
 //! - [`error`]: [`ClientError`], what every call can fail with.
 //!
 //! ```no_run
@@ -40,6 +42,7 @@ pub mod role;
 pub mod sim_world;
 pub mod stream;
 pub mod trust;
+pub mod zone;
 
 pub use error::ClientError;
 #[cfg(feature = "clap")]

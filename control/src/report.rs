@@ -64,6 +64,7 @@ pub fn describe_agent(event: &AgentEvent) -> String {
     match event {
         AgentEvent::Started { robot_id } => format!("agent {robot_id} started"),
         AgentEvent::Stopping { reason } => format!("agent stopping: {reason}"),
+        AgentEvent::Zone(z) => z.describe(),
         AgentEvent::HolderReported {
             holder_id,
             load_fraction,

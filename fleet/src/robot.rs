@@ -166,6 +166,9 @@ pub enum RobotEvent {
         /// Its id.
         robot_id: String,
     },
+    /// A zone order heard, or a stopped zone come into (who sent it, whether it stops the
+    /// robot).
+    Zone(stinger_proto::zone::ZoneEvent),
     /// The robot is shutting down: the last event.
     Stopping {
         /// Why.
@@ -298,6 +301,7 @@ pub fn describe(event: &RobotEvent) -> String {
     match event {
         RobotEvent::Started { robot_id } => format!("{robot_id} started"),
         RobotEvent::Stopping { reason } => format!("stopping: {reason}"),
+        RobotEvent::Zone(z) => z.describe(),
         RobotEvent::GoalAccepted { goal_id, verb } => format!("{goal_id} ({verb}) accepted"),
         RobotEvent::GoalFinished {
             goal_id,

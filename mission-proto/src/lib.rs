@@ -14,6 +14,7 @@
 //! - [`limits`]: bounds on input files and messages (file sizes, polygon points, site counts).
 //! - [`wire`]: wire contract v1 messages (commands, replies, status, events).
 //! - [`codec`]: MessagePack/JSON encoding and its negotiation.
+//! - [`zone`]: zone stops: the order, a robot's answer and the fences it keeps.
 //! - [`mission`]: phases, commands, events, fault reasons and rejections (controller and wire).
 //!
 //! # Frame and angle convention (the contract for every crate)
@@ -46,6 +47,7 @@ pub mod spec;
 pub mod sweep;
 pub mod wire;
 pub mod workspace;
+pub mod zone;
 
 pub use frame::{
     Consumables, DrillReading, FirmwareFlags, HolderReport, ImuReading, SensorFrame, Setpoints,

@@ -78,6 +78,9 @@ pub enum RejectCode {
     /// A query (`status`, `config`, `workspace`, `events`) shed under load: more came on its
     /// key than the robot answers per second (commands are never shed); ask again later.
     Busy,
+    /// A zone stop holds the robot (`{ns}/zone/{zone}/stop`): nothing moves it, `reset`
+    /// included, until the zone is cleared.
+    ZoneStopped,
 }
 
 impl RejectCode {
@@ -99,6 +102,7 @@ impl RejectCode {
             RejectCode::RequestIdReused => "request_id_reused",
             RejectCode::HeldByOther => "held_by_other",
             RejectCode::HolderOffline => "holder_offline",
+            RejectCode::ZoneStopped => "zone_stopped",
             RejectCode::Busy => "busy",
         }
     }
@@ -146,6 +150,7 @@ impl From<Rejection> for Rejected {
             RejectionCode::FaultPersists => RejectCode::FaultPersists,
             RejectionCode::UnknownGoal => RejectCode::UnknownGoal,
             RejectionCode::NotHeld => RejectCode::NotHeld,
+            RejectionCode::ZoneStopped => RejectCode::ZoneStopped,
         };
         Rejected {
             code,
@@ -412,6 +417,9 @@ impl StatusReport {
 #[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum AgentEvent {
+    /// A zone order heard, or a stopped zone come into (who sent it, whether it stops the
+    /// robot).
+    Zone(crate::zone::ZoneEvent),
     /// The agent came up: the first event.
     Started {
         /// The robot's id.

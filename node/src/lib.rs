@@ -15,6 +15,7 @@
 //! - [`shed`]: [`shed::Shedder`], the queries a robot answers per second before it sheds them
 //!   (`busy`, counted).
 //! - [`shell`]: [`shell::RoleRobot`], a fleet robot's node over a pure model stepped on a task.
+//! - [`zone`]: the zone queryable (`{ns}/zone/*/*`): zone stops and clears for every robot.
 //! - [`container`]: a robot's id from its compose container's replica number.
 //! - [`stats`]: [`stats::percentile`], the one rule for timing percentiles.
 
@@ -27,6 +28,7 @@ pub mod requests;
 pub mod shed;
 pub mod shell;
 pub mod stats;
+pub mod zone;
 
 pub use lifecycle::Declared;
 

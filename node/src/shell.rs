@@ -15,6 +15,7 @@ use stinger_proto::fleet::RobotReply;
 use stinger_proto::fleet::RoleKeys;
 use stinger_proto::mission::GoalId;
 use stinger_proto::wire::{RejectCode, Rejected};
+use stinger_proto::zone::{ZoneAction, ZoneAnswer, ZoneEvent, ZoneFences, ZoneOrder};
 use tokio::sync::{mpsc, oneshot, watch};
 use tokio::task::JoinHandle;
 use zenoh::query::Query;
@@ -55,15 +56,31 @@ pub trait Model: Send + 'static {
     fn status(&self, seq: u64) -> Self::Status;
     /// Logs the last event.
     fn stopping(&mut self, reason: &str);
+    /// Where the robot stands along the drift, metres (`None`: it does not know).
+    fn station_m(&self) -> Option<f64>;
+    /// Logs a zone event; when it stops the robot now (`stopped_now`), stops it as `estop`.
+    fn zone_event(&mut self, event: ZoneEvent);
 }
 
 /// A message to the model loop.
 pub enum Msg<M: Model> {
-    /// A command and where its answer goes.
+    /// A command (its verb, for the zone fences) and where its answer goes.
     Command(
+        String,
         M::Command,
         oneshot::Sender<Result<Option<GoalId>, Rejected>>,
     ),
+    /// A zone order (checked) and where the robot's answer goes.
+    Zone {
+        /// The zone.
+        zone: String,
+        /// Stop or clear.
+        action: ZoneAction,
+        /// The order.
+        order: ZoneOrder,
+        /// The answer.
+        reply: oneshot::Sender<Result<ZoneAnswer, Rejected>>,
+    },
     /// An answer or observation.
     Input(M::Input),
     /// Stop: log `stopping`, publish the last status and events, end.
@@ -170,6 +187,10 @@ impl<M: Model> RoleRobot<M> {
             .await?,
         ];
         queryables.push(
+            crate::zone::zone_queryable(&session, keys.namespace(), zone_handler(to_loop.clone()))
+                .await?,
+        );
+        queryables.push(
             commands(
                 &session,
                 keys.clone(),
@@ -183,15 +204,14 @@ impl<M: Model> RoleRobot<M> {
         for e in model.take_events() {
             let _ = events_tx.send(e);
         }
-        let model_loop = tokio::spawn(run_loop(
-            model,
-            role,
-            from_shell,
-            to_loop.clone(),
-            status_tx,
-            events_tx,
-            params.time_scale,
-        ));
+        let label = format!("{}/{}", keys.role().name(), keys.id());
+        let wires = LoopWires {
+            inbox: from_shell,
+            back: to_loop.clone(),
+            status: status_tx,
+            events: events_tx,
+        };
+        let model_loop = tokio::spawn(run_loop(label, model, role, wires, params.time_scale));
         let declared = Declared::new(session, publishers, queryables, keys.liveliness()).await?;
         tracing::info!("{} up on {}", keys.id(), keys.liveliness());
         Ok(RoleRobot {
@@ -231,27 +251,57 @@ impl<M: Model> RoleRobot<M> {
     }
 }
 
+/// The model loop's channels: what comes in, the way back in (for actions' results), and
+/// where status and events go out.
+struct LoopWires<M: Model> {
+    inbox: mpsc::UnboundedReceiver<Msg<M>>,
+    back: mpsc::UnboundedSender<Msg<M>>,
+    status: watch::Sender<M::Status>,
+    events: mpsc::UnboundedSender<M::Event>,
+}
+
 /// The model loop: commands and inputs as they come, a step every [`TICK`], then the actions
 /// carried out and the events and status published. Ends on `Shutdown`.
 async fn run_loop<R: Role>(
+    label: String,
     mut model: R::Model,
     role: Arc<R>,
-    mut inbox: mpsc::UnboundedReceiver<Msg<R::Model>>,
-    back: mpsc::UnboundedSender<Msg<R::Model>>,
-    status: watch::Sender<<R::Model as Model>::Status>,
-    events: mpsc::UnboundedSender<<R::Model as Model>::Event>,
+    wires: LoopWires<R::Model>,
     time_scale: f64,
 ) {
+    let LoopWires {
+        mut inbox,
+        back,
+        status,
+        events,
+    } = wires;
     let mut tick = tokio::time::interval(TICK);
     tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     let mut seq = 0u64;
     let mut last = tokio::time::Instant::now();
+    let mut fences = ZoneFences::default();
+    let mut held = false;
     loop {
         let mut stop = None;
         tokio::select! {
             msg = inbox.recv() => match msg {
-                Some(Msg::Command(c, reply)) => {
-                    let _ = reply.send(model.command(c));
+                Some(Msg::Command(verb, c, reply)) => {
+                    // Nothing a zone stop holds is reset until the zone is cleared.
+                    let refused = (verb == "reset")
+                        .then(|| fences.refusal(&verb, model.station_m()))
+                        .flatten();
+                    let _ = reply.send(match refused {
+                        Some(r) => Err(r),
+                        None => model.command(c),
+                    });
+                }
+                Some(Msg::Zone { zone, action, order, reply }) => {
+                    let change = fences.apply(&label, &zone, action, &order, model.station_m());
+                    if let Ok(change) = &change {
+                        model.zone_event(ZoneEvent::of(change, &order.by));
+                        held = change.answer.stopped;
+                    }
+                    let _ = reply.send(change.map(|c| c.answer));
                 }
                 Some(Msg::Input(i)) => model.input(i),
                 Some(Msg::Shutdown(why)) => stop = Some(why),
@@ -264,6 +314,12 @@ async fn run_loop<R: Role>(
                 model.step(dt);
             }
         }
+        // A robot that drove into a stopped zone is stopped there.
+        let station = model.station_m();
+        if let Some((change, by)) = fences.entered(&label, held, station) {
+            model.zone_event(ZoneEvent::of(&change, &by));
+        }
+        held = fences.holding(station).is_some();
         if let Some(why) = &stop {
             model.stopping(why);
         }
@@ -354,11 +410,30 @@ async fn judged<R: Role>(
     let command = role.prepare(decoded, now).await;
     let (tx, rx) = oneshot::channel();
     to_loop
-        .send(Msg::Command(command, tx))
+        .send(Msg::Command(verb.clone(), command, tx))
         .map_err(|_| Rejected {
             code: RejectCode::Unavailable,
             reason: "the robot's loop has stopped".into(),
         })?;
     let goal_id = queries::await_loop(rx).await??;
     Ok(RobotReply::Accepted { goal_id, verb })
+}
+
+/// The zone handler of a fleet robot: the order into its loop, the loop's answer back.
+fn zone_handler<M: Model>(to_loop: mpsc::UnboundedSender<Msg<M>>) -> crate::zone::ZoneHandler {
+    Arc::new(move |zone, action, order| {
+        let to_loop = to_loop.clone();
+        Box::pin(async move {
+            let (reply, rx) = oneshot::channel();
+            to_loop
+                .send(Msg::Zone {
+                    zone,
+                    action,
+                    order,
+                    reply,
+                })
+                .map_err(|_| queries::unavailable("the robot's loop has stopped"))?;
+            queries::await_loop(rx).await?
+        })
+    })
 }

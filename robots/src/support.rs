@@ -68,6 +68,12 @@ impl Model for SupportModel {
     fn stopping(&mut self, reason: &str) {
         self.0.stopping(reason)
     }
+    fn station_m(&self) -> Option<f64> {
+        Some(self.0.station_m())
+    }
+    fn zone_event(&mut self, event: stinger_proto::zone::ZoneEvent) {
+        self.0.zone_event(event)
+    }
 }
 
 /// The support robot's network side.

@@ -9,10 +9,11 @@
 //! | subject | may send |
 //! | --- | --- |
 //! | everyone | subscriptions, liveliness queries and subscriptions in `{ns}`; queries on the read keys (`status`, `telemetry`, `events` and its history, `config`, `workspace`) of every robot; an events subscriber's detection token |
-//! | `mission-*` | also queries on every robot's `cmd/**` |
+//! | `mission-*` | also queries on every robot's `cmd/**`, and zone orders (`{ns}/zone/*/*`) |
 //! | `deployer-{id}` | also queries on `{ns}/stinger/*/cmd/holder/{id}` (its own name only) and `{ns}/sim/stinger/*/**`; publications, queryables, replies and tokens under `{ns}/deployer/{id}` |
 //! | `support-{id}` | also queries on `{ns}/stinger/*/cmd/resupply` and `{ns}/sim/stinger/*/refill`; the same under `{ns}/support/{id}` |
 //! | `stinger-{id}` | publications, queryables, replies and tokens under `{ns}/stinger/{id}` and `{ns}/sim/stinger/{id}` |
+//! | every robot | also a queryable and replies on `{ns}/zone/*/*` (it answers zone orders; the client counts an answer only from the session the robot's liveliness token names) |
 //! | `router-*` | everything (it enforced the policy on the links it forwards from) |
 //!
 //! Subjects are matched by certificate common name; people's and tools' subjects (observer,
@@ -96,12 +97,15 @@ fn hand_over_keys(ns: &str, id: &str) -> Vec<String> {
 fn rules_of(s: &Subject) -> Vec<&'static str> {
     let mut ids = vec!["receive", "read", "read-query", "events-subscriber"];
     match s.role {
-        Role::Mission => ids.push("command"),
+        Role::Mission => ids.extend(["command", "zone-order"]),
         // Its own `hand-over-{cn}` rule (added with its keys): a holder reports in its own name.
         Role::Deployer => {}
         Role::Support => ids.push("resupply"),
         Role::Router => return vec!["router"],
         Role::Stinger | Role::Observer => {}
+    }
+    if s.role.is_robot() {
+        ids.push("zone-answer");
     }
     ids
 }
@@ -162,6 +166,18 @@ pub fn access_control(ns: &str, subjects: &[Subject]) -> Value {
                 format!("{ns}/stinger/*/cmd/resupply"),
                 format!("{ns}/sim/stinger/*/refill"),
             ],
+        ),
+        rule(
+            "zone-order",
+            &["query"],
+            &["ingress"],
+            vec![format!("{ns}/zone/*/*")],
+        ),
+        rule(
+            "zone-answer",
+            &["declare_queryable", "reply"],
+            &["ingress"],
+            vec![format!("{ns}/zone/*/*")],
         ),
         rule(
             "router",
@@ -312,6 +328,33 @@ mod tests {
         let d2_rules = policy("deployer-d2");
         assert!(!d2_rules.contains(&"hand-over-deployer-d1".to_string()));
         assert!(!d2_rules.contains(&"command".to_string()));
+    }
+
+    #[test]
+    fn only_a_mission_orders_a_zone_stop_and_every_robot_answers_one() {
+        let mut subjects = subjects();
+        subjects.push(Subject::new(Role::Mission, "boss").unwrap());
+        let acl = access_control("fleet", &subjects);
+        assert_eq!(rule_keys(&acl, "zone-order"), ["fleet/zone/*/*"]);
+        assert_eq!(rule_keys(&acl, "zone-answer"), ["fleet/zone/*/*"]);
+        let rules = |cn: &str| -> Vec<String> {
+            let p = acl["policies"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|p| p["subjects"][0] == cn)
+                .unwrap();
+            serde_json::from_value(p["rules"].clone()).unwrap()
+        };
+        for cn in ["stinger-s1", "deployer-d1"] {
+            let r = rules(cn);
+            assert!(r.contains(&"zone-answer".to_string()), "{cn}: {r:?}");
+            assert!(!r.contains(&"zone-order".to_string()), "{cn}: {r:?}");
+        }
+        assert!(rules("mission-boss").contains(&"zone-order".to_string()));
+        assert!(!rules("mission-boss").contains(&"zone-answer".to_string()));
+        let viewer = rules("observer-viewer");
+        assert!(!viewer.iter().any(|r| r.starts_with("zone-")), "{viewer:?}");
     }
 
     #[test]

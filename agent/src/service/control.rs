@@ -33,6 +33,7 @@ pub mod pace;
 mod serve;
 #[cfg(test)]
 mod tests;
+mod zone;
 use pace::{Due, TickClock};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
@@ -80,6 +81,17 @@ pub enum Request {
         act: WorldAct,
         /// The world's answer, or why not.
         reply: oneshot::Sender<Result<WorldAnswer, Rejected>>,
+    },
+    /// A zone order (checked): the robot's answer within one tick.
+    Zone {
+        /// The zone.
+        zone: String,
+        /// Stop or clear.
+        action: stinger_proto::zone::ZoneAction,
+        /// The order.
+        order: stinger_proto::zone::ZoneOrder,
+        /// The answer, or why not.
+        reply: oneshot::Sender<Result<stinger_proto::zone::ZoneAnswer, Rejected>>,
     },
     /// Stop drilling, hold the brace, publish the last status and events, and end.
     Shutdown {
@@ -166,6 +178,10 @@ pub struct ControlLoop {
     started: Instant,
     /// Where the holder last said it placed the robot.
     station_m: Option<f64>,
+    /// The stopped zones' fences.
+    fences: stinger_proto::zone::ZoneFences,
+    /// Whether a fence held the robot at the last check.
+    zone_held: bool,
     /// The fractional control steps carried from tick to tick.
     carry: f64,
     /// Wakes of the loop that ran ticks (status `link.wakes`).
@@ -203,6 +219,8 @@ impl ControlLoop {
             holder_refused: None,
             started: Instant::now(),
             station_m: None,
+            fences: Default::default(),
+            zone_held: false,
             carry: 0.0,
             wakes: 0,
             resting: false,

@@ -127,7 +127,15 @@ impl Agent {
             holders: (config.holder == crate::config::HolderMode::Remote).then(|| session.clone()),
             shed: queries_shed.clone(),
         };
-        let queryables = queries::start(&session, shared).await?;
+        let mut queryables = queries::start(&session, shared).await?;
+        queryables.push(
+            stinger_node::zone::zone_queryable(
+                &session,
+                &config.namespace,
+                zone_handler(requests_tx.clone()),
+            )
+            .await?,
+        );
 
         let params = LoopParams {
             robot_id: config.id.clone(),
@@ -271,4 +279,23 @@ async fn watch_holders(
         })
         .await
         .map_err(ServiceError::zenoh)
+}
+
+/// The zone handler of the Stinger: the order into the control loop, its answer back.
+fn zone_handler(requests: std_mpsc::Sender<Request>) -> stinger_node::zone::ZoneHandler {
+    std::sync::Arc::new(move |zone, action, order| {
+        let requests = requests.clone();
+        Box::pin(async move {
+            let (reply, rx) = tokio::sync::oneshot::channel();
+            requests
+                .send(Request::Zone {
+                    zone,
+                    action,
+                    order,
+                    reply,
+                })
+                .map_err(|_| stinger_node::query::unavailable("has stopped"))?;
+            stinger_node::query::await_loop(rx).await?
+        })
+    })
 }

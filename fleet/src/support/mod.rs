@@ -518,6 +518,22 @@ impl Support {
         }
     }
 
+    /// Where it stands along the drift, metres (what a zone stop is judged by).
+    pub fn station_m(&self) -> f64 {
+        self.drive.station_m
+    }
+
+    /// A zone order heard, or a stopped zone come into: logged, and when it stops the robot
+    /// now, stopped as by `estop` (its goal ends, it stays stopped until `reset`).
+    pub fn zone_event(&mut self, event: stinger_proto::zone::ZoneEvent) {
+        let stop = event.stopped_now;
+        self.log(RobotEvent::Zone(event));
+        if stop {
+            // Estop is never refused.
+            let _ = self.command(SupportCommand::Estop);
+        }
+    }
+
     /// Logs `stopping`: the last event of the run.
     pub fn stopping(&mut self, reason: &str) {
         self.drive.halt();

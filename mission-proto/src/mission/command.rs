@@ -111,6 +111,8 @@ pub enum RejectionCode {
     /// `release` while a leg is out or loaded and no holder reports a full grip: retracting
     /// would drop the robot.
     NotHeld,
+    /// A zone stop holds the robot (`reset` waits for the zone's clear).
+    ZoneStopped,
 }
 
 /// Why a command was refused; nothing changed.

@@ -63,6 +63,9 @@ enum Command {
     /// A support robot's commands (serve, abort, estop, reset, cancel).
     #[command(subcommand)]
     Support(stinger_tools::fleet::peer_cmd::SupportCmd),
+    /// Zone stops: stop every robot in a stretch of the drift, clear it, list the zones.
+    #[command(subcommand)]
+    Zone(stinger_tools::fleet::zone_cmd::ZoneCmd),
     /// Record a whole fleet (status, telemetry, events, the scene) into an MCAP file until
     /// Ctrl-C or --duration-s (docs/recording.md).
     Record(stinger_tools::record_cmd::RecordArgs),
@@ -116,6 +119,7 @@ fn main() -> std::process::ExitCode {
         Command::Cancel(args) => stinger_tools::fleet::command::cancel(args),
         Command::Deployer(cmd) => stinger_tools::fleet::peer_cmd::deployer(cmd),
         Command::Support(cmd) => stinger_tools::fleet::peer_cmd::support(cmd),
+        Command::Zone(cmd) => stinger_tools::fleet::zone_cmd::zone(cmd),
         Command::Record(args) => stinger_tools::record_cmd::record(args),
         Command::Replay(args) => stinger_tools::record_cmd::replay(args),
         Command::BenchRecord(args) => stinger_tools::record_bench::run(args),

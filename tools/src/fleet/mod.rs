@@ -11,6 +11,7 @@
 //! - [`command`]: one subcommand per command verb, with `--wait` and `--json`.
 //! - [`peer_cmd`]: `stingerctl deployer VERB` and `stingerctl support VERB`, the deployment
 //!   and support robots' commands.
+//! - [`zone_cmd`]: `stingerctl zone stop|clear|list`, zone stops over every robot at once.
 //! - [`progress`]: the progress line of a goal being followed.
 //! - [`mission`]: `stingerctl mission`, the full mission against an agent on the simulator.
 //! - [`firmware_rig`]: `mission --backend firmware`: the firmware in simavr on a pseudo-terminal.
@@ -26,3 +27,4 @@ pub mod mission;
 pub mod net;
 pub mod peer_cmd;
 pub mod progress;
+pub mod zone_cmd;

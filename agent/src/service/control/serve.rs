@@ -56,13 +56,17 @@ impl ControlLoop {
     pub(super) fn serve(&mut self, request: Request) -> Option<String> {
         match request {
             Request::Command { command, reply } => {
-                let result = self.apply(command);
+                let result = match self.zone_refusal(&command) {
+                    Some(refused) => Err(refused),
+                    None => self.apply(command),
+                };
                 // The status answers for the new goal before the command's reply goes out.
                 self.publish_status();
                 let _ = reply.send(result);
             }
             Request::Holder { args, reply } => {
                 let result = self.holder_report(args);
+                self.zone_check();
                 self.publish_status();
                 let _ = reply.send(result);
             }
@@ -77,6 +81,17 @@ impl ControlLoop {
             }
             Request::World { act, reply } => {
                 let result = self.world(act);
+                self.zone_check();
+                self.publish_status();
+                let _ = reply.send(result);
+            }
+            Request::Zone {
+                zone,
+                action,
+                order,
+                reply,
+            } => {
+                let result = self.zone_order(&zone, action, &order);
                 self.publish_status();
                 let _ = reply.send(result);
             }
@@ -112,7 +127,11 @@ impl ControlLoop {
                         ),
                     });
                 }
-                world.place(&place).map(WorldAnswer::World)
+                let placed = world.place(&place).map(WorldAnswer::World);
+                if placed.is_ok() {
+                    self.station_m = Some(place.station_m);
+                }
+                placed
             }
             WorldAct::Grip(grip) => world.grip(grip).map(WorldAnswer::Grip),
             WorldAct::Refill(refill) => world.refill(&refill.supplies).map(WorldAnswer::World),
