@@ -5,6 +5,7 @@
 //!
 //! Module map:
 //! - [`runner`]: the campaign runner (one task per Stinger, the deployers as a pool).
+//! - [`clock`]: campaign time (wall clock times the fleet's time scale).
 //! - [`links`]: each Stinger's link: outages, the grace before it is lost, events received.
 //! - [`peers`]: the deployment and support robots' goals, followed to their end.
 //! - [`deadline`]: a goal's time-out on the robot's own clock (a slow machine is not a failure,
@@ -18,6 +19,7 @@
 //!   machine.
 //! - [`svg`]: the timeline (robots against campaign time) as SVG.
 
+pub mod clock;
 pub mod deadline;
 pub mod launch;
 pub mod links;

@@ -16,7 +16,7 @@ use stinger_fleet::campaign::{LinkTally, StingerLink};
 use tokio::sync::watch;
 use tokio::task::JoinHandle;
 
-use crate::runner::Clock;
+use crate::clock::Clock;
 
 /// A watch per Stinger, by id.
 pub type Watches = HashMap<String, watch::Receiver<bool>>;

@@ -101,51 +101,11 @@ pub async fn start_fleet_with_routers(
         Some(secure) => Some(SecureFleetCerts::generate(campaign, secure)?),
         None => None,
     };
-    let (session, endpoint, mesh) = match &certs {
-        Some(c) => {
-            let session = ZenohOptions {
-                mode: Mode::Router,
-                listen: vec![c.endpoint.clone()],
-                connect: vec![],
-                config_file: Some(c.config(secure_launch::ROUTER)),
-                no_scouting: true,
-            }
-            .open()
-            .await?;
-            (session, c.endpoint.clone(), None)
-        }
-        None => {
-            let mesh = RouterMesh::open(routers).await?;
-            (
-                mesh.sessions[0].clone(),
-                mesh.endpoints[0].clone(),
-                Some(mesh),
-            )
-        }
-    };
-    let (fleet, router) = match &certs {
-        // The campaign is a client of the router with a mission's rights: the router's own
-        // session would bypass every check (it may do anything).
-        Some(c) => (
-            Fleet::connect(
-                &ZenohOptions {
-                    mode: Mode::Client,
-                    listen: vec![],
-                    connect: vec![endpoint.clone()],
-                    config_file: Some(c.config(secure_launch::CAMPAIGN)),
-                    no_scouting: true,
-                },
-                &campaign.namespace,
-            )
-            .await?,
-            Some(session),
-        ),
-        None => (Fleet::from_session(session, &campaign.namespace)?, None),
-    };
+    let net = open_network(campaign, certs.as_ref(), routers).await?;
     // Robot number `index` in start order: its routers, its home first.
-    let robot_routers = |index: usize| match &mesh {
+    let robot_routers = |index: usize| match &net.mesh {
         Some(m) => m.endpoints_for(index),
-        None => vec![endpoint.clone()],
+        None => vec![net.endpoint.clone()],
     };
     // Secure: each robot's own subject configuration (its certificate, password, the policy).
     let subject_net = |subject: &str, index: usize| -> Vec<String> {
@@ -162,6 +122,87 @@ pub async fn start_fleet_with_routers(
         }
         args
     };
+    let mut procs = spawn_robots(campaign, options, &subject_net)?;
+    launch::wait_for_tokens(
+        net.fleet.session(),
+        &campaign.namespace,
+        &robots_of(campaign),
+        Duration::from_secs(60),
+        &mut procs,
+    )
+    .await?;
+    Ok(LocalFleet {
+        fleet: net.fleet,
+        procs,
+        endpoint: net.endpoint,
+        mesh: net.mesh,
+        certs,
+        router: net.router,
+    })
+}
+
+/// The campaign's side of the network: its session, the (first) router's endpoint, the mesh
+/// (plain mode) or the router's own session (secure mode).
+struct Network {
+    fleet: Fleet,
+    endpoint: String,
+    mesh: Option<RouterMesh>,
+    router: Option<zenoh::Session>,
+}
+
+/// Opens the routers (a mesh of `routers`, or the one secure router) and the campaign's
+/// session on them.
+async fn open_network(
+    campaign: &Campaign,
+    certs: Option<&SecureFleetCerts>,
+    routers: usize,
+) -> Result<Network> {
+    let Some(c) = certs else {
+        let mesh = RouterMesh::open(routers).await?;
+        return Ok(Network {
+            fleet: Fleet::from_session(mesh.sessions[0].clone(), &campaign.namespace)?,
+            endpoint: mesh.endpoints[0].clone(),
+            mesh: Some(mesh),
+            router: None,
+        });
+    };
+    let router = ZenohOptions {
+        mode: Mode::Router,
+        listen: vec![c.endpoint.clone()],
+        connect: vec![],
+        config_file: Some(c.config(secure_launch::ROUTER)),
+        no_scouting: true,
+    }
+    .open()
+    .await?;
+    // The campaign is a client of the router with a mission's rights: the router's own
+    // session would bypass every check (it may do anything).
+    let fleet = Fleet::connect(
+        &ZenohOptions {
+            mode: Mode::Client,
+            listen: vec![],
+            connect: vec![c.endpoint.clone()],
+            config_file: Some(c.config(secure_launch::CAMPAIGN)),
+            no_scouting: true,
+        },
+        &campaign.namespace,
+    )
+    .await?;
+    Ok(Network {
+        fleet,
+        endpoint: c.endpoint.clone(),
+        mesh: None,
+        router: Some(router),
+    })
+}
+
+/// Starts every robot of the campaign as a process, each with `subject_net(subject, index)`'s
+/// network flags (`index` in start order: Stingers, deployers, support robots).
+fn spawn_robots(
+    campaign: &Campaign,
+    options: &LaunchOptions,
+    subject_net: &dyn Fn(&str, usize) -> Vec<String>,
+) -> Result<Processes> {
     let mine = campaign
         .mine
         .canonicalize()
@@ -221,42 +262,18 @@ pub async fn start_fleet_with_routers(
             )?);
         }
     }
-    let mut robots: Vec<(Role, String)> = Vec::new();
-    robots.extend(
-        campaign
-            .robots
-            .stingers
-            .iter()
-            .map(|i| (Role::Stinger, i.clone())),
-    );
-    robots.extend(
-        campaign
-            .robots
-            .deployers
-            .iter()
-            .map(|i| (Role::Deployer, i.clone())),
-    );
-    robots.extend(
-        campaign
-            .robots
-            .support
-            .iter()
-            .map(|i| (Role::Support, i.clone())),
-    );
-    launch::wait_for_tokens(
-        fleet.session(),
-        &campaign.namespace,
-        &robots,
-        Duration::from_secs(60),
-        &mut procs,
-    )
-    .await?;
-    Ok(LocalFleet {
-        fleet,
-        procs,
-        endpoint,
-        mesh,
-        certs,
-        router,
-    })
+    Ok(procs)
+}
+
+/// Every robot of the campaign, by role.
+fn robots_of(campaign: &Campaign) -> Vec<(Role, String)> {
+    let r = &campaign.robots;
+    [
+        (Role::Stinger, &r.stingers),
+        (Role::Deployer, &r.deployers),
+        (Role::Support, &r.support),
+    ]
+    .into_iter()
+    .flat_map(|(role, ids)| ids.iter().map(move |i| (role, i.clone())))
+    .collect()
 }

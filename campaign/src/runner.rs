@@ -15,7 +15,7 @@
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use anyhow::Result;
 use stinger_client::{ClientError, Fleet, Robot, RoleRobot};
@@ -36,36 +36,10 @@ use goals::{brace_command, deployer_goal, goal_words, stinger_goal};
 use recovery::{free_deployer, park, recover};
 use site::{check_mine, run_site};
 
+pub use crate::clock::Clock;
 use crate::links::Links;
 use crate::peers::{run_goal_within, Ended, GoalLimit};
 use crate::resend::{self, request_ids};
-
-/// Campaign time: wall-clock seconds since the start times the fleet's time scale.
-#[derive(Debug, Clone, Copy)]
-pub struct Clock {
-    start: Instant,
-    scale: f64,
-}
-
-impl Clock {
-    /// A clock starting now at `scale` campaign seconds per wall second.
-    pub fn new(scale: f64) -> Self {
-        Self {
-            start: Instant::now(),
-            scale,
-        }
-    }
-
-    /// Campaign seconds since the start.
-    pub fn now_s(&self) -> f64 {
-        self.start.elapsed().as_secs_f64() * self.scale
-    }
-
-    /// Wall-clock seconds since the start.
-    pub fn wall_s(&self) -> f64 {
-        self.start.elapsed().as_secs_f64()
-    }
-}
 
 /// How the runner talks while it runs, and how long it waits for a Stinger that went away.
 #[derive(Debug, Clone, Copy)]
@@ -241,24 +215,7 @@ pub async fn run_campaign(
     depot_station_m: f64,
     options: RunOptions,
 ) -> Result<CampaignReport> {
-    let wait = Duration::from_secs(20);
-    let mut stingers = Vec::new();
-    for id in &campaign.robots.stingers {
-        stingers.push(fleet.wait_for_robot(id, wait).await?);
-    }
-    let mut deployers = Vec::new();
-    for id in &campaign.robots.deployers {
-        let d = fleet.deployer(id)?;
-        d.wait_present(fleet, wait).await?;
-        check_mine(&d, campaign).await?;
-        deployers.push(d);
-    }
-    let mut supports = Vec::new();
-    for id in &campaign.robots.support {
-        let s = fleet.support(id)?;
-        s.wait_present(fleet, wait).await?;
-        supports.push(s);
-    }
+    let (stingers, deployers, supports) = campaign_robots(fleet, campaign).await?;
     // Campaign time is the Stingers' simulated time: their time scale.
     let config = stingers[0].config().await?;
     let scale = config.time_scale.max(1e-3);
@@ -356,6 +313,33 @@ pub async fn run_campaign(
         wall_s,
         links,
     })
+}
+
+/// The campaign's robots once each is present (a deployer's mine checked against the
+/// campaign's): its Stingers, deployers and support robots.
+async fn campaign_robots(
+    fleet: &Fleet,
+    campaign: &Campaign,
+) -> Result<(Vec<Robot>, Vec<RoleRobot>, Vec<RoleRobot>)> {
+    let wait = Duration::from_secs(20);
+    let mut stingers = Vec::new();
+    for id in &campaign.robots.stingers {
+        stingers.push(fleet.wait_for_robot(id, wait).await?);
+    }
+    let mut deployers = Vec::new();
+    for id in &campaign.robots.deployers {
+        let d = fleet.deployer(id)?;
+        d.wait_present(fleet, wait).await?;
+        check_mine(&d, campaign).await?;
+        deployers.push(d);
+    }
+    let mut supports = Vec::new();
+    for id in &campaign.robots.support {
+        let s = fleet.support(id)?;
+        s.wait_present(fleet, wait).await?;
+        supports.push(s);
+    }
+    Ok((stingers, deployers, supports))
 }
 
 /// One Stinger's part of the campaign: its sites one after another.

@@ -17,6 +17,7 @@
 //! - [`limits`]: the largest message Zenoh reassembles for a robot's or router's session.
 //! - [`zone`]: [`Fleet::zone`], a zone stop or clear sent to every robot, the answers weighed
 //!   by who gave them.
+//! - `answer`: a reply's payload and encoding, decoded once the caller knows what it expects.
 //! - [`error`]: [`ClientError`], what every call can fail with.
 //!
 //! ```no_run
@@ -30,6 +31,7 @@
 //! # Ok(()) }
 //! ```
 
+mod answer;
 pub mod error;
 pub mod exposure;
 #[cfg(feature = "clap")]

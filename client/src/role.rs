@@ -16,7 +16,7 @@ use stinger_proto::fleet::{Role, RoleKeys};
 use stinger_proto::mission::GoalId;
 use stinger_proto::wire::{RejectCode, Rejected};
 
-use crate::robot::{answer_value, Answer};
+use crate::answer::{answer_value, Answer};
 use crate::stream::EventStream;
 use crate::trust::Speaker;
 use crate::{ClientError, Fleet, Trust};

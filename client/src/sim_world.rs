@@ -11,7 +11,7 @@ use stinger_proto::codec::{self, Format};
 use stinger_proto::fleet::{SimGrip, SimGripReport, SimKeys, SimPlace, SimRefill, SimWorldReport};
 use stinger_proto::keys::RobotKeys;
 
-use crate::robot::answer_value;
+use crate::answer::answer_value;
 use crate::trust::Speaker;
 use crate::ClientError;
 

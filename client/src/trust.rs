@@ -24,7 +24,7 @@ use zenoh::query::ConsolidationMode;
 use zenoh::sample::{Sample, SampleKind};
 use zenoh::session::ZenohId;
 
-use crate::robot::Answer;
+use crate::answer::Answer;
 use crate::ClientError;
 
 /// How long [`Speaker::session_id`] waits for the robot's session token before giving up.

@@ -9,8 +9,6 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::mine::MineError;
-
 /// The most bays a mine may have.
 pub const MAX_BAYS: usize = 1024;
 /// A bay's length when the file gives none, metres.
@@ -120,14 +118,25 @@ pub struct Layout {
     pub depot_length_m: f64,
 }
 
-fn field(name: impl Into<String>, reason: impl Into<String>) -> MineError {
-    MineError::Field {
+/// Why a `[layout]` table was refused: the field (`layout.bays[1].station_m`) and what is
+/// allowed. The mine file reports it as its own field error.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field}: {reason}")]
+pub struct LayoutError {
+    /// Dotted name of the field.
+    pub field: String,
+    /// What is wrong and what is allowed.
+    pub reason: String,
+}
+
+fn field(name: impl Into<String>, reason: impl Into<String>) -> LayoutError {
+    LayoutError {
         field: name.into(),
         reason: reason.into(),
     }
 }
 
-fn in_range(name: &str, v: f64, lo: f64, hi: f64) -> Result<(), MineError> {
+fn in_range(name: &str, v: f64, lo: f64, hi: f64) -> Result<(), LayoutError> {
     if v.is_finite() && v >= lo && v <= hi {
         Ok(())
     } else {
@@ -162,7 +171,11 @@ impl Layout {
 
     /// Checks a `[layout]` table against the drift (its length and depot); errors name the
     /// field (`layout.bays[1].station_m`) and the allowed range.
-    pub fn from_file(file: &LayoutFile, depot_m: f64, length_m: f64) -> Result<Layout, MineError> {
+    pub fn from_file(
+        file: &LayoutFile,
+        depot_m: f64,
+        length_m: f64,
+    ) -> Result<Layout, LayoutError> {
         let (lo, hi) = BAY_LENGTH_RANGE_M;
         in_range("layout.depot_length_m", file.depot_length_m, lo, hi)?;
         if file.bays.len() > MAX_BAYS {

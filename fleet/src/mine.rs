@@ -15,7 +15,7 @@ use stinger_proto::limits::{MAX_MINE_SECTIONS, MAX_SITES};
 use stinger_proto::{RobotSpec, Vec2};
 use stinger_sim::input::{InputFileError, MAX_CONFIG_FILE_BYTES, MAX_SECTIONS_FILE_BYTES};
 
-use crate::layout::{Layout, LayoutFile};
+use crate::layout::{Layout, LayoutError, LayoutFile};
 
 /// Why a mine file was refused; the message names the field.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -34,6 +34,15 @@ pub enum MineError {
     /// A file was refused or could not be read (not a regular file, too large, not text).
     #[error("mine file: {0}")]
     Input(InputFileError),
+}
+
+impl From<LayoutError> for MineError {
+    fn from(e: LayoutError) -> Self {
+        MineError::Field {
+            field: e.field,
+            reason: e.reason,
+        }
+    }
 }
 
 fn field(field: impl Into<String>, reason: impl Into<String>) -> MineError {

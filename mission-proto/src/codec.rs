@@ -23,7 +23,8 @@ use serde::Serialize;
 
 use crate::fleet::{HolderArgs, ResupplyArgs};
 use crate::mission::{BraceArgs, CancelArgs, Command, DrillArgs, OpenArgs, Verb};
-use crate::wire::{NoArgs, RejectCode, Rejected};
+use crate::reject::{RejectCode, Rejected};
+use crate::wire::NoArgs;
 
 /// The encoding string of MessagePack payloads.
 pub const MSGPACK_ENCODING: &str = "application/msgpack";

@@ -16,7 +16,7 @@ mod check;
 use crate::keys::{validate_id, validate_namespace, KeyError};
 use crate::kinematics::BodyPose;
 use crate::mission::GoalId;
-use crate::wire::RejectCode;
+use crate::reject::RejectCode;
 use crate::Consumables;
 
 /// The kinds of robot in the fleet, as their keys name them.

@@ -6,8 +6,7 @@
 //! characters from `[A-Za-z0-9_-]`, so neither can smuggle in a wildcard (`*`, `**`), a
 //! selector (`?`, `;`, `=`) or an empty chunk.
 
-use crate::mission::Verb;
-use crate::wire::parse_verb;
+use crate::mission::{parse_verb, Verb};
 
 /// The namespace used when none is given.
 pub const DEFAULT_NAMESPACE: &str = "fleet";

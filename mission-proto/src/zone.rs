@@ -12,7 +12,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::keys::{validate_id, validate_namespace};
-use crate::wire::{RejectCode, Rejected};
+use crate::reject::{RejectCode, Rejected};
 
 /// The most fences a robot keeps at once (one per zone of a long drift); more are refused.
 pub const MAX_FENCES: usize = 256;

@@ -38,6 +38,16 @@ pub async fn zone_queryable(
 }
 
 async fn answer(ns: &str, query: &Query, handler: &ZoneHandler) {
+    // `{ns}/zone/*/*` also meets queries meant for other keys (`{ns}/*/*/status`, `{ns}/**`):
+    // those are not orders, and get no answer from here (the query ends as this one drops).
+    let addressed = query
+        .key_expr()
+        .as_str()
+        .strip_prefix(ns)
+        .is_some_and(|rest| rest.starts_with("/zone/"));
+    if !addressed {
+        return;
+    }
     let format = asked_format(query).unwrap_or(Format::MsgPack);
     match judged(ns, query, handler).await {
         Ok(a) => reply_ok(query, query.key_expr().as_str(), &a, format).await,

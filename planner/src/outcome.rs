@@ -272,53 +272,6 @@ pub enum Reason {
 impl std::fmt::Display for Reason {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Reason::NearEdge {
-                leg,
-                aside_m,
-                length_m,
-            } => near_edge_text(f, *leg, *aside_m, *length_m),
-            Reason::TooWide { width_m, reach_m } => write!(
-                f,
-                "tunnel {width_m:.2} m across, the legs reach {reach_m:.2} m"
-            ),
-            Reason::LegTooLong {
-                leg,
-                length_m: Some(l),
-                max_m,
-            } => write!(
-                f,
-                "best {leg} contact is {l:.2} m away, the leg reaches {max_m:.3} m"
-            ),
-            Reason::LegTooLong {
-                leg,
-                length_m: None,
-                max_m,
-            } => write!(f, "no rock within {max_m:.3} m of the {leg} leg"),
-            Reason::LegTooShort { leg, length_m, min_m } => write!(
-                f,
-                "best {leg} contact is {length_m:.3} m away, the leg is at least {min_m:.3} m"
-            ),
-            Reason::OutsideCone {
-                leg,
-                off_normal_deg,
-                cone_deg,
-            } => write!(
-                f,
-                "best {leg} contact is {off_normal_deg:.0} deg off its normal, the friction cone is {cone_deg:.0} deg"
-            ),
-            Reason::SwingBlocked { side, at_deg, to_deg } => write!(
-                f,
-                "the {side} leg cannot swing open to {to_deg:.0} deg: folded, it meets the rock at {at_deg:.0} deg"
-            ),
-            Reason::JointOutOfRange {
-                side,
-                angle_deg,
-                min_deg,
-                max_deg,
-            } => write!(
-                f,
-                "the {side} joint would need {angle_deg:.0} deg, outside [{min_deg:.0}, {max_deg:.0}] deg"
-            ),
             Reason::DrillOutOfReach {
                 gap_m,
                 depth_m,
@@ -349,17 +302,6 @@ impl std::fmt::Display for Reason {
                 gap_m
             ),
             Reason::DrillTargetUnreachable { detail } => write!(f, "drill target: {detail}"),
-            Reason::HoldOutsideSection => {
-                f.write_str("the hold region lies outside the section")
-            }
-            Reason::OutOfReach { x_m, y_m, yaw_deg } => write!(
-                f,
-                "the deployer cannot hold the body at ({x_m:.2}, {y_m:.2}) m, yaw {yaw_deg:.0} deg"
-            ),
-            Reason::PayloadTooHeavy { load_kg, payload_kg } => write!(
-                f,
-                "the deployer's arm carries {payload_kg:.1} kg, the body and gripper are {load_kg:.1} kg"
-            ),
             Reason::PreloadUnbalanced {
                 least_n,
                 limit_n,
@@ -402,7 +344,76 @@ impl std::fmt::Display for Reason {
                 )?;
                 limited_by.map_or(Ok(()), |l| write!(f, " ({l})"))
             }
+            // The legs' and the deployer's reach.
+            other => reach_text(f, other),
         }
+    }
+}
+
+/// The text of a reason of reach (legs, joints, the deployer's arm); [`Reason`]'s `Display`
+/// writes the others.
+fn reach_text(f: &mut std::fmt::Formatter<'_>, reason: &Reason) -> std::fmt::Result {
+    match reason {
+        Reason::NearEdge {
+            leg,
+            aside_m,
+            length_m,
+        } => near_edge_text(f, *leg, *aside_m, *length_m),
+        Reason::TooWide { width_m, reach_m } => write!(
+            f,
+            "tunnel {width_m:.2} m across, the legs reach {reach_m:.2} m"
+        ),
+        Reason::LegTooLong {
+            leg,
+            length_m: Some(l),
+            max_m,
+        } => write!(
+            f,
+            "best {leg} contact is {l:.2} m away, the leg reaches {max_m:.3} m"
+        ),
+        Reason::LegTooLong {
+            leg,
+            length_m: None,
+            max_m,
+        } => write!(f, "no rock within {max_m:.3} m of the {leg} leg"),
+        Reason::LegTooShort { leg, length_m, min_m } => write!(
+            f,
+            "best {leg} contact is {length_m:.3} m away, the leg is at least {min_m:.3} m"
+        ),
+        Reason::OutsideCone {
+            leg,
+            off_normal_deg,
+            cone_deg,
+        } => write!(
+            f,
+            "best {leg} contact is {off_normal_deg:.0} deg off its normal, the friction cone is {cone_deg:.0} deg"
+        ),
+        Reason::SwingBlocked { side, at_deg, to_deg } => write!(
+            f,
+            "the {side} leg cannot swing open to {to_deg:.0} deg: folded, it meets the rock at {at_deg:.0} deg"
+        ),
+        Reason::JointOutOfRange {
+            side,
+            angle_deg,
+            min_deg,
+            max_deg,
+        } => write!(
+            f,
+            "the {side} joint would need {angle_deg:.0} deg, outside [{min_deg:.0}, {max_deg:.0}] deg"
+        ),
+        Reason::HoldOutsideSection => {
+            f.write_str("the hold region lies outside the section")
+        }
+        Reason::OutOfReach { x_m, y_m, yaw_deg } => write!(
+            f,
+            "the deployer cannot hold the body at ({x_m:.2}, {y_m:.2}) m, yaw {yaw_deg:.0} deg"
+        ),
+        Reason::PayloadTooHeavy { load_kg, payload_kg } => write!(
+            f,
+            "the deployer's arm carries {payload_kg:.1} kg, the body and gripper are {load_kg:.1} kg"
+        ),
+        // `Display` writes the others; a reason neither knows still says what it is.
+        other => write!(f, "{other:?}"),
     }
 }
 

@@ -14,7 +14,7 @@ use stinger_proto::fleet::{HolderArgs, HOLDER_REPORT_PERIOD_S, HOLDER_STALE_AFTE
 use stinger_proto::wire::RejectCode;
 use tokio::sync::mpsc;
 
-use crate::deployer::{again_on_no_reply, done_or_failed};
+use crate::again::{again_on_no_reply, done_or_failed};
 
 /// Where a report's answer goes.
 pub type Done = Box<dyn FnOnce(ActionResult) + Send>;

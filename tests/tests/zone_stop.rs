@@ -134,6 +134,13 @@ async fn a_zone_stop_holds_every_robot_in_it_until_cleared_and_reset() {
         );
     }
     assert_eq!(stinger.status().await.unwrap().phase, Phase::Stowed);
+    // A query meant for other keys that the zone queryable's key also meets is not an order:
+    // only the two status queryables answer it.
+    let replies = raw_get(fleet.session(), "fleet/*/*/status", None)
+        .await
+        .unwrap();
+    assert_eq!(replies.len(), 2, "{replies:?}");
+    assert!(replies.iter().all(|r| r.ok), "{replies:?}");
 
     // Stop 20-30 m: the deployer at the depot (0 m) is outside, the Stinger does not know
     // where it is. Each answer comes after its robot's loop applied the order.

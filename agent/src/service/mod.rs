@@ -57,18 +57,7 @@ impl Agent {
         let keys = RobotKeys::new(&config.namespace, &config.id)
             .map_err(crate::config::AgentConfigError::from)?;
         let spec = controller.spec().clone();
-        let config_report = ConfigReport {
-            wire_version: WIRE_VERSION,
-            robot_id: config.id.clone(),
-            namespace: config.namespace.clone(),
-            backend: config.backend.name().into(),
-            loop_hz: config.loop_hz,
-            time_scale: config.time_scale,
-            status_hz: config.status_hz,
-            telemetry_decimation: config.steps_per_tick().ceil().max(1.0) as u32,
-            spec: spec.clone(),
-            controller: serde_json::to_value(controller.config()).unwrap_or_default(),
-        };
+        let config_report = config_report(config, &controller);
         let first = report::status_report(
             &config.id,
             0,
@@ -137,14 +126,7 @@ impl Agent {
             .await?,
         );
 
-        let params = LoopParams {
-            robot_id: config.id.clone(),
-            backend_name: config.backend.name().into(),
-            pacing: config.pacing(),
-            nominal_dt_s: 1.0 / config.loop_hz,
-            holder_remote: config.holder == crate::config::HolderMode::Remote,
-            rest_hz: config.rest_hz(),
-        };
+        let params = loop_params(config);
         let outputs = Outputs {
             status: status_tx,
             events: events_tx,
@@ -298,4 +280,33 @@ fn zone_handler(requests: std_mpsc::Sender<Request>) -> stinger_node::zone::Zone
             stinger_node::query::await_loop(rx).await?
         })
     })
+}
+
+/// What the agent answers on `config`: its identity, rates and limits, the controller's
+/// configuration.
+fn config_report(config: &AgentConfig, controller: &Controller) -> ConfigReport {
+    ConfigReport {
+        wire_version: WIRE_VERSION,
+        robot_id: config.id.clone(),
+        namespace: config.namespace.clone(),
+        backend: config.backend.name().into(),
+        loop_hz: config.loop_hz,
+        time_scale: config.time_scale,
+        status_hz: config.status_hz,
+        telemetry_decimation: config.steps_per_tick().ceil().max(1.0) as u32,
+        spec: controller.spec().clone(),
+        controller: serde_json::to_value(controller.config()).unwrap_or_default(),
+    }
+}
+
+/// The control loop's fixed parameters, from the agent's configuration.
+fn loop_params(config: &AgentConfig) -> LoopParams {
+    LoopParams {
+        robot_id: config.id.clone(),
+        backend_name: config.backend.name().into(),
+        pacing: config.pacing(),
+        nominal_dt_s: 1.0 / config.loop_hz,
+        holder_remote: config.holder == crate::config::HolderMode::Remote,
+        rest_hz: config.rest_hz(),
+    }
 }

@@ -50,29 +50,13 @@ pub fn check_phase(c: &Controller, verb: Verb) -> Result<(), Rejection> {
     }
 }
 
-/// Whether a leg is out (longer than stowed) or loaded (pressing on rock) in the latest frame.
-pub(super) fn leg_out_or_loaded(c: &Controller) -> bool {
-    let Some(f) = c.last_frame.as_ref() else {
-        return false;
-    };
-    let out = f
-        .leg_length_m
-        .iter()
-        .any(|l| *l > c.spec.legs.min_length_m + 0.01);
-    let loaded = c
-        .legs
-        .iter()
-        .any(|l| l.force_n > c.config.contact_threshold_n);
-    out || loaded
-}
-
 /// The share of a full grip a holder must report before `release` when one is required.
 pub const FULL_GRIP: f64 = 0.99;
 
 /// `release` with a holder required: refused while a leg is out or loaded and the latest
 /// holder report is not a full grip (retracting would drop the robot).
 fn check_held(c: &Controller) -> Result<(), Rejection> {
-    if !c.holder_required || !leg_out_or_loaded(c) {
+    if !c.holder_required || !super::start::leg_out_or_loaded(c) {
         return Ok(());
     }
     match c.holder.reported {

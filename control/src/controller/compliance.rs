@@ -18,7 +18,7 @@
 use stinger_proto::kinematics::leg_direction_body;
 use stinger_proto::{Leg, RobotSpec};
 
-use super::handover::HandOverConfig;
+use super::handover_config::HandOverConfig;
 
 /// Standard gravity: the most of the body's weight the section's plane can carry.
 pub const STANDARD_GRAVITY_MPS2: f64 = 9.80665;

@@ -2,27 +2,13 @@
 //! validation against the robot's limits. `Default` is the paper scenario's configuration.
 
 use serde::{Deserialize, Serialize};
+use stinger_proto::mission::Phase;
 use stinger_proto::RobotSpec;
 
-use super::timeouts::{self, Timeouts};
-
-/// Why a configuration (or a command argument) was refused.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ConfigError {
-    /// A field is outside its allowed range.
-    #[error("{field} = {value} is out of range: allowed {allowed}")]
-    OutOfRange {
-        /// Dotted name of the field.
-        field: &'static str,
-        /// The value given.
-        value: f64,
-        /// The allowed range, in words.
-        allowed: String,
-    },
-    /// The TOML text could not be read.
-    #[error("controller configuration: {0}")]
-    Parse(String),
-}
+pub use super::config_error::ConfigError;
+use super::handover_config::HandOverConfig;
+use super::needs::NeedsConfig;
+use super::timeouts::Timeouts;
 
 /// The bracing and drilling policy's parameters. SI units.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -123,9 +109,9 @@ pub struct ControllerConfig {
     /// Per-phase time-outs (derived from the motions unless overridden).
     pub timeouts: Timeouts,
     /// The hand-over from the deployment robot's grip to the brace.
-    pub handover: super::handover::HandOverConfig,
+    pub handover: HandOverConfig,
     /// The consumable levels below which the robot asks a support robot for them.
-    pub needs: super::needs::NeedsConfig,
+    pub needs: NeedsConfig,
 }
 
 impl Default for ControllerConfig {
@@ -386,8 +372,44 @@ impl ControllerConfig {
         check("preload_tolerance", self.preload_tolerance, 0.01, 0.5)?;
         check("contact_band", self.contact_band, 0.01, 0.5)?;
         positive("preload_restore_max_s", self.preload_restore_max_s)?;
-        timeouts::validate(self, spec)?;
+        self.timeouts.validate(|phase| self.motion_s(spec, phase))?;
         Ok(())
+    }
+
+    /// The longest time `phase`'s motion can take at these speeds on `spec`'s robot: the full
+    /// stroke or angle range at the commanded speed. `None` for phases that do not time out.
+    pub fn motion_s(&self, spec: &RobotSpec, phase: Phase) -> Option<f64> {
+        let stroke_m = spec.legs.max_length_m - spec.legs.min_length_m;
+        let swing_s = (spec.side_joints.max_angle_rad - spec.side_joints.min_angle_rad)
+            / spec.side_joints.max_speed_rad_s;
+        let drill_out_s = |speed_mps: f64| spec.drill.stroke_m / speed_mps;
+        Some(match phase {
+            Phase::Opening => swing_s,
+            // Every leg may need its whole stroke; the dwell is held once all touch.
+            Phase::InitialBracing => stroke_m / self.contact_speed_mps + self.settle_s,
+            Phase::HardBracing => stroke_m / self.hard_speed_mps + self.hard_sustain_s,
+            Phase::DrillAligning => 2.0 * spec.drill.max_align_rad / self.drill_align_speed_rad_s,
+            Phase::DrillApproaching => drill_out_s(self.drill_approach_speed_mps),
+            // The whole stroke at the top feed speed (the rock may cut slower: then the limit,
+            // not the motion, ends the phase).
+            Phase::Drilling => drill_out_s(self.drill_feed_max_mps),
+            // Retract, then give the preload back at the re-brace speed (at most the slack a
+            // hole can add: the leg's share of the drill stroke is far less than a full leg
+            // stroke).
+            Phase::DrillRetracting => {
+                drill_out_s(self.drill_retract_speed_mps) + self.preload_restore_max_s
+            }
+            Phase::Releasing => stroke_m / self.release_speed_mps + swing_s,
+            Phase::Aborting => drill_out_s(self.drill_retract_speed_mps),
+            _ => return None,
+        })
+    }
+
+    /// The time-out in force for `phase`: the configured override, else derived from the
+    /// motion.
+    pub fn timeout_s(&self, spec: &RobotSpec, phase: Phase) -> Option<f64> {
+        let motion = self.motion_s(spec, phase)?;
+        Some(self.timeouts.limit_s(phase, motion))
     }
 }
 

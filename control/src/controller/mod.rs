@@ -2,7 +2,8 @@
 //! "Control Strategy"). It takes the time, a sensor frame and commands, and returns setpoints and
 //! events; it never reads a clock, a socket or a file.
 //!
-//! - [`config`]: thresholds, speeds, margins, and their validation.
+//! - [`config`]: thresholds, speeds, margins, and their validation (each phase's motion time
+//!   among them); `config_error` why one is refused, `handover_config` the hand-over's part.
 //! - [`timeouts`]: each phase's time-out, derived from stroke and speed.
 //! - `commands`: which command is valid in which phase, and what it starts.
 //! - `phases`: what each phase commands and when it ends.
@@ -26,9 +27,11 @@
 
 pub mod compliance;
 pub mod config;
+mod config_error;
 pub mod events;
 pub mod faults;
 pub mod handover;
+mod handover_config;
 pub mod needs;
 pub mod timeouts;
 

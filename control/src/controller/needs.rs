@@ -15,7 +15,7 @@ use stinger_proto::fleet::{Need, Supply};
 use stinger_proto::mission::{EventKind, FaultReason};
 use stinger_proto::Consumables;
 
-use super::config::ConfigError;
+use super::config_error::ConfigError;
 use super::Controller;
 
 /// A need is met once its level is this much (share of full) above its threshold, so a level

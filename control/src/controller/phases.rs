@@ -5,7 +5,7 @@
 use stinger_proto::mission::{EventKind, FaultReason, GoalOutcome, LimitEnd, Phase};
 use stinger_proto::{Leg, SensorFrame, Setpoints, Side};
 
-use super::{contact_watch, drilling, timeouts, Controller, LegState};
+use super::{contact_watch, drilling, Controller, LegState};
 
 /// Start initial bracing: forget earlier contacts, every leg extends.
 pub(super) fn start_bracing(c: &mut Controller) {
@@ -60,7 +60,8 @@ pub(super) fn step(c: &mut Controller, frame: &SensorFrame) -> Setpoints {
     let fault = check_limits(c, frame)
         .or_else(|| contact_watch::check(c, frame))
         .or_else(|| {
-            timeouts::timeout_s(&c.config, &c.spec, c.phase)
+            c.config
+                .timeout_s(&c.spec, c.phase)
                 .filter(|limit| c.time_s - c.phase_start_s > *limit)
                 .map(|limit_s| FaultReason::Timeout {
                     phase: c.phase,

@@ -10,6 +10,22 @@ use super::Controller;
 /// How far past its shortest a leg may stand and still count as retracted.
 const LEG_IN_MARGIN_M: f64 = 0.01;
 
+/// Whether a leg is out (longer than stowed) or loaded (pressing on rock) in the latest frame.
+pub(super) fn leg_out_or_loaded(c: &Controller) -> bool {
+    let Some(f) = c.last_frame.as_ref() else {
+        return false;
+    };
+    let out = f
+        .leg_length_m
+        .iter()
+        .any(|l| *l > c.spec.legs.min_length_m + LEG_IN_MARGIN_M);
+    let loaded = c
+        .legs
+        .iter()
+        .any(|l| l.force_n > c.config.contact_threshold_n);
+    out || loaded
+}
+
 /// The side legs stand at the targets the next brace opens them to.
 pub(super) fn sides_open(c: &Controller) -> bool {
     c.last_frame.is_some_and(|f| {

@@ -1,18 +1,23 @@
 //! The campaign file's deployer arms (`[robots.arms.ID]`): each names a deployer of the
 //! campaign and is checked as the planner checks an arm, the error naming the field.
 
-use stinger_plan::PlanError;
+use std::collections::BTreeMap;
 
-use super::file::{invalid, CampaignError, RobotIds};
+use stinger_plan::{DeployerArm, PlanError};
 
-/// Checks every arm of `r`.
-pub(super) fn check(r: &RobotIds) -> Result<(), CampaignError> {
-    for (id, arm) in &r.arms {
-        if !r.deployers.contains(id) {
+use super::error::{invalid, CampaignError};
+
+/// Checks every arm of `arms` against the campaign's `deployers`.
+pub(super) fn check(
+    arms: &BTreeMap<String, DeployerArm>,
+    deployers: &[String],
+) -> Result<(), CampaignError> {
+    for (id, arm) in arms {
+        if !deployers.contains(id) {
             return Err(invalid(
                 format!("robots.arms.{id}"),
                 id,
-                format!("a deployer of robots.deployers: {}", r.deployers.join(", ")),
+                format!("a deployer of robots.deployers: {}", deployers.join(", ")),
             ));
         }
         arm.validate().map_err(|e| match e {

@@ -9,40 +9,8 @@ use stinger_plan::DeployerArm;
 use stinger_proto::keys::{validate_id, validate_namespace};
 use stinger_proto::limits::{MAX_ROBOTS_PER_ROLE, MAX_SITES};
 
-/// Why a campaign file was refused (nothing was run).
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum CampaignError {
-    /// The file could not be read or parsed (syntax, wrong type, unknown key).
-    #[error("campaign file {path}: {detail}")]
-    File {
-        /// The file.
-        path: String,
-        /// What went wrong.
-        detail: String,
-    },
-    /// A value is wrong; the message names the field, the value and what is allowed.
-    #[error("campaign: {field} = {value} is not allowed; {allowed}")]
-    Invalid {
-        /// The field, dotted (`rules.assign.s1`).
-        field: String,
-        /// The value given.
-        value: String,
-        /// What is allowed.
-        allowed: String,
-    },
-}
-
-pub(super) fn invalid(
-    field: impl Into<String>,
-    value: impl Into<String>,
-    allowed: impl Into<String>,
-) -> CampaignError {
-    CampaignError::Invalid {
-        field: field.into(),
-        value: value.into(),
-        allowed: allowed.into(),
-    }
-}
+use super::error::invalid;
+pub use super::error::CampaignError;
 
 /// Which of the mine's sites to drill.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -304,7 +272,7 @@ impl CampaignFile {
                 }
             }
         }
-        super::arms::check(r)?;
+        super::arms::check(&r.arms, &r.deployers)?;
         Ok(())
     }
 

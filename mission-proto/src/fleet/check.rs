@@ -4,7 +4,7 @@
 
 use super::{HolderArgs, ResupplyArgs, SimGrip, SimPlace, SimRefill, Supply};
 use crate::keys::validate_id;
-use crate::wire::{RejectCode, Rejected};
+use crate::reject::{RejectCode, Rejected};
 
 /// A refusal of a value out of its range, naming the field, the value and the range.
 fn out_of_range(field: &str, value: impl std::fmt::Display, allowed: &str) -> Rejected {

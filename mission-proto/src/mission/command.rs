@@ -194,6 +194,17 @@ impl Verb {
     }
 }
 
+/// Parses a verb from its name, naming the allowed ones when it is not a verb.
+pub fn parse_verb(name: &str) -> Result<Verb, String> {
+    Verb::ALL
+        .into_iter()
+        .find(|v| v.name() == name)
+        .ok_or_else(|| {
+            let names: Vec<_> = Verb::ALL.iter().map(|v| v.name()).collect();
+            format!("unknown verb {name:?}; allowed {}", names.join(", "))
+        })
+}
+
 impl std::fmt::Display for Verb {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())

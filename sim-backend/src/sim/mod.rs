@@ -5,7 +5,8 @@
 //! Euler on x, y, yaw), drill, account energy, and read the sensors.
 //!
 //! - [`model`]: [`SimModel`]; [`state`]: [`SimState`] and its step.
-//! - `dynamics`: actuators, forces, truth and sensors of one step; `drill` the bit and cutting;
+//! - `dynamics`: actuators, forces, truth and sensors of one step; `drill` the bit and cutting
+//!   (`path` what it keeps between steps: the line's room, the hole);
 //!   `holder` the deployment robot's grip; `power` the electrical side; `supplies` the
 //!   consumables; `faults` injected and scheduled faults; `place` another section.
 //!
@@ -18,6 +19,7 @@ mod dynamics;
 mod faults;
 mod holder;
 pub mod model;
+mod path;
 mod place;
 mod power;
 pub mod state;

@@ -5,8 +5,8 @@
 
 use stinger_proto::{SensorFrame, Setpoints, Vec2};
 
-use super::drill::{DrillPath, Hole};
 use super::model::SimModel;
+use super::path::{DrillPath, Hole};
 use super::{check_input, JointRates};
 use crate::contact::TipContact;
 use crate::error::SimError;

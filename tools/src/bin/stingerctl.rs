@@ -29,6 +29,9 @@ enum Command {
     Fleet(stinger_tools::campaign::FleetArgs),
     /// Figures of the fleet: a campaign's speed, agents per machine.
     BenchFleet(stinger_tools::campaign::bench::BenchFleetArgs),
+    /// How soon a zone stop has stopped every robot in the zone (a local fleet), against a
+    /// status query to every robot.
+    BenchZone(stinger_tools::campaign::bench_zone::BenchZoneArgs),
     /// Every Stinger's status round trip through a router, against the router's own answer
     /// (the compose fleet at scale: deploy/bench-scale).
     BenchRouter(stinger_tools::fleet::bench_router::BenchRouterArgs),
@@ -92,10 +95,14 @@ fn main() -> std::process::ExitCode {
         Command::SimMission(args) => stinger_tools::sim_mission::run(args),
         Command::Plan(args) => stinger_tools::plan_cmd::run(args),
         Command::Mission(args) => stinger_tools::fleet::mission::run(args),
+        Command::Bench(args) if args.secure && args.bare_server_port.is_none() => {
+            stinger_tools::fleet::bench_secure::run(args)
+        }
         Command::Bench(args) => stinger_tools::fleet::bench::run(args),
         Command::Campaign(args) => stinger_tools::campaign::campaign(args),
         Command::Fleet(args) => stinger_tools::campaign::fleet(args),
         Command::BenchFleet(args) => stinger_tools::campaign::bench::run(args),
+        Command::BenchZone(args) => stinger_tools::campaign::bench_zone::run(args),
         Command::BenchRouter(args) => stinger_tools::fleet::bench_router::run(args),
         Command::Status(args) => stinger_tools::fleet::look::status(args),
         Command::Watch(args) => stinger_tools::fleet::look::watch(args),

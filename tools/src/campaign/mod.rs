@@ -5,8 +5,10 @@
 //! these are its commands.
 //!
 //! - [`bench`]: `stingerctl bench-fleet`, the campaign's speed and agents per machine.
+//! - [`bench_zone`]: `stingerctl bench-zone`, how soon a zone stop has stopped every robot.
 
 pub mod bench;
+pub mod bench_zone;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;

@@ -8,7 +8,7 @@
 //! - the control loop's tick period (p50, p99, max) idle and under that load;
 //! - the agent's CPU (share of one core) and memory (resident set).
 //!
-//! `--secure` measures instead what secure mode costs (`super::bench_secure`).
+//! `--secure` measures instead what secure mode costs (`bench_secure`).
 
 use std::path::PathBuf;
 use std::process::{Child, Command as Process, ExitCode, Stdio};
@@ -216,11 +216,10 @@ pub(crate) fn agent_bin(args: &BenchArgs) -> anyhow::Result<PathBuf> {
     Ok(agent_bin)
 }
 
-/// Runs `bench`.
+/// Runs `bench` (with `--secure`, see [`super::bench_secure::run`]).
 pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
     match args.bare_server_port {
         Some(port) => block_on(bare_server(port, args.bare_size)),
-        None if args.secure => block_on(super::bench_secure::bench(args)),
         None => block_on(bench(args)),
     }
 }

@@ -16,6 +16,7 @@ use serde::Serialize;
 use stinger_client::{Fleet, Mode, Robot, ZenohOptions};
 
 use super::bench::{agent_bin, free_port, latency, BenchArgs, Child_, Latency};
+use super::net::block_on;
 use stinger_secure::certs::{generate, CertsArgs};
 
 /// What `bench --secure` measures.
@@ -94,6 +95,11 @@ async fn connect(options: &ZenohOptions) -> anyhow::Result<(Fleet, f64)> {
             Err(_) => tokio::time::sleep(Duration::from_millis(100)).await,
         }
     }
+}
+
+/// Runs `bench --secure`.
+pub fn run(args: BenchArgs) -> anyhow::Result<ExitCode> {
+    block_on(bench(args))
 }
 
 /// Runs `bench --secure`.
