@@ -301,9 +301,13 @@ impl ZoneFences {
                 f.zone, f.by, f.from_m, f.to_m
             ),
             (None, ZoneAction::Stop) => format!("not in {zone}: it keeps the fence"),
-            (None, ZoneAction::Clear) => {
+            (None, ZoneAction::Clear) if was_held => {
                 format!("{zone} cleared by {}: reset the robot to move it", order.by)
             }
+            (None, ZoneAction::Clear) => format!(
+                "{zone} cleared by {}: no zone was stopping this robot",
+                order.by
+            ),
         };
         Ok(ZoneChange {
             stop_now: !was_held && holding.is_some(),

@@ -140,8 +140,22 @@ fn reset_is_refused_until_every_zone_holding_the_robot_is_cleared() {
         .apply("stinger/s1", "zone-2", ZoneAction::Clear, &clear(), at)
         .unwrap();
     assert!(!c.answer.stopped && !c.stop_now);
+    assert!(
+        c.answer.note.contains("reset the robot"),
+        "{}",
+        c.answer.note
+    );
     assert!(fences.refusal("reset", at).is_none());
     assert!(fences.fences().is_empty());
+    // A clear for a robot no zone was stopping does not ask for a reset.
+    let c = fences
+        .apply("stinger/s1", "zone-2", ZoneAction::Clear, &clear(), at)
+        .unwrap();
+    assert!(
+        c.answer.note.contains("no zone was stopping"),
+        "{}",
+        c.answer.note
+    );
 }
 
 #[test]
