@@ -247,6 +247,17 @@ mod tests {
             .unwrap_or_default()
     }
 
+    /// The rule ids of subject `cn`'s policy.
+    fn policy_rules(acl: &Value, cn: &str) -> Vec<String> {
+        let p = acl["policies"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|p| p["subjects"][0] == cn)
+            .unwrap();
+        serde_json::from_value(p["rules"].clone()).unwrap()
+    }
+
     #[test]
     fn a_robot_owns_its_keys_only_and_an_observer_owns_none() {
         let acl = access_control("fleet", &subjects());
@@ -263,15 +274,7 @@ mod tests {
             "{d1:?}"
         );
         assert!(rule_keys(&acl, "own-observer-viewer").is_empty());
-        let policy = |cn: &str| -> Vec<String> {
-            let p = acl["policies"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .find(|p| p["subjects"][0] == cn)
-                .unwrap();
-            serde_json::from_value(p["rules"].clone()).unwrap()
-        };
+        let policy = |cn: &str| policy_rules(&acl, cn);
         assert!(!policy("observer-viewer").contains(&"command".to_string()));
         assert!(policy("deployer-d1").contains(&"hand-over-deployer-d1".to_string()));
         assert!(!policy("deployer-d1").contains(&"command".to_string()));
@@ -316,15 +319,7 @@ mod tests {
             );
         }
         // The mission's `cmd/**` is a mission subject's, never a deployer's.
-        let policy = |cn: &str| -> Vec<String> {
-            let p = acl["policies"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .find(|p| p["subjects"][0] == cn)
-                .unwrap();
-            serde_json::from_value(p["rules"].clone()).unwrap()
-        };
+        let policy = |cn: &str| policy_rules(&acl, cn);
         let d2_rules = policy("deployer-d2");
         assert!(!d2_rules.contains(&"hand-over-deployer-d1".to_string()));
         assert!(!d2_rules.contains(&"command".to_string()));
@@ -337,15 +332,7 @@ mod tests {
         let acl = access_control("fleet", &subjects);
         assert_eq!(rule_keys(&acl, "zone-order"), ["fleet/zone/*/*"]);
         assert_eq!(rule_keys(&acl, "zone-answer"), ["fleet/zone/*/*"]);
-        let rules = |cn: &str| -> Vec<String> {
-            let p = acl["policies"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .find(|p| p["subjects"][0] == cn)
-                .unwrap();
-            serde_json::from_value(p["rules"].clone()).unwrap()
-        };
+        let rules = |cn: &str| policy_rules(&acl, cn);
         for cn in ["stinger-s1", "deployer-d1"] {
             let r = rules(cn);
             assert!(r.contains(&"zone-answer".to_string()), "{cn}: {r:?}");
