@@ -31,6 +31,7 @@ mod goals;
 mod holes;
 mod recovery;
 mod site;
+mod zone;
 
 use goals::{brace_command, deployer_goal, goal_words, stinger_goal};
 use recovery::{free_deployer, park, recover};
@@ -49,6 +50,9 @@ pub struct RunOptions {
     /// Wall-clock time a Stinger's liveliness token may be gone (a cut network, a restarting
     /// router) before the Stinger is out of the campaign and its site failed.
     pub lost_after: Duration,
+    /// Wall-clock time the campaign waits for a zone stop holding its robots to be cleared
+    /// before the step it stopped fails.
+    pub zone_wait: Duration,
 }
 
 impl Default for RunOptions {
@@ -56,6 +60,7 @@ impl Default for RunOptions {
         Self {
             verbose: false,
             lost_after: DEFAULT_LOST_AFTER,
+            zone_wait: DEFAULT_ZONE_WAIT,
         }
     }
 }
@@ -64,6 +69,10 @@ impl Default for RunOptions {
 /// (both seen to heal in a few seconds, docs/fleet.md), short enough that a dead Stinger's site
 /// is failed within the minute.
 pub const DEFAULT_LOST_AFTER: Duration = Duration::from_secs(20);
+
+/// How long a campaign waits out a zone stop by default: a shift's inspection of a stretch of
+/// drift, not a forgotten stop.
+pub const DEFAULT_ZONE_WAIT: Duration = Duration::from_secs(3600);
 
 /// How long a robot's clock may stand still (or its status not answer) on the network before
 /// the goal it runs is given up: a running robot's clock moves with every status (10 Hz), and
@@ -95,6 +104,10 @@ struct Ctx {
     options: RunOptions,
     /// How long one goal may take on the robot's own clock (the campaign's `site_timeout_s`).
     goal_limit_s: f64,
+    /// Every Stinger, by id (a zone stop is waited out for the Stinger a deployer serves).
+    stingers: HashMap<String, Robot>,
+    /// Every deployment robot (the one holding a Stinger is found by its status).
+    deployers: Vec<RoleRobot>,
 }
 
 impl Ctx {
@@ -161,6 +174,13 @@ impl Ctx {
             limit_s: self.goal_limit_s,
             stall: STALL_AFTER,
         }
+    }
+
+    /// The site `stinger` is on now, if any.
+    fn site_of(&self, stinger: &str) -> Option<String> {
+        let s = self.shared.lock().ok()?;
+        let i = *s.current.get(stinger)?;
+        Some(s.results[i].site.clone())
     }
 
     fn is_present(&self, stinger: &str) -> bool {
@@ -232,9 +252,17 @@ pub async fn run_campaign(
 
     let (pool_tx, pool_rx) = mpsc::unbounded_channel();
     let (deployers_left, _) = watch::channel(deployers.len());
-    for d in deployers {
-        let _ = pool_tx.send(d.with_timeout(Duration::from_secs(10)));
+    let deployers: Vec<_> = deployers
+        .into_iter()
+        .map(|d| d.with_timeout(Duration::from_secs(10)))
+        .collect();
+    for d in &deployers {
+        let _ = pool_tx.send(d.clone());
     }
+    let stingers: Vec<_> = stingers
+        .into_iter()
+        .map(|r| r.with_timeout(Duration::from_secs(10)))
+        .collect();
     let results = campaign
         .sites
         .iter()
@@ -255,6 +283,11 @@ pub async fn run_campaign(
         present,
         options,
         goal_limit_s: campaign.site_timeout_s,
+        stingers: stingers
+            .iter()
+            .map(|r| (r.id().to_string(), r.clone()))
+            .collect(),
+        deployers,
     });
 
     let support_tasks: Vec<_> = supports
@@ -263,12 +296,7 @@ pub async fn run_campaign(
         .collect();
     let tasks: Vec<_> = stingers
         .into_iter()
-        .map(|r| {
-            tokio::spawn(stinger_task(
-                ctx.clone(),
-                r.with_timeout(Duration::from_secs(10)),
-            ))
-        })
+        .map(|r| tokio::spawn(stinger_task(ctx.clone(), r)))
         .collect();
     for t in tasks {
         if let Err(e) = t.await {

@@ -27,6 +27,7 @@ pub fn kind_colour(kind: ActivityKind) -> RGBColor {
         ActivityKind::Release => RGBColor(240, 200, 40),
         ActivityKind::Resupply => RGBColor(20, 180, 190),
         ActivityKind::Recover => RGBColor(220, 40, 40),
+        ActivityKind::ZoneStop => RGBColor(90, 90, 90),
     }
 }
 

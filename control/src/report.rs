@@ -147,6 +147,7 @@ pub fn status_report(
         holder: None,
         station_m: None,
         needs: status.needs.clone(),
+        zone_stop: None,
     }
 }
 

@@ -257,6 +257,10 @@ pub struct StatusReport {
     /// The consumables below their thresholds now (each raised once as `need_raised`).
     #[serde(default)]
     pub needs: Vec<Need>,
+    /// The zone stop that made the robot's stop, from the stop until its `reset` (refused
+    /// while the zone is stopped); `None` otherwise, and for a stop that was there before.
+    #[serde(default)]
+    pub zone_stop: Option<crate::zone::Fence>,
 }
 
 /// The holder the robot last heard from, in `status.holder`.

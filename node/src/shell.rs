@@ -15,7 +15,7 @@ use stinger_proto::fleet::RobotReply;
 use stinger_proto::fleet::RoleKeys;
 use stinger_proto::mission::GoalId;
 use stinger_proto::wire::{RejectCode, Rejected};
-use stinger_proto::zone::{ZoneAction, ZoneAnswer, ZoneEvent, ZoneFences, ZoneOrder};
+use stinger_proto::zone::{Fence, ZoneAction, ZoneAnswer, ZoneEvent, ZoneFences, ZoneOrder};
 use tokio::sync::{mpsc, oneshot, watch};
 use tokio::task::JoinHandle;
 use zenoh::query::Query;
@@ -52,12 +52,14 @@ pub trait Model: Send + 'static {
     fn take_events(&mut self) -> Vec<Self::Event>;
     /// An event's number (`seq`).
     fn event_seq(event: &Self::Event) -> u64;
-    /// The status, numbered `seq`.
-    fn status(&self, seq: u64) -> Self::Status;
+    /// The status, numbered `seq`, with the zone stop that made the robot's stop (`None`: none).
+    fn status(&self, seq: u64, zone_stop: Option<&Fence>) -> Self::Status;
     /// Logs the last event.
     fn stopping(&mut self, reason: &str);
     /// Where the robot stands along the drift, metres (`None`: it does not know).
     fn station_m(&self) -> Option<f64>;
+    /// Whether it is stopped (an `estop` not yet reset).
+    fn is_stopped(&self) -> bool;
     /// Logs a zone event; when it stops the robot now (`stopped_now`), stops it as `estop`.
     fn zone_event(&mut self, event: ZoneEvent);
 }
@@ -147,7 +149,7 @@ impl<M: Model> RoleRobot<M> {
     ) -> Result<RoleRobot<M>, ServiceError> {
         let keys = params.keys.clone();
         let role = Arc::new(role);
-        let (status_tx, status_rx) = watch::channel(model.status(0));
+        let (status_tx, status_rx) = watch::channel(model.status(0, None));
         let (events_tx, events_rx) = mpsc::unbounded_channel();
         let (to_loop, from_shell) = mpsc::unbounded_channel();
 
@@ -281,6 +283,9 @@ async fn run_loop<R: Role>(
     let mut last = tokio::time::Instant::now();
     let mut fences = ZoneFences::default();
     let mut held = false;
+    // The zone stop that made the robot's stop, until its reset (a stop already there, a
+    // person's estop, stays its own).
+    let mut zone_stopped: Option<Fence> = None;
     loop {
         let mut stop = None;
         tokio::select! {
@@ -290,14 +295,21 @@ async fn run_loop<R: Role>(
                     let refused = (verb == "reset")
                         .then(|| fences.refusal(&verb, model.station_m()))
                         .flatten();
-                    let _ = reply.send(match refused {
+                    let result = match refused {
                         Some(r) => Err(r),
                         None => model.command(c),
-                    });
+                    };
+                    if verb == "reset" && result.is_ok() {
+                        zone_stopped = None;
+                    }
+                    let _ = reply.send(result);
                 }
                 Some(Msg::Zone { zone, action, order, reply }) => {
                     let change = fences.apply(&label, &zone, action, &order, model.station_m());
                     if let Ok(change) = &change {
+                        if change.stop_now && !model.is_stopped() {
+                            zone_stopped = fences.holding(model.station_m()).cloned();
+                        }
                         model.zone_event(ZoneEvent::of(change, &order.by));
                         held = change.answer.stopped;
                     }
@@ -317,6 +329,9 @@ async fn run_loop<R: Role>(
         // A robot that drove into a stopped zone is stopped there.
         let station = model.station_m();
         if let Some((change, by)) = fences.entered(&label, held, station) {
+            if !model.is_stopped() {
+                zone_stopped = fences.holding(station).cloned();
+            }
             model.zone_event(ZoneEvent::of(&change, &by));
         }
         held = fences.holding(station).is_some();
@@ -330,7 +345,7 @@ async fn run_loop<R: Role>(
             let _ = events.send(e);
         }
         seq += 1;
-        let _ = status.send(model.status(seq));
+        let _ = status.send(model.status(seq, zone_stopped.as_ref()));
         if stop.is_some() {
             return;
         }

@@ -468,6 +468,7 @@ mod tests {
             holder: None,
             station_m: Some(61.0),
             needs: vec![],
+            zone_stop: None,
         }
     }
 

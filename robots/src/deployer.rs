@@ -16,6 +16,7 @@ use stinger_fleet::robot::RobotEventMessage;
 use stinger_proto::codec::Format;
 use stinger_proto::mission::{EventKind, GoalId};
 use stinger_proto::wire::{AgentEvent, EventBody, Rejected};
+use stinger_proto::zone::Fence;
 use stinger_proto::RobotSpec;
 use tokio::sync::mpsc;
 
@@ -71,9 +72,10 @@ impl Model for DeployerModel {
     fn take_events(&mut self) -> Vec<RobotEventMessage> {
         self.0.take_events()
     }
-    fn status(&self, seq: u64) -> DeployerStatus {
+    fn status(&self, seq: u64, zone_stop: Option<&Fence>) -> DeployerStatus {
         DeployerStatus {
             seq,
+            zone_stop: zone_stop.cloned(),
             ..self.0.status()
         }
     }
@@ -82,6 +84,9 @@ impl Model for DeployerModel {
     }
     fn station_m(&self) -> Option<f64> {
         Some(self.0.station_m())
+    }
+    fn is_stopped(&self) -> bool {
+        self.0.is_stopped()
     }
     fn zone_event(&mut self, event: stinger_proto::zone::ZoneEvent) {
         self.0.zone_event(event)

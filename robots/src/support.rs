@@ -12,6 +12,7 @@ use stinger_proto::codec::{self, Format};
 use stinger_proto::fleet::every_stinger_status;
 use stinger_proto::mission::GoalId;
 use stinger_proto::wire::{Rejected, StatusReport};
+use stinger_proto::zone::Fence;
 use tokio::sync::mpsc;
 use zenoh::sample::{Sample, SampleKind};
 
@@ -59,9 +60,10 @@ impl Model for SupportModel {
     fn take_events(&mut self) -> Vec<RobotEventMessage> {
         self.0.take_events()
     }
-    fn status(&self, seq: u64) -> SupportStatus {
+    fn status(&self, seq: u64, zone_stop: Option<&Fence>) -> SupportStatus {
         SupportStatus {
             seq,
+            zone_stop: zone_stop.cloned(),
             ..self.0.status()
         }
     }
@@ -70,6 +72,9 @@ impl Model for SupportModel {
     }
     fn station_m(&self) -> Option<f64> {
         Some(self.0.station_m())
+    }
+    fn is_stopped(&self) -> bool {
+        self.0.is_stopped()
     }
     fn zone_event(&mut self, event: stinger_proto::zone::ZoneEvent) {
         self.0.zone_event(event)

@@ -168,6 +168,7 @@ async fn a_campaign_of_several_sites_completes_with_every_hand_over_in_order() {
         RunOptions {
             verbose: true,
             lost_after: std::time::Duration::from_secs(2),
+            ..RunOptions::default()
         },
     )
     .await
@@ -238,6 +239,7 @@ async fn a_site_the_planner_refuses_is_skipped_with_its_reason() {
         RunOptions {
             verbose: true,
             lost_after: std::time::Duration::from_secs(2),
+            ..RunOptions::default()
         },
     )
     .await
@@ -315,6 +317,7 @@ async fn a_stinger_killed_mid_drill_fails_its_site_and_the_campaign_finishes_the
         RunOptions {
             verbose: true,
             lost_after: std::time::Duration::from_secs(2),
+            ..RunOptions::default()
         },
     )
     .await
@@ -330,4 +333,158 @@ async fn a_stinger_killed_mid_drill_fails_its_site_and_the_campaign_finishes_the
     assert!(reason.contains("s2") && reason.contains("lost"), "{reason}");
     assert_eq!(drilled(&report), ["a", "b"], "{}", report.table());
     assert!(!report.succeeded());
+}
+
+/// The first of `ids` seen in `phase` (status polled every 20 ms), within `within`.
+async fn first_in_phase(fleet: &Fleet, ids: &[&str], phase: Phase, within: Duration) -> String {
+    let deadline = Instant::now() + within;
+    while Instant::now() < deadline {
+        for id in ids {
+            let r = fleet
+                .robot(id)
+                .unwrap()
+                .with_timeout(Duration::from_secs(2));
+            if r.status().await.is_ok_and(|s| s.phase == phase) {
+                return id.to_string();
+            }
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    panic!("none of {ids:?} reached {phase} within {within:?}");
+}
+
+/// Issue 23: a zone stop over the stretch where a Stinger drills stops every robot in it
+/// before each answers (the drilling Stinger keeps its brace), nothing it holds moves until the
+/// clear; then the campaign resets the robots the zone stopped, drills the hole again and ends
+/// with every site drilled, the site's report naming the zone, who stopped it and whom it held.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_zone_stop_mid_campaign_holds_its_robots_and_the_campaign_resumes_after_the_clear() {
+    use stinger_fleet::campaign::ActivityKind;
+    use stinger_fleet::deployer::DeployerStatus;
+    use stinger_proto::zone::{ZoneAction, ZoneOrder};
+
+    let (c, mine, dir) = campaign(
+        "zone-stop",
+        "sites = [\"a\", \"b\", \"c\"]\n[robots]\nstingers = [\"s1\", \"s2\"]\n\
+         deployers = [\"d1\"]\nsupport = [\"u1\"]\n[drill]\ndepth_mm = 40\n",
+    );
+    let mut local = launch(&c).await;
+    let fleet = local.fleet.clone();
+    let ask = Duration::from_secs(2);
+    let runner = run_campaign(
+        &local.fleet,
+        &c,
+        mine.depot_station_m,
+        RunOptions {
+            verbose: true,
+            lost_after: Duration::from_secs(2),
+            ..RunOptions::default()
+        },
+    );
+    let operator = async {
+        let id = first_in_phase(
+            &fleet,
+            &["s1", "s2"],
+            Phase::Drilling,
+            Duration::from_secs(120),
+        )
+        .await;
+        let stinger = fleet.robot(&id).unwrap().with_timeout(ask);
+        let before = stinger.status().await.unwrap();
+        let station = before
+            .station_m
+            .expect("a placed Stinger knows its station");
+        let order = ZoneOrder {
+            by: "zone-test".into(),
+            from_m: station - 0.5,
+            to_m: station + 0.5,
+            margin_m: 0.5,
+        };
+        let stop = fleet
+            .zone("zone-t", ZoneAction::Stop, &order, ask)
+            .await
+            .unwrap();
+        assert!(
+            stop.silent.is_empty() && stop.refusals.is_empty(),
+            "{stop:?}"
+        );
+        // Every robot that says the zone stops it is stopped already (it answers after).
+        for a in &stop.answers {
+            let (role, rid) = a.robot.split_once('/').unwrap();
+            let stopped = match role {
+                "stinger" => {
+                    fleet.robot(rid).unwrap().status().await.unwrap().phase == Phase::EStop
+                }
+                "deployer" => {
+                    let s: DeployerStatus = fleet.deployer(rid).unwrap().status().await.unwrap();
+                    s.state == "e_stop"
+                }
+                _ => continue,
+            };
+            assert_eq!(a.stopped, stopped, "{a:?}");
+        }
+        let held = stinger.status().await.unwrap();
+        assert_eq!(held.phase, Phase::EStop);
+        assert_eq!(
+            held.zone_stop.as_ref().map(|f| f.zone.as_str()),
+            Some("zone-t")
+        );
+        assert!(
+            held.forces.leg_force_n.iter().all(|f| *f > 50.0),
+            "its brace kept: {:?}",
+            held.forces.leg_force_n
+        );
+        // Nothing it holds moves while the zone is stopped (80 s of robot time).
+        tokio::time::sleep(Duration::from_secs(2)).await;
+        let later = stinger.status().await.unwrap();
+        assert_eq!(later.phase, Phase::EStop);
+        assert!(
+            (later.drill_depth_m - held.drill_depth_m).abs() < 1e-6,
+            "the drill moved: {} -> {}",
+            held.drill_depth_m,
+            later.drill_depth_m
+        );
+        let clear = fleet
+            .zone("zone-t", ZoneAction::Clear, &order, ask)
+            .await
+            .unwrap();
+        assert!(clear.answers.iter().all(|a| !a.stopped), "{clear:?}");
+        (id, held.drill_depth_m)
+    };
+    let (report, (id, depth_at_stop)) = tokio::join!(runner, operator);
+    let report = report.unwrap();
+    eprintln!("{}", report.table());
+    local.procs.stop_all(Duration::from_secs(5));
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(report.succeeded(), "{}", report.table());
+    assert_eq!(drilled(&report), ["a", "b", "c"], "{}", report.table());
+    // The drilling Stinger's site waited with it; any other wait (a deployer driving into the
+    // fence, a Stinger that does not know its station) was this zone's too.
+    let waits: Vec<_> = report.sites.iter().flat_map(|s| &s.zone_waits).collect();
+    assert!(
+        waits.iter().all(
+            |w| (w.zone.as_str(), w.by.as_str()) == ("zone-t", "zone-test") && w.end_s > w.start_s
+        ),
+        "{waits:?}"
+    );
+    let site = report
+        .sites
+        .iter()
+        .find(|s| {
+            s.stinger.as_deref() == Some(id.as_str())
+                && s.zone_waits.iter().any(|w| w.robots.contains(&id))
+        })
+        .unwrap_or_else(|| panic!("no site of {id} waited with it: {waits:?}"));
+    assert!(
+        site.depth_m >= 0.039,
+        "drilled to depth after the stop at {depth_at_stop} m: {}",
+        site.depth_m
+    );
+    assert!(
+        report
+            .timeline
+            .iter()
+            .any(|a| a.robot == id && a.kind == ActivityKind::ZoneStop),
+        "the wait is on the timeline"
+    );
 }

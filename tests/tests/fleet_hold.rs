@@ -183,6 +183,7 @@ async fn a_slip_while_unheld_is_held_by_a_deployer_before_anything_moves_and_the
         RunOptions {
             verbose: true,
             lost_after: Duration::from_secs(2),
+            ..RunOptions::default()
         },
     )
     .await

@@ -90,6 +90,7 @@ async fn each_hole_of_a_pattern_is_drilled_to_depth_at_its_thrust_and_the_brace_
         RunOptions {
             verbose: true,
             lost_after: Duration::from_secs(2),
+            ..RunOptions::default()
         },
     )
     .await

@@ -174,6 +174,7 @@ async fn measure(
         RunOptions {
             verbose: std::env::var_os("STINGER_CAMPAIGN_VERBOSE").is_some(),
             lost_after: Duration::from_secs(2),
+            ..RunOptions::default()
         },
     )
     .await

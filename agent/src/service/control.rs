@@ -182,6 +182,8 @@ pub struct ControlLoop {
     fences: stinger_proto::zone::ZoneFences,
     /// Whether a fence held the robot at the last check.
     zone_held: bool,
+    /// The zone stop that made the robot's stop, until its reset.
+    zone_stopped: Option<stinger_proto::zone::Fence>,
     /// The fractional control steps carried from tick to tick.
     carry: f64,
     /// Wakes of the loop that ran ticks (status `link.wakes`).
@@ -221,6 +223,7 @@ impl ControlLoop {
             station_m: None,
             fences: Default::default(),
             zone_held: false,
+            zone_stopped: None,
             carry: 0.0,
             wakes: 0,
             resting: false,
@@ -326,6 +329,7 @@ impl ControlLoop {
         );
         status.holder = self.holder_status();
         status.station_m = self.station_m;
+        status.zone_stop = self.zone_stopped.clone();
         self.status_seq += 1;
         self.out.status.send_replace(status);
     }

@@ -3,10 +3,12 @@
 
 use stinger_client::{ClientError, Robot, RoleRobot};
 use stinger_fleet::campaign::ActivityKind;
+use stinger_fleet::deployer::DeployerStatus;
 use stinger_fleet::robot::{PlacedPlan, RobotOutcome};
 use stinger_proto::mission::{BraceArgs, GoalId};
-use stinger_proto::wire::GoalStatus;
+use stinger_proto::wire::{GoalState, GoalStatus};
 
+use super::zone::{wait_out_zone, ZoneRobot, MAX_ZONE_STOPS};
 use super::*;
 use crate::deadline::{Overrun, RobotDeadline, Seen};
 
@@ -28,10 +30,61 @@ pub(super) fn goal_words(g: &GoalStatus) -> String {
     }
 }
 
+/// Runs a Stinger goal to its end, unless the Stinger disappears first; one that a zone stop
+/// ended (the Stinger or the deployer holding it stopped) runs again once the zone is cleared
+/// and they are reset ([`wait_out_zone`]).
+pub(super) async fn stinger_goal(
+    ctx: &Ctx,
+    robot: &Robot,
+    command: stinger_proto::mission::Command,
+) -> Result<GoalStatus, Stop> {
+    let mut stops = 0;
+    loop {
+        let ended = stinger_goal_once(ctx, robot, command.clone()).await;
+        let short = match &ended {
+            Ok(g) => !matches!(g.state, GoalState::Succeeded | GoalState::Halted),
+            Err(Stop::Failed(_)) => true,
+            Err(_) => false,
+        };
+        if !short || stops >= MAX_ZONE_STOPS {
+            return ended;
+        }
+        let holders = holders_of(ctx, robot.id()).await;
+        let mut robots = vec![ZoneRobot::Stinger(robot)];
+        robots.extend(holders.iter().map(ZoneRobot::Deployer));
+        let site = ctx.site_of(robot.id());
+        match wait_out_zone(ctx, robot.id(), site.as_deref(), &robots).await {
+            Ok(true) => stops += 1,
+            Ok(false) => return ended,
+            Err(why) => return Err(Stop::Failed(format!("{}: {why}", stop_or_goal(ended)))),
+        }
+    }
+}
+
+/// The deployers whose status says they hold Stinger `id`.
+async fn holders_of(ctx: &Ctx, id: &str) -> Vec<RoleRobot> {
+    let mut out = Vec::new();
+    for d in &ctx.deployers {
+        if let Ok(s) = d.status::<DeployerStatus>().await {
+            if s.holding.is_some_and(|h| h.stinger == id) {
+                out.push(d.clone());
+            }
+        }
+    }
+    out
+}
+
+fn stop_or_goal(ended: Result<GoalStatus, Stop>) -> String {
+    match ended {
+        Ok(g) => goal_words(&g),
+        Err(s) => super::stop_words(s),
+    }
+}
+
 /// Runs a Stinger goal to its end, unless the Stinger disappears first. Its time is judged on
 /// the Stinger's own clock ([`Ctx::goal_limit`]); a goal given up is aborted on the Stinger, so
 /// its recovery finds it still (not retracting its drill, say).
-pub(super) async fn stinger_goal(
+async fn stinger_goal_once(
     ctx: &Ctx,
     robot: &Robot,
     command: stinger_proto::mission::Command,
@@ -153,8 +206,44 @@ pub(super) fn client_stop(ctx: &Ctx, stinger: &str, what: &str, e: ClientError) 
     }
 }
 
-/// A deployer goal that must succeed; the Stinger's loss wins over the deployer's answer.
+/// A deployer goal that must succeed; the Stinger's loss wins over the deployer's answer. One
+/// that a zone stop ended (the deployer or its Stinger stopped) runs again once the zone is
+/// cleared and they are reset ([`wait_out_zone`]).
 pub(super) async fn deployer_goal<A: serde::Serialize>(
+    ctx: &Ctx,
+    d: &RoleRobot,
+    stinger: &str,
+    verb: &str,
+    args: &A,
+    site: Option<&str>,
+    kind: ActivityKind,
+) -> Result<RobotOutcome, Stop> {
+    let mut stops = 0;
+    loop {
+        let ended = deployer_goal_once(ctx, d, stinger, verb, args, site, kind).await;
+        if !matches!(ended, Err(Stop::Failed(_))) || stops >= MAX_ZONE_STOPS {
+            return ended;
+        }
+        let mut robots = vec![ZoneRobot::Deployer(d)];
+        if let Some(s) = ctx.stingers.get(stinger) {
+            robots.push(ZoneRobot::Stinger(s));
+        }
+        match wait_out_zone(ctx, stinger, site, &robots).await {
+            Ok(true) => stops += 1,
+            Ok(false) => return ended,
+            Err(why) => return Err(Stop::Failed(format!("{}: {why}", stop_or_goal_of(ended)))),
+        }
+    }
+}
+
+fn stop_or_goal_of(ended: Result<RobotOutcome, Stop>) -> String {
+    match ended {
+        Ok(o) => o.to_string(),
+        Err(s) => super::stop_words(s),
+    }
+}
+
+async fn deployer_goal_once<A: serde::Serialize>(
     ctx: &Ctx,
     d: &RoleRobot,
     stinger: &str,

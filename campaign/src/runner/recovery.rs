@@ -11,6 +11,7 @@ use stinger_fleet::robot::RobotOutcome;
 use stinger_proto::mission::Phase;
 use stinger_proto::wire::GoalState;
 
+use super::zone::{wait_out_zone, ZoneRobot};
 use super::*;
 
 /// Puts a carried Stinger back at the last site it braced at and braces it there (the
@@ -160,7 +161,13 @@ pub(super) async fn recover(
             .await
             .map_err(|e| failed(format!("hold: {e}")))?;
     }
-    if matches!(status.phase, Phase::Fault | Phase::EStop) {
+    if status.zone_stop.is_some() {
+        // A zone's stop: its reset waits for the zone's clear.
+        let robots = [ZoneRobot::Stinger(robot)];
+        wait_out_zone(ctx, id, Some(&site.id), &robots)
+            .await
+            .map_err(|e| failed(format!("reset: {e}")))?;
+    } else if matches!(status.phase, Phase::Fault | Phase::EStop) {
         robot
             .reset()
             .await

@@ -9,6 +9,7 @@ use stinger_fleet::robot::{PlacedPlan, RobotOutcome};
 use stinger_proto::mission::Phase;
 use stinger_proto::wire::GoalState;
 
+use super::zone::{wait_out_zone, ZoneRobot};
 use super::*;
 
 /// Refuses to start against a deployer that plans in another mine than the campaign's (its
@@ -68,10 +69,17 @@ pub(super) async fn pick_up(
         ActivityKind::Grip,
     )
     .await?;
-    let phase = resend::ask(id, "status", || robot.status())
-        .await
-        .map(|s| s.phase)
-        .ok();
+    let mut status = resend::ask(id, "status", || robot.status()).await.ok();
+    // Stopped by a zone (at the depot, say, not knowing its station): waited out and reset
+    // before its phase decides what comes next.
+    if status.as_ref().is_some_and(|s| s.zone_stop.is_some()) {
+        let robots = [ZoneRobot::Stinger(robot), ZoneRobot::Deployer(d)];
+        wait_out_zone(ctx, id, site, &robots)
+            .await
+            .map_err(Stop::Failed)?;
+        status = resend::ask(id, "status", || robot.status()).await.ok();
+    }
+    let phase = status.map(|s| s.phase);
     if state.braced || !matches!(phase, Some(Phase::Stowed) | None) {
         let t = ctx.clock.now_s();
         ctx.say(id, "release (held)");

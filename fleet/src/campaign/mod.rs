@@ -22,6 +22,8 @@ pub mod timeline;
 
 pub use file::{Assignment, Campaign, CampaignError, CampaignFile, SiteRef};
 pub use links::LinkTally;
-pub use report::{CampaignReport, HoleResult, Outage, SiteOutcome, SiteResult, StingerLink};
+pub use report::{
+    CampaignReport, HoleResult, Outage, SiteOutcome, SiteResult, StingerLink, ZoneWait,
+};
 pub use schedule::{Schedule, SiteState};
 pub use timeline::{Activity, ActivityKind, Timeline};

@@ -113,8 +113,27 @@ pub struct SiteResult {
     /// Each hole of the site's pattern, in order (one on the up axis without a pattern).
     #[serde(default)]
     pub holes: Vec<HoleResult>,
+    /// The zone stops its robots waited out, in order.
+    #[serde(default)]
+    pub zone_waits: Vec<ZoneWait>,
     /// How it ended.
     pub outcome: SiteOutcome,
+}
+
+/// A zone stop that held a site's robots until it was cleared and they were reset.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct ZoneWait {
+    /// The zone that held them (the first seen).
+    pub zone: String,
+    /// Who stopped it.
+    pub by: String,
+    /// The robots it held (each reset by the campaign once the zone was cleared).
+    pub robots: Vec<String>,
+    /// When the runner found them stopped, campaign seconds.
+    pub start_s: f64,
+    /// When they were reset, campaign seconds.
+    pub end_s: f64,
 }
 
 /// One hole of a site: where it pointed, how deep it went, at what thrust, how it ended.
@@ -160,6 +179,7 @@ impl SiteResult {
             end_s: start_s,
             resupplies: Vec::new(),
             holes: Vec::new(),
+            zone_waits: Vec::new(),
             outcome: SiteOutcome::Failed {
                 reason: "not finished".into(),
             },

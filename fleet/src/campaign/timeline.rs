@@ -24,11 +24,13 @@ pub enum ActivityKind {
     Resupply,
     /// Recovering a faulted Stinger.
     Recover,
+    /// Stopped by a zone stop until it was cleared and the robot reset.
+    ZoneStop,
 }
 
 impl ActivityKind {
     /// Every kind, in legend order.
-    pub const ALL: [ActivityKind; 8] = [
+    pub const ALL: [ActivityKind; 9] = [
         ActivityKind::Travel,
         ActivityKind::Grip,
         ActivityKind::Place,
@@ -37,6 +39,7 @@ impl ActivityKind {
         ActivityKind::Release,
         ActivityKind::Resupply,
         ActivityKind::Recover,
+        ActivityKind::ZoneStop,
     ];
 
     /// The wire and legend name.
@@ -50,6 +53,7 @@ impl ActivityKind {
             ActivityKind::Release => "release",
             ActivityKind::Resupply => "resupply",
             ActivityKind::Recover => "recover",
+            ActivityKind::ZoneStop => "zone_stop",
         }
     }
 }

@@ -509,7 +509,13 @@ impl Deployer {
             holding: self.holding.clone(),
             plan: self.plan.clone(),
             running_goal: self.goal.as_ref().map(|g| g.running.goal_id),
+            zone_stop: None,
         }
+    }
+
+    /// Whether it is stopped (`estop`, until `reset`).
+    pub fn is_stopped(&self) -> bool {
+        self.e_stopped
     }
 
     /// Where it stands along the drift, metres (what a zone stop is judged by).

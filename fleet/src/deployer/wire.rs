@@ -351,4 +351,7 @@ pub struct DeployerStatus {
     pub plan: Option<PlacedPlan>,
     /// The id of the running goal, if one runs.
     pub running_goal: Option<GoalId>,
+    /// The zone stop that made the robot's stop, until its `reset` (`None`: none; its shell's).
+    #[serde(default)]
+    pub zone_stop: Option<stinger_proto::zone::Fence>,
 }

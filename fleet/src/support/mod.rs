@@ -515,7 +515,13 @@ impl Support {
             queue: self.queue.iter().map(|(j, _)| j.clone()).collect(),
             served: self.served,
             auto_serve: self.config.auto_serve,
+            zone_stop: None,
         }
+    }
+
+    /// Whether it is stopped (`estop`, until `reset`).
+    pub fn is_stopped(&self) -> bool {
+        self.e_stopped
     }
 
     /// Where it stands along the drift, metres (what a zone stop is judged by).

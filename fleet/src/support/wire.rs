@@ -235,4 +235,7 @@ pub struct SupportStatus {
     pub served: u64,
     /// Whether it serves the needs in Stingers' status by itself.
     pub auto_serve: bool,
+    /// The zone stop that made the robot's stop, until its `reset` (`None`: none; its shell's).
+    #[serde(default)]
+    pub zone_stop: Option<stinger_proto::zone::Fence>,
 }

@@ -54,6 +54,10 @@ pub struct CampaignArgs {
     /// failed and the campaign goes on without it.
     #[arg(long, default_value_t = runner::DEFAULT_LOST_AFTER.as_secs_f64())]
     pub lost_after_s: f64,
+    /// Seconds the campaign waits for a zone stop holding its robots to be cleared before the
+    /// step it stopped fails.
+    #[arg(long, default_value_t = runner::DEFAULT_ZONE_WAIT.as_secs_f64())]
+    pub zone_wait_s: f64,
     /// How to join the fleet's Zenoh network.
     #[command(flatten)]
     pub zenoh: ZenohFlags,
@@ -88,6 +92,10 @@ pub struct FleetArgs {
     /// Seconds a Stinger may be unreachable before its site is failed.
     #[arg(long, default_value_t = runner::DEFAULT_LOST_AFTER.as_secs_f64())]
     pub lost_after_s: f64,
+    /// Seconds the campaign waits for a zone stop holding its robots to be cleared before the
+    /// step it stopped fails.
+    #[arg(long, default_value_t = runner::DEFAULT_ZONE_WAIT.as_secs_f64())]
+    pub zone_wait_s: f64,
     /// Where the robot programs are (default: beside stingerctl).
     #[arg(long)]
     pub bin_dir: Option<PathBuf>,
@@ -138,6 +146,17 @@ pub fn finish(report: &CampaignReport, json: bool, svg: Option<&Path>) -> Result
     })
 }
 
+/// The runner's options from the flags (a duration held between 0 and a day).
+fn run_options(verbose: bool, lost_after_s: f64, zone_wait_s: f64) -> RunOptions {
+    // NaN goes to 0 with `max`.
+    let secs = |s: f64| Duration::from_secs_f64(s.max(0.0).min(86_400.0));
+    RunOptions {
+        verbose,
+        lost_after: secs(lost_after_s),
+        zone_wait: secs(zone_wait_s),
+    }
+}
+
 /// Runs `stingerctl campaign`.
 pub fn campaign(args: CampaignArgs) -> Result<ExitCode> {
     let (campaign, mine) = load(&args.file)?;
@@ -147,10 +166,7 @@ pub fn campaign(args: CampaignArgs) -> Result<ExitCode> {
             &fleet,
             &campaign,
             mine.depot_station_m,
-            RunOptions {
-                verbose: args.verbose,
-                lost_after: Duration::from_secs_f64(args.lost_after_s.clamp(0.0, 86_400.0)),
-            },
+            run_options(args.verbose, args.lost_after_s, args.zone_wait_s),
         )
         .await?;
         finish(&report, args.json, args.svg.as_deref())
@@ -221,10 +237,7 @@ pub fn fleet(args: FleetArgs) -> Result<ExitCode> {
             &local.fleet,
             &campaign,
             mine.depot_station_m,
-            RunOptions {
-                verbose: args.verbose,
-                lost_after: Duration::from_secs_f64(args.lost_after_s.clamp(0.0, 86_400.0)),
-            },
+            run_options(args.verbose, args.lost_after_s, args.zone_wait_s),
         )
         .await;
         local.procs.stop_all(Duration::from_secs(5));

@@ -79,6 +79,7 @@ mod tests {
             holder: None,
             station_m: None,
             needs: vec![],
+            zone_stop: None,
         }
     }
 

@@ -5,7 +5,7 @@ use std::sync::mpsc as std_mpsc;
 use std::time::Instant;
 
 use stinger_proto::fleet::ResupplyArgs;
-use stinger_proto::mission::{Phase, Rejection};
+use stinger_proto::mission::{Command, Phase, Rejection};
 use stinger_proto::wire::{RejectCode, Rejected};
 
 use super::pace::TickClock;
@@ -56,10 +56,14 @@ impl ControlLoop {
     pub(super) fn serve(&mut self, request: Request) -> Option<String> {
         match request {
             Request::Command { command, reply } => {
+                let reset = matches!(command, Command::Reset);
                 let result = match self.zone_refusal(&command) {
                     Some(refused) => Err(refused),
                     None => self.apply(command),
                 };
+                if reset && result.is_ok() {
+                    self.zone_stopped = None;
+                }
                 // The status answers for the new goal before the command's reply goes out.
                 self.publish_status();
                 let _ = reply.send(result);

@@ -2,7 +2,7 @@
 //! zone's fence, stops as `estop` does (its brace kept: motors stopped, worm gears hold) when
 //! one holds it, and refuses `reset` until each zone holding it is cleared.
 
-use stinger_proto::mission::{Command, Rejection, RejectionCode};
+use stinger_proto::mission::{Command, Phase, Rejection, RejectionCode};
 use stinger_proto::wire::{AgentEvent, Rejected};
 use stinger_proto::zone::{ZoneAction, ZoneAnswer, ZoneEvent, ZoneOrder};
 
@@ -42,6 +42,11 @@ impl ControlLoop {
         let stop = event.stopped_now;
         self.zone_held = event.stopped;
         self.note(AgentEvent::Zone(event));
+        // A stop already there (a person's estop, a fault) stays its own: only a stop the
+        // zone made is the zone's, for whoever resets it after the clear.
+        if stop && !matches!(self.controller.phase(), Phase::EStop | Phase::Fault) {
+            self.zone_stopped = self.fences.holding(self.station_m).cloned();
+        }
         if stop {
             // Estop is never refused; its events go out with it.
             let _ = self.apply(Command::Estop);
