@@ -51,7 +51,6 @@ impl Fleet {
     ) -> Result<ZoneReport, ClientError> {
         check_zone_name(self.namespace(), zone).map_err(ClientError::Rejected)?;
         order.check(action).map_err(ClientError::Rejected)?;
-        let speakers = self.robot_sessions(timeout).await?;
         let key = zone_key(self.namespace(), zone, action);
         let payload = codec::encode(order, Format::MsgPack)?;
         let replies = self
@@ -64,6 +63,9 @@ impl Fleet {
             .timeout(timeout)
             .await
             .map_err(ClientError::zenoh)?;
+        // Who speaks for which robot is asked once the order is on its way: a stop waits for
+        // nothing (the answers wait in `replies` meanwhile).
+        let speakers = self.robot_sessions(timeout).await?;
         let mut report = ZoneReport::default();
         let mut answered = BTreeSet::new();
         while let Ok(reply) = replies.recv_async().await {

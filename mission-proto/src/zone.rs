@@ -173,13 +173,18 @@ pub struct ZoneEvent {
     pub station_m: Option<f64>,
     /// In words.
     pub note: String,
+    /// When the robot applied it (stopped, if it stopped it), by its wall clock: milliseconds
+    /// since the Unix epoch (`None`: it has none). What a stop's delay is measured by.
+    #[serde(default)]
+    pub at_unix_ms: Option<u64>,
 }
 
 impl ZoneEvent {
-    /// The event of an order's change to a robot.
-    pub fn of(change: &ZoneChange, by: &str) -> Self {
+    /// The event of an order's change to a robot, applied at `at_unix_ms` by its wall clock.
+    pub fn of(change: &ZoneChange, by: &str, at_unix_ms: Option<u64>) -> Self {
         let a = &change.answer;
         ZoneEvent {
+            at_unix_ms,
             zone: a.zone.clone(),
             action: a.action,
             by: by.to_string(),

@@ -22,6 +22,7 @@ use zenoh::query::Query;
 
 use crate::requests::Requests;
 use crate::shed::Shedder;
+use crate::zone::now_unix_ms;
 use crate::{publish, query as queries, Declared, ServiceError};
 
 /// Wall-clock period of the model loop.
@@ -310,7 +311,7 @@ async fn run_loop<R: Role>(
                         if change.stop_now && !model.is_stopped() {
                             zone_stopped = fences.holding(model.station_m()).cloned();
                         }
-                        model.zone_event(ZoneEvent::of(change, &order.by));
+                        model.zone_event(ZoneEvent::of(change, &order.by, now_unix_ms()));
                         held = change.answer.stopped;
                     }
                     let _ = reply.send(change.map(|c| c.answer));
@@ -332,7 +333,7 @@ async fn run_loop<R: Role>(
             if !model.is_stopped() {
                 zone_stopped = fences.holding(station).cloned();
             }
-            model.zone_event(ZoneEvent::of(&change, &by));
+            model.zone_event(ZoneEvent::of(&change, &by, now_unix_ms()));
         }
         held = fences.holding(station).is_some();
         if let Some(why) = &stop {

@@ -37,6 +37,15 @@ pub async fn zone_queryable(
     }))
 }
 
+/// Now by the wall clock, milliseconds since the Unix epoch, for a zone event's stamp (`None`
+/// before the epoch: a clock never set).
+pub fn now_unix_ms() -> Option<u64> {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .ok()
+        .and_then(|d| u64::try_from(d.as_millis()).ok())
+}
+
 async fn answer(ns: &str, query: &Query, handler: &ZoneHandler) {
     // `{ns}/zone/*/*` also meets queries meant for other keys (`{ns}/*/*/status`, `{ns}/**`):
     // those are not orders, and get no answer from here (the query ends as this one drops).

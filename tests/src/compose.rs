@@ -15,8 +15,9 @@ use std::collections::BTreeMap;
 
 use stinger_campaign::launch::Programs;
 use stinger_campaign::{run_campaign, start_fleet, LaunchOptions, RunOptions};
-use stinger_client::{Fleet, Mode, ZenohOptions};
+use stinger_client::{Fleet, Mode, Robot, ZenohOptions};
 use stinger_fleet::campaign::{CampaignReport, SiteOutcome};
+use stinger_proto::mission::Phase;
 
 use crate::python::in_ci;
 
@@ -505,4 +506,45 @@ pub fn docker(args: &[&str]) -> anyhow::Result<String> {
         String::from_utf8_lossy(&out.stderr).trim()
     );
     Ok(String::from_utf8_lossy(&out.stdout).into_owned())
+}
+
+/// Waits until one of `ids` reports `phase`; that one's id.
+pub async fn until_phase(fleet: &Fleet, ids: &[&str], phase: Phase, timeout: Duration) -> String {
+    let deadline = Instant::now() + timeout;
+    let mut robots: Vec<Robot> = Vec::new();
+    for id in ids {
+        robots.push(
+            fleet
+                .wait_for_robot(id, Duration::from_secs(20))
+                .await
+                .unwrap_or_else(|e| panic!("{id} is not there: {e}"))
+                .with_timeout(Duration::from_secs(2)),
+        );
+    }
+    while Instant::now() < deadline {
+        for r in &robots {
+            if r.status().await.is_ok_and(|s| s.phase == phase) {
+                return r.id().to_string();
+            }
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    panic!("none of {ids:?} reached {phase} within {timeout:?}");
+}
+
+/// The first of s1, s2 to drill, and its container.
+pub fn first_drilling(
+    fleet: &ComposeFleet,
+    rt: &tokio::runtime::Runtime,
+    session: &Fleet,
+) -> (String, String) {
+    let id = rt.block_on(until_phase(
+        session,
+        &["s1", "s2"],
+        Phase::Drilling,
+        Duration::from_secs(240),
+    ));
+    let replica: usize = id[1..].parse().expect("s{k}");
+    let container = fleet.container("stinger", replica).expect("its container");
+    (id, container)
 }

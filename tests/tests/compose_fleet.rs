@@ -18,38 +18,13 @@
 
 use std::time::{Duration, Instant};
 
-use stinger_client::{Fleet, Robot};
 use stinger_fleet::campaign::SiteOutcome;
 use stinger_proto::mission::Phase;
 use stinger_tests::compose::{
-    can_run, docker, fleet_with_campaign, host_campaign, outcomes, CampaignInFleet, ComposeFleet,
-    FleetSpec,
+    can_run, docker, first_drilling, fleet_with_campaign, host_campaign, outcomes, until_phase,
+    CampaignInFleet, ComposeFleet, FleetSpec,
 };
 use stinger_tests::python::{python_or_skip, read_mcap};
-
-/// Waits until one of `ids` reports `phase`; that one's id.
-async fn until_phase(fleet: &Fleet, ids: &[&str], phase: Phase, timeout: Duration) -> String {
-    let deadline = Instant::now() + timeout;
-    let mut robots: Vec<Robot> = Vec::new();
-    for id in ids {
-        robots.push(
-            fleet
-                .wait_for_robot(id, Duration::from_secs(20))
-                .await
-                .unwrap_or_else(|e| panic!("{id} is not there: {e}"))
-                .with_timeout(Duration::from_secs(2)),
-        );
-    }
-    while Instant::now() < deadline {
-        for r in &robots {
-            if r.status().await.is_ok_and(|s| s.phase == phase) {
-                return r.id().to_string();
-            }
-        }
-        tokio::time::sleep(Duration::from_millis(20)).await;
-    }
-    panic!("none of {ids:?} reached {phase} within {timeout:?}");
-}
 
 /// A compose fleet up at `time_scale`, a host session on it, and a campaign (`stingerctl
 /// campaign` with `args`) running in its container.
@@ -59,23 +34,6 @@ fn campaign_at(name: &str, time_scale: f64, args: &[&str]) -> CampaignInFleet {
         ..FleetSpec::default()
     };
     fleet_with_campaign(name, &spec, args)
-}
-
-/// The first of s1, s2 to drill, and its container.
-fn first_drilling(
-    fleet: &ComposeFleet,
-    rt: &tokio::runtime::Runtime,
-    session: &Fleet,
-) -> (String, String) {
-    let id = rt.block_on(until_phase(
-        session,
-        &["s1", "s2"],
-        Phase::Drilling,
-        Duration::from_secs(240),
-    ));
-    let replica: usize = id[1..].parse().expect("s{k}");
-    let container = fleet.container("stinger", replica).expect("its container");
-    (id, container)
 }
 
 /// The compose `recorder` service's file (stopped with SIGINT as `down` stops it, then copied

@@ -6,6 +6,8 @@ use stinger_proto::mission::{Command, Phase, Rejection, RejectionCode};
 use stinger_proto::wire::{AgentEvent, Rejected};
 use stinger_proto::zone::{ZoneAction, ZoneAnswer, ZoneEvent, ZoneOrder};
 
+use stinger_node::zone::now_unix_ms;
+
 use super::ControlLoop;
 
 impl ControlLoop {
@@ -25,7 +27,7 @@ impl ControlLoop {
         let change = self
             .fences
             .apply(&label, zone, action, order, self.station_m)?;
-        self.zone_event(ZoneEvent::of(&change, &order.by));
+        self.zone_event(ZoneEvent::of(&change, &order.by, now_unix_ms()));
         Ok(change.answer)
     }
 
@@ -33,7 +35,7 @@ impl ControlLoop {
     pub(super) fn zone_check(&mut self) {
         let label = self.zone_label();
         if let Some((change, by)) = self.fences.entered(&label, self.zone_held, self.station_m) {
-            self.zone_event(ZoneEvent::of(&change, &by));
+            self.zone_event(ZoneEvent::of(&change, &by, now_unix_ms()));
         }
         self.zone_held = self.fences.holding(self.station_m).is_some();
     }
