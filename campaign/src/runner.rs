@@ -490,6 +490,13 @@ async fn follow_support(ctx: Arc<Ctx>, peer: RoleRobot) {
                 let supplies = supplies.clone();
                 ctx.with_result(stinger, |r| r.resupplies.extend(supplies));
             }
+            // Stopped by a zone: reset once it is cleared, so it serves the Stingers again.
+            RobotEvent::Zone(z) if z.stopped_now => {
+                let robots = [zone::ZoneRobot::Support(&peer)];
+                if let Err(why) = zone::wait_out_zone(&ctx, None, None, &robots).await {
+                    ctx.say(peer.keys().id(), &format!("left stopped: {why}"));
+                }
+            }
             RobotEvent::StateChanged { to, .. } => {
                 if let Some((kind, t)) = open.take() {
                     ctx.record(peer.keys().id(), kind, None, t, true);

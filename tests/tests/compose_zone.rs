@@ -7,8 +7,9 @@
 //!   share the host's clock), against the time the order left the host; the time the event
 //!   reached the host is printed beside it;
 //! - the drilling Stinger keeps its brace, nothing it holds moves while the zone is stopped;
-//! - after the clear the campaign resets the robots the zone stopped and ends with every site
-//!   drilled or skipped with a reason, the wait in its report.
+//! - after the clear the campaign resets the robots the zone stopped (the drilling Stinger, the
+//!   support robot) and ends with every site drilled or skipped with a reason, the wait in its
+//!   report.
 //!
 //! Without the Docker engine or the image (`deploy/build-images`) it skips, saying why; in CI it
 //! fails instead.
@@ -108,7 +109,7 @@ fn a_zone_stop_mid_campaign_stops_its_robots_within_100_ms_and_the_campaign_resu
     let (fleet, rt, session, campaign) = fleet_with_campaign("zone", &spec, &[]);
     let (drilling, _) = first_drilling(&fleet, &rt, &session);
     let ask = Duration::from_secs(3);
-    rt.block_on(async {
+    let stopped = rt.block_on(async {
         let mut heard =
             follow_zone_events(&session, &["s1", "s2"], &["deployer/d1", "support/u1"]).await;
         let stinger = session.robot(&drilling).unwrap().with_timeout(ask);
@@ -198,6 +199,7 @@ fn a_zone_stop_mid_campaign_stops_its_robots_within_100_ms_and_the_campaign_resu
             .await
             .unwrap();
         assert!(clear.answers.iter().all(|a| !a.stopped), "{clear:?}");
+        stopped
     });
     let out = campaign.wait_with_output().expect("the campaign ends");
     let report = fleet.report_of(&out).expect("a report");
@@ -237,4 +239,15 @@ fn a_zone_stop_mid_campaign_stops_its_robots_within_100_ms_and_the_campaign_resu
         out.status,
         String::from_utf8_lossy(&out.stderr)
     );
+    // The campaign reset the robots it waited on and the support robots the zone stopped.
+    rt.block_on(async {
+        for r in &stopped {
+            if r.starts_with("support/") || *r == format!("stinger/{drilling}") {
+                assert!(
+                    !is_stopped(&session, r).await,
+                    "{r} still stopped after the campaign"
+                );
+            }
+        }
+    });
 }

@@ -53,7 +53,7 @@ pub(super) async fn stinger_goal(
         let mut robots = vec![ZoneRobot::Stinger(robot)];
         robots.extend(holders.iter().map(ZoneRobot::Deployer));
         let site = ctx.site_of(robot.id());
-        match wait_out_zone(ctx, robot.id(), site.as_deref(), &robots).await {
+        match wait_out_zone(ctx, Some(robot.id()), site.as_deref(), &robots).await {
             Ok(true) => stops += 1,
             Ok(false) => return ended,
             Err(why) => return Err(Stop::Failed(format!("{}: {why}", stop_or_goal(ended)))),
@@ -228,7 +228,7 @@ pub(super) async fn deployer_goal<A: serde::Serialize>(
         if let Some(s) = ctx.stingers.get(stinger) {
             robots.push(ZoneRobot::Stinger(s));
         }
-        match wait_out_zone(ctx, stinger, site, &robots).await {
+        match wait_out_zone(ctx, Some(stinger), site, &robots).await {
             Ok(true) => stops += 1,
             Ok(false) => return ended,
             Err(why) => return Err(Stop::Failed(format!("{}: {why}", stop_or_goal_of(ended)))),

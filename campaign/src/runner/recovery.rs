@@ -164,7 +164,7 @@ pub(super) async fn recover(
     if status.zone_stop.is_some() {
         // A zone's stop: its reset waits for the zone's clear.
         let robots = [ZoneRobot::Stinger(robot)];
-        wait_out_zone(ctx, id, Some(&site.id), &robots)
+        wait_out_zone(ctx, Some(id), Some(&site.id), &robots)
             .await
             .map_err(|e| failed(format!("reset: {e}")))?;
     } else if matches!(status.phase, Phase::Fault | Phase::EStop) {

@@ -74,7 +74,7 @@ pub(super) async fn pick_up(
     // before its phase decides what comes next.
     if status.as_ref().is_some_and(|s| s.zone_stop.is_some()) {
         let robots = [ZoneRobot::Stinger(robot), ZoneRobot::Deployer(d)];
-        wait_out_zone(ctx, id, site, &robots)
+        wait_out_zone(ctx, Some(id), site, &robots)
             .await
             .map_err(Stop::Failed)?;
         status = resend::ask(id, "status", || robot.status()).await.ok();

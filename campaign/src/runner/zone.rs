@@ -8,6 +8,7 @@ use std::time::{Duration, Instant};
 use stinger_client::{ClientError, Robot, RoleRobot};
 use stinger_fleet::campaign::{ActivityKind, ZoneWait};
 use stinger_fleet::deployer::DeployerStatus;
+use stinger_fleet::support::SupportStatus;
 use stinger_proto::mission::Phase;
 use stinger_proto::wire::RejectCode;
 use stinger_proto::zone::Fence;
@@ -31,13 +32,15 @@ pub(super) enum ZoneRobot<'a> {
     Stinger(&'a Robot),
     /// A deployment robot.
     Deployer(&'a RoleRobot),
+    /// A support robot.
+    Support(&'a RoleRobot),
 }
 
 impl ZoneRobot<'_> {
     fn id(&self) -> &str {
         match self {
             ZoneRobot::Stinger(r) => r.id(),
-            ZoneRobot::Deployer(d) => d.keys().id(),
+            ZoneRobot::Deployer(d) | ZoneRobot::Support(d) => d.keys().id(),
         }
     }
 
@@ -46,6 +49,7 @@ impl ZoneRobot<'_> {
         Ok(match self {
             ZoneRobot::Stinger(r) => r.status().await?.zone_stop,
             ZoneRobot::Deployer(d) => d.status::<DeployerStatus>().await?.zone_stop,
+            ZoneRobot::Support(p) => p.status::<SupportStatus>().await?.zone_stop,
         })
     }
 
@@ -53,7 +57,7 @@ impl ZoneRobot<'_> {
     async fn reset(&self) -> Result<bool, String> {
         let sent = match self {
             ZoneRobot::Stinger(r) => r.reset().await,
-            ZoneRobot::Deployer(d) => d
+            ZoneRobot::Deployer(d) | ZoneRobot::Support(d) => d
                 .command("reset", &stinger_proto::wire::NoArgs {})
                 .await
                 .map(|_| ()),
@@ -78,6 +82,12 @@ impl ZoneRobot<'_> {
                 })
                 .await
                 .map(|_| ()),
+            ZoneRobot::Support(p) => p
+                .wait_status("its stop to end", RESET_SETTLE, |s: &SupportStatus| {
+                    s.state != "e_stop"
+                })
+                .await
+                .map(|_| ()),
         };
         settled
             .map(|()| true)
@@ -86,13 +96,13 @@ impl ZoneRobot<'_> {
 }
 
 /// Waits out the zone stop behind any of `robots`' stops (their status's `zone_stop`) for the
-/// site `site` of `stinger`: `Ok(false)` if no zone stopped any of them (the step failed for
+/// site `site` of `stinger` (`None`: a robot serving no site, a support robot): `Ok(false)` if no zone stopped any of them (the step failed for
 /// another reason), `Ok(true)` once each robot a zone stopped was reset (its reset is refused
 /// until its zone is cleared; the wait is on the timeline and in the site's `zone_waits`);
 /// `Err` when a zone stayed stopped past the campaign's `zone_wait`, or a reset failed.
 pub(super) async fn wait_out_zone(
     ctx: &Ctx,
-    stinger: &str,
+    stinger: Option<&str>,
     site: Option<&str>,
     robots: &[ZoneRobot<'_>],
 ) -> Result<bool, String> {
@@ -145,23 +155,23 @@ pub(super) async fn wait_out_zone(
             stopped.push(r.id().to_string());
         }
     }
-    ctx.say(
-        stinger,
-        &format!(
-            "zone {} (stopped by {}) cleared after {:.1} s; reset {}",
-            fence.zone,
-            fence.by,
-            end_s - start_s,
-            stopped.join(", ")
-        ),
+    let words = format!(
+        "zone {} (stopped by {}) cleared after {:.1} s; reset {}",
+        fence.zone,
+        fence.by,
+        end_s - start_s,
+        stopped.join(", ")
     );
-    let wait = ZoneWait {
-        zone: fence.zone,
-        by: fence.by,
-        robots: stopped,
-        start_s,
-        end_s,
-    };
-    ctx.with_result(stinger, |r| r.zone_waits.push(wait));
+    ctx.say(stinger.unwrap_or(robots[0].id()), &words);
+    if let Some(stinger) = stinger {
+        let wait = ZoneWait {
+            zone: fence.zone,
+            by: fence.by,
+            robots: stopped,
+            start_s,
+            end_s,
+        };
+        ctx.with_result(stinger, |r| r.zone_waits.push(wait));
+    }
     Ok(true)
 }
