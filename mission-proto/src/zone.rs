@@ -50,6 +50,12 @@ pub fn zone_queryable_key(ns: &str) -> String {
     format!("{ns}/zone/*/*")
 }
 
+/// The key every robot answers its fences on: a robot starting asks it, so a stop sent
+/// before it started holds it too (`{ns}/zone/fences`: one chunk, not an order's key).
+pub fn fences_key(ns: &str) -> String {
+    format!("{ns}/zone/fences")
+}
+
 /// Reads `{ns}/zone/{zone}/{action}`: the zone's name and the action, or why not.
 pub fn parse_zone_key<'k>(ns: &str, key: &'k str) -> Result<(&'k str, ZoneAction), Rejected> {
     let bad = |why: String| Rejected {
@@ -222,6 +228,17 @@ pub struct Fence {
 }
 
 impl Fence {
+    /// The stop order that makes this fence (its margin inside the extent): how a fence
+    /// learned from a peer is applied, checked like any order.
+    pub fn as_order(&self) -> ZoneOrder {
+        ZoneOrder {
+            by: self.by.clone(),
+            from_m: self.from_m,
+            to_m: self.to_m,
+            margin_m: 0.0,
+        }
+    }
+
     /// Whether a robot at `station_m` is held by it (an unknown station is).
     pub fn holds(&self, station_m: Option<f64>) -> bool {
         match station_m {
@@ -230,6 +247,21 @@ impl Fence {
             _ => true,
         }
     }
+}
+
+/// Fences heard from several robots, one per zone: where they differ, the widest extent any
+/// gave (a fence learned only ever stops more), at most [`MAX_FENCES`].
+pub fn merge_fences(heard: impl IntoIterator<Item = Fence>) -> Vec<Fence> {
+    let mut out: Vec<Fence> = Vec::new();
+    for f in heard {
+        if let Some(o) = out.iter_mut().find(|o| o.zone == f.zone) {
+            o.from_m = o.from_m.min(f.from_m);
+            o.to_m = o.to_m.max(f.to_m);
+        } else if out.len() < MAX_FENCES {
+            out.push(f);
+        }
+    }
+    out
 }
 
 /// What an order changed for a robot.

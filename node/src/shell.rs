@@ -84,6 +84,8 @@ pub enum Msg<M: Model> {
         /// The answer.
         reply: oneshot::Sender<Result<ZoneAnswer, Rejected>>,
     },
+    /// The fences it keeps, for a robot starting (`{ns}/zone/fences`).
+    Fences(oneshot::Sender<Vec<Fence>>),
     /// An answer or observation.
     Input(M::Input),
     /// Stop: log `stopping`, publish the last status and events, end.
@@ -194,6 +196,14 @@ impl<M: Model> RoleRobot<M> {
                 .await?,
         );
         queryables.push(
+            crate::zone::fences_queryable(
+                &session,
+                keys.namespace(),
+                fences_handler(to_loop.clone()),
+            )
+            .await?,
+        );
+        queryables.push(
             commands(
                 &session,
                 keys.clone(),
@@ -215,6 +225,16 @@ impl<M: Model> RoleRobot<M> {
             events: events_tx,
         };
         let model_loop = tokio::spawn(run_loop(label, model, role, wires, params.time_scale));
+        // The stops sent before it started hold it before it says it is there.
+        let learnt =
+            crate::zone::learn_fences(&session, keys.namespace(), &zone_handler(to_loop.clone()))
+                .await;
+        if learnt > 0 {
+            tracing::warn!(
+                "{}: {learnt} stopped zones learnt from the fleet",
+                keys.id()
+            );
+        }
         let declared = Declared::new(session, publishers, queryables, keys.liveliness()).await?;
         tracing::info!("{} up on {}", keys.id(), keys.liveliness());
         Ok(RoleRobot {
@@ -315,6 +335,9 @@ async fn run_loop<R: Role>(
                         held = change.answer.stopped;
                     }
                     let _ = reply.send(change.map(|c| c.answer));
+                }
+                Some(Msg::Fences(reply)) => {
+                    let _ = reply.send(fences.fences().to_vec());
                 }
                 Some(Msg::Input(i)) => model.input(i),
                 Some(Msg::Shutdown(why)) => stop = Some(why),
@@ -433,6 +456,20 @@ async fn judged<R: Role>(
         })?;
     let goal_id = queries::await_loop(rx).await??;
     Ok(RobotReply::Accepted { goal_id, verb })
+}
+
+/// The fences handler of a fleet robot: its loop's fences (none once the loop has stopped).
+fn fences_handler<M: Model>(to_loop: mpsc::UnboundedSender<Msg<M>>) -> crate::zone::FencesHandler {
+    Arc::new(move || {
+        let to_loop = to_loop.clone();
+        Box::pin(async move {
+            let (reply, rx) = oneshot::channel();
+            if to_loop.send(Msg::Fences(reply)).is_err() {
+                return Vec::new();
+            }
+            rx.await.unwrap_or_default()
+        })
+    })
 }
 
 /// The zone handler of a fleet robot: the order into its loop, the loop's answer back.

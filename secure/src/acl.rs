@@ -13,7 +13,7 @@
 //! | `deployer-{id}` | also queries on `{ns}/stinger/*/cmd/holder/{id}` (its own name only) and `{ns}/sim/stinger/*/**`; publications, queryables, replies and tokens under `{ns}/deployer/{id}` |
 //! | `support-{id}` | also queries on `{ns}/stinger/*/cmd/resupply` and `{ns}/sim/stinger/*/refill`; the same under `{ns}/support/{id}` |
 //! | `stinger-{id}` | publications, queryables, replies and tokens under `{ns}/stinger/{id}` and `{ns}/sim/stinger/{id}` |
-//! | every robot | also a queryable and replies on `{ns}/zone/*/*` (it answers zone orders; the client counts an answer only from the session the robot's liveliness token names) |
+//! | every robot | also a queryable and replies on `{ns}/zone/*/*` (it answers zone orders; the client counts an answer only from the session the robot's liveliness token names) and on `{ns}/zone/fences`, and queries there (a robot starting learns the zones stopped before it) |
 //! | `router-*` | everything (it enforced the policy on the links it forwards from) |
 //!
 //! Subjects are matched by certificate common name; people's and tools' subjects (observer,
@@ -105,7 +105,7 @@ fn rules_of(s: &Subject) -> Vec<&'static str> {
         Role::Stinger | Role::Observer => {}
     }
     if s.role.is_robot() {
-        ids.push("zone-answer");
+        ids.extend(["zone-answer", "zone-learn"]);
     }
     ids
 }
@@ -177,7 +177,14 @@ pub fn access_control(ns: &str, subjects: &[Subject]) -> Value {
             "zone-answer",
             &["declare_queryable", "reply"],
             &["ingress"],
-            vec![format!("{ns}/zone/*/*")],
+            vec![format!("{ns}/zone/*/*"), format!("{ns}/zone/fences")],
+        ),
+        // A robot starting asks the others for the zones stopped before it started.
+        rule(
+            "zone-learn",
+            &["query"],
+            &["ingress"],
+            vec![format!("{ns}/zone/fences")],
         ),
         rule(
             "router",
@@ -331,7 +338,11 @@ mod tests {
         subjects.push(Subject::new(Role::Mission, "boss").unwrap());
         let acl = access_control("fleet", &subjects);
         assert_eq!(rule_keys(&acl, "zone-order"), ["fleet/zone/*/*"]);
-        assert_eq!(rule_keys(&acl, "zone-answer"), ["fleet/zone/*/*"]);
+        assert_eq!(
+            rule_keys(&acl, "zone-answer"),
+            ["fleet/zone/*/*", "fleet/zone/fences"]
+        );
+        assert_eq!(rule_keys(&acl, "zone-learn"), ["fleet/zone/fences"]);
         let rules = |cn: &str| policy_rules(&acl, cn);
         for cn in ["stinger-s1", "deployer-d1"] {
             let r = rules(cn);

@@ -267,3 +267,118 @@ async fn a_zone_stop_holds_every_robot_in_it_until_cleared_and_reset() {
     agent.shutdown("test done").await.unwrap();
     stranger.close().await.unwrap();
 }
+
+/// A robot started after a stop learns it from the robots already up (docs/fleet.md, "Zone
+/// stop"): a Stinger started while a zone it may be in (it does not know its station) is
+/// stopped is stopped before its token is up, says who stopped the zone, and its reset is
+/// refused until the clear; a deployment robot started at the depot, in a stopped zone there,
+/// is stopped the same way. A peer that answers the fences query with garbage changes nothing.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_robot_started_after_a_stop_learns_it_from_the_fleet() {
+    let port = free_port();
+    let s1 = start_agent(&agent_config("s1", port, &[])).await.unwrap();
+    let first = fleet(&[port]).await.unwrap();
+    first.wait_for_robot("s1", WAIT).await.unwrap();
+    let report = first
+        .zone("zone-1", ZoneAction::Stop, &order(20.0, 30.0), ASK)
+        .await
+        .unwrap();
+    assert!(answer(&report.answers, "stinger/s1").stopped, "{report:?}");
+    first
+        .zone("depot", ZoneAction::Stop, &order(-2.0, 2.0), ASK)
+        .await
+        .unwrap();
+
+    // A liar whose fences are not fences.
+    let l_port = free_port();
+    let liar = zenoh::open(
+        ZenohOptions::loopback(Mode::Peer, vec![loopback(l_port)], vec![])
+            .to_config()
+            .unwrap(),
+    )
+    .await
+    .unwrap();
+    let lies = liar
+        .declare_queryable("fleet/zone/fences")
+        .callback(|q| {
+            let key = q.key_expr().clone();
+            tokio::spawn(async move {
+                let _ = q.reply(key, b"\xc1 not msgpack".to_vec()).await;
+            });
+        })
+        .await
+        .unwrap();
+
+    let s2_port = free_port();
+    let s2 = start_agent(&agent_config("s2", s2_port, &[port, l_port]))
+        .await
+        .unwrap();
+    let d_port = free_port();
+    let mut deployer = SpawnedAgent::spawn(
+        DEPLOYER,
+        &fleet_robot_args("d1", d_port, &[port], TIME_SCALE, &[]),
+    )
+    .unwrap();
+    // Started, it is stopped already: the token the client waits for comes after the learning.
+    let fleet = fleet(&[port, s2_port, d_port]).await.unwrap();
+    let d = fleet.deployer("d1").unwrap();
+    d.wait_present(&fleet, WAIT).await.unwrap();
+    let ds: DeployerStatus = d.status().await.unwrap();
+    assert_eq!(ds.state, "e_stop", "{ds:?}");
+    assert_eq!(ds.zone_stop.map(|f| f.zone).as_deref(), Some("depot"));
+    let late = fleet.wait_for_robot("s2", WAIT).await.unwrap();
+    let status = late.status().await.unwrap();
+    assert_eq!(status.phase, Phase::EStop, "{status:?}");
+    let fence = status.zone_stop.expect("the zone stop behind its stop");
+    assert_eq!(
+        (fence.zone.as_str(), fence.by.as_str()),
+        ("zone-1", "shift-boss")
+    );
+    assert_eq!((fence.from_m, fence.to_m), (17.0, 33.0), "the margin kept");
+    assert_eq!(refused_code(late.reset().await), RejectCode::ZoneStopped);
+    let learnt: Vec<_> = late
+        .recent_events()
+        .await
+        .unwrap()
+        .into_iter()
+        .filter_map(|e| match e.event {
+            EventBody::Agent(AgentEvent::Zone(z)) => Some(z),
+            _ => None,
+        })
+        .collect();
+    assert!(
+        learnt
+            .iter()
+            .any(|z| z.zone == "zone-1" && z.by == "shift-boss" && z.stopped_now),
+        "{learnt:?}"
+    );
+
+    // The clears reach it as any robot (the depot's stop holds a Stinger that does not know
+    // its station too); then each robot's own reset moves it again.
+    let report = fleet
+        .zone("zone-1", ZoneAction::Clear, &order(0.0, 0.0), ASK)
+        .await
+        .unwrap();
+    let a = answer(&report.answers, "stinger/s2");
+    assert_eq!(a.stopped_by_zone.as_deref(), Some("depot"), "{report:?}");
+    assert_eq!(
+        refused_code(d.command("reset", &NoArgs {}).await),
+        RejectCode::ZoneStopped,
+        "the depot is still stopped"
+    );
+    let report = fleet
+        .zone("depot", ZoneAction::Clear, &order(0.0, 0.0), ASK)
+        .await
+        .unwrap();
+    assert!(report.answers.iter().all(|a| !a.stopped), "{report:?}");
+    assert_eq!(report.answers.len(), 3, "{report:?}");
+    d.command("reset", &NoArgs {}).await.unwrap();
+    late.reset().await.unwrap();
+    assert_ne!(late.status().await.unwrap().phase, Phase::EStop);
+    assert!(late.status().await.unwrap().zone_stop.is_none());
+    drop(lies);
+    let _ = deployer.terminate(Duration::from_secs(5));
+    s2.shutdown("test done").await.unwrap();
+    s1.shutdown("test done").await.unwrap();
+    liar.close().await.unwrap();
+}

@@ -93,6 +93,11 @@ pub enum Request {
         /// The answer, or why not.
         reply: oneshot::Sender<Result<stinger_proto::zone::ZoneAnswer, Rejected>>,
     },
+    /// The fences the robot keeps (for a robot starting, `{ns}/zone/fences`).
+    Fences {
+        /// Where they go.
+        reply: oneshot::Sender<Vec<stinger_proto::zone::Fence>>,
+    },
     /// Stop drilling, hold the brace, publish the last status and events, and end.
     Shutdown {
         /// Why (for the last event).

@@ -125,6 +125,14 @@ impl Agent {
             )
             .await?,
         );
+        queryables.push(
+            stinger_node::zone::fences_queryable(
+                &session,
+                &config.namespace,
+                fences_handler(requests_tx.clone()),
+            )
+            .await?,
+        );
 
         let params = loop_params(config);
         let outputs = Outputs {
@@ -143,6 +151,19 @@ impl Agent {
             }
             crate::config::HolderMode::World => None,
         };
+        // The stops sent before it started hold it before it says it is there.
+        let learnt = stinger_node::zone::learn_fences(
+            &session,
+            &config.namespace,
+            &zone_handler(requests_tx.clone()),
+        )
+        .await;
+        if learnt > 0 {
+            tracing::warn!(
+                "agent {}: {learnt} stopped zones learnt from the fleet",
+                config.id
+            );
+        }
         let declared =
             Declared::new(session.clone(), publishers, queryables, keys.liveliness()).await?;
         tracing::info!("agent {} up on {}", keys.id(), keys.liveliness());
@@ -261,6 +282,20 @@ async fn watch_holders(
         })
         .await
         .map_err(ServiceError::zenoh)
+}
+
+/// The fences handler of the Stinger: the control loop's fences (none once it has stopped).
+fn fences_handler(requests: std_mpsc::Sender<Request>) -> stinger_node::zone::FencesHandler {
+    std::sync::Arc::new(move || {
+        let requests = requests.clone();
+        Box::pin(async move {
+            let (reply, rx) = tokio::sync::oneshot::channel();
+            if requests.send(Request::Fences { reply }).is_err() {
+                return Vec::new();
+            }
+            rx.await.unwrap_or_default()
+        })
+    })
 }
 
 /// The zone handler of the Stinger: the order into the control loop, its answer back.

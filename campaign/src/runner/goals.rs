@@ -40,7 +40,7 @@ pub(super) async fn stinger_goal(
 ) -> Result<GoalStatus, Stop> {
     let mut stops = 0;
     loop {
-        let ended = stinger_goal_once(ctx, robot, command.clone()).await;
+        let ended = stinger_goal_once(ctx, robot, command).await;
         let short = match &ended {
             Ok(g) => !matches!(g.state, GoalState::Succeeded | GoalState::Halted),
             Err(Stop::Failed(_)) => true,

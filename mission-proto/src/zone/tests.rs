@@ -204,3 +204,26 @@ fn a_stop_sent_again_replaces_the_fence_and_fences_are_bounded() {
     assert!(e.reason.contains("clear one first"), "{}", e.reason);
     assert_eq!(fences.fences().len(), MAX_FENCES);
 }
+
+#[test]
+fn fences_heard_from_peers_merge_to_the_widest_per_zone() {
+    let f = |zone: &str, from_m: f64, to_m: f64| Fence {
+        zone: zone.into(),
+        by: "boss".into(),
+        from_m,
+        to_m,
+    };
+    let merged = merge_fences([f("z1", 10.0, 20.0), f("z2", 40.0, 50.0), f("z1", 8.0, 18.0)]);
+    assert_eq!(merged, vec![f("z1", 8.0, 20.0), f("z2", 40.0, 50.0)]);
+    // Applied as an order, a learned fence holds exactly its extent.
+    let mut fences = ZoneFences::default();
+    let order = merged[0].as_order();
+    let change = fences
+        .apply("stinger/s2", "z1", ZoneAction::Stop, &order, Some(8.0))
+        .unwrap();
+    assert!(change.stop_now);
+    assert_eq!(fences.fences()[0], merged[0]);
+    assert!(fences.holding(Some(7.9)).is_none());
+    let many = (0..MAX_FENCES + 5).map(|k| f(&format!("z{k}"), 0.0, 1.0));
+    assert_eq!(merge_fences(many).len(), MAX_FENCES);
+}

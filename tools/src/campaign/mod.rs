@@ -148,8 +148,13 @@ pub fn finish(report: &CampaignReport, json: bool, svg: Option<&Path>) -> Result
 
 /// The runner's options from the flags (a duration held between 0 and a day).
 fn run_options(verbose: bool, lost_after_s: f64, zone_wait_s: f64) -> RunOptions {
-    // NaN goes to 0 with `max`.
-    let secs = |s: f64| Duration::from_secs_f64(s.max(0.0).min(86_400.0));
+    let secs = |s: f64| {
+        Duration::from_secs_f64(if s.is_nan() {
+            0.0
+        } else {
+            s.clamp(0.0, 86_400.0)
+        })
+    };
     RunOptions {
         verbose,
         lost_after: secs(lost_after_s),

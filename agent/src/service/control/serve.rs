@@ -99,6 +99,9 @@ impl ControlLoop {
                 self.publish_status();
                 let _ = reply.send(result);
             }
+            Request::Fences { reply } => {
+                let _ = reply.send(self.fences.fences().to_vec());
+            }
             Request::Shutdown { reason } => return Some(reason),
         }
         None
