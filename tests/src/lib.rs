@@ -19,6 +19,7 @@
 //!   holder reports repeated while it grips).
 //! - [`secure`]: secure mode: a fleet's certificates and configurations, secure agents and
 //!   client sessions.
+//! - [`zone`]: the zone-stop tests' check of a stopped Stinger held still, then the clear.
 
 pub mod compose;
 pub mod conformance;
@@ -27,6 +28,7 @@ pub mod fault_injection;
 pub mod holder;
 pub mod python;
 pub mod secure;
+pub mod zone;
 pub use emulator::Emulator;
 
 use std::process::{Child, Command, Stdio};

@@ -25,6 +25,7 @@ use stinger_proto::mission::Phase;
 use stinger_proto::wire::{AgentEvent, EventBody};
 use stinger_proto::zone::{ZoneAction, ZoneEvent, ZoneOrder};
 use stinger_tests::compose::{can_run, first_drilling, fleet_with_campaign, FleetSpec};
+use stinger_tests::zone::held_still_then_cleared;
 use tokio::sync::mpsc;
 
 /// The stop's bound, from the issue.
@@ -178,27 +179,8 @@ fn a_zone_stop_mid_campaign_stops_its_robots_within_100_ms_and_the_campaign_resu
                 a.robot
             );
         }
-        let held = stinger.status().await.unwrap();
-        assert!(
-            held.forces.leg_force_n.iter().all(|f| *f > 50.0),
-            "{drilling} keeps its brace: {:?}",
-            held.forces.leg_force_n
-        );
-        // Nothing in the zone moves (60 s of the robots' time).
-        tokio::time::sleep(Duration::from_secs(3)).await;
-        let later = stinger.status().await.unwrap();
-        assert_eq!(later.phase, Phase::EStop);
-        assert!(
-            (later.drill_depth_m - held.drill_depth_m).abs() < 1e-6,
-            "the drill moved: {} -> {}",
-            held.drill_depth_m,
-            later.drill_depth_m
-        );
-        let clear = session
-            .zone("zone-c", ZoneAction::Clear, &order, ask)
-            .await
-            .unwrap();
-        assert!(clear.answers.iter().all(|a| !a.stopped), "{clear:?}");
+        // Nothing in the zone moves (60 s of the robots' time), then the clear.
+        held_still_then_cleared(&session, &stinger, "zone-c", &order, Duration::from_secs(3)).await;
         stopped
     });
     let out = campaign.wait_with_output().expect("the campaign ends");

@@ -423,32 +423,15 @@ async fn a_zone_stop_mid_campaign_holds_its_robots_and_the_campaign_resumes_afte
             };
             assert_eq!(a.stopped, stopped, "{a:?}");
         }
-        let held = stinger.status().await.unwrap();
-        assert_eq!(held.phase, Phase::EStop);
-        assert_eq!(
-            held.zone_stop.as_ref().map(|f| f.zone.as_str()),
-            Some("zone-t")
-        );
-        assert!(
-            held.forces.leg_force_n.iter().all(|f| *f > 50.0),
-            "its brace kept: {:?}",
-            held.forces.leg_force_n
-        );
-        // Nothing it holds moves while the zone is stopped (80 s of robot time).
-        tokio::time::sleep(Duration::from_secs(2)).await;
-        let later = stinger.status().await.unwrap();
-        assert_eq!(later.phase, Phase::EStop);
-        assert!(
-            (later.drill_depth_m - held.drill_depth_m).abs() < 1e-6,
-            "the drill moved: {} -> {}",
-            held.drill_depth_m,
-            later.drill_depth_m
-        );
-        let clear = fleet
-            .zone("zone-t", ZoneAction::Clear, &order, ask)
-            .await
-            .unwrap();
-        assert!(clear.answers.iter().all(|a| !a.stopped), "{clear:?}");
+        // Nothing it holds moves while the zone is stopped (80 s of robot time), then the clear.
+        let held = stinger_tests::zone::held_still_then_cleared(
+            &fleet,
+            &stinger,
+            "zone-t",
+            &order,
+            Duration::from_secs(2),
+        )
+        .await;
         (id, held.drill_depth_m)
     };
     let (report, (id, depth_at_stop)) = tokio::join!(runner, operator);
