@@ -1,13 +1,14 @@
 //! Zone stops in secure mode (`docs/fleet.md`, "Zone stop"; `secure/src/acl.rs`): only a
 //! mission subject may stop or clear a zone. An observer's order reaches no robot (its query
 //! is dropped at the first hop) and stops nothing; a mission's order stops the Stinger, whose
-//! answer passes the access control back; a robot's certificate may answer but not order.
+//! answer passes the access control back; a robot's certificate may answer but not order. A
+//! Stinger started during the stop learns it from the other through the policy.
 
 use std::time::Duration;
 
 use stinger_proto::mission::Phase;
 use stinger_proto::zone::{ZoneAction, ZoneOrder};
-use stinger_tests::secure::SecureFleet;
+use stinger_tests::secure::{secure_loopback, SecureFleet};
 use stinger_tests::{free_port, start_agent};
 
 const WAIT: Duration = Duration::from_secs(10);
@@ -65,6 +66,23 @@ async fn only_a_mission_stops_or_clears_a_zone() {
     );
     assert_eq!(watcher.status().await.unwrap().phase, Phase::EStop);
 
+    // A Stinger started now learns the stop from s1 through the policy (`zone-learn`).
+    let port2 = free_port();
+    let late = start_agent(&stinger_agent::config::AgentConfig {
+        connect: vec![secure_loopback(port)],
+        ..certs.agent_config("s2", port2)
+    })
+    .await
+    .unwrap();
+    let mission2 = certs.fleet("mission-ops", port2).await.unwrap();
+    let robot2 = mission2.wait_for_robot("s2", WAIT).await.unwrap();
+    let learnt = robot2.status().await.unwrap();
+    assert_eq!(learnt.phase, Phase::EStop, "{learnt:?}");
+    assert_eq!(
+        learnt.zone_stop.map(|f| (f.zone, f.by)),
+        Some(("zone-1".to_string(), "ops".to_string()))
+    );
+
     // The observer cannot lift it either; the mission can, then the robot's own reset.
     let report = observer
         .zone("zone-1", ZoneAction::Clear, &order("viewer"), ASK)
@@ -82,5 +100,13 @@ async fn only_a_mission_stops_or_clears_a_zone() {
     );
     robot.reset().await.unwrap();
     assert_eq!(watcher.status().await.unwrap().phase, Phase::Stowed);
+    let report = mission2
+        .zone("zone-1", ZoneAction::Clear, &order("ops"), ASK)
+        .await
+        .unwrap();
+    assert!(report.answers.iter().all(|a| !a.stopped), "{report:?}");
+    robot2.reset().await.unwrap();
+    assert_eq!(robot2.status().await.unwrap().phase, Phase::Stowed);
+    late.shutdown("test over").await.unwrap();
     agent.shutdown("test over").await.unwrap();
 }
