@@ -1,5 +1,6 @@
 //! Zone stops from a client ([`Fleet::zone`]): the order sent to every robot at once (one
-//! query that each robot's zone queryable answers), the answers weighed by who gave them.
+//! query that each robot's zone queryable answers), the answers weighed by who gave them; and
+//! a gate's beam broken ([`Fleet::trip_gate`]), which makes the gate send its stops.
 //!
 //! An answer counts only when it comes from the session that speaks for the robot it names
 //! (its `{ns}/{role}/{id}/session/{zid}` token): a stranger cannot make a robot look stopped.
@@ -12,11 +13,13 @@ use std::time::Duration;
 use serde::Serialize;
 use stinger_proto::codec::{self, Format};
 use stinger_proto::wire::Rejected;
+use stinger_proto::zone::gate::{check_gate_name, gate_trip_key, GateAnswer, GateTrip};
 use stinger_proto::zone::{check_zone_name, zone_key, ZoneAction, ZoneAnswer, ZoneOrder};
 use zenoh::bytes::Encoding;
 use zenoh::query::{ConsolidationMode, QueryTarget};
 use zenoh::session::ZenohId;
 
+use crate::answer::{answer_value, Answer};
 use crate::fleet::Fleet;
 use crate::ClientError;
 
@@ -165,5 +168,33 @@ impl Fleet {
                 }
             })
             .collect())
+    }
+}
+
+impl Fleet {
+    /// Breaks gate `gate`'s beam (a simulated input, `by` saying who): the gate stops its zones
+    /// and answers what each stop did. `NoReply` when no gate of that name is up.
+    pub async fn trip_gate(
+        &self,
+        gate: &str,
+        by: &str,
+        timeout: Duration,
+    ) -> Result<GateAnswer, ClientError> {
+        check_gate_name(gate).map_err(ClientError::Rejected)?;
+        let trip = GateTrip { by: by.to_string() };
+        trip.check().map_err(ClientError::Rejected)?;
+        let key = gate_trip_key(self.namespace(), gate);
+        let replies = self
+            .session()
+            .get(&key)
+            .payload(codec::encode(&trip, Format::MsgPack)?)
+            .encoding(Encoding::from(Format::MsgPack.encoding()))
+            .timeout(timeout)
+            .await
+            .map_err(ClientError::zenoh)?;
+        match replies.recv_async().await {
+            Ok(reply) => answer_value(Answer::of(&reply)),
+            Err(_) => Err(ClientError::NoReply { key }),
+        }
     }
 }

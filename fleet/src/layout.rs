@@ -9,6 +9,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::gate::GateFile;
+
 /// The most bays a mine may have.
 pub const MAX_BAYS: usize = 1024;
 /// A bay's length when the file gives none, metres.
@@ -78,6 +80,10 @@ pub struct LayoutFile {
     /// The passing bays.
     #[serde(default)]
     pub bays: Vec<BayFile>,
+    /// The gates (light curtains, interlocked doors) and the zones each stops
+    /// ([`crate::gate`]); none by default.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub gates: Vec<GateFile>,
 }
 
 /// A stretch of drift where robots stand aside while another passes (a bay, the depot, an open
@@ -116,6 +122,10 @@ pub struct Layout {
     pub dead_ends: Vec<DriftEnd>,
     /// The depot's length as the file gave it (for writing the file back).
     pub depot_length_m: f64,
+    /// The gates as the file gave them, their own fields checked (their zones are resolved
+    /// against the drift by [`crate::gate::resolve`], on the mine's load).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub gates: Vec<GateFile>,
 }
 
 /// Why a `[layout]` table was refused: the field (`layout.bays[1].station_m`) and what is
@@ -166,6 +176,7 @@ impl Layout {
             bays: Vec::new(),
             dead_ends: both_ends(),
             depot_length_m: DEFAULT_DEPOT_LENGTH_M,
+            gates: Vec::new(),
         }
     }
 
@@ -262,11 +273,13 @@ impl Layout {
                 ),
             ));
         }
+        crate::gate::check_files(&file.gates, length_m)?;
         Ok(Layout {
             depot,
             bays: bays.into_iter().map(|(_, b)| b).collect(),
             dead_ends,
             depot_length_m: file.depot_length_m,
+            gates: file.gates.clone(),
         })
     }
 
@@ -285,6 +298,7 @@ impl Layout {
                     name: Some(b.name.clone()),
                 })
                 .collect(),
+            gates: self.gates.clone(),
         }
     }
 

@@ -8,6 +8,8 @@
 //!   friction, gravity, drill sites), the shipped sample mine.
 //! - [`layout`]: [`layout::Layout`], the drift's passing bays, depot and dead ends (the mine
 //!   file's `[layout]`).
+//! - [`gate`]: [`gate::Gate`], the mine's light curtains and interlocked doors, and the zones
+//!   each stops when tripped.
 //! - [`mine_gen`]: [`mine_gen::generate`], seeded mines of any length.
 //! - [`drive`]: [`drive::Drive`], the kinematic model both robots move by (speed, acceleration,
 //!   battery).
@@ -25,6 +27,7 @@
 pub mod campaign;
 pub mod deployer;
 pub mod drive;
+pub mod gate;
 pub mod layout;
 pub mod mine;
 pub mod mine_gen;

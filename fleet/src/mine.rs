@@ -15,7 +15,9 @@ use stinger_proto::limits::{MAX_MINE_SECTIONS, MAX_SITES};
 use stinger_proto::{RobotSpec, Vec2};
 use stinger_sim::input::{InputFileError, MAX_CONFIG_FILE_BYTES, MAX_SECTIONS_FILE_BYTES};
 
+use crate::gate::Gate;
 use crate::layout::{Layout, LayoutError, LayoutFile};
+use crate::traffic::zones::Drift;
 
 /// Why a mine file was refused; the message names the field.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -385,7 +387,7 @@ impl Mine {
             Some(l) => Layout::from_file(l, file.depot_station_m, length_m)?,
             None => Layout::default_for(file.depot_station_m, length_m),
         };
-        Ok(Mine {
+        let mine = Mine {
             layout,
             name: file.name,
             length_m,
@@ -395,7 +397,15 @@ impl Mine {
             gravity_mps2: file.gravity_mps2,
             sections,
             sites,
-        })
+        };
+        // A gate's zones are the drift's, known once the layout is.
+        crate::gate::resolve(&mine.layout.gates, &Drift::of_mine(&mine))?;
+        Ok(mine)
+    }
+
+    /// The gates with their zones (`[[layout.gates]]`; checked on load).
+    pub fn gates(&self) -> Vec<Gate> {
+        crate::gate::resolve(&self.layout.gates, &Drift::of_mine(self)).unwrap_or_default()
     }
 
     /// The section at `station_m` by the mine's rule (nearest station; the lower on a tie).

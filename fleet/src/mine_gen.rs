@@ -84,6 +84,7 @@ fn generated_bays(length_m: f64) -> LayoutFile {
             crate::layout::DriftEnd::Face,
         ],
         bays,
+        gates: Vec::new(),
     }
 }
 

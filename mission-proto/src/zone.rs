@@ -11,6 +11,10 @@
 
 use serde::{Deserialize, Serialize};
 
+pub mod gate;
+mod guard;
+pub use guard::ZoneGuard;
+
 use crate::keys::{validate_id, validate_namespace};
 use crate::reject::{RejectCode, Rejected};
 

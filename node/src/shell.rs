@@ -15,7 +15,7 @@ use stinger_proto::fleet::RobotReply;
 use stinger_proto::fleet::RoleKeys;
 use stinger_proto::mission::GoalId;
 use stinger_proto::wire::{RejectCode, Rejected};
-use stinger_proto::zone::{Fence, ZoneAction, ZoneAnswer, ZoneEvent, ZoneFences, ZoneOrder};
+use stinger_proto::zone::{Fence, ZoneAction, ZoneAnswer, ZoneEvent, ZoneGuard, ZoneOrder};
 use tokio::sync::{mpsc, oneshot, watch};
 use tokio::task::JoinHandle;
 use zenoh::query::Query;
@@ -302,11 +302,7 @@ async fn run_loop<R: Role>(
     tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     let mut seq = 0u64;
     let mut last = tokio::time::Instant::now();
-    let mut fences = ZoneFences::default();
-    let mut held = false;
-    // The zone stop that made the robot's stop, until its reset (a stop already there, a
-    // person's estop, stays its own).
-    let mut zone_stopped: Option<Fence> = None;
+    let mut zone = ZoneGuard::default();
     loop {
         let mut stop = None;
         tokio::select! {
@@ -314,30 +310,27 @@ async fn run_loop<R: Role>(
                 Some(Msg::Command(verb, c, reply)) => {
                     // Nothing a zone stop holds is reset until the zone is cleared.
                     let refused = (verb == "reset")
-                        .then(|| fences.refusal(&verb, model.station_m()))
+                        .then(|| zone.reset_refusal(model.station_m()))
                         .flatten();
                     let result = match refused {
                         Some(r) => Err(r),
                         None => model.command(c),
                     };
                     if verb == "reset" && result.is_ok() {
-                        zone_stopped = None;
+                        zone.reset_done();
                     }
                     let _ = reply.send(result);
                 }
-                Some(Msg::Zone { zone, action, order, reply }) => {
-                    let change = fences.apply(&label, &zone, action, &order, model.station_m());
+                Some(Msg::Zone { zone: zone_name, action, order, reply }) => {
+                    let stopped = model.is_stopped();
+                    let change = zone.order(&label, &zone_name, action, &order, model.station_m(), stopped);
                     if let Ok(change) = &change {
-                        if change.stop_now && !model.is_stopped() {
-                            zone_stopped = fences.holding(model.station_m()).cloned();
-                        }
                         model.zone_event(ZoneEvent::of(change, &order.by, now_unix_ms()));
-                        held = change.answer.stopped;
                     }
                     let _ = reply.send(change.map(|c| c.answer));
                 }
                 Some(Msg::Fences(reply)) => {
-                    let _ = reply.send(fences.fences().to_vec());
+                    let _ = reply.send(zone.fences().to_vec());
                 }
                 Some(Msg::Input(i)) => model.input(i),
                 Some(Msg::Shutdown(why)) => stop = Some(why),
@@ -351,14 +344,10 @@ async fn run_loop<R: Role>(
             }
         }
         // A robot that drove into a stopped zone is stopped there.
-        let station = model.station_m();
-        if let Some((change, by)) = fences.entered(&label, held, station) {
-            if !model.is_stopped() {
-                zone_stopped = fences.holding(station).cloned();
-            }
+        let stopped = model.is_stopped();
+        if let Some((change, by)) = zone.moved(&label, model.station_m(), stopped) {
             model.zone_event(ZoneEvent::of(&change, &by, now_unix_ms()));
         }
-        held = fences.holding(station).is_some();
         if let Some(why) = &stop {
             model.stopping(why);
         }
@@ -369,7 +358,7 @@ async fn run_loop<R: Role>(
             let _ = events.send(e);
         }
         seq += 1;
-        let _ = status.send(model.status(seq, zone_stopped.as_ref()));
+        let _ = status.send(model.status(seq, zone.zone_stop()));
         if stop.is_some() {
             return;
         }

@@ -9,7 +9,7 @@
 //! | subject | may send |
 //! | --- | --- |
 //! | everyone | subscriptions, liveliness queries and subscriptions in `{ns}`; queries on the read keys (`status`, `telemetry`, `events` and its history, `config`, `workspace`) of every robot; an events subscriber's detection token |
-//! | `mission-*` | also queries on every robot's `cmd/**`, and zone orders (`{ns}/zone/*/*`) |
+//! | `mission-*` | also queries on every robot's `cmd/**`, zone orders (`{ns}/zone/*/*`), and a simulated gate's trips (`{ns}/gate/*/trip`: it may run a gate, which sends zone orders, and trip one) |
 //! | `deployer-{id}` | also queries on `{ns}/stinger/*/cmd/holder/{id}` (its own name only) and `{ns}/sim/stinger/*/**`; publications, queryables, replies and tokens under `{ns}/deployer/{id}` |
 //! | `support-{id}` | also queries on `{ns}/stinger/*/cmd/resupply` and `{ns}/sim/stinger/*/refill`; the same under `{ns}/support/{id}` |
 //! | `stinger-{id}` | publications, queryables, replies and tokens under `{ns}/stinger/{id}` and `{ns}/sim/stinger/{id}` |
@@ -97,7 +97,7 @@ fn hand_over_keys(ns: &str, id: &str) -> Vec<String> {
 fn rules_of(s: &Subject) -> Vec<&'static str> {
     let mut ids = vec!["receive", "read", "read-query", "events-subscriber"];
     match s.role {
-        Role::Mission => ids.extend(["command", "zone-order"]),
+        Role::Mission => ids.extend(["command", "zone-order", "gate"]),
         // Its own `hand-over-{cn}` rule (added with its keys): a holder reports in its own name.
         Role::Deployer => {}
         Role::Support => ids.push("resupply"),
@@ -178,6 +178,14 @@ pub fn access_control(ns: &str, subjects: &[Subject]) -> Value {
             &["declare_queryable", "reply"],
             &["ingress"],
             vec![format!("{ns}/zone/*/*"), format!("{ns}/zone/fences")],
+        ),
+        // A simulated gate runs on a mission's session (its stops are zone orders), and only
+        // a mission may break its beam.
+        rule(
+            "gate",
+            &["declare_queryable", "reply", "query"],
+            &["ingress"],
+            vec![format!("{ns}/gate/*/trip")],
         ),
         // A robot starting asks the others for the zones stopped before it started.
         rule(
@@ -353,6 +361,12 @@ mod tests {
         assert!(!rules("mission-boss").contains(&"zone-answer".to_string()));
         let viewer = rules("observer-viewer");
         assert!(!viewer.iter().any(|r| r.starts_with("zone-")), "{viewer:?}");
+        // A gate runs on a mission's session and only a mission trips it.
+        assert_eq!(rule_keys(&acl, "gate"), ["fleet/gate/*/trip"]);
+        assert!(rules("mission-boss").contains(&"gate".to_string()));
+        for cn in ["stinger-s1", "deployer-d1", "observer-viewer"] {
+            assert!(!rules(cn).contains(&"gate".to_string()), "{cn}");
+        }
     }
 
     #[test]

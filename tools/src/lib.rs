@@ -14,6 +14,7 @@
 //!   replay at 10x).
 //! - [`record_cmd`]: `stingerctl record`, `replay`, `foxglove` (MCAP, the live bridge;
 //!   docs/recording.md).
+//! - [`seconds`]: the checked seconds of every waiting flag (`--timeout-s`, `--zone-wait-s`, ...).
 //! - [`plan_cmd`]: `stingerctl plan` (the bracing planner on a scenario's section, text, JSON, SVG).
 
 pub mod campaign;
@@ -22,6 +23,7 @@ pub mod mission_plan;
 pub mod plan_cmd;
 pub mod record_bench;
 pub mod record_cmd;
+pub mod seconds;
 pub mod sim_mission;
 pub mod svg;
 pub mod workspace_cmd;

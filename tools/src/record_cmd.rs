@@ -19,7 +19,7 @@ pub struct RecordArgs {
     #[arg(long)]
     pub out: PathBuf,
     /// Stop after this many seconds (default: at Ctrl-C).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::seconds::run_for_s)]
     pub duration_s: Option<f64>,
     /// Leave out the robots' scene (foxglove.SceneUpdate, FrameTransform, Log).
     #[arg(long)]
@@ -91,12 +91,6 @@ pub async fn start(
 
 /// `stingerctl record`.
 pub fn record(args: RecordArgs) -> anyhow::Result<ExitCode> {
-    if let Some(d) = args.duration_s {
-        anyhow::ensure!(
-            d.is_finite() && d > 0.0 && d <= 7.0 * 86_400.0,
-            "--duration-s {d} is out of range; allowed (0, 604800]"
-        );
-    }
     block_on(async move {
         let fleet = args.net.fleet().await?;
         let options = RecordOptions {
@@ -160,7 +154,7 @@ pub struct FoxgloveArgs {
     #[arg(long, default_value = "127.0.0.1:8765")]
     pub listen: std::net::SocketAddr,
     /// Stop after this many seconds (default: at Ctrl-C).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::seconds::run_for_s)]
     pub duration_s: Option<f64>,
     /// The network.
     #[command(flatten)]
@@ -190,7 +184,7 @@ pub fn foxglove(args: FoxgloveArgs) -> anyhow::Result<ExitCode> {
         );
         match args.duration_s {
             Some(d) => tokio::select! {
-                _ = tokio::time::sleep(Duration::from_secs_f64(d.clamp(0.0, 604_800.0))) => {}
+                _ = tokio::time::sleep(Duration::from_secs_f64(d)) => {}
                 _ = tokio::signal::ctrl_c() => {}
             },
             None => {

@@ -183,12 +183,8 @@ pub struct ControlLoop {
     started: Instant,
     /// Where the holder last said it placed the robot.
     station_m: Option<f64>,
-    /// The stopped zones' fences.
-    fences: stinger_proto::zone::ZoneFences,
-    /// Whether a fence held the robot at the last check.
-    zone_held: bool,
-    /// The zone stop that made the robot's stop, until its reset.
-    zone_stopped: Option<stinger_proto::zone::Fence>,
+    /// The stopped zones' fences and the zone stop behind the robot's stop.
+    zone: stinger_proto::zone::ZoneGuard,
     /// The fractional control steps carried from tick to tick.
     carry: f64,
     /// Wakes of the loop that ran ticks (status `link.wakes`).
@@ -226,9 +222,7 @@ impl ControlLoop {
             holder_refused: None,
             started: Instant::now(),
             station_m: None,
-            fences: Default::default(),
-            zone_held: false,
-            zone_stopped: None,
+            zone: Default::default(),
             carry: 0.0,
             wakes: 0,
             resting: false,
@@ -334,7 +328,7 @@ impl ControlLoop {
         );
         status.holder = self.holder_status();
         status.station_m = self.station_m;
-        status.zone_stop = self.zone_stopped.clone();
+        status.zone_stop = self.zone.zone_stop().cloned();
         self.status_seq += 1;
         self.out.status.send_replace(status);
     }

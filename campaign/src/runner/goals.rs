@@ -56,27 +56,34 @@ pub(super) async fn stinger_goal(
         match wait_out_zone(ctx, Some(robot.id()), site.as_deref(), &robots).await {
             Ok(true) => stops += 1,
             Ok(false) => return ended,
-            Err(why) => return Err(Stop::Failed(format!("{}: {why}", stop_or_goal(ended)))),
-        }
-    }
-}
-
-/// The deployers whose status says they hold Stinger `id`.
-async fn holders_of(ctx: &Ctx, id: &str) -> Vec<RoleRobot> {
-    let mut out = Vec::new();
-    for d in &ctx.deployers {
-        if let Ok(s) = d.status::<DeployerStatus>().await {
-            if s.holding.is_some_and(|h| h.stinger == id) {
-                out.push(d.clone());
+            Err(why) => {
+                let ended = ended_words(ended, |g| goal_words(&g));
+                return Err(Stop::Failed(format!("{ended}: {why}")));
             }
         }
     }
-    out
 }
 
-fn stop_or_goal(ended: Result<GoalStatus, Stop>) -> String {
+/// The deployers whose status says they hold Stinger `id`, all asked at once (a silent one
+/// costs one status time-out, not one each).
+async fn holders_of(ctx: &Ctx, id: &str) -> Vec<RoleRobot> {
+    let asked = ctx.deployers.iter().map(|d| async move {
+        let s = d.status::<DeployerStatus>().await.ok()?;
+        s.holding
+            .is_some_and(|h| h.stinger == id)
+            .then(|| d.clone())
+    });
+    futures_util::future::join_all(asked)
+        .await
+        .into_iter()
+        .flatten()
+        .collect()
+}
+
+/// What ended a step, in words, for the failure a zone wait adds to.
+fn ended_words<T>(ended: Result<T, Stop>, words: impl FnOnce(T) -> String) -> String {
     match ended {
-        Ok(g) => goal_words(&g),
+        Ok(t) => words(t),
         Err(s) => super::stop_words(s),
     }
 }
@@ -231,15 +238,11 @@ pub(super) async fn deployer_goal<A: serde::Serialize>(
         match wait_out_zone(ctx, Some(stinger), site, &robots).await {
             Ok(true) => stops += 1,
             Ok(false) => return ended,
-            Err(why) => return Err(Stop::Failed(format!("{}: {why}", stop_or_goal_of(ended)))),
+            Err(why) => {
+                let ended = ended_words(ended, |o| o.to_string());
+                return Err(Stop::Failed(format!("{ended}: {why}")));
+            }
         }
-    }
-}
-
-fn stop_or_goal_of(ended: Result<RobotOutcome, Stop>) -> String {
-    match ended {
-        Ok(o) => o.to_string(),
-        Err(s) => super::stop_words(s),
     }
 }
 

@@ -99,7 +99,8 @@ impl ZoneRobot<'_> {
 /// site `site` of `stinger` (`None`: a robot serving no site, a support robot): `Ok(false)` if no zone stopped any of them (the step failed for
 /// another reason), `Ok(true)` once each robot a zone stopped was reset (its reset is refused
 /// until its zone is cleared; the wait is on the timeline and in the site's `zone_waits`);
-/// `Err` when a zone stayed stopped past the campaign's `zone_wait`, or a reset failed.
+/// `Err` when a zone stayed stopped past the campaign's `zone_wait`, or a robot's reset went
+/// unanswered for longer than its `lost_after`.
 pub(super) async fn wait_out_zone(
     ctx: &Ctx,
     stinger: Option<&str>,
@@ -111,6 +112,8 @@ pub(super) async fn wait_out_zone(
     // Per robot, the zone stop behind its stop, and whether its reset went through.
     let mut held: Vec<Option<Fence>> = vec![None; robots.len()];
     let mut reset = vec![false; robots.len()];
+    // Per robot, since when its reset has gone unanswered.
+    let mut unheard: Vec<Option<Instant>> = vec![None; robots.len()];
     let mut first = true;
     loop {
         for ((r, seen), done) in robots.iter().zip(held.iter_mut()).zip(&reset) {
@@ -125,9 +128,23 @@ pub(super) async fn wait_out_zone(
             return Ok(false);
         }
         first = false;
-        for ((r, seen), done) in robots.iter().zip(&held).zip(reset.iter_mut()) {
-            if seen.is_some() && !*done {
-                *done = r.reset().await?;
+        for (i, r) in robots.iter().enumerate() {
+            if held[i].is_none() || reset[i] {
+                continue;
+            }
+            match r.reset().await {
+                Ok(done) => {
+                    reset[i] = done;
+                    unheard[i] = None;
+                }
+                // A robot out of reach for a moment (a link dropped, a router restarting) is
+                // given the campaign's `lost_after` before its stop fails the step.
+                Err(why) => {
+                    let since = *unheard[i].get_or_insert_with(Instant::now);
+                    if since.elapsed() > ctx.options.lost_after {
+                        return Err(why);
+                    }
+                }
             }
         }
         if held.iter().zip(&reset).all(|(h, d)| h.is_none() || *d) {

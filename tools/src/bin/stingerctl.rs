@@ -69,6 +69,10 @@ enum Command {
     /// Zone stops: stop every robot in a stretch of the drift, clear it, list the zones.
     #[command(subcommand)]
     Zone(stinger_tools::fleet::zone_cmd::ZoneCmd),
+    /// Gates (light curtains, interlocked doors in the mine file): list them, run them as
+    /// simulated devices, break a beam.
+    #[command(subcommand)]
+    Gate(stinger_tools::fleet::gate_cmd::GateCmd),
     /// Record a whole fleet (status, telemetry, events, the scene) into an MCAP file until
     /// Ctrl-C or --duration-s (docs/recording.md).
     Record(stinger_tools::record_cmd::RecordArgs),
@@ -127,6 +131,7 @@ fn main() -> std::process::ExitCode {
         Command::Deployer(cmd) => stinger_tools::fleet::peer_cmd::deployer(cmd),
         Command::Support(cmd) => stinger_tools::fleet::peer_cmd::support(cmd),
         Command::Zone(cmd) => stinger_tools::fleet::zone_cmd::zone(cmd),
+        Command::Gate(cmd) => stinger_tools::fleet::gate_cmd::gate(cmd),
         Command::Record(args) => stinger_tools::record_cmd::record(args),
         Command::Replay(args) => stinger_tools::record_cmd::replay(args),
         Command::BenchRecord(args) => stinger_tools::record_bench::run(args),

@@ -22,6 +22,7 @@ use stinger_campaign::secure_launch::{self, SecureOptions};
 use stinger_campaign::svg;
 use stinger_client::{Fleet, ZenohFlags};
 use stinger_fleet::campaign::CampaignReport;
+use stinger_node::gate::serve_gate;
 
 use crate::fleet::net::block_on;
 
@@ -52,11 +53,11 @@ pub struct CampaignArgs {
     pub verbose: bool,
     /// Seconds a Stinger may be unreachable (its liveliness token gone) before its site is
     /// failed and the campaign goes on without it.
-    #[arg(long, default_value_t = runner::DEFAULT_LOST_AFTER.as_secs_f64())]
+    #[arg(long, default_value_t = runner::DEFAULT_LOST_AFTER.as_secs_f64(), value_parser = crate::seconds::wait_s)]
     pub lost_after_s: f64,
     /// Seconds the campaign waits for a zone stop holding its robots to be cleared before the
     /// step it stopped fails.
-    #[arg(long, default_value_t = runner::DEFAULT_ZONE_WAIT.as_secs_f64())]
+    #[arg(long, default_value_t = runner::DEFAULT_ZONE_WAIT.as_secs_f64(), value_parser = crate::seconds::wait_s)]
     pub zone_wait_s: f64,
     /// How to join the fleet's Zenoh network.
     #[command(flatten)]
@@ -90,11 +91,11 @@ pub struct FleetArgs {
     #[arg(long)]
     pub verbose: bool,
     /// Seconds a Stinger may be unreachable before its site is failed.
-    #[arg(long, default_value_t = runner::DEFAULT_LOST_AFTER.as_secs_f64())]
+    #[arg(long, default_value_t = runner::DEFAULT_LOST_AFTER.as_secs_f64(), value_parser = crate::seconds::wait_s)]
     pub lost_after_s: f64,
     /// Seconds the campaign waits for a zone stop holding its robots to be cleared before the
     /// step it stopped fails.
-    #[arg(long, default_value_t = runner::DEFAULT_ZONE_WAIT.as_secs_f64())]
+    #[arg(long, default_value_t = runner::DEFAULT_ZONE_WAIT.as_secs_f64(), value_parser = crate::seconds::wait_s)]
     pub zone_wait_s: f64,
     /// Where the robot programs are (default: beside stingerctl).
     #[arg(long)]
@@ -146,19 +147,15 @@ pub fn finish(report: &CampaignReport, json: bool, svg: Option<&Path>) -> Result
     })
 }
 
-/// The runner's options from the flags (a duration held between 0 and a day).
+/// How long a gate of `stingerctl fleet` gathers the robots' answers to its stops.
+const GATE_ANSWER_WITHIN: Duration = Duration::from_secs(2);
+
+/// The runner's options from the flags (each checked by [`crate::seconds::wait_s`]).
 fn run_options(verbose: bool, lost_after_s: f64, zone_wait_s: f64) -> RunOptions {
-    let secs = |s: f64| {
-        Duration::from_secs_f64(if s.is_nan() {
-            0.0
-        } else {
-            s.clamp(0.0, 86_400.0)
-        })
-    };
     RunOptions {
         verbose,
-        lost_after: secs(lost_after_s),
-        zone_wait: secs(zone_wait_s),
+        lost_after: Duration::from_secs_f64(lost_after_s),
+        zone_wait: Duration::from_secs_f64(zone_wait_s),
     }
 }
 
@@ -188,6 +185,7 @@ pub fn fleet(args: FleetArgs) -> Result<ExitCode> {
         );
         campaign.time_scale = x;
     }
+    let gates = mine.gates();
     let programs = match &args.bin_dir {
         Some(dir) => Programs::in_dir(dir)?,
         None => Programs::beside_current_exe()?,
@@ -203,6 +201,12 @@ pub fn fleet(args: FleetArgs) -> Result<ExitCode> {
             }),
         };
         let mut local = start_fleet_with_routers(&campaign, &options, args.routers).await?;
+        // The mine's gates run on the campaign's session (a mission's, in secure mode).
+        let mut gate_devices = Vec::new();
+        for g in &gates {
+            let spec = g.spec(crate::fleet::gate_cmd::DEFAULT_GATE_MARGIN_M);
+            gate_devices.push(serve_gate(&local.fleet, spec, GATE_ANSWER_WITHIN).await?);
+        }
         let mcap = match &args.mcap {
             Some(path) => Some(
                 crate::record_cmd::start(local.fleet.session(), local.fleet.namespace(), path)
@@ -225,6 +229,16 @@ pub fn fleet(args: FleetArgs) -> Result<ExitCode> {
                 }
                 _ => local.endpoint.clone(),
             };
+            for g in &gates {
+                let zones: Vec<_> = g.zones.iter().map(|z| z.name.as_str()).collect();
+                println!(
+                    "gate {} at {:.1} m stops {} (stingerctl gate trip {})",
+                    g.name,
+                    g.station_m,
+                    zones.join(", "),
+                    g.name
+                );
+            }
             println!(
                 "fleet up on {}: Stingers {}, deployers {}, support {} at {}x real time",
                 on,
@@ -245,6 +259,7 @@ pub fn fleet(args: FleetArgs) -> Result<ExitCode> {
             run_options(args.verbose, args.lost_after_s, args.zone_wait_s),
         )
         .await;
+        drop(gate_devices);
         local.procs.stop_all(Duration::from_secs(5));
         let report = report?;
         if let (Some(recorder), Some(path)) = (mcap, &args.mcap) {
@@ -253,4 +268,27 @@ pub fn fleet(args: FleetArgs) -> Result<ExitCode> {
         }
         finish(&report, args.json, args.svg.as_deref())
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_wait_flags_reach_the_runner_and_bad_ones_stop_the_command() {
+        use clap::Parser;
+        #[derive(Parser)]
+        struct Cli {
+            #[command(flatten)]
+            args: CampaignArgs,
+        }
+        let cli = Cli::try_parse_from(["x", "--file", "c.toml", "--zone-wait-s", "12"]).unwrap();
+        let o = run_options(false, cli.args.lost_after_s, cli.args.zone_wait_s);
+        assert_eq!(o.zone_wait, Duration::from_secs(12));
+        assert_eq!(o.lost_after, runner::DEFAULT_LOST_AFTER);
+        let e = Cli::try_parse_from(["x", "--file", "c.toml", "--lost-after-s", "NaN"])
+            .err()
+            .expect("NaN refused");
+        assert!(e.to_string().contains("--lost-after-s"), "{e}");
+    }
 }

@@ -24,7 +24,7 @@ pub struct GoalFlags {
     #[arg(long)]
     pub wait: bool,
     /// Seconds `--wait` follows the goal before giving up (exit code 6).
-    #[arg(long, default_value_t = 300.0)]
+    #[arg(long, default_value_t = 300.0, value_parser = crate::seconds::goal_wait_s)]
     pub wait_timeout_s: f64,
     /// Print the reply (and the result) as JSON.
     #[arg(long)]
@@ -187,7 +187,8 @@ fn run(command: Command, flags: GoalFlags, depth_m: f64) -> anyhow::Result<ExitC
             }
             return Ok(ExitCode::SUCCESS);
         };
-        let timeout = Duration::from_secs_f64(flags.wait_timeout_s.clamp(0.1, 86_400.0));
+        let timeout =
+            Duration::from_secs_f64(flags.wait_timeout_s.clamp(0.1, crate::seconds::MAX_FLAG_S));
         let result = follow(&robot, goal_id, verb, timeout, depth_m, !flags.json).await;
         match result {
             Ok(end) => {

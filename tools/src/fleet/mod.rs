@@ -11,6 +11,7 @@
 //! - [`command`]: one subcommand per command verb, with `--wait` and `--json`.
 //! - [`peer_cmd`]: `stingerctl deployer VERB` and `stingerctl support VERB`, the deployment
 //!   and support robots' commands.
+//! - [`gate_cmd`]: `stingerctl gate list|serve|trip`, the mine's gates as simulated devices.
 //! - [`zone_cmd`]: `stingerctl zone stop|clear|list`, zone stops over every robot at once.
 //! - [`progress`]: the progress line of a goal being followed.
 //! - [`mission`]: `stingerctl mission`, the full mission against an agent on the simulator.
@@ -21,6 +22,7 @@ pub mod bench_router;
 pub mod bench_secure;
 pub mod command;
 pub mod firmware_rig;
+pub mod gate_cmd;
 pub mod health;
 pub mod look;
 pub mod mission;

@@ -15,7 +15,7 @@ pub struct NetArgs {
     #[command(flatten)]
     pub zenoh: ZenohFlags,
     /// Seconds to wait for the robot to answer.
-    #[arg(long, default_value_t = 5.0, global = true)]
+    #[arg(long, default_value_t = 5.0, global = true, value_parser = crate::seconds::timeout_s)]
     pub timeout_s: f64,
 }
 
@@ -25,9 +25,9 @@ impl NetArgs {
         Ok(Fleet::connect(&self.zenoh.options(), &self.namespace).await?)
     }
 
-    /// The time-out as a duration (at least 10 ms).
+    /// The time-out as a duration (checked on parsing: [0.01 s, a day]).
     pub fn timeout(&self) -> std::time::Duration {
-        std::time::Duration::from_secs_f64(self.timeout_s.clamp(0.01, 86_400.0))
+        std::time::Duration::from_secs_f64(self.timeout_s.clamp(0.01, crate::seconds::MAX_FLAG_S))
     }
 
     /// Opens a session and waits for robot `id`.

@@ -30,7 +30,7 @@ pub struct PeerFlags {
     #[arg(long)]
     pub wait: bool,
     /// Seconds `--wait` follows the goal before giving up (exit code 6).
-    #[arg(long, default_value_t = 600.0)]
+    #[arg(long, default_value_t = 600.0, value_parser = crate::seconds::goal_wait_s)]
     pub wait_timeout_s: f64,
     /// Print the reply (and the outcome) as JSON.
     #[arg(long)]
@@ -251,7 +251,8 @@ fn send<A: Serialize + Sync>(
             }
             return Ok(ExitCode::SUCCESS);
         };
-        let timeout = Duration::from_secs_f64(flags.wait_timeout_s.clamp(0.1, 86_400.0));
+        let timeout =
+            Duration::from_secs_f64(flags.wait_timeout_s.clamp(0.1, crate::seconds::MAX_FLAG_S));
         match wait_goal(&peer, &mut events, goal_id, GoalLimit::Wall(timeout)).await {
             Ok(Ended::Refused(why)) => {
                 eprintln!("{goal_id} {verb} refused: {why}");

@@ -62,7 +62,7 @@ impl ControlLoop {
                     None => self.apply(command),
                 };
                 if reset && result.is_ok() {
-                    self.zone_stopped = None;
+                    self.zone.reset_done();
                 }
                 // The status answers for the new goal before the command's reply goes out.
                 self.publish_status();
@@ -100,7 +100,7 @@ impl ControlLoop {
                 let _ = reply.send(result);
             }
             Request::Fences { reply } => {
-                let _ = reply.send(self.fences.fences().to_vec());
+                let _ = reply.send(self.zone.fences().to_vec());
             }
             Request::Shutdown { reason } => return Some(reason),
         }

@@ -24,9 +24,10 @@ impl ControlLoop {
         order: &ZoneOrder,
     ) -> Result<ZoneAnswer, Rejected> {
         let label = self.zone_label();
+        let stopped = self.is_stopped();
         let change = self
-            .fences
-            .apply(&label, zone, action, order, self.station_m)?;
+            .zone
+            .order(&label, zone, action, order, self.station_m, stopped)?;
         self.zone_event(ZoneEvent::of(&change, &order.by, now_unix_ms()));
         Ok(change.answer)
     }
@@ -34,21 +35,20 @@ impl ControlLoop {
     /// After the station changed: a Stinger placed in a stopped zone is stopped there.
     pub(super) fn zone_check(&mut self) {
         let label = self.zone_label();
-        if let Some((change, by)) = self.fences.entered(&label, self.zone_held, self.station_m) {
+        let stopped = self.is_stopped();
+        if let Some((change, by)) = self.zone.moved(&label, self.station_m, stopped) {
             self.zone_event(ZoneEvent::of(&change, &by, now_unix_ms()));
         }
-        self.zone_held = self.fences.holding(self.station_m).is_some();
+    }
+
+    /// Stopped already: a person's estop or a fault, a stop that stays its own.
+    fn is_stopped(&self) -> bool {
+        matches!(self.controller.phase(), Phase::EStop | Phase::Fault)
     }
 
     fn zone_event(&mut self, event: ZoneEvent) {
         let stop = event.stopped_now;
-        self.zone_held = event.stopped;
         self.note(AgentEvent::Zone(event));
-        // A stop already there (a person's estop, a fault) stays its own: only a stop the
-        // zone made is the zone's, for whoever resets it after the clear.
-        if stop && !matches!(self.controller.phase(), Phase::EStop | Phase::Fault) {
-            self.zone_stopped = self.fences.holding(self.station_m).cloned();
-        }
         if stop {
             // Estop is never refused; its events go out with it.
             let _ = self.apply(Command::Estop);
@@ -61,12 +61,10 @@ impl ControlLoop {
         if !matches!(command, Command::Reset) {
             return None;
         }
-        self.fences
-            .refusal("reset", self.station_m)
-            .map(|r| Rejection {
-                code: RejectionCode::ZoneStopped,
-                phase: self.controller.phase(),
-                reason: r.reason,
-            })
+        self.zone.reset_refusal(self.station_m).map(|r| Rejection {
+            code: RejectionCode::ZoneStopped,
+            phase: self.controller.phase(),
+            reason: r.reason,
+        })
     }
 }
