@@ -181,15 +181,11 @@ fn range(
     hi: f64,
     allowed: &'static str,
 ) -> Result<(), AgentConfigError> {
-    if value.is_finite() && value >= lo && value <= hi {
-        Ok(())
-    } else {
-        Err(AgentConfigError::OutOfRange {
-            field,
-            value,
-            allowed,
-        })
-    }
+    stinger_proto::range::within(value, lo, hi).map_err(|_| AgentConfigError::OutOfRange {
+        field,
+        value,
+        allowed,
+    })
 }
 
 impl AgentConfig {

@@ -31,6 +31,7 @@ mod goals;
 mod holes;
 mod recovery;
 mod site;
+mod tracks;
 mod zone;
 
 use goals::{brace_command, deployer_goal, goal_words, stinger_goal};
@@ -249,6 +250,12 @@ pub async fn run_campaign(
     }
     let (links, alive, present) =
         Links::follow(fleet, &stingers, clock, options.lost_after).await?;
+    let tracks = match &campaign.drift {
+        Some(drift) => {
+            Some(tracks::TrackRecorder::start(drift, clock, &stingers, &deployers, &supports).await)
+        }
+        None => None,
+    };
 
     let (pool_tx, pool_rx) = mpsc::unbounded_channel();
     let (deployers_left, _) = watch::channel(deployers.len());
@@ -310,6 +317,7 @@ pub async fn run_campaign(
     let links = links.finish(&campaign.robots.stingers).await;
     let wall_s = ctx.clock.wall_s();
     let campaign_s = ctx.clock.now_s();
+    let (tracks, blocks, traffic) = tracks.map(|t| t.finish(campaign_s)).unwrap_or_default();
     let shared = match Arc::try_unwrap(ctx) {
         Ok(ctx) => ctx
             .shared
@@ -340,6 +348,9 @@ pub async fn run_campaign(
         campaign_s,
         wall_s,
         links,
+        tracks,
+        blocks,
+        traffic,
     })
 }
 

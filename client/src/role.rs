@@ -158,6 +158,21 @@ impl RoleRobot {
         .await
     }
 
+    /// The robot's status publications, decoded into `T` (its role's status); a slow reader
+    /// drops samples beyond the last few. Only the robot's own session's.
+    pub async fn statuses<T: DeserializeOwned + Send + 'static>(
+        &self,
+    ) -> Result<crate::stream::Typed<T>, ClientError> {
+        self.session_id().await?;
+        crate::stream::Typed::declare(
+            self.speaker.session(),
+            self.keys.status(),
+            8,
+            self.trust().await?,
+        )
+        .await
+    }
+
     /// Asks the status until `done` is true of it; returns that status.
     pub async fn wait_status<T: DeserializeOwned>(
         &self,

@@ -43,13 +43,8 @@ impl DriveSpec {
     /// Checks each field, naming the one out of range.
     pub fn validate(&self) -> Result<(), String> {
         let check = |name: &str, v: f64, lo: f64, hi: f64| {
-            if v.is_finite() && v >= lo && v <= hi {
-                Ok(())
-            } else {
-                Err(format!(
-                    "{name} = {v} is out of range; allowed [{lo}, {hi}]"
-                ))
-            }
+            stinger_proto::range::within(v, lo, hi)
+                .map_err(|allowed| format!("{name} = {v} is out of range; allowed {allowed}"))
         };
         check("max_speed_mps", self.max_speed_mps, 1e-3, 20.0)?;
         check("accel_mps2", self.accel_mps2, 0.0, 50.0)?;

@@ -91,10 +91,10 @@ pub fn check_files(gates: &[GateFile], length_m: f64) -> Result<(), LayoutError>
                 format!("{:?} is used by another gate", g.name),
             ));
         }
-        if !(g.station_m.is_finite() && (0.0..=length_m).contains(&g.station_m)) {
+        if let Err(allowed) = stinger_proto::range::within(g.station_m, 0.0, length_m) {
             return Err(field(
                 at("station_m"),
-                format!("{} is out of range; allowed [0, {length_m}]", g.station_m),
+                format!("{} is out of range; allowed {allowed}", g.station_m),
             ));
         }
         if let Some(z) = &g.zones {

@@ -147,14 +147,8 @@ fn field(name: impl Into<String>, reason: impl Into<String>) -> LayoutError {
 }
 
 fn in_range(name: &str, v: f64, lo: f64, hi: f64) -> Result<(), LayoutError> {
-    if v.is_finite() && v >= lo && v <= hi {
-        Ok(())
-    } else {
-        Err(field(
-            name,
-            format!("{v} is out of range; allowed [{lo}, {hi}]"),
-        ))
-    }
+    stinger_proto::range::within(v, lo, hi)
+        .map_err(|allowed| field(name, format!("{v} is out of range; allowed {allowed}")))
 }
 
 fn depot_bay(depot_m: f64, length_m: f64, depot_length_m: f64) -> Bay {

@@ -218,14 +218,8 @@ pub struct Mine {
 pub const MAX_LENGTH_M: f64 = 100_000.0;
 
 fn in_range(name: &str, v: f64, lo: f64, hi: f64) -> Result<(), MineError> {
-    if v.is_finite() && v >= lo && v <= hi {
-        Ok(())
-    } else {
-        Err(field(
-            name,
-            format!("{v} is out of range; allowed [{lo}, {hi}]"),
-        ))
-    }
+    stinger_proto::range::within(v, lo, hi)
+        .map_err(|allowed| field(name, format!("{v} is out of range; allowed {allowed}")))
 }
 
 /// `what` has at most `limit` entries.

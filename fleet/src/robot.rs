@@ -462,14 +462,12 @@ pub fn wrong_state(verb: &str, state: &str, valid: &str, why: &str) -> Rejected 
 
 /// `out_of_range` for a number outside `[lo, hi]`, naming the field.
 pub fn check_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), Rejected> {
-    if value.is_finite() && value >= lo && value <= hi {
-        Ok(())
-    } else {
-        Err(refuse(
+    stinger_proto::range::within(value, lo, hi).map_err(|allowed| {
+        refuse(
             RejectCode::OutOfRange,
-            format!("{field} = {value} is out of range; allowed [{lo}, {hi}]"),
-        ))
-    }
+            format!("{field} = {value} is out of range; allowed {allowed}"),
+        )
+    })
 }
 
 /// Parses a verb among `all` by its name, or `unknown_verb` naming the allowed ones.

@@ -12,6 +12,7 @@
 //! - [`fleet`]: keys of the deployment and support robots and of the simulated world, and the
 //!   holding and resupply messages between robots (`docs/fleet.md`).
 //! - [`limits`]: bounds on input files and messages (file sizes, polygon points, site counts).
+//! - [`range`]: the one rule for a number a field allows (finite, within `[lo, hi]`).
 //! - [`reject`]: refusals on the wire (`RejectCode`, `Rejected`), a leaf every message module uses.
 //! - [`wire`]: wire contract v1 messages (commands, replies, status, events).
 //! - [`codec`]: MessagePack/JSON encoding and its negotiation.
@@ -43,6 +44,7 @@ pub mod kinematics;
 pub mod leg;
 pub mod limits;
 pub mod mission;
+pub mod range;
 pub mod reject;
 pub mod serial;
 pub mod spec;

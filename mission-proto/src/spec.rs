@@ -199,15 +199,11 @@ pub struct RobotSpec {
 }
 
 fn check(field: &'static str, value: f64, lo: f64, hi: f64) -> Result<(), SpecError> {
-    if value.is_finite() && value >= lo && value <= hi {
-        Ok(())
-    } else {
-        Err(SpecError::OutOfRange {
-            field,
-            value,
-            allowed: format!("[{lo}, {hi}]"),
-        })
-    }
+    crate::range::within(value, lo, hi).map_err(|allowed| SpecError::OutOfRange {
+        field,
+        value,
+        allowed,
+    })
 }
 
 fn check_above(field: &'static str, value: f64, lo: f64, hi: f64) -> Result<(), SpecError> {

@@ -22,13 +22,9 @@ pub enum PlanError {
 }
 
 pub(crate) fn range(field: &'static str, value: f64, lo: f64, hi: f64) -> Result<(), PlanError> {
-    if value.is_finite() && value >= lo && value <= hi {
-        Ok(())
-    } else {
-        Err(PlanError::OutOfRange {
-            field,
-            value,
-            allowed: format!("[{lo}, {hi}]"),
-        })
-    }
+    stinger_proto::range::within(value, lo, hi).map_err(|allowed| PlanError::OutOfRange {
+        field,
+        value,
+        allowed,
+    })
 }

@@ -88,8 +88,8 @@ impl CommonArgs {
             ("--time-scale", self.time_scale, 0.01, 10_000.0),
             ("--status-hz", self.status_hz, 0.1, 1000.0),
         ] {
-            if !(v.is_finite() && v >= lo && v <= hi) {
-                anyhow::bail!("{flag} {v} is out of range; allowed [{lo}, {hi}]");
+            if let Err(allowed) = stinger_proto::range::within(v, lo, hi) {
+                anyhow::bail!("{flag} {v} is out of range; allowed {allowed}");
             }
         }
         if self.event_history == 0 {

@@ -73,13 +73,9 @@ pub enum SimError {
 
 /// Checks `lo <= value <= hi` (and finite) for a scenario field.
 pub(crate) fn check_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<(), ScenarioError> {
-    if value.is_finite() && value >= lo && value <= hi {
-        Ok(())
-    } else {
-        Err(ScenarioError::OutOfRange {
-            field: field.to_string(),
-            value,
-            allowed: format!("[{lo}, {hi}]"),
-        })
-    }
+    stinger_proto::range::within(value, lo, hi).map_err(|allowed| ScenarioError::OutOfRange {
+        field: field.to_string(),
+        value,
+        allowed,
+    })
 }

@@ -197,6 +197,47 @@ async fn a_campaign_of_several_sites_completes_with_every_hand_over_in_order() {
     }
     eprintln!("campaign took {:.1} s", t.elapsed().as_secs_f64());
 
+    // Each mobile robot's track, from its status: d1 left the depot and stood at every site;
+    // each Stinger blocked the lane at the sites it drilled; the traffic rules read from the
+    // report alone give what the report says.
+    let d1 = report.tracks.get("d1").expect("d1's track");
+    assert_eq!(d1[0].place, "depot", "{d1:?}");
+    for site in [4.0, 6.0, 15.0] {
+        assert!(
+            d1.iter().any(|p| (p.station_m - site).abs() < 1.0),
+            "d1 never near {site} m: {d1:?}"
+        );
+    }
+    assert!(d1.iter().any(|p| p.place == "zone-0"), "{d1:?}");
+    assert!(
+        report.tracks.contains_key("u1"),
+        "{:?}",
+        report.tracks.keys()
+    );
+    for s in &report.sites {
+        let stinger = s.stinger.as_deref().unwrap();
+        assert!(
+            report
+                .blocks
+                .iter()
+                .any(|b| b.stinger == stinger && (b.station_m - s.station_m).abs() < 1.0),
+            "{stinger} did not block at {}: {:?}",
+            s.site,
+            report.blocks
+        );
+    }
+    let json = serde_json::to_string(&report).unwrap();
+    let read: CampaignReport = serde_json::from_str(&json).unwrap();
+    let drift = c.drift.as_ref().expect("the campaign's drift");
+    let again = stinger_fleet::campaign::TrafficFindings::check(
+        &read.tracks,
+        &read.blocks,
+        read.campaign_s,
+        drift,
+    );
+    assert_eq!(again, report.traffic);
+    eprintln!("traffic: {:?}", report.traffic);
+
     // Per Stinger, every site it drilled: held, brace verified, let go, drilled; and where it
     // went on to another site: gripped and retracted before it was held again.
     let log = log.lock().unwrap().clone();

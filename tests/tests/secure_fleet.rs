@@ -219,6 +219,99 @@ fn forged_end(goal: u64, seq: u64) -> Vec<u8> {
     codec::encode(&e, Format::MsgPack).unwrap()
 }
 
+/// A gate in secure mode (`docs/fleet.md`, "Gates"): run on the campaign's mission session,
+/// only a mission subject's trip reaches it; an observer's is dropped at the router and stops
+/// nothing; a gate run on a Stinger's certificate is never heard (the router drops its
+/// queryable). A mission's trip stops every robot in the zone by the gate's name.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn in_secure_mode_only_a_mission_runs_or_trips_a_gate() {
+    use stinger_node::gate::serve_gate;
+    use stinger_proto::zone::gate::{GateSpec, GateZone};
+
+    let (c, _, dir) = campaign();
+    let mut secure = start_fleet(&c, &options(Some(SecureOptions::default())))
+        .await
+        .unwrap();
+    let certs = secure.certs.as_ref().expect("secure mode's certificates");
+    let session = |cn: &str| {
+        let options = ZenohOptions {
+            mode: Mode::Client,
+            listen: vec![],
+            connect: vec![secure.endpoint.clone()],
+            config_file: Some(certs.config(cn)),
+            no_scouting: true,
+        };
+        async move { Fleet::connect(&options, "fleet").await.unwrap() }
+    };
+    let spec = |name: &str| GateSpec {
+        name: name.into(),
+        station_m: 4.0,
+        zones: vec![GateZone {
+            zone: "zone-0".into(),
+            from_m: 0.0,
+            to_m: 20.0,
+        }],
+        margin_m: 3.0,
+    };
+    let ask = Duration::from_secs(3);
+    let s1 = secure.fleet.wait_for_robot("s1", WAIT).await.unwrap();
+    let before = s1.status().await.unwrap().phase;
+
+    // On a Stinger's certificate: the router drops its queryable, so no trip ever reaches it.
+    let rogue_session = session("stinger-s1").await;
+    let rogue = serve_gate(&rogue_session, spec("rogue"), ask)
+        .await
+        .unwrap();
+    // The gate on the campaign's own (mission) session.
+    let gate = serve_gate(&secure.fleet, spec("curtain-4"), ask)
+        .await
+        .unwrap();
+    let mission = session(CAMPAIGN).await;
+    assert!(
+        matches!(
+            mission.trip_gate("rogue", "ops", ask).await,
+            Err(ClientError::NoReply { .. })
+        ),
+        "a Stinger's gate was heard"
+    );
+    let observer = session(OBSERVER).await;
+    assert!(
+        matches!(
+            observer.trip_gate("curtain-4", "viewer", ask).await,
+            Err(ClientError::NoReply { .. })
+        ),
+        "an observer tripped the gate"
+    );
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    assert_eq!(s1.status().await.unwrap().phase, before, "nothing stopped");
+
+    // A mission's trip: every robot of the zone stopped, by the gate's name.
+    let answer = mission
+        .trip_gate("curtain-4", "ops", ask + ask)
+        .await
+        .unwrap();
+    let mut stopped = answer.zones[0].stopped.clone();
+    stopped.sort();
+    assert_eq!(
+        stopped,
+        ["deployer/d1", "stinger/s1", "support/u1"],
+        "{answer:?}"
+    );
+    let status = s1.status().await.unwrap();
+    assert_eq!(status.phase, stinger_proto::mission::Phase::EStop);
+    assert_eq!(
+        status.zone_stop.map(|f| f.by).as_deref(),
+        Some("gate/curtain-4")
+    );
+    drop((rogue, gate));
+    for s in [rogue_session, mission, observer] {
+        s.session().close().await.unwrap();
+    }
+    secure.procs.stop_all(Duration::from_secs(5));
+    drop(secure);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn on_a_plain_network_a_deployers_handle_takes_only_the_deployers_session() {
     let port = free_port();

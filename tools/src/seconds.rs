@@ -10,10 +10,9 @@ fn seconds_in(text: &str, lo: f64, hi: f64) -> Result<f64, String> {
         .trim()
         .parse()
         .map_err(|_| format!("{text:?} is not a number of seconds; allowed [{lo}, {hi}]"))?;
-    if !(s.is_finite() && (lo..=hi).contains(&s)) {
-        return Err(format!("{s} s is out of range; allowed [{lo}, {hi}]"));
-    }
-    Ok(s)
+    stinger_proto::range::within(s, lo, hi)
+        .map(|()| s)
+        .map_err(|allowed| format!("{s} s is out of range; allowed {allowed}"))
 }
 
 /// A wait that may be nothing: [0, a day].

@@ -207,6 +207,10 @@ pub struct Campaign {
     /// The digest of the mine it was checked against ([`crate::mine::Mine::digest`]), where
     /// it was: the campaign refuses a deployer whose mine has another.
     pub mine_digest: Option<String>,
+    /// The mine's drift (its zones and refuges), where it was checked against one: the
+    /// report's robot tracks name their places by it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub drift: Option<crate::traffic::zones::Drift>,
 }
 
 impl CampaignFile {
@@ -457,6 +461,7 @@ impl CampaignFile {
             time_scale: self.time_scale,
             site_timeout_s: self.site_timeout_s,
             mine_digest: None,
+            drift: None,
         })
     }
 }

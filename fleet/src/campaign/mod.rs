@@ -23,7 +23,8 @@ pub mod timeline;
 pub use file::{Assignment, Campaign, CampaignError, CampaignFile, SiteRef};
 pub use links::LinkTally;
 pub use report::{
-    CampaignReport, HoleResult, Outage, SiteOutcome, SiteResult, StingerLink, ZoneWait,
+    CampaignReport, HoleResult, Outage, SiteOutcome, SiteResult, StingerLink, TrafficFindings,
+    ZoneWait,
 };
 pub use schedule::{Schedule, SiteState};
 pub use timeline::{Activity, ActivityKind, Timeline};

@@ -7,6 +7,9 @@ use stinger_proto::fleet::Supply;
 use stinger_proto::kinematics::BodyPose;
 
 use super::timeline::Activity;
+use crate::traffic::check::{self, Tracks};
+use crate::traffic::sim::BlockSpan;
+use crate::traffic::zones::Drift;
 
 /// How a site ended. The words are the goals' own (`docs/zenoh-interface.md`): `succeeded`
 /// for a hole drilled to its depth, `halted` for a drill stopped safely short of it.
@@ -211,6 +214,44 @@ pub struct CampaignReport {
     /// Each Stinger's link as the campaign saw it: outages, events received.
     #[serde(default)]
     pub links: Vec<StingerLink>,
+    /// Each deployment and support robot's track (campaign seconds, station, zone or refuge),
+    /// from its status publications: a point at its first status, each place entered, each
+    /// start and stop.
+    #[serde(default)]
+    pub tracks: Tracks,
+    /// Each Stinger's spans with its legs out at a station (blocking the lane), from its
+    /// status.
+    #[serde(default)]
+    pub blocks: Vec<BlockSpan>,
+    /// The traffic rules checked from `tracks` and `blocks` alone.
+    #[serde(default)]
+    pub traffic: TrafficFindings,
+}
+
+/// How close to a Stinger a robot stands when it works at it (grips, sets down, lifts it:
+/// the deployer's station is the Stinger's), metres.
+const AT_STINGER_M: f64 = 0.05;
+
+/// The traffic rules (docs/fleet.md, "Traffic") checked from a campaign's tracks and blocks:
+/// each breach in words. The robots do not reserve zones yet, so a campaign with several
+/// mobile robots may show some: this is where to read them.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct TrafficFindings {
+    /// Two robots in one zone's lane at once.
+    pub shared_lanes: Vec<String>,
+    /// A robot driving past (or into) a braced Stinger.
+    pub passed_braced: Vec<String>,
+}
+
+impl TrafficFindings {
+    /// The rules checked over `tracks` and `blocks` up to `end_s`, on `drift`.
+    pub fn check(tracks: &Tracks, blocks: &[BlockSpan], end_s: f64, drift: &Drift) -> Self {
+        TrafficFindings {
+            shared_lanes: check::shared_lanes_of(tracks, end_s, drift),
+            passed_braced: check::passed_braced_of(tracks, blocks, Some(AT_STINGER_M)),
+        }
+    }
 }
 
 /// One Stinger's link over the campaign: when its liveliness token went and came back, and the
@@ -348,6 +389,15 @@ impl CampaignReport {
             self.wall_s,
             self.speed_ratio()
         ));
+        let t = &self.traffic;
+        if !t.shared_lanes.is_empty() || !t.passed_braced.is_empty() {
+            out.push_str(&format!(
+                "traffic: {} times two robots shared a lane, {} drives past a braced Stinger \
+                 (the robots do not reserve zones yet; each in the JSON report's traffic)\n",
+                t.shared_lanes.len(),
+                t.passed_braced.len()
+            ));
+        }
         out
     }
 }
@@ -366,6 +416,9 @@ mod tests {
     fn report(sites: Vec<SiteResult>) -> CampaignReport {
         CampaignReport {
             links: Vec::new(),
+            tracks: Default::default(),
+            blocks: Vec::new(),
+            traffic: Default::default(),
             name: "t".into(),
             sites,
             timeline: vec![],

@@ -200,6 +200,7 @@ mod tests {
             time_scale: 10.0,
             site_timeout_s: 100.0,
             mine_digest: None,
+            drift: None,
         }
     }
 

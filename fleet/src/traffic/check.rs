@@ -1,35 +1,48 @@
-//! The rules checked from a simulation's output alone (its tracks and braced Stingers, not
-//! its reservation table): anyone holding a report can check them.
+//! The rules checked from a report alone (its robots' tracks and braced Stingers, not a
+//! reservation table): anyone holding a simulation's report, or a real campaign's, can check
+//! them.
 
-use super::sim::SimReport;
+use std::collections::BTreeMap;
+
+use super::sim::{BlockSpan, SimReport, TrackPoint};
 use super::zones::Drift;
+
+/// Each robot's track, by robot.
+pub type Tracks = BTreeMap<String, Vec<TrackPoint>>;
 
 /// Shortest overlap that counts, seconds (robots that hand a zone over at one instant do not
 /// overlap).
 const EPS_S: f64 = 1e-6;
 
-/// The spans `[from, to)` each robot spends in each place, from its track.
-fn spans(report: &SimReport) -> Vec<(String, String, f64, f64)> {
+/// The spans `[from, to)` each robot spends in each place, from its track (the last point
+/// holds until `end_s`).
+fn spans(tracks: &Tracks, end_s: f64) -> Vec<(String, String, f64, f64)> {
     let mut out = Vec::new();
-    for (robot, track) in &report.tracks {
+    for (robot, track) in tracks {
         for w in track.windows(2) {
             if w[1].time_s > w[0].time_s {
                 out.push((robot.clone(), w[0].place.clone(), w[0].time_s, w[1].time_s));
             }
         }
         if let Some(last) = track.last() {
-            if report.end_s > last.time_s {
-                out.push((robot.clone(), last.place.clone(), last.time_s, report.end_s));
+            if end_s > last.time_s {
+                out.push((robot.clone(), last.place.clone(), last.time_s, end_s));
             }
         }
     }
     out
 }
 
-/// Every time two robots were in one zone's lane at once (refuges excepted), as text.
+/// Every time two robots of a simulation were in one zone's lane at once, as text.
 pub fn shared_lanes(report: &SimReport, drift: &Drift) -> Vec<String> {
+    shared_lanes_of(&report.tracks, report.end_s, drift)
+}
+
+/// Every time two robots were in one zone's lane at once (refuges excepted), by their tracks
+/// up to `end_s`, as text.
+pub fn shared_lanes_of(tracks: &Tracks, end_s: f64, drift: &Drift) -> Vec<String> {
     let zones: Vec<&str> = drift.zones.iter().map(|z| z.name.as_str()).collect();
-    let spans: Vec<_> = spans(report)
+    let spans: Vec<_> = spans(tracks, end_s)
         .into_iter()
         .filter(|s| zones.contains(&s.1.as_str()))
         .collect();
@@ -50,19 +63,36 @@ pub fn shared_lanes(report: &SimReport, drift: &Drift) -> Vec<String> {
     out
 }
 
-/// Every time a robot drove past (or into) a braced Stinger, as text.
+/// Every time a robot of a simulation drove past (or into) a braced Stinger, as text.
 pub fn passed_braced(report: &SimReport) -> Vec<String> {
+    passed_braced_of(&report.tracks, &report.blocks, None)
+}
+
+/// Every time a robot drove past (or into) a braced Stinger, by the tracks and the braced
+/// spans, as text. With `works_within_m`, a drive that starts or ends that close to the
+/// Stinger is work at it (a real deployer stands at the Stinger it grips or sets down), not a
+/// pass; without, every drive that meets it counts (the simulation's robots work at a
+/// standoff).
+pub fn passed_braced_of(
+    tracks: &Tracks,
+    blocks: &[BlockSpan],
+    works_within_m: Option<f64>,
+) -> Vec<String> {
     let mut out = Vec::new();
-    for b in &report.blocks {
+    for b in blocks {
         let until = b.to_s.unwrap_or(f64::INFINITY);
-        for (robot, track) in &report.tracks {
+        for (robot, track) in tracks {
             for w in track.windows(2) {
                 let (lo, hi) = (
                     w[0].station_m.min(w[1].station_m),
                     w[0].station_m.max(w[1].station_m),
                 );
                 let moving = hi > lo;
-                let across = b.station_m >= lo && b.station_m <= hi;
+                let at_it = works_within_m.is_some_and(|m| {
+                    (w[0].station_m - b.station_m).abs() <= m
+                        || (w[1].station_m - b.station_m).abs() <= m
+                });
+                let across = b.station_m >= lo && b.station_m <= hi && !at_it;
                 let overlap = w[1].time_s.min(until) - w[0].time_s.max(b.from_s);
                 if moving && across && overlap > EPS_S {
                     out.push(format!(

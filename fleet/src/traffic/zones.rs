@@ -9,6 +9,7 @@ use crate::mine::Mine;
 
 /// A stretch of single lane between two refuges (or a refuge and a dead end).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Zone {
     /// Its name: `zone-{index}`.
     pub name: String,
@@ -28,7 +29,8 @@ pub enum Place {
 }
 
 /// The drift as traffic sees it: refuges and the zones between them, by station.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct Drift {
     /// The drift's length, metres.
     pub length_m: f64,

@@ -149,6 +149,12 @@ fn trip(args: TripArgs) -> anyhow::Result<ExitCode> {
                 eprintln!("gate {}: refused: {r}", args.gate);
                 return Ok(ExitCode::from(EXIT_REJECTED));
             }
+            Err(stinger_client::ClientError::NoReply { key }) => anyhow::bail!(
+                "no gate {} answered on {key}: is it running (stingerctl gate serve, or \
+                 stingerctl fleet with its mine), reachable from here, and in secure mode may \
+                 this subject trip it (a mission's)?",
+                args.gate
+            ),
             Err(e) => return Err(e.into()),
         };
         if args.json {
@@ -184,11 +190,13 @@ fn print_answer(a: &GateAnswer) {
             println!("{}: {e}", z.zone);
         }
     }
+    let zones: Vec<_> = a.zones.iter().map(|z| z.zone.as_str()).collect();
     println!(
-        "gate {} tripped by {}: {} zones stopped; clear each with stingerctl zone clear ZONE",
+        "gate {} tripped by {}: stopped {}; it latches: clear with stingerctl zone clear ZONE, \
+         then reset each robot",
         a.gate,
         a.tripped_by,
-        a.zones.len()
+        zones.join(", ")
     );
 }
 

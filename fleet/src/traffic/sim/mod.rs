@@ -138,6 +138,7 @@ impl SimFleet {
 /// From `time_s` the robot is at `station_m` in `place` (a zone's or refuge's name); between
 /// two points it drives straight from one to the other, within one place.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct TrackPoint {
     /// Seconds.
     pub time_s: f64,
@@ -177,6 +178,7 @@ pub struct WaitSpan {
 
 /// A Stinger braced across the lane.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct BlockSpan {
     /// The Stinger.
     pub stinger: String,
