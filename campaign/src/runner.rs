@@ -21,7 +21,7 @@ use anyhow::Result;
 use stinger_client::{ClientError, Fleet, Robot, RoleRobot};
 use stinger_fleet::campaign::{
     judge, ActivityKind, Campaign, CampaignReport, Schedule, SiteOutcome, SiteRef, SiteResult,
-    Timeline,
+    Take, Timeline,
 };
 use stinger_fleet::robot::{RobotEvent, RobotEventMessage};
 use stinger_proto::mission::Phase;
@@ -109,6 +109,9 @@ struct Ctx {
     stingers: HashMap<String, Robot>,
     /// Every deployment robot (the one holding a Stinger is found by its status).
     deployers: Vec<RoleRobot>,
+    /// Told whenever a site ends or a Stinger leaves the campaign: a Stinger the schedule
+    /// keeps waiting asks again.
+    schedule_changed: tokio::sync::Notify,
 }
 
 impl Ctx {
@@ -133,9 +136,30 @@ impl Ctx {
         }
     }
 
-    /// The next site for `stinger` (the lock is held for the schedule's decision only).
-    fn take_site(&self, stinger: &str) -> Option<SiteRef> {
-        self.shared.lock().ok()?.schedule.take(stinger)
+    /// The next site for `stinger`, waiting while the schedule says it must (a braced Stinger
+    /// in its way: until another Stinger's site ends); `None` when nothing is left for it.
+    /// The lock is held for the schedule's decision only.
+    async fn take_site(&self, stinger: &str) -> Option<SiteRef> {
+        let mut said = None;
+        loop {
+            // Armed before asking, so an end of site between the two is not missed.
+            let changed = self.schedule_changed.notified();
+            let take = self.shared.lock().ok()?.schedule.take(stinger);
+            match take {
+                Take::Site(site) => return Some(site),
+                Take::Done(why) => {
+                    self.say(stinger, &format!("no more sites: {why}"));
+                    return None;
+                }
+                Take::Wait(why) => {
+                    if said.as_ref() != Some(&why) {
+                        self.say(stinger, &format!("waits: {why}"));
+                        said = Some(why);
+                    }
+                    let _ = tokio::time::timeout(SCHEDULE_RECHECK, changed).await;
+                }
+            }
+        }
     }
 
     /// A free deployment robot; `None` once none is left in the campaign.
@@ -200,6 +224,9 @@ impl Ctx {
         }
     }
 }
+
+/// How often a Stinger the schedule keeps waiting asks again even if told nothing.
+const SCHEDULE_RECHECK: Duration = Duration::from_secs(1);
 
 /// Why a step of a site did not go on.
 enum Stop {
@@ -295,6 +322,7 @@ pub async fn run_campaign(
             .map(|r| (r.id().to_string(), r.clone()))
             .collect(),
         deployers,
+        schedule_changed: tokio::sync::Notify::new(),
     });
 
     let support_tasks: Vec<_> = supports
@@ -389,7 +417,7 @@ async fn stinger_task(ctx: Arc<Ctx>, robot: Robot) {
         braced: matches!(robot.status().await.map(|s| s.phase), Ok(Phase::Braced)),
         last_braced: None,
     };
-    while let Some(site) = ctx.take_site(&id) {
+    while let Some(site) = ctx.take_site(&id).await {
         let start = ctx.clock.now_s();
         if let Ok(mut s) = ctx.shared.lock() {
             if let Some(i) = s.results.iter().position(|r| r.site == site.id) {
@@ -443,6 +471,8 @@ async fn stinger_task(ctx: Arc<Ctx>, robot: Robot) {
                 }
             }
         }
+        // A Stinger waiting behind this one, or for it to be placed, may go now.
+        ctx.schedule_changed.notify_waiters();
         if lost.is_some() {
             if let Some(c) = state.held_by.take() {
                 free_deployer(&ctx, c.d).await;
@@ -450,6 +480,7 @@ async fn stinger_task(ctx: Arc<Ctx>, robot: Robot) {
             break;
         }
     }
+    ctx.schedule_changed.notify_waiters();
     // Nothing left, and still on a deployer (its last site refused, or recovered): parked
     // braced at the last site it braced at, so the deployer can serve the others.
     if state.held_by.is_some() {

@@ -237,6 +237,17 @@ async fn a_campaign_of_several_sites_completes_with_every_hand_over_in_order() {
     );
     assert_eq!(again, report.traffic);
     eprintln!("traffic: {:?}", report.traffic);
+    // The schedule takes the far sites first and moves only the Stinger nearest the depot:
+    // the deployer never drives past a braced Stinger (docs/fleet.md, "The campaign file").
+    assert!(
+        !report
+            .traffic
+            .passed_braced
+            .iter()
+            .any(|p| p.starts_with("d1 ")),
+        "{:?}",
+        report.traffic
+    );
 
     // Per Stinger, every site it drilled: held, brace verified, let go, drilled; and where it
     // went on to another site: gripped and retracted before it was held again.

@@ -26,5 +26,5 @@ pub use report::{
     CampaignReport, HoleResult, Outage, SiteOutcome, SiteResult, StingerLink, TrafficFindings,
     ZoneWait,
 };
-pub use schedule::{Schedule, SiteState};
+pub use schedule::{Schedule, SiteState, Take};
 pub use timeline::{Activity, ActivityKind, Timeline};

@@ -1,11 +1,24 @@
 //! [`Schedule`]: which Stinger drills which site next. A site is drilled by one Stinger at a
-//! time; with `assign = "auto"` a free Stinger takes the nearest undrilled site (ties: the
-//! campaign's order), with an explicit table it takes the next of its own. Pure: the campaign
-//! runner asks and reports, the schedule decides.
+//! time; with an explicit table a Stinger takes the next of its own. With `assign = "auto"` the
+//! schedule knows that a braced Stinger spans the drift wall to wall (`docs/fleet.md`, "The
+//! schedule knows braced Stingers block"): a free Stinger takes the **farthest** site left
+//! from the depot that it can reach, so no Stinger is set down between the depot and a site
+//! still to drill; a Stinger behind another braced one (nearer the depot on its side) waits
+//! until that one has moved; no site is taken whose way crosses a braced Stinger or that lies
+//! within [`SPACING_M`] of one; with several deployers, no site is taken nearer the depot than
+//! one still being placed on its side. Pure: the campaign runner asks and reports, the
+//! schedule decides.
 
 use std::collections::BTreeMap;
 
 use super::file::{Assignment, Campaign, SiteRef};
+
+/// No Stinger is set down closer than this to a braced one, metres (a site there waits for
+/// that Stinger, which drills it itself or moves away first).
+pub const SPACING_M: f64 = 1.5;
+
+/// A Stinger this close to the depot's station stands at the depot (it blocks nobody).
+const AT_DEPOT_M: f64 = 1e-6;
 
 /// Where a site stands in the schedule.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -18,11 +31,25 @@ pub enum SiteState {
     Done,
 }
 
+/// What the schedule tells a free Stinger.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Take {
+    /// This site, now active for it.
+    Site(SiteRef),
+    /// Sites are left but none it can take now (why, in words): ask again once another
+    /// Stinger's site ends.
+    Wait(String),
+    /// Nothing left for it, ever (why, in words).
+    Done(String),
+}
+
 #[derive(Debug, Clone)]
 struct StingerSlot {
     station_m: f64,
     busy: bool,
     out: Option<String>,
+    /// While busy: the station of the site it is bound for.
+    bound_m: Option<f64>,
 }
 
 /// The campaign's schedule.
@@ -31,6 +58,9 @@ pub struct Schedule {
     sites: Vec<(SiteRef, SiteState)>,
     stingers: BTreeMap<String, StingerSlot>,
     assignment: Assignment,
+    depot_m: f64,
+    /// More than one deployer: one may still be out placing a Stinger.
+    deployers: usize,
 }
 
 impl Schedule {
@@ -53,11 +83,14 @@ impl Schedule {
                             station_m: start_station_m,
                             busy: false,
                             out: None,
+                            bound_m: None,
                         },
                     )
                 })
                 .collect(),
             assignment: campaign.assignment.clone(),
+            depot_m: start_station_m,
+            deployers: campaign.robots.deployers.len(),
         }
     }
 
@@ -68,41 +101,180 @@ impl Schedule {
         }
     }
 
-    /// The next site for `stinger`, now marked active for it; `None` when it has nothing left
-    /// (or is busy, or out of the campaign).
-    pub fn take(&mut self, stinger: &str) -> Option<SiteRef> {
-        let slot = self.stingers.get(stinger)?;
-        if slot.busy || slot.out.is_some() {
-            return None;
+    /// The next site for `stinger`, now marked active for it, or why not.
+    pub fn take(&mut self, stinger: &str) -> Take {
+        let Some(slot) = self.stingers.get(stinger) else {
+            return Take::Done(format!("{stinger} is not in the campaign"));
+        };
+        if let Some(why) = &slot.out {
+            return Take::Done(format!("out of the campaign: {why}"));
         }
-        let here = slot.station_m;
-        let index = match &self.assignment {
-            Assignment::Auto => self
-                .sites
-                .iter()
-                .enumerate()
-                .filter(|(_, (_, st))| *st == SiteState::Pending)
-                .min_by(|(i, (a, _)), (j, (b, _))| {
-                    (a.station_m - here)
-                        .abs()
-                        .total_cmp(&(b.station_m - here).abs())
-                        .then(i.cmp(j))
-                })
-                .map(|(i, _)| i),
-            Assignment::Explicit(table) => table.get(stinger).and_then(|own| {
+        if slot.busy {
+            return Take::Wait("on a site already".into());
+        }
+        let pick = match &self.assignment {
+            Assignment::Auto => self.farthest_reachable(stinger),
+            Assignment::Explicit(table) => match table.get(stinger).and_then(|own| {
                 own.iter().find_map(|id| {
                     self.sites
                         .iter()
                         .position(|(s, st)| &s.id == id && *st == SiteState::Pending)
                 })
-            }),
-        }?;
+            }) {
+                Some(i) => Ok(i),
+                None => Err(Take::Done("no site of its own left".into())),
+            },
+        };
+        let index = match pick {
+            Ok(i) => i,
+            Err(t) => return t,
+        };
         let (site, state) = &mut self.sites[index];
         *state = SiteState::Active(stinger.to_string());
         if let Some(s) = self.stingers.get_mut(stinger) {
             s.busy = true;
+            s.bound_m = Some(site.station_m);
         }
-        Some(site.clone())
+        Take::Site(site.clone())
+    }
+
+    /// True when `stinger` stands behind a Stinger out of the campaign (with `auto`: no
+    /// deployer reaches it again).
+    fn shut_in(&self, stinger: &str) -> bool {
+        if !matches!(self.assignment, Assignment::Auto) {
+            return false;
+        }
+        let (dist, side) = self.depot_offset(self.stingers[stinger].station_m);
+        self.stingers.iter().any(|(id, s)| {
+            let (d, sd) = self.depot_offset(s.station_m);
+            id != stinger && s.out.is_some() && side != 0 && sd == side && d < dist
+        })
+    }
+
+    /// How far from the depot, and on which side (`-1`, `0`, `1`).
+    fn depot_offset(&self, station_m: f64) -> (f64, i8) {
+        let d = station_m - self.depot_m;
+        let side = if d.abs() <= AT_DEPOT_M {
+            0
+        } else if d > 0.0 {
+            1
+        } else {
+            -1
+        };
+        (d.abs(), side)
+    }
+
+    /// Where the other Stingers stand across the drift (not at the depot): a busy one both
+    /// where it is and where it is bound, an idle or retired one where it stands.
+    fn braced_others(&self, stinger: &str) -> Vec<(&str, f64)> {
+        let mut out = Vec::new();
+        for (id, s) in self
+            .stingers
+            .iter()
+            .filter(|(id, _)| id.as_str() != stinger)
+        {
+            for at in [Some(s.station_m), s.bound_m.filter(|_| s.busy)]
+                .into_iter()
+                .flatten()
+            {
+                if self.depot_offset(at).1 != 0 {
+                    out.push((id.as_str(), at));
+                }
+            }
+        }
+        out
+    }
+
+    /// The farthest pending site on one side of the depot that `stinger` can reach without
+    /// crossing a braced Stinger, or what to tell it.
+    fn farthest_reachable(&self, stinger: &str) -> Result<usize, Take> {
+        if !self.sites.iter().any(|(_, st)| *st == SiteState::Pending) {
+            return Err(Take::Done("no site left".into()));
+        }
+        let here = self.stingers[stinger].station_m;
+        let (dist, side) = self.depot_offset(here);
+        let others = self.braced_others(stinger);
+        // Behind another braced Stinger (nearer the depot on its side): no deployer reaches
+        // it until that one has moved; for good if that one is out of the campaign.
+        if let Some((id, at)) = others
+            .iter()
+            .filter(|(_, at)| {
+                let (d, s) = self.depot_offset(*at);
+                side != 0 && s == side && d < dist
+            })
+            .min_by(|a, b| {
+                self.depot_offset(a.1)
+                    .0
+                    .total_cmp(&self.depot_offset(b.1).0)
+            })
+        {
+            let words = format!("{stinger} at {here:.1} m is behind {id} braced at {at:.1} m");
+            return Err(
+                match self.stingers.get(*id).and_then(|s| s.out.as_deref()) {
+                    Some(why) => Take::Done(format!("{words}, out of the campaign ({why})")),
+                    None => Take::Wait(words),
+                },
+            );
+        }
+        // Far first, strictly, on each side: a nearer site taken while a farther one waits
+        // would shut that one in.
+        let mut farthest: BTreeMap<i8, (usize, f64)> = BTreeMap::new();
+        for (i, (site, st)) in self.sites.iter().enumerate() {
+            if *st == SiteState::Pending {
+                let (d, side) = self.depot_offset(site.station_m);
+                let e = farthest.entry(side).or_insert((i, d));
+                if d > e.1 {
+                    *e = (i, d);
+                }
+            }
+        }
+        let mut why_not = None;
+        let mut best: Option<(usize, f64)> = None;
+        for &(i, _) in farthest.values() {
+            let site = &self.sites[i].0;
+            let y = site.station_m;
+            let (lo, hi) = (here.min(y), here.max(y));
+            let blocked = others
+                .iter()
+                .find(|(_, at)| (*at > lo && *at < hi) || (*at - y).abs() < SPACING_M);
+            // With several deployers another may still be out placing a Stinger beyond it.
+            let placing = (self.deployers > 1)
+                .then(|| {
+                    self.stingers.iter().find(|(id, s)| {
+                        id.as_str() != stinger
+                            && s.busy
+                            && s.bound_m.is_some_and(|b| {
+                                let (bd, bs) = self.depot_offset(b);
+                                let (yd, ys) = self.depot_offset(y);
+                                bs == ys && bd > yd
+                            })
+                    })
+                })
+                .flatten();
+            match (blocked, placing) {
+                (Some((id, at)), _) => {
+                    why_not.get_or_insert(format!("site {} is past {id} at {at:.1} m", site.id));
+                }
+                (None, Some((id, _))) => {
+                    why_not.get_or_insert(format!(
+                        "site {} waits for {id} to be placed beyond it",
+                        site.id
+                    ));
+                }
+                (None, None) => {
+                    let d = self.depot_offset(y).0;
+                    if best.is_none_or(|(_, bd)| d > bd) {
+                        best = Some((i, d));
+                    }
+                }
+            }
+        }
+        match best {
+            Some((i, _)) => Ok(i),
+            None => Err(Take::Wait(
+                why_not.unwrap_or_else(|| "every site left is taken".into()),
+            )),
+        }
     }
 
     /// The site `site` ended; its Stinger is free again and stands at the site if `moved`.
@@ -113,6 +285,7 @@ impl Schedule {
         if let SiteState::Active(stinger) = state {
             if let Some(slot) = self.stingers.get_mut(stinger.as_str()) {
                 slot.busy = false;
+                slot.bound_m = None;
                 if moved {
                     slot.station_m = s.station_m;
                 }
@@ -128,9 +301,14 @@ impl Schedule {
         if let Some(s) = self.stingers.get_mut(stinger) {
             s.out = Some(reason.to_string());
             s.busy = false;
+            s.bound_m = None;
         }
         let mut orphans = Vec::new();
-        let any_left = self.stingers.values().any(|s| s.out.is_none());
+        // A Stinger behind one out of the campaign is shut in for good: it counts as none.
+        let any_left = self
+            .stingers
+            .keys()
+            .any(|id| self.stingers[id].out.is_none() && !self.shut_in(id));
         if let Assignment::Explicit(table) = &self.assignment {
             if let Some(own) = table.get(stinger) {
                 for (site, state) in &mut self.sites {
@@ -169,116 +347,4 @@ impl Schedule {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::campaign::file::{DrillSpec, RobotIds};
-    use std::path::PathBuf;
-
-    fn campaign(stations: &[(&str, f64)], assignment: Assignment) -> Campaign {
-        Campaign {
-            name: "t".into(),
-            mine: PathBuf::from("m.toml"),
-            namespace: "fleet".into(),
-            sites: stations
-                .iter()
-                .map(|(id, st)| SiteRef {
-                    id: id.to_string(),
-                    station_m: *st,
-                    depth_m: 0.05,
-                    thrust_n: 300.0,
-                    holes_rad: Vec::new(),
-                })
-                .collect(),
-            robots: RobotIds {
-                stingers: vec!["s1".into(), "s2".into()],
-                deployers: vec!["d1".into()],
-                support: vec![],
-                arms: Default::default(),
-            },
-            assignment,
-            drill: DrillSpec::default(),
-            time_scale: 10.0,
-            site_timeout_s: 100.0,
-            mine_digest: None,
-            drift: None,
-        }
-    }
-
-    #[test]
-    fn auto_takes_the_nearest_undrilled_site_one_stinger_at_a_time() {
-        let c = campaign(
-            &[
-                ("far", 90.0),
-                ("mid", 40.0),
-                ("near", 10.0),
-                ("near2", 12.0),
-            ],
-            Assignment::Auto,
-        );
-        let mut s = Schedule::new(&c, 0.0);
-        assert_eq!(s.take("s1").unwrap().id, "near");
-        // Busy until its site ends; the other takes the next nearest, never the same.
-        assert!(s.take("s1").is_none());
-        assert_eq!(s.take("s2").unwrap().id, "near2");
-        s.finish("near", true);
-        // s1 now stands at 10 m: mid (30 m away) before far (80 m away).
-        assert_eq!(s.take("s1").unwrap().id, "mid");
-        s.finish("mid", true);
-        s.finish("near2", true);
-        assert_eq!(s.take("s2").unwrap().id, "far");
-        assert!(s.take("s1").is_none());
-        assert!(!s.is_finished());
-        s.finish("far", true);
-        assert!(s.is_finished());
-    }
-
-    #[test]
-    fn explicit_keeps_each_stingers_own_order() {
-        let mut table = BTreeMap::new();
-        table.insert("s1".to_string(), vec!["c".to_string(), "a".to_string()]);
-        table.insert("s2".to_string(), vec!["b".to_string()]);
-        let c = campaign(
-            &[("a", 0.0), ("b", 5.0), ("c", 9.0)],
-            Assignment::Explicit(table),
-        );
-        let mut s = Schedule::new(&c, 0.0);
-        assert_eq!(s.take("s1").unwrap().id, "c");
-        assert_eq!(s.take("s2").unwrap().id, "b");
-        s.finish("b", true);
-        assert!(s.take("s2").is_none(), "s2 has nothing else");
-        s.finish("c", true);
-        assert_eq!(s.take("s1").unwrap().id, "a");
-    }
-
-    #[test]
-    fn a_retired_stinger_leaves_its_explicit_sites_orphaned_and_auto_sites_to_others() {
-        let mut table = BTreeMap::new();
-        table.insert("s1".to_string(), vec!["a".to_string(), "c".to_string()]);
-        table.insert("s2".to_string(), vec!["b".to_string()]);
-        let c = campaign(
-            &[("a", 0.0), ("b", 5.0), ("c", 9.0)],
-            Assignment::Explicit(table),
-        );
-        let mut s = Schedule::new(&c, 0.0);
-        assert_eq!(s.take("s1").unwrap().id, "a");
-        s.finish("a", false);
-        let orphans = s.retire("s1", "agent gone");
-        assert_eq!(orphans.len(), 1);
-        assert_eq!(orphans[0].id, "c");
-        assert_eq!(s.out_reason("s1"), Some("agent gone"));
-        assert!(s.take("s1").is_none());
-
-        let c = campaign(&[("a", 0.0), ("b", 5.0), ("c", 9.0)], Assignment::Auto);
-        let mut s = Schedule::new(&c, 0.0);
-        s.take("s1");
-        s.finish("a", false);
-        assert!(s.retire("s1", "fault").is_empty());
-        assert_eq!(s.take("s2").unwrap().id, "b");
-        // The last Stinger out: nobody can drill what is left.
-        let orphans = s.retire("s2", "fault");
-        assert_eq!(
-            orphans.iter().map(|o| o.id.as_str()).collect::<Vec<_>>(),
-            ["c"]
-        );
-    }
-}
+mod tests;
