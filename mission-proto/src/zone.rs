@@ -104,6 +104,17 @@ pub struct ZoneOrder {
     pub margin_m: f64,
 }
 
+/// Checks who an order (or a gate's trip) says sent it: 1 to 64 printable characters.
+pub fn check_sender(by: &str) -> Result<(), Rejected> {
+    if by.is_empty() || by.len() > 64 || by.chars().any(char::is_control) {
+        return Err(Rejected {
+            code: RejectCode::OutOfRange,
+            reason: format!("by {by:?} is out of range: allowed 1 to 64 printable characters"),
+        });
+    }
+    Ok(())
+}
+
 impl ZoneOrder {
     /// Checks the order's fields for `action`, naming a bad field and its range.
     pub fn check(&self, action: ZoneAction) -> Result<(), Rejected> {
@@ -111,15 +122,7 @@ impl ZoneOrder {
             code: RejectCode::OutOfRange,
             reason: format!("{field} = {value} is out of range: allowed {allowed}"),
         };
-        if self.by.is_empty() || self.by.len() > 64 || self.by.chars().any(char::is_control) {
-            return Err(Rejected {
-                code: RejectCode::OutOfRange,
-                reason: format!(
-                    "by {:?} is out of range: allowed 1 to 64 printable characters",
-                    self.by
-                ),
-            });
-        }
+        check_sender(&self.by)?;
         if action == ZoneAction::Clear {
             return Ok(());
         }

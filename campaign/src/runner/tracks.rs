@@ -80,6 +80,33 @@ fn blocking_at(phase: Phase, station_m: Option<f64>) -> Option<f64> {
     }
 }
 
+/// Follows a deployment or support robot's status (`T`, its station by `station`) into its
+/// track; `None` (logged) when its status cannot be followed.
+async fn follow_mover<T: serde::de::DeserializeOwned + Send + 'static>(
+    robot: &RoleRobot,
+    heard: Arc<Mutex<Heard>>,
+    drift: &Drift,
+    clock: Clock,
+    station: fn(&T) -> f64,
+) -> Option<JoinHandle<()>> {
+    let id = robot.keys().id().to_string();
+    let mut rx = match robot.statuses::<T>().await {
+        Ok(rx) => rx,
+        Err(e) => {
+            tracing::warn!("no track of {id}: {e}");
+            return None;
+        }
+    };
+    let drift = drift.clone();
+    Some(tokio::spawn(async move {
+        while let Ok(st) = rx.next().await {
+            if let Ok(mut h) = heard.lock() {
+                h.at(&id, clock.now_s(), station(&st), &drift);
+            }
+        }
+    }))
+}
+
 /// Follows the robots' status publications for their tracks until [`TrackRecorder::finish`].
 pub(super) struct TrackRecorder {
     heard: Arc<Mutex<Heard>>,
@@ -116,36 +143,20 @@ impl TrackRecorder {
             }
         }
         for d in deployers {
-            match d.statuses::<DeployerStatus>().await {
-                Ok(mut rx) => {
-                    let (id, heard, drift) =
-                        (d.keys().id().to_string(), heard.clone(), drift.clone());
-                    tasks.push(tokio::spawn(async move {
-                        while let Ok(st) = rx.next().await {
-                            if let Ok(mut h) = heard.lock() {
-                                h.at(&id, clock.now_s(), st.station_m, &drift);
-                            }
-                        }
-                    }));
-                }
-                Err(e) => tracing::warn!("no track of {}: {e}", d.keys().id()),
-            }
+            tasks.extend(
+                follow_mover(d, heard.clone(), drift, clock, |s: &DeployerStatus| {
+                    s.station_m
+                })
+                .await,
+            );
         }
         for p in supports {
-            match p.statuses::<SupportStatus>().await {
-                Ok(mut rx) => {
-                    let (id, heard, drift) =
-                        (p.keys().id().to_string(), heard.clone(), drift.clone());
-                    tasks.push(tokio::spawn(async move {
-                        while let Ok(st) = rx.next().await {
-                            if let Ok(mut h) = heard.lock() {
-                                h.at(&id, clock.now_s(), st.station_m, &drift);
-                            }
-                        }
-                    }));
-                }
-                Err(e) => tracing::warn!("no track of {}: {e}", p.keys().id()),
-            }
+            tasks.extend(
+                follow_mover(p, heard.clone(), drift, clock, |s: &SupportStatus| {
+                    s.station_m
+                })
+                .await,
+            );
         }
         TrackRecorder {
             heard,

@@ -76,16 +76,7 @@ pub struct GateTrip {
 impl GateTrip {
     /// Checks the trip's fields, naming a bad one and its range.
     pub fn check(&self) -> Result<(), Rejected> {
-        if self.by.is_empty() || self.by.len() > 64 || self.by.chars().any(char::is_control) {
-            return Err(Rejected {
-                code: RejectCode::OutOfRange,
-                reason: format!(
-                    "by {:?} is out of range: allowed 1 to 64 printable characters",
-                    self.by
-                ),
-            });
-        }
-        Ok(())
+        super::check_sender(&self.by)
     }
 }
 
