@@ -23,7 +23,7 @@ pub fn load(path: &Path) -> Result<(Campaign, Mine)> {
     let mine = Mine::load(&mine_path).with_context(|| format!("mine of {}", path.display()))?;
     let mut campaign = file.resolve(path, &stinger_fleet::campaign::of_mine::sites_of(&mine))?;
     campaign.mine_digest = Some(mine.digest());
-    campaign.drift = Some(stinger_fleet::traffic::zones::Drift::of_mine(&mine));
+    campaign.drift = Some(mine.drift());
     Ok((campaign, mine))
 }
 

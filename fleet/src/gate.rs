@@ -4,35 +4,16 @@
 //! guards, as `stingerctl zone stop` does, and the stop latches: it holds until a person
 //! clears each zone and resets each robot, whatever the beam does next.
 //!
-//! [`GateFile`] is the file's table, checked by [`check_files`] with the layout; [`resolve`]
-//! names each gate's zones against the drift's ([`crate::traffic::zones::Drift`]).
+//! [`GateFile`] is the file's table (in [`crate::layout`], checked with it); [`resolve`] names
+//! each gate's zones against the drift's ([`crate::traffic::zones::Drift`]).
 
 use serde::{Deserialize, Serialize};
 
-use stinger_proto::zone::gate::{check_gate_name, GateSpec, GateZone};
+use stinger_proto::zone::gate::{GateSpec, GateZone};
 
+pub use crate::layout::GateFile;
 use crate::layout::LayoutError;
 use crate::traffic::zones::{Drift, Place, Zone};
-
-/// The most gates a mine may have.
-pub const MAX_GATES: usize = 256;
-/// The most zones one gate may stop.
-pub const MAX_GATE_ZONES: usize = 64;
-
-/// A gate as the mine file writes it.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
-#[serde(deny_unknown_fields)]
-pub struct GateFile {
-    /// Its name, a key chunk (`[A-Za-z0-9_-]`, at most 48 characters), unique in the mine.
-    pub name: String,
-    /// Where it watches the drift, metres from the portal, within the drift.
-    pub station_m: f64,
-    /// The zones it stops (`zone-1`, ... as `stingerctl zone list` names them); default: the
-    /// zone its station lies in (a gate in a refuge must name them).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub zones: Option<Vec<String>>,
-}
 
 /// A gate with its zones named and their extents.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -70,46 +51,6 @@ fn field(name: impl Into<String>, reason: impl Into<String>) -> LayoutError {
         field: name.into(),
         reason: reason.into(),
     }
-}
-
-/// Checks the gates' own fields against a drift `length_m` long: names, stations, counts.
-pub fn check_files(gates: &[GateFile], length_m: f64) -> Result<(), LayoutError> {
-    if gates.len() > MAX_GATES {
-        return Err(field(
-            "layout.gates",
-            format!("has {} entries; the limit is {MAX_GATES}", gates.len()),
-        ));
-    }
-    for (i, g) in gates.iter().enumerate() {
-        let at = |f: &str| format!("layout.gates[{i}].{f}");
-        if let Err(e) = check_gate_name(&g.name) {
-            return Err(field(at("name"), e.reason));
-        }
-        if gates[..i].iter().any(|o| o.name == g.name) {
-            return Err(field(
-                at("name"),
-                format!("{:?} is used by another gate", g.name),
-            ));
-        }
-        if let Err(allowed) = stinger_proto::range::within(g.station_m, 0.0, length_m) {
-            return Err(field(
-                at("station_m"),
-                format!("{} is out of range; allowed {allowed}", g.station_m),
-            ));
-        }
-        if let Some(z) = &g.zones {
-            if z.is_empty() || z.len() > MAX_GATE_ZONES {
-                return Err(field(
-                    at("zones"),
-                    format!(
-                        "has {} entries; allowed 1 to {MAX_GATE_ZONES} (or leave it out)",
-                        z.len()
-                    ),
-                ));
-            }
-        }
-    }
-    Ok(())
 }
 
 /// Each gate with its zones found in `drift`: an unknown zone, or a gate in a refuge that names

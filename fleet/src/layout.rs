@@ -8,8 +8,7 @@
 //! loading, with the same digest.
 
 use serde::{Deserialize, Serialize};
-
-use crate::gate::GateFile;
+use stinger_proto::zone::gate::check_gate_name;
 
 /// The most bays a mine may have.
 pub const MAX_BAYS: usize = 1024;
@@ -267,7 +266,7 @@ impl Layout {
                 ),
             ));
         }
-        crate::gate::check_files(&file.gates, length_m)?;
+        check_gates(&file.gates, length_m)?;
         Ok(Layout {
             depot,
             bays: bays.into_iter().map(|(_, b)| b).collect(),
@@ -325,4 +324,64 @@ impl Layout {
         all.sort_by(|a, b| a.station_m.total_cmp(&b.station_m));
         all
     }
+}
+
+/// The most gates a mine may have.
+pub const MAX_GATES: usize = 256;
+/// The most zones one gate may stop.
+pub const MAX_GATE_ZONES: usize = 64;
+
+/// A gate as the mine file writes it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+#[serde(deny_unknown_fields)]
+pub struct GateFile {
+    /// Its name, a key chunk (`[A-Za-z0-9_-]`, at most 48 characters), unique in the mine.
+    pub name: String,
+    /// Where it watches the drift, metres from the portal, within the drift.
+    pub station_m: f64,
+    /// The zones it stops (`zone-1`, ... as `stingerctl zone list` names them); default: the
+    /// zone its station lies in (a gate in a refuge must name them).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub zones: Option<Vec<String>>,
+}
+
+/// Checks the gates' own fields against a drift `length_m` long: names, stations, counts.
+fn check_gates(gates: &[GateFile], length_m: f64) -> Result<(), LayoutError> {
+    if gates.len() > MAX_GATES {
+        return Err(field(
+            "layout.gates",
+            format!("has {} entries; the limit is {MAX_GATES}", gates.len()),
+        ));
+    }
+    for (i, g) in gates.iter().enumerate() {
+        let at = |f: &str| format!("layout.gates[{i}].{f}");
+        if let Err(e) = check_gate_name(&g.name) {
+            return Err(field(at("name"), e.reason));
+        }
+        if gates[..i].iter().any(|o| o.name == g.name) {
+            return Err(field(
+                at("name"),
+                format!("{:?} is used by another gate", g.name),
+            ));
+        }
+        if let Err(allowed) = stinger_proto::range::within(g.station_m, 0.0, length_m) {
+            return Err(field(
+                at("station_m"),
+                format!("{} is out of range; allowed {allowed}", g.station_m),
+            ));
+        }
+        if let Some(z) = &g.zones {
+            if z.is_empty() || z.len() > MAX_GATE_ZONES {
+                return Err(field(
+                    at("zones"),
+                    format!(
+                        "has {} entries; allowed 1 to {MAX_GATE_ZONES} (or leave it out)",
+                        z.len()
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }

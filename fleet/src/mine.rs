@@ -393,13 +393,18 @@ impl Mine {
             sites,
         };
         // A gate's zones are the drift's, known once the layout is.
-        crate::gate::resolve(&mine.layout.gates, &Drift::of_mine(&mine))?;
+        crate::gate::resolve(&mine.layout.gates, &mine.drift())?;
         Ok(mine)
+    }
+
+    /// The drift as traffic sees it: the layout's refuges and the zones between them.
+    pub fn drift(&self) -> Drift {
+        Drift::new(&self.layout, self.length_m, self.depot_station_m)
     }
 
     /// The gates with their zones (`[[layout.gates]]`; checked on load).
     pub fn gates(&self) -> Vec<Gate> {
-        crate::gate::resolve(&self.layout.gates, &Drift::of_mine(self)).unwrap_or_default()
+        crate::gate::resolve(&self.layout.gates, &self.drift()).unwrap_or_default()
     }
 
     /// The section at `station_m` by the mine's rule (nearest station; the lower on a tie).

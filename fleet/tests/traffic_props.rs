@@ -12,7 +12,7 @@ use stinger_fleet::mine::Mine;
 use stinger_fleet::mine_gen::generate;
 use stinger_fleet::traffic::check::{passed_braced, shared_lanes};
 use stinger_fleet::traffic::sim::{simulate, Mode, SimFleet, SimReport, SimSpec, SiteEnd};
-use stinger_fleet::traffic::zones::{Drift, Place};
+use stinger_fleet::traffic::zones::Place;
 
 /// The stated bound: a campaign under traffic takes at most this many times the same
 /// schedule's time without it, per Stinger (docs/fleet.md, "Traffic"; measured below): braced
@@ -62,7 +62,7 @@ fn both(mine: &Mine, fleet: &SimFleet) -> (SimReport, SimReport) {
 }
 
 fn rules_kept(mine: &Mine, r: &SimReport) -> Result<(), TestCaseError> {
-    let drift = Drift::of_mine(mine);
+    let drift = mine.drift();
     prop_assert!(r.deadlock.is_empty(), "deadlock: {:?}", r.deadlock);
     let lanes = shared_lanes(r, &drift);
     prop_assert!(lanes.is_empty(), "{:?}", lanes);

@@ -21,7 +21,7 @@ fn drift() -> Drift {
         }))
     })
     .unwrap();
-    Drift::of_mine(&mine)
+    mine.drift()
 }
 
 #[test]

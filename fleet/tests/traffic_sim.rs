@@ -12,7 +12,6 @@ use stinger_fleet::traffic::sim::{
     simulate, BlockSpan, Mode, SimError, SimFleet, SimReport, SimSpec, SimTimes, SiteEnd,
     TrackPoint,
 };
-use stinger_fleet::traffic::zones::Drift;
 
 fn ids(prefix: &str, n: usize) -> Vec<String> {
     (1..=n).map(|i| format!("{prefix}{i}")).collect()
@@ -41,7 +40,7 @@ fn run(fleet: &SimFleet, mode: Mode) -> SimReport {
 #[test]
 fn the_sample_campaign_drills_far_sites_first_and_keeps_the_rules() {
     let mine = koutzi_sample().unwrap();
-    let drift = Drift::of_mine(&mine);
+    let drift = mine.drift();
     let r = run(&sample_fleet(2, 1, 1), Mode::Traffic);
     assert!(r.deadlock.is_empty(), "{:?}", r.deadlock);
     assert!(
@@ -90,7 +89,7 @@ fn the_sample_campaign_drills_far_sites_first_and_keeps_the_rules() {
 fn a_support_robot_waits_for_a_deployers_zone_and_says_why() {
     // A generated drift of 208 m, 7 sites, one Stinger, two deployers, one support robot.
     let mine = generate(4, 7, 208.0).unwrap();
-    let drift = Drift::of_mine(&mine);
+    let drift = mine.drift();
     let fleet = SimFleet {
         stingers: ids("s", 1),
         deployers: ids("d", 2),
@@ -119,7 +118,7 @@ fn without_traffic_robots_share_lanes_and_pass_braced_stingers() {
     let (mut lanes, mut passed) = (0, 0);
     for seed in 0..20 {
         let mine = generate(seed, 8, 150.0).unwrap();
-        let drift = Drift::of_mine(&mine);
+        let drift = mine.drift();
         let fleet = SimFleet {
             stingers: ids("s", 3),
             deployers: ids("d", 2),
@@ -181,7 +180,7 @@ fn an_explicit_order_that_shuts_a_site_off_ends_with_the_reason_not_a_hang() {
 #[test]
 fn the_checks_see_a_shared_lane_and_a_passed_stinger() {
     let mine = koutzi_sample().unwrap();
-    let drift = Drift::of_mine(&mine);
+    let drift = mine.drift();
     let p = |t: f64, s: f64, place: &str| TrackPoint {
         time_s: t,
         station_m: s,
@@ -229,14 +228,14 @@ fn the_shipped_campaign_files_simulate_on_their_mines() {
             "{name}: {:?}",
             r.sites
         );
-        let drift = Drift::of_mine(&mine);
+        let drift = mine.drift();
         assert!(
             shared_lanes(&r, &drift).is_empty() && passed_braced(&r).is_empty(),
             "{name}"
         );
     }
     // The sample's drift as docs/fleet.md draws it.
-    let drift = Drift::of_mine(&koutzi_sample().unwrap());
+    let drift = koutzi_sample().unwrap().drift();
     let mut cut: Vec<(String, f64, f64)> = drift
         .refuges
         .iter()

@@ -192,7 +192,7 @@ mod tests {
 
     #[test]
     fn a_track_has_a_point_where_a_robot_moved_or_changed_place() {
-        let drift = Drift::of_mine(&koutzi_sample().unwrap());
+        let drift = koutzi_sample().unwrap().drift();
         let mut h = Heard::default();
         for (t, s) in [
             (0.0, 0.0),
@@ -232,7 +232,7 @@ mod tests {
 
     #[test]
     fn the_rules_read_a_real_campaign_s_tracks() {
-        let drift = Drift::of_mine(&koutzi_sample().unwrap());
+        let drift = koutzi_sample().unwrap().drift();
         let mut h = Heard::default();
         h.legs("s1", 0.0, Some(23.5));
         // d1 drives out past s1 braced at 23.5 m while u1 is in zone-1 too.

@@ -4,8 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::layout::Bay;
-use crate::mine::Mine;
+use crate::layout::{Bay, Layout};
 
 /// A stretch of single lane between two refuges (or a refuge and a dead end).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -45,9 +44,10 @@ pub struct Drift {
 }
 
 impl Drift {
-    /// The drift of a mine: its layout's refuges and the lanes between.
-    pub fn of_mine(mine: &Mine) -> Drift {
-        let refuges = mine.layout.refuges(mine.length_m);
+    /// The drift of a mine's layout (`Mine::drift`): its refuges and the lanes between, along
+    /// a drift `length_m` long with the depot at `depot_m`.
+    pub fn new(layout: &Layout, length_m: f64, depot_m: f64) -> Drift {
+        let refuges = layout.refuges(length_m);
         let mut zones = Vec::new();
         let mut at = 0.0;
         let push = |from: f64, to: f64, zones: &mut Vec<Zone>| {
@@ -63,14 +63,14 @@ impl Drift {
             push(at, r.from_m, &mut zones);
             at = r.to_m;
         }
-        push(at, mine.length_m, &mut zones);
+        push(at, length_m, &mut zones);
         let depot = refuges
             .iter()
-            .position(|r| r.name == mine.layout.depot.name)
+            .position(|r| r.name == layout.depot.name)
             .unwrap_or(0);
         Drift {
-            length_m: mine.length_m,
-            depot_m: mine.depot_station_m,
+            length_m,
+            depot_m,
             refuges,
             zones,
             depot,

@@ -64,7 +64,7 @@ fn drift(args: &MineArgs) -> anyhow::Result<Drift> {
         Some(p) => Mine::load(p)?,
         None => koutzi_sample()?,
     };
-    Ok(Drift::of_mine(&mine))
+    Ok(mine.drift())
 }
 
 /// Runs `zone ...`.

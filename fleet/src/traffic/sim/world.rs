@@ -140,7 +140,7 @@ pub(super) struct World {
 
 impl World {
     pub fn new(mine: &crate::mine::Mine, fleet: &SimFleet, spec: &SimSpec) -> World {
-        let drift = Drift::of_mine(mine);
+        let drift = mine.drift();
         let depot = drift.depot;
         let depot_m = drift.depot_m;
         let mover = |id: &String, kind| Mover {
