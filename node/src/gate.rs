@@ -52,7 +52,11 @@ fn orders(spec: &GateSpec) -> Result<Vec<(String, ZoneOrder)>, Rejected> {
                 to_m: z.to_m,
                 margin_m: spec.margin_m,
             };
-            stinger_proto::zone::check_zone_name("ns", &z.zone)
+            stinger_proto::keys::validate_id(&z.zone)
+                .map_err(|e| Rejected {
+                    code: RejectCode::OutOfRange,
+                    reason: format!("zone: {e}"),
+                })
                 .and_then(|()| order.check(ZoneAction::Stop))
                 .map_err(|r| Rejected {
                     code: r.code,

@@ -170,16 +170,12 @@ impl TrackRecorder {
         for t in &self.tasks {
             t.abort();
         }
-        let heard = match Arc::try_unwrap(self.heard) {
-            Ok(m) => m.into_inner().unwrap_or_default(),
-            Err(shared) => shared
-                .lock()
-                .map(|h| Heard {
-                    tracks: h.tracks.clone(),
-                    blocks: h.blocks.clone(),
-                })
-                .unwrap_or_default(),
-        };
+        // An aborted task may still hold its handle for a moment: take what was heard.
+        let heard = self
+            .heard
+            .lock()
+            .map(|mut h| std::mem::take(&mut *h))
+            .unwrap_or_default();
         let findings = TrafficFindings::check(&heard.tracks, &heard.blocks, end_s, &self.drift);
         (heard.tracks, heard.blocks, findings)
     }

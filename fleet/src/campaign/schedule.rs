@@ -46,9 +46,8 @@ pub enum Take {
 #[derive(Debug, Clone)]
 struct StingerSlot {
     station_m: f64,
-    busy: bool,
     out: Option<String>,
-    /// While busy: the station of the site it is bound for.
+    /// While it is on a site (busy): that site's station.
     bound_m: Option<f64>,
 }
 
@@ -81,7 +80,6 @@ impl Schedule {
                         id.clone(),
                         StingerSlot {
                             station_m: start_station_m,
-                            busy: false,
                             out: None,
                             bound_m: None,
                         },
@@ -109,7 +107,7 @@ impl Schedule {
         if let Some(why) = &slot.out {
             return Take::Done(format!("out of the campaign: {why}"));
         }
-        if slot.busy {
+        if slot.bound_m.is_some() {
             return Take::Wait("on a site already".into());
         }
         let pick = match &self.assignment {
@@ -132,7 +130,6 @@ impl Schedule {
         let (site, state) = &mut self.sites[index];
         *state = SiteState::Active(stinger.to_string());
         if let Some(s) = self.stingers.get_mut(stinger) {
-            s.busy = true;
             s.bound_m = Some(site.station_m);
         }
         Take::Site(site.clone())
@@ -173,10 +170,7 @@ impl Schedule {
             .iter()
             .filter(|(id, _)| id.as_str() != stinger)
         {
-            for at in [Some(s.station_m), s.bound_m.filter(|_| s.busy)]
-                .into_iter()
-                .flatten()
-            {
+            for at in [Some(s.station_m), s.bound_m].into_iter().flatten() {
                 if self.depot_offset(at).1 != 0 {
                     out.push((id.as_str(), at));
                 }
@@ -242,7 +236,6 @@ impl Schedule {
                 .then(|| {
                     self.stingers.iter().find(|(id, s)| {
                         id.as_str() != stinger
-                            && s.busy
                             && s.bound_m.is_some_and(|b| {
                                 let (bd, bs) = self.depot_offset(b);
                                 let (yd, ys) = self.depot_offset(y);
@@ -284,7 +277,6 @@ impl Schedule {
         };
         if let SiteState::Active(stinger) = state {
             if let Some(slot) = self.stingers.get_mut(stinger.as_str()) {
-                slot.busy = false;
                 slot.bound_m = None;
                 if moved {
                     slot.station_m = s.station_m;
@@ -300,7 +292,6 @@ impl Schedule {
     pub fn retire(&mut self, stinger: &str, reason: &str) -> Vec<SiteRef> {
         if let Some(s) = self.stingers.get_mut(stinger) {
             s.out = Some(reason.to_string());
-            s.busy = false;
             s.bound_m = None;
         }
         let mut orphans = Vec::new();
