@@ -77,6 +77,10 @@ pub struct Args {
     /// Events kept for late joiners.
     #[arg(long, default_value_t = defaults().event_history)]
     pub event_history: usize,
+    /// Queries a second each queryable (status, config, workspace, events) answers; the rest
+    /// are shed with the error `busy` and counted (`link.queries_shed`). Commands are never shed.
+    #[arg(long, default_value_t = defaults().queries_per_s)]
+    pub queries_per_s: f64,
     /// Robot description (TOML).
     #[arg(long)]
     pub robot_spec: Option<PathBuf>,
@@ -135,7 +139,8 @@ impl Args {
             loop_hz,
             time_scale,
             status_hz,
-            event_history
+            event_history,
+            queries_per_s
         );
         if let Some(prefix) = &self.id_from_container {
             let (id, replica) = stinger_node::container::replica_id(prefix)?;
@@ -464,6 +469,7 @@ mod tests {
             ("--time-scale", d.time_scale.to_string()),
             ("--status-hz", d.status_hz.to_string()),
             ("--event-history", d.event_history.to_string()),
+            ("--queries-per-s", d.queries_per_s.to_string()),
             ("--baud", d.baud.to_string()),
             ("--link-timeout-ms", d.link_timeout_ms.to_string()),
             ("--namespace", d.namespace.clone()),

@@ -139,6 +139,9 @@ pub struct AgentConfig {
     pub status_hz: f64,
     /// Events kept for late joiners.
     pub event_history: usize,
+    /// Queries a second each queryable answers before it sheds the rest `busy`
+    /// (`docs/zenoh-interface.md`, "Shedding").
+    pub queries_per_s: f64,
     /// Robot description (TOML), `None` for the paper's robot.
     pub robot_spec: Option<PathBuf>,
     /// Controller thresholds (TOML), `None` for the defaults.
@@ -167,6 +170,7 @@ impl Default for AgentConfig {
             time_scale: 1.0,
             status_hz: 10.0,
             event_history: 256,
+            queries_per_s: stinger_node::shed::QUERIES_PER_S,
             robot_spec: None,
             controller_config: None,
             holder: HolderMode::World,
@@ -260,6 +264,13 @@ impl AgentConfig {
         range(
             "event_history",
             self.event_history as f64,
+            1.0,
+            100_000.0,
+            "[1, 100000]",
+        )?;
+        range(
+            "queries_per_s",
+            self.queries_per_s,
             1.0,
             100_000.0,
             "[1, 100000]",

@@ -24,6 +24,11 @@ impl Clock {
         self.start.elapsed().as_secs_f64() * self.scale
     }
 
+    /// Campaign seconds in `wall_s` wall-clock seconds.
+    pub fn campaign_s(&self, wall_s: f64) -> f64 {
+        wall_s * self.scale
+    }
+
     /// Wall-clock seconds since the start.
     pub fn wall_s(&self) -> f64 {
         self.start.elapsed().as_secs_f64()

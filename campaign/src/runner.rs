@@ -82,6 +82,9 @@ pub const DEFAULT_ZONE_WAIT: Duration = Duration::from_secs(3600);
 pub const STALL_AFTER: Duration = Duration::from_secs(60);
 
 /// What every task shares.
+/// The shortest wall-clock span recorded as a wait.
+const MIN_WAIT: Duration = Duration::from_millis(20);
+
 struct Shared {
     schedule: Schedule,
     timeline: Timeline,
@@ -140,25 +143,47 @@ impl Ctx {
     /// in its way: until another Stinger's site ends); `None` when nothing is left for it.
     /// The lock is held for the schedule's decision only.
     async fn take_site(&self, stinger: &str) -> Option<SiteRef> {
-        let mut said = None;
+        // The reason waited for and since when, recorded as a wait when it changes or ends.
+        let mut waiting: Option<(String, f64)> = None;
         loop {
             // Armed before asking, so an end of site between the two is not missed.
             let changed = self.schedule_changed.notified();
             let take = self.shared.lock().ok()?.schedule.take(stinger);
+            let why_now = match &take {
+                Take::Wait(why) => Some(why.as_str()),
+                _ => None,
+            };
+            if waiting.as_ref().map(|(w, _)| w.as_str()) != why_now {
+                if let Some((why, since)) = waiting.take() {
+                    self.record_wait(stinger, since, &why);
+                }
+                if let Some(why) = why_now {
+                    self.say(stinger, &format!("waits: {why}"));
+                    waiting = Some((why.to_string(), self.clock.now_s()));
+                }
+            }
             match take {
                 Take::Site(site) => return Some(site),
                 Take::Done(why) => {
                     self.say(stinger, &format!("no more sites: {why}"));
                     return None;
                 }
-                Take::Wait(why) => {
-                    if said.as_ref() != Some(&why) {
-                        self.say(stinger, &format!("waits: {why}"));
-                        said = Some(why);
-                    }
+                Take::Wait(_) => {
                     let _ = tokio::time::timeout(SCHEDULE_RECHECK, changed).await;
                 }
             }
+        }
+    }
+
+    /// `robot` waited from `since_s` until now, for `why` (a wait shorter than a scheduler's
+    /// hand-over, [`MIN_WAIT`] of wall clock, is none: the thing was there at once).
+    fn record_wait(&self, robot: &str, since_s: f64, why: &str) {
+        let now = self.clock.now_s();
+        if now - since_s < self.clock.campaign_s(MIN_WAIT.as_secs_f64()) {
+            return;
+        }
+        if let Ok(mut s) = self.shared.lock() {
+            s.timeline.wait(robot, since_s, now, why);
         }
     }
 
@@ -353,7 +378,29 @@ pub async fn run_campaign(
             .map_err(|_| anyhow::anyhow!("campaign state poisoned"))?,
         Err(_) => anyhow::bail!("campaign tasks still hold the state"),
     };
-    let mut results = shared.results;
+    let (timeline, waits) = shared.timeline.finish();
+    Ok(CampaignReport {
+        name: campaign.name.clone(),
+        sites: undone_explained(shared.results, campaign, &config.spec),
+        timeline,
+        waits,
+        time_scale: scale,
+        campaign_s,
+        wall_s,
+        links,
+        tracks,
+        blocks,
+        traffic,
+    })
+}
+
+/// The sites' results with those left undone explained: no Stinger left to drill one, or the
+/// planner's refusal (skipped with its reason), whatever ended the campaign early.
+fn undone_explained(
+    mut results: Vec<SiteResult>,
+    campaign: &Campaign,
+    spec: &stinger_proto::RobotSpec,
+) -> Vec<SiteResult> {
     for r in &mut results {
         if r.stinger.is_none() {
             if let SiteOutcome::Failed { reason } = &mut r.outcome {
@@ -363,23 +410,10 @@ pub async fn run_campaign(
             }
         }
     }
-    // Sites left undone that the planner refuses are skipped with its reason, whatever ended
-    // the campaign early.
-    if let Err(why) = judge::judge_undone(&mut results, campaign, &config.spec) {
+    if let Err(why) = judge::judge_undone(&mut results, campaign, spec) {
         tracing::warn!("sites left undone not judged: {why}");
     }
-    Ok(CampaignReport {
-        name: campaign.name.clone(),
-        sites: results,
-        timeline: shared.timeline.into_activities(),
-        time_scale: scale,
-        campaign_s,
-        wall_s,
-        links,
-        tracks,
-        blocks,
-        traffic,
-    })
+    results
 }
 
 /// The campaign's robots once each is present (a deployer's mine checked against the

@@ -28,6 +28,7 @@ pub fn kind_colour(kind: ActivityKind) -> RGBColor {
         ActivityKind::Resupply => RGBColor(20, 180, 190),
         ActivityKind::Recover => RGBColor(220, 40, 40),
         ActivityKind::ZoneStop => RGBColor(90, 90, 90),
+        ActivityKind::Wait => RGBColor(235, 200, 200),
     }
 }
 

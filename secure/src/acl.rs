@@ -112,7 +112,49 @@ fn rules_of(s: &Subject) -> Vec<&'static str> {
 
 /// The `access_control` section for namespace `ns` and the fleet's `subjects`.
 pub fn access_control(ns: &str, subjects: &[Subject]) -> Value {
-    let mut rules = vec![
+    let mut rules = role_rules(ns);
+    let mut policies = Vec::new();
+    let mut subject_list = Vec::new();
+    for s in subjects {
+        let cn = s.common_name();
+        let mut ids: Vec<String> = rules_of(s).into_iter().map(String::from).collect();
+        if s.role.is_robot() {
+            let root = s.role.name();
+            let mut keys = owned(ns, root, &s.name);
+            if s.role == Role::Stinger {
+                keys.extend(owned(ns, "sim/stinger", &s.name));
+            }
+            rules.push(rule(&own_rule_id(s), &OWNER_MESSAGES, &["ingress"], keys));
+            ids.push(own_rule_id(s));
+        }
+        if s.role == Role::Deployer {
+            rules.push(rule(
+                &hand_over_rule_id(s),
+                &["query"],
+                &["ingress"],
+                hand_over_keys(ns, &s.name),
+            ));
+            ids.push(hand_over_rule_id(s));
+        }
+        subject_list.push(if matches!(s.role, Role::Observer | Role::Mission) {
+            json!({"id": cn, "cert_common_names": [cn], "usernames": [cn]})
+        } else {
+            json!({"id": cn, "cert_common_names": [cn]})
+        });
+        policies.push(json!({"id": format!("policy-{cn}"), "rules": ids, "subjects": [cn]}));
+    }
+    json!({
+        "enabled": true,
+        "default_permission": "deny",
+        "rules": rules,
+        "subjects": subject_list,
+        "policies": policies,
+    })
+}
+
+/// The rules every role's policy picks from (each subject's own rules are added with it).
+fn role_rules(ns: &str) -> Vec<Value> {
+    vec![
         rule(
             "receive",
             &ALL_MESSAGES,
@@ -200,44 +242,7 @@ pub fn access_control(ns: &str, subjects: &[Subject]) -> Value {
             &["ingress", "egress"],
             vec!["**".into(), "**/@adv/**".into()],
         ),
-    ];
-    let mut policies = Vec::new();
-    let mut subject_list = Vec::new();
-    for s in subjects {
-        let cn = s.common_name();
-        let mut ids: Vec<String> = rules_of(s).into_iter().map(String::from).collect();
-        if s.role.is_robot() {
-            let root = s.role.name();
-            let mut keys = owned(ns, root, &s.name);
-            if s.role == Role::Stinger {
-                keys.extend(owned(ns, "sim/stinger", &s.name));
-            }
-            rules.push(rule(&own_rule_id(s), &OWNER_MESSAGES, &["ingress"], keys));
-            ids.push(own_rule_id(s));
-        }
-        if s.role == Role::Deployer {
-            rules.push(rule(
-                &hand_over_rule_id(s),
-                &["query"],
-                &["ingress"],
-                hand_over_keys(ns, &s.name),
-            ));
-            ids.push(hand_over_rule_id(s));
-        }
-        subject_list.push(if matches!(s.role, Role::Observer | Role::Mission) {
-            json!({"id": cn, "cert_common_names": [cn], "usernames": [cn]})
-        } else {
-            json!({"id": cn, "cert_common_names": [cn]})
-        });
-        policies.push(json!({"id": format!("policy-{cn}"), "rules": ids, "subjects": [cn]}));
-    }
-    json!({
-        "enabled": true,
-        "default_permission": "deny",
-        "rules": rules,
-        "subjects": subject_list,
-        "policies": policies,
-    })
+    ]
 }
 
 #[cfg(test)]

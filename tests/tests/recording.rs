@@ -204,8 +204,8 @@ async fn a_recorded_mission_holds_every_event_and_telemetry_sample() {
         .collect();
     let span_s = (times[times.len() - 1] - times[0]) as f64 / 1e9;
     let rate = (times.len() - 1) as f64 / span_s;
-    // One sample a tick: 250 Hz on a quiet machine. A loaded machine makes the agent's loop
-    // overrun, and it then skips ticks (never bursts), so fewer are published: the even steps
+    // One sample a tick: 250 Hz on a quiet machine. A machine loaded past the loop's catch-up
+    // makes it overrun, and it then drops the ticks owed, so fewer are published: the even steps
     // above, from the first to the last, are the proof that none published was lost; the rate
     // is only bounded by the tick's.
     eprintln!(

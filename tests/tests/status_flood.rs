@@ -16,6 +16,10 @@ const FLOOD: Duration = Duration::from_secs(3);
 const IN_FLIGHT: usize = 24;
 /// The floor of issue 21 (the loop ticks at 250 Hz, one sample a tick).
 const MIN_TELEMETRY_HZ: f64 = 240.0;
+/// The agent's shedding rate here (`--queries-per-s`): well below what the flood asks on any
+/// machine that runs the tests (a slow one asked about 1000 a second, past the default of
+/// 1000 only with its burst), so the flood always reaches past it.
+const QUERIES_PER_S: f64 = 200.0;
 
 /// What the flood's queries got.
 #[derive(Debug, Default, Clone, Copy)]
@@ -83,6 +87,8 @@ async fn a_status_flood_is_shed_before_telemetry_falls_below_240_hz() {
         "--no-scouting",
         "--time-scale",
         "1",
+        "--queries-per-s",
+        &QUERIES_PER_S.to_string(),
     ]
     .map(String::from)
     .to_vec();
@@ -133,8 +139,15 @@ async fn a_status_flood_is_shed_before_telemetry_falls_below_240_hz() {
     );
     assert_eq!(tally.other, 0, "every query is answered or refused busy");
     assert!(
-        tally.busy > 0 && asked_per_s > stinger_node::shed::QUERIES_PER_S,
+        tally.busy > 0 && asked_per_s > 2.0 * QUERIES_PER_S,
         "the flood ({asked_per_s:.0}/s) must ask more than the robot answers"
+    );
+    // The robot answers no more than its rate (a second's burst, then the rate).
+    let most = QUERIES_PER_S * (1.0 + flood_s);
+    assert!(
+        tally.answered as f64 <= most,
+        "{} answered in {flood_s:.1} s at {QUERIES_PER_S}/s (at most {most:.0})",
+        tally.answered
     );
     assert_eq!(shed, tally.busy, "status counts every query shed");
     assert!(

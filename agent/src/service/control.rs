@@ -399,6 +399,9 @@ impl ControlLoop {
         let period = Duration::from_secs_f64(1.0 / tick_hz);
         let rest_ticks = TickClock::rest_ticks_for(tick_hz, self.params.rest_hz);
         let mut clock = TickClock::new(Instant::now(), period, rest_ticks);
+        if let Pacing::WallClock { .. } = self.params.pacing {
+            clock = clock.catching_up(pace::SIM_CATCH_UP);
+        }
         let mut last_tick = Instant::now();
         let reason = loop {
             let resting = self.at_rest();

@@ -115,24 +115,10 @@ impl Agent {
             taken: Default::default(),
             holders: (config.holder == crate::config::HolderMode::Remote).then(|| session.clone()),
             shed: queries_shed.clone(),
+            queries_per_s: config.queries_per_s,
         };
         let mut queryables = queries::start(&session, shared).await?;
-        queryables.push(
-            stinger_node::zone::zone_queryable(
-                &session,
-                &config.namespace,
-                zone_handler(requests_tx.clone()),
-            )
-            .await?,
-        );
-        queryables.push(
-            stinger_node::zone::fences_queryable(
-                &session,
-                &config.namespace,
-                fences_handler(requests_tx.clone()),
-            )
-            .await?,
-        );
+        queryables.extend(zone_queryables(&session, &config.namespace, &requests_tx).await?);
 
         let params = loop_params(config);
         let outputs = Outputs {
@@ -152,18 +138,7 @@ impl Agent {
             crate::config::HolderMode::World => None,
         };
         // The stops sent before it started hold it before it says it is there.
-        let learnt = stinger_node::zone::learn_fences(
-            &session,
-            &config.namespace,
-            &zone_handler(requests_tx.clone()),
-        )
-        .await;
-        if learnt > 0 {
-            tracing::warn!(
-                "agent {}: {learnt} stopped zones learnt from the fleet",
-                config.id
-            );
-        }
+        learn_fences(&session, config, &requests_tx).await;
         let declared =
             Declared::new(session.clone(), publishers, queryables, keys.liveliness()).await?;
         tracing::info!("agent {} up on {}", keys.id(), keys.liveliness());
@@ -343,5 +318,39 @@ fn loop_params(config: &AgentConfig) -> LoopParams {
         nominal_dt_s: 1.0 / config.loop_hz,
         holder_remote: config.holder == crate::config::HolderMode::Remote,
         rest_hz: config.rest_hz(),
+    }
+}
+
+/// The zone queryables (`zone` orders, `fences`), each feeding the control loop's requests.
+async fn zone_queryables(
+    session: &zenoh::Session,
+    namespace: &str,
+    requests: &std_mpsc::Sender<Request>,
+) -> Result<Vec<tokio::task::JoinHandle<()>>, ServiceError> {
+    Ok(vec![
+        stinger_node::zone::zone_queryable(session, namespace, zone_handler(requests.clone()))
+            .await?,
+        stinger_node::zone::fences_queryable(session, namespace, fences_handler(requests.clone()))
+            .await?,
+    ])
+}
+
+/// Asks the fleet for the zones stopped before this agent started, and holds them.
+async fn learn_fences(
+    session: &zenoh::Session,
+    config: &AgentConfig,
+    requests: &std_mpsc::Sender<Request>,
+) {
+    let learnt = stinger_node::zone::learn_fences(
+        session,
+        &config.namespace,
+        &zone_handler(requests.clone()),
+    )
+    .await;
+    if learnt > 0 {
+        tracing::warn!(
+            "agent {}: {learnt} stopped zones learnt from the fleet",
+            config.id
+        );
     }
 }

@@ -54,6 +54,8 @@ pub struct Shared {
     pub holders: Option<zenoh::Session>,
     /// Queries shed under load, over every queryable (status `link.queries_shed`).
     pub shed: std::sync::Arc<std::sync::atomic::AtomicU64>,
+    /// Queries a second each queryable answers before it sheds.
+    pub queries_per_s: f64,
 }
 
 /// Declares every queryable and starts its task.
@@ -64,7 +66,7 @@ pub async fn start(
     let keys = shared.keys.clone();
     let mut tasks = Vec::new();
 
-    let shedder = || Shedder::standard(shared.shed.clone());
+    let shedder = || Shedder::new(shared.queries_per_s, shared.shed.clone());
     tasks.push(
         status_queryable(
             session,

@@ -107,7 +107,10 @@ pub(super) async fn run_site(
     let c = match state.held_by.take() {
         Some(c) => c,
         None => {
-            let Some(d) = ctx.take_deployer().await else {
+            let since = ctx.clock.now_s();
+            let taken = ctx.take_deployer().await;
+            ctx.record_wait(id, since, "no deployment robot free");
+            let Some(d) = taken else {
                 return Err(Stop::Failed("no deployment robot left".into()));
             };
             let picked = pick_up(ctx, robot, &d, state, Some(&site.id)).await;

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use stinger_proto::fleet::Supply;
 use stinger_proto::kinematics::BodyPose;
 
-use super::timeline::Activity;
+use super::timeline::{Activity, Wait};
 use crate::traffic::check::{self, Tracks};
 use crate::traffic::sim::BlockSpan;
 use crate::traffic::zones::Drift;
@@ -205,6 +205,11 @@ pub struct CampaignReport {
     pub sites: Vec<SiteResult>,
     /// What each robot did and when (campaign seconds).
     pub timeline: Vec<Activity>,
+    /// Each span a robot waited and why (a braced Stinger in its way, no deployment robot
+    /// free); each is a `wait` bar in the timeline too. Zone stops are in the sites'
+    /// `zone_waits`.
+    #[serde(default)]
+    pub waits: Vec<Wait>,
     /// The fleet's time scale (campaign seconds per wall second, nominal).
     pub time_scale: f64,
     /// Campaign seconds from start to end.
@@ -318,6 +323,33 @@ impl CampaignReport {
         }
     }
 
+    /// Each robot's time waiting (longest first), with its longest wait's reason; empty
+    /// when nobody waited.
+    pub fn waits_line(&self) -> String {
+        let mut per: Vec<(&str, f64, &Wait)> = Vec::new();
+        for w in &self.waits {
+            let d = w.end_s - w.start_s;
+            match per.iter_mut().find(|(r, _, _)| *r == w.robot) {
+                Some((_, total, longest)) => {
+                    *total += d;
+                    if d > longest.end_s - longest.start_s {
+                        *longest = w;
+                    }
+                }
+                None => per.push((&w.robot, d, w)),
+            }
+        }
+        if per.is_empty() {
+            return String::new();
+        }
+        per.sort_by(|a, b| b.1.total_cmp(&a.1));
+        let each: Vec<String> = per
+            .iter()
+            .map(|(r, total, w)| format!("{r} {total:.0} s (longest: {})", w.why))
+            .collect();
+        format!("waits: {}\n", each.join("; "))
+    }
+
     /// The table per site, for people.
     pub fn table(&self) -> String {
         let mut out = String::new();
@@ -389,6 +421,7 @@ impl CampaignReport {
             self.wall_s,
             self.speed_ratio()
         ));
+        out.push_str(&self.waits_line());
         let t = &self.traffic;
         if !t.shared_lanes.is_empty() || !t.passed_braced.is_empty() {
             out.push_str(&format!(
@@ -422,6 +455,7 @@ mod tests {
             name: "t".into(),
             sites,
             timeline: vec![],
+            waits: Vec::new(),
             time_scale: 50.0,
             campaign_s: 100.0,
             wall_s: 2.0,
@@ -473,5 +507,28 @@ mod tests {
             json["sites"][0]["outcome"]["outcome"], "succeeded",
             "{json}"
         );
+    }
+
+    #[test]
+    fn the_table_says_who_waited_how_long_and_why() {
+        let mut r = report(vec![site(SiteOutcome::Succeeded)]);
+        assert!(!r.table().contains("waits:"), "nobody waited");
+        let wait = |robot: &str, start_s: f64, end_s: f64, why: &str| Wait {
+            robot: robot.into(),
+            start_s,
+            end_s,
+            why: why.into(),
+        };
+        r.waits = vec![
+            wait("s1", 0.0, 10.0, "no deployment robot free"),
+            wait("s2", 5.0, 105.0, "behind s1, braced at 30.0 m"),
+            wait("s1", 20.0, 50.0, "behind s2, braced at 12.0 m"),
+        ];
+        assert_eq!(
+            r.waits_line(),
+            "waits: s2 100 s (longest: behind s1, braced at 30.0 m); \
+             s1 40 s (longest: behind s2, braced at 12.0 m)\n"
+        );
+        assert!(r.table().contains(&r.waits_line()));
     }
 }

@@ -26,11 +26,14 @@ pub enum ActivityKind {
     Recover,
     /// Stopped by a zone stop until it was cleared and the robot reset.
     ZoneStop,
+    /// Waiting for the way (a braced Stinger in it) or for a deployment robot
+    /// ([`Wait`] says why).
+    Wait,
 }
 
 impl ActivityKind {
     /// Every kind, in legend order.
-    pub const ALL: [ActivityKind; 9] = [
+    pub const ALL: [ActivityKind; 10] = [
         ActivityKind::Travel,
         ActivityKind::Grip,
         ActivityKind::Place,
@@ -40,6 +43,7 @@ impl ActivityKind {
         ActivityKind::Resupply,
         ActivityKind::Recover,
         ActivityKind::ZoneStop,
+        ActivityKind::Wait,
     ];
 
     /// The wire and legend name.
@@ -54,6 +58,7 @@ impl ActivityKind {
             ActivityKind::Resupply => "resupply",
             ActivityKind::Recover => "recover",
             ActivityKind::ZoneStop => "zone_stop",
+            ActivityKind::Wait => "wait",
         }
     }
 }
@@ -76,10 +81,26 @@ pub struct Activity {
     pub ok: bool,
 }
 
+/// A span a robot waited, and why (the campaign's own words: a braced Stinger in the way, no
+/// deployment robot free).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub struct Wait {
+    /// The robot that waited.
+    pub robot: String,
+    /// Start, campaign seconds.
+    pub start_s: f64,
+    /// End, campaign seconds.
+    pub end_s: f64,
+    /// Why it waited.
+    pub why: String,
+}
+
 /// Collects activities; the robots' rows in the order they first appear.
 #[derive(Debug, Clone, Default)]
 pub struct Timeline {
     activities: Vec<Activity>,
+    waits: Vec<Wait>,
 }
 
 impl Timeline {
@@ -108,11 +129,32 @@ impl Timeline {
         });
     }
 
-    /// Every activity, sorted by start.
-    pub fn into_activities(mut self) -> Vec<Activity> {
+    /// Records a wait, as a [`ActivityKind::Wait`] bar and with its reason (a wait that took
+    /// no time is no wait).
+    pub fn wait(&mut self, robot: &str, start_s: f64, end_s: f64, why: &str) {
+        if end_s <= start_s {
+            return;
+        }
+        self.record(robot, ActivityKind::Wait, None, start_s, end_s, true);
+        self.waits.push(Wait {
+            robot: robot.into(),
+            start_s,
+            end_s,
+            why: why.into(),
+        });
+    }
+
+    /// Every activity and every wait, each sorted by start.
+    pub fn finish(mut self) -> (Vec<Activity>, Vec<Wait>) {
         self.activities
             .sort_by(|a, b| a.start_s.total_cmp(&b.start_s));
-        self.activities
+        self.waits.sort_by(|a, b| a.start_s.total_cmp(&b.start_s));
+        (self.activities, self.waits)
+    }
+
+    /// Every activity, sorted by start.
+    pub fn into_activities(self) -> Vec<Activity> {
+        self.finish().0
     }
 }
 
@@ -141,5 +183,22 @@ mod tests {
         assert_eq!(a[0].kind, ActivityKind::Travel);
         assert_eq!(a[2].end_s, 9.0, "an end before the start is the start");
         assert_eq!(robots(&a), ["d1", "s1"]);
+    }
+
+    #[test]
+    fn a_wait_is_a_bar_and_a_reason_and_one_of_no_time_is_none() {
+        let mut t = Timeline::new();
+        t.wait("s2", 40.0, 95.5, "behind s1, braced at 30.0 m");
+        t.wait("s1", 10.0, 10.0, "nothing");
+        t.wait("s1", 5.0, 8.0, "no deployment robot free");
+        let (bars, waits) = t.finish();
+        assert_eq!(bars.len(), 2);
+        assert!(bars.iter().all(|b| b.kind == ActivityKind::Wait));
+        assert_eq!(waits.len(), 2);
+        assert_eq!(waits[0].robot, "s1", "sorted by start");
+        assert_eq!(
+            (waits[1].start_s, waits[1].end_s, waits[1].why.as_str()),
+            (40.0, 95.5, "behind s1, braced at 30.0 m")
+        );
     }
 }

@@ -4,18 +4,29 @@
 //! skipped: each tick that falls due still runs its `steps_per_tick` control steps, in order and
 //! with the same setpoints, so the simulated world and the controller go through exactly the
 //! states they would have at full rate (only when the results are published is coarser).
+//!
+//! A wake that comes late (the thread scheduled late on a busy machine) runs the ticks owed, up
+//! to a bound: the simulator's world then keeps the wall clock's time and every tick publishes
+//! its sample, as a late wake at rest already does ([`SIM_CATCH_UP`]). Beyond the bound the
+//! loop has fallen behind for real (a time scale the machine cannot run): the owed ticks are
+//! dropped and the clock starts afresh, so it never spirals. Hardware catches up one period
+//! only: its frames bring their own time, and a burst of setpoints would queue on the link.
 //! Pure (the caller reads the clock), so the rule is tested without waiting.
 
 use std::time::{Duration, Instant};
+
+/// How late a simulator's wake may be and still run every tick owed: the worst scheduling
+/// delays seen on a loaded 2-core machine (docs/BENCHMARKS.md, the tick period's max) are
+/// 13-42 ms; a loop later than this has fallen behind and drops what it owes.
+pub const SIM_CATCH_UP: Duration = Duration::from_millis(50);
 
 /// The ticks a wake found due.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Due {
     /// Ticks to run now (0 when the wake came before the next tick, e.g. for a request).
     pub ticks: u64,
-    /// The wake came more than a whole period after the latest tick it allowed: the ticks
-    /// owed are dropped (one runs) and the clock starts afresh, as a loop that falls behind
-    /// never bursts to catch up.
+    /// The wake came later than the clock catches up: the ticks owed are dropped (one runs)
+    /// and the clock starts afresh, as a loop that has fallen behind never bursts without end.
     pub overrun: bool,
 }
 
@@ -25,6 +36,8 @@ pub struct TickClock {
     period: Duration,
     /// Ticks per wake at rest (1: never coarsened).
     rest_ticks: u32,
+    /// How late a wake at full rate may be and still run every tick owed.
+    catch_up: Duration,
     /// The deadline of the next tick not yet run.
     next: Instant,
     /// Wakes taken at rest, for the idle cost.
@@ -33,14 +46,22 @@ pub struct TickClock {
 
 impl TickClock {
     /// A clock whose first tick falls due at `start`, one tick every `period`, `rest_ticks`
-    /// ticks per wake at rest (at least 1).
+    /// ticks per wake at rest (at least 1), catching up one period.
     pub fn new(start: Instant, period: Duration, rest_ticks: u32) -> Self {
         Self {
             period,
             rest_ticks: rest_ticks.max(1),
+            catch_up: period,
             next: start,
             rest_wakes: 0,
         }
+    }
+
+    /// The same clock, running every tick owed by a wake up to `catch_up` late (at least one
+    /// period).
+    pub fn catching_up(mut self, catch_up: Duration) -> Self {
+        self.catch_up = catch_up.max(self.period);
+        self
     }
 
     /// The rest period for a loop ticking at `tick_hz` that wakes at `rest_hz` at rest: whole
@@ -62,9 +83,9 @@ impl TickClock {
         }
     }
 
-    /// Takes the ticks due by `now` (every deadline up to `now`), moving past them. Late by
-    /// more than one period beyond what `resting` allows (the rest period at rest, the tick
-    /// itself at full rate): one tick runs and the clock restarts from `now`.
+    /// Takes the ticks due by `now` (every deadline up to `now`), moving past them. Later than
+    /// what `resting` allows (the rest period at rest, the catch-up at full rate, whichever is
+    /// longer): one tick runs and the clock restarts from `now`.
     pub fn take_due(&mut self, now: Instant, resting: bool) -> Due {
         if now < self.next {
             return Due {
@@ -75,7 +96,8 @@ impl TickClock {
         if resting {
             self.rest_wakes += 1;
         }
-        let allowed = self.period * if resting { self.rest_ticks } else { 1 };
+        let window = self.period * if resting { self.rest_ticks } else { 1 };
+        let allowed = window.max(self.catch_up);
         let late = now - self.next;
         if late > allowed {
             self.next = now + self.period;
@@ -176,6 +198,36 @@ mod tests {
         rest.take_due(start, true);
         assert_eq!(rest.take_due(late, true).ticks, 3);
         assert!(rest.take_due(late + TICK * 30, true).overrun);
+    }
+
+    #[test]
+    fn a_simulator_late_within_its_catch_up_runs_every_tick_owed() {
+        let start = Instant::now();
+        let mut sim = TickClock::new(start, TICK, 25).catching_up(SIM_CATCH_UP);
+        let mut ticks = sim.take_due(start, false).ticks;
+        // Scheduled 30 ms late: the 7 ticks owed and the one due now run, none dropped.
+        let late = start + TICK + Duration::from_millis(30);
+        let due = sim.take_due(late, false);
+        assert!(!due.overrun);
+        assert_eq!(due.ticks, 8);
+        ticks += due.ticks;
+        // Back on the grid: the next deadline is the one after the last tick run.
+        assert_eq!(sim.wake_at(false), start + TICK * 9);
+        ticks += sim.take_due(start + TICK * 9, false).ticks;
+        assert_eq!(ticks, 10, "one tick per period since the start");
+        // Later than the catch-up: fallen behind, the owed ticks dropped.
+        let behind = start + TICK * 9 + SIM_CATCH_UP + TICK * 2;
+        assert_eq!(
+            sim.take_due(behind, false),
+            Due {
+                ticks: 1,
+                overrun: true
+            }
+        );
+        assert_eq!(sim.wake_at(false), behind + TICK);
+        // A catch-up below one period is one period.
+        let hw = TickClock::new(start, TICK, 1).catching_up(Duration::ZERO);
+        assert_eq!(hw.catch_up, TICK);
     }
 
     #[test]
