@@ -16,7 +16,7 @@ use std::time::{Duration, Instant};
 use stinger_campaign::launch::Programs;
 use stinger_campaign::{run_campaign, start_fleet, LaunchOptions, LocalFleet, RunOptions};
 use stinger_client::{ClientError, Fleet};
-use stinger_fleet::campaign::{Campaign, CampaignReport, SiteOutcome};
+use stinger_fleet::campaign::{ActivityKind, Campaign, CampaignReport, SiteOutcome};
 use stinger_fleet::robot::{RobotEvent, RobotEventMessage};
 use stinger_proto::mission::{EventKind, GoalOutcome, Phase, Verb};
 use stinger_proto::wire::EventBody;
@@ -248,6 +248,29 @@ async fn a_campaign_of_several_sites_completes_with_every_hand_over_in_order() {
         "{:?}",
         report.traffic
     );
+
+    // Two Stingers and one deployer: one of them waits for it at the start at least; every
+    // wait says why and is a bar on the timeline.
+    eprintln!("waits: {:?}", report.waits);
+    assert!(
+        report
+            .waits
+            .iter()
+            .any(|w| w.why == "no deployment robot free"),
+        "{:?}",
+        report.waits
+    );
+    for w in &report.waits {
+        assert!(w.end_s > w.start_s && !w.why.is_empty(), "{w:?}");
+        assert!(
+            report.timeline.iter().any(|a| a.robot == w.robot
+                && a.kind == ActivityKind::Wait
+                && a.start_s == w.start_s
+                && a.end_s == w.end_s),
+            "{w:?} not on the timeline"
+        );
+    }
+    assert!(report.table().contains("waits: "), "{}", report.table());
 
     // Per Stinger, every site it drilled: held, brace verified, let go, drilled; and where it
     // went on to another site: gripped and retracted before it was held again.
