@@ -3,6 +3,9 @@
 //! and a battery that drains per metre driven. Stepped with `dt`; no clock.
 
 use serde::{Deserialize, Serialize};
+use stinger_proto::zone::lease::{LeaseAnswer, LeaseRequest};
+
+use crate::traffic::lanes::{Granted, Lanes};
 
 /// Distance within which a robot counts as at its target, metres.
 pub const ARRIVE_TOL_M: f64 = 1e-3;
@@ -71,10 +74,19 @@ pub struct Drive {
     pub battery_wh: f64,
     /// Metres driven in all.
     pub odometer_m: f64,
+    /// The lane zones it holds to drive, when its robot reserves them (`None`: it drives as if
+    /// it were alone in the drift).
+    #[serde(skip)]
+    #[cfg_attr(feature = "schema", schemars(skip))]
+    pub lanes: Option<Lanes>,
+    /// A drive refused for want of its zones: the next step says it.
+    #[serde(skip)]
+    #[cfg_attr(feature = "schema", schemars(skip))]
+    refused: Option<String>,
 }
 
 /// What one step of the drive did.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub enum DriveStep {
     /// Not driving.
     Still,
@@ -84,6 +96,8 @@ pub enum DriveStep {
     Arrived,
     /// The battery ran out on the way: stopped.
     BatteryEmpty,
+    /// The zones of its way were not granted: it did not start (why, in words).
+    NoWay(String),
 }
 
 impl Drive {
@@ -96,6 +110,41 @@ impl Drive {
             speed_mps: 0.0,
             target_m: None,
             odometer_m: 0.0,
+            lanes: None,
+            refused: None,
+        }
+    }
+
+    /// The same drive, holding the lane zones of `lanes` before it moves.
+    pub fn with_lanes(mut self, lanes: Lanes) -> Drive {
+        self.lanes = Some(lanes);
+        self
+    }
+
+    /// True while it waits for the zones of its way before it starts.
+    pub fn waiting_for_way(&self) -> bool {
+        self.lanes.as_ref().is_some_and(Lanes::waiting)
+    }
+
+    /// The lane zones it holds, by name (empty when it reserves none).
+    pub fn zones_held(&self) -> Vec<String> {
+        self.lanes.as_ref().map(Lanes::held).unwrap_or_default()
+    }
+
+    /// What its shell must do with its leases (taken).
+    pub fn take_lease_requests(&mut self) -> Vec<LeaseRequest> {
+        self.lanes
+            .as_mut()
+            .map(Lanes::take_requests)
+            .unwrap_or_default()
+    }
+
+    /// The shell's answer to a claim: the drive starts, or its next step says why not.
+    pub fn lease_answer(&mut self, answer: &LeaseAnswer) {
+        match self.lanes.as_mut().and_then(|l| l.answer(answer)) {
+            Some(Granted::Drive(target_m)) => self.target_m = Some(target_m),
+            Some(Granted::Refused(why)) => self.refused = Some(why),
+            None => {}
         }
     }
 
@@ -104,15 +153,26 @@ impl Drive {
         (self.battery_wh / self.spec.battery_wh).clamp(0.0, 1.0)
     }
 
-    /// Starts driving to `target_m`.
+    /// Starts driving to `target_m`; with lanes, once the zones of the way are held.
     pub fn go_to(&mut self, target_m: f64) {
-        self.target_m = Some(target_m);
+        self.refused = None;
+        let station_m = self.station_m;
+        let may_start = self
+            .lanes
+            .as_mut()
+            .is_none_or(|l| l.want(station_m, target_m));
+        self.target_m = may_start.then_some(target_m);
     }
 
-    /// Stops where it is (at once: a halt, not a planned stop).
+    /// Stops where it is (at once: a halt, not a planned stop); with lanes, a claim asked is
+    /// given up and the zones behind let go.
     pub fn halt(&mut self) {
         self.target_m = None;
         self.speed_mps = 0.0;
+        let station_m = self.station_m;
+        if let Some(l) = self.lanes.as_mut() {
+            l.give_up(station_m);
+        }
     }
 
     /// True at `station_m` (within [`ARRIVE_TOL_M`]).
@@ -122,6 +182,18 @@ impl Drive {
 
     /// Advances `dt_s`; `charging` adds the depot charger's power when standing still.
     pub fn step(&mut self, dt_s: f64, charging: bool) -> DriveStep {
+        if let Some(why) = self.refused.take() {
+            return DriveStep::NoWay(why);
+        }
+        let step = self.step_kinematics(dt_s, charging);
+        let (station_m, target_m) = (self.station_m, self.target_m);
+        if let Some(l) = self.lanes.as_mut() {
+            l.at(station_m, target_m);
+        }
+        step
+    }
+
+    fn step_kinematics(&mut self, dt_s: f64, charging: bool) -> DriveStep {
         let dt = dt_s.max(0.0);
         let Some(target) = self.target_m else {
             self.battery_wh = (self.battery_wh - self.spec.drain_wh_per_s * dt).max(0.0);

@@ -12,6 +12,7 @@
 use serde::{Deserialize, Serialize};
 
 pub mod gate;
+pub mod lease;
 mod guard;
 pub use guard::ZoneGuard;
 

@@ -225,6 +225,24 @@ impl Deployer {
         self.time_s
     }
 
+
+    /// Holds the lane zones of its mine's drift before it drives (`docs/fleet.md`, "Zone
+    /// leases"), waiting up to `wait_s` of model time for a zone another robot holds.
+    pub fn reserving_zones(mut self, wait_s: f64) -> Self {
+        let lanes = crate::traffic::lanes::Lanes::new(self.mine.drift(), wait_s);
+        self.drive.lanes = Some(lanes);
+        self
+    }
+
+    /// What its shell must do with its zone leases (taken).
+    pub fn take_lease_requests(&mut self) -> Vec<stinger_proto::zone::lease::LeaseRequest> {
+        self.drive.take_lease_requests()
+    }
+
+    /// The shell's answer to a zone claim.
+    pub fn lease_answer(&mut self, answer: &stinger_proto::zone::lease::LeaseAnswer) {
+        self.drive.lease_answer(answer);
+    }
     /// The actions to carry out, oldest first (taken).
     pub fn take_actions(&mut self) -> Vec<Action> {
         std::mem::take(&mut self.actions)
@@ -316,6 +334,7 @@ impl Deployer {
                 let at = self.drive.station_m;
                 self.fail(format!("battery empty at {at:.2} m"));
             }
+            DriveStep::NoWay(why) => self.fail(format!("no way: {why}")),
             DriveStep::Moving | DriveStep::Still => {}
         }
         if self.holding.is_some() && !driving {
@@ -503,6 +522,8 @@ impl Deployer {
             station_m: self.drive.station_m,
             speed_mps: self.drive.speed_mps,
             target_station_m: self.drive.target_m,
+            zones_held: self.drive.zones_held(),
+            waiting_for_way: self.drive.waiting_for_way(),
             battery_wh: self.drive.battery_wh,
             battery_fraction: self.drive.battery_fraction(),
             odometer_m: self.drive.odometer_m,

@@ -219,6 +219,12 @@ pub struct SupportStatus {
     pub speed_mps: f64,
     /// Where it drives to.
     pub target_station_m: Option<f64>,
+    /// The lane zones it holds (`docs/fleet.md`, "Zone leases"; empty when it reserves none).
+    #[serde(default)]
+    pub zones_held: Vec<String>,
+    /// True while it waits for the zones of its way before it starts.
+    #[serde(default)]
+    pub waiting_for_way: bool,
     /// Battery energy left, Wh.
     pub battery_wh: f64,
     /// The same as a share of full.

@@ -7,6 +7,8 @@
 //!   bays, the depot, open ends).
 //! - [`table`]: [`table::Reservations`], who holds which zone and which refuge place;
 //!   [`table::Claim`], granted whole or not at all; [`table::WaitReason`].
+//! - [`lanes`]: [`lanes::Lanes`], the zones a live robot holds to drive (the leases its
+//!   shell holds on the network) and the claims it asks.
 //! - [`rules`]: [`rules::plan_move`], the move rule (hold the way and a way back to a refuge
 //!   before moving; never cross a [`rules::Block`]), [`rules::Queue`] (oldest request first).
 //! - [`trip`]: [`trip::Trip`], a drive's timing in closed form (the profile of
@@ -17,6 +19,7 @@
 //!   nobody passing a braced Stinger).
 
 pub mod check;
+pub mod lanes;
 pub mod rules;
 pub mod sim;
 pub mod table;
