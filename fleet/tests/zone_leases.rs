@@ -70,7 +70,10 @@ fn a_deployer_waits_for_its_whole_way_then_lets_go_what_it_leaves_behind() {
             break;
         }
     }
-    assert!(matches!(outcome(&d, g), Some(RobotOutcome::Succeeded { .. })));
+    assert!(matches!(
+        outcome(&d, g),
+        Some(RobotOutcome::Succeeded { .. })
+    ));
     let s = d.status();
     assert_eq!(s.station_m, 30.0);
     assert_eq!(released, ["zone-0"], "left behind in the bay at 12-18 m");
@@ -91,8 +94,14 @@ fn a_deployer_waits_for_its_whole_way_then_lets_go_what_it_leaves_behind() {
             break;
         }
     }
-    assert!(matches!(outcome(&d, g), Some(RobotOutcome::Succeeded { .. })));
-    assert!(d.status().zones_held.is_empty(), "at the depot it holds none");
+    assert!(matches!(
+        outcome(&d, g),
+        Some(RobotOutcome::Succeeded { .. })
+    ));
+    assert!(
+        d.status().zones_held.is_empty(),
+        "at the depot it holds none"
+    );
 }
 
 #[test]
@@ -146,8 +155,8 @@ fn a_grant_after_an_estop_is_let_go_and_the_robot_stays() {
 
 #[test]
 fn a_support_robot_claims_its_way_as_the_deployer_does() {
-    let mut u =
-        Support::new("u1", SupportConfig::default(), koutzi_sample().unwrap()).reserving_zones(60.0);
+    let mut u = Support::new("u1", SupportConfig::default(), koutzi_sample().unwrap())
+        .reserving_zones(60.0);
     u.observe(StingerNeeds {
         stinger: "s1".into(),
         station_m: Some(50.0),
@@ -172,6 +181,10 @@ fn a_support_robot_claims_its_way_as_the_deployer_does() {
     for _ in 0..50 {
         u.step(DT);
     }
-    assert_eq!(u.status().station_m, at, "it moved before its way was granted");
+    assert_eq!(
+        u.status().station_m,
+        at,
+        "it moved before its way was granted"
+    );
     assert!(u.status().waiting_for_way);
 }

@@ -12,8 +12,8 @@
 use serde::{Deserialize, Serialize};
 
 pub mod gate;
-pub mod lease;
 mod guard;
+pub mod lease;
 pub use guard::ZoneGuard;
 
 use crate::keys::{validate_id, validate_namespace};

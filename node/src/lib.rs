@@ -16,12 +16,14 @@
 //!   (`busy`, counted).
 //! - [`shell`]: [`shell::RoleRobot`], a fleet robot's node over a pure model stepped on a task.
 //! - [`gate`]: [`gate::serve_gate`], a simulated gate's device: tripped, it stops its zones.
+//! - [`lease`]: [`lease::LeaseKeeper`], a fleet robot's zone leases as liveliness tokens.
 //! - [`zone`]: the zone queryable (`{ns}/zone/*/*`): zone stops and clears for every robot.
 //! - [`container`]: a robot's id from its compose container's replica number.
 //! - [`stats`]: [`stats::percentile`], the one rule for timing percentiles.
 
 pub mod container;
 pub mod gate;
+pub mod lease;
 pub mod lifecycle;
 pub mod program;
 pub mod publish;

@@ -15,6 +15,7 @@ use stinger_proto::fleet::RobotReply;
 use stinger_proto::fleet::RoleKeys;
 use stinger_proto::mission::GoalId;
 use stinger_proto::wire::{RejectCode, Rejected};
+use stinger_proto::zone::lease::{LeaseAnswer, LeaseRequest};
 use stinger_proto::zone::{Fence, ZoneAction, ZoneAnswer, ZoneEvent, ZoneGuard, ZoneOrder};
 use tokio::sync::{mpsc, oneshot, watch};
 use tokio::task::JoinHandle;
@@ -63,6 +64,13 @@ pub trait Model: Send + 'static {
     fn is_stopped(&self) -> bool;
     /// Logs a zone event; when it stops the robot now (`stopped_now`), stops it as `estop`.
     fn zone_event(&mut self, event: ZoneEvent);
+    /// What the shell must do with the robot's zone leases (taken; none for a robot that
+    /// reserves no zones).
+    fn take_lease_requests(&mut self) -> Vec<LeaseRequest> {
+        Vec::new()
+    }
+    /// The answer to a zone claim.
+    fn lease_answer(&mut self, _answer: &LeaseAnswer) {}
 }
 
 /// A message to the model loop.
@@ -88,6 +96,8 @@ pub enum Msg<M: Model> {
     Fences(oneshot::Sender<Vec<Fence>>),
     /// An answer or observation.
     Input(M::Input),
+    /// The answer to a zone claim.
+    Lease(LeaseAnswer),
     /// Stop: log `stopping`, publish the last status and events, end.
     Shutdown(String),
 }
@@ -130,6 +140,9 @@ pub struct ShellParams {
     pub status_hz: f64,
     /// Events kept in the publisher's cache.
     pub event_history: usize,
+    /// Keep the robot's zone leases on the network (`docs/fleet.md`, "Zone leases"); its
+    /// model must reserve zones too.
+    pub leases: bool,
 }
 
 /// A running fleet robot.
@@ -218,11 +231,24 @@ impl<M: Model> RoleRobot<M> {
             let _ = events_tx.send(e);
         }
         let label = format!("{}/{}", keys.role().name(), keys.id());
+        let leases = params.leases.then(|| {
+            let back = to_loop.clone();
+            crate::lease::LeaseKeeper::spawn(
+                session.clone(),
+                keys.namespace(),
+                &keys.liveliness(),
+                params.time_scale,
+                Box::new(move |a| {
+                    let _ = back.send(Msg::Lease(a));
+                }),
+            )
+        });
         let wires = LoopWires {
             inbox: from_shell,
             back: to_loop.clone(),
             status: status_tx,
             events: events_tx,
+            leases,
         };
         let model_loop = tokio::spawn(run_loop(label, model, role, wires, params.time_scale));
         // The stops sent before it started hold it before it says it is there.
@@ -281,6 +307,8 @@ struct LoopWires<M: Model> {
     back: mpsc::UnboundedSender<Msg<M>>,
     status: watch::Sender<M::Status>,
     events: mpsc::UnboundedSender<M::Event>,
+    /// The lease keeper's requests (`None`: the robot keeps no leases).
+    leases: Option<mpsc::UnboundedSender<LeaseRequest>>,
 }
 
 /// The model loop: commands and inputs as they come, a step every [`TICK`], then the actions
@@ -297,6 +325,7 @@ async fn run_loop<R: Role>(
         back,
         status,
         events,
+        leases,
     } = wires;
     let mut tick = tokio::time::interval(TICK);
     tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
@@ -333,6 +362,7 @@ async fn run_loop<R: Role>(
                     let _ = reply.send(zone.fences().to_vec());
                 }
                 Some(Msg::Input(i)) => model.input(i),
+                Some(Msg::Lease(a)) => model.lease_answer(&a),
                 Some(Msg::Shutdown(why)) => stop = Some(why),
                 None => stop = Some("shell gone".to_string()),
             },
@@ -354,6 +384,9 @@ async fn run_loop<R: Role>(
         for a in model.take_actions() {
             role.act(a, back.clone());
         }
+        for r in model.take_lease_requests() {
+            keep_lease(&mut model, leases.as_ref(), r);
+        }
         for e in model.take_events() {
             let _ = events.send(e);
         }
@@ -362,6 +395,28 @@ async fn run_loop<R: Role>(
         if stop.is_some() {
             return;
         }
+    }
+}
+
+/// Hands a lease request to the keeper; a claim with no keeper is refused at once, so a
+/// model that reserves on a shell that keeps no leases never waits for ever.
+fn keep_lease<M: Model>(
+    model: &mut M,
+    keeper: Option<&mpsc::UnboundedSender<LeaseRequest>>,
+    request: LeaseRequest,
+) {
+    let refused = match (keeper, request) {
+        (Some(k), r) => match k.send(r) {
+            Ok(()) => None,
+            Err(mpsc::error::SendError(r)) => Some(r),
+        },
+        (None, r) => Some(r),
+    };
+    if let Some(LeaseRequest::Claim { token, .. }) = refused {
+        model.lease_answer(&LeaseAnswer {
+            token,
+            result: Err("this robot keeps no zone leases".into()),
+        });
     }
 }
 

@@ -49,12 +49,32 @@ pub struct CommonArgs {
     /// Battery capacity, Wh.
     #[arg(long, default_value_t = DriveSpec::default().battery_wh)]
     pub battery_wh: f64,
+    /// Hold the lane zones of the mine's drift before driving through them, as liveliness
+    /// tokens on the fleet's network (docs/fleet.md, "Zone leases"); off: it drives as if it
+    /// were alone in the drift.
+    #[arg(long)]
+    pub reserve_zones: bool,
+    /// With `--reserve-zones`: how long a drive waits for a zone another robot holds before it
+    /// fails saying who holds it, seconds of model time.
+    #[arg(long, default_value_t = 600.0)]
+    pub zone_claim_wait_s: f64,
     /// How to join the Zenoh network.
     #[command(flatten)]
     pub zenoh: ZenohFlags,
 }
 
 impl CommonArgs {
+    /// The zone claims' longest wait, model seconds, when the robot reserves zones.
+    fn zone_claim_wait(&self) -> anyhow::Result<Option<f64>> {
+        if let Err(allowed) = stinger_proto::range::within(self.zone_claim_wait_s, 0.0, 86_400.0) {
+            anyhow::bail!(
+                "--zone-claim-wait-s {} is out of range; allowed {allowed}",
+                self.zone_claim_wait_s
+            );
+        }
+        Ok(self.reserve_zones.then_some(self.zone_claim_wait_s))
+    }
+
     fn mine(&self) -> anyhow::Result<Mine> {
         let mut mine = match &self.mine {
             Some(path) => Mine::load(path)?,
@@ -100,6 +120,7 @@ impl CommonArgs {
             time_scale: self.time_scale,
             status_hz: self.status_hz,
             event_history: self.event_history,
+            leases: self.reserve_zones,
         })
     }
 
@@ -266,7 +287,11 @@ impl SupportArgs {
 /// Starts a deployment robot (the library entry point tests use to run one in-process).
 pub async fn serve_deployer(args: &DeployerArgs) -> anyhow::Result<RoleRobot<DeployerModel>> {
     let params = args.common.params(FleetRole::Deployer, &args.id)?;
-    let model = DeployerModel(Deployer::new(&args.id, args.config()?, args.common.mine()?));
+    let mut deployer = Deployer::new(&args.id, args.config()?, args.common.mine()?);
+    if let Some(wait_s) = args.common.zone_claim_wait()? {
+        deployer = deployer.reserving_zones(wait_s);
+    }
+    let model = DeployerModel(deployer);
     let fleet = args.common.fleet(&format!("deployer {}", args.id)).await?;
     let session = fleet.session().clone();
     Ok(RoleRobot::start(session, params, model, DeployerRole::new(fleet), |s| s.seq).await?)
@@ -291,7 +316,11 @@ impl RunningSupport {
 /// Starts a support robot.
 pub async fn serve_support(args: &SupportArgs) -> anyhow::Result<RunningSupport> {
     let params = args.common.params(FleetRole::Support, &args.id)?;
-    let model = SupportModel(Support::new(&args.id, args.config()?, args.common.mine()?));
+    let mut support = Support::new(&args.id, args.config()?, args.common.mine()?);
+    if let Some(wait_s) = args.common.zone_claim_wait()? {
+        support = support.reserving_zones(wait_s);
+    }
+    let model = SupportModel(support);
     let fleet = args.common.fleet(&format!("support {}", args.id)).await?;
     let session = fleet.session().clone();
     let robot = RoleRobot::start(

@@ -79,6 +79,12 @@ impl Model for SupportModel {
     fn zone_event(&mut self, event: stinger_proto::zone::ZoneEvent) {
         self.0.zone_event(event)
     }
+    fn take_lease_requests(&mut self) -> Vec<stinger_proto::zone::lease::LeaseRequest> {
+        self.0.take_lease_requests()
+    }
+    fn lease_answer(&mut self, answer: &stinger_proto::zone::lease::LeaseAnswer) {
+        self.0.lease_answer(answer)
+    }
 }
 
 /// The support robot's network side.

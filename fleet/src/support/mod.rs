@@ -169,7 +169,6 @@ impl Support {
         self.time_s
     }
 
-
     /// Holds the lane zones of its mine's drift before it drives (`docs/fleet.md`, "Zone
     /// leases"), waiting up to `wait_s` of model time for a zone another robot holds.
     pub fn reserving_zones(mut self, wait_s: f64) -> Self {

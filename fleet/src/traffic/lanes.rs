@@ -190,7 +190,10 @@ mod tests {
         Drift {
             length_m: 40.0,
             depot_m: 2.5,
-            refuges: vec![bay("depot", 0.0, 5.0, None), bay("bay-23", 20.0, 26.0, Some(1))],
+            refuges: vec![
+                bay("depot", 0.0, 5.0, None),
+                bay("bay-23", 20.0, 26.0, Some(1)),
+            ],
             zones: vec![zone("zone-0", 5.0, 20.0), zone("zone-1", 26.0, 40.0)],
             depot: 0,
         }
@@ -260,7 +263,9 @@ mod tests {
         };
         assert_eq!(
             l.answer(&refused),
-            Some(Granted::Refused("zone-0 held by support/u1 for 60 s".into()))
+            Some(Granted::Refused(
+                "zone-0 held by support/u1 for 60 s".into()
+            ))
         );
         assert!(l.held().is_empty() && !l.waiting());
 
