@@ -255,3 +255,51 @@ async fn two_deployers_that_reserve_zones_never_stand_in_one_lane() {
     assert_eq!(s2.zones_held, ["zone-1"]);
     assert_eq!(s2.station_m, 25.0);
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_lease_outlives_a_router_restart_and_nobody_takes_the_zone_meanwhile() {
+    let port = free_port();
+    let first = router(port).await;
+    let a_session = client(port).await;
+    let (a, mut a_answers) = keeper(&a_session, "d1");
+    a.send(claim(1, "zone-1", 30.0)).unwrap();
+    assert_eq!(a_answers.recv().await.unwrap().result, Ok(()));
+
+    // The router goes and comes back on the same port; d1's session reconnects on its own
+    // schedule (Zenoh's retry), while d2 starts at once and asks for zone-1: it must never be
+    // granted it while d1 lives, though the new router has not seen d1's lease yet.
+    first.close().await.unwrap();
+    tokio::time::sleep(Duration::from_millis(1500)).await;
+    let _second = router(port).await;
+    let b_session = client(port).await;
+    let (b, mut b_answers) = keeper(&b_session, "d2");
+    b.send(claim(2, "zone-1", 15.0)).unwrap();
+    let answer = tokio::time::timeout(Duration::from_secs(30), b_answers.recv())
+        .await
+        .expect("d2's claim answered within its bound")
+        .unwrap();
+    assert_eq!(
+        answer.result,
+        Err("zone-1 held by deployer/d1 (waited 15 s)".into()),
+        "d1's lease must be back on the new router before d2 may claim"
+    );
+    // And d1's lease is seen by a newcomer.
+    let observer = client(port).await;
+    let replies = observer
+        .liveliness()
+        .get("fleet/*/*/lease/*")
+        .timeout(Duration::from_secs(2))
+        .await
+        .unwrap();
+    let mut seen = Vec::new();
+    while let Ok(r) = replies.recv_async().await {
+        if let Ok(s) = r.result() {
+            seen.push(s.key_expr().as_str().to_string());
+        }
+    }
+    assert_eq!(seen, ["fleet/deployer/d1/lease/zone-1"]);
+    drop((a, b));
+    for s in [a_session, b_session, observer] {
+        s.close().await.unwrap();
+    }
+}
