@@ -253,6 +253,9 @@ fn spawn_robots(
                     &campaign.robots.arm_of(id),
                 ));
             }
+            if campaign.reserve_zones {
+                args.push("--reserve-zones".into());
+            }
             args.extend(subject_net(&format!("{role}-{id}"), index));
             index += 1;
             procs.procs.push(launch::Proc::spawn(

@@ -370,7 +370,7 @@ pub async fn run_campaign(
     let links = links.finish(&campaign.robots.stingers).await;
     let wall_s = ctx.clock.wall_s();
     let campaign_s = ctx.clock.now_s();
-    let (tracks, blocks, traffic) = tracks.map(|t| t.finish(campaign_s)).unwrap_or_default();
+    let recorded = tracks.map(|t| t.finish(campaign_s)).unwrap_or_default();
     let shared = match Arc::try_unwrap(ctx) {
         Ok(ctx) => ctx
             .shared
@@ -388,9 +388,10 @@ pub async fn run_campaign(
         campaign_s,
         wall_s,
         links,
-        tracks,
-        blocks,
-        traffic,
+        tracks: recorded.tracks,
+        blocks: recorded.blocks,
+        traffic: recorded.traffic,
+        leases: recorded.leases,
     })
 }
 

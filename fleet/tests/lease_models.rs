@@ -188,3 +188,48 @@ fn a_support_robot_claims_its_way_as_the_deployer_does() {
     );
     assert!(u.status().waiting_for_way);
 }
+
+#[test]
+fn the_report_check_finds_a_robot_in_a_lane_without_its_lease() {
+    use stinger_fleet::traffic::check::{unleased_of, Tracks};
+    use stinger_fleet::traffic::sim::{HoldSpan, TrackPoint};
+    let drift = koutzi_sample().unwrap().drift();
+    let point = |time_s: f64, station_m: f64| TrackPoint {
+        time_s,
+        station_m,
+        place: drift.name_of(drift.place_of(station_m)).to_string(),
+    };
+    let lease = |robot: &str, zone: &str, from_s: f64, to_s: f64| HoldSpan {
+        robot: robot.into(),
+        resource: zone.into(),
+        from_s,
+        to_s,
+    };
+    let mut tracks = Tracks::new();
+    // d1 holds zone-0 and zone-1 from 10 s, lets zone-0 go at 30 s in bay-15, and is back
+    // in zone-0 at 50 s without it; u1 reserves nothing and is not judged.
+    tracks.insert(
+        "d1".into(),
+        vec![
+            point(0.0, 0.0),
+            point(12.0, 8.0),
+            point(30.0, 15.0),
+            point(40.0, 25.0),
+            point(50.0, 8.0),
+        ],
+    );
+    tracks.insert("u1".into(), vec![point(0.0, 0.0), point(20.0, 8.0)]);
+    let leases = [
+        lease("d1", "zone-0", 10.0, 30.0),
+        lease("d1", "zone-1", 10.0, 45.0),
+    ];
+    let found = unleased_of(&tracks, &leases, &drift);
+    assert_eq!(
+        found,
+        ["d1 at 8.0 m in zone-0 at 50.00 s without its lease"]
+    );
+    assert!(
+        unleased_of(&tracks, &[], &drift).is_empty(),
+        "nobody reserves"
+    );
+}

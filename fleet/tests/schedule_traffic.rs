@@ -41,6 +41,7 @@ fn campaign(stations: &[f64], stingers: usize, deployers: usize) -> Campaign {
         site_timeout_s: 100.0,
         mine_digest: None,
         drift: None,
+        reserve_zones: false,
     }
 }
 

@@ -232,6 +232,7 @@ async fn a_campaign_of_several_sites_completes_with_every_hand_over_in_order() {
     let again = stinger_fleet::campaign::TrafficFindings::check(
         &read.tracks,
         &read.blocks,
+        &read.leases,
         read.campaign_s,
         drift,
     );

@@ -7,6 +7,7 @@
 //! campaign time at 50x): a robot that crosses a short stretch between two samples is seen on
 //! either side of it, not in it. The checks are as good as that.
 
+use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex};
 
 use stinger_client::{Robot, RoleRobot};
@@ -14,7 +15,7 @@ use stinger_fleet::campaign::TrafficFindings;
 use stinger_fleet::deployer::DeployerStatus;
 use stinger_fleet::support::SupportStatus;
 use stinger_fleet::traffic::check::Tracks;
-use stinger_fleet::traffic::sim::{BlockSpan, TrackPoint};
+use stinger_fleet::traffic::sim::{BlockSpan, HoldSpan, TrackPoint};
 use stinger_fleet::traffic::zones::Drift;
 use stinger_proto::mission::Phase;
 use tokio::task::JoinHandle;
@@ -29,6 +30,9 @@ const STILL_M: f64 = 0.01;
 struct Heard {
     tracks: Tracks,
     blocks: Vec<BlockSpan>,
+    /// Zone leases ended, and those held now by (robot, zone) since when.
+    leases: Vec<HoldSpan>,
+    holding: BTreeMap<(String, String), f64>,
 }
 
 impl Heard {
@@ -47,6 +51,47 @@ impl Heard {
                 place,
             });
         }
+    }
+
+    /// Robot `robot` holds the leases `zones` at `time_s` (its status's `zones_held`): a span
+    /// opens for each new one and closes for each gone.
+    fn leases(&mut self, robot: &str, time_s: f64, zones: &[String]) {
+        let gone: Vec<(String, String)> = self
+            .holding
+            .keys()
+            .filter(|(r, z)| r == robot && !zones.contains(z))
+            .cloned()
+            .collect();
+        for key in gone {
+            if let Some(from_s) = self.holding.remove(&key) {
+                self.leases.push(HoldSpan {
+                    robot: key.0,
+                    resource: key.1,
+                    from_s,
+                    to_s: time_s,
+                });
+            }
+        }
+        for z in zones {
+            self.holding
+                .entry((robot.to_string(), z.clone()))
+                .or_insert(time_s);
+        }
+    }
+
+    /// Every lease span, those still held closed at `end_s`, by start.
+    fn lease_spans(&mut self, end_s: f64) -> Vec<HoldSpan> {
+        let mut spans = std::mem::take(&mut self.leases);
+        for ((robot, resource), from_s) in std::mem::take(&mut self.holding) {
+            spans.push(HoldSpan {
+                robot,
+                resource,
+                from_s,
+                to_s: end_s.max(from_s),
+            });
+        }
+        spans.sort_by(|a, b| a.from_s.total_cmp(&b.from_s));
+        spans
     }
 
     /// Stinger `stinger` has its legs out at `station` (`None`: stowed, held or not placed).
@@ -80,14 +125,14 @@ fn blocking_at(phase: Phase, station_m: Option<f64>) -> Option<f64> {
     }
 }
 
-/// Follows a deployment or support robot's status (`T`, its station by `station`) into its
-/// track; `None` (logged) when its status cannot be followed.
+/// Follows a deployment or support robot's status (`T`, its station and zone leases by
+/// `read`) into its track and lease spans; `None` (logged) when its status cannot be followed.
 async fn follow_mover<T: serde::de::DeserializeOwned + Send + 'static>(
     robot: &RoleRobot,
     heard: Arc<Mutex<Heard>>,
     drift: &Drift,
     clock: Clock,
-    station: fn(&T) -> f64,
+    read: fn(&T) -> (f64, &[String]),
 ) -> Option<JoinHandle<()>> {
     let id = robot.keys().id().to_string();
     let mut rx = match robot.statuses::<T>().await {
@@ -100,8 +145,11 @@ async fn follow_mover<T: serde::de::DeserializeOwned + Send + 'static>(
     let drift = drift.clone();
     Some(tokio::spawn(async move {
         while let Ok(st) = rx.next().await {
+            let (station_m, zones) = read(&st);
             if let Ok(mut h) = heard.lock() {
-                h.at(&id, clock.now_s(), station(&st), &drift);
+                let now = clock.now_s();
+                h.at(&id, now, station_m, &drift);
+                h.leases(&id, now, zones);
             }
         }
     }))
@@ -145,7 +193,7 @@ impl TrackRecorder {
         for d in deployers {
             tasks.extend(
                 follow_mover(d, heard.clone(), drift, clock, |s: &DeployerStatus| {
-                    s.station_m
+                    (s.station_m, &s.zones_held)
                 })
                 .await,
             );
@@ -153,7 +201,7 @@ impl TrackRecorder {
         for p in supports {
             tasks.extend(
                 follow_mover(p, heard.clone(), drift, clock, |s: &SupportStatus| {
-                    s.station_m
+                    (s.station_m, &s.zones_held)
                 })
                 .await,
             );
@@ -165,20 +213,37 @@ impl TrackRecorder {
         }
     }
 
-    /// The tracks, the braced spans and the rules checked over them, up to `end_s`.
-    pub(super) fn finish(self, end_s: f64) -> (Tracks, Vec<BlockSpan>, TrafficFindings) {
+    /// The tracks, the braced spans, the rules checked over them and the zone leases, up to
+    /// `end_s`.
+    pub(super) fn finish(self, end_s: f64) -> Recorded {
         for t in &self.tasks {
             t.abort();
         }
         // An aborted task may still hold its handle for a moment: take what was heard.
-        let heard = self
+        let mut heard = self
             .heard
             .lock()
             .map(|mut h| std::mem::take(&mut *h))
             .unwrap_or_default();
-        let findings = TrafficFindings::check(&heard.tracks, &heard.blocks, end_s, &self.drift);
-        (heard.tracks, heard.blocks, findings)
+        let leases = heard.lease_spans(end_s);
+        let traffic =
+            TrafficFindings::check(&heard.tracks, &heard.blocks, &leases, end_s, &self.drift);
+        Recorded {
+            tracks: heard.tracks,
+            blocks: heard.blocks,
+            traffic,
+            leases,
+        }
     }
+}
+
+/// What the recorder gives the report.
+#[derive(Debug, Default)]
+pub(super) struct Recorded {
+    pub tracks: Tracks,
+    pub blocks: Vec<BlockSpan>,
+    pub traffic: TrafficFindings,
+    pub leases: Vec<HoldSpan>,
 }
 
 #[cfg(test)]
@@ -242,7 +307,7 @@ mod tests {
         for (t, s) in [(1.0, 23.5), (3.0, 21.0)] {
             h.at("d2", t, s, &drift);
         }
-        let f = TrafficFindings::check(&h.tracks, &h.blocks, 30.0, &drift);
+        let f = TrafficFindings::check(&h.tracks, &h.blocks, &[], 30.0, &drift);
         assert_eq!(f.passed_braced.len(), 1, "only d1 passed: {f:?}");
         assert!(
             f.passed_braced[0].starts_with("d1 drove 20.0 to 30.0 m"),
@@ -253,6 +318,29 @@ mod tests {
                 .iter()
                 .any(|l| l.starts_with("d1 and u1 both in zone-1")),
             "{f:?}"
+        );
+    }
+
+    #[test]
+    fn a_lease_spans_from_the_status_that_first_holds_it_to_the_one_without_it() {
+        let mut h = Heard::default();
+        let z = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        h.leases("d1", 1.0, &z(&["zone-0", "zone-1"]));
+        h.leases("d1", 2.0, &z(&["zone-1"]));
+        h.leases("u1", 3.0, &z(&["zone-0"]));
+        h.leases("d1", 4.0, &z(&[]));
+        let spans: Vec<_> = h
+            .lease_spans(9.0)
+            .into_iter()
+            .map(|s| (s.robot, s.resource, s.from_s, s.to_s))
+            .collect();
+        assert_eq!(
+            spans,
+            [
+                ("d1".into(), "zone-0".into(), 1.0, 2.0),
+                ("d1".into(), "zone-1".into(), 1.0, 4.0),
+                ("u1".into(), "zone-0".into(), 3.0, 9.0),
+            ]
         );
     }
 }

@@ -81,6 +81,10 @@ impl RobotIds {
 pub struct Rules {
     /// `"auto"` or an explicit `stinger -> sites` table.
     pub assign: AssignRule,
+    /// The deployment and support robots hold the lane zones they drive through
+    /// (`docs/fleet.md`, "Zone leases"): `stingerctl fleet` starts them with `--reserve-zones`;
+    /// default false.
+    pub reserve_zones: bool,
 }
 
 /// The hole drilled at every site, where the campaign overrides the mine's own figures.
@@ -211,6 +215,9 @@ pub struct Campaign {
     /// report's robot tracks name their places by it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub drift: Option<crate::traffic::zones::Drift>,
+    /// The deployment and support robots reserve their lane zones (`rules.reserve_zones`).
+    #[serde(default)]
+    pub reserve_zones: bool,
 }
 
 impl CampaignFile {
@@ -462,6 +469,7 @@ impl CampaignFile {
             site_timeout_s: self.site_timeout_s,
             mine_digest: None,
             drift: None,
+            reserve_zones: self.rules.reserve_zones,
         })
     }
 }

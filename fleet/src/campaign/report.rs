@@ -8,7 +8,7 @@ use stinger_proto::kinematics::BodyPose;
 
 use super::timeline::{Activity, Wait};
 use crate::traffic::check::{self, Tracks};
-use crate::traffic::sim::BlockSpan;
+use crate::traffic::sim::{BlockSpan, HoldSpan};
 use crate::traffic::zones::Drift;
 
 /// How a site ended. The words are the goals' own (`docs/zenoh-interface.md`): `succeeded`
@@ -231,6 +231,10 @@ pub struct CampaignReport {
     /// The traffic rules checked from `tracks` and `blocks` alone.
     #[serde(default)]
     pub traffic: TrafficFindings,
+    /// The zone leases the deployment and support robots held (`--reserve-zones`), from their
+    /// status (`zones_held`): robot, zone (`resource`), from and to, campaign seconds.
+    #[serde(default)]
+    pub leases: Vec<HoldSpan>,
 }
 
 /// How close to a Stinger a robot stands when it works at it (grips, sets down, lifts it:
@@ -247,14 +251,24 @@ pub struct TrafficFindings {
     pub shared_lanes: Vec<String>,
     /// A robot driving past (or into) a braced Stinger.
     pub passed_braced: Vec<String>,
+    /// A robot that reserves zones standing or driving in a lane zone without its lease.
+    #[serde(default)]
+    pub unleased: Vec<String>,
 }
 
 impl TrafficFindings {
-    /// The rules checked over `tracks` and `blocks` up to `end_s`, on `drift`.
-    pub fn check(tracks: &Tracks, blocks: &[BlockSpan], end_s: f64, drift: &Drift) -> Self {
+    /// The rules checked over `tracks`, `blocks` and `leases` up to `end_s`, on `drift`.
+    pub fn check(
+        tracks: &Tracks,
+        blocks: &[BlockSpan],
+        leases: &[HoldSpan],
+        end_s: f64,
+        drift: &Drift,
+    ) -> Self {
         TrafficFindings {
             shared_lanes: check::shared_lanes_of(tracks, end_s, drift),
             passed_braced: check::passed_braced_of(tracks, blocks, Some(AT_STINGER_M)),
+            unleased: check::unleased_of(tracks, leases, drift),
         }
     }
 }
@@ -423,12 +437,13 @@ impl CampaignReport {
         ));
         out.push_str(&self.waits_line());
         let t = &self.traffic;
-        if !t.shared_lanes.is_empty() || !t.passed_braced.is_empty() {
+        if !t.shared_lanes.is_empty() || !t.passed_braced.is_empty() || !t.unleased.is_empty() {
             out.push_str(&format!(
-                "traffic: {} times two robots shared a lane, {} drives past a braced Stinger \
-                 (the robots do not reserve zones yet; each in the JSON report's traffic)\n",
+                "traffic: {} times two robots shared a lane, {} drives past a braced Stinger, \
+                 {} points in a lane without its lease (each in the JSON report's traffic)\n",
                 t.shared_lanes.len(),
-                t.passed_braced.len()
+                t.passed_braced.len(),
+                t.unleased.len()
             ));
         }
         out
@@ -452,6 +467,7 @@ mod tests {
             tracks: Default::default(),
             blocks: Vec::new(),
             traffic: Default::default(),
+            leases: Vec::new(),
             name: "t".into(),
             sites,
             timeline: vec![],

@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 
-use super::sim::{BlockSpan, SimReport, TrackPoint};
+use super::sim::{BlockSpan, HoldSpan, SimReport, TrackPoint};
 use super::zones::Drift;
 
 /// Each robot's track, by robot.
@@ -100,6 +100,33 @@ pub fn passed_braced_of(
                         w[0].station_m, w[1].station_m, w[0].time_s, b.stinger, b.station_m
                     ));
                 }
+            }
+        }
+    }
+    out
+}
+
+/// Every point of a track where a robot that reserves zones (one that held any) stood or
+/// drove in a lane zone it did not hold then, by its track and its lease spans, as text. The
+/// track and the leases of a campaign come from the same status samples, so a robot that holds
+/// its way is never caught between two of them.
+pub fn unleased_of(tracks: &Tracks, leases: &[HoldSpan], drift: &Drift) -> Vec<String> {
+    let zones: Vec<&str> = drift.zones.iter().map(|z| z.name.as_str()).collect();
+    let mut out = Vec::new();
+    for (robot, track) in tracks {
+        let mine: Vec<&HoldSpan> = leases.iter().filter(|l| &l.robot == robot).collect();
+        if mine.is_empty() {
+            continue;
+        }
+        for p in track.iter().filter(|p| zones.contains(&p.place.as_str())) {
+            let held = mine
+                .iter()
+                .any(|l| l.resource == p.place && l.from_s <= p.time_s && p.time_s <= l.to_s);
+            if !held {
+                out.push(format!(
+                    "{robot} at {:.1} m in {} at {:.2} s without its lease",
+                    p.station_m, p.place, p.time_s
+                ));
             }
         }
     }

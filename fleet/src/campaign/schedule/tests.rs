@@ -30,6 +30,7 @@ fn campaign(stations: &[(&str, f64)], assignment: Assignment) -> Campaign {
         site_timeout_s: 100.0,
         mine_digest: None,
         drift: None,
+        reserve_zones: false,
     }
 }
 

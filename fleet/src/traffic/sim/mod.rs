@@ -150,6 +150,7 @@ pub struct TrackPoint {
 
 /// A reservation held: a zone, or a place in a refuge (`"{refuge} place"`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct HoldSpan {
     /// Who held it.
     pub robot: String,

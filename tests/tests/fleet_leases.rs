@@ -1,0 +1,105 @@
+//! The sample campaign with `rules.reserve_zones` (`docs/fleet.md`, "Zone leases"): the local
+//! fleet starts its deployment and support robots with `--reserve-zones`, every site ends
+//! well, the report carries the leases the deployer held, and the rules read from the report
+//! alone find no robot in a lane without its lease and no two robots in one lane.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use stinger_campaign::launch::Programs;
+use stinger_campaign::{run_campaign, start_fleet, LaunchOptions, RunOptions};
+
+const AGENT: &str = env!("CARGO_BIN_EXE_stinger-agent-under-test");
+const DEPLOYER: &str = env!("CARGO_BIN_EXE_deployment-robot-under-test");
+const SUPPORT: &str = env!("CARGO_BIN_EXE_support-robot-under-test");
+
+/// The shipped sample campaign, its robots reserving zones, in a fresh folder.
+fn sample_with_leases() -> PathBuf {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let text = std::fs::read_to_string(root.join("fleet/campaigns/koutzi-sample.toml")).unwrap();
+    let mine = root.join("fleet/mines/koutzi-sample.toml");
+    let text = text
+        .replace(
+            "mine = \"../mines/koutzi-sample.toml\"",
+            &format!("mine = {:?}", mine.display().to_string()),
+        )
+        .replace(
+            "assign = \"auto\"",
+            "assign = \"auto\"\nreserve_zones = true",
+        );
+    assert!(text.contains("reserve_zones = true"), "{text}");
+    let dir = std::env::temp_dir().join(format!("stinger-leases-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("campaign.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_campaign_whose_robots_reserve_zones_keeps_every_robot_in_its_leases() {
+    let path = sample_with_leases();
+    let (c, mine) = stinger_campaign::load(&path).unwrap();
+    assert!(c.reserve_zones);
+    let options = LaunchOptions {
+        programs: Programs {
+            agent: AGENT.into(),
+            deployer: DEPLOYER.into(),
+            support: SUPPORT.into(),
+        },
+        time_scale: c.time_scale,
+        robot_logs: std::env::var_os("STINGER_ROBOT_LOGS").is_some(),
+        agent_args: vec![],
+        secure: None,
+    };
+    let mut local = start_fleet(&c, &options).await.unwrap();
+    let report = run_campaign(
+        &local.fleet,
+        &c,
+        mine.depot_station_m,
+        RunOptions {
+            lost_after: Duration::from_secs(2),
+            ..RunOptions::default()
+        },
+    )
+    .await
+    .unwrap();
+    local.procs.stop_all(Duration::from_secs(5));
+    let _ = std::fs::remove_dir_all(path.parent().unwrap());
+    eprintln!("{}", report.table());
+    assert!(report.succeeded(), "{}", report.table());
+
+    // d1 held a lease on every lane zone it was in, and the report alone says so.
+    let d1: Vec<_> = report.leases.iter().filter(|l| l.robot == "d1").collect();
+    assert!(!d1.is_empty(), "no lease of d1 in the report");
+    let zones: Vec<&str> = c
+        .drift
+        .as_ref()
+        .unwrap()
+        .zones
+        .iter()
+        .map(|z| z.name.as_str())
+        .collect();
+    for p in report.tracks["d1"]
+        .iter()
+        .filter(|p| zones.contains(&p.place.as_str()))
+    {
+        assert!(
+            d1.iter().any(|l| l.resource == p.place),
+            "d1 in {} with no lease of it: {:?}",
+            p.place,
+            report.leases
+        );
+    }
+    for l in &report.leases {
+        assert!(
+            l.to_s >= l.from_s && zones.contains(&l.resource.as_str()),
+            "{l:?}"
+        );
+    }
+    assert!(report.traffic.unleased.is_empty(), "{:?}", report.traffic);
+    assert!(
+        report.traffic.shared_lanes.is_empty(),
+        "{:?}",
+        report.traffic
+    );
+}
