@@ -11,26 +11,31 @@
 //!
 //! Here the tasks and their shared state; `site` (one site's procedure), `holes` (a site's
 //! holes from one brace), `goals` (the goals sent and followed), `recovery` (a failed site's
-//! Stinger recovered or parked, a deployer freed).
+//! Stinger recovered or parked, a deployer freed), `support` (the support robots' events),
+//! `aside` (where a free deployer stands aside when the robots reserve zones), `tracks` (the
+//! robots' tracks, braced spans and leases), `zone` (zone stops waited out).
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
 use anyhow::Result;
-use stinger_client::{ClientError, Fleet, Robot, RoleRobot};
+use stinger_client::{Fleet, Robot, RoleRobot};
 use stinger_fleet::campaign::{
     judge, ActivityKind, Campaign, CampaignReport, Schedule, SiteOutcome, SiteRef, SiteResult,
     Take, Timeline,
 };
-use stinger_fleet::robot::{RobotEvent, RobotEventMessage};
+use stinger_fleet::deployer::DeployerStatus;
+use stinger_fleet::traffic::zones::Drift;
 use stinger_proto::mission::Phase;
 use tokio::sync::{mpsc, watch};
 
+mod aside;
 mod goals;
 mod holes;
 mod recovery;
 mod site;
+mod support;
 mod tracks;
 mod zone;
 
@@ -115,6 +120,8 @@ struct Ctx {
     /// Told whenever a site ends or a Stinger leaves the campaign: a Stinger the schedule
     /// keeps waiting asks again.
     schedule_changed: tokio::sync::Notify,
+    /// The drift, where the robots reserve zones: a deployer set free stands aside in a refuge.
+    stand_aside: Option<Drift>,
 }
 
 impl Ctx {
@@ -210,8 +217,31 @@ impl Ctx {
         tracing::warn!("{} is out of the campaign: {why}", d.keys().id());
     }
 
+    /// `d` is free again. Where the robots reserve zones it first stands aside in the nearest
+    /// refuge on the depot's side (a bay, the depot), so it does not keep the lane it worked in
+    /// while another deployer needs it; then it joins the pool (a drive that fails leaves it
+    /// where it stopped, in the pool all the same).
     fn give_back(&self, d: RoleRobot) {
-        let _ = self.pool_tx.send(d);
+        let Some(drift) = self.stand_aside.clone() else {
+            let _ = self.pool_tx.send(d);
+            return;
+        };
+        let (pool, limit) = (self.pool_tx.clone(), self.goal_limit());
+        let blocks = match self.shared.lock() {
+            Ok(s) => s.schedule.blocking_stations(),
+            Err(_) => Vec::new(),
+        };
+        tokio::spawn(async move {
+            if let Ok(status) = d.status::<DeployerStatus>().await {
+                if let Some(to) = aside::stand_aside_at(&drift, &blocks, status.station_m) {
+                    let args = serde_json::json!({ "station_m": to });
+                    if let Err(e) = run_goal_within(&d, "goto", &args, limit).await {
+                        tracing::warn!("{} did not stand aside: {e}", d.keys().id());
+                    }
+                }
+            }
+            let _ = pool.send(d);
+        });
     }
 
     fn is_alive(&self, stinger: &str) -> bool {
@@ -348,11 +378,12 @@ pub async fn run_campaign(
             .collect(),
         deployers,
         schedule_changed: tokio::sync::Notify::new(),
+        stand_aside: campaign.drift.clone().filter(|_| campaign.reserve_zones),
     });
 
     let support_tasks: Vec<_> = supports
         .into_iter()
-        .map(|p| tokio::spawn(follow_support(ctx.clone(), p)))
+        .map(|p| tokio::spawn(support::follow_support(ctx.clone(), p)))
         .collect();
     let tasks: Vec<_> = stingers
         .into_iter()
@@ -534,59 +565,5 @@ async fn stinger_task(ctx: Arc<Ctx>, robot: Robot) {
 fn stop_words(s: Stop) -> String {
     match s {
         Stop::Skipped(r) | Stop::Failed(r) | Stop::Lost(r) => r,
-    }
-}
-
-/// A support robot's events: resupplies go to the site their Stinger is on, its busy spells
-/// onto the timeline.
-async fn follow_support(ctx: Arc<Ctx>, peer: RoleRobot) {
-    // The history before the campaign started is not the campaign's.
-    let before = peer
-        .recent_events::<RobotEventMessage>()
-        .await
-        .ok()
-        .and_then(|v| v.iter().map(|m| m.seq).max());
-    let Ok(mut events) = peer.events::<RobotEventMessage>().await else {
-        return;
-    };
-    let mut open: Option<(ActivityKind, f64)> = None;
-    loop {
-        let m = match events.next().await {
-            Ok(m) => m,
-            Err(ClientError::EventsMissed { .. }) => continue,
-            Err(_) => break,
-        };
-        if before.is_some_and(|b| m.seq <= b) {
-            continue;
-        }
-        match &m.event {
-            RobotEvent::Resupplied {
-                stinger, supplies, ..
-            } => {
-                ctx.say(peer.keys().id(), &m.text);
-                let supplies = supplies.clone();
-                ctx.with_result(stinger, |r| r.resupplies.extend(supplies));
-            }
-            // Stopped by a zone: reset once it is cleared, so it serves the Stingers again.
-            RobotEvent::Zone(z) if z.stopped_now => {
-                let robots = [zone::ZoneRobot::Support(&peer)];
-                if let Err(why) = zone::wait_out_zone(&ctx, None, None, &robots).await {
-                    ctx.say(peer.keys().id(), &format!("left stopped: {why}"));
-                }
-            }
-            RobotEvent::StateChanged { to, .. } => {
-                if let Some((kind, t)) = open.take() {
-                    ctx.record(peer.keys().id(), kind, None, t, true);
-                }
-                // The support robot's states (docs/fleet.md, "The support robot").
-                let kind = match to.as_str() {
-                    "resupplying" | "waiting" | "restocking" => Some(ActivityKind::Resupply),
-                    "driving" => Some(ActivityKind::Travel),
-                    _ => None,
-                };
-                open = kind.map(|k| (k, ctx.clock.now_s()));
-            }
-            _ => {}
-        }
     }
 }

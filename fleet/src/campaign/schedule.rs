@@ -331,6 +331,20 @@ impl Schedule {
         self.sites.iter().map(|(s, st)| (s, st))
     }
 
+    /// Where each Stinger out in the drift blocks it: the site it is bound for or on, else
+    /// where it stands if not at the depot (a Stinger out of the campaign still stands there).
+    pub fn blocking_stations(&self) -> Vec<(String, f64)> {
+        self.stingers
+            .iter()
+            .filter_map(|(id, s)| {
+                let at = s.bound_m.or_else(|| {
+                    ((s.station_m - self.depot_m).abs() > AT_DEPOT_M).then_some(s.station_m)
+                })?;
+                Some((id.clone(), at))
+            })
+            .collect()
+    }
+
     /// True once no site is pending or active.
     pub fn is_finished(&self) -> bool {
         self.sites.iter().all(|(_, st)| *st == SiteState::Done)
