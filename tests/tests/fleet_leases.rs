@@ -14,8 +14,8 @@ const AGENT: &str = env!("CARGO_BIN_EXE_stinger-agent-under-test");
 const DEPLOYER: &str = env!("CARGO_BIN_EXE_deployment-robot-under-test");
 const SUPPORT: &str = env!("CARGO_BIN_EXE_support-robot-under-test");
 
-/// A shipped sample campaign (`fleet/campaigns/{name}.toml`), its robots reserving zones, in
-/// a fresh folder.
+/// A shipped sample campaign (`fleet/campaigns/{name}.toml`), its robots reserving zones (as
+/// `koutzi-two-arms-leases` ships), in a fresh folder.
 fn sample_with_leases(name: &str) -> PathBuf {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     let text = std::fs::read_to_string(root.join(format!("fleet/campaigns/{name}.toml"))).unwrap();
@@ -25,6 +25,7 @@ fn sample_with_leases(name: &str) -> PathBuf {
             "mine = \"../mines/koutzi-sample.toml\"",
             &format!("mine = {:?}", mine.display().to_string()),
         )
+        .replace("reserve_zones = true\n", "")
         .replace(
             "assign = \"auto\"",
             "assign = \"auto\"\nreserve_zones = true",
@@ -40,7 +41,7 @@ fn sample_with_leases(name: &str) -> PathBuf {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn campaigns_whose_robots_reserve_zones_keep_every_robot_in_its_leases() {
     // One after the other: both at once would be twelve robots on two cores.
-    for (name, deployers) in [("koutzi-sample", 1), ("koutzi-two-arms", 2)] {
+    for (name, deployers) in [("koutzi-sample", 1), ("koutzi-two-arms-leases", 2)] {
         campaign_keeps_its_robots_in_their_leases(name, deployers).await;
     }
 }
