@@ -41,6 +41,41 @@ use stinger_client::{Fleet, Mode, ZenohOptions};
 /// Time scale of the e2e missions: a two-minute mission in a few seconds.
 pub const TIME_SCALE: f64 = 40.0;
 
+/// A local fleet's launch options (`stingerctl fleet`'s launcher) for `programs` at
+/// `time_scale`, each Stinger agent given `agent_args`; plain loopback, the robots' log lines
+/// shown when `STINGER_ROBOT_LOGS` is set.
+pub fn local_options(
+    programs: stinger_campaign::launch::Programs,
+    time_scale: f64,
+    agent_args: Vec<String>,
+) -> stinger_campaign::LaunchOptions {
+    stinger_campaign::LaunchOptions {
+        programs,
+        time_scale,
+        robot_logs: std::env::var_os("STINGER_ROBOT_LOGS").is_some(),
+        agent_args,
+        secure: None,
+    }
+}
+
+/// Waits up to `timeout` for goal `g` of deployment robot `d` to end; its outcome.
+pub async fn deployer_outcome(
+    d: &stinger_client::RoleRobot,
+    g: stinger_proto::mission::GoalId,
+    timeout: Duration,
+) -> stinger_fleet::robot::RobotOutcome {
+    use stinger_fleet::deployer::DeployerStatus;
+    let s: DeployerStatus = d
+        .wait_status(&format!("{g} to end"), timeout, |s: &DeployerStatus| {
+            s.goal
+                .as_ref()
+                .is_some_and(|x| x.goal_id == g && x.state.is_final())
+        })
+        .await
+        .expect("the goal ends");
+    s.goal.and_then(|x| x.outcome).expect("an outcome")
+}
+
 /// A port free on 127.0.0.1 for TCP and UDP right now.
 pub fn free_port() -> u16 {
     stinger_campaign::free_port().unwrap_or(0)

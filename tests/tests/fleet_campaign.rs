@@ -13,17 +13,13 @@ use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use stinger_campaign::launch::Programs;
-use stinger_campaign::{run_campaign, start_fleet, LaunchOptions, LocalFleet, RunOptions};
+use stinger_campaign::{run_campaign, start_fleet, LocalFleet, RunOptions};
 use stinger_client::{ClientError, Fleet};
 use stinger_fleet::campaign::{ActivityKind, Campaign, CampaignReport, SiteOutcome};
 use stinger_fleet::robot::{RobotEvent, RobotEventMessage};
 use stinger_proto::mission::{EventKind, GoalOutcome, Phase, Verb};
 use stinger_proto::wire::EventBody;
 
-const AGENT: &str = env!("CARGO_BIN_EXE_stinger-agent-under-test");
-const DEPLOYER: &str = env!("CARGO_BIN_EXE_deployment-robot-under-test");
-const SUPPORT: &str = env!("CARGO_BIN_EXE_support-robot-under-test");
 /// Fast enough for CI, slow enough for four robots on two cores.
 const TIME_SCALE: f64 = 40.0;
 
@@ -70,17 +66,8 @@ fn campaign(name: &str, body: &str) -> (Campaign, stinger_fleet::mine::Mine, Pat
 }
 
 async fn launch(c: &Campaign) -> LocalFleet {
-    let options = LaunchOptions {
-        programs: Programs {
-            agent: AGENT.into(),
-            deployer: DEPLOYER.into(),
-            support: SUPPORT.into(),
-        },
-        time_scale: c.time_scale,
-        robot_logs: std::env::var_os("STINGER_ROBOT_LOGS").is_some(),
-        agent_args: vec![],
-        secure: None,
-    };
+    let options =
+        stinger_tests::local_options(stinger_tests::programs_under_test!(), c.time_scale, vec![]);
     start_fleet(c, &options).await.unwrap()
 }
 

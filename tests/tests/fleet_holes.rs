@@ -13,13 +13,9 @@
 use std::path::PathBuf;
 use std::time::Duration;
 
-use stinger_campaign::launch::Programs;
-use stinger_campaign::{run_campaign, start_fleet, LaunchOptions, RunOptions};
+use stinger_campaign::{run_campaign, start_fleet, RunOptions};
 use stinger_fleet::campaign::{Campaign, SiteOutcome};
 
-const AGENT: &str = env!("CARGO_BIN_EXE_stinger-agent-under-test");
-const DEPLOYER: &str = env!("CARGO_BIN_EXE_deployment-robot-under-test");
-const SUPPORT: &str = env!("CARGO_BIN_EXE_support-robot-under-test");
 /// As the other fleet tests.
 const TIME_SCALE: f64 = 40.0;
 const HOLE_MM: f64 = 10.0;
@@ -71,17 +67,8 @@ async fn each_hole_of_a_pattern_is_drilled_to_depth_at_its_thrust_and_the_brace_
         .join(std::process::id().to_string());
     let _ = std::fs::remove_dir_all(&dir);
     let c = campaign(&dir);
-    let options = LaunchOptions {
-        programs: Programs {
-            agent: AGENT.into(),
-            deployer: DEPLOYER.into(),
-            support: SUPPORT.into(),
-        },
-        time_scale: c.time_scale,
-        robot_logs: std::env::var_os("STINGER_ROBOT_LOGS").is_some(),
-        agent_args: vec![],
-        secure: None,
-    };
+    let options =
+        stinger_tests::local_options(stinger_tests::programs_under_test!(), c.time_scale, vec![]);
     let mut local = start_fleet(&c, &options).await.unwrap();
     let report = run_campaign(
         &local.fleet,

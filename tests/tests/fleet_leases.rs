@@ -7,12 +7,7 @@
 use std::path::PathBuf;
 use std::time::Duration;
 
-use stinger_campaign::launch::Programs;
-use stinger_campaign::{run_campaign, start_fleet, LaunchOptions, RunOptions};
-
-const AGENT: &str = env!("CARGO_BIN_EXE_stinger-agent-under-test");
-const DEPLOYER: &str = env!("CARGO_BIN_EXE_deployment-robot-under-test");
-const SUPPORT: &str = env!("CARGO_BIN_EXE_support-robot-under-test");
+use stinger_campaign::{run_campaign, start_fleet, RunOptions};
 
 /// A shipped sample campaign (`fleet/campaigns/{name}.toml`), its robots reserving zones (as
 /// `koutzi-two-arms-leases` ships), in a fresh folder.
@@ -50,17 +45,8 @@ async fn campaign_keeps_its_robots_in_their_leases(name: &str, deployers: usize)
     let path = sample_with_leases(name);
     let (c, mine) = stinger_campaign::load(&path).unwrap();
     assert!(c.reserve_zones);
-    let options = LaunchOptions {
-        programs: Programs {
-            agent: AGENT.into(),
-            deployer: DEPLOYER.into(),
-            support: SUPPORT.into(),
-        },
-        time_scale: c.time_scale,
-        robot_logs: std::env::var_os("STINGER_ROBOT_LOGS").is_some(),
-        agent_args: vec![],
-        secure: None,
-    };
+    let options =
+        stinger_tests::local_options(stinger_tests::programs_under_test!(), c.time_scale, vec![]);
     let mut local = start_fleet(&c, &options).await.unwrap();
     let report = run_campaign(
         &local.fleet,

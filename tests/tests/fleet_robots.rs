@@ -49,15 +49,7 @@ fn refused(result: Result<impl std::fmt::Debug, ClientError>) -> (RejectCode, St
 
 /// Waits for goal `g` of a deployment robot to end; its outcome.
 async fn deployer_goal(d: &RoleRobot, g: GoalId) -> RobotOutcome {
-    let s: DeployerStatus = d
-        .wait_status(&format!("{g} to end"), WAIT, |s: &DeployerStatus| {
-            s.goal
-                .as_ref()
-                .is_some_and(|x| x.goal_id == g && x.state.is_final())
-        })
-        .await
-        .unwrap();
-    s.goal.and_then(|x| x.outcome).expect("an outcome")
+    stinger_tests::deployer_outcome(d, g, WAIT).await
 }
 
 fn kind(e: &EventMessage) -> String {

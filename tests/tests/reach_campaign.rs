@@ -20,17 +20,13 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Duration;
 
-use stinger_campaign::launch::Programs;
-use stinger_campaign::{run_campaign, start_fleet, LaunchOptions, RunOptions};
+use stinger_campaign::{run_campaign, start_fleet, RunOptions};
 use stinger_fleet::campaign::{CampaignReport, SiteOutcome};
 use stinger_fleet::mine::Mine;
 use stinger_plan::sections::{generate, Family};
 use stinger_plan::{DeployerArm, PlanOutcome};
 use stinger_proto::RobotSpec;
 
-const AGENT: &str = env!("CARGO_BIN_EXE_stinger-agent-under-test");
-const DEPLOYER: &str = env!("CARGO_BIN_EXE_deployment-robot-under-test");
-const SUPPORT: &str = env!("CARGO_BIN_EXE_support-robot-under-test");
 /// As the other fleet tests: fast enough for CI, slow enough for six robots on two cores.
 const TIME_SCALE: f64 = 40.0;
 /// Sections (and sites) this far apart along the tunnel.
@@ -155,17 +151,8 @@ async fn measure(
     let path = dir.join("campaign.toml");
     std::fs::write(&path, campaign_toml).expect("campaign written");
     let (c, mine) = stinger_campaign::load(&path).expect("a valid campaign");
-    let options = LaunchOptions {
-        programs: Programs {
-            agent: AGENT.into(),
-            deployer: DEPLOYER.into(),
-            support: SUPPORT.into(),
-        },
-        time_scale: c.time_scale,
-        robot_logs: std::env::var_os("STINGER_ROBOT_LOGS").is_some(),
-        agent_args: vec![],
-        secure: None,
-    };
+    let options =
+        stinger_tests::local_options(stinger_tests::programs_under_test!(), c.time_scale, vec![]);
     let mut local = start_fleet(&c, &options).await.expect("the fleet starts");
     let report = run_campaign(
         &local.fleet,

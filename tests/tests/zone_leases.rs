@@ -168,19 +168,7 @@ async fn goal_outcome(
     d: &stinger_client::RoleRobot,
     g: stinger_proto::mission::GoalId,
 ) -> RobotOutcome {
-    let s: DeployerStatus = d
-        .wait_status(
-            &format!("{g} to end"),
-            Duration::from_secs(60),
-            |s: &DeployerStatus| {
-                s.goal
-                    .as_ref()
-                    .is_some_and(|x| x.goal_id == g && x.state.is_final())
-            },
-        )
-        .await
-        .unwrap();
-    s.goal.and_then(|x| x.outcome).expect("an outcome")
+    stinger_tests::deployer_outcome(d, g, Duration::from_secs(60)).await
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

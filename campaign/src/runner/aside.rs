@@ -39,7 +39,10 @@ mod tests {
         let drift = koutzi_sample().unwrap().drift();
         let s1 = ("s1".to_string(), 61.0);
         // At 61 m beside s1, which it just set down: to bay-42.
-        assert_eq!(stand_aside_at(&drift, &[s1.clone()], 61.0), Some(42.0));
+        assert_eq!(
+            stand_aside_at(&drift, std::slice::from_ref(&s1), 61.0),
+            Some(42.0)
+        );
         // At 23.5 m: to bay-15; in a bay or the depot already: stays.
         assert_eq!(stand_aside_at(&drift, &[], 23.5), Some(15.0));
         assert_eq!(stand_aside_at(&drift, &[], 41.0), None);

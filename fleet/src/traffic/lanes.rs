@@ -62,6 +62,10 @@ impl Lanes {
             .into_iter()
             .filter(|z| !self.held.contains(z))
             .collect();
+        // A claim still asked is given up for this one (its grant, should one come, let go).
+        if let Some(a) = self.asked.take() {
+            self.given_up.push((a.token, a.zones));
+        }
         if missing.is_empty() {
             return true;
         }
@@ -158,10 +162,12 @@ impl Lanes {
     fn given_up_zones(&mut self, token: u64) -> Option<Vec<String>> {
         let i = self.given_up.iter().position(|(t, _)| *t == token)?;
         let (_, zones) = self.given_up.remove(i);
-        // Held since by a later claim: not let go.
+        // Held since, or asked by the claim now pending: not let go (the keeper answers in
+        // order, so the pending claim may count on a zone this grant declared).
+        let asked: &[usize] = self.asked.as_ref().map_or(&[], |a| &a.zones);
         let zones: Vec<usize> = zones
             .into_iter()
-            .filter(|z| !self.held.contains(z))
+            .filter(|z| !self.held.contains(z) && !asked.contains(z))
             .collect();
         Some(self.names(&zones))
     }
@@ -301,5 +307,26 @@ mod tests {
                 zones: vec!["zone-1".into()]
             }]
         );
+    }
+
+    #[test]
+    fn a_new_drive_while_a_claim_is_asked_gives_that_claim_up() {
+        let mut l = Lanes::new(drift(), 60.0);
+        assert!(!l.want(2.5, 30.0));
+        let (first, _) = claim(&l.take_requests()[0]);
+        // Sent elsewhere before the answer: a new claim, and the first one's grant let go but
+        // for the zone the new claim counts on.
+        assert!(!l.want(2.5, 10.0));
+        let (second, zones) = claim(&l.take_requests()[0]);
+        assert_eq!(zones, ["zone-0"]);
+        assert_eq!(l.answer(&ok(first)), None);
+        assert_eq!(
+            l.take_requests(),
+            [LeaseRequest::Release {
+                zones: vec!["zone-1".into()]
+            }]
+        );
+        assert_eq!(l.answer(&ok(second)), Some(Granted::Drive(10.0)));
+        assert_eq!(l.held(), ["zone-0"]);
     }
 }
