@@ -2,6 +2,7 @@
 //! "Zone leases"): in the nearest refuge on the depot's side, unless a Stinger stands on the
 //! way there. Pure.
 
+use stinger_fleet::campaign::AT_STINGER_M;
 use stinger_fleet::traffic::zones::{Drift, Place};
 
 /// Where a deployer set free at `station_m` stands aside: the centre of the nearest refuge on
@@ -23,10 +24,6 @@ pub(super) fn stand_aside_at(
         .any(|(_, at)| (*at - station_m).abs() > AT_STINGER_M && *at >= lo && *at <= hi);
     (!in_the_way).then_some(to)
 }
-
-/// How close to a Stinger a deployer stands when it works at it, metres (its station is the
-/// Stinger's).
-const AT_STINGER_M: f64 = 0.05;
 
 #[cfg(test)]
 mod tests {

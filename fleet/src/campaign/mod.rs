@@ -24,7 +24,7 @@ pub use file::{Assignment, Campaign, CampaignError, CampaignFile, SiteRef};
 pub use links::LinkTally;
 pub use report::{
     CampaignReport, HoleResult, Outage, SiteOutcome, SiteResult, StingerLink, TrafficFindings,
-    ZoneWait,
+    ZoneWait, AT_STINGER_M,
 };
 pub use schedule::{Schedule, SiteState, Take};
 pub use timeline::{Activity, ActivityKind, Timeline};

@@ -242,6 +242,7 @@ impl Deployer {
     pub fn lease_answer(&mut self, answer: &stinger_proto::zone::lease::LeaseAnswer) {
         self.drive.lease_answer(answer);
     }
+
     /// The actions to carry out, oldest first (taken).
     pub fn take_actions(&mut self) -> Vec<Action> {
         std::mem::take(&mut self.actions)

@@ -186,6 +186,7 @@ impl Support {
     pub fn lease_answer(&mut self, answer: &stinger_proto::zone::lease::LeaseAnswer) {
         self.drive.lease_answer(answer);
     }
+
     /// The actions to carry out (taken).
     pub fn take_actions(&mut self) -> Vec<SupportAction> {
         std::mem::take(&mut self.actions)
