@@ -61,3 +61,59 @@ fn an_empty_battery_stops_the_drive_and_the_depot_charges_it() {
     d.step(3600.0, true);
     assert_eq!(d.battery_wh, 1.0, "a full charge, no more");
 }
+
+fn braced(stinger: &str, station_m: f64) -> stinger_proto::zone::braced::Block {
+    stinger_proto::zone::braced::Block {
+        stinger: stinger.into(),
+        station_m,
+        unconfirmed: false,
+    }
+}
+
+/// Steps until the drive ends, at most `max_steps`.
+fn run(d: &mut Drive, max_steps: usize) -> DriveStep {
+    for _ in 0..max_steps {
+        match d.step(0.1, false) {
+            DriveStep::Moving => {}
+            end => return end,
+        }
+    }
+    DriveStep::Moving
+}
+
+#[test]
+fn a_drive_past_a_braced_stinger_does_not_start_and_says_which() {
+    let mut d = Drive::new(DriveSpec::default(), 23.9);
+    d.set_braced(vec![braced("s3", 23.5)]);
+    d.go_to(21.9);
+    assert_eq!(d.target_m, None, "it does not move");
+    match d.step(0.1, false) {
+        DriveStep::NoWay(why) => assert!(why.contains("stinger/s3 is braced at 23.50 m"), "{why}"),
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(d.station_m, 23.9);
+    // To the Stinger itself (a deployer that grips it) and away on its own side: allowed.
+    d.go_to(23.5);
+    assert_eq!(run(&mut d, 100), DriveStep::Arrived);
+    d.go_to(30.0);
+    assert_eq!(run(&mut d, 1000), DriveStep::Arrived);
+}
+
+#[test]
+fn a_stinger_braced_on_the_way_stops_a_moving_robot_short_of_it() {
+    let mut d = Drive::new(DriveSpec::default(), 0.0);
+    d.go_to(30.0);
+    for _ in 0..50 {
+        assert_eq!(d.step(0.1, false), DriveStep::Moving);
+    }
+    let at = d.station_m;
+    assert!(at < 10.0, "{at}");
+    d.set_braced(vec![braced("s1", 12.0)]);
+    assert!(matches!(d.step(0.1, false), DriveStep::NoWay(w) if w.contains("stinger/s1")));
+    assert_eq!((d.station_m, d.speed_mps, d.target_m), (at, 0.0, None));
+    // Once its legs are in, the way is free.
+    d.set_braced(Vec::new());
+    d.go_to(30.0);
+    assert_eq!(run(&mut d, 2000), DriveStep::Arrived);
+    assert_eq!(d.station_m, 30.0);
+}

@@ -11,6 +11,7 @@
 
 use serde::{Deserialize, Serialize};
 
+pub mod braced;
 pub mod gate;
 mod guard;
 pub mod lease;

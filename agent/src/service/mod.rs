@@ -12,6 +12,7 @@
 //! token finds the queryables), and [`Agent::shutdown`] undoes it in reverse: stop drilling and
 //! hold the brace, publish the last status and events, undeclare, close the session.
 
+mod braced;
 pub mod control;
 pub mod queries;
 pub use stinger_control::report;
@@ -43,6 +44,8 @@ pub struct Agent {
     status: watch::Receiver<StatusReport>,
     /// The deployment robots' tokens (`--holder remote`): a holder that goes is forgotten.
     _holders: Option<zenoh::pubsub::Subscriber<()>>,
+    /// Keeps the braced token while the legs may be out.
+    braced: tokio::task::JoinHandle<()>,
 }
 
 impl Agent {
@@ -141,6 +144,7 @@ impl Agent {
         learn_fences(&session, config, &requests_tx).await;
         let declared =
             Declared::new(session.clone(), publishers, queryables, keys.liveliness()).await?;
+        let braced = braced::spawn(session.clone(), &keys, status_rx.clone());
         tracing::info!("agent {} up on {}", keys.id(), keys.liveliness());
         Ok(Agent {
             keys,
@@ -150,6 +154,7 @@ impl Agent {
             declared: Some(declared),
             status: status_rx,
             _holders: holders,
+            braced,
         })
     }
 
@@ -188,6 +193,7 @@ impl Agent {
         // The loop is gone, so its channels are closed: each publisher sends what is left
         // (the last status, the last events) and ends.
         let last = self.status.borrow().clone();
+        self.braced.abort();
         if let Some(declared) = self.declared.take() {
             declared.close().await?;
         }

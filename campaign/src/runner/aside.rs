@@ -2,8 +2,8 @@
 //! "Zone leases"): in the nearest refuge on the depot's side, unless a Stinger stands on the
 //! way there. Pure.
 
-use stinger_fleet::campaign::AT_STINGER_M;
 use stinger_fleet::traffic::zones::{Drift, Place};
+use stinger_proto::zone::braced::Block;
 
 /// Where a deployer set free at `station_m` stands aside: the centre of the nearest refuge on
 /// the depot's side; `None` when it is in a refuge already, or a Stinger of `blocks` (id,
@@ -18,10 +18,14 @@ pub(super) fn stand_aside_at(
     }
     let r = *drift.refuges_towards_depot(station_m).first()?;
     let to = drift.refuges.get(r)?.station_m;
-    let (lo, hi) = (station_m.min(to), station_m.max(to));
-    let in_the_way = blocks
-        .iter()
-        .any(|(_, at)| (*at - station_m).abs() > AT_STINGER_M && *at >= lo && *at <= hi);
+    let in_the_way = blocks.iter().any(|(stinger, at)| {
+        Block {
+            stinger: stinger.clone(),
+            station_m: *at,
+            unconfirmed: false,
+        }
+        .passed_by(station_m, to)
+    });
     (!in_the_way).then_some(to)
 }
 
