@@ -235,7 +235,10 @@ impl Ctx {
         };
         let (pool, limit) = (self.pool_tx.clone(), self.goal_limit());
         let (blocks, clear_of) = match self.shared.lock() {
-            Ok(s) => (s.schedule.blocking_stations(), s.schedule.stations_to_place()),
+            Ok(s) => (
+                s.schedule.blocking_stations(),
+                s.schedule.stations_to_place(),
+            ),
             Err(_) => (Vec::new(), Vec::new()),
         };
         tokio::spawn(async move {
@@ -270,7 +273,9 @@ impl Ctx {
             match aside::beyond(drift, site_m, &others) {
                 None => break,
                 Some((d, at)) => {
-                    why = Some(format!("{d} at {at:.1} m is beyond the site at {site_m:.1} m"))
+                    why = Some(format!(
+                        "{d} at {at:.1} m is beyond the site at {site_m:.1} m"
+                    ))
                 }
             }
             tokio::time::sleep(BEYOND_POLL).await;

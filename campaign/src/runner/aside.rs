@@ -92,7 +92,10 @@ mod tests {
         let others = |at: &[f64]| -> Vec<(String, f64)> {
             at.iter().map(|a| ("d2".to_string(), *a)).collect()
         };
-        assert_eq!(beyond(&drift, 23.5, &others(&[42.0])).map(|b| b.1), Some(42.0));
+        assert_eq!(
+            beyond(&drift, 23.5, &others(&[42.0])).map(|b| b.1),
+            Some(42.0)
+        );
         assert_eq!(beyond(&drift, 23.5, &others(&[15.0, 23.5, 0.0])), None);
     }
 }
