@@ -105,6 +105,19 @@ pub enum Request {
     },
 }
 
+impl Request {
+    /// True for a stop (`estop`, a zone stop): served before the ticks that fell due at rest,
+    /// so it lands within the wake, not after a burst of owed steps (the ticks still run, with
+    /// the motors stopped).
+    fn is_stop(&self) -> bool {
+        match self {
+            Request::Command { command, .. } => matches!(command, Command::Estop),
+            Request::Zone { action, .. } => *action == stinger_proto::zone::ZoneAction::Stop,
+            _ => false,
+        }
+    }
+}
+
 /// What the fleet's simulated robots do to the simulated world.
 #[derive(Debug, Clone, PartialEq)]
 pub enum WorldAct {

@@ -14,7 +14,8 @@ use super::{ControlLoop, Request, WorldAct, WorldAnswer};
 impl ControlLoop {
     /// Applies requests as they come until the clock's next wake; `Some(reason)` when asked
     /// to stop. Before each request the ticks already due run, so at rest a command lands at
-    /// the mission time it would at full rate.
+    /// the mission time it would at full rate; a stop (estop, zone stop) does not wait for
+    /// them (in a debug build a rest period's owed steps took tens of milliseconds).
     pub(super) fn serve_requests(
         &mut self,
         clock: &mut TickClock,
@@ -42,7 +43,8 @@ impl ControlLoop {
                     }
                 }
             };
-            if resting {
+            // A stop first: the owed ticks run at the next wake, with the motors stopped.
+            if resting && !request.is_stop() {
                 let due = clock.take_due(Instant::now(), resting);
                 self.run_ticks(due, steps_per_tick, resting);
             }
