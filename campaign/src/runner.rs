@@ -90,9 +90,6 @@ pub const STALL_AFTER: Duration = Duration::from_secs(60);
 /// The shortest wall-clock span recorded as a wait.
 const MIN_WAIT: Duration = Duration::from_millis(20);
 
-/// How often a Stinger waiting to be set down reads where the other deployers stand.
-const BEYOND_POLL: Duration = Duration::from_millis(200);
-
 struct Shared {
     schedule: Schedule,
     timeline: Timeline,
@@ -123,12 +120,8 @@ struct Ctx {
     /// Told whenever a site ends or a Stinger leaves the campaign: a Stinger the schedule
     /// keeps waiting asks again.
     schedule_changed: tokio::sync::Notify,
-    /// The drift, where the robots reserve zones or several deployers share it: a deployer set
-    /// free stands aside in a refuge.
+    /// The drift, where the robots reserve zones: a deployer set free stands aside in a refuge.
     stand_aside: Option<Drift>,
-    /// The mine's drift, when the campaign knows it: no Stinger is set down with another
-    /// deployer beyond it.
-    drift: Option<Drift>,
 }
 
 impl Ctx {
@@ -234,17 +227,13 @@ impl Ctx {
             return;
         };
         let (pool, limit) = (self.pool_tx.clone(), self.goal_limit());
-        let (blocks, clear_of) = match self.shared.lock() {
-            Ok(s) => (
-                s.schedule.blocking_stations(),
-                s.schedule.stations_to_place(),
-            ),
-            Err(_) => (Vec::new(), Vec::new()),
+        let blocks = match self.shared.lock() {
+            Ok(s) => s.schedule.blocking_stations(),
+            Err(_) => Vec::new(),
         };
         tokio::spawn(async move {
             if let Ok(status) = d.status::<DeployerStatus>().await {
-                let to = aside::stand_aside_at(&drift, &blocks, status.station_m, &clear_of);
-                if let Some(to) = to {
+                if let Some(to) = aside::stand_aside_at(&drift, &blocks, status.station_m) {
                     let args = serde_json::json!({ "station_m": to });
                     if let Err(e) = run_goal_within(&d, "goto", &args, limit).await {
                         tracing::warn!("{} did not stand aside: {e}", d.keys().id());
@@ -253,36 +242,6 @@ impl Ctx {
             }
             let _ = pool.send(d);
         });
-    }
-
-    /// Before `stinger` is set down at `site_m` by `carrier`: waits (up to the site's time-out)
-    /// until no other deployer stands beyond the site, so none is shut in behind a braced
-    /// Stinger (each robot refuses to drive past one; the report shows the wait). A deployer
-    /// that does not answer is not waited for.
-    async fn wait_none_beyond(&self, stinger: &str, carrier: &str, site_m: f64) {
-        let Some(drift) = &self.drift else { return };
-        let since = self.clock.now_s();
-        let mut why = None;
-        while self.clock.now_s() - since < self.goal_limit_s {
-            let mut others = Vec::new();
-            for d in self.deployers.iter().filter(|d| d.keys().id() != carrier) {
-                if let Ok(s) = d.status::<DeployerStatus>().await {
-                    others.push((d.keys().id().to_string(), s.station_m));
-                }
-            }
-            match aside::beyond(drift, site_m, &others) {
-                None => break,
-                Some((d, at)) => {
-                    why = Some(format!(
-                        "{d} at {at:.1} m is beyond the site at {site_m:.1} m"
-                    ))
-                }
-            }
-            tokio::time::sleep(BEYOND_POLL).await;
-        }
-        if let Some(why) = why {
-            self.record_wait(stinger, since, &why);
-        }
     }
 
     fn is_alive(&self, stinger: &str) -> bool {
@@ -419,12 +378,7 @@ pub async fn run_campaign(
             .collect(),
         deployers,
         schedule_changed: tokio::sync::Notify::new(),
-        // One deployer never shuts itself in; with two, a free one stands aside.
-        stand_aside: campaign
-            .drift
-            .clone()
-            .filter(|_| campaign.reserve_zones || campaign.robots.deployers.len() > 1),
-        drift: campaign.drift.clone(),
+        stand_aside: campaign.drift.clone().filter(|_| campaign.reserve_zones),
     });
 
     let support_tasks: Vec<_> = supports

@@ -3,7 +3,6 @@
 //! and a battery that drains per metre driven. Stepped with `dt`; no clock.
 
 use serde::{Deserialize, Serialize};
-use stinger_proto::zone::braced::Block;
 use stinger_proto::zone::lease::{LeaseAnswer, LeaseRequest};
 
 use crate::traffic::lanes::{Granted, Lanes};
@@ -84,10 +83,6 @@ pub struct Drive {
     #[serde(skip)]
     #[cfg_attr(feature = "schema", schemars(skip))]
     refused: Option<String>,
-    /// The braced Stingers it knows of: it never drives past one.
-    #[serde(skip)]
-    #[cfg_attr(feature = "schema", schemars(skip))]
-    braced: Vec<Block>,
 }
 
 /// What one step of the drive did.
@@ -101,8 +96,7 @@ pub enum DriveStep {
     Arrived,
     /// The battery ran out on the way: stopped.
     BatteryEmpty,
-    /// The zones of its way were not granted, or a braced Stinger stands on it: it did not
-    /// start, or stopped short (why, in words).
+    /// The zones of its way were not granted: it did not start (why, in words).
     NoWay(String),
 }
 
@@ -118,7 +112,6 @@ impl Drive {
             odometer_m: 0.0,
             lanes: None,
             refused: None,
-            braced: Vec::new(),
         }
     }
 
@@ -160,32 +153,9 @@ impl Drive {
         (self.battery_wh / self.spec.battery_wh).clamp(0.0, 1.0)
     }
 
-    /// The braced Stingers on the network now (each passed by no drive).
-    pub fn set_braced(&mut self, braced: Vec<Block>) {
-        self.braced = braced;
-    }
-
-    /// The braced Stingers it knows of.
-    pub fn braced(&self) -> &[Block] {
-        &self.braced
-    }
-
-    /// The first braced Stinger a drive from here to `target_m` would pass.
-    fn braced_on_way(&self, target_m: f64) -> Option<&Block> {
-        self.braced
-            .iter()
-            .find(|b| b.passed_by(self.station_m, target_m))
-    }
-
-    /// Starts driving to `target_m`; with lanes, once the zones of the way are held. A drive
-    /// past a braced Stinger does not start: the next step says why.
+    /// Starts driving to `target_m`; with lanes, once the zones of the way are held.
     pub fn go_to(&mut self, target_m: f64) {
         self.refused = None;
-        if let Some(b) = self.braced_on_way(target_m) {
-            self.refused = Some(b.why());
-            self.target_m = None;
-            return;
-        }
         let station_m = self.station_m;
         let may_start = self
             .lanes
@@ -213,14 +183,6 @@ impl Drive {
     /// Advances `dt_s`; `charging` adds the depot charger's power when standing still.
     pub fn step(&mut self, dt_s: f64, charging: bool) -> DriveStep {
         if let Some(why) = self.refused.take() {
-            return DriveStep::NoWay(why);
-        }
-        // A Stinger braced on the way since the drive began: stop short, at once.
-        if let Some(why) = self
-            .target_m
-            .and_then(|t| self.braced_on_way(t).map(Block::why))
-        {
-            self.halt();
             return DriveStep::NoWay(why);
         }
         let step = self.step_kinematics(dt_s, charging);

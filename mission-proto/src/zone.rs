@@ -11,7 +11,6 @@
 
 use serde::{Deserialize, Serialize};
 
-pub mod braced;
 pub mod gate;
 mod guard;
 pub mod lease;

@@ -17,12 +17,10 @@
 //! - [`shell`]: [`shell::RoleRobot`], a fleet robot's node over a pure model stepped on a task.
 //! - [`gate`]: [`gate::serve_gate`], a simulated gate's device: tripped, it stops its zones.
 //! - [`lease`]: [`lease::LeaseKeeper`], a fleet robot's zone leases as liveliness tokens.
-//! - [`braced`]: [`braced::BracedWatch`], the braced Stingers a mobile robot drives past none of.
 //! - [`zone`]: the zone queryable (`{ns}/zone/*/*`): zone stops and clears for every robot.
 //! - [`container`]: a robot's id from its compose container's replica number.
 //! - [`stats`]: [`stats::percentile`], the one rule for timing percentiles.
 
-pub mod braced;
 pub mod container;
 pub mod gate;
 pub mod lease;

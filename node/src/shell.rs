@@ -15,7 +15,6 @@ use stinger_proto::fleet::RobotReply;
 use stinger_proto::fleet::RoleKeys;
 use stinger_proto::mission::GoalId;
 use stinger_proto::wire::{RejectCode, Rejected};
-use stinger_proto::zone::braced::Block;
 use stinger_proto::zone::lease::{LeaseAnswer, LeaseRequest};
 use stinger_proto::zone::{Fence, ZoneAction, ZoneAnswer, ZoneEvent, ZoneGuard, ZoneOrder};
 use tokio::sync::{mpsc, oneshot, watch};
@@ -72,8 +71,6 @@ pub trait Model: Send + 'static {
     }
     /// The answer to a zone claim.
     fn lease_answer(&mut self, _answer: &LeaseAnswer) {}
-    /// The braced Stingers on the network now (a robot that drives passes none).
-    fn braced_stingers(&mut self, _braced: Vec<Block>) {}
 }
 
 /// A message to the model loop.
@@ -101,8 +98,6 @@ pub enum Msg<M: Model> {
     Input(M::Input),
     /// The answer to a zone claim.
     Lease(LeaseAnswer),
-    /// The braced Stingers now.
-    Braced(Vec<Block>),
     /// Stop: log `stopping`, publish the last status and events, end.
     Shutdown(String),
 }
@@ -157,8 +152,6 @@ pub struct RoleRobot<M: Model> {
     model_loop: Option<JoinHandle<()>>,
     declared: Declared,
     status: watch::Receiver<M::Status>,
-    /// The braced Stingers, followed for the model.
-    _braced: crate::braced::BracedWatch,
 }
 
 impl<M: Model> RoleRobot<M> {
@@ -250,17 +243,6 @@ impl<M: Model> RoleRobot<M> {
                 }),
             )
         });
-        let braced = {
-            let back = to_loop.clone();
-            crate::braced::BracedWatch::start(
-                &session,
-                keys.namespace(),
-                Box::new(move |b| {
-                    let _ = back.send(Msg::Braced(b));
-                }),
-            )
-            .await?
-        };
         let wires = LoopWires {
             inbox: from_shell,
             back: to_loop.clone(),
@@ -287,7 +269,6 @@ impl<M: Model> RoleRobot<M> {
             model_loop: Some(model_loop),
             declared,
             status: status_rx,
-            _braced: braced,
         })
     }
 
@@ -382,7 +363,6 @@ async fn run_loop<R: Role>(
                 }
                 Some(Msg::Input(i)) => model.input(i),
                 Some(Msg::Lease(a)) => model.lease_answer(&a),
-                Some(Msg::Braced(b)) => model.braced_stingers(b),
                 Some(Msg::Shutdown(why)) => stop = Some(why),
                 None => stop = Some("shell gone".to_string()),
             },

@@ -97,9 +97,6 @@ impl Model for DeployerModel {
     fn lease_answer(&mut self, answer: &stinger_proto::zone::lease::LeaseAnswer) {
         self.0.lease_answer(answer)
     }
-    fn braced_stingers(&mut self, braced: Vec<stinger_proto::zone::braced::Block>) {
-        self.0.braced_stingers(braced)
-    }
 }
 
 /// The deployment robot's network side.

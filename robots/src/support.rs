@@ -85,9 +85,6 @@ impl Model for SupportModel {
     fn lease_answer(&mut self, answer: &stinger_proto::zone::lease::LeaseAnswer) {
         self.0.lease_answer(answer)
     }
-    fn braced_stingers(&mut self, braced: Vec<stinger_proto::zone::braced::Block>) {
-        self.0.braced_stingers(braced)
-    }
 }
 
 /// The support robot's network side.

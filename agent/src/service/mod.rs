@@ -12,7 +12,6 @@
 //! token finds the queryables), and [`Agent::shutdown`] undoes it in reverse: stop drilling and
 //! hold the brace, publish the last status and events, undeclare, close the session.
 
-mod braced;
 pub mod control;
 pub mod queries;
 pub use stinger_control::report;
@@ -44,8 +43,6 @@ pub struct Agent {
     status: watch::Receiver<StatusReport>,
     /// The deployment robots' tokens (`--holder remote`): a holder that goes is forgotten.
     _holders: Option<zenoh::pubsub::Subscriber<()>>,
-    /// Keeps the braced token while the legs may be out.
-    braced: tokio::task::JoinHandle<()>,
 }
 
 impl Agent {
@@ -144,7 +141,6 @@ impl Agent {
         learn_fences(&session, config, &requests_tx).await;
         let declared =
             Declared::new(session.clone(), publishers, queryables, keys.liveliness()).await?;
-        let braced = braced::spawn(session.clone(), &keys, status_rx.clone());
         tracing::info!("agent {} up on {}", keys.id(), keys.liveliness());
         Ok(Agent {
             keys,
@@ -154,7 +150,6 @@ impl Agent {
             declared: Some(declared),
             status: status_rx,
             _holders: holders,
-            braced,
         })
     }
 
@@ -193,7 +188,6 @@ impl Agent {
         // The loop is gone, so its channels are closed: each publisher sends what is left
         // (the last status, the last events) and ends.
         let last = self.status.borrow().clone();
-        self.braced.abort();
         if let Some(declared) = self.declared.take() {
             declared.close().await?;
         }

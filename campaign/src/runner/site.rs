@@ -140,8 +140,6 @@ pub(super) async fn run_site(
         }
     }
     ctx.with_result(id, |r| r.deployer = Some(d.keys().id().to_string()));
-    ctx.wait_none_beyond(id, d.keys().id(), site.station_m)
-        .await;
     // 2. Placed at the site with a plan (or refused by the planner: still lifted).
     let placed = deployer_goal(
         ctx,

@@ -17,7 +17,7 @@ use stinger_fleet::support::SupportStatus;
 use stinger_fleet::traffic::check::Tracks;
 use stinger_fleet::traffic::sim::{BlockSpan, HoldSpan, TrackPoint};
 use stinger_fleet::traffic::zones::Drift;
-use stinger_proto::zone::braced::blocking_at;
+use stinger_proto::mission::Phase;
 use tokio::task::JoinHandle;
 
 use crate::clock::Clock;
@@ -114,6 +114,14 @@ impl Heard {
                 to_s: None,
             });
         }
+    }
+}
+
+/// Where a Stinger blocks the lane: its station while its legs are out.
+fn blocking_at(phase: Phase, station_m: Option<f64>) -> Option<f64> {
+    match phase {
+        Phase::Stowed | Phase::Held => None,
+        _ => station_m,
     }
 }
 
@@ -242,7 +250,6 @@ pub(super) struct Recorded {
 mod tests {
     use super::*;
     use stinger_fleet::mine::koutzi_sample;
-    use stinger_proto::mission::Phase;
 
     #[test]
     fn a_track_has_a_point_where_a_robot_moved_or_changed_place() {
@@ -277,7 +284,7 @@ mod tests {
         h.legs("s1", 0.0, None);
         h.legs("s1", 1.0, blocking_at(Phase::InitialBracing, Some(23.5)));
         h.legs("s1", 2.0, blocking_at(Phase::Drilling, Some(23.5)));
-        h.legs("s1", 9.0, blocking_at(Phase::Stowed, Some(23.5)));
+        h.legs("s1", 9.0, blocking_at(Phase::Held, Some(23.5)));
         h.legs("s1", 12.0, blocking_at(Phase::Opening, Some(61.0)));
         assert_eq!(h.blocks.len(), 2, "{:?}", h.blocks);
         assert_eq!((h.blocks[0].from_s, h.blocks[0].to_s), (1.0, Some(9.0)));

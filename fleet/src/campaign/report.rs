@@ -238,8 +238,8 @@ pub struct CampaignReport {
 }
 
 /// How close to a Stinger a robot stands when it works at it (grips, sets down, lifts it:
-/// the deployer's station is the Stinger's), metres: the robots' own rule's.
-pub use stinger_proto::zone::braced::AT_STINGER_M;
+/// the deployer's station is the Stinger's), metres.
+pub const AT_STINGER_M: f64 = 0.05;
 
 /// The traffic rules (docs/fleet.md, "Traffic") checked from a campaign's tracks and blocks:
 /// each breach in words. The robots do not reserve zones yet, so a campaign with several

@@ -345,16 +345,6 @@ impl Schedule {
             .collect()
     }
 
-    /// The stations of the sites not yet braced or ended (pending, or taken and not placed
-    /// yet; a site being drilled counts too: a robot standing beyond it is shut in as well).
-    pub fn stations_to_place(&self) -> Vec<f64> {
-        self.sites
-            .iter()
-            .filter(|(_, st)| *st != SiteState::Done)
-            .map(|(s, _)| s.station_m)
-            .collect()
-    }
-
     /// True once no site is pending or active.
     pub fn is_finished(&self) -> bool {
         self.sites.iter().all(|(_, st)| *st == SiteState::Done)

@@ -243,11 +243,6 @@ impl Deployer {
         self.drive.lease_answer(answer);
     }
 
-    /// The braced Stingers on the network now: it drives past none.
-    pub fn braced_stingers(&mut self, braced: Vec<stinger_proto::zone::braced::Block>) {
-        self.drive.set_braced(braced);
-    }
-
     /// The actions to carry out, oldest first (taken).
     pub fn take_actions(&mut self) -> Vec<Action> {
         std::mem::take(&mut self.actions)
@@ -529,7 +524,6 @@ impl Deployer {
             target_station_m: self.drive.target_m,
             zones_held: self.drive.zones_held(),
             waiting_for_way: self.drive.waiting_for_way(),
-            braced_stingers: self.drive.braced().to_vec(),
             battery_wh: self.drive.battery_wh,
             battery_fraction: self.drive.battery_fraction(),
             odometer_m: self.drive.odometer_m,

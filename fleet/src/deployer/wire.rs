@@ -345,10 +345,6 @@ pub struct DeployerStatus {
     /// True while it waits for the zones of its way before it starts.
     #[serde(default)]
     pub waiting_for_way: bool,
-    /// The braced Stingers it knows of (`docs/fleet.md`, "A braced Stinger blocks the lane"):
-    /// it drives past none.
-    #[serde(default)]
-    pub braced_stingers: Vec<stinger_proto::zone::braced::Block>,
     /// Battery energy left, Wh.
     pub battery_wh: f64,
     /// The same as a share of full.
