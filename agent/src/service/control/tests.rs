@@ -19,6 +19,17 @@ fn a_loop() -> (
     mpsc::Receiver<TelemetrySample>,
     watch::Receiver<StatusReport>,
 ) {
+    let (l, _requests, telemetry, status) = a_fed_loop();
+    (l, telemetry, status)
+}
+
+/// [`a_loop`], with the sender of its requests.
+fn a_fed_loop() -> (
+    ControlLoop,
+    std_mpsc::Sender<Request>,
+    mpsc::Receiver<TelemetrySample>,
+    watch::Receiver<StatusReport>,
+) {
     let config = AgentConfig::default();
     let controller = crate::cli::controller_for(&config).expect("controller");
     let backend = crate::cli::backend_for(&config).expect("backend");
@@ -33,7 +44,7 @@ fn a_loop() -> (
     let (events_tx, _events_rx) = mpsc::unbounded_channel();
     // Room for every sample of the test: a dropped one would not show a difference.
     let (telemetry_tx, telemetry_rx) = mpsc::channel(100_000);
-    let (_requests_tx, requests_rx) = std_mpsc::channel();
+    let (requests_tx, requests_rx) = std_mpsc::channel();
     let params = LoopParams {
         robot_id: "s1".into(),
         backend_name: "sim".into(),
@@ -53,7 +64,7 @@ fn a_loop() -> (
     l.stepper
         .start(l.backend.as_mut(), &mut l.controller)
         .expect("start");
-    (l, telemetry_rx, status_rx)
+    (l, requests_tx, telemetry_rx, status_rx)
 }
 
 fn ticks(n: u64) -> Due {
@@ -151,4 +162,30 @@ fn the_loop_keeps_its_full_tick_while_anyone_watches_telemetry_or_a_goal_runs() 
     assert!(!l.at_rest(), "a goal runs");
     l.params.rest_hz = None;
     assert!(!l.at_rest(), "hardware never rests");
+}
+
+#[test]
+fn at_rest_a_stop_lands_before_the_ticks_owed_and_any_other_command_after_them() {
+    // 20 ms of ticks have fallen due when each request comes (the rest period is longer).
+    let run = |command: Command| {
+        let (mut l, requests, _t, _s) = a_fed_loop();
+        assert!(l.at_rest());
+        let tick_hz = l.params.pacing.tick_hz().unwrap_or(1000.0);
+        let period = Duration::from_secs_f64(1.0 / tick_hz);
+        let rest_ticks = TickClock::rest_ticks_for(tick_hz, l.params.rest_hz);
+        assert!(rest_ticks > 10, "{rest_ticks}");
+        let mut clock = TickClock::new(Instant::now() - period * 5, period, rest_ticks);
+        let (reply, answer) = oneshot::channel();
+        requests.send(Request::Command { command, reply }).unwrap();
+        let spt = l.params.pacing.steps_per_tick();
+        assert_eq!(l.serve_requests(&mut clock, spt), None);
+        let _ = answer.blocking_recv().expect("answered");
+        (l.step, l.controller.phase())
+    };
+    let (stop_step, stop_phase) = run(Command::Estop);
+    assert_eq!(stop_phase, Phase::EStop);
+    assert_eq!(stop_step, 0, "the stop waited for no owed tick");
+    let (open_step, open_phase) = run(Command::Open(Default::default()));
+    assert_eq!(open_phase, Phase::Opening);
+    assert!(open_step > 0, "the owed ticks ran before the command");
 }
